@@ -8,7 +8,8 @@ Times, in one process and on the same scene:
 - ``poise.boundary.analytic_region(c, tol=1e-7)``: every piece of Theorem 1, typed, with its forces and
   its motion at onset; SSS curves sampled so that the polygon through the points is within ``1e-7``
   of the region's size of the curve (certified: the Hausdorff distance between the inner polygon and
-  the polygon of supporting lines at the points is reported);
+  the polygon of supporting lines at the points is reported); with the compiled SSS kernel (numba,
+  the ``fast`` extra) when it is installed, and again with numpy only;
 - ``poise.region(c, method="numeric")`` at ``tol = 1e-6`` (default) and at the relative area gap
   the analytic region reaches, for comparison.
 
@@ -32,7 +33,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 import poise  # noqa: E402
-from poise.boundary import analytic_region  # noqa: E402
+from poise.boundary import _kernels, analytic_region  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 TARGET_MS = 2.0
@@ -50,6 +51,14 @@ def _hausdorff_nested(inner: np.ndarray, outer: np.ndarray) -> float:
         d = ap - t[..., None] * ab
         best[s : s + 512] = np.sqrt((d * d).sum(-1)).min(axis=1)
     return float(best.max())
+
+
+def _numba_version():
+    try:
+        import numba
+    except ImportError:
+        return None
+    return numba.__version__
 
 
 def _time(fn, repeat: int) -> np.ndarray:
@@ -72,15 +81,27 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     c = poise.scene(args.scene)
-    r = analytic_region(c, tol=args.tol)
+    r = analytic_region(c, tol=args.tol)  # (compiles the numba kernel on first use, if installed)
+    compiled = _kernels.kernel() is not None
     t_an = _time(lambda: analytic_region(c, tol=args.tol), args.repeat)
+    # the same with numpy only (no numba), in the same run
+    state = dict(_kernels._STATE)
+    _kernels._STATE.update(tried=True, kernel=None)
+    try:
+        r_np = analytic_region(c, tol=args.tol)
+        t_np = _time(lambda: analytic_region(c, tol=args.tol), args.repeat)
+    finally:
+        _kernels._STATE.update(state)
     size = float(np.ptp(r.inner, axis=0).max())
     haus = _hausdorff_nested(r.inner, r.outer)
     pieces = [
         {"type": p.type, "contacts": list(p.contacts), "motion": p.motion, "points": len(p.points)} for p in r.pieces
     ]
 
-    rows = [("analytic (Theorem 1)", f"tol {args.tol:g} of size", t_an, r)]
+    route = "numba" if compiled else "numpy"
+    rows = [(f"analytic ({route})", f"tol {args.tol:g} of size", t_an, r)]
+    if compiled:
+        rows.append(("analytic (numpy only)", f"tol {args.tol:g} of size", t_np, r_np))
     numeric = {}
     for label, tol in (("numeric, tol 1e-6", 1e-6), ("numeric, same gap", max(r.gap, 1e-9))):
         rn = poise.region(c, method="numeric", tol=tol)
@@ -103,7 +124,9 @@ def main(argv=None) -> int:
         h = haus if reg is r else _hausdorff_nested(reg.inner, reg.outer)
         print(f"{label:24s} {setting:22s} {np.median(t):10.3f} {t.min():8.3f} {reg.area:12.8f} {h:12.3e}")
     met = float(np.median(t_an)) <= TARGET_MS
-    print(f"target: analytic median <= {TARGET_MS} ms: {'met' if met else 'MISSED'}")
+    print(f"target: analytic median <= {TARGET_MS} ms ({route}): {'met' if met else 'MISSED'}")
+    if not compiled:
+        print("(numba is not installed: pip install -e '.[fast]' for the compiled kernel)")
 
     result = {
         "scene": args.scene,
@@ -112,7 +135,9 @@ def main(argv=None) -> int:
         "machine": platform.machine(),
         "cpu_count": os.cpu_count(),
         "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "numba": _numba_version(),
         "analytic": {
+            "route": route,
             "tol": args.tol,
             "repeat": args.repeat,
             "median_ms": float(np.median(t_an)),
@@ -126,6 +151,13 @@ def main(argv=None) -> int:
             "hausdorff_relative": haus / size,
             "boundary_points": len(r.inner),
             "pieces": pieces,
+        },
+        "analytic_numpy_only": {
+            "median_ms": float(np.median(t_np)),
+            "min_ms": float(t_np.min()),
+            "p90_ms": float(np.percentile(t_np, 90)),
+            "boundary_points": len(r_np.inner),
+            "area": r_np.area,
         },
         "numeric": numeric,
     }

@@ -261,7 +261,8 @@ def boundary_pieces(contacts: Contacts, *, tol: float = 1e-7):
 
 
 def _build(contacts: Contacts, tol: float):
-    """``[(piece, normals at its points (n, 2))]`` counter-clockwise, or None when empty."""
+    """``[(piece, angles of the outward normals at its points (n,))]`` counter-clockwise, or None when
+    empty. The angles increase along the boundary (by ``2 pi`` in all)."""
     _check_input(contacts)
     if not (np.isfinite(tol) and tol > 0):
         raise InputError(f"tol must be a positive number, got {tol!r}")
@@ -293,7 +294,7 @@ def _build(contacts: Contacts, tol: float):
                 unscale(np.array([pt, pt])),
                 np.array([f, f]),
             )
-            out.append((piece, np.full((2, 2), np.nan)))
+            out.append((piece, np.full(2, np.nan)))
         return out
     if not lin:
         # Corollary 4.1: one SSS loop; its size is not known before tracing, so bound the chord
@@ -308,7 +309,7 @@ def _build(contacts: Contacts, tol: float):
         XY = np.vstack([XY, XY[:1]])
         FF = np.concatenate([FF, FF[:1]])
         T = np.concatenate([T, T[:1] + 2 * np.pi])
-        out.append((_sss_piece(unscale(XY), FF, geom.N), _unit(T)))
+        out.append((_sss_piece(unscale(XY), FF, geom.N), T))
         return out
     ends = np.vstack([p.points for p in lin])
     size = max(float(np.ptp(ends, axis=0).max()), 1e-9)
@@ -330,8 +331,7 @@ def _build(contacts: Contacts, tol: float):
     tol_abs = tol * size
     for a in range(n):
         A, B = lin[a], lin[(a + 1) % n]
-        ca, sa = math.cos(A.theta), math.sin(A.theta)
-        out.append((_linear_piece(A, unscale(A.points), geom.N), np.array([[ca, sa], [ca, sa]])))
+        out.append((_linear_piece(A, unscale(A.points), geom.N), np.array([A.theta, A.theta])))
         gap = math.hypot(*(A.points[1] - B.points[0]).tolist())
         if gap <= _JOIN_TOL:
             continue
@@ -342,7 +342,7 @@ def _build(contacts: Contacts, tol: float):
             out.append(
                 (
                     _sss_piece(unscale(np.array([A.points[1], B.points[0]])), f2, geom.N),
-                    _unit(np.array([A.theta, B.theta])),
+                    np.array([A.theta, B.theta]),
                 )
             )
             continue
@@ -351,12 +351,8 @@ def _build(contacts: Contacts, tol: float):
         while t1 <= t0:
             t1 += 2 * np.pi
         T, Y, XY, FF = _sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, tol_abs, d0=da, d1=db)
-        out.append((_sss_piece(unscale(XY), FF, geom.N), _unit(T)))
+        out.append((_sss_piece(unscale(XY), FF, geom.N), T))
     return out
-
-
-def _unit(theta):
-    return np.column_stack([np.cos(theta), np.sin(theta)])
 
 
 def _linear_piece(p: _Linear, pts, N) -> BoundaryPiece:
@@ -374,26 +370,31 @@ def _sss_piece(pts, forces, N) -> BoundaryPiece:
     return BoundaryPiece("SSS", (0, 1, 2), motion, _sliding(mid, (0, 1, 2), N), pts, forces)
 
 
-def _outer_polygon(points, normals):
-    """Polygon of the supporting lines ``d . x = d . p`` at the boundary points (sorted by normal)."""
-    th = np.arctan2(normals[:, 1], normals[:, 0])
-    order = np.argsort(th, kind="stable")
-    th = th[order]
+def _outer_polygon(points, theta):
+    """Polygon of the supporting lines ``d . x = d . p`` at the boundary points, ``d = (cos, sin)(theta)``.
+
+    The points come counter-clockwise with increasing normal angles (any other order is sorted
+    first); a repeated normal (two pieces' shared end) gives one line.
+    """
+    th = np.asarray(theta, dtype=float)
+    if (th[1:] - th[:-1] < -1e-12).any():
+        th = np.mod(th, 2 * np.pi)
+        order = np.argsort(th, kind="stable")
+        th, points = th[order], points[order]
     keep = np.empty(len(th), dtype=bool)
     keep[0] = True
     np.greater(th[1:] - th[:-1], 1e-12, out=keep[1:])
     if len(th) > 1 and (th[0] + 2 * np.pi - th[-1]) <= 1e-12:
         keep[-1] = False
-    sel = order[keep]
-    d, p = normals[sel], points[sel]
-    h = d[:, 0] * p[:, 0] + d[:, 1] * p[:, 1]
-    d2 = np.concatenate([d[1:], d[:1]])
-    h2 = np.concatenate([h[1:], h[:1]])
-    det = d[:, 0] * d2[:, 1] - d[:, 1] * d2[:, 0]
-    v = np.empty((len(d), 2))
+    th, p = th[keep], points[keep]
+    c, s_ = np.cos(th), np.sin(th)
+    h = c * p[:, 0] + s_ * p[:, 1]
+    c2, s2, h2 = np.roll(c, -1), np.roll(s_, -1), np.roll(h, -1)
+    det = c * s2 - s_ * c2
+    v = np.empty((len(th), 2))
     with np.errstate(all="ignore"):
-        np.divide(h * d2[:, 1] - h2 * d[:, 1], det, out=v[:, 0])
-        np.divide(d[:, 0] * h2 - d2[:, 0] * h, det, out=v[:, 1])
+        np.divide(h * s2 - h2 * s_, det, out=v[:, 0])
+        np.divide(c * h2 - c2 * h, det, out=v[:, 1])
     # consecutive normals 1e-12 apart cross far off by round-off; their own points are better
     bad = ~np.isfinite(v).all(axis=1) | (np.abs(det) < 1e-10)
     v[bad] = p[bad]
@@ -447,16 +448,15 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
     # every point but each piece's last (the next piece's first) -- the boundary closes on itself
     inner = np.vstack([p.points[:-1] for p in pieces])
     all_pts = np.vstack([p.points for p in pieces])
-    all_nrm = np.vstack([d for _, d in res])
-    outer = _outer_polygon(all_pts, all_nrm)
+    outer = _outer_polygon(all_pts, np.concatenate([th for _, th in res]))
     vertices = []
-    for p, d in res:
+    for p, th in res:
         lift = tuple(int(c) for c in p.motion["lift"])
         slide = tuple(int(c) for c in p.motion["slide"])
         stick = tuple(c for c in range(3) if c not in lift and c not in slide)
         for end in (0, -1):
             xy = np.asarray(p.points[end], dtype=float)
-            de = d[end].copy()
+            de = np.array([math.cos(th[end]), math.sin(th[end])])
             vertices.append(
                 SupportPoint(
                     xy=xy,

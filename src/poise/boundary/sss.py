@@ -42,6 +42,7 @@ import math
 import numpy as np
 
 from ..errors import SolverError
+from . import _kernels
 from .ssi import eta_vec, u_vec
 
 __all__ = [
@@ -75,10 +76,11 @@ class Geometry:
     :func:`_core`): ``MP`` (9, 6) maps ``Z = (a, b, sin theta, cos theta)`` to the components
     ``(c_k . n_k, c_k . s_k, c_k . t_k)`` of the duals ``c_k = a + x_k x m``; ``WE``, ``W0`` give the
     generators ``u_k`` (and their torque row ``g_k``) from the unit tangent directions of ``c_k``;
-    ``WK``, ``MST``, ``MPT`` and ``MTAU`` are the Jacobian's and the CoM map's constant parts.
+    ``WK``, ``MST``, ``MPT`` are the Jacobian's constant parts, ``MTAU`` the CoM map's. The
+    matrices of the numpy route are built on first use (the compiled kernel needs none of them).
     """
 
-    __slots__ = ("X", "N", "S", "T", "mu", "nu", "muc", "MP", "MPT", "MST", "WE", "W0", "WK", "MTAU")
+    __slots__ = ("X", "N", "S", "T", "mu", "nu", "muc", "MTAU", "_mats")
 
     def __init__(self, X, N, S, T, mu):
         self.X = np.ascontiguousarray(X, dtype=float)
@@ -86,21 +88,31 @@ class Geometry:
         self.S = np.ascontiguousarray(S, dtype=float)
         self.T = np.ascontiguousarray(T, dtype=float)
         self.mu = np.ascontiguousarray(mu, dtype=float)
+        X = self.X
+        (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = X.tolist()
+        e1 = (x1 - x0, y1 - y0, z1 - z0)
+        e2 = (x2 - x0, y2 - y0, z2 - z0)
+        nu = (e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0])
+        sc = 1.0 / math.sqrt(nu[0] * nu[0] + nu[1] * nu[1] + nu[2] * nu[2])
+        if nu[2] < 0:
+            sc = -sc
+        self.nu = np.array([nu[0] * sc, nu[1] * sc, nu[2] * sc])
+        self.muc = self.mu[:, None]
+        # eq. 5: CoM (x, y) = (-tau_y, tau_x) of forces laid out (component, contact)
+        self.MTAU = np.array(
+            [[-z0, -z1, -z2, 0.0, 0.0, 0.0, x0, x1, x2], [0.0, 0.0, 0.0, -z0, -z1, -z2, y0, y1, y2]]
+        )
+        self._mats = None
+
+    def _build_mats(self):
         X, N, S, T, mu = self.X, self.N, self.S, self.T, self.mu
-        e1, e2 = X[1] - X[0], X[2] - X[0]
-        nu = np.array([e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]])
-        nu /= np.sqrt(nu @ nu)
-        self.nu = nu if nu[2] >= 0 else -nu
-        self.muc = mu[:, None]
         B = np.stack([N, S, T])  # (basis, contact, 3)
         # v . c_k = v . a + m . (v x x_k) with m = (sin, -cos, -b): rows (n_k, s_k, t_k) for k,
         # columns Z = (a_x, a_y, a_z, b, sin, cos)
         w = B[..., _R1] * X[:, _R2] - B[..., _R2] * X[:, _R1]  # v x x_k, (basis, contact, 3)
         MP = np.concatenate([B, w[..., _MPW] * _MPS], axis=-1).reshape(9, 6)
-        self.MP = MP
-        self.MPT = MP[:, _MPT] * _MPTS  # d(MP Z)/dtheta from (sin, cos)
-        self.MST = np.concatenate([MP[3:6].T, -MP[6:9].T], axis=1)  # (6 Z columns, 6)
-
+        MPT = MP[:, _MPT] * _MPTS  # d(MP Z)/dtheta from (sin, cos)
+        MST = np.concatenate([MP[3:6].T, -MP[6:9].T], axis=1)  # (6 Z columns, 6)
         # generator u_k = n_k - mu_k (p_k s_k + q_k t_k), (p_k, q_k) the unit tangent direction of
         # c_k; rows (component, contact) with the components (u_x, u_y, g, u_x, u_y, u_z, u_x, u_y),
         # g = x u_y - y u_x the torque row of eq. 9, and the contacts repeated as (0, 1, 2, 0, 1):
@@ -116,12 +128,18 @@ class Geometry:
         # d(u_x, u_y, g)_k / d(p_k, q_k) on the cofactor layout (component, contact)
         WK = np.zeros((6, 9))
         WK[_WKR, _WKC] = WE[_WKA, _WKK, _WKR]
-        self.WE, self.W0, self.WK = WE.reshape(40, 6), L[0].reshape(40, 1), WK
-        # eq. 5: CoM (x, y) = (-tau_y, tau_x) of forces laid out (component, contact)
-        MTAU = np.zeros((2, 9))
-        MTAU[0, 0:3], MTAU[0, 6:9] = -X[:, 2], X[:, 0]
-        MTAU[1, 3:6], MTAU[1, 6:9] = -X[:, 2], X[:, 1]
-        self.MTAU = MTAU
+        self._mats = (MP, MPT, MST, WE.reshape(40, 6), L[0].reshape(40, 1), WK)
+        return self._mats
+
+    def _mat(self, i):
+        return (self._mats or self._build_mats())[i]
+
+    MP = property(lambda self: self._mat(0))
+    MPT = property(lambda self: self._mat(1))
+    MST = property(lambda self: self._mat(2))
+    WE = property(lambda self: self._mat(3))
+    W0 = property(lambda self: self._mat(4))
+    WK = property(lambda self: self._mat(5))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -414,32 +432,29 @@ def dual_from_phi(geom: Geometry, phi):
     theta : float
     kappa : ndarray, shape (3,)
     """
-    X = geom.X
-    eta = eta_vec(geom.N, geom.S, geom.T, geom.mu, np.asarray(phi, dtype=float))
-    M = np.zeros((9, 9))
-    r = np.arange(9)
-    M[r, r % 3] = 1.0  # a
-    # x_i x m = [x_i]_x m
-    r0, r1, r2 = r[0::3], r[1::3], r[2::3]
-    M[r0, 4], M[r0, 5] = -X[:, 2], X[:, 1]
-    M[r1, 3], M[r1, 5] = X[:, 2], -X[:, 0]
-    M[r2, 3], M[r2, 4] = -X[:, 1], X[:, 0]
-    M[r, 6 + r // 3] = -eta.ravel()
-    _, sv, vt = np.linalg.svd(M)
-    v = vt[-1]
-    kappa = v[6:]
-    if kappa.sum() < 0:
-        v = -v
-        kappa = -kappa
-    m = v[3:6]
-    mxy = np.hypot(m[0], m[1])
+    # (plain floats to build the 9 x 9 matrix: numpy's per-call cost would dominate)
+    X, N, S, T, mu = geom.X.tolist(), geom.N.tolist(), geom.S.tolist(), geom.T.tolist(), geom.mu.tolist()
+    rows = []
+    for i in range(3):
+        x, m_ = X[i], mu[i]
+        c, s_ = math.cos(float(phi[i])), math.sin(float(phi[i]))
+        eta = [-m_ * (c * S[i][q] + s_ * T[i][q]) + m_ * m_ * N[i][q] for q in range(3)]
+        # a + [x_i]_x m - kappa_i eta_i = 0, columns (a, m, kappa)
+        for q, xm in enumerate(((0.0, -x[2], x[1]), (x[2], 0.0, -x[0]), (-x[1], x[0], 0.0))):
+            row = [0.0] * 9
+            row[q] = 1.0
+            row[3:6] = xm
+            row[6 + i] = -eta[q]
+            rows.append(row)
+    M = np.array(rows)
+    v = np.linalg.svd(M)[2][-1].tolist()
+    mxy = math.hypot(v[3], v[4])
     if mxy < 1e-14:
         raise SolverError("SSS state with a vertical dual torque: no horizontal normal")
-    v = v / mxy
-    m = v[3:6]
-    a = v[0:3]
-    theta = float(np.arctan2(m[0], -m[1]))  # d = (-m_y, m_x)
-    return np.array([a[0], a[1], a[2], -m[2]]), theta, v[6:]
+    sc = (1.0 if v[6] + v[7] + v[8] >= 0 else -1.0) / mxy  # kappa >= 0, |m_xy| = 1
+    a0, a1, a2, m0, m1, m2, k0, k1, k2 = (q * sc for q in v)
+    theta = math.atan2(m0, -m1)  # d = (-m_y, m_x)
+    return np.array([a0, a1, a2, -m2]), theta, np.array([k0, k1, k2])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -495,14 +510,21 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
     out["g"] = VE[2, 0:3]
     out["R"] = Rz[:3]
     out["sJ"] = Rz[3]
+    out["_d"] = (Z, PQ, Rz)
     if dtheta:
-        dC = geom.MPT @ Z[4:6]
-        Ft = np.empty((4, n))
-        w = PQ * dC[3:9]
-        np.subtract(dC[0:3], geom.muc * (w[:3] + w[3:]), out=Ft[:3])
-        Ft[3] = Rz[4] * Z[5] - Rz[5] * Z[4]
-        out["Ft"] = Ft
+        out["Ft"] = _core_dtheta(geom, out)
     return out
+
+
+def _core_dtheta(geom: Geometry, o):
+    """``dF/dtheta`` (4, n) at the states of a :func:`_core` result computed with ``jac``."""
+    Z, PQ, Rz = o["_d"]
+    dC = geom.MPT @ Z[4:6]
+    Ft = np.empty((4, Z.shape[1]))
+    w = PQ * dC[3:9]
+    np.subtract(dC[0:3], geom.muc * (w[:3] + w[3:]), out=Ft[:3])
+    Ft[3] = Rz[4] * Z[5] - Rz[5] * Z[4]
+    return Ft
 
 
 def _solve_blocks(o, rhs):
@@ -731,31 +753,90 @@ def _polish_primal(geom, lam, u, iters: int = 4):
     return lam, (U[..., 0], U[..., 1], U[..., 2])
 
 
-def refine(geom: Geometry, theta, y0, *, ftol: float = 1e-13):
-    """One Newton step from accurate guesses (dense levels), then :func:`newton` for the rest.
+def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: bool):
+    """Plain Newton on the SSS dual system from accurate guesses, no damping (see :func:`solve_batch`).
 
-    Outputs ``(y, ok, lam, u)`` as ``newton(..., full=True)`` (without ``dy``); a point is accepted
-    on the same test.
+    With numba (:mod:`._kernels`) each point iterates on its own in compiled code; otherwise the
+    whole batch takes the same full steps in numpy (no per-point bookkeeping: at a few dozen
+    points numpy's per-call cost dominates) until every point has converged or diverged.
+
+    Returns ``(y (n, 4), ok (n,), lam (3, n), u (three (3, n) arrays), dy (n, 4) or None)``.
     """
-    theta = np.asarray(theta, dtype=float)
+    theta = np.ascontiguousarray(theta, dtype=float)
+    kern = _kernels.kernel()
+    if kern is not None:
+        y, ok, lam, u, dy = kern(
+            geom.X, geom.N, geom.S, geom.T, geom.mu, theta, np.ascontiguousarray(guess, dtype=float), iters, ftol, slopes
+        )
+        return y, ok, lam, (u[0], u[1], u[2]), (dy if slopes else None)
+    y = np.array(guess, dtype=float, copy=True)
     with np.errstate(all="ignore"):
-        o = _core(geom, theta, y0)
-        y = y0 - _solve_blocks(o, o["F"]).T
-        del o  # (its arrays are not needed any more: a lower peak of memory is faster)
-        o = _core(geom, theta, y, jac=False)
-        res = np.abs(o["F"]).max(axis=0)
+        for it in range(iters + 1):
+            last = it == iters
+            o = _core(geom, theta, y, jac=slopes or not last)
+            F = o["F"]
+            res = np.abs(F).max(axis=0)
+            ctmin = o["ctn"].min(axis=0)
+            conv = res <= np.maximum(ftol, 1e-16 / ctmin)
+            if last or (conv | ~np.isfinite(res)).all():
+                break
+            step = _solve_blocks(o, F)
+            o = F = None  # (a lower peak of memory: the next evaluation reuses it)
+            y -= step.T
         lam = _lambda_core(geom, o)
-        ok = (res <= ftol) & np.isfinite(lam).all(axis=0) & (lam > 0).all(axis=0) & (o["ctn"] > 1e-10).all(axis=0)
-    u = o["u"]
-    if not ok.all():
+        # (nan forces compare False; points that stopped on the relaxed test are left to the
+        # caller's fallback, which polishes their forces)
+        ok = (res <= ftol) & (lam > 0).all(axis=0) & (ctmin > 1e-10)
+        dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
+    return y, ok, lam, o["u"], dy
+
+
+def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol: float = 1e-13):
+    """Newton on the SSS dual system from accurate guesses, verified, with a robust fallback.
+
+    The fast path of :func:`trace_arc`: :func:`_batch` takes at most ``iters`` full Newton steps
+    per point, until the residual is below the acceptance level of :func:`newton` (``ftol``,
+    relaxed by ``1e-16 / |c_t|`` where a dual ``c_k`` nearly vanishes). The last evaluation gives
+    the forces and, with ``slopes``, ``dy/dtheta``. Points that fail the test (or whose forces are
+    not positive, eq. 14) are solved again by the damped :func:`newton` from their guesses.
+
+    Returns
+    -------
+    y : ndarray, shape (n, 4)
+    ok : ndarray of bool, shape (n,)
+    lam : ndarray, shape (3, n)
+        Force magnitudes.
+    u : tuple of three ndarray, shape (3, n)
+        The generators' components.
+    dy : ndarray, shape (n, 4), or None
+        ``dy/dtheta`` with ``slopes`` (``nan`` where unknown).
+    """
+    y, ok, lam, u, dy = _batch(geom, theta, guess, iters=iters, ftol=ftol, slopes=slopes)
+    if ok.all():
+        return y, ok, lam, u, dy
+    theta = np.asarray(theta, dtype=float)
+    lam = lam.copy()
+    u = tuple(a_.copy() for a_ in u)
+    # from where the plain steps got to (near an arc's end the last digits need a few more steps),
+    # then, for what still fails, from the guesses
+    for start in (y, np.asarray(guess, dtype=float)):
         bad = np.flatnonzero(~ok)
-        yb, okb, lb, ub, _ = newton(geom, theta[bad], y0[bad], ftol=ftol, full=True)
-        y[bad] = yb
+        if len(bad) == 0:
+            break
+        y0 = start[bad]
+        fin = np.isfinite(y0).all(axis=1)
+        bad, y0 = bad[fin], y0[fin]
+        if len(bad) == 0:
+            continue
+        yb, okb, lb, ub, db = newton(geom, theta[bad], y0, ftol=ftol, full=True)
+        y[bad] = np.where(okb[:, None], yb, y[bad])
         ok[bad] = okb
-        lam = lam.copy()
         lam[:, bad] = lb
-        u = tuple(_put(a_, bad, b_) for a_, b_ in zip(u, ub))
-    return y, ok, lam, u
+        for a_, b_ in zip(u, ub):
+            a_[:, bad] = b_
+        if slopes:
+            dy[bad] = db
+    return y, ok, lam, u, dy
 
 
 def _put(a, mask, b):
@@ -788,6 +869,8 @@ def primal(geom: Geometry, theta, y):
 
 def _derivative(geom, theta, y):
     """``dy/dtheta`` on the SSS solution branch (implicit function theorem), shape (n, 4)."""
+    if _kernels.kernel() is not None:
+        return _batch(geom, theta, y, iters=0, ftol=np.inf, slopes=True)[4]
     with np.errstate(all="ignore"):
         o = _core(geom, np.asarray(theta, dtype=float), np.asarray(y, dtype=float), dtheta=True)
         return -_solve_blocks(o, o["Ft"]).T
@@ -931,31 +1014,38 @@ def _hermite_coeffs(h, y0, y1, d0, d1):
 def _sag_all(xy, t):
     """Distance from the tangent-line intersection to the chord, for consecutive support points
     ``xy`` (m, 2) at normals ``t`` (m,): a certified bound on the gap between the polygon through
-    them and the convex curve between them, shape (m - 1,)."""
+    them and the convex curve between them, shape (m - 1,).
+
+    With chord ``c = p_b - p_a`` and normals ``d_a, d_b``, the tangent lines meet at
+    ``p_a + (d_b . c / sin(t_b - t_a)) d_a^perp``, at height ``|d_a . c| |d_b . c| / (|c| |sin(t_b - t_a)|)``
+    above the chord.
+    """
     c, s_ = np.cos(t), np.sin(t)
-    x, y = xy[:, 0], xy[:, 1]
-    h = c * x + s_ * y
-    ca, cb, sa, sb, ha, hb = c[:-1], c[1:], s_[:-1], s_[1:], h[:-1], h[1:]
-    det = ca * sb - sa * cb
-    cx, cy = x[1:] - x[:-1], y[1:] - y[:-1]
-    cl = np.sqrt(cx * cx + cy * cy)
+    ch = xy[1:] - xy[:-1]
+    cx, cy = ch[:, 0], ch[:, 1]
+    dt = t[1:] - t[:-1]
+    cl = np.hypot(cx, cy)
     with np.errstate(all="ignore"):
-        # the tangent lines' intersection, relative to the chord's start
-        vx = (ha * sb - hb * sa) / det - x[:-1]
-        vy = (ca * hb - cb * ha) / det - y[:-1]
-        dist = np.abs(cx * vy - cy * vx) / cl
+        dist = np.abs((c[:-1] * cx + s_[:-1] * cy) * (c[1:] * cx + s_[1:] * cy) / (cl * np.sin(dt)))
     # The triangle chord / tangent lines has base angles summing to the turn dtheta, so its
     # height is at most chord * tan(dtheta / 2) / 2: a bound that stays sound where nearly parallel
     # tangents make the intersection ill-conditioned (round-off in the points moves it far off).
-    dt = np.abs(t[1:] - t[:-1])
-    cap = 0.5 * cl * np.tan(np.minimum(dt, 3.0) / 2)
-    return np.where(np.isfinite(dist), np.minimum(dist, cap), cap)
+    # A turn of pi or more bounds nothing (the tangent lines do not close a triangle).
+    adt = np.abs(dt)
+    with np.errstate(all="ignore"):
+        cap = 0.5 * cl * np.tan(0.5 * adt)
+    sag = np.where(dist <= cap, dist, cap)  # (nan distances compare False)
+    sag[adt >= np.pi] = np.inf
+    return sag
 
 
 def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *, d0=None, d1=None, max_points=200_000):
     """Sample one SSS arc between two end states, certified to ``tol_abs`` (chord-to-curve).
 
-    ``theta1 > theta0``; the end states come from the neighbouring linear pieces (Corollary 4.1).
+    ``theta1 > theta0``; the end states come from the neighbouring linear pieces (Corollary 4.1),
+    ``d0, d1`` their ``dy/dtheta`` when known. The common case takes two batched levels
+    (:func:`_two_levels`); whatever is left (unknown end slopes, points that did not converge,
+    intervals still above the tolerance) is refined level by level (:func:`_refine_levels`).
 
     Returns
     -------
@@ -975,22 +1065,116 @@ def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *
     if d1 is not None:
         D[1] = d1
     SAG = _sag_all(XY, T)
+    if SAG[0] > tol_abs and np.isfinite(D).all():
+        fast = _two_levels(geom, T, Y, XY, FF, D, SAG[0], tol_abs, max_points)
+        if fast is not None:
+            T, Y, XY, FF, D, SAG = fast
+    return _refine_levels(geom, T, Y, XY, FF, D, SAG, tol_abs, max_points)
+
+
+#: Residual at which a coarse node is good enough to seed the dense level (one Newton step there
+#: squares its error; the dense level re-solves it to ``ftol``).
+_PROVISIONAL = 1e-8
+
+
+def _counts(sag, tol_abs, lo, hi):
+    """New intervals per interval from the sag's quadratic decay, clipped to ``[lo, hi]``."""
+    with np.errstate(all="ignore"):
+        want = np.ceil(np.sqrt(np.maximum(sag, 0) / tol_abs) * 1.05)
+    return np.clip(np.where(np.isfinite(want), want, hi), lo, hi).astype(int)
+
+
+def _horner(coef, s):
+    """Evaluate Hermite coefficients ``(m, 4 powers, 4)`` at fractions ``s`` (m,)."""
+    s = s[:, None]
+    out = coef[:, 3] * s
+    out += coef[:, 2]
+    out *= s
+    out += coef[:, 1]
+    out *= s
+    out += coef[:, 0]
+    return out
+
+
+def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
+    """The common case of :func:`trace_arc`: both end slopes known, two batched levels.
+
+    1. *Coarse*: up to 47 nodes, spaced evenly in the normal angle, from the Hermite cubic of the
+       end states; plain Newton steps on the whole batch to a residual of :data:`_PROVISIONAL`,
+       then their slopes (implicit function theorem) and support points.
+    2. *Dense*: each coarse interval gets as many points as its sag's quadratic decay asks for
+       (its left node included), all solved in one batch by one Newton step from their Hermite
+       guesses and verified to ``ftol`` (:func:`solve_batch`; failures fall back to :func:`newton`
+       and, failing that, are dropped for :func:`_refine_levels` to fill in).
+
+    Returns ``(T, Y, XY, FF, D, SAG)`` of the sampled arc, or ``None`` where the coarse level
+    does not converge (the caller then refines from the end states alone).
+    """
+    m = int(_counts(np.array([sag]), tol_abs, 2, 48)[0])
+    t0, t1 = float(T[0]), float(T[1])
+    span = t1 - t0
+    s = np.arange(1, m) / m
+    tc = t0 + s * span
+    yc = _horner(np.repeat(_hermite_coeffs(np.array([span]), Y[:1], Y[1:], D[:1], D[1:]), m - 1, axis=0), s)
+    yc, ok, lam, uc, dc = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
+    if not (ok.all() and np.isfinite(dc).all()):
+        return None
+    xc, _ = _forces_xy(geom, lam, uc)
+    Tn = np.concatenate([T[:1], tc, T[1:]])
+    Yn = np.concatenate([Y[:1], yc, Y[1:]])
+    Dn = np.concatenate([D[:1], dc, D[1:]])
+    nsub = _counts(_sag_all(np.concatenate([XY[:1], xc, XY[1:]]), Tn), tol_abs, 1, max_points)
+    total = int(nsub.sum())
+    if total > max_points:
+        raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
+    # interval q gets the fractions 0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q (the arc's start excluded)
+    rep = np.repeat(np.arange(m), nsub)
+    start = np.cumsum(nsub) - nsub
+    frac = (np.arange(total) - start[rep]) / nsub[rep]
+    rep, frac = rep[1:], frac[1:]
+    h = Tn[1:] - Tn[:-1]
+    tn = Tn[rep] + frac * h[rep]
+    coef = _hermite_coeffs(h, Yn[:-1], Yn[1:], Dn[:-1], Dn[1:])
+    # the re-solved coarse nodes keep their slopes (for any further level's Hermite guesses)
+    dn = np.full((len(tn), 4), np.nan)
+    node = frac == 0
+    dn[node] = Dn[rep[node]]
+    yn, ok, lam, uu, _ = solve_batch(geom, tn, _horner(coef[rep], frac), iters=1, slopes=False)
+    if not ok.all():
+        tn, yn, dn, lam, uu = tn[ok], yn[ok], dn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu)
+    xn, fn = _forces_xy(geom, lam, uu)
+    T = np.concatenate([T[:1], tn, T[1:]])
+    XY = np.concatenate([XY[:1], xn, XY[1:]])
+    Y = np.concatenate([Y[:1], yn, Y[1:]])
+    return T, Y, XY, np.concatenate([FF[:1], fn, FF[1:]]), np.concatenate([D[:1], dn, D[1:]]), _sag_all(XY, T)
+
+
+def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
+    """Refine a sampled arc level by level until every interval's sag is within ``tol_abs``.
+
+    Each interval above the tolerance gets as many new normals as its sag's quadratic decay asks
+    for (at most 48 with Hermite guesses, 8 with linear ones where a slope is unknown), all solved
+    in one batch; intervals none of whose new points converge are marched through sequentially.
+    """
     need = SAG > tol_abs  # per interval
     for _level in range(60):
         if not need.any():
             break
+        # derivatives (for Hermite guesses) where an interval to refine lacks them
+        ends_needed = np.zeros(len(T), dtype=bool)
+        ends_needed[:-1] |= need
+        ends_needed[1:] |= need
+        fill = ends_needed & np.isnan(D).any(axis=1)
+        fill[0] = fill[-1] = False  # the arc's own ends keep what the caller gave
+        if fill.any():
+            D[fill] = _derivative(geom, T[fill], Y[fill])
         ia = np.flatnonzero(need)
         ta, tb = T[ia], T[ia + 1]
         ya, yb = Y[ia], Y[ia + 1]
         da, db = D[ia], D[ia + 1]
-        # number of new points per interval: from the sag's quadratic decay once points are dense
-        sag = SAG[ia]
         known = ~(np.isnan(da).any(1) | np.isnan(db).any(1))
-        with np.errstate(all="ignore"):
-            want = np.ceil(np.sqrt(np.maximum(sag, 0) / tol_abs) * 1.05)
-        want = np.where(np.isfinite(want), want, 2.0)
         # Hermite guesses (both derivatives known) support long strides; linear ones do not
-        nsub = np.clip(want, 2, np.where(known, 48, 8)).astype(int)
+        nsub = np.minimum(_counts(SAG[ia], tol_abs, 2, 48), np.where(known, 48, 8))
         if nsub.sum() + len(T) > max_points:
             raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
         rep = np.repeat(np.arange(len(ia)), nsub - 1)
@@ -999,26 +1183,11 @@ def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *
         tn = ta[rep] + frac * (tb - ta)[rep]
         # guesses: Hermite where both derivatives are known, else linear
         herm_ok = known[rep]
-        if herm_ok.all():
-            guess = _hermite_coeffs(tb - ta, ya, yb, da, db)[rep]  # (m, 4 powers, 4)
-            s_ = frac[:, None]
-            g_ = guess[:, 3] * s_
-            g_ += guess[:, 2]
-            g_ *= s_
-            g_ += guess[:, 1]
-            g_ *= s_
-            g_ += guess[:, 0]
-            guess = g_
-        else:
-            guess = ya[rep] + frac[:, None] * (yb - ya)[rep]
-            if herm_ok.any():
-                r_ = rep[herm_ok]
-                guess[herm_ok] = _hermite(ta[r_], tb[r_], ya[r_], yb[r_], da[r_], db[r_], tn[herm_ok])
-        if herm_ok.all() and len(tn) > 64:
-            yn, ok, lam, uu = refine(geom, tn, guess)
-            dn = np.full((len(tn), 4), np.nan)
-        else:
-            yn, ok, lam, uu, dn = newton(geom, tn, guess, full=True)
+        guess = ya[rep] + frac[:, None] * (yb - ya)[rep]
+        if herm_ok.any():
+            r_ = rep[herm_ok]
+            guess[herm_ok] = _hermite(ta[r_], tb[r_], ya[r_], yb[r_], da[r_], db[r_], tn[herm_ok])
+        yn, ok, lam, uu, dn = solve_batch(geom, tn, guess, iters=8, slopes=True)
         if not ok.all():
             tn, yn, lam, uu, dn = tn[ok], yn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu), dn[ok]
         xn, fn = _forces_xy(geom, lam, uu)
@@ -1043,14 +1212,6 @@ def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *
         D = np.concatenate([D, dn])[order]
         SAG = _sag_all(XY, T)
         need = SAG > tol_abs
-        # derivatives (for Hermite guesses) only where the next level needs them
-        ends_needed = np.zeros(len(T), dtype=bool)
-        ends_needed[:-1] |= need
-        ends_needed[1:] |= need
-        fill = ends_needed & np.isnan(D).any(axis=1)
-        fill[0] = fill[-1] = False  # the arc's own ends keep what the caller gave
-        if fill.any():
-            D[fill] = _derivative(geom, T[fill], Y[fill])
     if need.any():
         raise SolverError("SSS continuation did not reach the requested tolerance")
     return T, Y, XY, FF

@@ -1,0 +1,267 @@
+"""Compiled kernel of the SSS dual system (optional: needs numba, ``pip install "poise[fast]"``).
+
+:func:`_sss_newton` is plain Newton on the four equations of :func:`poise.boundary.sss._core`, point
+by point in scalar code: the numpy route evaluates every point of a batch in lockstep, at a cost
+dominated by numpy's per-call overhead (a few dozen calls per Newton step, whatever the batch
+size). The arithmetic is the same (and is tested against it); the robust fallbacks (damped Newton,
+sequential continuation) stay in numpy.
+
+Set the environment variable ``POISE_NUMBA=0`` to use numpy only; ``POISE_NUMBA`` is read once,
+on first use.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+
+import numpy as np
+
+__all__ = ["kernel"]
+
+_STATE = {"tried": False, "kernel": None}
+
+
+def kernel():
+    """The compiled :func:`_sss_newton`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed to compile).
+
+    Compiled on first use (cached on disk by numba where it can write, else in memory only).
+    """
+    if not _STATE["tried"]:
+        _STATE["tried"] = True
+        _STATE["kernel"] = _compile()
+    return _STATE["kernel"]
+
+
+def _compile():
+    if os.environ.get("POISE_NUMBA", "1").strip().lower() in ("0", "false", "no", "off"):
+        return None
+    try:
+        import numba
+    except Exception:  # not installed, or not for this numpy: the numpy route is used
+        return None
+    global _solve4
+    for cache in (True, False):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # (numba's own warnings, e.g. an unwritable cache)
+                _solve4 = numba.njit(cache=cache, nogil=True)(_solve4_py)
+                fn = numba.njit(cache=cache, nogil=True)(_sss_newton)
+                e = np.eye(3)
+                fn(np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3), np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
+            return fn
+        except Exception:
+            continue
+    _solve4 = _solve4_py
+    return None
+
+
+def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
+    """Newton on the SSS dual system at fixed normals, one point at a time.
+
+    Parameters
+    ----------
+    X, N, S, T : ndarray, shape (3, 3)
+        Contact points (scaled), normals and tangents, one row per contact.
+    mu : ndarray, shape (3,)
+    theta : ndarray, shape (n,)
+        Normal angles [rad].
+    y0 : ndarray, shape (n, 4)
+        Starting states ``(a_x, a_y, a_z, b)``.
+    iters : int
+        Most Newton steps per point.
+    ftol : float
+        A point has converged when ``max |F| <= max(ftol, 1e-16 / min_k |c_k,t|)``.
+    slopes : bool
+        Also return ``dy/dtheta`` at the final states.
+
+    Returns
+    -------
+    y : ndarray, shape (n, 4)
+    ok : ndarray of bool, shape (n,)
+        ``max |F| <= ftol``, with positive finite force magnitudes (eq. 14) and no vanishing
+        dual. (Points that stopped on the relaxed test are not ``ok``: the caller's fallback
+        polishes their forces.)
+    lam : ndarray, shape (3, n)
+        Force magnitudes, ``sum_k lam_k u_k,z = 1``.
+    u : ndarray, shape (3, 3, n)
+        Generators ``u[component, contact, point]``.
+    dy : ndarray, shape (n, 4)
+        ``dy/dtheta`` (``nan`` unless ``slopes``).
+    """
+    n = theta.shape[0]
+    y_out = np.empty((n, 4))
+    ok_out = np.zeros(n, dtype=np.bool_)
+    lam_out = np.empty((3, n))
+    u_out = np.empty((3, 3, n))
+    dy_out = np.full((n, 4), np.nan)
+    J = np.empty((4, 4))
+    F = np.empty(4)
+    Ft = np.empty(4)
+    U = np.empty((3, 3))  # U[k] = u_k
+    G = np.empty(3)  # torque rows g_k = x_k u_k,y - y_k u_k,x
+    P = np.empty(3)
+    Q = np.empty(3)
+    IC = np.empty(3)  # 1 / |c_k,t|
+    W = np.empty((3, 3))  # W[k] = d F_3 / d c_k
+    A = np.empty((4, 5))  # augmented system for the solves
+    # per contact: torque rows of n, s, t (d c / d b = (-y, x, 0) gives the b-terms of c . v)
+    GN = np.empty(3)
+    GS = np.empty(3)
+    GT = np.empty(3)
+    for k in range(3):
+        GN[k] = X[k, 0] * N[k, 1] - X[k, 1] * N[k, 0]
+        GS[k] = X[k, 0] * S[k, 1] - X[k, 1] * S[k, 0]
+        GT[k] = X[k, 0] * T[k, 1] - X[k, 1] * T[k, 0]
+    WN = np.empty(3)
+    WS = np.empty(3)
+    WT = np.empty(3)
+    for i in range(n):
+        st = math.sin(theta[i])
+        ct = math.cos(theta[i])
+        # c_k = a + x_k x m, m = (sin, -cos, -b): the theta part w_k = x_k x (sin, -cos, 0)
+        for k in range(3):
+            x0, x1, x2 = X[k, 0], X[k, 1], X[k, 2]
+            w0, w1, w2 = x2 * ct, x2 * st, -x0 * ct - x1 * st
+            WN[k] = w0 * N[k, 0] + w1 * N[k, 1] + w2 * N[k, 2]
+            WS[k] = w0 * S[k, 0] + w1 * S[k, 1] + w2 * S[k, 2]
+            WT[k] = w0 * T[k, 0] + w1 * T[k, 1] + w2 * T[k, 2]
+        a0, a1, a2, b = y0[i, 0], y0[i, 1], y0[i, 2], y0[i, 3]
+        conv = False
+        ctmin = 0.0
+        res = np.inf
+        for it in range(iters + 1):
+            # -- evaluate F and J at (a, b) --------------------------------------------------
+            ctmin = np.inf
+            for k in range(3):
+                cn = a0 * N[k, 0] + a1 * N[k, 1] + a2 * N[k, 2] + WN[k] + b * GN[k]
+                cs = a0 * S[k, 0] + a1 * S[k, 1] + a2 * S[k, 2] + WS[k] + b * GS[k]
+                cq = a0 * T[k, 0] + a1 * T[k, 1] + a2 * T[k, 2] + WT[k] + b * GT[k]
+                ctn = math.sqrt(cs * cs + cq * cq)
+                ctmin = min(ctmin, ctn)
+                ic = 1.0 / ctn
+                p = cs * ic
+                q = cq * ic
+                P[k], Q[k], IC[k] = p, q, ic
+                mk = mu[k]
+                F[k] = cn - mk * ctn
+                for c in range(3):
+                    U[k, c] = N[k, c] - mk * (p * S[k, c] + q * T[k, c])
+                G[k] = GN[k] - mk * (p * GS[k] + q * GT[k])
+                J[k, 0], J[k, 1], J[k, 2], J[k, 3] = U[k, 0], U[k, 1], U[k, 2], G[k]
+            # eq. 9: det of the columns q_k = (u_x, u_y, g)_k; cofactor K_k = q_{k+1} x q_{k+2}
+            for k in range(3):
+                k1 = (k + 1) % 3
+                k2 = (k + 2) % 3
+                kx = U[k1, 1] * G[k2] - G[k1] * U[k2, 1]
+                ky = G[k1] * U[k2, 0] - U[k1, 0] * G[k2]
+                kg = U[k1, 0] * U[k2, 1] - U[k1, 1] * U[k2, 0]
+                if k == 0:
+                    F[3] = U[0, 0] * kx + U[0, 1] * ky + G[0] * kg
+                # d q_k / d p = -mu (s_x, s_y, x s_y - y s_x), the same with t for q
+                mk = mu[k]
+                dp = -mk * (kx * S[k, 0] + ky * S[k, 1] + kg * GS[k])
+                dq = -mk * (kx * T[k, 0] + ky * T[k, 1] + kg * GT[k])
+                beta = (dp * Q[k] - dq * P[k]) * IC[k]
+                for c in range(3):
+                    W[k, c] = beta * (Q[k] * S[k, c] - P[k] * T[k, c])
+            J[3, 0] = W[0, 0] + W[1, 0] + W[2, 0]
+            J[3, 1] = W[0, 1] + W[1, 1] + W[2, 1]
+            J[3, 2] = W[0, 2] + W[1, 2] + W[2, 2]
+            # d c_k / d b = (-y_k, x_k, 0)
+            J[3, 3] = W[0, 1] * X[0, 0] - W[0, 0] * X[0, 1]
+            J[3, 3] += W[1, 1] * X[1, 0] - W[1, 0] * X[1, 1]
+            J[3, 3] += W[2, 1] * X[2, 0] - W[2, 0] * X[2, 1]
+            res = max(abs(F[0]), abs(F[1]), abs(F[2]), abs(F[3]))
+            conv = res <= max(ftol, 1e-16 / ctmin)
+            if conv or it == iters or not math.isfinite(res):
+                break
+            # -- Newton step: J s = F --------------------------------------------------------
+            for r in range(4):
+                for c in range(4):
+                    A[r, c] = J[r, c]
+                A[r, 4] = F[r]
+            if not _solve4(A):
+                break
+            a0 -= A[0, 4]
+            a1 -= A[1, 4]
+            a2 -= A[2, 4]
+            b -= A[3, 4]
+        y_out[i, 0], y_out[i, 1], y_out[i, 2], y_out[i, 3] = a0, a1, a2, b
+        # -- eq. 14: the null vector of the rows (u_x), (u_y), (g) over the contacts -----------
+        l0 = U[1, 0] * U[2, 1] - U[2, 0] * U[1, 1]
+        l1 = U[2, 0] * U[0, 1] - U[0, 0] * U[2, 1]
+        l2 = U[0, 0] * U[1, 1] - U[1, 0] * U[0, 1]
+        nrm = l0 * l0 + l1 * l1 + l2 * l2
+        ref = (U[0, 0] ** 2 + U[1, 0] ** 2 + U[2, 0] ** 2) * (U[0, 1] ** 2 + U[1, 1] ** 2 + U[2, 1] ** 2)
+        if nrm < 1e-6 * ref:  # rows u_x, u_y nearly parallel: use the row of torques too
+            # r1 x r2 and r2 x r0 with r0 = u_x, r1 = u_y, r2 = g
+            b0 = U[1, 1] * G[2] - U[2, 1] * G[1]
+            b1 = U[2, 1] * G[0] - U[0, 1] * G[2]
+            b2 = U[0, 1] * G[1] - U[1, 1] * G[0]
+            c0 = G[1] * U[2, 0] - G[2] * U[1, 0]
+            c1 = G[2] * U[0, 0] - G[0] * U[2, 0]
+            c2 = G[0] * U[1, 0] - G[1] * U[0, 0]
+            nb = b0 * b0 + b1 * b1 + b2 * b2
+            nc = c0 * c0 + c1 * c1 + c2 * c2
+            if nb > nrm and nb >= nc:
+                l0, l1, l2 = b0, b1, b2
+            elif nc > nrm:
+                l0, l1, l2 = c0, c1, c2
+        scale = l0 * U[0, 2] + l1 * U[1, 2] + l2 * U[2, 2]
+        l0, l1, l2 = l0 / scale, l1 / scale, l2 / scale
+        lam_out[0, i], lam_out[1, i], lam_out[2, i] = l0, l1, l2
+        for c in range(3):
+            for k in range(3):
+                u_out[c, k, i] = U[k, c]
+        fin = math.isfinite(l0) and math.isfinite(l1) and math.isfinite(l2)
+        ok_out[i] = res <= ftol and fin and l0 > 0 and l1 > 0 and l2 > 0 and ctmin > 1e-10
+        if slopes:
+            # dy/dtheta = -J^-1 dF/dtheta, with d c_k / dtheta = x_k x (cos, sin, 0)
+            Ft[3] = 0.0
+            for k in range(3):
+                x0, x1, x2 = X[k, 0], X[k, 1], X[k, 2]
+                dx, dyy, dz = -x2 * st, x2 * ct, x0 * st - x1 * ct  # x_k x (cos, sin, 0)
+                Ft[k] = U[k, 0] * dx + U[k, 1] * dyy + U[k, 2] * dz
+                Ft[3] += W[k, 0] * dx + W[k, 1] * dyy + W[k, 2] * dz
+            for r in range(4):
+                for c in range(4):
+                    A[r, c] = J[r, c]
+                A[r, 4] = Ft[r]
+            if _solve4(A):
+                for r in range(4):
+                    dy_out[i, r] = -A[r, 4]
+    return y_out, ok_out, lam_out, u_out, dy_out
+
+
+def _solve4_py(A):
+    """Solve the 4x4 system in the augmented ``A`` (4, 5) in place (partial pivoting); the
+    solution ends in ``A[:, 4]``. Returns False where it is singular or not finite."""
+    for col in range(4):
+        piv = col
+        best = abs(A[col, col])
+        for r in range(col + 1, 4):
+            v = abs(A[r, col])
+            if v > best:
+                best, piv = v, r
+        if not (best > 0.0) or not math.isfinite(best):
+            return False
+        if piv != col:
+            for c in range(5):
+                A[col, c], A[piv, c] = A[piv, c], A[col, c]
+        inv = 1.0 / A[col, col]
+        for r in range(col + 1, 4):
+            f = A[r, col] * inv
+            if f != 0.0:
+                for c in range(col, 5):
+                    A[r, c] -= f * A[col, c]
+    for r in range(3, -1, -1):
+        s = A[r, 4]
+        for c in range(r + 1, 4):
+            s -= A[r, c] * A[c, 4]
+        A[r, 4] = s / A[r, r]
+    return math.isfinite(A[0, 4]) and math.isfinite(A[1, 4]) and math.isfinite(A[2, 4]) and math.isfinite(A[3, 4])
+
+
+_solve4 = _solve4_py

@@ -1,0 +1,174 @@
+"""The compiled SSS kernel against the numpy route, and the two routes' boundaries against each other."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import poise
+from poise.boundary import _kernels, analytic_region
+from poise.boundary import sss as S
+from poise.testing import random_tame_tripod
+
+from test_boundary_assemble import _check_forces, _dist_to_polygon, _nearly_collinear, _quasi_flat_threshold, _tame_limit
+
+needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba (the 'fast' extra)")
+
+
+@pytest.fixture
+def numpy_only(monkeypatch):
+    monkeypatch.setitem(_kernels._STATE, "tried", True)
+    monkeypatch.setitem(_kernels._STATE, "kernel", None)
+
+
+def _arc_states(c):
+    """``(geometry, theta, y)`` of every SSS arc point of ``analytic_region(c)`` (both ends dropped)."""
+    got = []
+    real = S.trace_arc
+
+    def spy(geom, *args, **kwargs):
+        out = real(geom, *args, **kwargs)
+        got.append((geom, out[0][1:-1], out[1][1:-1]))
+        return out
+
+    S.trace_arc = spy
+    try:
+        analytic_region(c)
+    finally:
+        S.trace_arc = real
+    return got
+
+
+def _both(geom, theta, y, **kw):
+    state = dict(_kernels._STATE)
+    try:
+        _kernels._STATE.update(tried=True, kernel=None)
+        ref = S._batch(geom, theta, y, **kw)
+    finally:
+        _kernels._STATE.update(state)
+    return ref, S._batch(geom, theta, y, **kw)
+
+
+@needs_numba
+def test_kernel_evaluates_what_numpy_evaluates():
+    """At the same states (no step): the same generators, forces and slopes to round-off."""
+    rng = np.random.default_rng(11)
+    n_pts = 0
+    for c in [poise.scene("paper-experiment")] + [random_tame_tripod(rng) for _ in range(20)]:
+        for geom, theta, y in _arc_states(c):
+            # off the curve too: the residual, not only the solution, must agree
+            y = y + rng.normal(scale=1e-3, size=y.shape) * rng.integers(0, 2, size=(len(y), 1))
+            (ya, oka, la, ua, da), (yb, okb, lb, ub, db) = _both(geom, theta, y, iters=0, ftol=np.inf, slopes=True)
+            assert np.array_equal(ya, yb)
+            fin = np.isfinite(la).all(axis=0)
+            assert fin.mean() > 0.99
+            assert np.allclose(la[:, fin], lb[:, fin], rtol=1e-9, atol=1e-12)
+            for a_, b_ in zip(ua, ub):
+                assert np.allclose(a_, b_, rtol=0, atol=1e-13)
+            good = np.isfinite(da).all(axis=1)
+            scale = np.abs(da[good]).max()
+            assert np.allclose(da[good], db[good], rtol=1e-7, atol=1e-9 * scale)
+            assert np.array_equal(oka[fin], okb[fin])
+            n_pts += len(theta)
+    assert n_pts > 5000
+
+
+@needs_numba
+def test_kernel_newton_converges_where_numpy_does():
+    rng = np.random.default_rng(12)
+    for c in [random_tame_tripod(rng) for _ in range(15)]:
+        for geom, theta, y in _arc_states(c):
+            guess = y + rng.normal(scale=1e-4, size=y.shape)
+            (ya, oka, *_), (yb, okb, lb, ub, _) = _both(geom, theta, guess, iters=6, ftol=1e-13, slopes=False)
+            assert okb.mean() >= oka.mean() - 0.01
+            both = oka & okb
+            assert np.abs(ya[both] - yb[both]).max() <= 1e-10
+            # the kernel's accepted states solve the system: evaluate them with numpy (whose
+            # arithmetic differs in the last bits)
+            o = S._core(geom, theta[okb], yb[okb], jac=False)
+            assert np.abs(o["F"]).max() <= 2e-13
+            assert (lb[:, okb] > 0).all()
+
+
+def _sweep():
+    rng = np.random.default_rng(99)
+    out = [random_tame_tripod(rng) for _ in range(30)]
+    out += [_nearly_collinear(rng) for _ in range(6)]
+    out += [_quasi_flat_threshold(rng) for _ in range(6)]
+    out += [_tame_limit(rng) for _ in range(6)]
+    m = poise.scene("motivational")
+    out += [poise.Contacts(m.points, m.normals, mu=mu) for mu in (0.7, 0.45, 0.3, 0.15, 0.08)]
+    return out
+
+
+@needs_numba
+def test_numpy_route_gives_the_same_boundary(monkeypatch):
+    cases = _sweep()
+    fast = [analytic_region(c) for c in cases]
+    monkeypatch.setitem(_kernels._STATE, "tried", True)
+    monkeypatch.setitem(_kernels._STATE, "kernel", None)
+    for c, rf in zip(cases, fast):
+        rn = analytic_region(c)
+        assert rn.status == rf.status
+        if rn.status != "bounded":
+            continue
+        assert [p.type for p in rn.pieces] == [p.type for p in rf.pieces]
+        size = np.ptp(rn.inner, axis=0).max()
+        # both are within tol (1e-7 of the size) of the same curve
+        assert abs(rn.area - rf.area) <= 4e-7 * size * np.hypot(*np.ptp(rn.inner, axis=0))
+        # (every 7th point, against the other polygon's edges: both are dense)
+        hd = max(_dist_to_polygon(rn.inner, rf.inner[::7]).max(), _dist_to_polygon(rf.inner, rn.inner[::7]).max())
+        assert hd <= 2e-7 * size
+
+
+def test_numpy_route_points_are_exact(numpy_only):
+    assert _kernels.kernel() is None
+    rng = np.random.default_rng(5)
+    for c in [poise.scene("paper-experiment")] + [random_tame_tripod(rng) for _ in range(8)]:
+        r = analytic_region(c)
+        if r.status == "bounded":
+            _check_forces(c, r)
+
+
+def test_poise_numba_0_selects_numpy():
+    env = dict(os.environ, POISE_NUMBA="0")
+    code = "from poise.boundary import _kernels; print(_kernels.kernel() is None)"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True"
+
+
+def test_sag_bound_contains_the_curve():
+    """The chord-to-curve bound of :func:`sss._sag_all` is never below the true distance (ellipses)."""
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        a, b = rng.uniform(0.2, 3.0, 2)
+        rot = rng.uniform(0, np.pi)
+
+        def support(t):
+            # the support point of the rotated ellipse in direction t
+            c, s = np.cos(t - rot), np.sin(t - rot)
+            den = np.sqrt(a * a * c * c + b * b * s * s)
+            p = np.stack([a * a * c / den, b * b * s / den], axis=-1)
+            R = np.array([[np.cos(rot), -np.sin(rot)], [np.sin(rot), np.cos(rot)]])
+            return p @ R.T
+
+        t = np.sort(np.concatenate([rng.uniform(0, 2 * np.pi, 12), rng.uniform(0, 0.1, 4)]))
+        sag = S._sag_all(support(t), t)
+        for q in range(len(t) - 1):
+            fine = np.linspace(t[q], t[q + 1], 400)
+            pts = support(fine)
+            p0, p1 = pts[0], pts[-1]
+            ch = p1 - p0
+            dist = np.abs(ch[0] * (pts[:, 1] - p0[1]) - ch[1] * (pts[:, 0] - p0[0])) / np.hypot(*ch)
+            assert sag[q] >= dist.max() * (1 - 1e-9) - 1e-15
+            if t[q + 1] - t[q] < 0.2:  # (for small turns the triangle is about twice the sagitta)
+                assert sag[q] <= 2.05 * dist.max() + 1e-12
+
+
+def test_sag_bound_refuses_turns_of_pi_or_more():
+    xy = np.array([[1.0, 0.0], [-1.0, 0.0], [1.0, 0.0]])
+    assert np.isinf(S._sag_all(xy, np.array([0.0, np.pi, 2 * np.pi]))).all()
+    # the same chord with a small turn is bounded
+    assert np.isfinite(S._sag_all(xy[:2], np.array([0.0, 0.5])))[0]
