@@ -6,13 +6,18 @@ import sys
 
 import numpy as np
 import pytest
+from test_boundary_assemble import (
+    _check_forces,
+    _dist_to_polygon,
+    _nearly_collinear,
+    _quasi_flat_threshold,
+    _tame_limit,
+)
 
 import poise
 from poise.boundary import _kernels, analytic_region
 from poise.boundary import sss as S
 from poise.testing import random_tame_tripod
-
-from test_boundary_assemble import _check_forces, _dist_to_polygon, _nearly_collinear, _quasi_flat_threshold, _tame_limit
 
 needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba (the 'fast' extra)")
 
@@ -146,7 +151,7 @@ def test_sag_bound_contains_the_curve():
         a, b = rng.uniform(0.2, 3.0, 2)
         rot = rng.uniform(0, np.pi)
 
-        def support(t):
+        def support(t, a=a, b=b, rot=rot):
             # the support point of the rotated ellipse in direction t
             c, s = np.cos(t - rot), np.sin(t - rot)
             den = np.sqrt(a * a * c * c + b * b * s * s)

@@ -22,8 +22,8 @@ from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
 from ..region import BoundaryPiece, Region, SupportPoint
 from . import sss as _sss
-from .planar import two_contact_segment
-from .ssi import ssi_segments
+from .planar import _two_contact_f
+from .ssi import _ssi_segments_f
 
 __all__ = ["analytic_region", "boundary_pieces"]
 
@@ -129,8 +129,7 @@ def _corner_state(geom, seg: _Linear, end: int):
     """
     # plain floats on 3-vectors: numpy's per-call cost would dominate
     i, j, k = seg.i, seg.j, seg.k
-    X, N, S, T = geom.X.tolist(), geom.N.tolist(), geom.S.tolist(), geom.T.tolist()
-    mu = geom.mu.tolist()
+    X, N, S, T, mu = geom.lists
     nu = geom.nu.tolist()
     f = seg.forces[end].tolist()
     if not (_on_cone_boundary(f[i], N[i], mu[i]) and _on_cone_boundary(f[j], N[j], mu[j])):
@@ -174,17 +173,18 @@ def _corner_state(geom, seg: _Linear, end: int):
 
 def _linear_pieces(geom, order):
     pieces, dots = [], []
-    X = geom.X.tolist()
+    X, N, S, T, MU = geom.lists
     # two-contact segments on the support-polygon edges, counter-clockwise
     for a in range(3):
         i, j = order[a], order[(a + 1) % 3]
         k = 3 - i - j
-        seg = two_contact_segment(geom.X, geom.N, geom.mu, i, j)
-        if len(seg.points) == 0:
+        seg = _two_contact_f(X, N, MU, i, j)
+        if seg is None:
             continue
-        (p0x, p0y), (p1x, p1y) = seg.points.tolist()
+        ends, forces = seg
+        (p0x, p0y), (p1x, p1y) = ends
         if math.hypot(p1x - p0x, p1y - p0y) <= _JOIN_TOL:
-            dots.append((seg.points[0], seg.forces[0], i, j, k))
+            dots.append((np.array(ends[0]), np.array(forces[0]), i, j, k))
             continue
         xi, xj = X[i], X[j]
         # the dual of the pure torque about the edge, m = x_i - x_j (scaled to |m_xy| = 1)
@@ -194,9 +194,9 @@ def _linear_pieces(geom, order):
         a_vec = [-v for v in _f_cross(xi, m)]
         dual = np.array([a_vec[0], a_vec[1], a_vec[2], -m[2]])
         theta = math.atan2(m[0], -m[1])  # the angle of the normal (edge_y, -edge_x) = (-m_y, m_x)
-        pieces.append(_Linear("two-contact", i, j, k, theta, seg.points, seg.forces, dual))
+        pieces.append(_Linear("two-contact", i, j, k, theta, np.array(ends), np.array(forces), dual))
     for k in range(3):
-        for s in ssi_segments(geom.X, geom.N, geom.S, geom.T, geom.mu, k):
+        for s in _ssi_segments_f(X, N, S, T, MU, k):
             # short SSI segments are kept: near a quasi-flat threshold one links a vertex of the
             # support polygon to the SSS arc that leaves it
             phi = np.zeros(3)

@@ -75,11 +75,12 @@ def _rays(center: float, half: float):
     return [(math.cos(center + s * half), math.sin(center + s * half)) for s in (-1.0, 1.0)]
 
 
-def _planar_from_sectors(pts, sectors) -> PlanarRegion:
+def _planar_ends(pts, sectors):
     """Core of Prop. 2.2 with sectors given as ``(center, half_angle)``; ``half < 0`` means ``{0}``.
 
     Plain floats: this runs three times per three-contact boundary, where numpy's per-call cost
-    would dominate.
+    would dominate. Returns None when empty, else the two ends ``(xi, forces)``, ``forces`` the
+    pair ``((f_1xi, f_1zeta), (f_2xi, f_2zeta))`` or None at an infinite end.
     """
     (c1, h1), (c2, h2) = sectors
     (x1, z1), (x2, z2) = (float(pts[0][0]), float(pts[0][1])), (float(pts[1][0]), float(pts[1][1]))
@@ -115,22 +116,31 @@ def _planar_from_sectors(pts, sectors) -> PlanarRegion:
         elif slope < -1e-14:
             lo_inf = True
     if not cand:
-        return PlanarRegion("empty", np.full(2, np.nan), np.full((2, 2, 2), np.nan))
+        return None
     vals = [x2 + g[0] * f[0] + g[1] * f[1] for f in cand]
-    forces = np.full((2, 2, 2), np.nan)
-    interval = np.empty(2)
     ilo = min(range(len(vals)), key=vals.__getitem__)
     ihi = max(range(len(vals)), key=vals.__getitem__)
-    for end, (inf, idx) in enumerate(((lo_inf, ilo), (hi_inf, ihi))):
+    ends = []
+    for inf, idx, sgn in ((lo_inf, ilo, -1.0), (hi_inf, ihi, 1.0)):
         if inf:
-            interval[end] = -np.inf if end == 0 else np.inf
+            ends.append((sgn * math.inf, None))
         else:
-            interval[end] = vals[idx]
             f = cand[idx]
-            forces[end, 0] = f
-            forces[end, 1] = (e[0] - f[0], e[1] - f[1])
-    status = "unbounded" if (lo_inf or hi_inf) else "bounded"
-    return PlanarRegion(status, interval, forces)
+            ends.append((vals[idx], (f, (e[0] - f[0], e[1] - f[1]))))
+    return ends
+
+
+def _planar_from_sectors(pts, sectors) -> PlanarRegion:
+    """:func:`_planar_ends` as a :class:`PlanarRegion`."""
+    ends = _planar_ends(pts, sectors)
+    if ends is None:
+        return PlanarRegion("empty", np.full(2, np.nan), np.full((2, 2, 2), np.nan))
+    forces = np.full((2, 2, 2), np.nan)
+    for end, (_, f) in enumerate(ends):
+        if f is not None:
+            forces[end] = f
+    status = "bounded" if all(f is not None for _, f in ends) else "unbounded"
+    return PlanarRegion(status, np.array([v for v, _ in ends]), forces)
 
 
 def planar_two_contact(points, normals, mu) -> PlanarRegion:
@@ -225,34 +235,48 @@ def two_contact_segment(points3, normals3, mu3, i: int, j: int) -> TwoContactSeg
     -------
     TwoContactSegment
     """
-    xi, xj = [float(v) for v in points3[i]], [float(v) for v in points3[j]]
+    pts = np.asarray(points3, dtype=float).tolist()
+    nrm = np.asarray(normals3, dtype=float).tolist()
+    mus = np.asarray(mu3, dtype=float).tolist()
+    seg = _two_contact_f(pts, nrm, mus, i, j)
+    if seg is None:
+        return TwoContactSegment(i, j, np.zeros((0, 2)), np.zeros((0, 3, 3)))
+    ends, forces = seg
+    return TwoContactSegment(i, j, np.array(ends), np.array(forces))
+
+
+def _two_contact_f(X, N, mu, i: int, j: int):
+    """:func:`two_contact_segment` on nested lists: ``(ends (2 x 2), forces (2 x 3 x 3))`` or None."""
+    xi, xj = X[i], X[j]
     hx, hy = xj[0] - xi[0], xj[1] - xi[1]
     hn = math.hypot(hx, hy)
     hx, hy = hx / hn, hy / hn
     pts2 = ((hx * xi[0] + hy * xi[1], xi[2]), (hx * xj[0] + hy * xj[1], xj[2]))
     sectors = []
     for c in (i, j):
-        n = normals3[c]
-        px, pz = float(n[0]) * hx + float(n[1]) * hy, float(n[2])
+        n = N[c]
+        px, pz = n[0] * hx + n[1] * hy, n[2]
         rho = math.hypot(px, pz)
-        cos_gamma = 1.0 / math.sqrt(1.0 + float(mu3[c]) ** 2)
+        cos_gamma = 1.0 / math.sqrt(1.0 + mu[c] ** 2)
         if rho <= cos_gamma * (1 + 1e-14) or rho == 0:
             sectors.append((0.0, -1.0))
         else:
             # half-angle arccos(cos_gamma / rho), written to stay accurate when it is small
             half = math.atan2(math.sqrt(max(rho * rho - cos_gamma * cos_gamma, 0.0)), cos_gamma)
             sectors.append((math.atan2(pz, px), half))
-    res = _planar_from_sectors(pts2, sectors)
-    if res.status == "empty":
-        return TwoContactSegment(i, j, np.zeros((0, 2)), np.zeros((0, 3, 3)))
+    res = _planar_ends(pts2, sectors)
+    if res is None:
+        return None
     # tame arrangements keep the strip between the contacts (Prop. 3.1); clip round-off.
-    lo, hi = np.clip(res.interval, pts2[0][0], pts2[1][0])
-    a0 = lo - pts2[0][0]
-    a1 = hi - pts2[0][0]
-    ends = np.array([[xi[0] + a0 * hx, xi[1] + a0 * hy], [xi[0] + a1 * hx, xi[1] + a1 * hy]])
-    forces = np.zeros((2, 3, 3))
-    for end in range(2):
+    # (an infinite end cannot occur there either: it is clipped to the contact, with no forces)
+    lo_x, hi_x = pts2[0][0], pts2[1][0]
+    ends, forces = [], []
+    for val, f in res:
+        a = min(max(val, lo_x), hi_x) - lo_x
+        ends.append([xi[0] + a * hx, xi[1] + a * hy])
+        fe = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
         for slot, c in enumerate((i, j)):
-            f2 = res.forces[end, slot]
-            forces[end, c] = (f2[0] * hx, f2[0] * hy, f2[1])
-    return TwoContactSegment(i, j, ends, forces)
+            f2 = f[slot] if f is not None else (math.nan, math.nan)
+            fe[c] = [f2[0] * hx, f2[0] * hy, f2[1]]
+        forces.append(fe)
+    return ends, forces

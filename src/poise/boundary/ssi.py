@@ -119,14 +119,15 @@ def ssi_segments(points, normals, tangent_s, tangent_t, mu, k: int) -> list[SSIS
         Up to four candidates of eq. 7 pass eq. 8; those whose force line meets
         ``lambda >= 0, f_k in C_k`` in more than a point are returned.
     """
+    lists = [np.asarray(a, dtype=float).tolist() for a in (points, normals, tangent_s, tangent_t, mu)]
+    return _ssi_segments_f(*lists, k)
+
+
+def _ssi_segments_f(X, N, S, T, MU, k: int) -> list[SSISegment]:
+    """:func:`ssi_segments` on nested lists (``X, N, S, T`` 3 x 3, ``MU`` 3)."""
     # Plain floats on 3-vectors: a dozen candidates per arrangement, where numpy's per-call cost
     # would dominate.
     i, j = [q for q in range(3) if q != k]
-    X = np.asarray(points, dtype=float).tolist()
-    N = np.asarray(normals, dtype=float).tolist()
-    S = np.asarray(tangent_s, dtype=float).tolist()
-    T = np.asarray(tangent_t, dtype=float).tolist()
-    MU = np.asarray(mu, dtype=float).tolist()
     xk = X[k]
     ri = _sub(X[i], xk)
     rj = _sub(X[j], xk)

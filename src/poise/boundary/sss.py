@@ -80,7 +80,7 @@ class Geometry:
     matrices of the numpy route are built on first use (the compiled kernel needs none of them).
     """
 
-    __slots__ = ("X", "N", "S", "T", "mu", "nu", "muc", "MTAU", "_mats")
+    __slots__ = ("X", "N", "S", "T", "mu", "nu", "muc", "MTAU", "lists", "_mats")
 
     def __init__(self, X, N, S, T, mu):
         self.X = np.ascontiguousarray(X, dtype=float)
@@ -88,8 +88,9 @@ class Geometry:
         self.S = np.ascontiguousarray(S, dtype=float)
         self.T = np.ascontiguousarray(T, dtype=float)
         self.mu = np.ascontiguousarray(mu, dtype=float)
-        X = self.X
-        (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = X.tolist()
+        #: ``(X, N, S, T, mu)`` as nested lists, for the plain-float code of the linear pieces
+        self.lists = tuple(a.tolist() for a in (self.X, self.N, self.S, self.T, self.mu))
+        (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = self.lists[0]
         e1 = (x1 - x0, y1 - y0, z1 - z0)
         e2 = (x2 - x0, y2 - y0, z2 - z0)
         nu = (e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0])
@@ -433,7 +434,7 @@ def dual_from_phi(geom: Geometry, phi):
     kappa : ndarray, shape (3,)
     """
     # (plain floats to build the 9 x 9 matrix: numpy's per-call cost would dominate)
-    X, N, S, T, mu = geom.X.tolist(), geom.N.tolist(), geom.S.tolist(), geom.T.tolist(), geom.mu.tolist()
+    X, N, S, T, mu = geom.lists
     rows = []
     for i in range(3):
         x, m_ = X[i], mu[i]
@@ -948,7 +949,7 @@ def ssi_end_derivative(geom: Geometry, theta: float, y, i: int, j: int, k: int, 
     """
     # plain floats on 3-vectors (numpy's per-call cost would dominate), one 5x5 solve
     d1, d2 = math.cos(theta), math.sin(theta)
-    X, N, S, T, mu = geom.X.tolist(), geom.N.tolist(), geom.S.tolist(), geom.T.tolist(), geom.mu.tolist()
+    X, N, S, T, mu = geom.lists
 
     def gen(q, sign, scale):  # scale n + sign mu (cos s + sin t): u_q (+1, 1) or eta_q (-1, mu_q^2)
         c, s_ = math.cos(float(phi[q])), math.sin(float(phi[q]))
