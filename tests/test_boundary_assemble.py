@@ -20,8 +20,9 @@ from poise.testing import random_tame_tripod
 
 #: Numerical regions of the sweep are computed to this relative area gap (fast, still certified).
 NUM_TOL = 1e-5
-#: Equilibrium residual allowed at analytic points, relative to the stance size (issue 3).
-EQ_TOL = 1e-10
+#: Equilibrium residual allowed at analytic points, relative to the stance size (issue 3 asks for
+#: 1e-10; the points' forces are polished to 1e-12).
+EQ_TOL = 1e-11
 
 
 # ------------------------------------------------------------------------------- helpers

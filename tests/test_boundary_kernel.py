@@ -65,8 +65,9 @@ def test_kernel_evaluates_what_numpy_evaluates():
         for geom, theta, y in _arc_states(c):
             # off the curve too: the residual, not only the solution, must agree
             y = y + rng.normal(scale=1e-3, size=y.shape) * rng.integers(0, 2, size=(len(y), 1))
-            (ya, oka, la, ua, da), (yb, okb, lb, ub, db) = _both(geom, theta, y, iters=0, ftol=np.inf, slopes=True)
+            (ya, oka, la, ua, da, pa), (yb, okb, lb, ub, db, pb) = _both(geom, theta, y, iters=0, ftol=np.inf, slopes=True)
             assert np.array_equal(ya, yb)
+            assert np.allclose(pa[np.isfinite(pa)], pb[np.isfinite(pa)], rtol=1e-6, atol=1e-12)
             fin = np.isfinite(la).all(axis=0)
             assert fin.mean() > 0.99
             assert np.allclose(la[:, fin], lb[:, fin], rtol=1e-9, atol=1e-12)
@@ -86,7 +87,7 @@ def test_kernel_newton_converges_where_numpy_does():
     for c in [random_tame_tripod(rng) for _ in range(15)]:
         for geom, theta, y in _arc_states(c):
             guess = y + rng.normal(scale=1e-4, size=y.shape)
-            (ya, oka, *_), (yb, okb, lb, ub, _) = _both(geom, theta, guess, iters=6, ftol=1e-13, slopes=False)
+            (ya, oka, *_), (yb, okb, lb, ub, _, _) = _both(geom, theta, guess, iters=6, ftol=1e-13, slopes=False)
             assert okb.mean() >= oka.mean() - 0.01
             both = oka & okb
             assert np.abs(ya[both] - yb[both]).max() <= 1e-10

@@ -89,6 +89,8 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
         Generators ``u[component, contact, point]``.
     dy : ndarray, shape (n, 4)
         ``dy/dtheta`` (``nan`` unless ``slopes``).
+    pres : ndarray, shape (n,)
+        Largest residual of eq. 4a-4b (force balance, vertical torque) at the forces ``lam u``.
     """
     n = theta.shape[0]
     y_out = np.empty((n, 4))
@@ -96,6 +98,7 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
     lam_out = np.empty((3, n))
     u_out = np.empty((3, 3, n))
     dy_out = np.full((n, 4), np.nan)
+    pres = np.empty(n)
     J = np.empty((4, 4))
     F = np.empty(4)
     Ft = np.empty(4)
@@ -212,6 +215,13 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
         scale = l0 * U[0, 2] + l1 * U[1, 2] + l2 * U[2, 2]
         l0, l1, l2 = l0 / scale, l1 / scale, l2 / scale
         lam_out[0, i], lam_out[1, i], lam_out[2, i] = l0, l1, l2
+        # eq. 4a-4b at these forces: force balance (unit weight) and the vertical torque
+        pres[i] = max(
+            abs(l0 * U[0, 0] + l1 * U[1, 0] + l2 * U[2, 0]),
+            abs(l0 * U[0, 1] + l1 * U[1, 1] + l2 * U[2, 1]),
+            abs(l0 * U[0, 2] + l1 * U[1, 2] + l2 * U[2, 2] - 1.0),
+            abs(l0 * G[0] + l1 * G[1] + l2 * G[2]),
+        )
         for c in range(3):
             for k in range(3):
                 u_out[c, k, i] = U[k, c]
@@ -232,7 +242,7 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
             if _solve4(A):
                 for r in range(4):
                     dy_out[i, r] = -A[r, 4]
-    return y_out, ok_out, lam_out, u_out, dy_out
+    return y_out, ok_out, lam_out, u_out, dy_out, pres
 
 
 def _solve4_py(A):

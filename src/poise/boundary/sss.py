@@ -16,13 +16,16 @@ implemented and checked against each other in the tests:
   and eq. 10 and 11 then hold (the tangent planes ``Delta_i`` meet at one point ``z`` of the base
   plane, with the sign agreement of eq. 11). The arcs are traced from the end points of the
   neighbouring linear pieces (Corollary 4.1): the dual at those ends (and its derivative in the
-  normal angle) is known in closed form. The arc is filled level by level: each interval whose
-  chord may be farther than the tolerance from the curve (bound: the height of the triangle of
-  the chord and the two supporting lines, so it is certified) gets as many new normals as that
-  height's quadratic decay asks for, all solved in one batch from Hermite guesses (one Newton
-  step at the dense level, a damped Newton at the coarse one, sequential continuation as a
-  fallback). With no linear piece at all, the single loop is seeded from one support point of a
-  conic program.
+  normal angle) is known in closed form. An arc takes two batched levels (:func:`_two_levels`):
+  up to 47 coarse normals from the Hermite cubic of the end states, then every point the
+  tolerance asks for, one Newton step each from the coarse level's Hermite interpolant. The
+  tolerance is certified: the chord of each interval is within the height of the triangle of the
+  chord and its two supporting lines of the curve, and each interval gets as many points as that
+  height's quadratic decay asks for. Whatever is left (points that did not converge, intervals
+  still above the tolerance) is refined level by level, with damped Newton and sequential
+  continuation as fallbacks. The plain Newton steps run in a compiled kernel when numba is
+  installed (:mod:`._kernels`), else in numpy. With no linear piece at all, the single loop is
+  seeded from one support point of a conic program.
 
 * **Elimination with ``beta = tan(phi / 2)``** (the paper's route, :func:`sss_curve_beta`). Eq. 9 and
   eq. 10 are each of the form ``A cos(phi_3) + B sin(phi_3) + C = 0`` (the determinants are
@@ -761,15 +764,16 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
     whole batch takes the same full steps in numpy (no per-point bookkeeping: at a few dozen
     points numpy's per-call cost dominates) until every point has converged or diverged.
 
-    Returns ``(y (n, 4), ok (n,), lam (3, n), u (three (3, n) arrays), dy (n, 4) or None)``.
+    Returns ``(y (n, 4), ok (n,), lam (3, n), u (three (3, n) arrays), dy (n, 4) or None, pres (n,))``,
+    ``pres`` the largest residual of eq. 4a-4b at the forces ``lam u`` (:func:`_primal_residual`).
     """
     theta = np.ascontiguousarray(theta, dtype=float)
     kern = _kernels.kernel()
     if kern is not None:
-        y, ok, lam, u, dy = kern(
+        y, ok, lam, u, dy, pres = kern(
             geom.X, geom.N, geom.S, geom.T, geom.mu, theta, np.ascontiguousarray(guess, dtype=float), iters, ftol, slopes
         )
-        return y, ok, lam, (u[0], u[1], u[2]), (dy if slopes else None)
+        return y, ok, lam, (u[0], u[1], u[2]), (dy if slopes else None), pres
     y = np.array(guess, dtype=float, copy=True)
     with np.errstate(all="ignore"):
         for it in range(iters + 1):
@@ -789,7 +793,16 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
         # caller's fallback, which polishes their forces)
         ok = (res <= ftol) & (lam > 0).all(axis=0) & (ctmin > 1e-10)
         dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
-    return y, ok, lam, o["u"], dy
+    return y, ok, lam, o["u"], dy, _primal_residual(geom, lam, o["u"])
+
+
+def _primal_residual(geom: Geometry, lam, u):
+    """Largest residual of eq. 4a-4b (force balance for unit weight, vertical torque) at the forces
+    ``lam_k u_k``; ``lam`` (3, n), ``u`` three (3, n) arrays. Shape (n,)."""
+    ux, uy, uz = u
+    g = geom.X[:, 0:1] * uy - geom.X[:, 1:2] * ux
+    r = np.stack([(lam * ux).sum(0), (lam * uy).sum(0), (lam * uz).sum(0) - 1.0, (lam * g).sum(0)])
+    return np.abs(r).max(axis=0)
 
 
 def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol: float = 1e-13):
@@ -812,31 +825,42 @@ def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol:
     dy : ndarray, shape (n, 4), or None
         ``dy/dtheta`` with ``slopes`` (``nan`` where unknown).
     """
-    y, ok, lam, u, dy = _batch(geom, theta, guess, iters=iters, ftol=ftol, slopes=slopes)
-    if ok.all():
-        return y, ok, lam, u, dy
-    theta = np.asarray(theta, dtype=float)
-    lam = lam.copy()
-    u = tuple(a_.copy() for a_ in u)
-    # from where the plain steps got to (near an arc's end the last digits need a few more steps),
-    # then, for what still fails, from the guesses
-    for start in (y, np.asarray(guess, dtype=float)):
-        bad = np.flatnonzero(~ok)
-        if len(bad) == 0:
-            break
-        y0 = start[bad]
-        fin = np.isfinite(y0).all(axis=1)
-        bad, y0 = bad[fin], y0[fin]
-        if len(bad) == 0:
-            continue
-        yb, okb, lb, ub, db = newton(geom, theta[bad], y0, ftol=ftol, full=True)
-        y[bad] = np.where(okb[:, None], yb, y[bad])
-        ok[bad] = okb
-        lam[:, bad] = lb
-        for a_, b_ in zip(u, ub):
-            a_[:, bad] = b_
-        if slopes:
-            dy[bad] = db
+    y, ok, lam, u, dy, pres = _batch(geom, theta, guess, iters=iters, ftol=ftol, slopes=slopes)
+    if not ok.all():
+        theta = np.asarray(theta, dtype=float)
+        lam = lam.copy()
+        u = tuple(a_.copy() for a_ in u)
+        # from where the plain steps got to (near an arc's end the last digits need a few more
+        # steps), then, for what still fails, from the guesses
+        for start in (y, np.asarray(guess, dtype=float)):
+            bad = np.flatnonzero(~ok)
+            if len(bad) == 0:
+                break
+            y0 = start[bad]
+            fin = np.isfinite(y0).all(axis=1)
+            bad, y0 = bad[fin], y0[fin]
+            if len(bad) == 0:
+                continue
+            yb, okb, lb, ub, db = newton(geom, theta[bad], y0, ftol=ftol, full=True)
+            y[bad] = np.where(okb[:, None], yb, y[bad])
+            ok[bad] = okb
+            lam[:, bad] = lb
+            for a_, b_ in zip(u, ub):
+                a_[:, bad] = b_
+            pres[bad] = _primal_residual(geom, lb, ub)
+            if slopes:
+                dy[bad] = db
+    # The forces of eq. 14 hold eq. 1 to the dual residual times the conditioning of eq. 9's
+    # rows: where that leaves more than round-off, polish them (they stay on their cones).
+    rough = ok & ~(pres <= _PRIMAL_TOL)
+    if rough.any():
+        lam = lam.copy()
+        u = tuple(a_.copy() for a_ in u)
+        pl, pu = _polish_primal(geom, lam[:, rough], tuple(a_[:, rough] for a_ in u))
+        lam[:, rough] = pl
+        for a_, b_ in zip(u, pu):
+            a_[:, rough] = b_
+        ok[rough] = np.isfinite(pl).all(axis=0) & (pl > 0).all(axis=0)
     return y, ok, lam, u, dy
 
 
@@ -1073,6 +1097,9 @@ def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *
     return _refine_levels(geom, T, Y, XY, FF, D, SAG, tol_abs, max_points)
 
 
+#: Largest residual of eq. 4a-4b (unit weight, scaled stance) left at a point's forces unpolished.
+_PRIMAL_TOL = 1e-12
+
 #: Residual at which a coarse node is good enough to seed the dense level (one Newton step there
 #: squares its error; the dense level re-solves it to ``ftol``).
 _PROVISIONAL = 1e-8
@@ -1117,7 +1144,7 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     s = np.arange(1, m) / m
     tc = t0 + s * span
     yc = _horner(np.repeat(_hermite_coeffs(np.array([span]), Y[:1], Y[1:], D[:1], D[1:]), m - 1, axis=0), s)
-    yc, ok, lam, uc, dc = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
+    yc, ok, lam, uc, dc, _ = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
     if not (ok.all() and np.isfinite(dc).all()):
         return None
     xc, _ = _forces_xy(geom, lam, uc)
