@@ -298,6 +298,33 @@ def test_sampling_tolerance_is_certified(paper):
     assert len(coarse.inner) < len(fine.inner)
 
 
+def test_sampling_tolerance_is_certified_on_the_sweep():
+    """inner/outer within tol of the size, at coarse and fine tolerances, every kind of arrangement."""
+    # an SSS arc shorter than 1e-3 of the size between two two-contact segments whose normals turn
+    # by far more than the arc does (its chord's triangle must use the arc's own end normals)
+    short = poise.Contacts(
+        [
+            [0.23770309834411396, -0.3780794975712892, -0.2495903693557418],
+            [-0.09237436555182654, 0.2861252725138085, -0.042242734126792636],
+            [-0.2489905080701842, -0.07429559372107175, -0.1439278312973387],
+        ],
+        [
+            [0.4002014107533314, -0.210646264198357, 0.8918895571820085],
+            [-0.510090239703766, -0.03344209122115712, 0.8594705195023914],
+            [-0.42894959183809594, 0.017066550192294173, 0.9031671941154997],
+        ],
+        [0.5047917100276677, 0.9413205124184045, 0.5644106160356901],
+    )
+    for c in [short] + [c for _, c in SWEEP[::12]]:
+        for tol in (1e-3, 1e-5, 1e-9):
+            r = analytic_region(c, tol=tol)
+            if r.status != "bounded":
+                continue
+            size = float(np.ptp(r.inner, axis=0).max())
+            step = max(1, len(r.outer) // 300)
+            assert _dist_to_polygon(r.inner, r.outer[::step]).max() <= tol * size * (1 + 1e-6)
+
+
 def test_invariant_to_tangent_frames_relabelling_and_rigid_motions(tame_tripods):
     rng = np.random.default_rng(5)
     for c in tame_tripods[:6]:

@@ -335,21 +335,25 @@ def _build(contacts: Contacts, tol: float):
         gap = math.hypot(*(A.points[1] - B.points[0]).tolist())
         if gap <= _JOIN_TOL:
             continue
-        if gap <= tol_abs:
-            # an SSS arc shorter than the tolerance (a mu within a hair of a quasi-flat threshold):
-            # the chord between the two known end points is within tolerance of it
-            f2 = np.array([A.forces[1], B.forces[0]])
-            out.append(
-                (
-                    _sss_piece(unscale(np.array([A.points[1], B.points[0]])), f2, geom.N),
-                    np.array([A.theta, B.theta]),
-                )
-            )
-            continue
-        t0, y0, xa, fa, da = _end_state(geom, A, 1)
-        t1, y1, xb, fb, db = _end_state(geom, B, 0)
+        try:
+            t0, y0, xa, fa, da = _end_state(geom, A, 1)
+            t1, y1, xb, fb, db = _end_state(geom, B, 0)
+        except SolverError:
+            if gap > tol_abs:
+                raise
+            t0, t1 = A.theta, B.theta  # (the neighbours' own normals: supporting lines there too)
+            y0 = None
         while t1 <= t0:
             t1 += 2 * np.pi
+        if gap <= tol_abs:
+            # an SSS arc shorter than the tolerance (a mu within a hair of a quasi-flat threshold):
+            # the chord between the two known end points is within tolerance of it, if the
+            # supporting lines at its ends close a triangle that low over it
+            chord = np.array([A.points[1], B.points[0]])
+            normals = np.array([t0, t1])
+            if y0 is None or _sss._sag_all(chord, normals)[0] <= tol_abs:
+                out.append((_sss_piece(unscale(chord), np.array([A.forces[1], B.forces[0]]), geom.N), normals))
+                continue
         T, Y, XY, FF = _sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, tol_abs, d0=da, d1=db)
         out.append((_sss_piece(unscale(XY), FF, geom.N), T))
     return out
@@ -387,16 +391,22 @@ def _outer_polygon(points, theta):
     if len(th) > 1 and (th[0] + 2 * np.pi - th[-1]) <= 1e-12:
         keep[-1] = False
     th, p = th[keep], points[keep]
+    # the line at b meets the line at a at p_a + alpha t_a, t_a = (-sin, cos)(theta_a) and
+    # alpha = d_b . (p_b - p_a) / sin(theta_b - theta_a): accurate where consecutive normals are
+    # close (dense sampling), unlike Cramer's rule on the two lines' offsets
     c, s_ = np.cos(th), np.sin(th)
-    h = c * p[:, 0] + s_ * p[:, 1]
-    c2, s2, h2 = np.roll(c, -1), np.roll(s_, -1), np.roll(h, -1)
-    det = c * s2 - s_ * c2
-    v = np.empty((len(th), 2))
+    pb = np.concatenate([p[1:], p[:1]])
+    ch = pb - p
+    dt = np.concatenate([th[1:] - th[:-1], th[:1] + 2 * np.pi - th[-1:]])
+    cb, sb = np.concatenate([c[1:], c[:1]]), np.concatenate([s_[1:], s_[:1]])
     with np.errstate(all="ignore"):
-        np.divide(h * s2 - h2 * s_, det, out=v[:, 0])
-        np.divide(c * h2 - c2 * h, det, out=v[:, 1])
-    # consecutive normals 1e-12 apart cross far off by round-off; their own points are better
-    bad = ~np.isfinite(v).all(axis=1) | (np.abs(det) < 1e-10)
+        alpha = (cb * ch[:, 0] + sb * ch[:, 1]) / np.sin(dt)
+    v = np.empty((len(th), 2))
+    np.multiply(alpha, -s_, out=v[:, 0])
+    np.multiply(alpha, c, out=v[:, 1])
+    v += p
+    # (lines that are parallel to round-off, or a single line, meet nowhere: keep the point)
+    bad = ~np.isfinite(v).all(axis=1) | (np.abs(np.sin(dt)) < 1e-14)
     v[bad] = p[bad]
     return v
 
