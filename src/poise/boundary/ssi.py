@@ -27,8 +27,6 @@ import numpy as np
 
 __all__ = ["SSISegment", "ssi_angles", "ssi_segments"]
 
-_E = np.array([0.0, 0.0, 1.0])
-
 
 @dataclass(frozen=True, eq=False)
 class SSISegment:

@@ -58,8 +58,6 @@ __all__ = [
     "trace_loop",
 ]
 
-_E = np.array([0.0, 0.0, 1.0])
-
 # index tables of :class:`Geometry`'s constant matrices
 _R1, _R2 = np.array([1, 2, 0]), np.array([2, 0, 1])
 _MPW, _MPS = np.array([2, 0, 1]), np.array([-1.0, 1.0, -1.0])
@@ -556,42 +554,24 @@ def _solve_blocks(o, rhs):
     return out
 
 
-def _lambda_from_u(geom, u):
-    """Eq. 14: null vector of eq. 9's matrix (rows ``u_x, u_y, g``), scaled to ``sum lambda u_z = 1``."""
-    ux, uy, uz = u
-    X = geom.X
-    lam = _cross_rows(ux, uy)
-    return _lambda_pick(X, ux, uy, uz, lam, None, None)
-
-
 def _lambda_core(geom, o):
-    """:func:`_lambda_from_u` from :func:`_core`'s cofactors (their rows are the cross products)."""
+    """Eq. 14 from :func:`_core`'s cofactors: the null vector of eq. 9's matrix (rows ``u_x, u_y,
+    g``), scaled to ``sum lambda u_z = 1``. The cofactors' rows are the rows' cross products:
+    ``u_x x u_y``, unless those two rows are nearly parallel, then the largest of the three."""
     ux, uy, uz = o["u"]
     K = o["K"]
-    return _lambda_pick(geom.X, ux, uy, uz, K[2], K[0], K[1])
-
-
-def _lambda_pick(X, ux, uy, uz, lam, kx, ky):
+    lam = K[2]
     nrm = np.einsum("kn,kn->n", lam, lam)
     ref = np.einsum("kn,kn->n", ux, ux) * np.einsum("kn,kn->n", uy, uy)
     weak = nrm < 1e-6 * ref
     if weak.any():  # rows u_x, u_y nearly parallel: use the row of torques too
-        if kx is None:
-            g = X[:, 0:1] * uy[:, weak] - X[:, 1:2] * ux[:, weak]
-            alt = [lam[:, weak], _cross_rows(uy[:, weak], g), _cross_rows(g, ux[:, weak])]
-        else:
-            alt = [lam[:, weak], kx[:, weak], ky[:, weak]]
+        alt = [lam[:, weak], K[0][:, weak], K[1][:, weak]]
         norms = np.stack([(v * v).sum(0) for v in alt])
         best = np.argmax(norms, axis=0)
         lam = lam.copy()
-        lam[:, weak] = np.choose(best, [v for v in alt])  # (3, w) per choice
+        lam[:, weak] = np.choose(best, alt)  # (3, w) per choice
     with np.errstate(all="ignore"):
         return lam / np.einsum("kn,kn->n", lam, uz)
-
-
-def _cross_rows(r0, r1):
-    """Cross product over the contact axis of two (3, n) arrays."""
-    return np.stack([r0[1] * r1[2] - r0[2] * r1[1], r0[2] * r1[0] - r0[0] * r1[2], r0[0] * r1[1] - r0[1] * r1[0]])
 
 
 def _eval(geom: Geometry, theta, y, want_theta=False):
