@@ -225,6 +225,15 @@ def _closed(poly: np.ndarray) -> np.ndarray:
     return np.vstack([poly, poly[:1]]) if len(poly) else poly
 
 
+def _fill_region(ax, poly: np.ndarray, *, facecolor: str, label: str) -> None:
+    """The region's inner polygon ``poly`` (already in plot units) as a filled patch."""
+    from matplotlib.patches import Polygon as PolygonPatch
+
+    ax.add_patch(
+        PolygonPatch(poly, closed=True, facecolor=facecolor, edgecolor="none", alpha=0.75, zorder=1.0, label=label, gid="region")
+    )
+
+
 # -- the top view ------------------------------------------------------------------------------
 
 
@@ -486,18 +495,7 @@ def plot_region(
             region = _clipped_region(region, win_lo, win_hi)
         label = region_label if region_label is not None else rf"feasible CoM region $\tilde{{R}}$ ({mu_text})"
         if status in ("bounded", "unbounded") and len(region.inner) >= 3:
-            ax.add_patch(
-                PolygonPatch(
-                    region.inner * f,
-                    closed=True,
-                    facecolor=fill,
-                    edgecolor="none",
-                    alpha=0.75,
-                    zorder=1.0,
-                    label=label,
-                    gid="region",
-                )
-            )
+            _fill_region(ax, region.inner * f, facecolor=fill, label=label)
         elif len(region.inner):  # degenerate: a segment or a point
             p = _closed(region.inner) * f if len(region.inner) > 2 else region.inner * f
             ax.plot(
@@ -1162,7 +1160,6 @@ def _fig3(contacts, mus, tol):
 
 def _fig5(contacts, nominal, spread, measured, tol, csv_label="measured critical CoM"):
     from matplotlib.patches import PathPatch
-    from matplotlib.patches import Polygon as PolygonPatch
     from matplotlib.path import Path as MplPath
 
     fig = _new_figure(13.0, 6.6)
@@ -1215,17 +1212,11 @@ def _fig5(contacts, nominal, spread, measured, tol, csv_label="measured critical
             )
         )
     if len(r_lo.inner) >= 3:
-        ax_b.add_patch(
-            PolygonPatch(
-                r_lo.inner * f,
-                closed=True,
-                facecolor=_REGION_FILL,
-                edgecolor="none",
-                alpha=0.75,
-                zorder=1.0,
-                gid="region",
-                label=rf"$\tilde{{R}}$ at $\mu$ = {lo_mu:.3g} (feasible for every $\mu$ in the band)",
-            )
+        _fill_region(
+            ax_b,
+            r_lo.inner * f,
+            facecolor=_REGION_FILL,
+            label=rf"$\tilde{{R}}$ at $\mu$ = {lo_mu:.3g} (feasible for every $\mu$ in the band)",
         )
     for r in (r_lo, r_hi):
         _draw_boundary(ax_b, r, f, thin=True)

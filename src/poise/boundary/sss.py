@@ -806,10 +806,12 @@ def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol:
         ``dy/dtheta`` with ``slopes`` (``nan`` where unknown).
     """
     y, ok, lam, u, dy, pres = _batch(geom, theta, guess, iters=iters, ftol=ftol, slopes=slopes)
+    if ok.all() and (pres <= _PRIMAL_TOL).all():
+        return y, ok, lam, u, dy
+    lam = lam.copy()
+    u = tuple(a_.copy() for a_ in u)
     if not ok.all():
         theta = np.asarray(theta, dtype=float)
-        lam = lam.copy()
-        u = tuple(a_.copy() for a_ in u)
         # from where the plain steps got to (near an arc's end the last digits need a few more
         # steps), then, for what still fails, from the guesses
         for start in (y, np.asarray(guess, dtype=float)):
@@ -834,8 +836,6 @@ def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol:
     # rows: where that leaves more than round-off, polish them (they stay on their cones).
     rough = ok & ~(pres <= _PRIMAL_TOL)
     if rough.any():
-        lam = lam.copy()
-        u = tuple(a_.copy() for a_ in u)
         pl, pu = _polish_primal(geom, lam[:, rough], tuple(a_[:, rough] for a_ in u))
         lam[:, rough] = pl
         for a_, b_ in zip(u, pu):
@@ -985,21 +985,7 @@ def ssi_end_derivative(geom: Geometry, theta: float, y, i: int, j: int, k: int, 
 
 def _hermite(t0, t1, y0, y1, d0, d1, t):
     """Cubic Hermite interpolation of ``y`` (n, 4) at ``t`` (n,) from both ends' values and slopes."""
-    h = (t1 - t0)[:, None]
-    s = ((t - t0) / (t1 - t0))[:, None]
-    dy = y1 - y0
-    hd0 = h * d0
-    hd1 = h * d1
-    # y0 + s (h d0 + s (3 dy - 2 h d0 - h d1 + s (h d0 + h d1 - 2 dy)))
-    c3 = hd0 + hd1 - 2 * dy
-    c2 = 3 * dy - 2 * hd0 - hd1
-    out = c3 * s
-    out += c2
-    out *= s
-    out += hd0
-    out *= s
-    out += y0
-    return out
+    return _horner(_hermite_coeffs(t1 - t0, y0, y1, d0, d1), (t - t0) / (t1 - t0))
 
 
 def _hermite_coeffs(h, y0, y1, d0, d1):
@@ -1013,6 +999,18 @@ def _hermite_coeffs(h, y0, y1, d0, d1):
     out[:, 1] = hd0
     out[:, 2] = 3 * dy - 2 * hd0 - hd1
     out[:, 3] = hd0 + hd1 - 2 * dy
+    return out
+
+
+def _horner(coef, s):
+    """Evaluate Hermite coefficients ``(m, 4 powers, 4)`` at fractions ``s`` (m,)."""
+    s = s[:, None]
+    out = coef[:, 3] * s
+    out += coef[:, 2]
+    out *= s
+    out += coef[:, 1]
+    out *= s
+    out += coef[:, 0]
     return out
 
 
@@ -1090,18 +1088,6 @@ def _counts(sag, tol_abs, lo, hi):
     with np.errstate(all="ignore"):
         want = np.ceil(np.sqrt(np.maximum(sag, 0) / tol_abs) * 1.05)
     return np.clip(np.where(np.isfinite(want), want, hi), lo, hi).astype(int)
-
-
-def _horner(coef, s):
-    """Evaluate Hermite coefficients ``(m, 4 powers, 4)`` at fractions ``s`` (m,)."""
-    s = s[:, None]
-    out = coef[:, 3] * s
-    out += coef[:, 2]
-    out *= s
-    out += coef[:, 1]
-    out *= s
-    out += coef[:, 0]
-    return out
 
 
 def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
