@@ -9,6 +9,7 @@ The pipeline: contacts -> forces (eq. 1) -> wrench conditions -> region -> pictu
 'bounded'
 """
 
+from .api import region
 from .contacts import (
     Contacts,
     base_plane,
@@ -21,7 +22,7 @@ from .contacts import (
 )
 from .equilibrium import EquilibriumResult, equilibrium
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
-from .projection import project, region
+from .projection import project
 from .region import BoundaryPiece, Region, SupportPoint
 from .scenes import list_scenes, load_scene, scene
 

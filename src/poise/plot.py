@@ -1005,7 +1005,7 @@ def _panel_mus(mu, default):
 
 
 def _region(contacts, tol):
-    from .projection import region
+    from .api import region
 
     return region(contacts, tol=tol)
 

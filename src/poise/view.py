@@ -140,7 +140,7 @@ def view_figure(
     if not (np.isfinite(h) and h > 0):
         raise InputError(f"cone_height must be a positive number of metres, got {cone_height!r}")
     if region is None and show_region:
-        from .projection import region as compute_region
+        from .api import region as compute_region
 
         region = compute_region(contacts, tol=tol)
     if not show_region:

@@ -1,0 +1,404 @@
+"""Support oracles of the iterative projection (private): one query ``h(d) = max d . (x, y)``
+over all balancing forces, answered with exact cones (Clarabel, and the batched Newton solver of
+:mod:`poise._newton`) or with m-sided pyramids (HiGHS), each answer with a certified upper bound.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._conic import (
+    ForceModel,
+    clarabel_settings,
+    csc,
+    max_reserve,
+    soc_rows,
+    solver_failure,
+    status_name,
+)
+from ._newton import NewtonSolver
+from .contacts import Contacts
+
+#: A contact whose witness force is below this fraction of the weight is labelled ``lift``.
+#: Support-point forces are accurate to about the square root of the solver's gap (MATH.md:
+#: ~1e-5 with Clarabel at 1e-10), so labels use tolerances well above that.
+LABEL_TOL_LIFT = 1e-4
+#: A contact whose friction reserve ``1 - |f_t| / (mu f_n)`` is below this is labelled ``slide``.
+LABEL_TOL_SLIDE = 1e-3
+#: Relaxed Clarabel tolerances for a retry when a support query stalls (near-empty regions).
+_RELAXED = dict(tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8, tol_infeas_abs=1e-8, tol_infeas_rel=1e-8)
+
+
+@dataclass
+class _Batch:
+    """Answers of a batch of support queries, in the oracle's normalized coordinates
+    (positions relative to the contacts' centroid, divided by the stance size), unit weight."""
+
+    status: list  # per query: optimal / infeasible / unbounded / failed
+    xy: np.ndarray  # (n, 2) maximizers (NaN where not optimal)
+    upper: np.ndarray  # (n,) certified bounds of d . xy over the region
+    forces: np.ndarray  # (n, k, 3) world witness forces
+    y: np.ndarray | None = None  # (n, r) multipliers of the balance rows (exact cones only)
+    local: np.ndarray | None = None  # (n, 3k) forces in the contacts' local frames (exact cones only)
+
+
+class _ExactOracle:
+    """Support queries with exact cones: one Clarabel solver, re-solved with ``update(q=...)``,
+    and the batched Newton solver for queries seeded by two neighbouring answers."""
+
+    def __init__(self, contacts: Contacts, box: np.ndarray | None = None, use_newton: bool = True):
+        import clarabel
+
+        self.model = model = ForceModel(contacts, "exact")
+        self.norm = model.norm
+        self.contacts = contacts
+        k = contacts.k
+        m = model.n_balance
+        self.m = m
+        g = soc_rows(model)
+        rows = [model.balance, g]
+        rhs = [model.target, np.zeros(3 * k)]
+        cones = [clarabel.ZeroConeT(m)] + [clarabel.SecondOrderConeT(3)] * k
+        self.box = None
+        if box is not None:
+            lo = model.norm.xy_from_world(box[0])
+            hi = model.norm.xy_from_world(box[1])
+            rows.append(np.vstack([model.psi, -model.psi]))
+            rhs.append(np.array([hi[0], hi[1], -lo[0], -lo[1]]))
+            cones.append(clarabel.NonnegativeConeT(4))
+            self.box = np.array([lo, hi])
+        self.a = np.vstack(rows)
+        self.b = np.concatenate(rhs)
+        self._p = csc(np.zeros((model.nvar, model.nvar)))
+        self._a = csc(self.a)
+        self._cones = cones
+        self.solver = clarabel.DefaultSolver(self._p, -model.psi[0], self._a, self.b, cones, clarabel_settings())
+        # A direction strictly inside every dual cone bounds the forces: |f_i| <= v.e / kappa_i.
+        self.force_bound = _force_bound(contacts)
+        self.n_solves = 0
+        # Least-norm correction onto the balance equations (eq. 4a, 4b).
+        self._bal = model.balance
+        self._bal_pinv = self._bal.T @ np.linalg.inv(self._bal @ self._bal.T)
+        self._target = model.target
+        self._v0 = False  # interior force set, computed when first needed
+        self.certified = True
+        self.shift = np.zeros(2)
+        self._fz = model.force_rows[2]  # sum of the vertical forces (= 1 on balanced forces)
+        # the dedicated solver handles the plain problem (four independent balance rows, no box)
+        self.newton = NewtonSolver(model) if box is None and use_newton and model.full_rank else None
+        self.n_newton = 0
+        #: Newton-refine interior-point answers (worth it only for gaps near their rounding floor)
+        self.refine = False
+
+    def query_many(self, dirs: np.ndarray, seeds=None) -> _Batch:
+        """Support answers for directions (n, 2); ``seeds`` (optional, per direction ``None`` or
+        ``(pattern, y0, local0)``) lets the Newton solver try first."""
+        model = self.model
+        n = len(dirs)
+        # objective d . (xy - shift): on balanced forces the shift is constant (sum f_z = 1), and
+        # it keeps the objective's magnitude at the region's size, so that Clarabel's relative
+        # tolerance is fine enough for regions far smaller than their stance
+        q_all = -(dirs @ model.psi) + (dirs @ self.shift)[:, None] * self._fz[None, :]
+        xs = np.full((n, model.nvar), np.nan)
+        zs = np.full((n, len(self.b)), np.nan)
+        status = [""] * n
+        if self.newton is not None and seeds is not None:
+            groups: dict = {}
+            for j, sd in enumerate(seeds):
+                if sd is not None:
+                    groups.setdefault(sd[0], []).append(j)
+            for pattern, idx in groups.items():
+                idx = np.asarray(idx)
+                y0 = np.array([seeds[j][1] for j in idx])
+                f0 = np.array([seeds[j][2] for j in idx]).reshape(len(idx), model.k, 3)
+                ok_n, y_n, v_n = self.newton.solve(dirs[idx], pattern, y0, f0, self.shift)
+                good = idx[ok_n]
+                for j in good:
+                    status[j] = "optimal"
+                xs[good] = v_n[ok_n]
+                zs[good, : self.m] = y_n[ok_n]
+                self.n_newton += len(good)
+                self.n_solves += len(good)
+        solver = self.solver
+        clar: list[int] = []
+        for j in range(n):
+            if status[j]:
+                continue
+            solver.update(q=q_all[j])
+            sol = solver.solve()
+            self.n_solves += 1
+            st = status_name(sol.status)
+            if st == "failed":
+                # an interior-point stall (regions at the edge of existing): retry once, looser
+                sol = clarabel_retry(self._p, q_all[j], self._a, self.b, self._cones)
+                self.n_solves += 1
+                st = status_name(sol.status)
+            status[j] = st
+            if st == "optimal":
+                xs[j] = sol.x
+                zs[j] = sol.z
+                clar.append(j)
+        if self.newton is not None and clar and self.refine:
+            self._refine(dirs, np.asarray(clar), xs, zs)
+        ok = np.array([s == "optimal" for s in status])
+        xy = np.full((n, 2), np.nan)
+        upper = np.full(n, np.inf)
+        forces = np.full((n, model.k, 3), np.nan)
+        local = np.full((n, model.nvar), np.nan)
+        if ok.any():
+            if self._v0 is False and ok.sum() >= 3:
+                self._v0 = self._interior_from(xs[ok])
+            v = self._polish(xs[ok])
+            local[ok] = v
+            forces[ok] = (v @ model.to_force.T).reshape(-1, model.k, 3)
+            xy[ok] = v @ model.psi.T
+            d = dirs[ok]
+            bound = self._upper_bound(q_all[ok], zs[ok], d) + d @ self.shift
+            upper[ok] = np.maximum(bound, np.einsum("ij,ij->i", d, xy[ok]))
+        return _Batch(status, xy, upper, forces, zs[:, : self.m].copy(), local)
+
+    def recenter(self, xy: np.ndarray) -> None:
+        """Measure support objectives from ``xy`` (normalized), a point near the region."""
+        self.shift = np.asarray(xy, dtype=float).copy()
+
+    def _refine(self, dirs, idx, xs, zs):
+        """Newton steps from interior-point answers (MATH.md: their forces are accurate only to
+        about the square root of the solver's tolerance). Where the contact states read off the
+        answer are right, Newton converges to the exact optimum in a few steps, which tightens the
+        outer line to rounding and makes the labels exact; elsewhere the answer stays as it was."""
+        model = self.model
+        pat = self.newton.patterns(xs[idx], LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
+        groups: dict = {}
+        for row, j in enumerate(idx):
+            if (pat[row] >= 0).all():
+                groups.setdefault(tuple(pat[row].tolist()), []).append(j)
+        for pattern, js in groups.items():
+            js = np.asarray(js)
+            ok_n, y_n, v_n = self.newton.solve(dirs[js], pattern, zs[js, : self.m], xs[js].reshape(len(js), model.k, 3), self.shift)
+            good = js[ok_n]
+            xs[good] = v_n[ok_n]
+            zs[good, : self.m] = y_n[ok_n]
+            zs[good, self.m :] = np.nan
+
+    def _polish(self, v: np.ndarray) -> np.ndarray:
+        """Make solver forces (n, 3k) exactly feasible, so each support point is a certified CoM.
+
+        First the least-norm correction onto the balance equations (eq. 4a, 4b); a force then left
+        outside its cone (by rounding-level amounts) is mixed with a strictly feasible force set
+        ``v0``: the balance rows are linear, and each cone's ``mu f_n - |f_t|`` is concave, so
+        ``(1 - t) v + t v0`` is feasible for the smallest ``t`` computed below. The CoM moves
+        inward by ``t`` times its distance to ``v0``'s CoM.
+        """
+        k = self.model.k
+        mu = self.contacts.mu
+        v = v + (self._target - v @ self._bal.T) @ self._bal_pinv.T
+        loc = v.reshape(-1, k, 3)
+        phi = mu * loc[..., 2] - np.hypot(loc[..., 0], loc[..., 1])
+        bad = (phi < 0).any(axis=1)
+        if bad.any():
+            v0 = self._interior()
+            if v0 is not None:
+                l0 = v0.reshape(k, 3)
+                phi0 = mu * l0[:, 2] - np.hypot(l0[:, 0], l0[:, 1])
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    t = np.where(phi < 0, -phi / (phi0[None, :] - phi), 0.0).max(axis=1)
+                t = np.minimum(t * (1 + 1e-6) + 1e-16, 1.0)
+                v = np.where(bad[:, None], (1 - t[:, None]) * v + t[:, None] * v0[None, :], v)
+        return v
+
+    def _interior_from(self, xs: np.ndarray):
+        """The mean of several support answers, put on the balance equations, if it is strictly
+        inside every cone (answers in different directions usually straddle each cone's inside);
+        otherwise False, and :meth:`_interior` solves for one when needed."""
+        mu = self.contacts.mu
+        v0 = xs.mean(axis=0)
+        v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
+        l0 = v0.reshape(self.model.k, 3)
+        # a small reserve would make the mixing weight t (violation / reserve) and so the inward
+        # shift of polished points large: demand a reserve of at least 1% of the weight
+        return v0 if (mu * l0[:, 2] - np.hypot(l0[:, 0], l0[:, 1])).min() > 1e-2 else False
+
+    def _interior(self):
+        """A strictly feasible force set (3k,) that balances the weight (the largest friction
+        reserve), or None if the region has no interior."""
+        if self._v0 is not False:
+            return self._v0
+        self._v0 = None
+        st, v0, r = max_reserve(self.model, self._bal, self._target)
+        if st == "optimal" and r > 1e-9:
+            v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
+            l0 = v0.reshape(self.model.k, 3)
+            if (self.contacts.mu * l0[:, 2] - np.hypot(l0[:, 0], l0[:, 1])).min() > 0:
+                self._v0 = v0
+        return self._v0
+
+    def reserve(self) -> float:
+        """The largest friction reserve of any balancing force set (negative: the region is empty)."""
+        st, _, r = max_reserve(self.model, self._bal, self._target)
+        if st != "optimal":
+            st, _, r = max_reserve(self.model, self._bal, self._target, **_RELAXED)
+        if st != "optimal":
+            raise solver_failure("deciding whether any CoM is feasible", st)
+        return r
+
+    def _upper_bound(self, q: np.ndarray, z: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Certified upper bounds of max(-q . v) from approximate duals z, shape (n,).
+
+        Clarabel: min q.v s.t. A v + s = b, s in K; dual max -b.z s.t. A^T z + q = 0, z in K*.
+        Free rows (balance) take z as given; the cone rows' z is recomputed from stationarity
+        (each SOC block of A is invertible), so A^T z + q = 0 holds to rounding. Then for any
+        feasible v, -q.v = b.z - z.s <= b.z + sum_i dist(z_i, K_i) |s_i|, with
+        |s_i| <= sqrt(2) mu_i |f_i| and |f_i| bounded by :func:`_force_bound`.
+        """
+        k, m = self.model.k, self.m
+        mu = self.contacts.mu
+        z_eq = z[:, :m]
+        r = -(q + z_eq @ self._bal)
+        bound = z_eq @ self._target
+        if self.box is not None:
+            z_box = np.maximum(z[:, m + 3 * k :], 0.0)
+            box_rows = self.a[m + 3 * k :]
+            r = r - z_box @ box_rows
+            bound = bound + z_box @ self.b[m + 3 * k :]
+        rl = r.reshape(-1, k, 3)
+        # G_i^T z_i = r_i with G_i: (a, b, c) -> (-mu c, -a, -b)
+        z0 = -rl[..., 2] / mu
+        viol = np.maximum(0.0, np.hypot(rl[..., 0], rl[..., 1]) - z0)
+        if np.isfinite(self.force_bound).all():
+            bound = bound + (viol * np.sqrt(2.0) * mu * self.force_bound).sum(axis=1)
+        elif (viol > 0).any():
+            # No a-priori bound on the forces (a stance that can squeeze without limit): the
+            # rounding-level dual violation cannot be bounded, so these lines are not certified.
+            self.certified = False
+        if self.box is not None:
+            # the box itself bounds the clipped region: never report a looser line than that
+            lo, hi = self.box - self.shift
+            box_sup = np.maximum(d[:, 0] * lo[0], d[:, 0] * hi[0]) + np.maximum(d[:, 1] * lo[1], d[:, 1] * hi[1])
+            bound = np.minimum(bound, box_sup)
+        return bound
+
+
+def clarabel_retry(p, q, a, b, cones):
+    """One solve with :data:`_RELAXED` tolerances (a fresh solver)."""
+    import clarabel
+
+    return clarabel.DefaultSolver(p, q, a, b, cones, clarabel_settings(**_RELAXED)).solve()
+
+
+def _force_bound(contacts: Contacts) -> np.ndarray:
+    """Upper bounds of ``|f_i|`` over all balancing forces for unit weight, shape (k,) (inf if unknown).
+
+    If ``v . f >= kappa_i |f|`` on every cone (``v`` strictly inside all dual cones: for a tame
+    tripod, the base-plane normal), then ``sum_i v . f_i = v . e`` bounds every force.
+    """
+    cands = [np.array([0.0, 0.0, 1.0]), contacts.normals.sum(axis=0)]
+    bp = contacts.base_plane
+    if bp is not None:
+        cands.append(bp[0])
+    best = np.full(contacts.k, np.inf)
+    best_min = 0.0
+    for v in cands:
+        nv = np.linalg.norm(v)
+        if nv == 0:
+            continue
+        v = v / nv
+        ang = np.arccos(np.clip(contacts.normals @ v, -1, 1)) + np.arctan(contacts.mu)
+        kappa = np.cos(ang)
+        if (ang < np.pi / 2).all() and kappa.min() > best_min and v[2] > 0:
+            best_min = kappa.min()
+            best = v[2] / kappa
+    return best
+
+
+class _PyramidOracle:
+    """Support queries with m-sided friction pyramids: one HiGHS LP, re-solved with new costs."""
+
+    def __init__(self, contacts: Contacts, cone: str, sides: int, box: np.ndarray | None = None):
+        import highspy
+
+        self.highspy = highspy
+        self.model = model = ForceModel(contacts, cone, sides)
+        self.norm = model.norm
+        self.contacts = contacts
+        h = highspy.Highs()
+        # quiet: HiGHS otherwise prints its banner on stdout, which would corrupt `--json -`
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("log_to_console", False)
+        n = model.nvar
+        inf = highspy.kHighsInf
+        rows = [model.balance]
+        lo_rows = [model.target]
+        hi_rows = [model.target]
+        if box is not None:
+            lo = model.norm.xy_from_world(box[0])
+            hi = model.norm.xy_from_world(box[1])
+            rows.append(model.psi)
+            lo_rows.append(lo)
+            hi_rows.append(hi)
+        a = np.vstack(rows)
+        lp = highspy.HighsLp()
+        lp.num_col_ = n
+        lp.num_row_ = a.shape[0]
+        lp.col_cost_ = np.zeros(n)
+        lp.col_lower_ = np.zeros(n)
+        lp.col_upper_ = np.full(n, inf)
+        lp.row_lower_ = np.concatenate(lo_rows)
+        lp.row_upper_ = np.concatenate(hi_rows)
+        m = csc(a)
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_ = m.indptr
+        lp.a_matrix_.index_ = m.indices
+        lp.a_matrix_.value_ = m.data
+        lp.sense_ = highspy.ObjSense.kMaximize
+        h.passModel(lp)
+        self.h = h
+        self.idx = np.arange(n, dtype=np.int32)
+        self.n_solves = 0
+
+    def _one(self, d: np.ndarray):
+        hs = self.highspy
+        model = self.model
+        self.h.changeColsCost(len(self.idx), self.idx, d @ model.psi)
+        self.h.run()
+        self.n_solves += 1
+        st = self.h.getModelStatus()
+        if st == hs.HighsModelStatus.kOptimal:
+            v = np.maximum(np.asarray(self.h.getSolution().col_value), 0.0)
+            return "optimal", v, self.h.getInfo().objective_function_value
+        if st == hs.HighsModelStatus.kInfeasible:
+            return "infeasible", None, None
+        if st in (hs.HighsModelStatus.kUnbounded, hs.HighsModelStatus.kUnboundedOrInfeasible):
+            if st == hs.HighsModelStatus.kUnboundedOrInfeasible:
+                # decide with a feasibility solve (zero cost)
+                self.h.changeColsCost(len(self.idx), self.idx, np.zeros(len(self.idx)))
+                self.h.run()
+                if self.h.getModelStatus() == hs.HighsModelStatus.kInfeasible:
+                    return "infeasible", None, None
+            return "unbounded", None, None
+        return "failed", None, None
+
+    def query_many(self, dirs: np.ndarray, seeds=None) -> _Batch:
+        model = self.model
+        n = len(dirs)
+        status = []
+        xy = np.full((n, 2), np.nan)
+        upper = np.full(n, np.inf)
+        forces = np.full((n, model.k, 3), np.nan)
+        for j, d in enumerate(dirs):
+            st, v, obj = self._one(d)
+            status.append(st)
+            if st != "optimal":
+                continue
+            forces[j] = model.forces(v)
+            xy[j] = model.psi @ v
+            # simplex optima are exact up to rounding; widen by a few ulps of the (unit) size
+            upper[j] = max(float(obj), float(d @ xy[j])) + 1e-12
+        return _Batch(status, xy, upper, forces)
+
+
+def _oracle(contacts, cone, sides, box=None, solver="auto"):
+    if cone == "exact":
+        return _ExactOracle(contacts, box, use_newton=(solver == "auto"))
+    return _PyramidOracle(contacts, cone, sides, box)
