@@ -72,7 +72,7 @@ def test_kernel_evaluates_what_numpy_evaluates():
             assert fin.mean() > 0.99
             assert np.allclose(la[:, fin], lb[:, fin], rtol=1e-9, atol=1e-12)
             for a_, b_ in zip(ua, ub):
-                assert np.allclose(a_, b_, rtol=0, atol=1e-13)
+                assert np.allclose(a_, b_, rtol=0, atol=1e-12)  # unit-sized generators: ~1e-13 apart across numpy versions
             good = np.isfinite(da).all(axis=1)
             scale = np.abs(da[good]).max()
             assert np.allclose(da[good], db[good], rtol=1e-7, atol=1e-9 * scale)
