@@ -26,6 +26,14 @@ from .projection import project
 from .region import BoundaryPiece, Region, SupportPoint
 from .scenes import list_scenes, load_scene, scene
 
+
+def com_from_mujoco(model, data, body):
+    """A MuJoCo body's subtree center of mass and mass: see :func:`poise.sim.contacts.com_from_mujoco`."""
+    from .sim.contacts import com_from_mujoco as _com
+
+    return _com(model, data, body)
+
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -53,4 +61,5 @@ __all__ = [
     "list_scenes",
     "load_scene",
     "scene",
+    "com_from_mujoco",
 ]

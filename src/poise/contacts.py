@@ -222,6 +222,86 @@ class Contacts:
         order = np.asarray(order, dtype=int)
         return Contacts(self.points[order], self.normals[order], self.mu[order], name=self.name)
 
+    @classmethod
+    def from_mujoco(cls, model, data, *, bodies=None, merge_distance: float = 1e-4, name: str = "") -> Contacts:
+        """The stance of a MuJoCo simulation's active contacts (extra ``sim``).
+
+        Normals point out of the terrain into the robot whichever geom comes first in MuJoCo's
+        pair, ``mu`` is each contact's sliding coefficient, contacts closer than
+        ``merge_distance`` [m] merge, and ``bodies`` (names or ids) keeps only the contacts that
+        touch them. See :func:`poise.sim.contacts.contacts_from_mujoco` for the details and errors.
+        """
+        from .sim.contacts import contacts_from_mujoco
+
+        return contacts_from_mujoco(model, data, bodies=bodies, merge_distance=merge_distance, name=name)
+
+    @classmethod
+    def from_soles(cls, centers, rotations, half_sizes, mu, *, name: str = "") -> Contacts:
+        """Rectangular soles (feet with area) as their four corner contacts each.
+
+        For a flat rigid patch with Coulomb friction (one normal, one ``mu``) this is exact, not an
+        approximation: a force ``f`` applied at a point ``p = sum_c w_c p_c`` of the rectangle
+        (``w_c >= 0``, ``sum w_c = 1``) has the wrench ``(f, p x f) = sum_c w_c (f, p_c x f)``,
+        the corners' wrenches with the same cone (eq. 1, 2), so the patch's wrench set is the one
+        of its corners.
+
+        Parameters
+        ----------
+        centers : array_like, shape (m, 3) or (3,)
+            Sole centres in the world frame [m].
+        rotations : array_like, shape (m, 3, 3) or (3, 3), or None
+            Sole orientations: columns are the sole's length axis, width axis and normal (out of
+            the ground into the foot), world frame. ``None``: flat soles along the world axes.
+        half_sizes : array_like, shape (m, 2) or (2,)
+            Half length and half width of each sole [m], > 0.
+        mu : float or array_like of shape (m,)
+            Friction coefficient of each sole [-].
+
+        Returns
+        -------
+        Contacts
+            ``4 m`` contacts, sole ``j``'s corners at rows ``4 j .. 4 j + 3`` in the order
+            ``(+x, +y), (-x, +y), (-x, -y), (+x, -y)`` of its own axes.
+
+        Examples
+        --------
+        >>> import poise
+        >>> c = poise.Contacts.from_soles([0, 0, 0], None, [0.1, 0.05], mu=0.5)
+        >>> c.points[:, :2].tolist()
+        [[0.1, 0.05], [-0.1, 0.05], [-0.1, -0.05], [0.1, -0.05]]
+        """
+        c = _as_float_array("centers", centers, "(m, 3)")
+        c = c[None] if c.shape == (3,) else c
+        if c.ndim != 2 or c.shape[1] != 3 or len(c) == 0:
+            raise InputError(f"centers must have shape (m, 3), got {c.shape}")
+        m = len(c)
+        if rotations is None:
+            r = np.broadcast_to(np.eye(3), (m, 3, 3))
+        else:
+            r = _as_float_array("rotations", rotations, "(m, 3, 3)")
+            r = np.broadcast_to(r, (m, 3, 3)) if r.shape == (3, 3) else r
+        if r.shape != (m, 3, 3):
+            raise InputError(f"rotations must have shape (m, 3, 3) = ({m}, 3, 3) or (3, 3), got {r.shape}")
+        for j in range(m):
+            if not np.isfinite(r[j]).all() or not np.allclose(r[j].T @ r[j], np.eye(3), atol=1e-6) or np.linalg.det(r[j]) < 0:
+                raise InputError(f"rotations[{j}] must be a rotation matrix (orthonormal columns, determinant +1), got {r[j].tolist()}")
+        h = _as_float_array("half_sizes", half_sizes, "(m, 2)")
+        h = np.broadcast_to(h, (m, 2)) if h.shape == (2,) else h
+        if h.shape != (m, 2):
+            raise InputError(f"half_sizes must have shape (m, 2) = ({m}, 2) or (2,), got {h.shape}")
+        if not np.isfinite(h).all() or (h <= 0).any():
+            raise InputError(f"half_sizes must be finite and > 0 [m], got {h.tolist()}")
+        mu_arr = _as_float_array("mu", mu, "() or (m,)")
+        mu_arr = np.full(m, float(mu_arr)) if mu_arr.ndim == 0 else mu_arr
+        if mu_arr.shape != (m,):
+            raise InputError(f"mu must be a number or have shape (m,) = ({m},), got {mu_arr.shape}")
+        signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+        # corner = centre + sx * hx * X + sy * hy * Y, X and Y the sole's first two axes
+        offsets = np.einsum("cs,js,jis->jci", signs, h, r[:, :, :2])
+        points = (c[:, None, :] + offsets).reshape(-1, 3)
+        normals = np.repeat(r[:, :, 2], 4, axis=0)
+        return cls(points, normals, np.repeat(mu_arr, 4), name=name)
+
     # -- geometry ---------------------------------------------------------------------------
     @property
     def scale(self) -> float:
