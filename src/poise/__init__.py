@@ -24,6 +24,7 @@ from .equilibrium import EquilibriumResult, equilibrium
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
 from .projection import project
 from .region import BoundaryPiece, Region, SupportPoint
+from . import terrain
 from .scenes import list_scenes, load_scene, scene
 
 
@@ -62,4 +63,5 @@ __all__ = [
     "load_scene",
     "scene",
     "com_from_mujoco",
+    "terrain",
 ]

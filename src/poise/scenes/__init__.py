@@ -8,7 +8,17 @@ A scene is a JSON (or YAML, same structure) file, lengths in metres::
      "contacts": [{"position": [x, y, z], "normal": [nx, ny, nz], "mu": 0.26}, ...]}
 
 ``mu`` at the top is the default friction coefficient; a contact's own ``mu`` overrides it (one of
-the two must be given for each contact). Normals point out of the terrain into the body and are
+the two must be given for each contact).
+
+Instead of ``contacts``, a scene may give a terrain and the feet's horizontal positions; each foot
+then stands on the terrain, with its normal (see :mod:`poise.terrain`)::
+
+    {"name": "on-rubble", "mu": 0.6,
+     "terrain": {"heightmap": "rubble.npy", "spacing": 0.02, "origin": [-1, -1]},
+     "feet": [[0.25, 0.15], [-0.25, 0.15], [-0.25, -0.15], [0.25, -0.15]]}
+
+``"terrain": {"mesh": "ground.stl"}`` reads a triangle mesh (extra ``terrain``). Relative file
+names are resolved from the scene file's folder. Normals point out of the terrain into the body and are
 normalized on reading. Unknown keys are an error, not ignored, so that a typo cannot silently
 change a result.
 
@@ -28,7 +38,7 @@ from ..errors import InputError
 
 __all__ = ["scene", "load_scene", "list_scenes", "parse_scene", "scene_to_dict", "describe_scene"]
 
-_TOP_KEYS = {"name", "description", "mu", "contacts"}
+_TOP_KEYS = {"name", "description", "mu", "contacts", "terrain", "feet"}
 _CONTACT_KEYS = {"position", "normal", "mu"}
 
 
@@ -51,13 +61,18 @@ def describe_scene(name: str) -> str:
     return str(data.get("description", ""))
 
 
-def parse_scene(data, *, source: str = "scene") -> Contacts:
-    """Build :class:`~poise.Contacts` from a scene's parsed structure (a dict), strictly validated."""
+def parse_scene(data, *, source: str = "scene", base_dir=None) -> Contacts:
+    """Build :class:`~poise.Contacts` from a scene's parsed structure (a dict), strictly validated.
+
+    ``base_dir`` is the folder relative terrain file names are resolved from (the scene file's).
+    """
     if not isinstance(data, dict):
         raise InputError(f"{source}: a scene must be a mapping with keys {sorted(_TOP_KEYS)}, got {type(data).__name__}")
     unknown = set(data) - _TOP_KEYS
     if unknown:
         raise InputError(f"{source}: unknown key(s) {sorted(unknown)}; a scene has only {sorted(_TOP_KEYS)}")
+    if "terrain" in data or "feet" in data:
+        return _parse_terrain_scene(data, source=source, base_dir=base_dir)
     contacts = data.get("contacts")
     if not isinstance(contacts, list) or not contacts:
         raise InputError(f"{source}: 'contacts' must be a non-empty list of {{'position', 'normal'[, 'mu']}} entries")
@@ -94,6 +109,34 @@ def parse_scene(data, *, source: str = "scene") -> Contacts:
         raise InputError(f"{source}: {exc}") from None
 
 
+def _parse_terrain_scene(data, *, source, base_dir) -> Contacts:
+    from ..terrain import load_terrain
+
+    if "contacts" in data:
+        raise InputError(f"{source}: give either 'contacts' or 'terrain' with 'feet', not both")
+    for key in ("terrain", "feet"):
+        if key not in data:
+            other = "feet" if key == "terrain" else "terrain"
+            raise InputError(f"{source}: '{other}' needs '{key}' too ('terrain': a heightmap or mesh; 'feet': [[x, y], ...])")
+    feet = data["feet"]
+    if not (isinstance(feet, list) and feet and all(
+        isinstance(f, list) and len(f) == 2 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in f)
+        for f in feet
+    )):
+        raise InputError(f"{source}: 'feet' must be a non-empty list of [x, y] positions (numbers, metres), got {feet!r}")
+    mu = data.get("mu")
+    if mu is None or not isinstance(mu, (int, float)) or isinstance(mu, bool):
+        raise InputError(f"{source}: a terrain scene needs a top-level 'mu' (a number), got {mu!r}")
+    name = data.get("name", "")
+    if not isinstance(name, str):
+        raise InputError(f"{source}: 'name' must be a string, got {name!r}")
+    terrain = load_terrain(data["terrain"], base_dir=base_dir, source=source)
+    try:
+        return terrain.contacts(feet, mu, name=name)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
+
+
 def load_scene(path) -> Contacts:
     """Read a scene file (``.json``, ``.yaml`` or ``.yml``)."""
     path = Path(path)
@@ -125,7 +168,7 @@ def load_scene(path) -> Contacts:
             raise InputError(f"{path}: not valid YAML: {exc.problem or exc.context}{where}") from None
         except yaml.YAMLError as exc:
             raise InputError(f"{path}: not valid YAML: {str(exc).splitlines()[0]}") from None
-    return parse_scene(data, source=str(path))
+    return parse_scene(data, source=str(path), base_dir=path.parent)
 
 
 def _no_duplicates(path):
