@@ -9,6 +9,7 @@ The pipeline: contacts -> forces (eq. 1) -> wrench conditions -> region -> pictu
 'bounded'
 """
 
+from . import terrain
 from .api import region
 from .contacts import (
     Contacts,
@@ -24,7 +25,6 @@ from .equilibrium import EquilibriumResult, equilibrium
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
 from .projection import project
 from .region import BoundaryPiece, Region, SupportPoint
-from . import terrain
 from .scenes import list_scenes, load_scene, scene
 
 
