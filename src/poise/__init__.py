@@ -9,7 +9,7 @@ The pipeline: contacts -> forces (eq. 1) -> wrench conditions -> region -> pictu
 'bounded'
 """
 
-from . import terrain
+from . import robots, terrain
 from .api import region
 from .contacts import (
     Contacts,
@@ -63,5 +63,6 @@ __all__ = [
     "load_scene",
     "scene",
     "com_from_mujoco",
+    "robots",
     "terrain",
 ]
