@@ -151,3 +151,14 @@ def test_bad_terrain_scenes(tmp_path, data, fragment):
     with pytest.raises(InputError) as info:
         poise.scene(str(f))
     assert fragment in str(info.value) and "bad.json" in str(info.value)
+
+
+def test_docstring_examples_of_terrain_and_soles():
+    import doctest
+
+    import poise.contacts
+    import poise.terrain
+
+    for mod in (poise.terrain, poise.contacts):
+        result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+        assert result.attempted > 0 and result.failed == 0
