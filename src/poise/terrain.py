@@ -119,8 +119,8 @@ class HeightMap(Terrain):
     >>> import numpy as np, poise
     >>> x = np.arange(5) * 0.1
     >>> hm = poise.terrain.HeightMap(np.add.outer(0.5 * x, 0 * x), spacing=0.1)  # a 26.6 deg ramp
-    >>> np.round(hm.normal([[0.2, 0.2]]), 4).tolist()
-    [[-0.4472, 0.0, 0.8944]]
+    >>> np.round(hm.normal([[0.2, 0.2]]), 4).tolist() == [[-0.4472, 0.0, 0.8944]]
+    True
     """
 
     heights: np.ndarray
