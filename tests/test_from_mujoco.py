@@ -146,3 +146,33 @@ def test_com_from_mujoco_is_the_subtree_mass_centre():
     assert mass == pytest.approx(4.0) and np.allclose(com, expected, atol=1e-12)
     leg = poise.com_from_mujoco(model, data, "leg")
     assert leg.mass == pytest.approx(1.0) and np.allclose(leg.com, [0.4, 0.3, 0.3])
+
+
+def test_a_robot_is_its_whole_kinematic_tree():
+    """With bodies given, the robot is their tree: two legs of one body touching is an error, the
+    feet on the floor are the stance."""
+    xml = """<mujoco><worldbody>
+      <geom name="floor" type="plane" size="2 2 0.1"/>
+      <body name="base" pos="0 0 0.3"><freejoint/><geom type="box" size="0.1 0.1 0.02"/>
+        <body name="leg1" pos="0.05 0 0"><joint type="hinge" axis="0 1 0"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.15" size="0.015"/>
+          <geom type="sphere" pos="0 0 -0.2" size="0.0201"/></body>
+        <body name="leg2" pos="-0.05 0 0"><joint type="hinge" axis="0 1 0"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.15" size="0.015"/>
+          <geom type="sphere" pos="0 0 -0.2" size="0.0201"/></body>
+      </body></worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    data.qpos[2] = 0.2 + 0.0201 - 0.0001  # feet pressed 0.1 mm into the floor
+    mujoco.mj_forward(model, data)
+    c = poise.Contacts.from_mujoco(model, data, bodies=["leg1", "leg2"])
+    assert c.k == 2 and np.allclose(np.sort(c.points[:, 0]), [-0.05, 0.05], atol=1e-9)
+    assert np.allclose(c.normals, [0, 0, 1])
+    # swing the legs together until they touch: a contact inside the robot
+    data.qpos[7], data.qpos[8] = 0.3, -0.3
+    mujoco.mj_forward(model, data)
+    pairs = {(int(model.geom_bodyid[data.contact[i].geom[0]]), int(model.geom_bodyid[data.contact[i].geom[1]]))
+             for i in range(data.ncon)}
+    assert any(0 not in p for p in pairs)  # the legs do collide in MuJoCo
+    with pytest.raises(InputError, match="both of the robot"):
+        poise.Contacts.from_mujoco(model, data, bodies=["leg1"])

@@ -6,8 +6,9 @@ mass and mass. MuJoCo is imported only inside them (the ``sim`` extra); they rea
 ``data`` and change neither.
 
 Which side is the robot: a geom belongs to the robot when its body moves, i.e. is not welded to
-the world (``model.body_weldid[body] != 0``); with ``bodies`` given, the robot is exactly the geoms
-of those bodies. The other geom of each contact is the terrain. MuJoCo's contact frame has the
+the world (``model.body_weldid[body] != 0``); with ``bodies`` given, the robot is the kinematic
+trees those bodies belong to (``model.body_rootid``), so another free object, a box the robot
+stands on, is terrain. The other geom of each contact is the terrain. MuJoCo's contact frame has the
 normal in its first row, pointing from ``geom[0]`` to ``geom[1]`` (``mjContact.frame`` in
 ``mjdata.h``), so poise's normal, out of the terrain into the robot, is that row when the robot's
 geom is ``geom[1]`` and its opposite when it is ``geom[0]``.
@@ -75,9 +76,9 @@ def contacts_from_mujoco(model, data, *, bodies=None, merge_distance: float = 1e
     data : mujoco.MjData
         After ``mj_step`` or ``mj_forward``, so that ``data.contact`` is current.
     bodies : str, int or sequence of them, optional
-        Keep only the contacts that touch these bodies (names or ids); they are then the robot,
-        and every other geom is terrain. Default: every contact, the robot being every body not
-        welded to the world.
+        Keep only the contacts that touch these bodies (names or ids, e.g. the feet). The robot is
+        then every body of the kinematic trees they belong to, and everything else is terrain.
+        Default: every contact, the robot being every body not welded to the world.
     merge_distance : float, optional
         Contacts closer than this [m] become one: the mean position, the normalized mean normal
         and the smallest friction coefficient of the group (default 1e-4 m: MuJoCo reports a box
@@ -111,6 +112,9 @@ def contacts_from_mujoco(model, data, *, bodies=None, merge_distance: float = 1e
     mujoco = _mujoco()
     if not (np.isfinite(merge_distance) and merge_distance >= 0):
         raise InputError(f"merge_distance must be a finite number >= 0 [m], got {merge_distance!r}")
+    geom_body = np.asarray(model.geom_bodyid)
+    weld = np.asarray(model.body_weldid)
+    root = np.asarray(model.body_rootid)
     if bodies is None:
         robot = None
     else:
@@ -118,12 +122,18 @@ def contacts_from_mujoco(model, data, *, bodies=None, merge_distance: float = 1e
         if not items:
             raise InputError("bodies is empty: give at least one body name or id, or None for every contact")
         robot = {_body_id(mujoco, model, b) for b in items}
-    geom_body = np.asarray(model.geom_bodyid)
-    weld = np.asarray(model.body_weldid)
+        if 0 in robot:
+            raise InputError("bodies includes the world body: give the robot's bodies (e.g. its feet)")
+        trees = {int(root[b]) for b in robot}
 
     def is_robot(geom: int) -> bool:
         b = int(geom_body[geom])
-        return (b in robot) if robot is not None else bool(weld[b] != 0)
+        if weld[b] == 0:  # the world and what is welded to it never move
+            return False
+        return bool(int(root[b]) in trees) if robot is not None else True
+
+    def touches(geom: int) -> bool:
+        return int(geom_body[geom]) in robot
 
     def geom_text(geom: int) -> str:
         g = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or f"#{geom}"
@@ -137,9 +147,9 @@ def contacts_from_mujoco(model, data, *, bodies=None, merge_distance: float = 1e
         g0, g1 = int(c.geom[0]), int(c.geom[1])
         if g0 < 0 or g1 < 0:
             raise InputError(f"contact {i} involves a flex; only geom-geom contacts can be read")
-        r0, r1 = is_robot(g0), is_robot(g1)
-        if robot is not None and not (r0 or r1):
+        if robot is not None and not (touches(g0) or touches(g1)):
             continue
+        r0, r1 = is_robot(g0), is_robot(g1)
         if r0 and r1:
             raise InputError(
                 f"contact {i} is between {geom_text(g0)} and {geom_text(g1)}, both of the robot: a stance "
