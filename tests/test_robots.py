@@ -160,3 +160,37 @@ def test_cli_stance_writes_an_ordinary_scene(tmp_path):
     assert np.allclose(scene.points, direct.contacts.points) and np.allclose(scene.mu, 0.5)
     assert main(["stance", "go2", "--q", "standing", "--feet", *GO2_FEET, "--out", str(out)]) == 2  # exists
     assert main(["region", str(out)]) == 0
+
+
+def test_cli_stance_on_terrains_and_with_soles(tmp_path, capsys):
+    _pin()
+    from poise.cli import main
+
+    xs = np.arange(41) * 0.05 - 1.0
+    X, Y = np.meshgrid(xs, xs, indexing="ij")
+    np.save(tmp_path / "ramp.npy", 0.05 * X)
+    terrain = poise.terrain.HeightMap(0.05 * X, 0.05, (-1.0, -1.0))
+    direct = poise.robots.stance("go2", "standing", GO2_FEET, terrain, mu=0.6)
+    out1 = tmp_path / "a.json"
+    assert main(["stance", "go2", "--q", "standing", "--feet", *GO2_FEET, "--terrain", str(tmp_path / "ramp.npy"),
+                 "--spacing", "0.05", "--origin", "-1", "-1", "--out", str(out1)]) == 0
+    # the same terrain through a JSON terrain entry, its path relative to that file
+    (tmp_path / "t.json").write_text(json.dumps({"heightmap": "ramp.npy", "spacing": 0.05, "origin": [-1, -1]}))
+    out2 = tmp_path / "b.json"
+    assert main(["stance", "go2", "--q", "standing", "--feet", *GO2_FEET, "--terrain", str(tmp_path / "t.json"),
+                 "--out", str(out2)]) == 0
+    for out in (out1, out2):
+        c = poise.scene(str(out))
+        assert np.allclose(c.points, direct.contacts.points) and np.allclose(c.normals, direct.contacts.normals)
+    out3 = tmp_path / "soles.json"
+    assert main(["stance", "talos", "--q", "half_sitting", "--feet", "left_sole_link", "right_sole_link",
+                 "--sole", "0.1", "0.05", "--out", str(out3)]) == 0
+    assert poise.scene(str(out3)).k == 8
+    capsys.readouterr()
+    assert main(["stance", "go2", "--q", "standing", "--feet", *GO2_FEET, "--terrain", str(tmp_path / "ramp.npy"),
+                 "--out", str(tmp_path / "c.json")]) == 2
+    assert "needs --spacing" in capsys.readouterr().err
+    assert main(["stance", "go2", "--q", str(tmp_path / "nope.json"), "--feet", *GO2_FEET, "--out", str(tmp_path / "d.json")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    assert main(["stance", "go2", "--q", "standing", "--feet", *GO2_FEET, "--out", str(tmp_path / "e.txt")]) == 2
+    assert not (tmp_path / "c.json").exists() and not (tmp_path / "e.txt").exists()
