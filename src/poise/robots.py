@@ -52,25 +52,37 @@ def _pinocchio():
 
 
 def _robots_folder() -> Path:
-    """example-robot-data's ``robots`` folder (it ships data, and in recent versions no module)."""
-    try:
-        import example_robot_data  # older versions: a Python module that knows its folder
+    """example-robot-data's ``robots`` folder.
 
-        return Path(example_robot_data.getModelPath(ROBOTS["go2"][0])) / "robots"
-    except (ImportError, AttributeError, OSError, ValueError):
-        pass
+    Its wheels (cmeel packages) install the data under ``cmeel.prefix/share/example-robot-data``
+    and, in recent versions, no Python module: the folder is found from the installed files'
+    metadata, and from the ``example_robot_data`` module where there is one.
+    """
     from importlib import metadata
 
+    marker = "share/example-robot-data/robots/"
     try:
         dist = metadata.distribution("example-robot-data")
     except metadata.PackageNotFoundError:
-        raise MissingExtraError("robots by name need example-robot-data: pip install poise[robots]") from None
-    for f in dist.files or ():
-        text = str(f).replace("\\", "/")
-        marker = "share/example-robot-data/robots/"
-        if marker in text:
-            return Path(dist.locate_file(text[: text.index(marker) + len(marker)]))
-    raise MissingExtraError("example-robot-data is installed without its robots folder: reinstall poise[robots]")
+        dist = None
+    if dist is not None:
+        for f in dist.files or ():
+            text = str(f).replace("\\", "/")
+            if marker in text:
+                folder = Path(dist.locate_file(text[: text.index(marker) + len(marker)]))
+                if folder.is_dir():
+                    return folder
+    try:
+        import example_robot_data
+
+        base = Path(example_robot_data.getModelPath(ROBOTS["go2"][0]))
+    except (ImportError, AttributeError, OSError, ValueError):
+        base = None
+    if base is not None:
+        for folder in (base, base / "robots"):
+            if (folder / ROBOTS["go2"][0]).is_file():
+                return folder
+    raise MissingExtraError("robots by name need example-robot-data and its robots folder: pip install poise[robots]")
 
 
 @dataclass(frozen=True, eq=False)
