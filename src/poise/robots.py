@@ -51,6 +51,7 @@ def _pinocchio():
     return pinocchio
 
 
+@functools.lru_cache(maxsize=1)
 def _robots_folder() -> Path:
     """example-robot-data's ``robots`` folder.
 
