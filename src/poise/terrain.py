@@ -123,7 +123,7 @@ class HeightMap(Terrain):
     True
     """
 
-    heights: np.ndarray
+    heights: np.ndarray = field(repr=False)
     spacing: object
     origin: object = (0.0, 0.0)
     interpolation: str = "bicubic"
@@ -242,8 +242,8 @@ class Mesh(Terrain):
     hit. On an edge shared by two faces one of them is taken.
     """
 
-    vertices: np.ndarray
-    faces: np.ndarray
+    vertices: np.ndarray = field(repr=False)
+    faces: np.ndarray = field(repr=False)
     _tri: np.ndarray = field(init=False, repr=False)
     _normals: np.ndarray = field(init=False, repr=False)
 
