@@ -176,3 +176,35 @@ def test_a_robot_is_its_whole_kinematic_tree():
     assert any(0 not in p for p in pairs)  # the legs do collide in MuJoCo
     with pytest.raises(InputError, match="both of the robot"):
         poise.Contacts.from_mujoco(model, data, bodies=["leg1"])
+
+
+def test_a_ball_on_a_height_field_ramp_gets_the_ramp_normal():
+    """The normal of a contact with a MuJoCo height field, against the ramp's slope measured
+    independently with MuJoCo's ray cast (mj_ray) from above."""
+    n = 11
+    ramp = np.add.outer(0.4 * np.linspace(0, 1, n), 0.6 * np.linspace(0, 1, n))  # a plane over the grid
+    xml = f"""<mujoco><asset><hfield name="h" nrow="{n}" ncol="{n}" size="1 1 0.2 0.1"
+      elevation="{' '.join(map(str, ramp.ravel()))}"/></asset>
+      <worldbody><geom type="hfield" hfield="h"/>
+      <body name="ball" pos="0 0 1"><freejoint/><geom type="sphere" size="0.05"/></body></worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+
+    def height(x, y):
+        dist = mujoco.mj_ray(model, data, np.array([x, y, 2.0]), np.array([0.0, 0.0, -1.0]), None, 1,
+                             model.body("ball").id, np.zeros(1, np.int32))
+        return 2.0 - dist
+
+    x, y, e = 0.3, 0.2, 1e-2
+    hx = (height(x + e, y) - height(x - e, y)) / (2 * e)
+    hy = (height(x, y + e) - height(x, y - e)) / (2 * e)
+    normal = np.array([-hx, -hy, 1.0]) / np.linalg.norm([-hx, -hy, 1.0])
+    assert abs(hx) > 0.01 and abs(hy) > 0.01  # a genuinely tilted ramp
+    ground = np.array([x, y, height(x, y)])
+    data.qpos[:3] = ground + (0.05 - DEPTH) * normal
+    mujoco.mj_forward(model, data)
+    c = poise.Contacts.from_mujoco(model, data)
+    assert c.k == 1
+    assert np.allclose(c.normals[0], normal, atol=1e-5)  # the ray heights are float32 data: 1e-5
+    assert np.allclose(c.points[0], ground, atol=2 * DEPTH)

@@ -162,3 +162,20 @@ def test_docstring_examples_of_terrain_and_soles():
     for mod in (poise.terrain, poise.contacts):
         result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
         assert result.attempted > 0 and result.failed == 0
+
+
+def test_missing_extras_name_the_extra(monkeypatch, tmp_path):
+    import sys
+
+    from poise.errors import MissingExtraError
+
+    (tmp_path / "g.stl").write_text("solid g\nendsolid g\n")
+    monkeypatch.setitem(sys.modules, "trimesh", None)  # import trimesh now raises ImportError
+    with pytest.raises(MissingExtraError, match=r"poise\[terrain\]"):
+        Mesh.load(tmp_path / "g.stl")
+    monkeypatch.setitem(sys.modules, "pinocchio", None)
+    with pytest.raises(MissingExtraError, match=r"poise\[robots\]"):
+        poise.robots.stance("go2", "standing", ["FL_foot"], mu=0.5)
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    with pytest.raises(MissingExtraError, match=r"poise\[sim\]"):
+        poise.Contacts.from_mujoco(None, None)
