@@ -121,7 +121,8 @@ def test_talos_soles_on_a_tilted_mesh_lie_on_it():
     st = poise.robots.stance("talos", "half_sitting", ["left_sole_link", "right_sole_link"], mesh, mu=0.7,
                              soles=(0.1, 0.05))
     p = st.contacts.points
-    assert st.contacts.k == 8
+    assert st.contacts.k == 8 and st.feet == ("left_sole_link", "right_sole_link")
+    assert st.contact_feet == ("left_sole_link",) * 4 + ("right_sole_link",) * 4 and st.offsets.shape == (2,)
     assert np.allclose(p @ n, 0.05 * n[2], atol=1e-12)  # every corner on the plane
     assert np.allclose(st.contacts.normals, n, atol=1e-12)
     # each sole keeps its size: the corners of one sole are 0.2 x 0.1 apart

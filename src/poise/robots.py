@@ -203,7 +203,11 @@ class Stance:
     mass : float
         Total mass [kg].
     feet : tuple of str
-        The foot frames, in the order of the contacts (each sole's four corners follow each other).
+        The foot frames, as given.
+    contact_feet : tuple of str
+        The foot frame of each contact, shape (k,): a point foot once, a sole four times in a row.
+    q : ndarray, shape (nq,)
+        The configuration used (before the base placement).
     offsets : ndarray, shape (len(feet),)
         How far each foot was moved vertically onto the terrain after the base placement [m]
         (zeros without a terrain).
@@ -215,6 +219,8 @@ class Stance:
     com: np.ndarray
     mass: float
     feet: tuple
+    contact_feet: tuple
+    q: np.ndarray
     offsets: np.ndarray
     base_shift: float
 
@@ -353,9 +359,9 @@ def stance(robot, q, feet, terrain=None, *, mu, normals=None, soles=None, max_of
             mus.append(corners.mu)
             labels.extend([foot] * 4)
     contacts = Contacts(np.vstack(pts), np.vstack(nrms), np.concatenate(mus), name=rob.name if name is None else name)
-    for arr in (com, offsets):
+    for arr in (com, offsets, qv):
         arr.setflags(write=False)
-    return Stance(contacts, com, rob.mass, tuple(labels), offsets, base_shift)
+    return Stance(contacts, com, rob.mass, tuple(feet), tuple(labels), qv, offsets, base_shift)
 
 
 def _sole_sizes(soles, feet):
