@@ -246,6 +246,7 @@ class Mesh(Terrain):
     faces: np.ndarray = field(repr=False)
     _tri: np.ndarray = field(init=False, repr=False)
     _normals: np.ndarray = field(init=False, repr=False)
+    _boxes: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
         v = _as_float_array("vertices", self.vertices, "(v, 3)")
@@ -273,6 +274,10 @@ class Mesh(Terrain):
         object.__setattr__(self, "faces", f)
         object.__setattr__(self, "_tri", tri)
         object.__setattr__(self, "_normals", n)
+        # each face's horizontal bounding box, rows x_min, y_min, x_max, y_max (contiguous rows: a
+        # reduction over a length-2 axis of an (f, 2) array is far slower in numpy)
+        lo, hi = tri[:, :, :2].min(axis=1), tri[:, :, :2].max(axis=1)
+        object.__setattr__(self, "_boxes", np.ascontiguousarray(np.vstack([lo.T, hi.T])))
 
     @classmethod
     def load(cls, path) -> Mesh:
@@ -295,27 +300,33 @@ class Mesh(Terrain):
         return cls(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int64))
 
     def _query(self, xy):
-        a, b, c = self._tri[:, 0], self._tri[:, 1], self._tri[:, 2]
-        # barycentric coordinates in the horizontal projection, one row per query point
-        d = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
-        px = xy[:, 0:1] - a[None, :, 0]
-        py = xy[:, 1:2] - a[None, :, 1]
-        u = (px * (c[None, :, 1] - a[None, :, 1]) - py * (c[None, :, 0] - a[None, :, 0])) / d
-        w = (py * (b[None, :, 0] - a[None, :, 0]) - px * (b[None, :, 1] - a[None, :, 1])) / d
+        tri = self._tri
+        box = self._boxes
         eps = 1e-12
-        hit = (u >= -eps) & (w >= -eps) & (u + w <= 1 + eps)
-        z = a[None, :, 2] + u * (b[None, :, 2] - a[None, :, 2]) + w * (c[None, :, 2] - a[None, :, 2])
-        z = np.where(hit, z, -np.inf)
-        best = np.argmax(z, axis=1)
-        zb = z[np.arange(len(xy)), best]
-        if not np.isfinite(zb).all():
-            i = int(np.flatnonzero(~np.isfinite(zb))[0])
-            lo, hi = self.vertices[:, :2].min(axis=0), self.vertices[:, :2].max(axis=0)
-            raise InputError(
-                f"position {xy[i].tolist()} is off the mesh: no face lies under it (the mesh spans "
-                f"x in [{lo[0]:g}, {hi[0]:g}] and y in [{lo[1]:g}, {hi[1]:g}] m)"
+        z = np.empty(len(xy))
+        face = np.empty(len(xy), dtype=int)
+        for i, p in enumerate(xy):
+            # faces whose horizontal bounding box holds the point, then the barycentric test on those
+            cand = np.flatnonzero(
+                (box[0] <= p[0] + eps) & (box[1] <= p[1] + eps) & (box[2] >= p[0] - eps) & (box[3] >= p[1] - eps)
             )
-        return zb, self._normals[best].copy()
+            a, b, c = tri[cand, 0], tri[cand, 1], tri[cand, 2]
+            d = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+            px, py = p[0] - a[:, 0], p[1] - a[:, 1]
+            u = (px * (c[:, 1] - a[:, 1]) - py * (c[:, 0] - a[:, 0])) / d
+            w = (py * (b[:, 0] - a[:, 0]) - px * (b[:, 1] - a[:, 1])) / d
+            hit = (u >= -eps) & (w >= -eps) & (u + w <= 1 + eps)
+            if not hit.any():
+                lo_all, hi_all = self.vertices[:, :2].min(axis=0), self.vertices[:, :2].max(axis=0)
+                raise InputError(
+                    f"position {p.tolist()} is off the mesh: no face lies under it (the mesh spans "
+                    f"x in [{lo_all[0]:g}, {hi_all[0]:g}] and y in [{lo_all[1]:g}, {hi_all[1]:g}] m)"
+                )
+            zs = (a[:, 2] + u * (b[:, 2] - a[:, 2]) + w * (c[:, 2] - a[:, 2]))[hit]
+            best = int(np.argmax(zs))  # the highest face: the first one a ray from above meets
+            z[i] = zs[best]
+            face[i] = cand[hit][best]
+        return z, self._normals[face].copy()
 
 
 def load_terrain(spec: dict, *, base_dir=None, source: str = "terrain") -> Terrain:
