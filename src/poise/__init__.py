@@ -9,6 +9,7 @@ The pipeline: contacts -> forces (eq. 1) -> wrench conditions -> region -> pictu
 'bounded'
 """
 
+from . import robots, terrain
 from .api import region
 from .contacts import (
     Contacts,
@@ -25,6 +26,14 @@ from .errors import InputError, MissingExtraError, NotTameError, PoiseError, Poi
 from .projection import project
 from .region import BoundaryPiece, Region, SupportPoint
 from .scenes import list_scenes, load_scene, scene
+
+
+def com_from_mujoco(model, data, body):
+    """A MuJoCo body's subtree center of mass and mass: see :func:`poise.sim.contacts.com_from_mujoco`."""
+    from .sim.contacts import com_from_mujoco as _com
+
+    return _com(model, data, body)
+
 
 __version__ = "0.1.0"
 
@@ -53,4 +62,7 @@ __all__ = [
     "list_scenes",
     "load_scene",
     "scene",
+    "com_from_mujoco",
+    "robots",
+    "terrain",
 ]
