@@ -183,6 +183,8 @@ def test_a_ball_on_a_height_field_ramp_gets_the_ramp_normal():
     independently with MuJoCo's ray cast (mj_ray) from above."""
     n = 11
     ramp = np.add.outer(0.4 * np.linspace(0, 1, n), 0.6 * np.linspace(0, 1, n))  # a plane over the grid
+    if tuple(int(p) for p in mujoco.__version__.split(".")[:2]) < (3, 3):
+        pytest.skip("MuJoCo before 3.3 has no MJCF elevation attribute and reports a sphere on a height field as several contacts with their own normals (seen with 3.2.0)")
     xml = f"""<mujoco><asset><hfield name="h" nrow="{n}" ncol="{n}" size="1 1 0.2 0.1"
       elevation="{' '.join(map(str, ramp.ravel()))}"/></asset>
       <worldbody><geom type="hfield" hfield="h"/>
