@@ -946,7 +946,7 @@ def robot_experiment(
         rho = pred["distance"]
         n = 0
 
-        def run(s):
+        def run(s, u=u):
             nonlocal n
             n += 1
             return simulate_robot(stance, start + s * u, **opts)
