@@ -144,3 +144,25 @@ def test_bad_inputs(four):
         rx.robot_stance("go2", "standing", rx.GO2_PLATES, lift="nose")
     with pytest.raises(poise.InputError, match="rays"):
         rx.robot_experiment(four, rays=0)
+
+
+def test_resting_forces_carry_the_weight_and_point_feet_sit_on_the_contacts(four):
+    """At rest MuJoCo's contact forces sum to the weight (robot and payload); the point-foot control's
+    spheres have their lowest points at the stance's contacts."""
+    reg = poise.region(four.contacts)
+    com = reg.inner.mean(axis=0)
+    for feet in ("mesh", "point"):
+        trial = rx.simulate_robot(four, com, feet=feet, watch_time=0.05)
+        assert trial.at_rest
+        weight = (four.body.mass + rx.SIM_DEFAULTS["payload_mass"]) * 9.81
+        assert trial.weight == pytest.approx(weight, rel=1e-9)
+        np.testing.assert_allclose(trial.forces.sum(axis=0), [0.0, 0.0, weight], atol=1e-3 * weight)
+        assert np.nanmax(trial.friction_use) <= 1 + 1e-6
+    model, data = _compiled(four, feet="point", point_radius=0.002)
+    for j in range(four.contacts.k):
+        g = model.geom(f"foot{j}").id
+        assert model.geom_size[g, 0] == pytest.approx(0.002)
+        bottom = data.geom_xpos[g] - 0.002 * four.contacts.normals[j]
+        np.testing.assert_allclose(bottom, four.contacts.points[j], atol=1e-9)
+    with pytest.raises(poise.InputError, match="feet must be"):
+        rx.build_robot_xml(four, feet="ball")

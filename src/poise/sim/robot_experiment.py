@@ -250,6 +250,8 @@ class RobotRay:
             "match": bool(self.match),
             "match_or_neighbour": bool(self.match_or_neighbour),
             "com_shift_at_rest": float(np.linalg.norm(self.rest_inside.com_shift)),
+            "rest_forces_per_weight": (np.asarray(self.rest_inside.forces) / self.rest_inside.weight).tolist(),
+            "rest_friction_use": [num(v) for v in self.rest_inside.friction_use],
             "n_trials": int(self.n_trials),
         }
 

@@ -93,6 +93,8 @@ SIM_DEFAULTS = {
     "watch_time": 0.75,
     "move_tol": 1e-3,
     "label_fraction": 0.2,
+    "feet": "mesh",
+    "point_radius": 0.001,
 }
 
 
@@ -420,6 +422,8 @@ def build_robot_xml(
     timeconst: float = SIM_DEFAULTS["timeconst"],
     impedance: float = SIM_DEFAULTS["impedance"],
     impratio: float = SIM_DEFAULTS["impratio"],
+    feet: str = SIM_DEFAULTS["feet"],
+    point_radius: float = SIM_DEFAULTS["point_radius"],
 ) -> str:
     """The MJCF of a trial: the locked robot (body ``robot``), its foot meshes, the payload, the plates.
 
@@ -432,6 +436,10 @@ def build_robot_xml(
         [kg]; 0 for no payload (the robot alone).
     payload_height : float
         Height of the payload above the robot's CoM [m].
+    feet : {"mesh", "point"}
+        ``"mesh"``: the URDF's foot meshes. ``"point"`` (a control): a sphere of ``point_radius``
+        [m] per foot whose lowest point is the contact point ``p_i``, so the feet are nearly points
+        at the same contacts and the rounded feet's rolling is gone.
 
     Returns
     -------
@@ -449,7 +457,7 @@ def build_robot_xml(
         '          solver="Newton" iterations="100" tolerance="1e-12" integrator="Euler"/>',
         "  <asset>",
     ]
-    for i in stance.foot_index:
+    for i in stance.foot_index if feet == "mesh" else ():
         lines.append(f'    <mesh name="foot_mesh{i}" file="{b.foot_mesh_files[i]}"/>')
     lines.append("  </asset>")
     lines.append("  <worldbody>")
@@ -466,8 +474,17 @@ def build_robot_xml(
         f'      <geom name="trunk" type="box" size="0.19 0.047 0.045" pos="{_fmt(b.com + [0, 0, 0.02])}"'
         ' contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>'
     )
+    if feet not in ("mesh", "point"):
+        raise InputError(f"feet must be 'mesh' (the URDF's foot meshes) or 'point', got {feet!r}")
     for j, i in enumerate(stance.foot_index):
         T = b.foot_poses[i]
+        if feet == "point":
+            center = c.points[j] + point_radius * c.normals[j]
+            lines.append(
+                f'      <geom name="foot{j}" type="sphere" size="{point_radius:.12g}" pos="{_fmt(center)}"'
+                ' contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1"/>'
+            )
+            continue
         lines.append(
             f'      <geom name="foot{j}" type="mesh" mesh="foot_mesh{i}" pos="{_fmt(T[:3, 3])}" quat="{_fmt(_quat(T[:3, :3]))}"'
             ' contype="0" conaffinity="0" rgba="0.15 0.15 0.15 1"/>'
@@ -520,6 +537,14 @@ class RobotTrial:
     com_shift : ndarray, shape (2,)
         Horizontal CoM after settling minus the requested one [m].
     com_xy : ndarray, shape (2,)
+    forces : ndarray, shape (k, 3)
+        Contact force on each foot at the end of settling (or at the onset if earlier), world
+        frame [N].
+    weight : float
+        The robot's and the payload's weight [N].
+    friction_use : ndarray, shape (k,)
+        ``|f_t| / (mu f_n)`` of ``forces`` per foot (1: at the friction limit, sliding or about
+        to; ``nan`` for an unloaded foot).
     """
 
     at_rest: bool
@@ -530,6 +555,9 @@ class RobotTrial:
     onset_time: float
     com_shift: np.ndarray
     com_xy: np.ndarray
+    forces: np.ndarray | None = None
+    weight: float = float("nan")
+    friction_use: np.ndarray | None = None
 
     @property
     def moved(self) -> bool:
@@ -553,7 +581,9 @@ def simulate_robot(stance: RobotStance, com_xy, **options) -> RobotTrial:
     **options
         ``payload_mass`` [kg] (5), ``payload_height`` [m] (0.08), ``timestep`` [s] (5e-4),
         ``timeconst`` [s] (4e-3), ``impedance`` (0.99), ``impratio`` (100), ``settle_time`` [s]
-        (0.25), ``watch_time`` [s] (0.75), ``move_tol`` [m] (1e-3), ``label_fraction`` (0.2).
+        (0.25), ``watch_time`` [s] (0.75), ``move_tol`` [m] (1e-3), ``label_fraction`` (0.2),
+        ``feet`` (``"mesh"``, or ``"point"``: see :func:`build_robot_xml`), ``point_radius`` [m]
+        (1e-3).
 
     Returns
     -------
@@ -570,7 +600,12 @@ def simulate_robot(stance: RobotStance, com_xy, **options) -> RobotTrial:
     if com.shape != (2,) or not np.isfinite(com).all():
         raise InputError(f"com_xy must be two finite numbers [m], got {com_xy!r}")
     xml = build_robot_xml(
-        stance, com, **{key: o[key] for key in ("payload_mass", "payload_height", "timestep", "timeconst", "impedance", "impratio")}
+        stance,
+        com,
+        **{
+            key: o[key]
+            for key in ("payload_mass", "payload_height", "timestep", "timeconst", "impedance", "impratio", "feet", "point_radius")
+        },
     )
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
@@ -590,6 +625,7 @@ def simulate_robot(stance: RobotStance, com_xy, **options) -> RobotTrial:
     moved, onset = False, float("nan")
     gap, tang = np.zeros(k), np.zeros((k, 3))
     com_shift = np.zeros(2)
+    forces = np.zeros((k, 3))
     for step in range(total):
         if step < n_settle:
             s = (step + 1) / n_settle
@@ -597,12 +633,14 @@ def simulate_robot(stance: RobotStance, com_xy, **options) -> RobotTrial:
         mujoco.mj_step(model, data)
         if step == n_settle - 1:
             com_shift = data.subtree_com[body, :2] - com
+            forces = _foot_forces(mujoco, model, data, k)
         if (step + 1) % 4 == 0 or step == total - 1:
             gap, tang = displacements()
             if max(gap.max(), np.linalg.norm(tang, axis=1).max()) > o["move_tol"]:
                 moved, onset = True, float(data.time)
                 if step < n_settle - 1:
                     com_shift = data.subtree_com[body, :2] - com
+                    forces = _foot_forces(mujoco, model, data, k)
                 break
     slip = np.linalg.norm(tang, axis=1)
     tol = o["label_fraction"] * o["move_tol"]
@@ -613,4 +651,28 @@ def simulate_robot(stance: RobotStance, com_xy, **options) -> RobotTrial:
         motion[kind].append(i)
         if kind == "slide":
             dirs[i] = tang[i] / slip[i]
-    return RobotTrial(not moved, motion, gap, slip, dirs, onset, np.asarray(com_shift, float).copy(), com)
+    weight = float(model.body_subtreemass[body]) * GRAVITY
+    fn = np.einsum("ij,ij->i", forces, nrm)
+    ft = np.linalg.norm(forces - fn[:, None] * nrm, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        use = np.where(fn > 1e-6 * weight, ft / (c.mu * fn), np.nan)
+    shift = np.asarray(com_shift, float).copy()
+    return RobotTrial(not moved, motion, gap, slip, dirs, onset, shift, com, forces, weight, use)
+
+
+def _foot_forces(mujoco, model, data, k: int) -> np.ndarray:
+    """Contact force on each foot ``foot{j}`` from its plate, world frame [N], shape (k, 3)."""
+    out = np.zeros((k, 3))
+    wrench = np.zeros(6)
+    for i in range(data.ncon):
+        con = data.contact[i]
+        mujoco.mj_contactForce(model, data, i, wrench)
+        frame = np.asarray(con.frame).reshape(3, 3)  # rows: normal from geom1 (the plate) to geom2 (the foot)
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(con.geom2)) or ""
+        if name.startswith("foot"):
+            out[int(name[4:])] += frame.T @ wrench[:3]
+        else:
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(con.geom1)) or ""
+            if name.startswith("foot"):
+                out[int(name[4:])] -= frame.T @ wrench[:3]
+    return out
