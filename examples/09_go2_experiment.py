@@ -10,6 +10,10 @@ predicted distance, the critical CoM by bisection to 0.1 mm, and the feet that l
 onset against the prediction at the crossing (the numeric region's support-point labels for four
 feet, the analytic pieces for tripods).
 
+Two controls follow the study: the same rays with point feet (1 mm spheres whose lowest points are
+the same contacts: what the rounded, rolling feet change), and the slip rays again with a stiffer
+contact (impedance 0.999 instead of 0.99: what MuJoCo's contact model changes).
+
 Run: python examples/09_go2_experiment.py [--quick] [--save]
   --quick  two stances, one ray each, bracket 0.5 mm (a few seconds; also the mode under pytest)
   --save   writes benchmarks/results/robot_experiment.json and docs/images/go2_experiment.png
@@ -65,6 +69,7 @@ def main(quick=False, save=False):
     elapsed = time.perf_counter() - t0
     print(table(results))
     print(f"{sum(r.summary['trials'] for r in results)} trials in {elapsed:.1f} s")
+    controls = {} if quick else run_controls(results, rays)
     if save:
         out = ROOT / "benchmarks" / "results" / "robot_experiment.json"
         doc = {
@@ -74,10 +79,46 @@ def main(quick=False, save=False):
             "elapsed_s": elapsed,
             "table": table(results),
             "stances": [r.to_dict() for r in results],
+            "controls": controls,
         }
         out.write_text(json.dumps(doc, indent=1))
         print(f"wrote {out}")
         draw(results)
+
+
+def run_controls(results, rays):
+    """Point feet on every ray; a stiffer contact on the rays predicted to slip."""
+    t0 = time.perf_counter()
+    diffs, point_rows = [], []
+    for res in results:
+        ctl = rx.robot_experiment(res.stance, rays=rays, sim_options={"feet": "point"})
+        point_rows.append(ctl)
+        diffs.extend((a.critical_distance - b.critical_distance, a.match == b.match) for a, b in zip(res.rays, ctl.rays))
+    d = np.abs([x for x, _ in diffs]) * 1e3
+    print("point-foot control (1 mm spheres at the same contacts):")
+    print(table(point_rows))
+    print(f"  |critical(mesh feet) - critical(point feet)|: median {np.median(d):.3f} mm, max {d.max():.3f} mm; "
+          f"same onset verdict on {sum(same for _, same in diffs)}/{len(diffs)} rays")
+    stiff = []
+    for res in results:
+        for ray in res.rays:
+            if not ray.predicted["motion"]["slide"]:
+                continue
+            one = rx.robot_experiment(res.stance, rays=1, first_angle=ray.angle, sim_options={"impedance": 0.999})
+            stiff.append({"stance": res.stance.name, "ray_deg": float(np.degrees(ray.angle)), "error_d099": ray.error,
+                          "error_d0999": one.rays[0].error, "match_d099": ray.match, "match_d0999": one.rays[0].match})
+    print("slip rays with a stiffer contact (impedance 0.999 instead of 0.99), error [mm]:")
+    for row in stiff:
+        print(f"  {row['stance']:14s} {row['ray_deg']:5.0f} deg: {row['error_d099'] * 1e3:+7.2f} -> {row['error_d0999'] * 1e3:+7.2f}")
+    elapsed = time.perf_counter() - t0
+    print(f"controls in {elapsed:.1f} s")
+    return {
+        "point_feet": {"table": table(point_rows), "summaries": [r.summary for r in point_rows],
+                       "mesh_minus_point_mm": {"median": float(np.median(d)), "max": float(d.max())},
+                       "same_onset_verdict": int(sum(same for _, same in diffs)), "rays": len(diffs)},
+        "stiff_contact_slip_rays": stiff,
+        "elapsed_s": elapsed,
+    }
 
 
 def draw(results):

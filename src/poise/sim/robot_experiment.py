@@ -21,6 +21,15 @@ tipping, which grows exponentially, and for sliding at these accelerations) + th
 shift at the onset (0.1 mm, above). The bound used is therefore **1 mm**, the same as for point
 feet, with the budget above a factor of four below it; rays beyond it are reported, not hidden.
 
+Where simulator and prediction part (measured by ``examples/09_go2_experiment.py``)
+-----------------------------------------------------------------------------------
+Tip-overs agree to +0.03..+0.14 mm, always just outside. Slip onsets can start inside: the region
+is where *some* balancing forces exist, and with four feet (or three and internal forces) the
+forces are statically indeterminate; MuJoCo's compliant contacts choose their own distribution
+(``RobotTrial.forces``, ``friction_use``), which near a slip boundary can put several feet at the
+friction limit before the predicted boundary. How early depends on MuJoCo's contact impedance
+(up to 2.3 mm at 0.99, up to 13 mm at 0.999), whereas tip-overs do not; see ``docs/robots.md``.
+
 Protocol per ray (:func:`robot_experiment`)
 -------------------------------------------
 Trials at ``0.97`` and ``1.03`` of the predicted distance (expected: at rest, then moving; if not,
