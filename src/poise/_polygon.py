@@ -154,6 +154,9 @@ def _segments_distance(a: np.ndarray, b: np.ndarray, pts: np.ndarray, chunk: int
     ab = b - a
     ab2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
     out = np.empty(len(pts))
+    if len(a) == 0:
+        out[:] = np.inf
+        return out
     for s in range(0, len(pts), chunk):
         p = pts[s : s + chunk]
         ap = p[:, None, :] - a[None]
@@ -260,3 +263,144 @@ def consecutive_intersections(d: np.ndarray, h: np.ndarray) -> np.ndarray:
     x = (h * d2[:, 1] - h2 * d[:, 1]) / det
     y = (d[:, 0] * h2 - d2[:, 0] * h) / det
     return np.column_stack([x, y])
+
+
+# --- margins and Chebyshev centres (used by Region.margin / Region.center) ------------------------
+
+
+def edge_keep_mask(poly: np.ndarray, box, eps: float) -> np.ndarray:
+    """Which edges ``poly[j] -> poly[j + 1]`` are real boundary: False for edges on a side of
+    ``box`` (``[[xmin, ymin], [xmax, ymax]]``, an unbounded region's clipping box) and for
+    zero-length edges."""
+    nxt = np.roll(poly, -1, axis=0)
+    keep = np.linalg.norm(nxt - poly, axis=1) > 0
+    if box is not None:
+        box = np.asarray(box, dtype=float)
+        for axis in (0, 1):
+            for side in (box[0, axis], box[1, axis]):
+                keep &= ~((np.abs(poly[:, axis] - side) <= eps) & (np.abs(nxt[:, axis] - side) <= eps))
+    return keep
+
+
+def signed_distance(poly: np.ndarray, pts: np.ndarray, *, keep=None, chunk: int = 8192) -> np.ndarray:
+    """Signed distance from each point to the boundary of a convex polygon, positive inside [m].
+
+    Inside a convex polygon the distance to the boundary is the smallest distance to an edge's
+    line, ``min_j (b_j - a_j . p)``, one matrix product per chunk of points; outside it is the
+    distance to the nearest edge segment. ``keep`` (bool, per edge) drops edges that are not
+    boundary (an unbounded region's box sides): the set is then the intersection of the kept
+    edges' half-planes (it goes on beyond the box), and distances are to the kept edges.
+    A point or a segment (fewer than 3 vertices) has no inside: minus the distance to it.
+    """
+    pts = np.asarray(pts, dtype=float).reshape(-1, 2)
+    m = len(poly)
+    if m == 0:
+        return np.full(len(pts), -np.inf)
+    if m < 3:
+        return -segment_distance(poly, pts)
+    o = poly.mean(axis=0)  # work relative to the polygon: far from the origin a . p - b cancels
+    P = poly - o
+    Q = pts - o
+    nxt = np.roll(P, -1, axis=0)
+    edges = nxt - P
+    if keep is None:
+        keep = np.linalg.norm(edges, axis=1) > 0
+    a = np.column_stack([edges[:, 1], -edges[:, 0]])
+    norm = np.linalg.norm(a, axis=1)
+    real = norm > 0
+    a = a[real] / norm[real, None]
+    b = np.einsum("ij,ij->i", a, P[real])
+    kept = keep[real]
+    all_kept = bool(kept.all())
+    ak, bk = a[kept], b[kept]
+    sa, sb = P[keep], nxt[keep]
+    if not all_kept:  # only the real edges bound (the region goes on beyond its clipping box)
+        a, b = ak, bk
+    out = np.empty(len(Q))
+    for s in range(0, len(Q), chunk):
+        q = Q[s : s + chunk]
+        if len(a) == 0:
+            out[s : s + chunk] = np.inf
+            continue
+        g = q @ a.T
+        g -= b
+        viol = g.max(axis=1)
+        val = -viol
+        outside = viol > 0
+        if outside.any():
+            val[outside] = -_segments_distance(sa, sb, q[outside]) if len(sa) else -np.inf
+        out[s : s + chunk] = val
+    return out
+
+
+def nearest_on_polyline(points: np.ndarray, p: np.ndarray):
+    """The point of the polyline ``points[0] -> points[1] -> ...`` nearest to ``p``.
+
+    Returns ``(q (2,), segment index, t in [0, 1], distance)``.
+    """
+    a = points[:-1] if len(points) > 1 else points
+    b = points[1:] if len(points) > 1 else points
+    ab = b - a
+    ab2 = (ab * ab).sum(axis=1)
+    t = np.where(ab2 > 0, ((p - a) * ab).sum(axis=1) / np.maximum(ab2, 1e-300), 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    q = a + t[:, None] * ab
+    d = np.linalg.norm(q - p, axis=1)
+    j = int(np.argmin(d))
+    return q[j], j, float(t[j]), float(d[j])
+
+
+def chebyshev_center(poly: np.ndarray, *, keep=None, box=None):
+    """Largest disc inside a convex polygon: a linear program (HiGHS).
+
+    ``max r`` subject to ``a_j . p + r <= b_j`` over the edges' unit outward normals ``a_j``
+    (only the edges in ``keep``; the centre is then confined to ``box``, the clipping box of an
+    unbounded region), solved relative to the polygon's mean for conditioning.
+
+    Returns
+    -------
+    (xy (2,), r, r_upper, status)
+        The centre [m]; ``r`` its own distance to the kept edges' lines (evaluated, not the
+        LP's value, so it is the margin the centre really has); ``r_upper`` a rigorous upper bound
+        of the largest radius from the dual multipliers (weak duality: for ``y >= 0``,
+        ``sum y = 1``, every feasible ``(p, r)`` has ``r <= y . b - (a^T y) . p``, and ``|p|`` is
+        at most the polygon's extent). ``status`` is ``"ok"``, ``"unbounded"`` (no largest disc)
+        or ``"infeasible"``.
+    """
+    from scipy.optimize import linprog
+
+    poly = np.asarray(poly, dtype=float)
+    o = poly.mean(axis=0)
+    P = poly - o
+    nxt = np.roll(P, -1, axis=0)
+    edges = nxt - P
+    n = np.column_stack([edges[:, 1], -edges[:, 0]])
+    norm = np.linalg.norm(n, axis=1)
+    sel = norm > 0 if keep is None else (norm > 0) & np.asarray(keep, dtype=bool)
+    a = n[sel] / norm[sel, None]
+    h = np.einsum("ij,ij->i", a, P[sel])
+    if box is None:
+        var_bounds = [(None, None), (None, None), (0, None)]
+        extent = float(np.linalg.norm(P, axis=1).max())
+    else:
+        lo, hi = np.asarray(box, dtype=float) - o
+        var_bounds = [(lo[0], hi[0]), (lo[1], hi[1]), (0, None)]
+        extent = float(np.linalg.norm(np.array([lo, hi, [lo[0], hi[1]], [hi[0], lo[1]]]), axis=1).max())
+    if len(a) == 0:
+        return np.full(2, np.nan), np.inf, np.inf, "unbounded"
+    A = np.column_stack([a, np.ones(len(a))])
+    res = linprog([0.0, 0.0, -1.0], A_ub=A, b_ub=h, bounds=var_bounds, method="highs")
+    if res.status == 3:
+        return np.full(2, np.nan), np.inf, np.inf, "unbounded"
+    if res.status != 0:
+        return np.full(2, np.nan), -np.inf, -np.inf, "infeasible"
+    xy = np.asarray(res.x[:2], dtype=float)
+    r = float(np.min(h - a @ xy))
+    y = np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
+    if y.sum() > 0 and box is None:
+        y = y / y.sum()
+        e = a.T @ y
+        upper = float(y @ h) + float(np.linalg.norm(e)) * extent
+    else:  # a box-limited centre: the dual also involves the box, bound by the LP's value
+        upper = float(-res.fun)
+    return xy + o, r, max(upper, r), "ok"

@@ -1,8 +1,16 @@
-"""The results: a feasible CoM region with its certificate, its support points and boundary pieces."""
+"""The results: a feasible CoM region with its certificate, its support points and boundary pieces.
+
+A :class:`Region` stores stacked arrays (issue 14): its support points and boundary pieces are
+sequences (:class:`SupportPoints`, :class:`BoundaryPieces`) that build each
+:class:`SupportPoint` / :class:`BoundaryPiece` on demand. The queries (issue 12) --
+:meth:`Region.margin`, :meth:`Region.margin_bounds`, :meth:`Region.nearest`,
+:meth:`Region.center` -- live in :mod:`poise._queries`.
+"""
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -12,7 +20,18 @@ import numpy as np
 from . import _polygon
 from .contacts import Contacts
 
-__all__ = ["SupportPoint", "BoundaryPiece", "Region", "STATUSES", "PIECE_TYPES", "MOTIONS"]
+__all__ = [
+    "SupportPoint",
+    "BoundaryPiece",
+    "SupportPoints",
+    "BoundaryPieces",
+    "Region",
+    "Nearest",
+    "Center",
+    "STATUSES",
+    "PIECE_TYPES",
+    "MOTIONS",
+]
 
 #: Possible values of :attr:`Region.status`.
 STATUSES = ("bounded", "empty", "unbounded", "degenerate")
@@ -101,6 +120,331 @@ class BoundaryPiece:
         }
 
 
+def _readonly(arr, dtype=float) -> np.ndarray:
+    out = np.array(arr, dtype=dtype)
+    out.setflags(write=False)
+    return out
+
+
+def _freeze_in_place(value):
+    if isinstance(value, np.ndarray):
+        value.setflags(write=False)
+    return value
+
+
+def _rebuild(cls, names, values):
+    """Unpickle a stacked sequence without copying: the arrays are the unpickler's own (shared
+    arrays, such as a region's ``inner`` and its pieces' ``body``, stay one array)."""
+    obj = object.__new__(cls)
+    for name, value in zip(names, values):
+        object.__setattr__(obj, name, _freeze_in_place(value))
+    return obj
+
+
+#: Contact states in :attr:`SupportPoints.state` (the order of ``_conic.contact_states``).
+_STATES = ("lift", "slide", "stick")
+
+
+class SupportPoints(Sequence):
+    """A region's support points as stacked arrays; item ``j`` is a :class:`SupportPoint`, built on
+    demand (one Python object per vertex only while the caller holds it).
+
+    Attributes
+    ----------
+    xy, direction : ndarray, shape (n, 2)
+        Positions [m] and the unit directions they maximize.
+    upper : ndarray, shape (n,)
+        Certified upper bounds of ``max d . xy`` [m].
+    forces : ndarray, shape (n, k, 3)
+        Witness forces for unit weight [-].
+    state : ndarray of int8, shape (n, k)
+        Per contact 0 lift, 1 slide, 2 stick (-1 for a contact in none of the three lists).
+    """
+
+    __slots__ = ("xy", "direction", "upper", "forces", "state")
+
+    def __init__(self, xy, direction, upper, forces, state):
+        self.xy = _readonly(xy).reshape(-1, 2)
+        self.direction = _readonly(direction).reshape(-1, 2)
+        self.upper = _readonly(upper).reshape(-1)
+        n = len(self.xy)
+        self.forces = _readonly(forces).reshape(n, -1, 3) if n else _readonly(np.zeros((0, 0, 3)))
+        self.state = _readonly(state, np.int8).reshape(n, -1) if n else _readonly(np.zeros((0, 0)), np.int8)
+
+    @classmethod
+    def from_points(cls, points) -> SupportPoints:
+        """Stack a sequence of :class:`SupportPoint` (all with the same number of contacts)."""
+        if isinstance(points, SupportPoints):
+            return points
+        points = tuple(points)
+        if not points:
+            return cls(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros((0, 0, 3)), np.zeros((0, 0)))
+        forces = np.stack([np.asarray(p.forces, dtype=float).reshape(-1, 3) for p in points])
+        state = np.full(forces.shape[:2], -1, dtype=np.int8)
+        for row, p in enumerate(points):
+            for code, name in enumerate(_STATES):
+                state[row, list(getattr(p, name))] = code
+        return cls(
+            np.array([p.xy for p in points], dtype=float),
+            np.array([p.direction for p in points], dtype=float),
+            np.array([p.upper for p in points], dtype=float),
+            forces,
+            state,
+        )
+
+    def __len__(self) -> int:
+        return len(self.xy)
+
+    def _item(self, j: int) -> SupportPoint:
+        row = self.state[j]
+        lab = [tuple(int(c) for c in np.flatnonzero(row == code)) for code in range(3)]
+        return SupportPoint(self.xy[j], self.direction[j], float(self.upper[j]), self.forces[j], *lab)
+
+    def __getitem__(self, j):
+        if isinstance(j, slice):
+            return tuple(self._item(i) for i in range(len(self))[j])
+        n = len(self)
+        j = int(j)
+        if not -n <= j < n:
+            raise IndexError(f"support point index {j} out of range for {n} points")
+        return self._item(j % n)
+
+    def __iter__(self):
+        for j in range(len(self)):
+            yield self._item(j)
+
+    def __reduce__(self):
+        return (_rebuild, (SupportPoints, self.__slots__, (self.xy, self.direction, self.upper, self.forces,
+                                                           self.state)))
+
+    def __repr__(self) -> str:
+        return f"<SupportPoints n={len(self)}>"
+
+
+#: Motion codes in :attr:`BoundaryPieces.motion`.
+_MOTION_CODE = {name: code for code, name in enumerate(MOTIONS)}
+#: Forces stored without the last contact when eq. 4a (``sum_i f_i = e_z``, unit weight) holds to
+#: this (the analytic boundary's forces are polished to 1e-12 of the weight): that contact's force
+#: is rebuilt as ``e_z - sum`` of the others, which moves the balance's rounding residual onto it.
+BALANCE_TOL = 1e-12
+
+
+class BoundaryPieces(Sequence):
+    """A region's typed boundary as stacked arrays; item ``j`` is a :class:`BoundaryPiece`, built
+    on demand.
+
+    Piece ``j``'s points are ``body[starts[j]:starts[j + 1]]`` followed by ``ends[j]`` (its last
+    point, usually the next piece's first). When the bodies stacked equal the region's ``inner``
+    polygon (the analytic regions) ``body`` *is* that array, so the boundary is stored once.
+
+    Attributes
+    ----------
+    types : tuple of str
+    contacts : ndarray of bool, shape (p, k)
+        The contacts with nonzero force along each piece.
+    motion : ndarray of int8, shape (p, k)
+        Per contact the index into :data:`MOTIONS` (-1: none).
+    sliding : ndarray, shape (p, k, 3)
+        Sliding directions (NaN rows for contacts that do not slide).
+    starts : ndarray of int, shape (p + 1,)
+    body, ends : ndarray, shape (n, 2) and (p, 2) [m]
+    body_forces, end_forces : ndarray, shape (n, k', 3) and (p, k', 3)
+        Forces for unit weight; ``k' = k - 1`` when ``reduced`` (see :data:`BALANCE_TOL`).
+    body_normals, end_normals : ndarray or None
+    reduced : bool
+    """
+
+    __slots__ = ("types", "contacts", "motion", "sliding", "starts", "body", "ends", "body_forces", "end_forces",
+                 "body_normals", "end_normals", "reduced")
+
+    def __init__(self, types, contacts, motion, sliding, starts, body, ends, body_forces, end_forces,
+                 body_normals=None, end_normals=None, reduced=False):
+        self.types = tuple(str(t) for t in types)
+        self.contacts = _readonly(contacts, bool)
+        self.motion = _readonly(motion, np.int8)
+        self.sliding = _readonly(sliding)
+        self.starts = _readonly(starts, np.int64)
+        self.body = body if isinstance(body, np.ndarray) and not body.flags.writeable else _readonly(body)
+        self.ends = _readonly(ends)
+        self.body_forces = _readonly(body_forces)
+        self.end_forces = _readonly(end_forces)
+        self.body_normals = None if body_normals is None else _readonly(body_normals)
+        self.end_normals = None if end_normals is None else _readonly(end_normals)
+        self.reduced = bool(reduced)
+
+    @classmethod
+    def from_pieces(cls, pieces, share: np.ndarray | None = None) -> BoundaryPieces:
+        """Stack a sequence of :class:`BoundaryPiece`; ``share`` is an array the stacked bodies
+        may equal (the region's ``inner``), kept as the body instead of a copy."""
+        if isinstance(pieces, BoundaryPieces):
+            return pieces
+        pieces = tuple(pieces)
+        p = len(pieces)
+        forces = [np.asarray(q.forces, dtype=float) for q in pieces]
+        k = max([f.shape[1] for f in forces if f.ndim == 3] + [0])
+        for q in pieces:
+            k = max([k] + [int(c) + 1 for c in q.contacts] + [int(c) + 1 for key in MOTIONS for c in q.motion.get(key, [])])
+        contacts = np.zeros((p, k), dtype=bool)
+        motion = np.full((p, k), -1, dtype=np.int8)
+        sliding = np.full((p, k, 3), np.nan)
+        for j, q in enumerate(pieces):
+            contacts[j, list(q.contacts)] = True
+            for key in MOTIONS:
+                motion[j, [int(c) for c in q.motion.get(key, [])]] = _MOTION_CODE[key]
+            for c, d in q.sliding_directions.items():
+                sliding[j, int(c)] = d
+        pts = [np.asarray(q.points, dtype=float).reshape(-1, 2) for q in pieces]
+        starts = np.concatenate([[0], np.cumsum([len(x) - 1 for x in pts])]).astype(np.int64)
+        body = np.concatenate([x[:-1] for x in pts]) if p else np.zeros((0, 2))
+        ends = np.array([x[-1] for x in pts]) if p else np.zeros((0, 2))
+        if share is not None and share.shape == body.shape and np.array_equal(share, body):
+            body = share
+        fs = [f.reshape(len(x), -1, 3) for f, x in zip(forces, pts)]
+        body_f = np.concatenate([f[:-1] for f in fs]) if p else np.zeros((0, k, 3))
+        end_f = np.array([f[-1] for f in fs]) if p else np.zeros((0, k, 3))
+        reduced = False
+        if p and k >= 2:
+            ez = np.array([0.0, 0.0, 1.0])
+            err = max(np.abs(body_f.sum(axis=1) - ez).max(initial=0.0), np.abs(end_f.sum(axis=1) - ez).max())
+            if err <= BALANCE_TOL:
+                body_f, end_f, reduced = body_f[:, :-1], end_f[:, :-1], True
+        normals = [q.normals for q in pieces]
+        if p and all(nm is not None for nm in normals):
+            nm = [np.asarray(x, dtype=float).reshape(-1, 2) for x in normals]
+            body_n = np.concatenate([x[:-1] for x in nm])
+            end_n = np.array([x[-1] for x in nm])
+        else:
+            body_n = end_n = None
+        return cls([q.type for q in pieces], contacts, motion, sliding, starts, body, ends, body_f, end_f,
+                   body_n, end_n, reduced)
+
+    def __len__(self) -> int:
+        return len(self.types)
+
+    def points_of(self, j: int) -> np.ndarray:
+        """Points of piece ``j``, shape (n_j, 2) [m] (without building the piece)."""
+        return np.concatenate([self.body[self.starts[j] : self.starts[j + 1]], self.ends[j : j + 1]])
+
+    def motion_of(self, j: int) -> dict:
+        """``{"lift": [...], "roll": [...], "slide": [...]}`` of piece ``j``."""
+        row = self.motion[j]
+        return {name: [int(c) for c in np.flatnonzero(row == code)] for code, name in enumerate(MOTIONS)}
+
+    def _item(self, j: int) -> BoundaryPiece:
+        s, e = self.starts[j], self.starts[j + 1]
+        pts = self.points_of(j)
+        f = np.concatenate([self.body_forces[s:e], self.end_forces[j : j + 1]])
+        if self.reduced:
+            last = np.array([0.0, 0.0, 1.0]) - f.sum(axis=1)
+            f = np.concatenate([f, last[:, None, :]], axis=1)
+        normals = None
+        if self.body_normals is not None:
+            normals = np.concatenate([self.body_normals[s:e], self.end_normals[j : j + 1]])
+        sliding = {int(c): self.sliding[j, c].copy() for c in range(self.sliding.shape[1])
+                   if not np.isnan(self.sliding[j, c, 0])}
+        contacts = tuple(int(c) for c in np.flatnonzero(self.contacts[j]))
+        return BoundaryPiece(self.types[j], contacts, self.motion_of(j), sliding, pts, f, normals)
+
+    def __getitem__(self, j):
+        if isinstance(j, slice):
+            return tuple(self._item(i) for i in range(len(self))[j])
+        n = len(self)
+        j = int(j)
+        if not -n <= j < n:
+            raise IndexError(f"piece index {j} out of range for {n} pieces")
+        return self._item(j % n)
+
+    def __iter__(self):
+        for j in range(len(self)):
+            yield self._item(j)
+
+    def __reduce__(self):
+        return (_rebuild, (BoundaryPieces, self.__slots__, tuple(getattr(self, a) for a in self.__slots__)))
+
+    def __repr__(self) -> str:
+        return f"<BoundaryPieces {list(self.types)}>"
+
+
+@dataclass(frozen=True)
+class Nearest:
+    """The boundary point nearest to a CoM, and how the posture would fail there
+    (:meth:`Region.nearest`).
+
+    Attributes
+    ----------
+    point : ndarray, shape (2,)
+        The nearest point of the (sampled) boundary [m].
+    margin : float
+        Signed distance from the query to it [m], positive inside (``Region.margin`` of the query).
+    normal : ndarray, shape (2,)
+        Outward unit normal of the boundary there (the edge's); the direction of failure.
+    onset : str
+        ``"lift"`` (tip-over: a contact lifts, the others roll), ``"roll"`` (some contacts roll
+        while others slide) or ``"slide"`` (every loaded contact slides).
+    motion : dict
+        ``{"lift": [...], "roll": [...], "slide": [...]}``: each contact's motion at the onset.
+    type : str or None
+        The type of the boundary piece (``"two-contact"``, ``"SSI"``, ``"SSS"``), None for a
+        numeric region without typed pieces (its motion then comes from the support points).
+    piece : int or None
+        Index into :attr:`Region.pieces`, or None.
+    """
+
+    point: np.ndarray
+    margin: float
+    normal: np.ndarray
+    onset: str
+    motion: dict
+    type: str | None = None
+    piece: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form: point, margin, normal, onset, motion, type, piece."""
+        return {
+            "point": [float(v) for v in self.point],
+            "margin": float(self.margin),
+            "normal": [float(v) for v in self.normal],
+            "onset": self.onset,
+            "motion": {key: [int(c) for c in self.motion.get(key, [])] for key in MOTIONS},
+            "type": self.type,
+            "piece": None if self.piece is None else int(self.piece),
+        }
+
+
+@dataclass(frozen=True)
+class Center:
+    """The deepest CoM (the Chebyshev centre) of a region (:meth:`Region.center`).
+
+    Unpacks as ``xy, radius = region.center()``.
+
+    Attributes
+    ----------
+    xy : ndarray, shape (2,)
+        The centre [m] (NaN for an empty region).
+    radius : float
+        Its margin: the radius of the largest disc about ``xy`` inside the inner polygon [m], a
+        certified lower bound of the largest margin (``-inf`` when empty, 0 when degenerate).
+    radius_upper : float
+        A certified upper bound of the largest margin, from the outer polygon [m].
+    """
+
+    xy: np.ndarray
+    radius: float
+    radius_upper: float
+
+    def __iter__(self):
+        return iter((self.xy, self.radius))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form: ``{"xy", "radius", "radius_upper"}`` (None for non-finite values)."""
+
+        def num(v):
+            v = float(v)
+            return v if np.isfinite(v) else None
+
+        return {"xy": [num(v) for v in self.xy], "radius": num(self.radius), "radius_upper": num(self.radius_upper)}
+
+
 @dataclass(frozen=True, eq=False)
 class Region:
     """The horizontal cross-section ``R~`` of the feasible CoM region, with its certificate.
@@ -173,6 +517,126 @@ class Region:
             box = np.array(self.box, dtype=float)
             box.setflags(write=False)
             object.__setattr__(self, "box", box)
+        # stacked arrays instead of one object per vertex (issue 14); items are built on demand
+        object.__setattr__(self, "vertices", SupportPoints.from_points(self.vertices))
+        object.__setattr__(self, "pieces", BoundaryPieces.from_pieces(self.pieces, share=self.inner))
+
+    def __setstate__(self, state):
+        # unpickling: the arrays are the unpickler's own, so freeze them in place (no copies)
+        for value in state.values():
+            _freeze_in_place(value)
+        self.__dict__.update(state)
+
+    # -- queries (issue 12); the algorithms are in poise._queries -------------------------------
+
+    def margin(self, points) -> np.ndarray:
+        """Signed distance from each CoM position to the region's boundary [m], positive inside.
+
+        It is the distance to the boundary of :attr:`inner`: for analytic regions that polygon
+        is the exact boundary sampled with the certified chord tolerance ``tol`` (so the margin
+        is exact to ``tol`` times the region's size); for numeric regions it is the inner
+        polygon's margin, a certified lower bound of the true one (:meth:`margin_bounds` gives
+        both bounds). Inside, the distance is ``min_j (b_j - a_j . p)`` over the edges' lines
+        (one matrix product per chunk); outside, minus the distance to the nearest edge.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 2)
+            Horizontal CoM positions [m].
+
+        Returns
+        -------
+        ndarray, shape (...)
+            ``-inf`` for an empty region. A degenerate region (a point or a segment) has no
+            inside: minus the distance to it (0 on it). For an unbounded region the polygons
+            are clipped to :attr:`box`, whose sides are not boundary: distances are to the real
+            edges inside the box, meaningful for points inside the box.
+
+        Raises
+        ------
+        InputError
+            Points that are not numbers of shape ``(..., 2)``.
+
+        Examples
+        --------
+        >>> import poise
+        >>> c = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, mu=0.5)
+        >>> r = poise.region(c)
+        >>> [round(float(m), 6) for m in r.margin([[0.25, 0.25], [1, 1]])]
+        [0.25, -0.707107]
+        """
+        from . import _queries
+
+        return _queries.margin(self, points)
+
+    def margin_bounds(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """Certified bounds ``(lower, upper)`` of the true margin [m], shape (...) each.
+
+        ``lower`` is the signed distance to the inner polygon (every point of it is feasible),
+        ``upper`` the one to the outer polygon (it contains the region). The signed distance
+        ``d(p, S) = dist(p, complement of S) - dist(p, S)`` grows with the set, so
+        ``inner ⊆ R ⊆ outer`` gives ``lower <= margin_R <= upper`` in every case: a point inside
+        both (two positive distances), between them (``lower < 0 <= upper``), or outside both
+        (two negative ones). The two differ by at most :attr:`hausdorff`.
+        """
+        from . import _queries
+
+        return _queries.margin_bounds(self, points)
+
+    def nearest(self, point) -> Nearest:
+        """The boundary point nearest to a CoM, the type of its piece and the motion that starts
+        there: how the posture would fail from ``point``.
+
+        With typed pieces (:attr:`pieces`: the analytic regions, and numeric ones that carry
+        them) the point is on the nearest piece and the motion is that piece's (Sec. 4.3:
+        two-contact -> ``"lift"``, SSI -> ``"roll"``, SSS -> ``"slide"``). Without pieces it is
+        on the inner polygon, and the motion is the labels (lift / slide / stick, a sticking
+        contact rolls) of the edge's end support point nearer to it.
+
+        Parameters
+        ----------
+        point : array_like, shape (2,)
+            A CoM position [m], inside or outside.
+
+        Returns
+        -------
+        Nearest
+
+        Raises
+        ------
+        InputError
+            A point that is not two finite numbers, or an empty region (it has no boundary).
+        """
+        from . import _queries
+
+        return _queries.nearest(self, point)
+
+    def center(self) -> Center:
+        """The deepest CoM: the centre of the largest disc in the region (Chebyshev centre).
+
+        A linear program (HiGHS) over the inner polygon's half-planes gives the centre; its
+        ``radius`` is the centre's margin (exact up to ``tol`` for analytic regions, a certified
+        lower bound for numeric ones), ``radius_upper`` the certified bound from the outer
+        polygon (weak duality on the same program over the outer half-planes).
+
+        Returns
+        -------
+        Center
+            Unpacks as ``xy, radius``. Empty: NaN centre, ``-inf`` radii. Degenerate (a point or
+            a segment): its midpoint, radius 0. Unbounded: the centre is confined to
+            :attr:`box` (whose sides are not boundary); an infinite radius when no edge bounds it.
+
+        Examples
+        --------
+        >>> import poise
+        >>> c = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, mu=0.5)
+        >>> xy, radius = poise.region(c).center()
+        >>> [round(float(v), 6) for v in xy], round(radius, 6)
+        ([0.292893, 0.292893], 0.292893)
+        """
+        from . import _queries
+
+        return _queries.center(self)
 
     @property
     def area(self) -> float:

@@ -1,0 +1,193 @@
+"""Queries on a region (issue 12): margins, the nearest boundary point and its onset motion, the
+deepest CoM (private: the public API is :class:`poise.Region`'s methods).
+
+Conventions (see ``docs/conventions.md``, "Margins and the deepest CoM"):
+
+* The margin is the signed distance ``d(p, S) = dist(p, complement of S) - dist(p, S)``, positive
+  inside, of the inner polygon (the analytic boundary sampled to ``tol``; a certified lower bound
+  for numeric regions).
+* The onset motion of a boundary point follows from its contacts' motions (Sec. 4.3): no loaded
+  contact slides -> ``"lift"`` (tip-over about the rolling contacts); some roll while others slide
+  -> ``"roll"``; all loaded contacts slide -> ``"slide"``. For tripods that is two-contact ->
+  lift, SSI -> roll, SSS -> slide.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _polygon
+from .errors import InputError
+from .region import MOTIONS, Center, Nearest
+
+
+def _points(points) -> tuple[np.ndarray, tuple]:
+    try:
+        pts = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"points must be numbers with shape (..., 2), got {points!r}") from None
+    if pts.shape[-1:] != (2,):
+        raise InputError(f"points must have shape (..., 2), got {pts.shape}")
+    return pts.reshape(-1, 2), pts.shape[:-1]
+
+
+def _eps(region) -> float:
+    return 1e-9 * float(region.contacts.scale)
+
+
+def _keep(region, poly: np.ndarray):
+    """Edges that are real boundary (an unbounded region's box sides are not)."""
+    if region.status != "unbounded" or region.box is None or len(poly) < 3:
+        return None
+    return _polygon.edge_keep_mask(poly, region.box, _eps(region))
+
+
+def _signed(region, poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    if region.status == "empty" or len(poly) == 0:
+        return np.full(len(pts), -np.inf)
+    if len(poly) < 3:
+        return -_polygon.segment_distance(poly, pts)
+    if region.status == "degenerate":  # zero area: no inside
+        return -_polygon.boundary_distance(poly, pts)
+    return _polygon.signed_distance(poly, pts, keep=_keep(region, poly))
+
+
+def margin(region, points) -> np.ndarray:
+    pts, shape = _points(points)
+    return _signed(region, region.inner, pts).reshape(shape)
+
+
+def margin_bounds(region, points):
+    pts, shape = _points(points)
+    lower = _signed(region, region.inner, pts).reshape(shape)
+    upper = _signed(region, region.outer, pts).reshape(shape)
+    return lower, np.maximum(upper, lower)  # equal sets up to rounding: keep the order
+
+
+def onset_of(motion: dict) -> str:
+    """``"lift"``, ``"roll"`` or ``"slide"`` from a ``{"lift", "roll", "slide"}`` motion dict."""
+    lift, roll, slide = (list(motion.get(key, [])) for key in MOTIONS)
+    if not slide:
+        return "lift"
+    if roll:
+        return "roll"
+    return "slide"
+
+
+def _outward(region, a: np.ndarray, b: np.ndarray, q: np.ndarray, p: np.ndarray, inside: bool) -> np.ndarray:
+    """Outward unit normal at ``q`` on the edge ``a -> b`` of a counter-clockwise boundary."""
+    e = b - a
+    n = np.array([e[1], -e[0]])
+    norm = float(np.hypot(*n))
+    if norm > 0:
+        return n / norm
+    d = (p - q) if not inside else (q - p)
+    dn = float(np.hypot(*d))
+    return d / dn if dn > 0 else np.array([np.nan, np.nan])
+
+
+def nearest(region, point) -> Nearest:
+    try:
+        p = np.asarray(point, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"point must be two numbers (x, y) [m], got {point!r}") from None
+    if p.shape != (2,) or not np.isfinite(p).all():
+        raise InputError(f"point must be two finite numbers (x, y) [m], got {point!r}")
+    if region.status == "empty" or len(region.inner) == 0:
+        raise InputError("the region is empty: it has no boundary, so no nearest point (Region.margin is -inf)")
+    m = float(margin(region, p))
+    inside = m > 0
+    pieces = region.pieces
+    if len(pieces):
+        best = None
+        keep_box = region.status == "unbounded" and region.box is not None
+        for j in range(len(pieces)):
+            pts = pieces.points_of(j)
+            if keep_box:
+                pts = _drop_box_points(pts, region.box, _eps(region))
+                if len(pts) == 0:
+                    continue
+            q, seg, _t, d = _polygon.nearest_on_polyline(pts, p)
+            if best is None or d < best[3]:
+                best = (q, j, seg, d, pts)
+        if best is not None:
+            q, j, seg, _d, pts = best
+            a, b = (pts[seg], pts[seg + 1]) if len(pts) > 1 else (pts[0], pts[0])
+            motion = pieces.motion_of(j)
+            return Nearest(q, m, _outward(region, a, b, q, p, inside), onset_of(motion), motion,
+                           pieces.types[j], j)
+    return _nearest_from_vertices(region, p, m, inside)
+
+
+def _drop_box_points(pts, box, eps):
+    box = np.asarray(box, dtype=float)
+    on = np.zeros(len(pts), dtype=bool)
+    for axis in (0, 1):
+        on |= np.abs(pts[:, axis] - box[0, axis]) <= eps
+        on |= np.abs(pts[:, axis] - box[1, axis]) <= eps
+    return pts[~on]
+
+
+def _nearest_from_vertices(region, p, m, inside) -> Nearest:
+    poly = region.inner
+    if len(poly) >= 3:
+        keep = _keep(region, poly)
+        nxt = np.roll(poly, -1, axis=0)
+        a_all, b_all = (poly, nxt) if keep is None else (poly[keep], nxt[keep])
+        ab = b_all - a_all
+        ab2 = (ab * ab).sum(axis=1)
+        t = np.clip(np.where(ab2 > 0, ((p - a_all) * ab).sum(axis=1) / np.maximum(ab2, 1e-300), 0.0), 0.0, 1.0)
+        qs = a_all + t[:, None] * ab
+        j = int(np.argmin(np.linalg.norm(qs - p, axis=1)))
+        q, a, b, tj = qs[j], a_all[j], b_all[j], float(t[j])
+    else:
+        q, seg, tj, _d = _polygon.nearest_on_polyline(poly, p)
+        a, b = (poly[seg], poly[seg + 1]) if len(poly) > 1 else (poly[0], poly[0])
+    end = a if tj < 0.5 else b
+    verts = region.vertices
+    if len(verts):
+        v = int(np.argmin(np.linalg.norm(verts.xy - end, axis=1)))
+        state = verts.state[v]
+        # a sticking contact rolls at the onset (it keeps its place, the body turns about it)
+        motion = {"lift": [int(c) for c in np.flatnonzero(state == 0)],
+                  "roll": [int(c) for c in np.flatnonzero(state == 2)],
+                  "slide": [int(c) for c in np.flatnonzero(state == 1)]}
+    else:  # no labels at all (a region built without support points): the contacts' roles are unknown
+        motion = {"lift": [], "roll": [], "slide": []}
+    return Nearest(q, m, _outward(region, a, b, q, p, inside), onset_of(motion), motion, None, None)
+
+
+def center(region) -> Center:
+    inner, outer = region.inner, region.outer
+    if region.status == "empty" or len(inner) == 0:
+        return Center(np.full(2, np.nan), -np.inf, -np.inf)
+    if len(inner) < 3 or region.status == "degenerate":
+        xy = inner.mean(axis=0) if len(inner) <= 2 else inner[[0, -1]].mean(axis=0)
+        if len(inner) >= 3:  # a zero-area polygon: the midpoint of its two farthest vertices
+            d = np.linalg.norm(inner[:, None] - inner[None], axis=-1)
+            i, j = np.unravel_index(int(np.argmax(d)), d.shape)
+            xy = 0.5 * (inner[i] + inner[j])
+        up = 0.0 if len(outer) < 3 or abs(_polygon.area(outer)) == 0 else _polygon.chebyshev_center(outer)[2]
+        return Center(np.array(xy, dtype=float), 0.0, float(up))
+    box = region.box if region.status == "unbounded" else None
+    xy, _r, _up, status = _polygon.chebyshev_center(inner, keep=_keep(region, inner), box=box)
+    if status != "ok":
+        return Center(xy, float("inf") if status == "unbounded" else -np.inf, float("inf"))
+    if box is not None and _cone_has_interior(region.unbounded_directions):
+        # the recession cone holds a disc of every radius: no deepest CoM; xy is the box-limited one
+        return Center(np.asarray(xy, dtype=float), float("inf"), float("inf"))
+    r = float(margin(region, xy))  # the centre's own margin: what it really has
+    if len(outer) >= 3:
+        _xo, _ro, up, st = _polygon.chebyshev_center(outer, keep=_keep(region, outer), box=box)
+        up = float(up) if st == "ok" else float("inf")
+    else:
+        up = r
+    return Center(np.asarray(xy, dtype=float), r, max(up, r))
+
+
+def _cone_has_interior(rays: np.ndarray) -> bool:
+    rays = np.asarray(rays, dtype=float).reshape(-1, 2)
+    if len(rays) < 2:
+        return False
+    cross = rays[:, None, 0] * rays[None, :, 1] - rays[:, None, 1] * rays[None, :, 0]
+    return bool(np.abs(cross).max() > 1e-9)
