@@ -143,18 +143,28 @@ def _nearest_from_vertices(region, p, m, inside) -> Nearest:
     else:
         q, seg, tj, _d = _polygon.nearest_on_polyline(poly, p)
         a, b = (poly[seg], poly[seg + 1]) if len(poly) > 1 else (poly[0], poly[0])
-    end = a if tj < 0.5 else b
     verts = region.vertices
     if len(verts):
-        v = int(np.argmin(np.linalg.norm(verts.xy - end, axis=1)))
-        state = verts.state[v]
-        # a sticking contact rolls at the onset (it keeps its place, the body turns about it)
-        motion = {"lift": [int(c) for c in np.flatnonzero(state == 0)],
-                  "roll": [int(c) for c in np.flatnonzero(state == 2)],
-                  "slide": [int(c) for c in np.flatnonzero(state == 1)]}
+        # the support points at the edge's ends; on the edge's interior (a flat face of the region:
+        # the forces there are convex combinations of the ends') a contact lifts or slides only if
+        # it does at both ends, the others roll. At an end itself, that end's own labels.
+        ends = [int(np.argmin(np.linalg.norm(verts.xy - x, axis=1))) for x in (a, b)]
+        if tj <= 0.0 or tj >= 1.0 or len(poly) < 3:
+            rows = [verts.state[ends[0] if tj <= 0.5 else ends[1]]]
+        else:
+            rows = [verts.state[ends[0]], verts.state[ends[1]]]
+        lift = np.logical_and.reduce([row == 0 for row in rows])
+        slide = np.logical_and.reduce([row == 1 for row in rows])
+        roll = ~lift & ~slide & (rows[0] >= 0)
+        motion = {"lift": [int(c) for c in np.flatnonzero(lift)],
+                  "roll": [int(c) for c in np.flatnonzero(roll)],
+                  "slide": [int(c) for c in np.flatnonzero(slide)]}
     else:  # no labels at all (a region built without support points): the contacts' roles are unknown
         motion = {"lift": [], "roll": [], "slide": []}
-    return Nearest(q, m, _outward(region, a, b, q, p, inside), onset_of(motion), motion, None, None)
+    normal = _outward(region, a, b, q, p, inside)
+    if (tj <= 0.0 or tj >= 1.0) and not inside and float(np.hypot(*(p - q))) > 0:
+        normal = (p - q) / float(np.hypot(*(p - q)))  # at a corner: the direction to the query
+    return Nearest(q, m, normal, onset_of(motion), motion, None, None)
 
 
 def center(region) -> Center:
@@ -174,8 +184,8 @@ def center(region) -> Center:
     if status != "ok":
         return Center(xy, float("inf") if status == "unbounded" else -np.inf, float("inf"))
     if box is not None and _cone_has_interior(region.unbounded_directions):
-        # the recession cone holds a disc of every radius: no deepest CoM; xy is the box-limited one
-        return Center(np.asarray(xy, dtype=float), float("inf"), float("inf"))
+        # the recession cone holds a disc of every radius: there is no deepest CoM
+        return Center(np.full(2, np.nan), float("inf"), float("inf"))
     r = float(margin(region, xy))  # the centre's own margin: what it really has
     if len(outer) >= 3:
         _xo, _ro, up, st = _polygon.chebyshev_center(outer, keep=_keep(region, outer), box=box)

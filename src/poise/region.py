@@ -623,8 +623,9 @@ class Region:
         -------
         Center
             Unpacks as ``xy, radius``. Empty: NaN centre, ``-inf`` radii. Degenerate (a point or
-            a segment): its midpoint, radius 0. Unbounded: the centre is confined to
-            :attr:`box` (whose sides are not boundary); an infinite radius when no edge bounds it.
+            a segment): its midpoint, radius 0. Unbounded: when the recession cone has an
+            interior (discs of any radius fit) NaN centre and infinite radii; otherwise (a strip)
+            the centre is confined to :attr:`box`, whose sides are not boundary.
 
         Examples
         --------
