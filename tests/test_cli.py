@@ -62,6 +62,37 @@ def test_check(capsys):
     assert code == 0 and "NOT feasible" in out
 
 
+def test_check_margin_nearest_center(capsys):
+    # issue 12 item 6: the same numbers as the library's, in --json and in the text
+    import numpy as np
+
+    import poise
+
+    com = [0.01, 0.0]
+    code, out, _ = run(["check", "paper-experiment", "--com", *map(str, com), "--json", "-"], capsys)
+    data = json.loads(out)
+    assert code == 0 and {"margin", "nearest", "center"} <= set(data)
+    reg = poise.region(poise.scene("paper-experiment"), tol=1e-6)
+    assert data["margin"]["value"] == float(reg.margin(com)) > 0
+    lower, upper = reg.margin_bounds(com)
+    assert data["margin"]["lower"] <= data["margin"]["value"] <= data["margin"]["upper"]
+    near = reg.nearest(com)
+    assert data["nearest"]["type"] == near.type and data["nearest"]["onset"] == near.onset
+    np.testing.assert_array_equal(data["nearest"]["point"], near.point)
+    xy, radius = reg.center()
+    np.testing.assert_allclose(data["center"]["xy"], xy, atol=1e-12)
+    assert data["center"]["radius"] == pytest.approx(radius, abs=1e-12)
+    code, text, _ = run(["check", "paper-experiment", "--com", *map(str, com)], capsys)
+    assert f"margin: {data['margin']['value'] * 1000:+.3f} mm" in text
+    assert f"onset: {near.onset}" in text and f"{near.type} piece {near.piece}" in text
+    assert f"deepest CoM: ({xy[0]:.6f}, {xy[1]:.6f}) m" in text
+    # outside: a negative margin; a numeric scene: no piece type, labels from support points
+    code, out, _ = run(["check", "quadruped-rough", "--com", "1", "0", "--json", "-"], capsys)
+    data = json.loads(out)
+    assert data["feasible"] is False and data["margin"]["value"] < 0 and data["nearest"]["type"] is None
+    assert data["nearest"]["onset"] in ("lift", "roll", "slide")
+
+
 @pytest.mark.parametrize(
     "args, fragment",
     [
@@ -69,6 +100,7 @@ def test_check(capsys):
         (["region", "paper-experiment", "--tol", "-1"], "--tol must be a positive"),
         (["region", "paper-experiment", "--mu", "0"], "--mu must be a positive"),
         (["check", "paper-experiment", "--com", "nan", "0"], "--com must be two finite"),
+        (["check", "paper-experiment", "--com", "0", "0", "--tol", "0"], "--tol must be a positive"),
         (["region", "paper-experiment", "--json", "/no/such/folder/x.json"], "does not exist"),
     ],
 )

@@ -137,6 +137,10 @@ def _rebuild(cls, names, values):
     arrays, such as a region's ``inner`` and its pieces' ``body``, stay one array)."""
     obj = object.__new__(cls)
     for name, value in zip(names, values):
+        if isinstance(value, tuple):
+            for v in value:
+                for w in v if isinstance(v, tuple) else (v,):
+                    _freeze_in_place(w)
         object.__setattr__(obj, name, _freeze_in_place(value))
     return obj
 
@@ -223,10 +227,55 @@ class SupportPoints(Sequence):
 
 #: Motion codes in :attr:`BoundaryPieces.motion`.
 _MOTION_CODE = {name: code for code, name in enumerate(MOTIONS)}
-#: Forces stored without the last contact when eq. 4a (``sum_i f_i = e_z``, unit weight) holds to
-#: this (the analytic boundary's forces are polished to 1e-12 of the weight): that contact's force
-#: is rebuilt as ``e_z - sum`` of the others, which moves the balance's rounding residual onto it.
-BALANCE_TOL = 1e-12
+#: A piece's forces are stored in a compact encoding only when it rebuilds them to this (unit
+#: weight; the analytic boundary's forces satisfy eq. 1 to 1e-12 of the weight): ``"sss"`` keeps
+#: each contact's cone angle ``phi_i`` (all three forces on their cone boundaries,
+#: ``f_i = lambda_i u_i(phi_i)``, with ``lambda`` from the force balance, eq. 14), ``"balance"``
+#: drops the last contact (``f_k = e_z - sum`` of the others, eq. 4a), ``"full"`` keeps all.
+FORCE_TOL = 1e-12
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+def _sss_decode(phi: np.ndarray, contacts: Contacts) -> np.ndarray:
+    """Forces (n, 3, 3) from cone angles (n, 3): ``u_i = n_i + mu_i (cos phi_i s_i + sin phi_i t_i)``
+    and ``sum_i lambda_i u_i = e_z`` (eq. 14)."""
+    c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
+    mu = contacts.mu[None, :, None]
+    u = contacts.normals[None] + mu * (c * contacts.tangent_s[None] + s * contacts.tangent_t[None])  # (n, 3, 3)
+    lam = np.linalg.solve(np.swapaxes(u, 1, 2), np.broadcast_to(_EZ, (len(phi), 3))[..., None])[..., 0]
+    return lam[..., None] * u
+
+
+def _encode_forces(f: np.ndarray, contacts: Contacts | None, all_slide: bool):
+    """The most compact encoding of a piece's forces (n, k, 3) that rebuilds them to FORCE_TOL."""
+    k = f.shape[1]
+    if all_slide and k == 3 and contacts is not None and contacts.k == 3 and len(f):
+        phi = np.arctan2(np.einsum("nkj,kj->nk", f, contacts.tangent_t), np.einsum("nkj,kj->nk", f, contacts.tangent_s))
+        with np.errstate(all="ignore"):
+            try:
+                back = _sss_decode(phi, contacts)
+            except np.linalg.LinAlgError:
+                back = None
+        if back is not None:
+            bad = ~(np.abs(back - f).max(axis=(1, 2)) <= FORCE_TOL)  # (NaN counts as bad)
+            if bad.sum() <= 0.1 * len(f):
+                # the few rows where the cone matrix is ill-conditioned are kept as they are
+                return "sss", (phi, np.flatnonzero(bad), f[bad])
+    if k >= 2 and len(f) and np.abs(f.sum(axis=1) - _EZ).max() <= FORCE_TOL:
+        return "balance", f[:, :-1]
+    return "full", f
+
+
+def _decode_forces(code: str, data, contacts: Contacts | None) -> np.ndarray:
+    if code == "sss":
+        phi, rows, kept = data
+        with np.errstate(all="ignore"):
+            out = _sss_decode(phi, contacts)
+        out[rows] = kept
+        return out
+    if code == "balance":
+        return np.concatenate([data, (_EZ - data.sum(axis=1))[:, None, :]], axis=1)
+    return np.array(data)
 
 
 class BoundaryPieces(Sequence):
@@ -248,17 +297,22 @@ class BoundaryPieces(Sequence):
         Sliding directions (NaN rows for contacts that do not slide).
     starts : ndarray of int, shape (p + 1,)
     body, ends : ndarray, shape (n, 2) and (p, 2) [m]
-    body_forces, end_forces : ndarray, shape (n, k', 3) and (p, k', 3)
-        Forces for unit weight; ``k' = k - 1`` when ``reduced`` (see :data:`BALANCE_TOL`).
-    body_normals, end_normals : ndarray or None
-    reduced : bool
+    force_codes : tuple of str
+        Each piece's force encoding (see :data:`FORCE_TOL`).
+    force_data : tuple
+        Each piece's encoded forces: an array with one row per point, or for ``"sss"`` the
+        tuple ``(phi (n, 3), rows (e,), forces (e, 3, 3))`` with the few rows (an ill-conditioned
+        cone matrix) that are kept as they are.
+    normals : tuple of (ndarray or None)
+    stance : Contacts or None
+        The contacts (the ``"sss"`` encoding needs their cones).
     """
 
-    __slots__ = ("types", "contacts", "motion", "sliding", "starts", "body", "ends", "body_forces", "end_forces",
-                 "body_normals", "end_normals", "reduced")
+    __slots__ = ("types", "contacts", "motion", "sliding", "starts", "body", "ends", "force_codes", "force_data",
+                 "normals", "stance")
 
-    def __init__(self, types, contacts, motion, sliding, starts, body, ends, body_forces, end_forces,
-                 body_normals=None, end_normals=None, reduced=False):
+    def __init__(self, types, contacts, motion, sliding, starts, body, ends, force_codes, force_data, normals,
+                 stance=None):
         self.types = tuple(str(t) for t in types)
         self.contacts = _readonly(contacts, bool)
         self.motion = _readonly(motion, np.int8)
@@ -266,22 +320,24 @@ class BoundaryPieces(Sequence):
         self.starts = _readonly(starts, np.int64)
         self.body = body if isinstance(body, np.ndarray) and not body.flags.writeable else _readonly(body)
         self.ends = _readonly(ends)
-        self.body_forces = _readonly(body_forces)
-        self.end_forces = _readonly(end_forces)
-        self.body_normals = None if body_normals is None else _readonly(body_normals)
-        self.end_normals = None if end_normals is None else _readonly(end_normals)
-        self.reduced = bool(reduced)
+        self.force_codes = tuple(force_codes)
+        self.force_data = tuple(tuple(_readonly(y, np.asarray(y).dtype) for y in x) if isinstance(x, tuple) else _readonly(x)
+                                for x in force_data)
+        self.normals = tuple(None if x is None else _readonly(x) for x in normals)
+        self.stance = stance
 
     @classmethod
-    def from_pieces(cls, pieces, share: np.ndarray | None = None) -> BoundaryPieces:
+    def from_pieces(cls, pieces, share: np.ndarray | None = None, stance: Contacts | None = None) -> BoundaryPieces:
         """Stack a sequence of :class:`BoundaryPiece`; ``share`` is an array the stacked bodies
-        may equal (the region's ``inner``), kept as the body instead of a copy."""
+        may equal (the region's ``inner``), kept as the body instead of a copy; ``stance`` the
+        contacts (for the compact force encodings)."""
         if isinstance(pieces, BoundaryPieces):
             return pieces
         pieces = tuple(pieces)
         p = len(pieces)
-        forces = [np.asarray(q.forces, dtype=float) for q in pieces]
-        k = max([f.shape[1] for f in forces if f.ndim == 3] + [0])
+        pts = [np.asarray(q.points, dtype=float).reshape(-1, 2) for q in pieces]
+        forces = [np.asarray(q.forces, dtype=float).reshape(len(x), -1, 3) for q, x in zip(pieces, pts)]
+        k = max([f.shape[1] for f in forces] + [0])
         for q in pieces:
             k = max([k] + [int(c) + 1 for c in q.contacts] + [int(c) + 1 for key in MOTIONS for c in q.motion.get(key, [])])
         contacts = np.zeros((p, k), dtype=bool)
@@ -293,30 +349,20 @@ class BoundaryPieces(Sequence):
                 motion[j, [int(c) for c in q.motion.get(key, [])]] = _MOTION_CODE[key]
             for c, d in q.sliding_directions.items():
                 sliding[j, int(c)] = d
-        pts = [np.asarray(q.points, dtype=float).reshape(-1, 2) for q in pieces]
         starts = np.concatenate([[0], np.cumsum([len(x) - 1 for x in pts])]).astype(np.int64)
         body = np.concatenate([x[:-1] for x in pts]) if p else np.zeros((0, 2))
         ends = np.array([x[-1] for x in pts]) if p else np.zeros((0, 2))
         if share is not None and share.shape == body.shape and np.array_equal(share, body):
             body = share
-        fs = [f.reshape(len(x), -1, 3) for f, x in zip(forces, pts)]
-        body_f = np.concatenate([f[:-1] for f in fs]) if p else np.zeros((0, k, 3))
-        end_f = np.array([f[-1] for f in fs]) if p else np.zeros((0, k, 3))
-        reduced = False
-        if p and k >= 2:
-            ez = np.array([0.0, 0.0, 1.0])
-            err = max(np.abs(body_f.sum(axis=1) - ez).max(initial=0.0), np.abs(end_f.sum(axis=1) - ez).max())
-            if err <= BALANCE_TOL:
-                body_f, end_f, reduced = body_f[:, :-1], end_f[:, :-1], True
-        normals = [q.normals for q in pieces]
-        if p and all(nm is not None for nm in normals):
-            nm = [np.asarray(x, dtype=float).reshape(-1, 2) for x in normals]
-            body_n = np.concatenate([x[:-1] for x in nm])
-            end_n = np.array([x[-1] for x in nm])
-        else:
-            body_n = end_n = None
-        return cls([q.type for q in pieces], contacts, motion, sliding, starts, body, ends, body_f, end_f,
-                   body_n, end_n, reduced)
+        codes, data = [], []
+        for j, f in enumerate(forces):
+            all_slide = bool(k and (motion[j] == _MOTION_CODE["slide"]).all())
+            code, enc = _encode_forces(f, stance, all_slide)
+            codes.append(code)
+            data.append(enc)
+        normals = [None if q.normals is None else np.asarray(q.normals, dtype=float).reshape(-1, 2) for q in pieces]
+        return cls([q.type for q in pieces], contacts, motion, sliding, starts, body, ends, codes, data, normals,
+                   stance if "sss" in codes else None)
 
     def __len__(self) -> int:
         return len(self.types)
@@ -325,25 +371,21 @@ class BoundaryPieces(Sequence):
         """Points of piece ``j``, shape (n_j, 2) [m] (without building the piece)."""
         return np.concatenate([self.body[self.starts[j] : self.starts[j + 1]], self.ends[j : j + 1]])
 
+    def forces_of(self, j: int) -> np.ndarray:
+        """Forces along piece ``j`` for unit weight, shape (n_j, k, 3)."""
+        return _decode_forces(self.force_codes[j], self.force_data[j], self.stance)
+
     def motion_of(self, j: int) -> dict:
         """``{"lift": [...], "roll": [...], "slide": [...]}`` of piece ``j``."""
         row = self.motion[j]
         return {name: [int(c) for c in np.flatnonzero(row == code)] for code, name in enumerate(MOTIONS)}
 
     def _item(self, j: int) -> BoundaryPiece:
-        s, e = self.starts[j], self.starts[j + 1]
-        pts = self.points_of(j)
-        f = np.concatenate([self.body_forces[s:e], self.end_forces[j : j + 1]])
-        if self.reduced:
-            last = np.array([0.0, 0.0, 1.0]) - f.sum(axis=1)
-            f = np.concatenate([f, last[:, None, :]], axis=1)
-        normals = None
-        if self.body_normals is not None:
-            normals = np.concatenate([self.body_normals[s:e], self.end_normals[j : j + 1]])
         sliding = {int(c): self.sliding[j, c].copy() for c in range(self.sliding.shape[1])
                    if not np.isnan(self.sliding[j, c, 0])}
         contacts = tuple(int(c) for c in np.flatnonzero(self.contacts[j]))
-        return BoundaryPiece(self.types[j], contacts, self.motion_of(j), sliding, pts, f, normals)
+        return BoundaryPiece(self.types[j], contacts, self.motion_of(j), sliding, self.points_of(j),
+                             self.forces_of(j), self.normals[j])
 
     def __getitem__(self, j):
         if isinstance(j, slice):
@@ -519,7 +561,8 @@ class Region:
             object.__setattr__(self, "box", box)
         # stacked arrays instead of one object per vertex (issue 14); items are built on demand
         object.__setattr__(self, "vertices", SupportPoints.from_points(self.vertices))
-        object.__setattr__(self, "pieces", BoundaryPieces.from_pieces(self.pieces, share=self.inner))
+        object.__setattr__(self, "pieces", BoundaryPieces.from_pieces(self.pieces, share=self.inner,
+                                                                      stance=self.contacts))
 
     def __setstate__(self, state):
         # unpickling: the arrays are the unpickler's own, so freeze them in place (no copies)
