@@ -215,3 +215,24 @@ def test_bad_input():
     for bad in ([1, np.nan], [1, 2, 3], None):
         with pytest.raises(poise.InputError):
             r.nearest(bad)
+
+
+def test_compiled_margin_kernel_matches_numpy(paper):
+    pytest.importorskip("numba")
+    from poise import _margin_kernel
+
+    r = poise.region(paper, tol=1e-6)
+    rng = np.random.default_rng(4)
+    lo, hi = r.outer.min(axis=0), r.outer.max(axis=0)
+    pts = rng.uniform(lo - 0.3 * (hi - lo), hi + 0.3 * (hi - lo), size=(5000, 2))
+    pts[:300] = r.inner[rng.integers(0, len(r.inner), 300)]  # on the vertices: the cone tests
+    assert _margin_kernel.kernel() is not None
+    compiled = r.margin(pts)
+    saved = dict(_margin_kernel._STATE)
+    try:
+        _margin_kernel._STATE.update(tried=True, kernel=None)
+        plain = r.margin(pts)
+    finally:
+        _margin_kernel._STATE.update(saved)
+    np.testing.assert_allclose(compiled, plain, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(plain, _brute_signed(r.inner, pts, r.contains(pts)), rtol=0, atol=1e-15)

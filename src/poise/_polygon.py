@@ -282,7 +282,7 @@ def edge_keep_mask(poly: np.ndarray, box, eps: float) -> np.ndarray:
     return keep
 
 
-def signed_distance(poly: np.ndarray, pts: np.ndarray, *, keep=None, chunk: int = 8192) -> np.ndarray:
+def signed_distance(poly: np.ndarray, pts: np.ndarray, *, keep=None, chunk: int = 2048) -> np.ndarray:
     """Signed distance from each point to the boundary of a convex polygon, positive inside [m].
 
     Inside a convex polygon the distance to the boundary is the smallest distance to an edge's
@@ -314,6 +314,8 @@ def signed_distance(poly: np.ndarray, pts: np.ndarray, *, keep=None, chunk: int 
     all_kept = bool(kept.all())
     ak, bk = a[kept], b[kept]
     sa, sb = P[keep], nxt[keep]
+    if all_kept and len(P) == len(a):
+        return _signed_distance_fast(P, a, b, Q, chunk)
     if not all_kept:  # only the real edges bound (the region goes on beyond its clipping box)
         a, b = ak, bk
     out = np.empty(len(Q))
@@ -329,6 +331,53 @@ def signed_distance(poly: np.ndarray, pts: np.ndarray, *, keep=None, chunk: int 
         outside = viol > 0
         if outside.any():
             val[outside] = -_segments_distance(sa, sb, q[outside]) if len(sa) else -np.inf
+        out[s : s + chunk] = val
+    return out
+
+
+def _signed_distance_fast(P, a, b, Q, chunk):
+    """Signed distance for a polygon without zero-length edges, two matrix products per chunk.
+
+    Outside, ``dist(p, P) = max_u (u . p - h(u))`` over unit ``u`` (``h`` the support function):
+    it is ``max_j (a_j . p - b_j)`` when the projection of ``p`` is inside an edge, and
+    ``|p - v|`` when it is a vertex ``v`` -- then the nearest vertex, with ``p - v`` in its normal
+    cone. So: the nearest vertex (by ``-2 p . v + |v|^2``), its cone test (and its neighbours',
+    against ties between vertices a hair apart), else the largest edge violation.
+    """
+    from ._margin_kernel import kernel
+
+    fn = kernel()
+    if fn is not None:
+        out = np.empty(len(Q))
+        fn(np.ascontiguousarray(P), np.ascontiguousarray(a), np.ascontiguousarray(b), np.ascontiguousarray(Q), out)
+        return out
+    m = len(P)
+    V2 = (P * P).sum(axis=1)
+    e_next = np.roll(P, -1, axis=0) - P  # e_j = v_{j+1} - v_j
+    e_prev = np.roll(e_next, 1, axis=0)  # v_j - v_{j-1}
+    out = np.empty(len(Q))
+    for s in range(0, len(Q), chunk):
+        q = Q[s : s + chunk]
+        g = q @ a.T
+        g -= b
+        viol = g.max(axis=1)
+        val = -viol
+        outside = np.flatnonzero(viol > 0)
+        if len(outside):
+            qo = q[outside]
+            dv = qo @ (-2.0 * P.T)
+            dv += V2
+            j0 = dv.argmin(axis=1)
+            best = viol[outside].copy()
+            found = np.zeros(len(outside), dtype=bool)
+            for shift in (0, -1, 1):
+                j = (j0 + shift) % m
+                r = qo - P[j]
+                cone = ((r * e_prev[j]).sum(axis=1) >= 0) & ((r * e_next[j]).sum(axis=1) <= 0) & ~found
+                d = np.sqrt((r * r).sum(axis=1))
+                best = np.where(cone, d, best)
+                found |= cone
+            val[outside] = -best
         out[s : s + chunk] = val
     return out
 

@@ -1,0 +1,113 @@
+"""The Region result: stacked arrays with vertices and pieces built on demand (issue 14 item 3),
+pickling, read-only arrays, and its size."""
+
+import pickle
+import sys
+
+import numpy as np
+import pytest
+
+import poise
+from poise.region import FORCE_TOL, BoundaryPiece, BoundaryPieces, Region, SupportPoint, SupportPoints
+
+#: The size the issue asks for a tame tripod's region at tol 1e-6 [bytes].
+SIZE_LIMIT = 30_000
+
+
+def deep_sizeof(obj, seen=None) -> int:
+    """Bytes held by ``obj`` and everything it references (numpy buffers once; interned strings
+    and classes are shared, not counted)."""
+    seen = set() if seen is None else seen
+    if id(obj) in seen or obj is None or isinstance(obj, (str, type)):
+        return 0
+    seen.add(id(obj))
+    size = sys.getsizeof(obj)
+    if isinstance(obj, np.ndarray):
+        return size + (deep_sizeof(obj.base, seen) if obj.base is not None else 0)
+    if isinstance(obj, dict):
+        return size + sum(deep_sizeof(k, seen) + deep_sizeof(v, seen) for k, v in obj.items())
+    if isinstance(obj, (list, tuple, set, frozenset)):
+        return size + sum(deep_sizeof(x, seen) for x in obj)
+    if hasattr(obj, "__dict__"):
+        size += deep_sizeof(obj.__dict__, seen)
+    for cls in type(obj).__mro__:
+        for name in getattr(cls, "__slots__", ()):
+            if hasattr(obj, name):
+                size += deep_sizeof(getattr(obj, name), seen)
+    return size
+
+
+def _original_pieces(region):
+    """The pieces as the assembler made them (the constructor's input)."""
+    return [BoundaryPiece(p.type, p.contacts, p.motion, p.sliding_directions, np.array(p.points), np.array(p.forces))
+            for p in region.pieces]
+
+
+def test_pieces_rebuild_what_was_given(paper, tame_tripods):
+    for c in [paper] + tame_tripods[:6]:
+        r = poise.region(c, tol=1e-6)
+        given = _original_pieces(r)
+        again = Region(r.status, r.inner, r.outer, c, vertices=tuple(r.vertices), method=r.method, pieces=given)
+        assert isinstance(again.pieces, BoundaryPieces) and len(again.pieces) == len(given)
+        for a, b in zip(again.pieces, given):
+            assert a.type == b.type and a.contacts == b.contacts and a.motion == b.motion
+            np.testing.assert_array_equal(a.points, b.points)
+            np.testing.assert_allclose(a.forces, b.forces, rtol=0, atol=FORCE_TOL)
+            assert a.sliding_directions.keys() == b.sliding_directions.keys()
+            for key in a.sliding_directions:
+                np.testing.assert_array_equal(a.sliding_directions[key], b.sliding_directions[key])
+        # slicing and negative indices behave as on a tuple
+        assert [p.type for p in again.pieces[1:] + again.pieces[:1]] == [p.type for p in given[1:] + given[:1]]
+        assert again.pieces[-1].type == given[-1].type
+        with pytest.raises(IndexError):
+            again.pieces[len(given)]
+        # the analytic boundary is stored once: the pieces' body is the inner polygon itself
+        if r.method == "analytic" and r.status == "bounded":
+            assert again.pieces.body is again.inner
+
+
+def test_support_points_rebuild_what_was_given(stances):
+    r = poise.region(stances[0], tol=1e-4)
+    given = [SupportPoint(v.xy.copy(), v.direction.copy(), v.upper, v.forces.copy(), v.lift, v.slide, v.stick)
+             for v in r.vertices]
+    sp = SupportPoints.from_points(given)
+    assert len(sp) == len(given)
+    for a, b in zip(sp, given):
+        np.testing.assert_array_equal(a.xy, b.xy)
+        np.testing.assert_array_equal(a.forces, b.forces)
+        assert (a.lift, a.slide, a.stick, a.upper) == (b.lift, b.slide, b.stick, b.upper)
+        assert sorted(a.lift + a.slide + a.stick) == list(range(stances[0].k))
+
+
+def test_pickle_round_trip_and_read_only(paper):
+    for c in (paper, poise.scene("quadruped-rough"), poise.scene("chimney")):
+        r = poise.region(c, tol=1e-6)
+        back = pickle.loads(pickle.dumps(r))
+        for name in ("inner", "outer", "unbounded_directions"):
+            np.testing.assert_array_equal(getattr(back, name), getattr(r, name))
+            assert not getattr(back, name).flags.writeable
+        assert back.to_dict() == r.to_dict()
+        for v in back.vertices:
+            assert not v.xy.flags.writeable and not v.forces.flags.writeable
+        for a, b in zip(back.pieces, r.pieces):
+            np.testing.assert_array_equal(a.forces, b.forces)
+            assert not a.points.flags.writeable or a.points.base is None
+        if len(back.pieces):
+            assert back.pieces.body is back.inner  # still stored once after a round trip
+        with pytest.raises(ValueError):
+            back.inner[0, 0] = 1.0
+
+
+def test_tame_tripod_region_is_compact(paper):
+    # issue 14: a tame tripod's region at tol 1e-6 at most 30 kB in memory and pickled
+    for c in (paper, poise.scene("flat-tripod"), poise.scene("motivational")):
+        r = poise.region(c, tol=1e-6)
+        assert len(pickle.dumps(r)) <= SIZE_LIMIT
+        assert deep_sizeof(r) <= SIZE_LIMIT
+        # and not by dropping the boundary: it has a few hundred points
+        assert sum(len(p.points) for p in r.pieces) >= (3 if c.name == "flat-tripod" else 200)
+
+
+def test_deep_sizeof_counts_what_it_should():
+    a = np.zeros(1000)
+    assert deep_sizeof(a) >= 8000 and deep_sizeof([a, a]) < 2 * 8000
