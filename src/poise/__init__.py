@@ -23,7 +23,7 @@ from .contacts import (
 from .equilibrium import EquilibriumResult, equilibrium
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
 from .projection import project
-from .region import BoundaryPiece, Region, SupportPoint
+from .region import BoundaryPiece, Center, Nearest, Region, SupportPoint
 from .scenes import list_scenes, load_scene, scene
 
 __version__ = "0.1.0"
@@ -50,6 +50,8 @@ __all__ = [
     "BoundaryPiece",
     "Region",
     "SupportPoint",
+    "Center",
+    "Nearest",
     "list_scenes",
     "load_scene",
     "scene",
