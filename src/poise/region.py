@@ -509,16 +509,20 @@ class Region:
         ``(area_outer - area) / area``; ``0`` for a degenerate region, ``nan`` when empty.
     hausdorff : float
         Hausdorff distance between ``inner`` and ``outer`` [m].
-    vertices : tuple of SupportPoint
-        The support points, counter-clockwise.
+    vertices : SupportPoints
+        The support points, counter-clockwise: a sequence of :class:`SupportPoint` built on
+        demand from stacked arrays (``vertices.xy``, ``.forces``, ``.state``, ...). The
+        constructor also takes a tuple of :class:`SupportPoint`.
     unbounded_directions : ndarray, shape (q, 2)
         Unit directions in which the region is unbounded (empty when it is not).
     box : ndarray or None, shape (2, 2)
         ``[[xmin, ymin], [xmax, ymax]]`` the polygons were clipped to, for unbounded regions.
     method : str
         ``"numeric"``, ``"analytic"`` or ``"pyramid-inner"``/``"pyramid-outer"`` (m-sided cones).
-    pieces : tuple of BoundaryPiece
-        The typed analytic boundary, counter-clockwise (empty for numeric methods).
+    pieces : BoundaryPieces
+        The typed analytic boundary, counter-clockwise (empty for numeric methods): a sequence of
+        :class:`BoundaryPiece` built on demand (slices give tuples). The constructor also takes a
+        tuple of :class:`BoundaryPiece`.
     contacts : Contacts
     n_solves : int
         Number of conic or linear programs solved.
