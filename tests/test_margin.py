@@ -226,13 +226,18 @@ def test_compiled_margin_kernel_matches_numpy(paper):
     lo, hi = r.outer.min(axis=0), r.outer.max(axis=0)
     pts = rng.uniform(lo - 0.3 * (hi - lo), hi + 0.3 * (hi - lo), size=(5000, 2))
     pts[:300] = r.inner[rng.integers(0, len(r.inner), 300)]  # on the vertices: the cone tests
-    assert _margin_kernel.kernel() is not None
+    assert _margin_kernel.kernel() is not None and _margin_kernel.pruned_kernel() is not None
+    assert len(r.inner) >= 4 * _margin_kernel.BLOCK  # the pruned kernel is the one used
     compiled = r.margin(pts)
     saved = dict(_margin_kernel._STATE)
     try:
+        _margin_kernel._STATE.update(pruned=None)
+        unpruned = r.margin(pts)
         _margin_kernel._STATE.update(tried=True, kernel=None)
         plain = r.margin(pts)
     finally:
         _margin_kernel._STATE.update(saved)
+    # the pruning skips only blocks whose bound is above the best: the same minimum
+    np.testing.assert_array_equal(compiled, unpruned)
     np.testing.assert_allclose(compiled, plain, rtol=0, atol=1e-15)
     np.testing.assert_allclose(plain, _brute_signed(r.inner, pts, r.contains(pts)), rtol=0, atol=1e-15)

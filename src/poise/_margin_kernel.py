@@ -2,7 +2,9 @@
 
 The same arithmetic as :func:`poise._polygon._signed_distance_fast` (and tested against it), point
 by point in scalar code: numpy's route makes a few passes over a ``points x edges`` matrix, this one
-a single pass in registers. ``POISE_NUMBA=0`` keeps numpy (read once, on first use).
+a single pass in registers, and for polygons of many vertices (a sampled SSS curve) it skips the
+blocks of consecutive edges and vertices that rigorous bounds rule out (:func:`blocks`), so the
+result is the same minimum. ``POISE_NUMBA=0`` keeps numpy (read once, on first use).
 """
 
 from __future__ import annotations
@@ -13,7 +15,42 @@ import warnings
 
 import numpy as np
 
-_STATE = {"tried": False, "kernel": None}
+_STATE = {"tried": False, "kernel": None, "pruned": None}
+#: Edges (and vertices) per block of the pruned kernel.
+BLOCK = 16
+
+
+def pruned_kernel():
+    """The compiled :func:`_signed_distance_pruned`, or ``None``."""
+    kernel()
+    return _STATE["pruned"] if _STATE["kernel"] is not None else None
+
+
+def blocks(P, a, b, size: int = BLOCK):
+    """Bounds per block of ``size`` consecutive edges and vertices, relative to the origin (the
+    caller's polygon mean): for edge block ``k``, ``min_i (b_i - a_i . p) >= beta[k] - abar[k] . p
+    - rho[k] |p|`` (``abar`` the block's mean normal, ``rho`` the largest ``|a_i - abar|``); for
+    vertex block ``k``, ``|p - v_i| >= |p - cen[k]| - rad[k]``."""
+    m = len(P)
+    starts = np.arange(0, m, size)
+    nb = len(starts)
+    beta = np.empty(nb)
+    abar = np.empty((nb, 2))
+    rho = np.empty(nb)
+    cen = np.empty((nb, 2))
+    rad = np.empty(nb)
+    for k, s in enumerate(starts):
+        e = min(s + size, m)
+        ab = a[s:e].mean(axis=0)
+        abar[k] = ab
+        rho[k] = np.linalg.norm(a[s:e] - ab, axis=1).max()
+        beta[k] = b[s:e].min()
+        c = 0.5 * (P[s:e].min(axis=0) + P[s:e].max(axis=0))
+        cen[k] = c
+        rad[k] = np.linalg.norm(P[s:e] - c, axis=1).max()
+    # rounding of the bounds themselves: widen them by a hair of the polygon's size
+    slack = 1e-12 * (float(np.abs(P).max()) + 1.0)
+    return starts.astype(np.int64), beta - slack, abar, rho, cen, rad + slack
 
 
 def kernel():
@@ -39,6 +76,10 @@ def _compile():
                 sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
                 a = np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
                 fn(sq, a, np.array([0.0, 1.0, 1.0, 0.0]), np.zeros((1, 2)), np.zeros(1))
+                pruned = numba.njit(cache=cache, nogil=True)(_signed_distance_pruned)
+                pruned(sq, a, np.array([0.0, 1.0, 1.0, 0.0]), *blocks(sq, a, np.array([0.0, 1.0, 1.0, 0.0]), 2),
+                       np.zeros((1, 2)), np.zeros(1))
+            _STATE["pruned"] = pruned
             return fn
         except Exception:
             continue
@@ -71,6 +112,74 @@ def _signed_distance(P, a, b, Q, out):
             if d2 < best2:
                 best2 = d2
                 jb = i
+        res = viol
+        for sh in (0, -1, 1):
+            j = (jb + sh) % m
+            jn = (j + 1) % m
+            jp = (j - 1) % m
+            rx = x - P[j, 0]
+            ry = y - P[j, 1]
+            prev = rx * (P[j, 0] - P[jp, 0]) + ry * (P[j, 1] - P[jp, 1])
+            nxt = rx * (P[jn, 0] - P[j, 0]) + ry * (P[jn, 1] - P[j, 1])
+            if prev >= 0.0 and nxt <= 0.0:
+                res = math.sqrt(rx * rx + ry * ry)
+                break
+        out[k] = -res
+
+
+def _signed_distance_pruned(P, a, b, starts, beta, abar, rho, cen, rad, Q, out):
+    """:func:`_signed_distance` with blocks skipped by rigorous bounds (see :func:`blocks`): the
+    minimum over the edges' ``b_i - a_i . q`` and the nearest vertex are the same, found visiting
+    only the blocks whose lower bound is below the best value so far."""
+    m = P.shape[0]
+    nb = starts.shape[0]
+    lb = np.empty(nb)
+    for k in range(Q.shape[0]):
+        x = Q[k, 0]
+        y = Q[k, 1]
+        r = math.sqrt(x * x + y * y)
+        kbest = 0
+        for blk in range(nb):
+            lb[blk] = beta[blk] - (abar[blk, 0] * x + abar[blk, 1] * y) - rho[blk] * r
+            if lb[blk] < lb[kbest]:
+                kbest = blk
+        dmin = math.inf
+        for step in range(2):
+            for blk in range(nb):
+                if (step == 0 and blk != kbest) or (step == 1 and (blk == kbest or lb[blk] >= dmin)):
+                    continue
+                e = starts[blk + 1] if blk + 1 < nb else m
+                for i in range(starts[blk], e):
+                    d = b[i] - (a[i, 0] * x + a[i, 1] * y)
+                    if d < dmin:
+                        dmin = d
+        viol = -dmin
+        if viol <= 0.0:
+            out[k] = dmin
+            continue
+        kbest = 0
+        for blk in range(nb):
+            dx = x - cen[blk, 0]
+            dy = y - cen[blk, 1]
+            lb[blk] = math.sqrt(dx * dx + dy * dy) - rad[blk]
+            if lb[blk] < lb[kbest]:
+                kbest = blk
+        best2 = math.inf
+        best = math.inf
+        jb = 0
+        for step in range(2):
+            for blk in range(nb):
+                if (step == 0 and blk != kbest) or (step == 1 and (blk == kbest or lb[blk] >= best)):
+                    continue
+                e = starts[blk + 1] if blk + 1 < nb else m
+                for i in range(starts[blk], e):
+                    dx = x - P[i, 0]
+                    dy = y - P[i, 1]
+                    d2 = dx * dx + dy * dy
+                    if d2 < best2:
+                        best2 = d2
+                        best = math.sqrt(d2)
+                        jb = i
         res = viol
         for sh in (0, -1, 1):
             j = (jb + sh) % m

@@ -344,12 +344,17 @@ def _signed_distance_fast(P, a, b, Q, chunk):
     cone. So: the nearest vertex (by ``-2 p . v + |v|^2``), its cone test (and its neighbours',
     against ties between vertices a hair apart), else the largest edge violation.
     """
-    from ._margin_kernel import kernel
+    from ._margin_kernel import BLOCK, blocks, kernel, pruned_kernel
 
     fn = kernel()
     if fn is not None:
         out = np.empty(len(Q))
-        fn(np.ascontiguousarray(P), np.ascontiguousarray(a), np.ascontiguousarray(b), np.ascontiguousarray(Q), out)
+        P_, a_, b_, Q_ = (np.ascontiguousarray(x) for x in (P, a, b, Q))
+        pruned = pruned_kernel()
+        if pruned is not None and len(P) >= 4 * BLOCK:
+            pruned(P_, a_, b_, *blocks(P_, a_, b_), Q_, out)
+        else:
+            fn(P_, a_, b_, Q_, out)
         return out
     m = len(P)
     V2 = (P * P).sum(axis=1)
