@@ -182,3 +182,16 @@ def test_installed_console_script():
     res = subprocess.run([exe, "check", "flat-tripod", "--com", "0.1", "0.1", "--json", "-"],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0 and json.loads(res.stdout)["feasible"] is True
+
+
+def test_check_queries_of_an_empty_region():
+    import numpy as np
+
+    import poise
+    from poise.commands.check import describe_queries, region_queries
+    from poise.region import Region
+
+    empty = Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), poise.scene("flat-tripod"))
+    q = region_queries(empty, [0.0, 0.0])
+    assert q["margin"] is None and q["nearest"] is None and q["center"] is None
+    assert "empty" in describe_queries(q)[0]
