@@ -7,6 +7,15 @@ or m-sided pyramids) and the linear balance conditions of eq. 1 / eq. 4,
     e . sum_i x_i x f_i = 0               (4b)
     (x, y) = (-tau_y, tau_x) / W          (5, the map Psi; MATH.md's plain projection)
 
+Two extensions of the paper's contact model live here, once, for every program (docs/conventions.md):
+
+* force limits ``f_i . n_i <= fmax_i W`` (``Contacts.max_normal_force``): one linear inequality per
+  limited contact (:attr:`ForceModel.limit_rows`);
+* soft fingers (``Contacts.torsional``, a length ``e_i``): contact ``i`` also transmits a torque
+  ``tau_i`` about its normal, a decision variable appended after the forces; ``tau = sum_i x_i x f_i +
+  sum_i tau_i n_i`` in eq. 4b and 5, and ``|(f.s, f.t, tau_i / e_i)| <= mu_i f.n`` a 4-d
+  second-order cone.
+
 To keep the programs well scaled whatever the scene's units or position, positions are centred on the
 contacts' centroid and divided by the stance's size ``L``; results are mapped back. Forces are for unit
 weight. The exact programs are solved with Clarabel through its own API (one solver object per
@@ -64,6 +73,24 @@ class ForceModel:
         exact cone (variables: nonnegative weights of the pyramid's edges).
     sides : int
         Number of pyramid edges ``m`` (pyramids only).
+
+    Attributes
+    ----------
+    nvar : int
+        Decision variables: ``3k`` local forces ``(f.s, f.t, f.n)`` then one normalized torsional
+        torque ``tau_i / (W L)`` per soft-finger contact (:attr:`soft`), exact cones; ``k m`` edge
+        weights, pyramids.
+    soft : ndarray of int, shape (ks,)
+        Soft-finger contacts (``torsional > 0``), in the order of their torque variables.
+    soft_length : ndarray, shape (ks,)
+        Their torsional lengths ``e_i / L`` (normalized).
+    cone_dims : list of int
+        Per contact, the dimension of its second-order cone (3, or 4 for a soft finger).
+    limit_rows, limit_rhs : ndarray, shapes (q, nvar) and (q,)
+        ``limit_rows @ v <= limit_rhs``: the normal force limits of the ``q`` limited contacts
+        (:attr:`limited`), for unit weight.
+    plain : bool
+        No limits and no soft fingers: the paper's model, for which the dedicated solvers apply.
     """
 
     def __init__(self, contacts: Contacts, cone: str = "exact", sides: int = 16):
@@ -77,10 +104,21 @@ class ForceModel:
         p = (contacts.points - center) / length
         frames = np.stack([contacts.tangent_s, contacts.tangent_t, contacts.normals], axis=2)  # columns s t n
         self.frames = frames
+        tors = contacts.torsional if contacts.torsional is not None else np.zeros(k)
+        self.soft = np.flatnonzero(tors > 0)
+        self.soft_length = tors[self.soft] / length
+        self.cone_dims = [4 if t > 0 else 3 for t in tors]
+        if cone != "exact" and len(self.soft):
+            from .errors import InputError
+
+            raise InputError(
+                "soft-finger contacts (torsional > 0) need exact cones: friction pyramids have no torsional "
+                'model; use cone="exact"'
+            )
         if cone == "exact":
             # world force of contact i = frames[i] @ (a, b, c)
             blocks = [frames[i] for i in range(k)]
-            self.nvar = 3 * k
+            self.nvar = 3 * k + len(self.soft)
         elif cone in ("pyramid-inner", "pyramid-outer"):
             if int(sides) < 3:
                 raise ValueError("a friction pyramid needs at least 3 sides")
@@ -100,11 +138,13 @@ class ForceModel:
             self.sides = m
         else:
             raise ValueError(f"unknown cone model {cone!r}")
-        # to_force: (3k, nvar) block diagonal
+        # to_force: (3k, nvar) block diagonal (zero columns for the torsional torques)
         self.to_force = np.zeros((3 * k, self.nvar))
         col = 0
+        starts = []
         for i, blk in enumerate(blocks):
             self.to_force[3 * i : 3 * i + 3, col : col + blk.shape[1]] = blk
+            starts.append((col, col + blk.shape[1]))
             col += blk.shape[1]
         skew = _skew(p)
         # rows acting on world forces (3k,)
@@ -112,6 +152,21 @@ class ForceModel:
         torque_rows = np.concatenate(list(skew), axis=1)  # tau = sum p_i x f_i  (3, 3k)
         self.force_rows = force_rows @ self.to_force  # (3, nvar)
         self.torque_rows = torque_rows @ self.to_force  # (3, nvar)
+        # soft fingers: + sum_i tau_i n_i in the torque of eq. 4b and 5
+        for j, i in enumerate(self.soft):
+            self.torque_rows[:, 3 * k + j] = contacts.normals[i]
+        # force limits: n_i . f_i <= fmax_i (exact: the local normal component; pyramid: every edge
+        # has n . edge = 1, so the sum of the contact's edge weights)
+        fmax = contacts.max_normal_force
+        self.limited = np.flatnonzero(np.isfinite(fmax)) if fmax is not None else np.zeros(0, dtype=int)
+        self.limit_rows = np.zeros((len(self.limited), self.nvar))
+        for r, i in enumerate(self.limited):
+            if cone == "exact":
+                self.limit_rows[r, 3 * i + 2] = 1.0
+            else:
+                self.limit_rows[r, starts[i][0] : starts[i][1]] = 1.0
+        self.limit_rhs = np.asarray(fmax[self.limited], dtype=float) if len(self.limited) else np.zeros(0)
+        self.plain = not len(self.soft) and not len(self.limited)
         # Psi: (x, y) = (-tau_y, tau_x) for unit weight (eq. 5)
         self.psi = np.vstack([-self.torque_rows[1], self.torque_rows[0]])  # (2, nvar)
         # eq. 4a + 4b, reduced to independent rows: for contacts on one vertical line the torque
@@ -131,13 +186,60 @@ class ForceModel:
         """World forces (k, 3) from decision variables."""
         return (self.to_force @ v).reshape(self.k, 3)
 
+    def torques(self, v: np.ndarray) -> np.ndarray:
+        """Torsional torques about each contact's normal, shape (..., k), for unit weight [m]
+        (multiply by the weight for N m); zero for point contacts. ``v`` of shape (..., nvar)."""
+        v = np.asarray(v, dtype=float)
+        out = np.zeros(v.shape[:-1] + (self.k,))
+        if len(self.soft) and self.cone == "exact":
+            out[..., self.soft] = v[..., 3 * self.k :] * self.norm.length
+        return out
 
-def cone_residual(contacts: Contacts, forces: np.ndarray) -> np.ndarray:
-    """Per contact, how far a force is outside its Coulomb cone: ``max(0, |f_t| - mu f_n)`` [N]."""
+    def slack(self, v: np.ndarray) -> np.ndarray:
+        """Margins of the inequality constraints, shape (..., k + q), nonnegative where feasible:
+        per contact ``mu c - |(a, b, tau / e)|`` (exact cones), then ``fmax - c`` per limited contact.
+        Each is concave in ``v``, so mixing with a strictly feasible point repairs violations."""
+        v = np.asarray(v, dtype=float)
+        k = self.k
+        loc = v[..., : 3 * k].reshape(v.shape[:-1] + (k, 3))
+        tan2 = loc[..., 0] ** 2 + loc[..., 1] ** 2
+        if len(self.soft):
+            tan2 = tan2.copy()
+            tan2[..., self.soft] += (v[..., 3 * k :] / self.soft_length) ** 2
+        cone = self.contacts.mu * loc[..., 2] - np.sqrt(tan2)
+        if not len(self.limited):
+            return cone
+        return np.concatenate([cone, self.limit_rhs - v @ self.limit_rows.T], axis=-1)
+
+    def clarabel_cones(self) -> list:
+        """Clarabel's cones of :func:`soc_rows` followed by the limit rows (nonnegative)."""
+        import clarabel
+
+        out = [clarabel.SecondOrderConeT(d) for d in self.cone_dims]
+        if len(self.limited):
+            out.append(clarabel.NonnegativeConeT(len(self.limited)))
+        return out
+
+
+def cone_residual(contacts: Contacts, forces: np.ndarray, torques: np.ndarray | None = None) -> np.ndarray:
+    """Per contact, how far a force is outside its Coulomb cone: ``max(0, |f_t| - mu f_n)`` [N].
+
+    With ``torques`` (..., k) [N m] about the normals and soft fingers, ``|(f_t, tau / e)|`` for
+    them; with force limits, the excess ``max(0, f_n - fmax)`` counts too (forces for unit weight).
+    """
     fn = np.einsum("...ij,ij->...i", forces, contacts.normals)
     fs = np.einsum("...ij,ij->...i", forces, contacts.tangent_s)
     ft = np.einsum("...ij,ij->...i", forces, contacts.tangent_t)
-    return np.maximum(0.0, np.hypot(fs, ft) - contacts.mu * fn)
+    tan = np.hypot(fs, ft)
+    if torques is not None and contacts.has_torsion:
+        e = contacts.torsional
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tn = np.where(e > 0, np.asarray(torques) / np.where(e > 0, e, 1.0), 0.0)
+        tan = np.hypot(tan, tn)
+    out = np.maximum(0.0, tan - contacts.mu * fn)
+    if contacts.has_force_limits:
+        out = np.maximum(out, fn - contacts.max_normal_force)
+    return out
 
 
 LIFT, SLIDE, STICK = 0, 1, 2
@@ -187,7 +289,8 @@ def label_forces(contacts: Contacts, forces: np.ndarray, *, tol_lift: float, tol
 
 def max_reserve(model: ForceModel, rows: np.ndarray, rhs: np.ndarray, **settings):
     """The friction-reserve program: maximize ``r <= 1`` with ``|f_t| <= mu f_n - r`` for every
-    contact and ``rows @ v = rhs``. Always strictly feasible when the rows are consistent, so
+    contact (``|(f_t, tau / e)|`` for soft fingers, and ``f_n <= fmax - r`` for limited contacts)
+    and ``rows @ v = rhs``. Always strictly feasible when the rows are consistent, so
     interior-point steps do not stall where a feasibility program would.
 
     Returns
@@ -198,11 +301,11 @@ def max_reserve(model: ForceModel, rows: np.ndarray, rhs: np.ndarray, **settings
     """
     import clarabel
 
-    k, n, m = model.k, model.nvar, rows.shape[0]
-    g = soc_rows(model, margin=True)
+    n, m = model.nvar, rows.shape[0]
+    g, h = cone_rows(model, margin=True)
     a = np.vstack([np.hstack([rows, np.zeros((m, 1))]), g, np.eye(1, n + 1, n)])
-    b = np.concatenate([rhs, np.zeros(3 * k), [1.0]])
-    cones = [clarabel.ZeroConeT(m)] + [clarabel.SecondOrderConeT(3)] * k + [clarabel.NonnegativeConeT(1)]
+    b = np.concatenate([rhs, h, [1.0]])
+    cones = [clarabel.ZeroConeT(m)] + model.clarabel_cones() + [clarabel.NonnegativeConeT(1)]
     q = np.zeros(n + 1)
     q[-1] = -1.0
     sol = clarabel.DefaultSolver(csc(np.zeros((n + 1, n + 1))), q, csc(a), b, cones, clarabel_settings(**settings)).solve()
@@ -233,20 +336,41 @@ def clarabel_settings(**overrides):
 
 
 def soc_rows(model: ForceModel, margin: bool = False) -> np.ndarray:
-    """Rows G with ``s = -G v`` in the product of 3-d second-order cones ``(mu c, a, b)``.
+    """Rows G with ``s = -G v`` in the product of second-order cones ``(mu c, a, b)``, one per
+    contact in order, ``(mu c, a, b, tau / e)`` (dimension 4) for a soft finger (``model.cone_dims``).
 
     With ``margin``, one more column for a scalar ``r``: ``(mu c - r, a, b)``.
     """
     k = model.k
     ncol = model.nvar + (1 if margin else 0)
-    g = np.zeros((3 * k, ncol))
+    g = np.zeros((sum(model.cone_dims), ncol))
+    soft = {int(i): j for j, i in enumerate(model.soft)}
+    row = 0
     for i in range(k):
-        g[3 * i, 3 * i + 2] = -model.contacts.mu[i]
-        g[3 * i + 1, 3 * i] = -1.0
-        g[3 * i + 2, 3 * i + 1] = -1.0
+        g[row, 3 * i + 2] = -model.contacts.mu[i]
+        g[row + 1, 3 * i] = -1.0
+        g[row + 2, 3 * i + 1] = -1.0
         if margin:
-            g[3 * i, -1] = 1.0
+            g[row, -1] = 1.0
+        if i in soft:
+            j = soft[i]
+            g[row + 3, 3 * k + j] = -1.0 / model.soft_length[j]
+        row += model.cone_dims[i]
     return g
+
+
+def cone_rows(model: ForceModel, margin: bool = False):
+    """``(G, h)`` with ``h - G v`` in ``model.clarabel_cones()``: :func:`soc_rows`, then the force
+    limits ``fmax - c >= 0`` (with ``margin``: ``fmax - c - r >= 0``)."""
+    g = soc_rows(model, margin)
+    h = np.zeros(g.shape[0])
+    if len(model.limited):
+        lim = model.limit_rows
+        if margin:
+            lim = np.hstack([lim, np.ones((len(lim), 1))])
+        g = np.vstack([g, lim])
+        h = np.concatenate([h, model.limit_rhs])
+    return g, h
 
 
 def status_name(status) -> str:

@@ -59,8 +59,9 @@ class _ExactOracle:
         self.m = m
         g = soc_rows(model)
         rows = [model.balance, g]
-        rhs = [model.target, np.zeros(3 * k)]
-        cones = [clarabel.ZeroConeT(m)] + [clarabel.SecondOrderConeT(3)] * k
+        rhs = [model.target, np.zeros(len(g))]
+        cones = [clarabel.ZeroConeT(m)] + [clarabel.SecondOrderConeT(d) for d in model.cone_dims]
+        self._n_soc = len(g)  # rows of the second-order cones; nonnegative rows (box, limits) follow
         self.box = None
         if box is not None:
             lo = model.norm.xy_from_world(box[0])
@@ -69,6 +70,10 @@ class _ExactOracle:
             rhs.append(np.array([hi[0], hi[1], -lo[0], -lo[1]]))
             cones.append(clarabel.NonnegativeConeT(4))
             self.box = np.array([lo, hi])
+        if len(model.limited):  # force limits (ForceModel.limit_rows): fmax - f.n >= 0
+            rows.append(model.limit_rows)
+            rhs.append(model.limit_rhs)
+            cones.append(clarabel.NonnegativeConeT(len(model.limited)))
         self.a = np.vstack(rows)
         self.b = np.concatenate(rhs)
         self._p = csc(np.zeros((model.nvar, model.nvar)))
@@ -77,6 +82,10 @@ class _ExactOracle:
         self.solver = clarabel.DefaultSolver(self._p, -model.psi[0], self._a, self.b, cones, clarabel_settings())
         # A direction strictly inside every dual cone bounds the forces: |f_i| <= v.e / kappa_i.
         self.force_bound = _force_bound(contacts)
+        if len(model.limited):  # a limited contact's force is at most sqrt(1 + mu^2) fmax
+            lim = np.full(k, np.inf)
+            lim[model.limited] = np.sqrt(1.0 + contacts.mu[model.limited] ** 2) * model.limit_rhs
+            self.force_bound = np.minimum(self.force_bound, lim)
         self.n_solves = 0
         # Least-norm correction onto the balance equations (eq. 4a, 4b).
         self._bal = model.balance
@@ -87,7 +96,8 @@ class _ExactOracle:
         self.shift = np.zeros(2)
         self._fz = model.force_rows[2]  # sum of the vertical forces (= 1 on balanced forces)
         # the dedicated solver handles the plain problem (four independent balance rows, no box)
-        self.newton = NewtonSolver(model) if box is None and use_newton and model.full_rank else None
+        # (not for force limits or soft fingers, which its optimality conditions do not model)
+        self.newton = NewtonSolver(model) if box is None and use_newton and model.full_rank and model.plain else None
         self.n_newton = 0
         #: Newton-refine interior-point answers (worth it only for gaps near their rounding floor)
         self.refine = False
@@ -157,7 +167,7 @@ class _ExactOracle:
             d = dirs[ok]
             bound = self._upper_bound(q_all[ok], zs[ok], d) + d @ self.shift
             upper[ok] = np.maximum(bound, np.einsum("ij,ij->i", d, xy[ok]))
-        return _Batch(status, xy, upper, forces, zs[:, : self.m].copy(), local)
+        return _Batch(status, xy, upper, forces, zs[:, : self.m].copy(), local[:, : 3 * model.k].copy())
 
     def recenter(self, xy: np.ndarray) -> None:
         """Measure support objectives from ``xy`` (normalized), a point near the region."""
@@ -191,17 +201,14 @@ class _ExactOracle:
         ``(1 - t) v + t v0`` is feasible for the smallest ``t`` computed below. The CoM moves
         inward by ``t`` times its distance to ``v0``'s CoM.
         """
-        k = self.model.k
-        mu = self.contacts.mu
+        model = self.model
         v = v + (self._target - v @ self._bal.T) @ self._bal_pinv.T
-        loc = v.reshape(-1, k, 3)
-        phi = mu * loc[..., 2] - np.hypot(loc[..., 0], loc[..., 1])
+        phi = model.slack(v)  # cones (and force limits): concave margins
         bad = (phi < 0).any(axis=1)
         if bad.any():
             v0 = self._interior()
             if v0 is not None:
-                l0 = v0.reshape(k, 3)
-                phi0 = mu * l0[:, 2] - np.hypot(l0[:, 0], l0[:, 1])
+                phi0 = model.slack(v0)
                 with np.errstate(divide="ignore", invalid="ignore"):
                     t = np.where(phi < 0, -phi / (phi0[None, :] - phi), 0.0).max(axis=1)
                 t = np.minimum(t * (1 + 1e-6) + 1e-16, 1.0)
@@ -212,13 +219,11 @@ class _ExactOracle:
         """The mean of several support answers, put on the balance equations, if it is strictly
         inside every cone (answers in different directions usually straddle each cone's inside);
         otherwise False, and :meth:`_interior` solves for one when needed."""
-        mu = self.contacts.mu
         v0 = xs.mean(axis=0)
         v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
-        l0 = v0.reshape(self.model.k, 3)
         # a small reserve would make the mixing weight t (violation / reserve) and so the inward
         # shift of polished points large: demand a reserve of at least 1% of the weight
-        return v0 if (mu * l0[:, 2] - np.hypot(l0[:, 0], l0[:, 1])).min() > 1e-2 else False
+        return v0 if self.model.slack(v0).min() > 1e-2 else False
 
     def _interior(self):
         """A strictly feasible force set (3k,) that balances the weight (the largest friction
@@ -229,8 +234,7 @@ class _ExactOracle:
         st, v0, r = max_reserve(self.model, self._bal, self._target)
         if st == "optimal" and r > 1e-9:
             v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
-            l0 = v0.reshape(self.model.k, 3)
-            if (self.contacts.mu * l0[:, 2] - np.hypot(l0[:, 0], l0[:, 1])).min() > 0:
+            if self.model.slack(v0).min() > 0:
                 self._v0 = v0
         return self._v0
 
@@ -257,15 +261,21 @@ class _ExactOracle:
         z_eq = z[:, :m]
         r = -(q + z_eq @ self._bal)
         bound = z_eq @ self._target
-        if self.box is not None:
-            z_box = np.maximum(z[:, m + 3 * k :], 0.0)
-            box_rows = self.a[m + 3 * k :]
+        nn = m + self._n_soc  # nonnegative rows (box, force limits) follow the cones
+        if self.a.shape[0] > nn:
+            z_box = np.maximum(z[:, nn:], 0.0)
+            box_rows = self.a[nn:]
             r = r - z_box @ box_rows
-            bound = bound + z_box @ self.b[m + 3 * k :]
-        rl = r.reshape(-1, k, 3)
+            bound = bound + z_box @ self.b[nn:]
+        rl = r[:, : 3 * k].reshape(-1, k, 3)
         # G_i^T z_i = r_i with G_i: (a, b, c) -> (-mu c, -a, -b)
         z0 = -rl[..., 2] / mu
-        viol = np.maximum(0.0, np.hypot(rl[..., 0], rl[..., 1]) - z0)
+        tan = np.hypot(rl[..., 0], rl[..., 1])
+        if len(self.model.soft):
+            # soft fingers: G_i also maps tau -> -tau / e, so z_i's fourth entry is -e r_tau
+            tan = tan.copy()
+            tan[:, self.model.soft] = np.hypot(tan[:, self.model.soft], self.model.soft_length * r[:, 3 * k :])
+        viol = np.maximum(0.0, tan - z0)
         if np.isfinite(self.force_bound).all():
             bound = bound + (viol * np.sqrt(2.0) * mu * self.force_bound).sum(axis=1)
         elif (viol > 0).any():
@@ -337,6 +347,10 @@ class _PyramidOracle:
             rows.append(model.psi)
             lo_rows.append(lo)
             hi_rows.append(hi)
+        if len(model.limited):  # force limits: the sum of a contact's edge weights is its f.n
+            rows.append(model.limit_rows)
+            lo_rows.append(np.full(len(model.limited), -inf))
+            hi_rows.append(model.limit_rhs)
         a = np.vstack(rows)
         lp = highspy.HighsLp()
         lp.num_col_ = n

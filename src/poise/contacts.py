@@ -95,12 +95,23 @@ class Contacts:
         Coulomb coefficients ``mu_i > 0`` [-], one for all contacts or one per contact.
     name : str, optional
         A label carried into results and pictures.
+    max_normal_force : float or array_like of shape (k,), optional
+        Keyword only. Actuation limits ``f_i . n_i <= max_normal_force[i] * W`` in units of the weight
+        ``W`` [-] (``inf`` for an unlimited contact). Default ``None``: no limits. Because the limit is
+        a fraction of the weight, the region does not change with ``W``; a limit of ``F_max`` newtons
+        is ``F_max / W``, so a heavier body gets a smaller fraction (docs/conventions.md).
+    torsional : float or array_like of shape (k,), optional
+        Keyword only. Soft-finger contacts: a length ``e_i >= 0`` [m] with
+        ``|(f.s_i, f.t_i, tau_i / e_i)| <= mu_i f.n_i``, ``tau_i`` [N m] the torque the contact
+        transmits about its normal (``e_i = 0``: a point contact). Default ``None``: point contacts.
 
     Attributes
     ----------
     points, normals : ndarray, shape (k, 3)
         Read-only copies; ``normals`` has unit rows.
     mu : ndarray, shape (k,)
+    max_normal_force, torsional : ndarray of shape (k,) or None
+        As given (validated, read-only); ``None`` when not given.
     tangent_s, tangent_t : ndarray, shape (k, 3)
         The internal tangent frame (``s x t = n``).
 
@@ -125,6 +136,8 @@ class Contacts:
     tangent_s: np.ndarray = field(init=False, repr=False)
     tangent_t: np.ndarray = field(init=False, repr=False)
     _frame_angle: float | np.ndarray = field(default=0.0, repr=False, compare=False)
+    max_normal_force: np.ndarray | None = field(default=None, kw_only=True)
+    torsional: np.ndarray | None = field(default=None, kw_only=True)
 
     def __post_init__(self):
         points = _as_float_array("points", self.points, "(k, 3)")
@@ -175,6 +188,15 @@ class Contacts:
                     f"contacts {i} and {j} coincide (both at {points[i].tolist()}): give each contact once, "
                     "or merge them into one contact"
                 )
+        limits = _per_contact("max_normal_force", self.max_normal_force, k, lower=0.0, strict=True, allow_inf=True,
+                              unit="in units of the weight, e.g. 0.6 (inf for an unlimited contact)")
+        tors = _per_contact("torsional", self.torsional, k, lower=0.0, strict=False, allow_inf=False,
+                            unit="[m], a length such as 0.01 (0 for a point contact)")
+        for arr in (limits, tors):
+            if arr is not None:
+                arr.setflags(write=False)
+        object.__setattr__(self, "max_normal_force", limits)
+        object.__setattr__(self, "torsional", tors)
         s, t = tangent_frames(normals, self._frame_angle)
         for arr in (points, normals, mu, s, t):
             arr.setflags(write=False)
@@ -193,14 +215,14 @@ class Contacts:
 
     def with_mu(self, mu) -> Contacts:
         """The same contacts with other friction coefficients (scalar or ``(k,)``)."""
-        return Contacts(self.points, self.normals, mu, name=self.name, _frame_angle=self._frame_angle)
+        return Contacts(self.points, self.normals, mu, name=self.name, _frame_angle=self._frame_angle, **self._extras())
 
     def with_tangent_rotation(self, angle) -> Contacts:
         """The same contacts with the tangent frames turned by ``angle`` [rad] about each normal.
 
         No result of poise may change; this exists to check that.
         """
-        return Contacts(self.points, self.normals, self.mu, name=self.name, _frame_angle=angle)
+        return Contacts(self.points, self.normals, self.mu, name=self.name, _frame_angle=angle, **self._extras())
 
     def transformed(self, rotation=None, translation=(0.0, 0.0, 0.0)) -> Contacts:
         """Contacts moved rigidly: ``x -> R x + t``, ``n -> R n`` (``R`` a 3x3 rotation, default identity)."""
@@ -215,12 +237,34 @@ class Contacts:
             self.normals @ rot.T,
             self.mu,
             name=self.name,
+            **self._extras(),
         )
 
     def permuted(self, order) -> Contacts:
         """The same contacts relabelled: new contact ``j`` is old contact ``order[j]``."""
         order = np.asarray(order, dtype=int)
-        return Contacts(self.points[order], self.normals[order], self.mu[order], name=self.name)
+        extras = {key: None if v is None else v[order] for key, v in self._extras().items()}
+        return Contacts(self.points[order], self.normals[order], self.mu[order], name=self.name, **extras)
+
+    def _extras(self) -> dict:
+        """The optional per-contact physics (force limits, soft fingers), to carry into copies."""
+        return {"max_normal_force": self.max_normal_force, "torsional": self.torsional}
+
+    @property
+    def has_force_limits(self) -> bool:
+        """Whether some contact has a finite ``max_normal_force``."""
+        return self.max_normal_force is not None and bool(np.isfinite(self.max_normal_force).any())
+
+    @property
+    def has_torsion(self) -> bool:
+        """Whether some contact is a soft finger (``torsional > 0``)."""
+        return self.torsional is not None and bool((self.torsional > 0).any())
+
+    @property
+    def point_contact_model(self) -> bool:
+        """Whether these are plain Coulomb point contacts (no force limits, no soft fingers): the
+        model of the paper, for which the analytic boundary and the dedicated solvers apply."""
+        return not (self.has_force_limits or self.has_torsion)
 
     # -- geometry ---------------------------------------------------------------------------
     @property
@@ -263,6 +307,24 @@ class Contacts:
     def __repr__(self) -> str:  # a short, useful repr instead of the arrays' full text
         label = f" {self.name!r}" if self.name else ""
         return f"<Contacts{label} k={self.k} mu={np.round(self.mu, 4).tolist()}>"
+
+
+def _per_contact(name: str, value, k: int, *, lower: float, strict: bool, allow_inf: bool, unit: str):
+    """A validated per-contact array (k,) from a number or k numbers, or None."""
+    if value is None:
+        return None
+    arr = _as_float_array(name, value, "() or (k,)")
+    if arr.ndim == 0:
+        arr = np.full(k, float(arr))
+    if arr.shape != (k,):
+        raise InputError(f"{name} must be a number or have shape (k,) = ({k},), got shape {arr.shape}")
+    bad = np.isnan(arr) | (arr < lower) | ((arr <= lower) if strict else False) | (np.isinf(arr) & ~allow_inf)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        rel = ">" if strict else ">="
+        raise InputError(f"{name}[{i}] = {float(arr[i])}: every value must be a {'' if allow_inf else 'finite '}number "
+                         f"{rel} {lower:g}, {unit}")
+    return arr
 
 
 def _coincident_pair(points: np.ndarray, tol: float):

@@ -589,11 +589,14 @@ def _recession_rays(contacts: Contacts, samples: int = 72, iters: int = 45) -> n
     import clarabel
 
     model = ForceModel(contacts, "exact")
-    k, m = contacts.k, model.n_balance
-    g = soc_rows(model)
-    a = np.vstack([model.balance, g, _normal_row(model)])
-    b = np.concatenate([np.zeros(m), np.zeros(3 * k), [1.0]])
-    cones = [clarabel.ZeroConeT(m)] + [clarabel.SecondOrderConeT(3)] * k + [clarabel.NonnegativeConeT(1)]
+    m = model.n_balance
+    g = soc_rows(model)  # the cones of the ForceModel (soft fingers' too)
+    # a limited contact carries no force along a ray (its force is bounded): f.n = 0 there
+    zero_rows = np.vstack([model.balance, model.limit_rows])
+    m = len(zero_rows)
+    a = np.vstack([zero_rows, g, _normal_row(model)])
+    b = np.concatenate([np.zeros(m), np.zeros(len(g)), [1.0]])
+    cones = [clarabel.ZeroConeT(m)] + [clarabel.SecondOrderConeT(d) for d in model.cone_dims] + [clarabel.NonnegativeConeT(1)]
     solver = clarabel.DefaultSolver(csc(np.zeros((model.nvar, model.nvar))), -model.psi[0], csc(a), b, cones, clarabel_settings())
 
     def h(theta):
@@ -651,5 +654,5 @@ def _recession_rays(contacts: Contacts, samples: int = 72, iters: int = 45) -> n
 def _normal_row(model: ForceModel) -> np.ndarray:
     """The row ``sum_i f_i . n_i`` in the exact cones' local variables (the third of each triple)."""
     row = np.zeros((1, model.nvar))
-    row[0, 2::3] = 1.0
+    row[0, 2 : 3 * model.k : 3] = 1.0
     return row

@@ -44,6 +44,11 @@ class _Linear:
 def _check_input(contacts) -> None:
     if not isinstance(contacts, Contacts):
         raise InputError(f"contacts must be a poise.Contacts, got {type(contacts).__name__}")
+    if not contacts.point_contact_model:
+        raise InputError(
+            "the analytic boundary (Theorem 1) does not apply to contacts with force limits (max_normal_force) or "
+            "soft fingers (torsional > 0); use poise.region(contacts, method=\"numeric\"), which is exact for them"
+        )
     if contacts.k != 3:
         raise NotTameError(
             f"the analytic boundary (Theorem 1) is for three contacts, got k = {contacts.k}; "
