@@ -6,7 +6,7 @@ import json
 import math
 import sys
 
-from ._common import add_scene_arguments, load, scene_path
+from ._common import add_load_arguments, add_scene_arguments, load, load_options, scene_path
 
 NAME = "check"
 HELP = "test whether the body can stand still with its CoM at (X, Y), with the contact forces that prove it"
@@ -18,6 +18,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--weight", type=float, default=1.0, help="the body's weight [N] the forces are scaled to (default 1)")
     parser.add_argument("--json", metavar="OUT", default=None, help="write the result as JSON to OUT, or '-' for stdout")
     parser.add_argument("--force", action="store_true", help="replace an output file that already exists")
+    add_load_arguments(parser)
 
 
 def run(args) -> int:
@@ -30,7 +31,7 @@ def run(args) -> int:
     inputs = [scene_path(args)]
     check_outputs({"--json": args.json}, force=args.force, inputs=inputs)
     contacts = load(args)
-    res = equilibrium(contacts, args.com, weight=args.weight)
+    res = equilibrium(contacts, args.com, weight=args.weight, **load_options(args))
     if args.json is not None:
         emit_json(json.dumps(res.to_dict(), indent=1), args.json, force=args.force, inputs=inputs)
     if args.json != "-":

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from ._common import add_scene_arguments, fmt_xy, load, scene_path
+from ._common import add_load_arguments, add_scene_arguments, fmt_xy, load, load_options, scene_path
 
 NAME = "region"
 HELP = "compute the feasible CoM region of a stance (certified inner/outer polygons, typed boundary)"
@@ -23,6 +23,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", metavar="OUT", default=None, help="write the result as JSON to OUT, or '-' for stdout")
     parser.add_argument("--plot", metavar="OUT", default=None, help="draw the region to OUT (.png, .svg or .pdf; needs poise[plot])")
     parser.add_argument("--force", action="store_true", help="replace output files that already exist")
+    add_load_arguments(parser)
 
 
 def run(args) -> int:
@@ -39,7 +40,7 @@ def run(args) -> int:
     contacts = load(args)
     progress = Progress(f"region {args.scene}")
     try:
-        reg = region(contacts, tol=args.tol, method=args.method, on_progress=progress)
+        reg = region(contacts, tol=args.tol, method=args.method, on_progress=progress, **load_options(args))
     except NotTameError as exc:
         raise InputError(f"{exc} On the command line: --method numeric (or auto).") from None
     finally:
@@ -53,6 +54,9 @@ def run(args) -> int:
         save_figure(ax, args.plot)
     if args.json != "-":
         sys.stdout.write(summary(reg, args.scene))
+        if getattr(args, "acceleration", None) is not None:
+            h = "" if args.com_height is None else f" at CoM height {args.com_height:g} m"
+            sys.stdout.write(f"under CoM acceleration {tuple(args.acceleration)} m/s^2{h}\n")
         if args.plot is not None:
             sys.stdout.write(f"wrote {args.plot}\n")
         if args.json not in (None, "-"):
