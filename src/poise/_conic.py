@@ -202,11 +202,10 @@ class ForceModel:
         v = np.asarray(v, dtype=float)
         k = self.k
         loc = v[..., : 3 * k].reshape(v.shape[:-1] + (k, 3))
-        tan2 = loc[..., 0] ** 2 + loc[..., 1] ** 2
+        tan = np.hypot(loc[..., 0], loc[..., 1])
         if len(self.soft):
-            tan2 = tan2.copy()
-            tan2[..., self.soft] += (v[..., 3 * k :] / self.soft_length) ** 2
-        cone = self.contacts.mu * loc[..., 2] - np.sqrt(tan2)
+            tan[..., self.soft] = np.hypot(tan[..., self.soft], v[..., 3 * k :] / self.soft_length)
+        cone = self.contacts.mu * loc[..., 2] - tan
         if not len(self.limited):
             return cone
         return np.concatenate([cone, self.limit_rhs - v @ self.limit_rows.T], axis=-1)
