@@ -120,3 +120,22 @@ def test_validation_and_copies():
     assert c.with_mu(0.7).max_normal_force.tolist() == [0.4, 0.5, 0.6]
     assert c.transformed(translation=(1, 2, 3)).max_normal_force.tolist() == [0.4, 0.5, 0.6]
     assert not c.max_normal_force.flags.writeable
+
+
+def test_cli_options(capsys):
+    import json
+
+    from poise.cli import main
+
+    code = main(["region", "flat-tripod", "--max-normal-force", "0.45", "--json", "-"])
+    data = json.loads(capsys.readouterr().out)
+    c = poise.scene("flat-tripod")
+    ref = poise.region(poise.Contacts(c.points, c.normals, c.mu, max_normal_force=0.45))
+    assert code == 0 and data["method"] == "numeric" and np.allclose(data["inner"], ref.inner)
+    code = main(["region", "flat-tripod", "--max-normal-force", "0.45", "--torsional", "0.01"])
+    out = capsys.readouterr().out
+    assert code == 0 and "normal force limits" in out and "soft fingers" in out
+    code = main(["check", "flat-tripod", "--com", "0.02", "0.02", "--max-normal-force", "0.45"])
+    assert code == 0 and "NOT feasible" in capsys.readouterr().out  # near x1, whose force would exceed 0.45 W
+    code = main(["region", "flat-tripod", "--max-normal-force", "-1"])
+    assert code == 2 and "max_normal_force" in capsys.readouterr().err

@@ -6,7 +6,8 @@ import json
 import math
 import sys
 
-from ._common import add_load_arguments, add_scene_arguments, load, load_options, scene_path
+from ._common import add_scene_arguments, load, scene_path
+from .region import add_load_arguments, load_options, with_contact_options
 
 NAME = "check"
 HELP = "test whether the body can stand still with its CoM at (X, Y), with the contact forces that prove it"
@@ -30,7 +31,7 @@ def run(args) -> int:
         raise InputError(f"--com must be two finite numbers, got {args.com}")
     inputs = [scene_path(args)]
     check_outputs({"--json": args.json}, force=args.force, inputs=inputs)
-    contacts = load(args)
+    contacts = with_contact_options(load(args), args)
     res = equilibrium(contacts, args.com, weight=args.weight, **load_options(args))
     if args.json is not None:
         emit_json(json.dumps(res.to_dict(), indent=1), args.json, force=args.force, inputs=inputs)

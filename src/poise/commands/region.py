@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from ._common import add_load_arguments, add_scene_arguments, fmt_xy, load, load_options, scene_path
+from ._common import add_scene_arguments, fmt_xy, load, scene_path
 
 NAME = "region"
 HELP = "compute the feasible CoM region of a stance (certified inner/outer polygons, typed boundary)"
@@ -37,7 +37,7 @@ def run(args) -> int:
     if args.plot == "-":
         raise InputError("--plot needs a file name (.png, .svg or .pdf)")
     check_outputs({"--json": args.json, "--plot": args.plot}, force=args.force, inputs=inputs)
-    contacts = load(args)
+    contacts = with_contact_options(load(args), args)
     progress = Progress(f"region {args.scene}")
     try:
         reg = region(contacts, tol=args.tol, method=args.method, on_progress=progress, **load_options(args))
@@ -64,6 +64,53 @@ def run(args) -> int:
     return 0
 
 
+def add_load_arguments(parser) -> None:
+    """``--acceleration AX AY AZ --com-height H`` (poise.loads) and the contact-model options
+    ``--max-normal-force T --torsional E`` (the same for every contact), shared with ``poise check``."""
+    parser.add_argument("--acceleration", nargs=3, type=float, default=None, metavar=("AX", "AY", "AZ"),
+                        help="the CoM's acceleration [m/s^2] (world frame, z up); the contacts must supply m (a - g)")
+    parser.add_argument("--com-height", type=float, default=None, metavar="H",
+                        help="the CoM's height [m, world z]; required when the acceleration has a horizontal part")
+    parser.add_argument("--max-normal-force", type=float, default=None, metavar="T",
+                        help="limit every contact's normal force to T times the weight (actuation limits)")
+    parser.add_argument("--torsional", type=float, default=None, metavar="E",
+                        help="soft-finger contacts: torsional length E [m], |(f_t, tau_n / E)| <= mu f_n")
+
+
+def load_options(args) -> dict:
+    """The keyword arguments of poise.region / poise.equilibrium from :func:`add_load_arguments`."""
+    from ..errors import InputError
+
+    out = {}
+    acc = getattr(args, "acceleration", None)
+    h = getattr(args, "com_height", None)
+    if acc is not None:
+        if not all(math.isfinite(v) for v in acc):
+            raise InputError(f"--acceleration must be three finite numbers [m/s^2], got {acc}")
+        out["acceleration"] = list(acc)
+    if h is not None:
+        if not math.isfinite(h):
+            raise InputError(f"--com-height must be a finite number [m], got {h!r}")
+        out["com_height"] = h
+    return out
+
+
+def with_contact_options(contacts, args):
+    """The scene's contacts with ``--max-normal-force`` / ``--torsional`` applied (validated by Contacts)."""
+    from .. import Contacts
+
+    t = getattr(args, "max_normal_force", None)
+    e = getattr(args, "torsional", None)
+    if t is None and e is None:
+        return contacts
+    extras = contacts._extras()
+    if t is not None:
+        extras["max_normal_force"] = t
+    if e is not None:
+        extras["torsional"] = e
+    return Contacts(contacts.points, contacts.normals, contacts.mu, name=contacts.name, **extras)
+
+
 def summary(reg, name: str) -> str:
     """A human-readable table of a region (millimetres)."""
     c = reg.contacts
@@ -73,6 +120,10 @@ def summary(reg, name: str) -> str:
         f"tame: {'undefined' if tame is None else ('yes' if tame else 'no')}; quasi-flat: "
         + ", ".join(f"x{i + 1} {'yes' if q else 'no'}" for i, q in enumerate(c.quasi_flat))
     )
+    if c.has_force_limits:
+        lines.append("normal force limits (x weight): " + ", ".join(f"{t:g}" for t in c.max_normal_force))
+    if c.has_torsion:
+        lines.append("soft fingers, torsional length [m]: " + ", ".join(f"{e:g}" for e in c.torsional))
     lines.append(f"status: {reg.status}   method: {reg.method}")
     if reg.status == "empty":
         lines.append("no CoM position can be held still by these contacts")
