@@ -231,3 +231,24 @@ def test_cli_acceleration(capsys):
     assert code == 0 and data["feasible"] is True
     code = main(["check", "flat-tripod", "--com", "0.15", "0.1", "--acceleration", "1", "0", "0"])
     assert code == 2 and "com_height" in capsys.readouterr().err
+
+
+def test_unbounded_region_under_acceleration():
+    """A chimney stance (unbounded): clipped to the world's default box, rays mapped back, and the
+    clipped inner polygon feasible by the direct oracle."""
+    from poise.projection import _default_box
+
+    c = poise.scene("chimney")
+    acc, h = np.array([1.0, 0.5, 0.0]), 0.3
+    load = np.array([0, 0, 1.0]) + acc / G0
+    reg = poise.region(c, acceleration=acc, com_height=h)
+    assert reg.status == "unbounded" and np.allclose(reg.box, _default_box(c))
+    assert (reg.inner >= reg.box[0] - 1e-9).all() and (reg.inner <= reg.box[1] + 1e-9).all()
+    assert np.allclose(np.linalg.norm(reg.unbounded_directions, axis=1), 1.0)
+    for p in shrink(reg.inner, 0.97):
+        assert reserve_of(c, [p[0], p[1], h], load) > 1e-7
+    # every ray: moving far along it from a feasible point stays feasible
+    start = reg.inner.mean(axis=0)
+    for r in reg.unbounded_directions:
+        p = start + 50.0 * c.scale * r
+        assert reserve_of(c, [p[0], p[1], h], load) > 0
