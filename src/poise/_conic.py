@@ -12,9 +12,9 @@ Two extensions of the paper's contact model live here, once, for every program (
 * force limits ``f_i . n_i <= fmax_i W`` (``Contacts.max_normal_force``): one linear inequality per
   limited contact (:attr:`ForceModel.limit_rows`);
 * soft fingers (``Contacts.torsional``, a length ``e_i``): contact ``i`` also transmits a torque
-  ``tau_i`` about its normal, a decision variable appended after the forces; ``tau = sum_i x_i x f_i +
-  sum_i tau_i n_i`` in eq. 4b and 5, and ``|(f.s, f.t, tau_i / e_i)| <= mu_i f.n`` a 4-d
-  second-order cone.
+  ``tau_i`` about its normal; ``tau = sum_i x_i x f_i + sum_i tau_i n_i`` in eq. 4b and 5, and
+  ``|(f.s, f.t, tau_i / e_i)| <= mu_i f.n`` a 4-d second-order cone. The decision variable appended
+  after the forces is ``w_i = tau_i / e_i`` (a force), so the cone stays well scaled for any ``e_i``.
 
 To keep the programs well scaled whatever the scene's units or position, positions are centred on the
 contacts' centroid and divided by the stance's size ``L``; results are mapped back. Forces are for unit
@@ -77,9 +77,9 @@ class ForceModel:
     Attributes
     ----------
     nvar : int
-        Decision variables: ``3k`` local forces ``(f.s, f.t, f.n)`` then one normalized torsional
-        torque ``tau_i / (W L)`` per soft-finger contact (:attr:`soft`), exact cones; ``k m`` edge
-        weights, pyramids.
+        Decision variables: ``3k`` local forces ``(f.s, f.t, f.n)`` then ``w_i = tau_i / e_i`` per
+        soft-finger contact (:attr:`soft`; the torque about the normal over the torsional length,
+        for unit weight), exact cones; ``k m`` edge weights, pyramids.
     soft : ndarray of int, shape (ks,)
         Soft-finger contacts (``torsional > 0``), in the order of their torque variables.
     soft_length : ndarray, shape (ks,)
@@ -152,9 +152,9 @@ class ForceModel:
         torque_rows = np.concatenate(list(skew), axis=1)  # tau = sum p_i x f_i  (3, 3k)
         self.force_rows = force_rows @ self.to_force  # (3, nvar)
         self.torque_rows = torque_rows @ self.to_force  # (3, nvar)
-        # soft fingers: + sum_i tau_i n_i in the torque of eq. 4b and 5
+        # soft fingers: + sum_i tau_i n_i in the torque of eq. 4b and 5, tau_i = e_i w_i (normalized)
         for j, i in enumerate(self.soft):
-            self.torque_rows[:, 3 * k + j] = contacts.normals[i]
+            self.torque_rows[:, 3 * k + j] = self.soft_length[j] * contacts.normals[i]
         # force limits: n_i . f_i <= fmax_i (exact: the local normal component; pyramid: every edge
         # has n . edge = 1, so the sum of the contact's edge weights)
         fmax = contacts.max_normal_force
@@ -192,7 +192,7 @@ class ForceModel:
         v = np.asarray(v, dtype=float)
         out = np.zeros(v.shape[:-1] + (self.k,))
         if len(self.soft) and self.cone == "exact":
-            out[..., self.soft] = v[..., 3 * self.k :] * self.norm.length
+            out[..., self.soft] = v[..., 3 * self.k :] * self.soft_length * self.norm.length
         return out
 
     def slack(self, v: np.ndarray) -> np.ndarray:
@@ -204,7 +204,7 @@ class ForceModel:
         loc = v[..., : 3 * k].reshape(v.shape[:-1] + (k, 3))
         tan = np.hypot(loc[..., 0], loc[..., 1])
         if len(self.soft):
-            tan[..., self.soft] = np.hypot(tan[..., self.soft], v[..., 3 * k :] / self.soft_length)
+            tan[..., self.soft] = np.hypot(tan[..., self.soft], v[..., 3 * k :])
         cone = self.contacts.mu * loc[..., 2] - tan
         if not len(self.limited):
             return cone
@@ -336,7 +336,8 @@ def clarabel_settings(**overrides):
 
 def soc_rows(model: ForceModel, margin: bool = False) -> np.ndarray:
     """Rows G with ``s = -G v`` in the product of second-order cones ``(mu c, a, b)``, one per
-    contact in order, ``(mu c, a, b, tau / e)`` (dimension 4) for a soft finger (``model.cone_dims``).
+    contact in order, ``(mu c, a, b, w)`` with ``w = tau / e`` (dimension 4) for a soft finger
+    (``model.cone_dims``).
 
     With ``margin``, one more column for a scalar ``r``: ``(mu c - r, a, b)``.
     """
@@ -352,8 +353,7 @@ def soc_rows(model: ForceModel, margin: bool = False) -> np.ndarray:
         if margin:
             g[row, -1] = 1.0
         if i in soft:
-            j = soft[i]
-            g[row + 3, 3 * k + j] = -1.0 / model.soft_length[j]
+            g[row + 3, 3 * k + soft[i]] = -1.0
         row += model.cone_dims[i]
     return g
 

@@ -272,9 +272,9 @@ class _ExactOracle:
         z0 = -rl[..., 2] / mu
         tan = np.hypot(rl[..., 0], rl[..., 1])
         if len(self.model.soft):
-            # soft fingers: G_i also maps tau -> -tau / e, so z_i's fourth entry is -e r_tau
+            # soft fingers: G_i also maps w = tau / e -> -w, so z_i's fourth entry is -r_w
             tan = tan.copy()
-            tan[:, self.model.soft] = np.hypot(tan[:, self.model.soft], self.model.soft_length * r[:, 3 * k :])
+            tan[:, self.model.soft] = np.hypot(tan[:, self.model.soft], r[:, 3 * k :])
         viol = np.maximum(0.0, tan - z0)
         if np.isfinite(self.force_bound).all():
             bound = bound + (viol * np.sqrt(2.0) * mu * self.force_bound).sum(axis=1)
