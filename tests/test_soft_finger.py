@@ -100,3 +100,15 @@ def test_refusals_and_validation(paper):
         with pytest.raises(poise.InputError, match="torsional"):
             _soft(paper, bad)
     assert c.permuted([1, 2, 0]).torsional.tolist() == [0.01] * 3
+
+
+def test_check_json_has_the_torques(capsys):
+    import json
+
+    from poise.cli import main
+
+    code = main(["check", "paper-experiment", "--com", "0", "0", "--torsional", "0.01", "--json", "-"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and len(data["torques"]) == 3
+    code = main(["check", "paper-experiment", "--com", "0", "0", "--json", "-"])
+    assert "torques" not in json.loads(capsys.readouterr().out)

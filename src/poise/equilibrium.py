@@ -73,7 +73,8 @@ class EquilibriumResult:
     torques: np.ndarray | None = None
 
     def to_dict(self) -> dict:
-        """The JSON form of ``poise check --json``: feasible, forces, residual, com_xy, weight."""
+        """The JSON form of ``poise check --json``: feasible, forces, residual, com_xy, weight (and
+        torques [N m] for soft fingers)."""
 
         def clean(a):
             a = np.asarray(a, dtype=float)
@@ -86,6 +87,7 @@ class EquilibriumResult:
             "weight": float(self.weight),
             "forces": None if not np.isfinite(forces).all() and np.asarray(self.feasible).ndim == 0 else _nan_to_none(forces),
             "residual": {key: clean(v) for key, v in self.residual.items()},
+            **({} if self.torques is None else {"torques": _nan_to_none(np.asarray(self.torques, dtype=float))}),
         }
 
 
