@@ -8,6 +8,7 @@ import math
 import sys
 
 from ._common import add_scene_arguments, load, scene_path
+from .region import add_load_arguments, load_options, with_contact_options
 
 NAME = "check"
 HELP = "test whether the body can stand still with its CoM at (X, Y), with the contact forces that prove it"
@@ -21,6 +22,7 @@ def add_arguments(parser) -> None:
                         help="sampling tolerance of the region the margin is measured on (default 1e-6)")
     parser.add_argument("--json", metavar="OUT", default=None, help="write the result as JSON to OUT, or '-' for stdout")
     parser.add_argument("--force", action="store_true", help="replace an output file that already exists")
+    add_load_arguments(parser)
 
 
 def run(args) -> int:
@@ -34,9 +36,10 @@ def run(args) -> int:
         raise InputError(f"--tol must be a positive number, got {args.tol!r}")
     inputs = [scene_path(args)]
     check_outputs({"--json": args.json}, force=args.force, inputs=inputs)
-    contacts = load(args)
-    res = equilibrium(contacts, args.com, weight=args.weight)
-    queries = region_queries(region(contacts, tol=args.tol), args.com)
+    contacts = with_contact_options(load(args), args)
+    options = load_options(args)
+    res = equilibrium(contacts, args.com, weight=args.weight, **options)
+    queries = region_queries(region(contacts, tol=args.tol, **options), args.com)
     if args.json is not None:
         data = res.to_dict()
         data.update(queries)
