@@ -10,6 +10,7 @@ The pipeline: contacts -> forces (eq. 1) -> wrench conditions -> region -> pictu
 """
 
 from .api import region
+from .batch import StanceResult, regions
 from .contacts import (
     Contacts,
     base_plane,
@@ -47,6 +48,8 @@ __all__ = [
     "SolverError",
     "project",
     "region",
+    "regions",
+    "StanceResult",
     "BoundaryPiece",
     "Region",
     "SupportPoint",

@@ -27,7 +27,7 @@ def _commands():
         if info.name.startswith("_"):
             continue
         mods.append(importlib.import_module(f"{commands.__name__}.{info.name}"))
-    order = {"region": 0, "check": 1, "scenes": 2, "figure": 3, "view": 4, "experiment": 5}
+    order = {"region": 0, "check": 1, "scenes": 2, "figure": 3, "view": 4, "experiment": 5, "batch": 6}
     return sorted(mods, key=lambda m: (order.get(m.NAME, 99), m.NAME))
 
 

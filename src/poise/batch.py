@@ -1,0 +1,718 @@
+"""Many stances at once: :func:`regions` on this process, on local worker processes or on a Dask cluster.
+
+The work per stance is small (about 1-30 ms), so stances travel in chunks: one task computes a
+chunk of stances and sends back one compact :class:`StanceResult` per stance (numpy arrays and
+scalars, a few kB each, never a :class:`~poise.Region` with its Python objects per vertex). A
+stance that fails gives a result with ``status == "error"`` and the message; the batch goes on.
+
+The same chunked task runs in three places:
+
+- ``workers=None``: in this process, one stance after the other;
+- ``workers=N``: ``N`` local processes (:class:`concurrent.futures.ProcessPoolExecutor`);
+- ``client=``: a :class:`dask.distributed.Client`, so any Dask deployment (``client.submit`` per
+  chunk; Dask does the scheduling, retries tasks of a lost worker and moves the data).
+
+At most a few chunks per worker are in flight at any time, so a batch of any length streams in
+constant memory.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+import warnings
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .contacts import Contacts
+from .errors import InputError, MissingExtraError, PoiseError
+
+__all__ = ["regions", "StanceResult", "WorkerLostError", "BATCH_STATUSES"]
+
+#: Values of :attr:`StanceResult.status`: a region's status, or ``"error"``.
+BATCH_STATUSES = ("bounded", "empty", "unbounded", "degenerate", "error")
+
+#: Options of :func:`poise.region` that a batch passes on (per stance).
+_OPTIONS = {"cone", "sides", "box", "max_solves", "solver", "tol_lift", "tol_slide"}
+
+_NO_POLY = np.zeros((0, 2))
+_NO_POLY.setflags(write=False)
+
+
+class WorkerLostError(PoiseError, RuntimeError):
+    """A local worker process died (killed, out of memory, crashed) while computing a chunk.
+
+    The results of the chunks that finished before were already delivered; run the remaining
+    stances again (``poise batch`` does so by itself when re-run).
+    """
+
+
+@dataclass(frozen=True, eq=False)
+class StanceResult:
+    """The compact result of one stance of a batch: arrays and scalars only (cheap to pickle).
+
+    Attributes
+    ----------
+    index : int
+        0-based position of the stance in the input.
+    name : str
+        The stance's name (``Contacts.name``), ``""`` when it has none or could not be read.
+    status : str
+        The region's status (``"bounded"``, ``"empty"``, ``"unbounded"``, ``"degenerate"``), or
+        ``"error"`` when the stance failed (then :attr:`error` says why).
+    method : str
+        ``"analytic"``, ``"numeric"``, ... (see :attr:`poise.Region.method`); ``""`` on error.
+    area, area_outer : float
+        Areas of the inner and outer polygons [m^2]; ``nan`` on error.
+    gap : float
+        ``(area_outer - area) / area`` [-]; ``nan`` when empty or on error.
+    hausdorff : float
+        Hausdorff distance between the inner and outer polygons [m]; ``nan`` when empty or on error.
+    inner, outer : ndarray, shape (n, 2) and (m, 2)
+        The certified inner and outer polygons, counter-clockwise [m]; ``(0, 2)`` when empty or on error.
+    piece_types : tuple of str
+        Types of the analytic boundary pieces, counter-clockwise (``"two-contact"``, ``"SSI"``,
+        ``"SSS"``); empty for numeric regions.
+    n_solves : int
+        Conic or linear programs solved.
+    converged, certified : bool
+        As :attr:`poise.Region.converged` and :attr:`poise.Region.certified` (False on error).
+    time : float
+        Wall time spent on this stance in the worker [s] (reading the scene included).
+    error : str
+        ``""``, or on error the exception's type and message (``"InputError: ..."``).
+    warnings : tuple of str
+        Messages of the warnings the stance raised (for example a region that did not converge).
+    source : str
+        Where the stance came from (a file and line, for ``poise batch``); ``""`` for the API.
+    """
+
+    index: int
+    name: str
+    status: str
+    method: str = ""
+    area: float = math.nan
+    area_outer: float = math.nan
+    gap: float = math.nan
+    hausdorff: float = math.nan
+    inner: np.ndarray = field(default_factory=lambda: _NO_POLY)
+    outer: np.ndarray = field(default_factory=lambda: _NO_POLY)
+    piece_types: tuple = ()
+    n_solves: int = 0
+    converged: bool = False
+    certified: bool = False
+    time: float = 0.0
+    error: str = ""
+    warnings: tuple = ()
+    source: str = ""
+
+    @property
+    def ok(self) -> bool:
+        """Whether the stance was computed (``status != "error"``)."""
+        return self.status != "error"
+
+    @classmethod
+    def from_region(cls, index: int, reg, *, seconds: float = 0.0, caught=(), source: str = "") -> StanceResult:
+        """The compact record of a :class:`~poise.Region` (drops the contacts, vertices and pieces)."""
+        empty = reg.status == "empty"
+
+        def poly(p):
+            a = np.ascontiguousarray(p, dtype=float).reshape(-1, 2)
+            a.setflags(write=False)
+            return a
+
+        return cls(
+            index=int(index),
+            name=str(reg.contacts.name or ""),
+            status=reg.status,
+            method=str(reg.method),
+            area=float(reg.area),
+            area_outer=float(reg.area_outer),
+            gap=float(reg.gap),
+            hausdorff=math.nan if empty else float(reg.hausdorff),
+            inner=poly(reg.inner),
+            outer=poly(reg.outer),
+            piece_types=tuple(str(p.type) for p in reg.pieces),
+            n_solves=int(reg.n_solves),
+            converged=bool(reg.converged),
+            certified=bool(reg.certified),
+            time=float(seconds),
+            warnings=tuple(caught),
+            source=source,
+        )
+
+    def to_row(self) -> dict[str, Any]:
+        """One row of ``poise batch``'s output: plain Python values, ``None`` for missing numbers."""
+
+        def num(v):
+            v = float(v)
+            return v if math.isfinite(v) else None
+
+        return {
+            "index": int(self.index),
+            "name": self.name,
+            "source": self.source,
+            "status": self.status,
+            "method": self.method or None,
+            "area": num(self.area),
+            "area_outer": num(self.area_outer),
+            "gap": num(self.gap),
+            "hausdorff": num(self.hausdorff),
+            "inner": self.inner.tolist(),
+            "outer": self.outer.tolist(),
+            "piece_types": list(self.piece_types),
+            "n_solves": int(self.n_solves),
+            "converged": bool(self.converged),
+            "certified": bool(self.certified),
+            "time": float(self.time),
+            "error": self.error or None,
+            "warnings": list(self.warnings),
+        }
+
+    def __repr__(self) -> str:
+        if not self.ok:
+            return f"<StanceResult #{self.index} error {self.error!r}>"
+        return (
+            f"<StanceResult #{self.index} {self.status} method={self.method} area={self.area:.6g} m^2 "
+            f"gap={self.gap:.2e} pieces={len(self.piece_types)} time={self.time * 1e3:.2f} ms>"
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# the task: one chunk of stances, run wherever the chunk is sent
+
+
+def _error(index: int, exc: BaseException, *, name: str = "", seconds: float = 0.0, source: str = "") -> StanceResult:
+    msg = str(exc).strip() or repr(exc)
+    return StanceResult(
+        index=int(index), name=name, status="error", error=f"{type(exc).__name__}: {msg}", time=seconds, source=source
+    )
+
+
+def _stance_of(kind: str, payload, source: str) -> Contacts:
+    """The Contacts of one item of a chunk (see :func:`run_chunk`)."""
+    if kind == "contacts":
+        return payload
+    if kind == "bad":
+        raise InputError(f"a stance must be a poise.Contacts, got {payload}")
+    from . import scenes
+
+    if kind == "json":
+        import json
+
+        try:
+            data = json.loads(payload, object_pairs_hook=scenes._no_duplicates(source))
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{source}: not valid JSON: {exc.msg} at column {exc.colno}") from None
+    elif kind == "yaml":
+        import yaml
+
+        try:
+            data = yaml.load(payload, Loader=scenes._strict_yaml_loader(source))  # noqa: S506 (a SafeLoader subclass)
+        except yaml.YAMLError as exc:
+            raise InputError(f"{source}: not valid YAML: {str(exc).splitlines()[0]}") from None
+    else:  # pragma: no cover (the batch module builds the items)
+        raise InputError(f"unknown stance kind {kind!r}")
+    return scenes.parse_scene(data, source=source)
+
+
+def run_chunk(items, method: str, tol: float, options: dict) -> list[StanceResult]:
+    """Compute one chunk of stances (the task that is sent to a worker).
+
+    Parameters
+    ----------
+    items : list of (int, str, object, str)
+        ``(index, kind, payload, source)``: ``kind`` is ``"contacts"`` (payload a
+        :class:`~poise.Contacts`), ``"json"`` or ``"yaml"`` (payload a scene's text, read here so
+        that the reading is done in parallel too and a bad scene is an error of its stance), or
+        ``"bad"`` (payload the description of an item that is not a stance).
+    method, tol, options
+        As :func:`poise.region`.
+
+    Returns
+    -------
+    list of StanceResult
+        One per item, in the order of ``items``. Never raises for one stance's failure.
+    """
+    from .api import region
+
+    out = []
+    for index, kind, payload, source in items:
+        t0 = time.perf_counter()
+        name = ""
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                contacts = _stance_of(kind, payload, source)
+                name = str(contacts.name or "")
+                reg = region(contacts, tol=tol, method=method, **options)
+            messages = tuple(f"{w.category.__name__}: {w.message}" for w in caught)
+            out.append(StanceResult.from_region(index, reg, seconds=time.perf_counter() - t0, caught=messages, source=source))
+        except Exception as exc:  # one stance's failure is its result, not the batch's
+            out.append(_error(index, exc, name=name, seconds=time.perf_counter() - t0, source=source))
+    return out
+
+
+def _worker_init(parent: int) -> None:
+    """Start of a local worker process: leave Ctrl-C to the parent, exit when the parent is gone
+    (a killed parent leaves no orphans computing on), load the compiled kernel once."""
+    import signal
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch():
+        while True:
+            time.sleep(0.5)
+            try:
+                os.kill(parent, 0)
+            except ProcessLookupError:
+                os._exit(1)
+            except OSError:  # pragma: no cover (alive, but another user's: cannot happen for our parent)
+                pass
+
+    threading.Thread(target=watch, name="poise-batch-parent-watch", daemon=True).start()
+    warm_up()
+
+
+def warm_up() -> None:
+    """Import the analytic boundary and load (or compile) its numba kernel, so the first chunk of a
+    fresh worker is not slower than the others. Safe to call on Dask workers (``client.run(warm_up)``)."""
+    from .boundary import _kernels
+
+    _kernels.kernel()
+
+
+# ---------------------------------------------------------------------------------------------
+# the engines: run chunks in this process, in local processes, or on a Dask cluster
+
+
+class _Done:
+    """A finished 'future' (the in-process engine)."""
+
+    def __init__(self, value):
+        self._value = value
+
+    def result(self):
+        return self._value
+
+
+class _InProcess:
+    window = 1
+
+    def submit(self, items, method, tol, options):
+        return _Done(run_chunk(items, method, tol, options))
+
+    def first_done(self, futures):
+        return set(futures)
+
+    def close(self, *, cancel: bool = False):
+        pass
+
+
+class _Processes:
+    def __init__(self, n: int):
+        import concurrent.futures as cf
+        import multiprocessing as mp
+
+        # forkserver: children start from a clean, single-threaded process (safe whatever threads
+        # the caller runs, e.g. a progress bar or a Dask client), with poise imported once
+        methods = mp.get_all_start_methods()
+        ctx = mp.get_context("forkserver" if "forkserver" in methods else "spawn")
+        if ctx.get_start_method() == "forkserver":
+            ctx.set_forkserver_preload(["poise.batch", "poise.boundary"])
+        self._cf = cf
+        self.pool = cf.ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),))
+        self.window = 3 * n
+
+    def submit(self, items, method, tol, options):
+        return self.pool.submit(run_chunk, items, method, tol, options)
+
+    def first_done(self, futures):
+        return self._cf.wait(futures, return_when=self._cf.FIRST_COMPLETED).done
+
+    def close(self, *, cancel: bool = False):
+        self.pool.shutdown(wait=True, cancel_futures=cancel)
+
+
+class _Dask:
+    def __init__(self, client):
+        from distributed import wait
+
+        self.client = client
+        self._wait = wait
+        try:
+            threads = sum(client.nthreads().values())
+        except Exception:  # an adaptive cluster with no worker yet
+            threads = 0
+        self.window = max(4, 3 * threads)
+
+    def submit(self, items, method, tol, options):
+        return self.client.submit(run_chunk, items, method, tol, options, pure=False)
+
+    def first_done(self, futures):
+        return self._wait(futures, return_when="FIRST_COMPLETED").done
+
+    def close(self, *, cancel: bool = False):
+        pass
+
+
+def _engine(workers, client):
+    check_engine(workers, client)
+    if client is not None:
+        return _Dask(client)
+    if workers is None:
+        return _InProcess()
+    return _Processes(int(workers))
+
+
+def check_engine(workers, client) -> None:
+    """Refuse a bad ``workers``/``client`` pair before any work."""
+    if client is not None:
+        if workers is not None:
+            raise InputError("give workers= (local processes) or client= (a Dask cluster), not both")
+        try:
+            import distributed
+        except ImportError:
+            raise MissingExtraError('client= needs dask.distributed: pip install "poise[batch]"') from None
+        if not isinstance(client, distributed.Client):
+            raise InputError(f"client must be a dask.distributed.Client, got {type(client).__name__}")
+        return
+    if workers is None:
+        return
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise InputError(f"workers must be None (this process) or a positive int (local processes), got {workers!r}")
+
+
+def run_chunks(
+    chunks: Iterable, *, method: str, tol: float, options: dict, workers=None, client=None, ordered: bool = True
+) -> Iterator:
+    """Run chunks of stance items (see :func:`run_chunk`) on an engine, a bounded number in flight.
+
+    Parameters
+    ----------
+    chunks : iterable of (key, list of items)
+        Read lazily, a few chunks ahead of the results.
+    ordered : bool
+        True: yield in the order of ``chunks``. False: as they finish (``poise batch`` writes
+        each finished chunk at once).
+
+    Yields
+    ------
+    (key, list of StanceResult)
+
+    Raises
+    ------
+    WorkerLostError
+        A local worker process died.
+    """
+    check_engine(workers, client)
+    return _drive(workers, client, chunks, method, tol, options, ordered)
+
+
+def _drive(workers, client, chunks, method, tol, options, ordered):
+    from concurrent.futures.process import BrokenProcessPool
+
+    engine = _engine(workers, client)
+    pending: dict = {}
+    it = iter(chunks)
+    exhausted = False
+    finished = False
+    try:
+        while True:
+            while not exhausted and len(pending) < engine.window:
+                try:
+                    key, items = next(it)
+                except StopIteration:
+                    exhausted = True
+                    break
+                pending[key] = engine.submit(items, method, tol, options)
+            if not pending:
+                finished = True
+                return
+            if ordered:
+                keys = [next(iter(pending))]
+            else:
+                done = engine.first_done(list(pending.values()))
+                keys = [k for k, f in pending.items() if f in done]
+            for key in keys:
+                fut = pending.pop(key)
+                try:
+                    res = fut.result()
+                except BrokenProcessPool:
+                    raise WorkerLostError(
+                        "a worker process died (killed or out of memory) while computing a chunk of stances"
+                    ) from None
+                yield key, res
+    finally:
+        if not finished:
+            for f in pending.values():
+                cancel = getattr(f, "cancel", None)
+                if cancel is not None:
+                    cancel()
+        engine.close(cancel=not finished)
+
+
+# ---------------------------------------------------------------------------------------------
+# the public API
+
+
+def check_options(method: str, tol: float, options: dict) -> None:
+    """Refuse a bad ``method``, ``tol`` or option name before any work (shared with ``poise batch``)."""
+    if method not in ("auto", "numeric", "analytic"):
+        raise InputError(f"method must be 'auto', 'numeric' or 'analytic', got {method!r}")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not (math.isfinite(tol) and tol > 0):
+        raise InputError(f"tol must be a positive number, got {tol!r}")
+    unknown = sorted(set(options) - _OPTIONS)
+    if unknown:
+        raise InputError(f"unknown option(s) {unknown} for a batch; poise.region takes {sorted(_OPTIONS)}")
+
+
+def make_progress(progress, total: int | None, *, initial: int = 0, desc: str = "stances"):
+    """A progress callback ``(n_new) -> None`` plus a closer, from ``progress`` as in :func:`regions`."""
+    if progress is None:
+        progress = sys.stderr.isatty() and _has_tqdm()
+    if progress is False:
+        return (lambda n: None), (lambda: None)
+    if callable(progress) and progress is not True:
+        done = [initial]
+
+        def step(n):
+            done[0] += n
+            progress(done[0], total)
+
+        return step, (lambda: None)
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        raise MissingExtraError('progress=True needs tqdm: pip install "poise[batch]"') from None
+    bar = tqdm(total=total, initial=initial, unit="stance", desc=desc, file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
+    return bar.update, bar.close
+
+
+def _has_tqdm() -> bool:
+    try:
+        import tqdm  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _items(stances) -> Iterator:
+    for index, s in enumerate(stances):
+        if isinstance(s, Contacts):
+            yield index, "contacts", s, ""
+        else:
+            yield index, "bad", f"{type(s).__name__} ({_short(s)})", ""
+
+
+def _short(obj) -> str:
+    try:
+        text = repr(obj)
+    except Exception:
+        text = "?"
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def chunked(items: Iterable, size: int) -> Iterator:
+    """``(chunk number, list of up to size items)`` from an iterable, lazily."""
+    chunk: list = []
+    key = 0
+    for item in items:
+        chunk.append(item)
+        if len(chunk) == size:
+            yield key, chunk
+            key += 1
+            chunk = []
+    if chunk:
+        yield key, chunk
+
+
+def default_chunk_size(workers=None, client=None) -> int:
+    """Stances per task: large enough that a task's overhead (about 1 ms locally, a few ms on Dask)
+    is small against its work (1-30 ms per stance), small enough to keep every worker busy."""
+    if client is not None:
+        return 64
+    if workers is None:
+        return 16
+    return 32
+
+
+def regions(
+    stances: Iterable[Contacts],
+    *,
+    method: str = "auto",
+    tol: float = 1e-6,
+    workers: int | None = None,
+    client=None,
+    progress: bool | Callable | None = None,
+    chunk_size: int | None = None,
+    **options,
+) -> Iterator[StanceResult]:
+    """The feasible CoM regions of many stances, on this process, local processes or a Dask cluster.
+
+    Parameters
+    ----------
+    stances : iterable of Contacts
+        Any iterable, a generator too; it is read lazily, a few chunks ahead of the results. An
+        item that is not a :class:`~poise.Contacts` gives an ``"error"`` result at its index.
+    method : {"auto", "numeric", "analytic"}
+        As :func:`poise.region`.
+    tol : float
+        As :func:`poise.region`.
+    workers : int, optional
+        ``None`` (default): compute in this process. ``N``: in ``N`` local worker processes.
+    client : dask.distributed.Client, optional
+        Compute on this Dask cluster (needs ``poise`` importable on its workers). Not with ``workers``.
+    progress : bool or callable, optional
+        ``None`` (default): a tqdm bar on stderr when stderr is a terminal (and tqdm is installed).
+        ``True``/``False``: always/never. A callable is called as ``progress(done, total)`` after
+        each chunk (``total`` is ``None`` when ``stances`` has no length).
+    chunk_size : int, optional
+        Stances per task (default 16 in this process, 32 for local processes, 64 on Dask).
+    **options
+        Passed to :func:`poise.region` for every stance (``cone``, ``sides``, ``box``,
+        ``max_solves``, ``solver``, ``tol_lift``, ``tol_slide``).
+
+    Returns
+    -------
+    iterator of StanceResult
+        A lazy iterator, one result per stance **in input order** (``list(...)`` for a list).
+        Work starts at the first ``next()``; closing the iterator early stops the workers. The
+        arguments are checked at the call, before any work.
+
+    Raises
+    ------
+    InputError
+        A bad ``method``, ``tol``, ``workers``, ``chunk_size`` or option name (at the call).
+    WorkerLostError
+        A local worker process died (while iterating; results before it were delivered).
+
+    Examples
+    --------
+    >>> import numpy as np, poise
+    >>> from poise.testing import random_tame_tripod
+    >>> rng = np.random.default_rng(0)
+    >>> stances = (random_tame_tripod(rng) for _ in range(3))
+    >>> [r.status for r in poise.regions(stances, progress=False)]
+    ['bounded', 'bounded', 'bounded']
+    """
+    check_options(method, tol, options)
+    if chunk_size is None:
+        chunk_size = default_chunk_size(workers, client)
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise InputError(f"chunk_size must be a positive int, got {chunk_size!r}")
+    if isinstance(stances, (Contacts, str, bytes)) or not isinstance(stances, Iterable):
+        raise InputError(f"stances must be an iterable of poise.Contacts, got {type(stances).__name__}")
+    check_engine(workers, client)  # now; processes start only when the iterator is first advanced
+    try:
+        total = len(stances)  # type: ignore[arg-type]
+    except TypeError:
+        total = None
+    step, close = make_progress(progress, total)
+    return _ordered_results(stances, method, tol, options, workers, client, int(chunk_size), step, close)
+
+
+def _ordered_results(stances, method, tol, options, workers, client, chunk_size, step, close):
+    try:
+        for _, results in run_chunks(
+            chunked(_items(stances), chunk_size), method=method, tol=tol, options=options, workers=workers, client=client
+        ):
+            step(len(results))
+            yield from results
+    finally:
+        close()
+
+
+# ---------------------------------------------------------------------------------------------
+# tables: the rows of ``poise batch`` as Arrow (Parquet) or JSON lines
+
+#: Columns of ``poise batch``'s output, in order (see :meth:`StanceResult.to_row`).
+COLUMNS = (
+    "index", "name", "source", "status", "method", "area", "area_outer", "gap", "hausdorff", "inner", "outer",
+    "piece_types", "n_solves", "converged", "certified", "time", "error", "warnings",
+)  # fmt: skip
+
+
+def arrow_schema():
+    """The :mod:`pyarrow` schema of ``poise batch``'s Parquet output (needs the ``batch`` extra).
+
+    ``inner`` and ``outer`` are ``list<fixed_size_list<double, 2>>`` (a polygon's ``[x, y]``
+    vertices [m]); the floats are null where :meth:`StanceResult.to_row` gives ``None``.
+    """
+    pa = _pyarrow()
+    poly = pa.list_(pa.list_(pa.float64(), 2))
+    return pa.schema(
+        [
+            ("index", pa.int64()), ("name", pa.string()), ("source", pa.string()), ("status", pa.string()),
+            ("method", pa.string()), ("area", pa.float64()), ("area_outer", pa.float64()), ("gap", pa.float64()),
+            ("hausdorff", pa.float64()), ("inner", poly), ("outer", poly), ("piece_types", pa.list_(pa.string())),
+            ("n_solves", pa.int64()), ("converged", pa.bool_()), ("certified", pa.bool_()), ("time", pa.float64()),
+            ("error", pa.string()), ("warnings", pa.list_(pa.string())),
+        ]
+    )  # fmt: skip
+
+
+def to_arrow(results):
+    """A :class:`pyarrow.Table` (schema :func:`arrow_schema`) of a sequence of :class:`StanceResult`,
+    one row each, built from the arrays without a Python object per vertex."""
+    pa = _pyarrow()
+    results = list(results)
+
+    def floats(name):
+        v = np.array([getattr(r, name) for r in results], dtype=float)
+        return pa.array(v, mask=~np.isfinite(v))
+
+    def strings(name, *, null_empty=False):
+        return pa.array([(getattr(r, name) or None) if null_empty else getattr(r, name) for r in results], pa.string())
+
+    def polygons(name):
+        polys = [getattr(r, name) for r in results]
+        offsets = np.zeros(len(polys) + 1, dtype=np.int32)
+        np.cumsum([len(p) for p in polys], out=offsets[1:])
+        flat = np.concatenate([np.asarray(p, dtype=float).reshape(-1) for p in polys]) if polys else np.zeros(0)
+        points = pa.FixedSizeListArray.from_arrays(pa.array(flat, pa.float64()), 2)
+        return pa.ListArray.from_arrays(pa.array(offsets), points)
+
+    columns = {
+        "index": pa.array([r.index for r in results], pa.int64()),
+        "name": strings("name"),
+        "source": strings("source"),
+        "status": strings("status"),
+        "method": strings("method", null_empty=True),
+        "area": floats("area"),
+        "area_outer": floats("area_outer"),
+        "gap": floats("gap"),
+        "hausdorff": floats("hausdorff"),
+        "inner": polygons("inner"),
+        "outer": polygons("outer"),
+        "piece_types": pa.array([list(r.piece_types) for r in results], pa.list_(pa.string())),
+        "n_solves": pa.array([r.n_solves for r in results], pa.int64()),
+        "converged": pa.array([r.converged for r in results], pa.bool_()),
+        "certified": pa.array([r.certified for r in results], pa.bool_()),
+        "time": pa.array([r.time for r in results], pa.float64()),
+        "error": strings("error", null_empty=True),
+        "warnings": pa.array([list(r.warnings) for r in results], pa.list_(pa.string())),
+    }
+    return pa.Table.from_arrays(list(columns.values()), schema=arrow_schema())
+
+
+def _pyarrow():
+    try:
+        import pyarrow
+    except ImportError:
+        raise MissingExtraError('Parquet output needs pyarrow: pip install "poise[batch]"') from None
+    return pyarrow
+
+
+def cpu_count() -> int:
+    """Cores this process may use (``os.sched_getaffinity`` where available)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover (macOS, Windows)
+        return os.cpu_count() or 1
