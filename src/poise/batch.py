@@ -491,7 +491,13 @@ def make_progress(progress, total: int | None, *, initial: int = 0, desc: str = 
         from tqdm.auto import tqdm
     except ImportError:
         raise MissingExtraError('progress=True needs tqdm: pip install "poise[batch]"') from None
-    bar = tqdm(total=total, initial=initial, unit="stance", desc=desc, file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
+    try:
+        width, height = os.get_terminal_size(sys.stderr.fileno())
+    except (OSError, ValueError, AttributeError):
+        width = height = 0
+    # (tqdm draws nothing on a terminal that reports no size, e.g. a fresh pty: assume 80 x 24)
+    size = {"dynamic_ncols": True} if width > 0 and height > 0 else {"ncols": 80, "nrows": 24}
+    bar = tqdm(total=total, initial=initial, unit="stance", desc=desc, file=sys.stderr, smoothing=0.1, **size)
     return bar.update, bar.close
 
 
@@ -533,14 +539,23 @@ def chunked(items: Iterable, size: int) -> Iterator:
         yield key, chunk
 
 
-def default_chunk_size(workers=None, client=None) -> int:
+def default_chunk_size(workers=None, client=None, total: int | None = None) -> int:
     """Stances per task: large enough that a task's overhead (about 1 ms locally, a few ms on Dask)
-    is small against its work (1-30 ms per stance), small enough to keep every worker busy."""
+    is small against its work (1-30 ms per stance), small enough to keep every worker busy (at
+    least 4 tasks per worker when the batch's length ``total`` is known)."""
     if client is not None:
-        return 64
-    if workers is None:
+        base = 64
+        try:
+            parallel = max(1, sum(client.nthreads().values()))
+        except Exception:  # pragma: no cover (no worker yet)
+            parallel = 1
+    elif workers is None:
         return 16
-    return 32
+    else:
+        base, parallel = 32, int(workers)
+    if total is None:
+        return base
+    return max(1, min(base, math.ceil(total / (4 * parallel))))
 
 
 def regions(
@@ -574,7 +589,8 @@ def regions(
         ``True``/``False``: always/never. A callable is called as ``progress(done, total)`` after
         each chunk (``total`` is ``None`` when ``stances`` has no length).
     chunk_size : int, optional
-        Stances per task (default 16 in this process, 32 for local processes, 64 on Dask).
+        Stances per task (default 16 in this process; 32 for local processes and 64 on Dask, or
+        fewer so that each worker gets at least 4 tasks when ``stances`` has a length).
     **options
         Passed to :func:`poise.region` for every stance (``cone``, ``sides``, ``box``,
         ``max_solves``, ``solver``, ``tol_lift``, ``tol_slide``).
@@ -603,10 +619,6 @@ def regions(
     ['bounded', 'bounded', 'bounded']
     """
     check_options(method, tol, options)
-    if chunk_size is None:
-        chunk_size = default_chunk_size(workers, client)
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
-        raise InputError(f"chunk_size must be a positive int, got {chunk_size!r}")
     if isinstance(stances, (Contacts, str, bytes)) or not isinstance(stances, Iterable):
         raise InputError(f"stances must be an iterable of poise.Contacts, got {type(stances).__name__}")
     check_engine(workers, client)  # now; processes start only when the iterator is first advanced
@@ -614,6 +626,10 @@ def regions(
         total = len(stances)  # type: ignore[arg-type]
     except TypeError:
         total = None
+    if chunk_size is None:
+        chunk_size = default_chunk_size(workers, client, total)
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise InputError(f"chunk_size must be a positive int, got {chunk_size!r}")
     step, close = make_progress(progress, total)
     return _ordered_results(stances, method, tol, options, workers, client, int(chunk_size), step, close)
 

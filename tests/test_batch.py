@@ -1,0 +1,371 @@
+"""Batches of stances: poise.regions() in process, in local processes, on a Dask LocalCluster, and
+the resumable `poise batch` command (Parquet / JSON lines, progress on a terminal only)."""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import poise
+from poise.batch import StanceResult
+from poise.scenes import scene_to_dict
+from poise.testing import assert_regions_close, random_stance, random_tame_tripod
+
+SRC = str(Path(poise.__file__).resolve().parents[1])
+
+
+def _stances(n, seed=0):
+    """Tame tripods (analytic), with a 4-contact stance (numeric) every fifth."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        c = random_tame_tripod(rng, size=0.4) if i % 5 else random_stance(rng, 4, size=0.6)
+        out.append(c)
+    return out
+
+
+def _check_equal(res: StanceResult, reg, index):
+    """A batch result against poise.region() computed here, independently."""
+    assert res.index == index
+    assert res.status == reg.status and res.method == reg.method
+    assert res.piece_types == tuple(p.type for p in reg.pieces)
+    if reg.status == "empty":
+        assert res.inner.shape == (0, 2)
+        return
+    assert res.area == pytest.approx(reg.area, rel=1e-9)
+    assert res.area_outer == pytest.approx(reg.area_outer, rel=1e-9)
+    assert res.hausdorff == pytest.approx(reg.hausdorff, rel=1e-6, abs=1e-12)
+    # the batch's polygons are a region as good as the sequential one: same certified sandwich
+    scale = reg.contacts.scale
+    assert_regions_close(_AsRegion(res), reg, 1e-9 * scale)
+
+
+class _AsRegion:
+    """The part of the Region interface that assert_regions_close reads."""
+
+    def __init__(self, r):
+        self.status, self.inner, self.outer, self.hausdorff = r.status, r.inner, r.outer, r.hausdorff
+
+
+# ------------------------------------------------------------------------------------------ API
+
+
+def test_regions_in_process_equal_sequential_and_in_order():
+    stances = _stances(7, seed=1)
+    out = poise.regions(iter(stances), progress=False)  # a generator in, an iterator out
+    assert not isinstance(out, list)
+    results = list(out)
+    assert len(results) == len(stances)
+    for i, (res, c) in enumerate(zip(results, stances)):
+        _check_equal(res, poise.region(c), i)
+        assert res.ok and res.error == "" and res.time > 0
+
+
+def test_regions_local_processes_equal_sequential():
+    stances = _stances(10, seed=2)
+    seq = [poise.region(c) for c in stances]
+    results = list(poise.regions((c for c in stances), workers=2, chunk_size=3, progress=False))
+    assert [r.index for r in results] == list(range(10))
+    for i, (res, reg) in enumerate(zip(results, seq)):
+        _check_equal(res, reg, i)
+
+
+def test_failing_stance_does_not_abort_the_batch():
+    rng = np.random.default_rng(3)
+    good = [random_tame_tripod(rng, size=0.4) for _ in range(3)]
+    # steep ground: a tripod whose normals lean 70 deg is not tame, so method="analytic" must fail
+    steep = poise.Contacts(
+        [[0, 0, 0], [0.3, 0, 0], [0, 0.3, 0]],
+        [[np.sin(1.2), 0, np.cos(1.2)], [0, 0, 1], [0, 0, 1]],
+        0.9,
+    )
+    assert steep.is_tame is False
+    batch = [good[0], "not a stance", good[1], steep, good[2]]
+    for workers in (None, 2):
+        results = list(poise.regions(batch, method="analytic", workers=workers, chunk_size=2, progress=False))
+        assert [r.index for r in results] == [0, 1, 2, 3, 4]
+        assert [r.status for r in results].count("error") == 2
+        assert results[1].status == "error" and "InputError" in results[1].error and "str" in results[1].error
+        assert results[3].status == "error" and results[3].error.startswith("NotTameError")
+        assert results[3].inner.shape == (0, 2) and np.isnan(results[3].area)
+        for i, j in ((0, 0), (2, 1), (4, 2)):
+            _check_equal(results[i], poise.region(good[j], method="analytic"), i)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"method": "exact"}, "method"),
+        ({"tol": 0.0}, "tol"),
+        ({"workers": 0}, "workers"),
+        ({"workers": 1.5}, "workers"),
+        ({"chunk_size": 0}, "chunk_size"),
+        ({"colour": "red"}, "unknown option"),
+        ({"client": object()}, "client"),
+    ],
+)
+def test_bad_arguments_are_refused_at_the_call(kwargs, match):
+    with pytest.raises(poise.InputError, match=match):
+        poise.regions(_stances(1), **kwargs)  # no next(): refused before any work
+
+
+def test_stance_result_is_compact_and_picklable():
+    (res,) = poise.regions(_stances(2)[1:], progress=False)
+    blob = pickle.dumps(res)
+    assert len(blob) < 30_000  # arrays and scalars, no Region, no Contacts
+    back = pickle.loads(blob)
+    assert np.array_equal(back.inner, res.inner) and back.piece_types == res.piece_types
+    row = back.to_row()
+    assert json.loads(json.dumps(row, allow_nan=False)) == row
+
+
+def test_progress_callable_counts_every_stance():
+    seen = []
+    list(poise.regions(_stances(5), chunk_size=2, progress=lambda done, total: seen.append((done, total))))
+    assert seen == [(2, 5), (4, 5), (5, 5)]
+
+
+# ---------------------------------------------------------------------------------- Dask cluster
+
+
+@pytest.fixture(scope="module")
+def dask_cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+    ) as cluster, distributed.Client(cluster) as client:
+        yield cluster, client
+
+
+def test_local_cluster_equal_sequential(dask_cluster):
+    cluster, client = dask_cluster
+    assert len(client.nthreads()) == 2
+    stances = _stances(8, seed=4)
+    results = list(poise.regions(iter(stances + [None]), client=client, chunk_size=2, progress=False))
+    assert [r.index for r in results] == list(range(9))
+    for i, c in enumerate(stances):
+        _check_equal(results[i], poise.region(c), i)
+    assert results[8].status == "error" and "NoneType" in results[8].error
+    # the work ran on the cluster's two worker processes, not here
+    assert len({w for w in client.run(os.getpid).values()} - {os.getpid()}) == 2
+
+
+def test_cli_on_a_dask_scheduler(dask_cluster, tmp_path):
+    cluster, _ = dask_cluster
+    pytest.importorskip("pyarrow")
+    stances = _write_jsonl(tmp_path / "s.jsonl", 6, seed=5)
+    out = tmp_path / "r.jsonl"
+    proc = _cli("batch", str(tmp_path / "s.jsonl"), "--out", str(out), "--scheduler", cluster.scheduler_address)
+    assert proc.returncode == 0, proc.stderr
+    rows = _jsonl_rows(out)
+    assert [r["index"] for r in rows] == list(range(6))
+    for row, c in zip(rows, stances):
+        assert row["area"] == pytest.approx(poise.region(c).area, rel=1e-9)
+
+
+# ------------------------------------------------------------------------------------------ CLI
+
+
+def _cli(*args, env=None, **kwargs):
+    e = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    e.update(env or {})
+    return subprocess.run(
+        [sys.executable, "-m", "poise.cli", *args], capture_output=True, text=True, env=e, timeout=300, **kwargs
+    )
+
+
+def _write_jsonl(path, n, seed=0, *, size=0.4):
+    rng = np.random.default_rng(seed)
+    stances = []
+    with open(path, "w") as fh:
+        for i in range(n):
+            c = random_tame_tripod(rng, size=size)
+            d = scene_to_dict(c)
+            d["name"] = f"stance-{i}"
+            fh.write(json.dumps(d) + "\n")
+            stances.append(c)
+    return stances
+
+
+def _jsonl_rows(path):
+    with open(path) as fh:
+        return [json.loads(line) for line in fh]
+
+
+def test_cli_parquet_schema_and_rows(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    pa = pytest.importorskip("pyarrow")
+    folder = tmp_path / "scenes"
+    folder.mkdir()
+    rng = np.random.default_rng(6)
+    stances = [random_tame_tripod(rng, size=0.4), random_stance(rng, 4, size=0.6)]
+    (folder / "a.json").write_text(json.dumps(scene_to_dict(stances[0])))
+    (folder / "b.yaml").write_text(json.dumps(scene_to_dict(stances[1])))  # JSON is YAML
+    (folder / "c.json").write_text('{"contacts": [{"position": [0, 0, 0], "normal": [0, 0, 1]}]}')  # no mu
+    (folder / "notes.txt").write_text("not a scene")
+    out = tmp_path / "out.parquet"
+    proc = _cli("batch", str(folder), "--out", str(out), "--workers", "2")
+    assert proc.returncode == 0, proc.stderr
+    assert "3 stances" in proc.stdout
+    assert not Path(str(out) + ".parts").exists()
+    table = pq.read_table(out)
+    poly = pa.list_(pa.list_(pa.float64(), 2))
+    expected = {
+        "index": pa.int64(), "name": pa.string(), "source": pa.string(), "status": pa.string(),
+        "method": pa.string(), "area": pa.float64(), "area_outer": pa.float64(), "gap": pa.float64(),
+        "hausdorff": pa.float64(), "inner": poly, "outer": poly, "piece_types": pa.list_(pa.string()),
+        "n_solves": pa.int64(), "converged": pa.bool_(), "certified": pa.bool_(), "time": pa.float64(),
+        "error": pa.string(), "warnings": pa.list_(pa.string()),
+    }  # fmt: skip
+    assert {f.name: f.type for f in table.schema} == expected
+    assert table.schema.names[:4] == ["index", "name", "source", "status"]
+    rows = table.to_pylist()
+    assert [r["index"] for r in rows] == [0, 1, 2]
+    assert [Path(r["source"]).name for r in rows] == ["a.json", "b.yaml", "c.json"]
+    for row, c in zip(rows[:2], stances):
+        reg = poise.region(c)
+        assert row["status"] == reg.status and row["method"] == reg.method and row["error"] is None
+        assert row["piece_types"] == [p.type for p in reg.pieces]
+        assert np.allclose(np.array(row["inner"]), reg.inner, rtol=0, atol=1e-12)
+        assert np.allclose(np.array(row["outer"]), reg.outer, rtol=0, atol=1e-12)
+        assert row["area"] == pytest.approx(reg.area, rel=1e-9)
+    bad = rows[2]
+    assert bad["status"] == "error" and "mu" in bad["error"] and "c.json" in bad["error"]
+    assert bad["area"] is None and bad["inner"] == [] and bad["method"] is None
+
+
+def test_cli_jsonl_equals_parquet(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    _write_jsonl(tmp_path / "s.jsonl", 5, seed=7)
+    with open(tmp_path / "s.jsonl", "a") as fh:
+        fh.write("\n{not json\n")
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.parquet"
+    for out in (a, b):
+        proc = _cli("batch", str(tmp_path / "s.jsonl"), "--out", str(out), "--chunk-size", "2")
+        assert proc.returncode == 0, proc.stderr
+    ra, rb = _jsonl_rows(a), pq.read_table(b).to_pylist()
+    assert len(ra) == 6 and ra[5]["status"] == "error" and ra[5]["source"].endswith("s.jsonl:7")
+    strip = [{k: v for k, v in r.items() if k != "time"} for r in ra]
+    assert strip == [{k: v for k, v in r.items() if k != "time"} for r in rb]
+
+
+def test_cli_refuses_to_overwrite(tmp_path):
+    _write_jsonl(tmp_path / "s.jsonl", 2)
+    out = tmp_path / "r.jsonl"
+    out.write_text("mine\n")
+    proc = _cli("batch", str(tmp_path / "s.jsonl"), "--out", str(out))
+    assert proc.returncode == 2 and "--force" in proc.stderr
+    assert out.read_text() == "mine\n"
+    (tmp_path / "q.jsonl.parts").mkdir()  # somebody's folder, not ours
+    proc = _cli("batch", str(tmp_path / "s.jsonl"), "--out", str(tmp_path / "q.jsonl"), "--force")
+    assert proc.returncode == 2 and "not a poise batch parts folder" in proc.stderr
+    proc = _cli("batch", str(tmp_path / "s.jsonl"), "--out", str(tmp_path / "r.txt"))
+    assert proc.returncode == 2 and ".parquet" in proc.stderr
+
+
+def _run_until_parts(args, parts: Path, n_parts: int, sig, **popen):
+    e = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "poise.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=e,
+        **popen,
+    )
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None:
+        if parts.is_dir() and len(list(parts.glob("part-*"))) >= n_parts:
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, "the batch ended before it could be interrupted"
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    return proc.returncode, out, err
+
+
+@pytest.mark.parametrize("sig, workers", [(signal.SIGKILL, []), (signal.SIGINT, ["--workers", "2"])])
+def test_resume_after_killing_the_cli(tmp_path, sig, workers):
+    n, chunk = 160, 4
+    stances = _write_jsonl(tmp_path / "s.jsonl", n, seed=8)
+    out = tmp_path / "r.jsonl"
+    parts = Path(str(out) + ".parts")
+    args = ["batch", str(tmp_path / "s.jsonl"), "--out", str(out), "--chunk-size", str(chunk), *workers]
+    code, _, err = _run_until_parts(args, parts, 3, sig)
+    assert code != 0
+    assert not out.exists()  # never a partial OUT
+    if sig == signal.SIGINT:
+        assert "re-run the same command" in err
+    saved = sorted(parts.glob("part-*.jsonl"))
+    assert 3 <= len(saved) < n // chunk
+    saved_rows = {p.name: p.read_text() for p in saved}
+    for text in saved_rows.values():  # a part is whole: chunk rows, each complete JSON
+        assert len([json.loads(line) for line in text.splitlines()]) == chunk
+
+    proc = _cli(*args)
+    assert proc.returncode == 0, proc.stderr
+    done = len(saved) * chunk
+    assert f"resuming: {done} of {n}" in proc.stderr
+    assert f"{n - done} computed" in proc.stdout  # only the missing stances
+    rows = _jsonl_rows(out)
+    assert [r["index"] for r in rows] == list(range(n))  # none lost, none twice
+    assert [r["name"] for r in rows] == [f"stance-{i}" for i in range(n)]
+    assert not parts.exists()
+    # the rows saved before the interruption are in the output unchanged
+    kept = "".join(saved_rows.values()).splitlines()
+    assert set(kept) <= set(out.read_text().splitlines())
+    for i in (0, n - 1):
+        assert rows[i]["area"] == pytest.approx(poise.region(stances[i]).area, rel=1e-9)
+
+
+def test_resume_refuses_a_different_batch(tmp_path):
+    _write_jsonl(tmp_path / "s.jsonl", 3)
+    out = tmp_path / "r.jsonl"
+    parts = Path(str(out) + ".parts")
+    parts.mkdir()
+    (parts / "manifest.json").write_text(json.dumps({"format": "poise-batch-parts", "version": 1, "tol": 0.1}))
+    proc = _cli("batch", str(tmp_path / "s.jsonl"), "--out", str(out))
+    assert proc.returncode == 2 and "different batch" in proc.stderr
+    proc = _cli("batch", str(tmp_path / "s.jsonl"), "--out", str(out), "--force")
+    assert proc.returncode == 0, proc.stderr
+    assert len(_jsonl_rows(out)) == 3
+
+
+def test_progress_on_a_terminal_not_in_a_pipe(tmp_path):
+    pytest.importorskip("tqdm")
+    import pty
+
+    _write_jsonl(tmp_path / "s.jsonl", 6, seed=9)
+    args = ["batch", str(tmp_path / "s.jsonl"), "--chunk-size", "2"]
+    # in a pipe: no bar at all
+    piped = _cli(*args, "--out", str(tmp_path / "a.jsonl"))
+    assert piped.returncode == 0, piped.stderr
+    assert "stance" not in piped.stderr and "\r" not in piped.stderr and "%" not in piped.stderr
+    # on a terminal (stderr is a pty): the bar, counting to 6 of 6
+    master, slave = pty.openpty()
+    e = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "poise.cli", *args, "--out", str(tmp_path / "b.jsonl")],
+        stdout=subprocess.PIPE, stderr=slave, stdin=subprocess.DEVNULL, env=e,
+    )  # fmt: skip
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:  # EIO: the child closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+    proc.wait(timeout=120)
+    os.close(master)
+    text = b"".join(chunks).decode(errors="replace")
+    assert proc.returncode == 0, text
+    assert "6/6" in text and "100%" in text and "stance" in text
+    assert _jsonl_rows(tmp_path / "a.jsonl") and len(_jsonl_rows(tmp_path / "b.jsonl")) == 6
