@@ -128,6 +128,15 @@ def test_stance_result_is_compact_and_picklable():
     assert json.loads(json.dumps(row, allow_nan=False)) == row
 
 
+def test_docstring_example():
+    import doctest
+
+    from poise import batch
+
+    result = doctest.testmod(batch, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0
+
+
 def test_progress_callable_counts_every_stance():
     seen = []
     list(poise.regions(_stances(5), chunk_size=2, progress=lambda done, total: seen.append((done, total))))
@@ -289,6 +298,7 @@ def _run_until_parts(args, parts: Path, n_parts: int, sig, **popen):
     return proc.returncode, out, err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig, workers", [(signal.SIGKILL, []), (signal.SIGINT, ["--workers", "2"])])
 def test_resume_after_killing_the_cli(tmp_path, sig, workers):
     n, chunk = 160, 4

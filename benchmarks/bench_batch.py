@@ -1,0 +1,235 @@
+"""Throughput, scaling and memory of batches (issue 14): ``poise.regions`` and ``poise batch``.
+
+    python benchmarks/bench_batch.py                # full run (about 10 min on 2 shared cores)
+    python benchmarks/bench_batch.py --quick        # smoke run (about 1 min)
+    python benchmarks/bench_batch.py --skip-memory  # without the 100,000-stance Parquet run
+
+Stances: random tame tripods (``poise.testing.random_tame_tripod``, seeded, size 0.3 m, normals up
+to 40 deg from vertical, mu in [0.1, 1]), computed with ``method="auto"`` (the analytic boundary)
+at ``tol=1e-6``. All ratios come from the same run, one after the other, on the same stances.
+
+1. **Per core**: ``poise.regions(stances)`` in this process (one core), after a warm-up; regions
+   per second, and the per-stance time (median, 90th and 99th percentiles) the results report.
+2. **Local processes**: ``workers=1`` and ``workers=2`` on the same stances. A pool's start (about
+   1-2 s: processes, imports, the numba kernel) is reported apart; the rates are *steady*: the
+   stances after the first chunk, over the time from the first result to the last.
+3. **Dask**: a ``dask.distributed.LocalCluster`` with 2 worker processes (1 thread each), warmed up
+   with ``client.run(poise.batch.warm_up)``, against ``workers=2``; same steady rate.
+4. **Memory**: ``poise batch`` (the CLI, in a subprocess) on a JSON-lines file of 100,000 stances
+   (500 distinct tripods, cycled) into Parquet with ``--workers 2``; the resident memory (RSS) of
+   the command and of its workers sampled every 0.5 s, reported at 10 %, 50 % and 100 % of the
+   stances and at its peak.
+
+Prints a table and writes ``benchmarks/results/batch.json``. Targets: at least 400 regions per
+second per core; 2 workers at least 1.7 times 1 worker; the LocalCluster at least 80 % of the local
+processes; memory flat (the peak within 10 % + 50 MB of the RSS at 10 % of the stances).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+import poise  # noqa: E402
+from poise import batch  # noqa: E402
+from poise.testing import random_tame_tripod  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+TARGETS = {"per_core": 400.0, "scaling_2_vs_1": 1.7, "dask_vs_local": 0.8}
+
+
+def stances(n: int, seed: int = 14) -> list:
+    rng = np.random.default_rng(seed)
+    return [random_tame_tripod(rng, size=0.3) for _ in range(n)]
+
+
+def timed(items, **kwargs) -> dict:
+    """Run one batch; wall time, the steady rate after the first chunk, the per-stance times."""
+    t0 = time.perf_counter()
+    first = None
+    n_first = 0
+    times = []
+    statuses = {}
+    for i, r in enumerate(batch.regions(items, progress=False, **kwargs)):
+        now = time.perf_counter()
+        if first is None:
+            first = now
+        if now - first < 1e-3:  # the rest of the first chunk, delivered at once
+            n_first = i + 1
+        times.append(r.time)
+        statuses[r.status] = statuses.get(r.status, 0) + 1
+    end = time.perf_counter()
+    n = len(times)
+    steady = (n - n_first) / (end - first) if end > first else float("nan")
+    t = np.array(times) * 1e3
+    return {
+        "n": n,
+        "wall_s": end - t0,
+        "startup_s": first - t0,
+        "rate_wall": n / (end - t0),
+        "rate_steady": steady,
+        "ms_median": float(np.median(t)),
+        "ms_p90": float(np.percentile(t, 90)),
+        "ms_p99": float(np.percentile(t, 99)),
+        "ms_max": float(t.max()),
+        "statuses": statuses,
+    }
+
+
+def bench_memory(n: int, workers: int, pool: list, tmp: Path) -> dict:
+    import psutil
+
+    from poise.scenes import scene_to_dict
+
+    src = tmp / "stances.jsonl"
+    with open(src, "w") as fh:
+        lines = [scene_to_dict(c) for c in pool]
+        for i, d in zip(range(n), itertools.cycle(lines)):
+            d = dict(d, name=f"s{i}")
+            fh.write(json.dumps(d) + "\n")
+    out = tmp / "out.parquet"
+    env = dict(os.environ, PYTHONPATH=str(Path(poise.__file__).resolve().parents[1]))
+    cmd = [sys.executable, "-m", "poise.cli", "batch", str(src), "--out", str(out), "--workers", str(workers)]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    ps = psutil.Process(proc.pid)
+    parts = Path(str(out) + ".parts")
+    samples = []  # (t, stances done, rss of the command, rss of the workers)
+    while proc.poll() is None:
+        try:
+            main = ps.memory_info().rss
+            kids = sum(k.memory_info().rss for k in ps.children(recursive=True))
+        except psutil.Error:
+            break
+        try:
+            done = sum(1 for _ in parts.glob("part-*"))
+        except OSError:
+            done = 0
+        samples.append((time.perf_counter() - t0, done, main, kids))
+        time.sleep(0.5)
+    stdout, stderr = proc.communicate()
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"poise batch failed: {stderr}")
+    import pyarrow.parquet as pq
+
+    meta = pq.ParquetFile(out).metadata
+    n_parts = max(s[1] for s in samples) if samples else 0
+    mb = 1 / 2**20
+
+    def at(frac):
+        target = frac * n_parts
+        for s in samples:
+            if s[1] >= target:
+                return {"t_s": s[0], "rss_mb": s[2] * mb, "workers_rss_mb": s[3] * mb}
+        return None
+
+    compute = [s for s in samples if s[1] > 0]
+    return {
+        "n": n,
+        "workers": workers,
+        "rows": meta.num_rows,
+        "file_mb": out.stat().st_size * mb,
+        "wall_s": wall,
+        "rate": n / wall,
+        "at_10": at(0.1),
+        "at_50": at(0.5),
+        "at_100": at(1.0),
+        "peak_rss_mb": max(s[2] for s in compute) * mb if compute else None,
+        "peak_workers_rss_mb": max(s[3] for s in compute) * mb if compute else None,
+        "samples": len(samples),
+        "stdout": stdout.strip(),
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small batches (a smoke run)")
+    ap.add_argument("--skip-memory", action="store_true", help="skip the 100,000-stance Parquet run")
+    ap.add_argument("--memory-n", type=int, default=None, help="stances of the memory run (default 100,000)")
+    ap.add_argument("--out", default=str(HERE / "results" / "batch.json"))
+    args = ap.parse_args(argv)
+    n = 200 if args.quick else 1500
+    n_mem = args.memory_n or (5_000 if args.quick else 100_000)
+    res: dict = {
+        "machine": {"cpus": batch.cpu_count(), "python": platform.python_version(), "load_1min": os.getloadavg()[0]},
+        "poise": poise.__version__,
+        "stances": n,
+    }
+    pool = stances(n)
+
+    # warm up in this process (numba kernel, caches), then one core
+    list(batch.regions(pool[:20], progress=False))
+    res["in_process"] = timed(pool)
+    print(f"in process  : {res['in_process']['rate_wall']:7.1f} regions/s   per stance "
+          f"median {res['in_process']['ms_median']:.2f} ms, p90 {res['in_process']['ms_p90']:.2f}, "
+          f"p99 {res['in_process']['ms_p99']:.2f}, max {res['in_process']['ms_max']:.1f}")
+
+    for w in (1, 2):
+        res[f"workers_{w}"] = timed(pool, workers=w)
+        r = res[f"workers_{w}"]
+        print(f"workers={w}   : {r['rate_steady']:7.1f} regions/s steady ({r['rate_wall']:.1f} end to end, "
+              f"start {r['startup_s']:.2f} s)")
+
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        res["dask"] = None
+        print("dask        : not installed (skipped)")
+    else:
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                          silence_logs=40) as cluster, Client(cluster) as client:
+            client.run(batch.warm_up)
+            list(batch.regions(pool[:20], client=client, progress=False))
+            res["dask"] = timed(pool, client=client)
+        r = res["dask"]
+        print(f"dask 2 proc : {r['rate_steady']:7.1f} regions/s steady ({r['rate_wall']:.1f} end to end)")
+
+    ratios = {
+        "per_core": res["in_process"]["rate_wall"],
+        "scaling_2_vs_1": res["workers_2"]["rate_steady"] / res["workers_1"]["rate_steady"],
+        "dask_vs_local": (res["dask"]["rate_steady"] / res["workers_2"]["rate_steady"]) if res["dask"] else None,
+        "workers_1_vs_in_process": res["workers_1"]["rate_steady"] / res["in_process"]["rate_wall"],
+    }
+    res["ratios"] = ratios
+
+    if not args.skip_memory:
+        with tempfile.TemporaryDirectory(prefix="poise-bench-batch-") as tmp:
+            m = bench_memory(n_mem, 2, pool[:500], Path(tmp))
+        res["memory"] = m
+        print(f"memory      : {m['n']} stances -> Parquet ({m['rows']} rows, {m['file_mb']:.0f} MB) in "
+              f"{m['wall_s']:.0f} s ({m['rate']:.0f}/s); RSS of the command at 10/50/100 %: "
+              + " / ".join(f"{m[k]['rss_mb']:.0f}" for k in ("at_10", "at_50", "at_100") if m[k])
+              + f" MB, peak {m['peak_rss_mb']:.0f} MB; workers' peak {m['peak_workers_rss_mb']:.0f} MB")
+        base = m["at_10"]["rss_mb"] if m["at_10"] else None
+        ratios["memory_peak_over_10pct"] = (m["peak_rss_mb"] / base) if base else None
+
+    print()
+    print(f"per core            : {ratios['per_core']:.0f} regions/s (target >= {TARGETS['per_core']:.0f})")
+    print(f"2 workers / 1 worker: {ratios['scaling_2_vs_1']:.2f} (target >= {TARGETS['scaling_2_vs_1']})")
+    if ratios["dask_vs_local"] is not None:
+        print(f"dask / local (2+2)  : {ratios['dask_vs_local']:.2f} (target >= {TARGETS['dask_vs_local']})")
+    if ratios.get("memory_peak_over_10pct"):
+        print(f"memory peak / at 10%: {ratios['memory_peak_over_10pct']:.2f} (flat: <= 1.1)")
+    print(f"load average (1 min) at the start: {res['machine']['load_1min']:.2f} on {res['machine']['cpus']} cores")
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(res, indent=1) + "\n")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
