@@ -615,8 +615,8 @@ def regions(
     >>> from poise.testing import random_tame_tripod
     >>> rng = np.random.default_rng(0)
     >>> stances = (random_tame_tripod(rng) for _ in range(3))
-    >>> [r.status for r in poise.regions(stances, progress=False)]
-    ['bounded', 'bounded', 'bounded']
+    >>> [(r.index, r.method, r.ok) for r in poise.regions(stances, progress=False)]
+    [(0, 'analytic', True), (1, 'analytic', True), (2, 'analytic', True)]
     """
     check_options(method, tol, options)
     if isinstance(stances, (Contacts, str, bytes)) or not isinstance(stances, Iterable):
