@@ -9,14 +9,16 @@ to 40 deg from vertical, mu in [0.1, 1]), computed with ``method="auto"`` (the a
 at ``tol=1e-6``. All ratios come from the same run, one after the other, on the same stances.
 
 1. **Per core**: ``poise.regions(stances)`` in this process (one core), after a warm-up; regions
-   per second, and the per-stance time (median, 90th and 99th percentiles) the results report.
+   per second of wall time and per second of this process's CPU time (``time.process_time``: what
+   one core gives when the machine is shared), and the per-stance time (median, 90th and 99th
+   percentiles) the results report.
 2. **Local processes**: ``workers=1`` and ``workers=2`` on the same stances. A pool's start (about
    1-2 s: processes, imports, the numba kernel) is reported apart; the rates are *steady*: the
    stances after the first chunk, over the time from the first result to the last.
 3. **Dask**: a ``dask.distributed.LocalCluster`` with 2 worker processes (1 thread each), warmed up
    with ``client.run(poise.batch.warm_up)``, against ``workers=2``; same steady rate.
 4. **Memory**: ``poise batch`` (the CLI, in a subprocess) on a JSON-lines file of 100,000 stances
-   (500 distinct tripods, cycled) into Parquet with ``--workers 2``; the resident memory (RSS) of
+   (500 distinct tripods, cycled; ``--memory-stances flat``: tripods on flat ground, cheaper) into Parquet with ``--workers 2``; the resident memory (RSS) of
    the command and of its workers sampled every 0.5 s, reported at 10 %, 50 % and 100 % of the
    stances and at its peak.
 
@@ -59,6 +61,7 @@ def stances(n: int, seed: int = 14) -> list:
 def timed(items, **kwargs) -> dict:
     """Run one batch; wall time, the steady rate after the first chunk, the per-stance times."""
     t0 = time.perf_counter()
+    c0 = time.process_time()
     first = None
     n_first = 0
     times = []
@@ -72,6 +75,7 @@ def timed(items, **kwargs) -> dict:
         times.append(r.time)
         statuses[r.status] = statuses.get(r.status, 0) + 1
     end = time.perf_counter()
+    cpu = time.process_time() - c0
     n = len(times)
     steady = (n - n_first) / (end - first) if end > first else float("nan")
     t = np.array(times) * 1e3
@@ -81,6 +85,7 @@ def timed(items, **kwargs) -> dict:
         "startup_s": first - t0,
         "rate_wall": n / (end - t0),
         "rate_steady": steady,
+        "rate_per_cpu_s": n / cpu if cpu > 0 else float("nan"),  # this process's CPU only
         "ms_median": float(np.median(t)),
         "ms_p90": float(np.percentile(t, 90)),
         "ms_p99": float(np.percentile(t, 99)),
@@ -138,6 +143,10 @@ def bench_memory(n: int, workers: int, pool: list, tmp: Path) -> dict:
         return None
 
     compute = [s for s in samples if s[1] > 0]
+    n_total = max(s[1] for s in samples) if samples else 0
+    working = [s for s in compute if s[1] < n_total] or compute  # before the last part: computing
+    assembling = [s for s in compute if s[1] == n_total]  # all parts there: assembling OUT
+    step = max(1, len(samples) // 60)
     return {
         "n": n,
         "workers": workers,
@@ -150,6 +159,10 @@ def bench_memory(n: int, workers: int, pool: list, tmp: Path) -> dict:
         "at_100": at(1.0),
         "peak_rss_mb": max(s[2] for s in compute) * mb if compute else None,
         "peak_workers_rss_mb": max(s[3] for s in compute) * mb if compute else None,
+        "peak_rss_mb_computing": max(s[2] for s in working) * mb if working else None,
+        "peak_rss_mb_assembling": max(s[2] for s in assembling) * mb if assembling else None,
+        "trace": [(round(s[0], 1), s[1], round(s[2] * mb, 1), round(s[3] * mb, 1)) for s in samples[::step]],
+        "trace_columns": ["t_s", "parts_done", "rss_mb", "workers_rss_mb"],
         "samples": len(samples),
         "stdout": stdout.strip(),
     }
@@ -160,9 +173,12 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="small batches (a smoke run)")
     ap.add_argument("--skip-memory", action="store_true", help="skip the 100,000-stance Parquet run")
     ap.add_argument("--memory-n", type=int, default=None, help="stances of the memory run (default 100,000)")
+    ap.add_argument("--memory-stances", choices=["tripods", "flat"], default="tripods",
+                    help="the memory run's stances: the benchmark's tripods (default), or tripods on flat ground "
+                    "(vertical normals: the region is the support triangle, about 5 times cheaper; for a shared machine)")
     ap.add_argument("--out", default=str(HERE / "results" / "batch.json"))
     args = ap.parse_args(argv)
-    n = 200 if args.quick else 1500
+    n = 200 if args.quick else 1000
     n_mem = args.memory_n or (5_000 if args.quick else 100_000)
     res: dict = {
         "machine": {"cpus": batch.cpu_count(), "python": platform.python_version(), "load_1min": os.getloadavg()[0]},
@@ -174,7 +190,8 @@ def main(argv=None) -> int:
     # warm up in this process (numba kernel, caches), then one core
     list(batch.regions(pool[:20], progress=False))
     res["in_process"] = timed(pool)
-    print(f"in process  : {res['in_process']['rate_wall']:7.1f} regions/s   per stance "
+    print(f"in process  : {res['in_process']['rate_wall']:7.1f} regions/s ({res['in_process']['rate_per_cpu_s']:.1f} "
+          "per CPU second of this process)   per stance "
           f"median {res['in_process']['ms_median']:.2f} ms, p90 {res['in_process']['ms_p90']:.2f}, "
           f"p99 {res['in_process']['ms_p99']:.2f}, max {res['in_process']['ms_max']:.1f}")
 
@@ -200,6 +217,7 @@ def main(argv=None) -> int:
 
     ratios = {
         "per_core": res["in_process"]["rate_wall"],
+        "per_cpu_second": res["in_process"]["rate_per_cpu_s"],
         "scaling_2_vs_1": res["workers_2"]["rate_steady"] / res["workers_1"]["rate_steady"],
         "dask_vs_local": (res["dask"]["rate_steady"] / res["workers_2"]["rate_steady"]) if res["dask"] else None,
         "workers_1_vs_in_process": res["workers_1"]["rate_steady"] / res["in_process"]["rate_wall"],
@@ -208,17 +226,23 @@ def main(argv=None) -> int:
 
     if not args.skip_memory:
         with tempfile.TemporaryDirectory(prefix="poise-bench-batch-") as tmp:
-            m = bench_memory(n_mem, 2, pool[:500], Path(tmp))
+            mem_pool = pool[:500] if args.memory_stances == "tripods" else [
+                random_tame_tripod(np.random.default_rng(i), size=0.3, max_tilt=0.0) for i in range(500)
+            ]
+            m = bench_memory(n_mem, 2, mem_pool, Path(tmp))
+            m["stances"] = args.memory_stances
         res["memory"] = m
         print(f"memory      : {m['n']} stances -> Parquet ({m['rows']} rows, {m['file_mb']:.0f} MB) in "
               f"{m['wall_s']:.0f} s ({m['rate']:.0f}/s); RSS of the command at 10/50/100 %: "
               + " / ".join(f"{m[k]['rss_mb']:.0f}" for k in ("at_10", "at_50", "at_100") if m[k])
-              + f" MB, peak {m['peak_rss_mb']:.0f} MB; workers' peak {m['peak_workers_rss_mb']:.0f} MB")
+              + f" MB, peak {m['peak_rss_mb']:.0f} MB (computing {m['peak_rss_mb_computing']:.0f}, assembling "
+              f"{m['peak_rss_mb_assembling'] or float('nan'):.0f}); workers' peak {m['peak_workers_rss_mb']:.0f} MB")
         base = m["at_10"]["rss_mb"] if m["at_10"] else None
         ratios["memory_peak_over_10pct"] = (m["peak_rss_mb"] / base) if base else None
 
     print()
-    print(f"per core            : {ratios['per_core']:.0f} regions/s (target >= {TARGETS['per_core']:.0f})")
+    print(f"per core            : {ratios['per_core']:.0f} regions/s, {ratios['per_cpu_second']:.0f} per CPU second "
+          f"(target >= {TARGETS['per_core']:.0f})")
     print(f"2 workers / 1 worker: {ratios['scaling_2_vs_1']:.2f} (target >= {TARGETS['scaling_2_vs_1']})")
     if ratios["dask_vs_local"] is not None:
         print(f"dask / local (2+2)  : {ratios['dask_vs_local']:.2f} (target >= {TARGETS['dask_vs_local']})")

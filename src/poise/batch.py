@@ -137,7 +137,7 @@ class StanceResult:
             hausdorff=math.nan if empty else float(reg.hausdorff),
             inner=poly(reg.inner),
             outer=poly(reg.outer),
-            piece_types=tuple(str(p.type) for p in reg.pieces),
+            piece_types=_piece_types(reg),
             n_solves=int(reg.n_solves),
             converged=bool(reg.converged),
             certified=bool(reg.certified),
@@ -181,6 +181,14 @@ class StanceResult:
             f"<StanceResult #{self.index} {self.status} method={self.method} area={self.area:.6g} m^2 "
             f"gap={self.gap:.2e} pieces={len(self.piece_types)} time={self.time * 1e3:.2f} ms>"
         )
+
+
+def _piece_types(reg) -> tuple:
+    """The types of a region's pieces, from its compact arrays when it has them (not building the pieces)."""
+    types = getattr(reg, "piece_types", None)
+    if types is None:
+        types = [p.type for p in reg.pieces]
+    return tuple(str(t) for t in types)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -447,6 +455,12 @@ def _drive(workers, client, chunks, method, tol, options, ordered):
                 except BrokenProcessPool:
                     raise WorkerLostError(
                         "a worker process died (killed or out of memory) while computing a chunk of stances"
+                    ) from None
+                except Exception as exc:
+                    if type(exc).__name__ != "KilledWorker":  # (run_chunk itself never raises)
+                        raise
+                    raise WorkerLostError(
+                        f"Dask gave up on a chunk of stances: the workers that ran it died ({exc})"
                     ) from None
                 yield key, res
     finally:
