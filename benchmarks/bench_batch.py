@@ -1,6 +1,6 @@
 """Throughput, scaling and memory of batches (issue 14): ``poise.regions`` and ``poise batch``.
 
-    python benchmarks/bench_batch.py                # full run (about 10 min on 2 shared cores)
+    python benchmarks/bench_batch.py                # full run (10-20 min on 2 shared cores)
     python benchmarks/bench_batch.py --quick        # smoke run (about 1 min)
     python benchmarks/bench_batch.py --skip-memory  # without the 100,000-stance Parquet run
 
@@ -8,23 +8,27 @@ Stances: random tame tripods (``poise.testing.random_tame_tripod``, seeded, size
 to 40 deg from vertical, mu in [0.1, 1]), computed with ``method="auto"`` (the analytic boundary)
 at ``tol=1e-6``. All ratios come from the same run, one after the other, on the same stances.
 
-1. **Per core**: ``poise.regions(stances)`` in this process (one core), after a warm-up; regions
-   per second of wall time and per second of this process's CPU time (``time.process_time``: what
-   one core gives when the machine is shared), and the per-stance time (median, 90th and 99th
+1. **Per core**: the bare loop ``[poise.region(c) for c in stances]`` and ``poise.regions(stances)``
+   in this process (one core), after a warm-up; regions per second of wall time and per second of
+   this process's CPU time (``time.process_time``: what one core gives when the machine is shared),
+   the batch's CPU overhead against the bare loop, and the per-stance time (median, 90th and 99th
    percentiles) the results report.
-2. **Local processes**: ``workers=1`` and ``workers=2`` on the same stances. A pool's start (about
-   1-2 s: processes, imports, the numba kernel) is reported apart; the rates are *steady*: the
-   stances after the first chunk, over the time from the first result to the last.
-3. **Dask**: a ``dask.distributed.LocalCluster`` with 2 worker processes (1 thread each), warmed up
-   with ``client.run(poise.batch.warm_up)``, against ``workers=2``; same steady rate.
-4. **Memory**: ``poise batch`` (the CLI, in a subprocess) on a JSON-lines file of 100,000 stances
-   (500 distinct tripods, cycled; ``--memory-stances flat``: tripods on flat ground, cheaper) into Parquet with ``--workers 2``; the resident memory (RSS) of
-   the command and of its workers sampled every 0.5 s, reported at 10 %, 50 % and 100 % of the
-   stances and at its peak.
+2. **Local processes and Dask**, in rounds (``--rounds``, default 3), each round back to back so
+   that its ratios compare runs under the same load: ``workers=1``, ``workers=2``, and a
+   ``dask.distributed.LocalCluster`` with 2 worker processes (1 thread each, started and warmed up
+   once with ``client.run(poise.batch.warm_up)``). A local pool's start (processes, imports, the
+   numba kernel: 1-2 s on a quiet machine) is reported apart; the rates are *steady*: the stances
+   after the first chunk, over the time from the first result to the last. The ratios 2 workers /
+   1 worker and Dask / local are the medians over the rounds.
+3. **Memory**: ``poise batch`` (the CLI, in a subprocess) on a JSON-lines file of 100,000 stances
+   (500 distinct tripods, cycled; ``--memory-stances flat``: tripods on flat ground, cheaper) into
+   Parquet with ``--workers 2``; the resident memory (RSS) of the command and of its workers sampled
+   every 0.5 s, reported at 10 %, 50 % and 100 % of the stances, at its peak while computing and
+   while assembling ``OUT``, with the trace in the JSON.
 
 Prints a table and writes ``benchmarks/results/batch.json``. Targets: at least 400 regions per
 second per core; 2 workers at least 1.7 times 1 worker; the LocalCluster at least 80 % of the local
-processes; memory flat (the peak within 10 % + 50 MB of the RSS at 10 % of the stances).
+processes; memory flat (no growth with the number of stances: compare the RSS at 10 % and 100 %).
 """
 
 from __future__ import annotations
@@ -168,59 +172,98 @@ def bench_memory(n: int, workers: int, pool: list, tmp: Path) -> dict:
     }
 
 
+def bare(items) -> dict:
+    """``[poise.region(c) for c in items]``: the baseline without any batching."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    for c in items:
+        poise.region(c, tol=1e-6)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {"n": len(items), "wall_s": wall, "rate_wall": len(items) / wall, "rate_per_cpu_s": len(items) / cpu}
+
+
+def _median(values):
+    v = [x for x in values if x is not None]
+    return float(np.median(v)) if v else None
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small batches (a smoke run)")
+    ap.add_argument("--n", type=int, default=None, help="stances per measured batch (default 600; quick 150)")
+    ap.add_argument("--rounds", type=int, default=None, help="rounds of 1 worker, 2 workers, Dask (default 3; quick 1)")
     ap.add_argument("--skip-memory", action="store_true", help="skip the 100,000-stance Parquet run")
     ap.add_argument("--memory-n", type=int, default=None, help="stances of the memory run (default 100,000)")
     ap.add_argument("--memory-stances", choices=["tripods", "flat"], default="tripods",
                     help="the memory run's stances: the benchmark's tripods (default), or tripods on flat ground "
-                    "(vertical normals: the region is the support triangle, about 5 times cheaper; for a shared machine)")
+                    "(vertical normals: the region is the support triangle, several times cheaper; for a shared machine)")
     ap.add_argument("--out", default=str(HERE / "results" / "batch.json"))
     args = ap.parse_args(argv)
-    n = 200 if args.quick else 1000
+    n = args.n or (150 if args.quick else 600)
+    rounds = args.rounds or (1 if args.quick else 3)
     n_mem = args.memory_n or (5_000 if args.quick else 100_000)
     res: dict = {
         "machine": {"cpus": batch.cpu_count(), "python": platform.python_version(), "load_1min": os.getloadavg()[0]},
         "poise": poise.__version__,
         "stances": n,
+        "rounds": rounds,
+        "command": " ".join([Path(sys.argv[0]).name, *(argv if argv is not None else sys.argv[1:])]),
     }
     pool = stances(n)
 
-    # warm up in this process (numba kernel, caches), then one core
+    # one core: warm up (numba kernel, caches), then the bare loop and the batch in this process
     list(batch.regions(pool[:20], progress=False))
+    res["bare"] = bare(pool)
     res["in_process"] = timed(pool)
-    print(f"in process  : {res['in_process']['rate_wall']:7.1f} regions/s ({res['in_process']['rate_per_cpu_s']:.1f} "
-          "per CPU second of this process)   per stance "
-          f"median {res['in_process']['ms_median']:.2f} ms, p90 {res['in_process']['ms_p90']:.2f}, "
-          f"p99 {res['in_process']['ms_p99']:.2f}, max {res['in_process']['ms_max']:.1f}")
+    r = res["in_process"]
+    print(f"bare loop   : {res['bare']['rate_wall']:7.1f} regions/s ({res['bare']['rate_per_cpu_s']:.1f} per CPU second)")
+    print(f"in process  : {r['rate_wall']:7.1f} regions/s ({r['rate_per_cpu_s']:.1f} per CPU second)   per stance "
+          f"median {r['ms_median']:.2f} ms, p90 {r['ms_p90']:.2f}, p99 {r['ms_p99']:.2f}, max {r['ms_max']:.1f}")
 
-    for w in (1, 2):
-        res[f"workers_{w}"] = timed(pool, workers=w)
-        r = res[f"workers_{w}"]
-        print(f"workers={w}   : {r['rate_steady']:7.1f} regions/s steady ({r['rate_wall']:.1f} end to end, "
-              f"start {r['startup_s']:.2f} s)")
-
+    # rounds, back to back so that each ratio compares runs under the same load
     try:
         from distributed import Client, LocalCluster
     except ImportError:
-        res["dask"] = None
+        LocalCluster = None
         print("dask        : not installed (skipped)")
-    else:
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                          silence_logs=40) as cluster, Client(cluster) as client:
+    res["rounds_detail"] = []
+    cluster = client = None
+    try:
+        if LocalCluster is not None:
+            cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=40)
+            client = Client(cluster)
             client.run(batch.warm_up)
             list(batch.regions(pool[:20], client=client, progress=False))
-            res["dask"] = timed(pool, client=client)
-        r = res["dask"]
-        print(f"dask 2 proc : {r['rate_steady']:7.1f} regions/s steady ({r['rate_wall']:.1f} end to end)")
+        for k in range(rounds):
+            one = timed(pool, workers=1)
+            two = timed(pool, workers=2)
+            dk = timed(pool, client=client) if client is not None else None
+            rd = {
+                "workers_1": one, "workers_2": two, "dask": dk,
+                "scaling_2_vs_1": two["rate_steady"] / one["rate_steady"],
+                "dask_vs_local": dk["rate_steady"] / two["rate_steady"] if dk else None,
+                "load_1min": os.getloadavg()[0],
+            }  # fmt: skip
+            res["rounds_detail"].append(rd)
+            print(f"round {k + 1}     : 1 worker {one['rate_steady']:6.1f}/s, 2 workers {two['rate_steady']:6.1f}/s"
+                  + (f", dask 2 {dk['rate_steady']:6.1f}/s" if dk else "")
+                  + f"  (starts {one['startup_s']:.1f} / {two['startup_s']:.1f} s; load {rd['load_1min']:.1f})")
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
 
+    rds = res["rounds_detail"]
     ratios = {
         "per_core": res["in_process"]["rate_wall"],
         "per_cpu_second": res["in_process"]["rate_per_cpu_s"],
-        "scaling_2_vs_1": res["workers_2"]["rate_steady"] / res["workers_1"]["rate_steady"],
-        "dask_vs_local": (res["dask"]["rate_steady"] / res["workers_2"]["rate_steady"]) if res["dask"] else None,
-        "workers_1_vs_in_process": res["workers_1"]["rate_steady"] / res["in_process"]["rate_wall"],
+        "bare_per_cpu_second": res["bare"]["rate_per_cpu_s"],
+        "batch_overhead_cpu": res["bare"]["rate_per_cpu_s"] / res["in_process"]["rate_per_cpu_s"] - 1,
+        "scaling_2_vs_1": _median([rd["scaling_2_vs_1"] for rd in rds]),
+        "scaling_2_vs_1_all": [rd["scaling_2_vs_1"] for rd in rds],
+        "dask_vs_local": _median([rd["dask_vs_local"] for rd in rds]),
+        "dask_vs_local_all": [rd["dask_vs_local"] for rd in rds],
     }
     res["ratios"] = ratios
 
@@ -232,7 +275,7 @@ def main(argv=None) -> int:
             m = bench_memory(n_mem, 2, mem_pool, Path(tmp))
             m["stances"] = args.memory_stances
         res["memory"] = m
-        print(f"memory      : {m['n']} stances -> Parquet ({m['rows']} rows, {m['file_mb']:.0f} MB) in "
+        print(f"memory      : {m['n']} {m['stances']} stances -> Parquet ({m['rows']} rows, {m['file_mb']:.0f} MB) in "
               f"{m['wall_s']:.0f} s ({m['rate']:.0f}/s); RSS of the command at 10/50/100 %: "
               + " / ".join(f"{m[k]['rss_mb']:.0f}" for k in ("at_10", "at_50", "at_100") if m[k])
               + f" MB, peak {m['peak_rss_mb']:.0f} MB (computing {m['peak_rss_mb_computing']:.0f}, assembling "
@@ -240,14 +283,19 @@ def main(argv=None) -> int:
         base = m["at_10"]["rss_mb"] if m["at_10"] else None
         ratios["memory_peak_over_10pct"] = (m["peak_rss_mb"] / base) if base else None
 
+    def fmt(v, spec=".2f"):
+        return "n/a" if v is None else format(v, spec)
+
     print()
     print(f"per core            : {ratios['per_core']:.0f} regions/s, {ratios['per_cpu_second']:.0f} per CPU second "
-          f"(target >= {TARGETS['per_core']:.0f})")
-    print(f"2 workers / 1 worker: {ratios['scaling_2_vs_1']:.2f} (target >= {TARGETS['scaling_2_vs_1']})")
-    if ratios["dask_vs_local"] is not None:
-        print(f"dask / local (2+2)  : {ratios['dask_vs_local']:.2f} (target >= {TARGETS['dask_vs_local']})")
+          f"(target >= {TARGETS['per_core']:.0f}); batching overhead {ratios['batch_overhead_cpu'] * 100:+.1f} % "
+          "CPU against the bare loop")
+    print(f"2 workers / 1 worker: {fmt(ratios['scaling_2_vs_1'])} median of {rounds} "
+          f"({', '.join(fmt(v) for v in ratios['scaling_2_vs_1_all'])}) (target >= {TARGETS['scaling_2_vs_1']})")
+    print(f"dask / local (2+2)  : {fmt(ratios['dask_vs_local'])} median of {rounds} "
+          f"({', '.join(fmt(v) for v in ratios['dask_vs_local_all'])}) (target >= {TARGETS['dask_vs_local']})")
     if ratios.get("memory_peak_over_10pct"):
-        print(f"memory peak / at 10%: {ratios['memory_peak_over_10pct']:.2f} (flat: <= 1.1)")
+        print(f"memory peak / at 10%: {ratios['memory_peak_over_10pct']:.2f}")
     print(f"load average (1 min) at the start: {res['machine']['load_1min']:.2f} on {res['machine']['cpus']} cores")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(res, indent=1) + "\n")
