@@ -148,8 +148,9 @@ def bench_memory(n: int, workers: int, pool: list, tmp: Path) -> dict:
 
     compute = [s for s in samples if s[1] > 0]
     n_total = max(s[1] for s in samples) if samples else 0
-    working = [s for s in compute if s[1] < n_total] or compute  # before the last part: computing
-    assembling = [s for s in compute if s[1] == n_total]  # all parts there: assembling OUT
+    last = next((i for i, s in enumerate(compute) if s[1] == n_total), len(compute))
+    working = compute[:last] or compute  # before the last part: computing
+    assembling = compute[last:]  # then assembling OUT from the parts and removing them
     step = max(1, len(samples) // 60)
     return {
         "n": n,
@@ -162,6 +163,7 @@ def bench_memory(n: int, workers: int, pool: list, tmp: Path) -> dict:
         "at_50": at(0.5),
         "at_100": at(1.0),
         "peak_rss_mb": max(s[2] for s in compute) * mb if compute else None,
+        "min_rss_mb_computing": min(s[2] for s in working) * mb if working else None,
         "peak_workers_rss_mb": max(s[3] for s in compute) * mb if compute else None,
         "peak_rss_mb_computing": max(s[2] for s in working) * mb if working else None,
         "peak_rss_mb_assembling": max(s[2] for s in assembling) * mb if assembling else None,
@@ -280,8 +282,8 @@ def main(argv=None) -> int:
               + " / ".join(f"{m[k]['rss_mb']:.0f}" for k in ("at_10", "at_50", "at_100") if m[k])
               + f" MB, peak {m['peak_rss_mb']:.0f} MB (computing {m['peak_rss_mb_computing']:.0f}, assembling "
               f"{m['peak_rss_mb_assembling'] or float('nan'):.0f}); workers' peak {m['peak_workers_rss_mb']:.0f} MB")
-        base = m["at_10"]["rss_mb"] if m["at_10"] else None
-        ratios["memory_peak_over_10pct"] = (m["peak_rss_mb"] / base) if base else None
+        ratios["memory_computing_peak_minus_min_mb"] = m["peak_rss_mb_computing"] - m["min_rss_mb_computing"]
+        ratios["memory_assembling_peak_mb"] = m["peak_rss_mb_assembling"]
 
     def fmt(v, spec=".2f"):
         return "n/a" if v is None else format(v, spec)
@@ -294,8 +296,10 @@ def main(argv=None) -> int:
           f"({', '.join(fmt(v) for v in ratios['scaling_2_vs_1_all'])}) (target >= {TARGETS['scaling_2_vs_1']})")
     print(f"dask / local (2+2)  : {fmt(ratios['dask_vs_local'])} median of {rounds} "
           f"({', '.join(fmt(v) for v in ratios['dask_vs_local_all'])}) (target >= {TARGETS['dask_vs_local']})")
-    if ratios.get("memory_peak_over_10pct"):
-        print(f"memory peak / at 10%: {ratios['memory_peak_over_10pct']:.2f}")
+    if "memory" in res:
+        print(f"memory (RSS)        : {ratios['memory_computing_peak_minus_min_mb']:.1f} MB from lowest to highest while "
+              f"computing {res['memory']['n']} stances; {fmt(ratios['memory_assembling_peak_mb'], '.0f')} MB at most "
+              "while assembling")
     print(f"load average (1 min) at the start: {res['machine']['load_1min']:.2f} on {res['machine']['cpus']} cores")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(res, indent=1) + "\n")

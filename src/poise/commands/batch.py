@@ -305,7 +305,6 @@ def _assemble(parts: Path, out: Path, n_chunks: int, fmt: str) -> dict:
     counts: dict = {}
     try:
         if fmt == "parquet":
-            import pyarrow.compute as pc
             import pyarrow.parquet as pq
 
             from ..batch import arrow_schema
@@ -313,8 +312,8 @@ def _assemble(parts: Path, out: Path, n_chunks: int, fmt: str) -> dict:
             with pq.ParquetWriter(tmp, arrow_schema()) as writer:
                 for key in range(n_chunks):
                     table = pq.read_table(parts / f"part-{key:07d}{ext}", schema=arrow_schema())
-                    for k, v in zip(*(c.to_pylist() for c in pc.value_counts(table["status"]).flatten())):
-                        counts[k] = counts.get(k, 0) + v
+                    for status in table.column("status").to_pylist():
+                        counts[status] = counts.get(status, 0) + 1
                     writer.write_table(table)
         else:
             with open(tmp, "wb") as dst:
