@@ -379,3 +379,24 @@ def test_progress_on_a_terminal_not_in_a_pipe(tmp_path):
     assert proc.returncode == 0, text
     assert "6/6" in text and "100%" in text and "stance" in text
     assert _jsonl_rows(tmp_path / "a.jsonl") and len(_jsonl_rows(tmp_path / "b.jsonl")) == 6
+
+
+def test_hausdorff_nested_equals_the_all_pairs_distance():
+    from scipy.spatial import ConvexHull
+
+    from poise import _polygon
+    from poise.batch import hausdorff_nested
+
+    rng = np.random.default_rng(10)
+    for trial in range(200):
+        pts = rng.normal(size=(rng.integers(3, 40), 2)) * rng.uniform(0.01, 3, size=2)
+        inner = pts[ConvexHull(pts).vertices]  # counter-clockwise
+        extra = rng.normal(size=(rng.integers(1, 30), 2)) * rng.uniform(0.01, 4)
+        if trial % 3 == 0:  # a thin shell: outer vertices just outside the inner polygon
+            extra = inner * (1 + rng.uniform(0, 1e-6, size=(len(inner), 1)))
+        both = np.vstack([inner, extra])
+        outer = both[ConvexHull(both).vertices]
+        expected = _polygon.hausdorff(inner, outer)
+        assert hausdorff_nested(inner, outer) == pytest.approx(expected, rel=1e-9, abs=1e-14)
+    square = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1]])
+    assert hausdorff_nested(square, square) == 0.0

@@ -134,7 +134,7 @@ class StanceResult:
             area=float(reg.area),
             area_outer=float(reg.area_outer),
             gap=float(reg.gap),
-            hausdorff=math.nan if empty else float(reg.hausdorff),
+            hausdorff=math.nan if empty else _hausdorff(reg),
             inner=poly(reg.inner),
             outer=poly(reg.outer),
             piece_types=_piece_types(reg),
@@ -181,6 +181,84 @@ class StanceResult:
             f"<StanceResult #{self.index} {self.status} method={self.method} area={self.area:.6g} m^2 "
             f"gap={self.gap:.2e} pieces={len(self.piece_types)} time={self.time * 1e3:.2f} ms>"
         )
+
+
+def _hausdorff(reg) -> float:
+    """:attr:`poise.Region.hausdorff`, the same value without its all-pairs cost (about 10 ms for the
+    350-point polygons of an analytic region at tol 1e-6: three times the region itself)."""
+    known = reg.__dict__.get("hausdorff") if hasattr(reg, "__dict__") else None
+    if known is not None:
+        return float(known)
+    return hausdorff_nested(np.asarray(reg.inner, dtype=float), np.asarray(reg.outer, dtype=float))
+
+
+def hausdorff_nested(inner: np.ndarray, outer: np.ndarray) -> float:
+    """Hausdorff distance between nested convex polygons ``inner ⊆ outer`` (both counter-clockwise) [m],
+    in ``O((n + m) w)`` instead of all pairs (``w`` a few hill-climbing steps).
+
+    It is attained at a vertex ``q`` of ``outer`` (as in :func:`poise._polygon.hausdorff`). For ``q``
+    outside ``inner``, ``dist(q, inner) = max_u (u . q - h(u))`` over unit ``u`` (``h`` the support
+    function of ``inner``); the maximand is concave in the angle of ``u`` where it is positive, so the
+    signed distances ``s_i(q)`` of ``q`` to the edge lines, in edge order, rise and then fall over the
+    edges with ``s_i(q) > 0``. Starting from the edge that the ray from the centroid through ``q``
+    crosses (where ``s_i(q) > 0``), a hill-climb finds the edge of largest ``s_i(q)``, and the nearest
+    point of ``inner`` lies on it or at its ends: the distance is the one to that edge (and, for
+    collinear neighbours, to the two edges on each side).
+
+    Parameters
+    ----------
+    inner : ndarray, shape (n, 2)
+    outer : ndarray, shape (m, 2)
+
+    Returns
+    -------
+    float
+        ``0`` when every outer vertex is in ``inner``; ``nan`` when one polygon is empty.
+    """
+    from . import _polygon
+
+    if len(inner) >= 3:
+        step = np.roll(inner, -1, axis=0) - inner
+        inner = inner[np.hypot(step[:, 0], step[:, 1]) > 0]
+    if len(inner) < 3 or len(outer) < 3 or not abs(_polygon.area(inner)) > 0:
+        return _polygon.hausdorff(inner, outer)
+    n = len(inner)
+    a = inner
+    e = np.roll(inner, -1, axis=0) - a
+    length2 = (e * e).sum(axis=1)
+    normal = np.column_stack([e[:, 1], -e[:, 0]]) / np.sqrt(length2)[:, None]  # outward (ccw)
+    offset = (normal * a).sum(axis=1)
+    c = inner.mean(axis=0)
+    ang = np.unwrap(np.arctan2(inner[:, 1] - c[1], inner[:, 0] - c[0]))
+    if not (np.diff(ang) > 0).all():  # (not ccw around its centroid: not a convex ccw polygon)
+        return _polygon.hausdorff(inner, outer)
+    aq = np.arctan2(outer[:, 1] - c[1], outer[:, 0] - c[0])
+    aq = ang[0] + np.mod(aq - ang[0], 2 * np.pi)
+    idx = np.searchsorted(ang, aq, side="right") - 1  # the edge the ray from c through q crosses
+    idx %= n
+
+    def sd(i):
+        return (normal[i] * outer).sum(axis=1) - offset[i]
+
+    cur = sd(idx)
+    outside = cur > 0
+    if not outside.any():
+        return 0.0
+    for _ in range(n):
+        left, right = sd((idx - 1) % n), sd((idx + 1) % n)
+        move = np.where(right > cur, 1, np.where(left > cur, -1, 0)) * outside
+        if not move.any():
+            break
+        idx = (idx + move) % n
+        cur = np.maximum(cur, np.where(move > 0, right, left))
+    q = outer[outside]
+    best = np.full(len(q), np.inf)
+    for k in (-2, -1, 0, 1, 2):
+        i = (idx[outside] + k) % n
+        t = np.clip(((q - a[i]) * e[i]).sum(axis=1) / length2[i], 0.0, 1.0)
+        p = a[i] + t[:, None] * e[i]
+        best = np.minimum(best, np.hypot(q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]))
+    return float(best.max())
 
 
 def _piece_types(reg) -> tuple:
