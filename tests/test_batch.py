@@ -43,6 +43,7 @@ def _check_equal(res: StanceResult, reg, index):
         return
     assert res.area == pytest.approx(reg.area, rel=1e-9)
     assert res.area_outer == pytest.approx(reg.area_outer, rel=1e-9)
+    assert res.gap == pytest.approx(reg.gap, rel=1e-9, abs=1e-12)
     assert res.hausdorff == pytest.approx(reg.hausdorff, rel=1e-6, abs=1e-12)
     # the batch's polygons are a region as good as the sequential one: same certified sandwich
     scale = reg.contacts.scale

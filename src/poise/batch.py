@@ -127,14 +127,21 @@ class StanceResult:
             a.setflags(write=False)
             return a
 
+        area, area_outer = float(reg.area), float(reg.area_outer)  # (each once: Region.gap recomputes both)
+        if empty:
+            gap = math.nan
+        elif reg.status == "degenerate" or area == 0:
+            gap = 0.0 if area_outer == 0 else math.inf
+        else:
+            gap = (area_outer - area) / area  # as Region.gap
         return cls(
             index=int(index),
             name=str(reg.contacts.name or ""),
             status=reg.status,
             method=str(reg.method),
-            area=float(reg.area),
-            area_outer=float(reg.area_outer),
-            gap=float(reg.gap),
+            area=area,
+            area_outer=area_outer,
+            gap=gap,
             hausdorff=math.nan if empty else _hausdorff(reg),
             inner=poly(reg.inner),
             outer=poly(reg.outer),
