@@ -401,3 +401,37 @@ def test_hausdorff_nested_equals_the_all_pairs_distance():
         assert hausdorff_nested(inner, outer) == pytest.approx(expected, rel=1e-9, abs=1e-14)
     square = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1]])
     assert hausdorff_nested(square, square) == 0.0
+
+
+@pytest.mark.slow
+def test_resume_after_a_worker_is_killed(tmp_path):
+    psutil = pytest.importorskip("psutil")
+    n, chunk = 160, 4
+    _write_jsonl(tmp_path / "s.jsonl", n, seed=11)
+    out = tmp_path / "r.jsonl"
+    parts = Path(str(out) + ".parts")
+    args = ["batch", str(tmp_path / "s.jsonl"), "--out", str(out), "--chunk-size", str(chunk), "--workers", "2"]
+    e = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "poise.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=e
+    )
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None:
+        if parts.is_dir() and len(list(parts.glob("part-*"))) >= 2:
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, "the batch ended before a worker could be killed"
+    # the pool's workers are the children of the forkserver, itself a child of the command
+    family = psutil.Process(proc.pid).children(recursive=True)
+    workers = [p for p in family if p.ppid() != proc.pid]
+    assert workers
+    workers[0].kill()
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1
+    assert "worker process died" in err and "re-run the same command" in err
+    assert not out.exists()
+    done = len(list(parts.glob("part-*.jsonl"))) * chunk
+    again = _cli(*args)
+    assert again.returncode == 0, again.stderr
+    assert f"{n - done} computed" in again.stdout
+    assert [r["index"] for r in _jsonl_rows(out)] == list(range(n))
