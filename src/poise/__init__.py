@@ -11,6 +11,7 @@ The pipeline: contacts -> forces (eq. 1) -> wrench conditions -> region -> pictu
 
 from . import robots, terrain
 from .api import region
+from .batch import StanceResult, regions
 from .contacts import (
     Contacts,
     base_plane,
@@ -56,6 +57,8 @@ __all__ = [
     "SolverError",
     "project",
     "region",
+    "regions",
+    "StanceResult",
     "BoundaryPiece",
     "Region",
     "SupportPoint",

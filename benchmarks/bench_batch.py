@@ -1,0 +1,311 @@
+"""Throughput, scaling and memory of batches (issue 14): ``poise.regions`` and ``poise batch``.
+
+    python benchmarks/bench_batch.py                # full run (10-20 min on 2 shared cores)
+    python benchmarks/bench_batch.py --quick        # smoke run (about 1 min)
+    python benchmarks/bench_batch.py --skip-memory  # without the 100,000-stance Parquet run
+
+Stances: random tame tripods (``poise.testing.random_tame_tripod``, seeded, size 0.3 m, normals up
+to 40 deg from vertical, mu in [0.1, 1]), computed with ``method="auto"`` (the analytic boundary)
+at ``tol=1e-6``. All ratios come from the same run, one after the other, on the same stances.
+
+1. **Per core**: the bare loop ``[poise.region(c) for c in stances]`` and ``poise.regions(stances)``
+   in this process (one core), after a warm-up; regions per second of wall time and per second of
+   this process's CPU time (``time.process_time``: what one core gives when the machine is shared),
+   the batch's CPU overhead against the bare loop, and the per-stance time (median, 90th and 99th
+   percentiles) the results report.
+2. **Local processes and Dask**, in rounds (``--rounds``, default 3), each round back to back so
+   that its ratios compare runs under the same load: ``workers=1``, ``workers=2``, and a
+   ``dask.distributed.LocalCluster`` with 2 worker processes (1 thread each, started and warmed up
+   once with ``client.run(poise.batch.warm_up)``). A local pool's start (processes, imports, the
+   numba kernel: 1-2 s on a quiet machine) is reported apart; the rates are *steady*: the stances
+   after the first chunk, over the time from the first result to the last. The ratios 2 workers /
+   1 worker and Dask / local are the medians over the rounds.
+3. **Memory**: ``poise batch`` (the CLI, in a subprocess) on a JSON-lines file of 100,000 stances
+   (500 distinct tripods, cycled; ``--memory-stances flat``: tripods on flat ground, cheaper) into
+   Parquet with ``--workers 2``; the resident memory (RSS) of the command and of its workers sampled
+   every 0.5 s, reported at 10 %, 50 % and 100 % of the stances, at its peak while computing and
+   while assembling ``OUT``, with the trace in the JSON.
+
+Prints a table and writes ``benchmarks/results/batch.json``. Targets: at least 400 regions per
+second per core; 2 workers at least 1.7 times 1 worker; the LocalCluster at least 80 % of the local
+processes; memory flat (no growth with the number of stances: compare the RSS at 10 % and 100 %).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+
+import poise  # noqa: E402
+from poise import batch  # noqa: E402
+from poise.testing import random_tame_tripod  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+TARGETS = {"per_core": 400.0, "scaling_2_vs_1": 1.7, "dask_vs_local": 0.8}
+
+
+def stances(n: int, seed: int = 14) -> list:
+    rng = np.random.default_rng(seed)
+    return [random_tame_tripod(rng, size=0.3) for _ in range(n)]
+
+
+def timed(items, **kwargs) -> dict:
+    """Run one batch; wall time, the steady rate after the first chunk, the per-stance times."""
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    first = None
+    n_first = 0
+    times = []
+    statuses = {}
+    for i, r in enumerate(batch.regions(items, progress=False, **kwargs)):
+        now = time.perf_counter()
+        if first is None:
+            first = now
+        if now - first < 1e-3:  # the rest of the first chunk, delivered at once
+            n_first = i + 1
+        times.append(r.time)
+        statuses[r.status] = statuses.get(r.status, 0) + 1
+    end = time.perf_counter()
+    cpu = time.process_time() - c0
+    n = len(times)
+    steady = (n - n_first) / (end - first) if end > first else float("nan")
+    t = np.array(times) * 1e3
+    return {
+        "n": n,
+        "wall_s": end - t0,
+        "startup_s": first - t0,
+        "rate_wall": n / (end - t0),
+        "rate_steady": steady,
+        "rate_per_cpu_s": n / cpu if cpu > 0 else float("nan"),  # this process's CPU only
+        "ms_median": float(np.median(t)),
+        "ms_p90": float(np.percentile(t, 90)),
+        "ms_p99": float(np.percentile(t, 99)),
+        "ms_max": float(t.max()),
+        "statuses": statuses,
+    }
+
+
+def bench_memory(n: int, workers: int, pool: list, tmp: Path) -> dict:
+    import psutil
+
+    from poise.scenes import scene_to_dict
+
+    src = tmp / "stances.jsonl"
+    with open(src, "w") as fh:
+        lines = [scene_to_dict(c) for c in pool]
+        for i, d in zip(range(n), itertools.cycle(lines)):
+            d = dict(d, name=f"s{i}")
+            fh.write(json.dumps(d) + "\n")
+    out = tmp / "out.parquet"
+    env = dict(os.environ, PYTHONPATH=str(Path(poise.__file__).resolve().parents[1]))
+    cmd = [sys.executable, "-m", "poise.cli", "batch", str(src), "--out", str(out), "--workers", str(workers)]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    ps = psutil.Process(proc.pid)
+    parts = Path(str(out) + ".parts")
+    samples = []  # (t, stances done, rss of the command, rss of the workers)
+    while proc.poll() is None:
+        try:
+            main = ps.memory_info().rss
+            kids = sum(k.memory_info().rss for k in ps.children(recursive=True))
+        except psutil.Error:
+            break
+        try:
+            done = sum(1 for _ in parts.glob("part-*"))
+        except OSError:
+            done = 0
+        samples.append((time.perf_counter() - t0, done, main, kids))
+        time.sleep(0.5)
+    stdout, stderr = proc.communicate()
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"poise batch failed: {stderr}")
+    import pyarrow.parquet as pq
+
+    meta = pq.ParquetFile(out).metadata
+    n_parts = max(s[1] for s in samples) if samples else 0
+    mb = 1 / 2**20
+
+    def at(frac):
+        target = frac * n_parts
+        for s in samples:
+            if s[1] >= target:
+                return {"t_s": s[0], "rss_mb": s[2] * mb, "workers_rss_mb": s[3] * mb}
+        return None
+
+    compute = [s for s in samples if s[1] > 0]
+    n_total = max(s[1] for s in samples) if samples else 0
+    last = next((i for i, s in enumerate(compute) if s[1] == n_total), len(compute))
+    working = compute[:last] or compute  # before the last part: computing
+    assembling = compute[last:]  # then assembling OUT from the parts and removing them
+    step = max(1, len(samples) // 60)
+    return {
+        "n": n,
+        "workers": workers,
+        "rows": meta.num_rows,
+        "file_mb": out.stat().st_size * mb,
+        "wall_s": wall,
+        "rate": n / wall,
+        "at_10": at(0.1),
+        "at_50": at(0.5),
+        "at_100": at(1.0),
+        "peak_rss_mb": max(s[2] for s in compute) * mb if compute else None,
+        "min_rss_mb_computing": min(s[2] for s in working) * mb if working else None,
+        "peak_workers_rss_mb": max(s[3] for s in compute) * mb if compute else None,
+        "peak_rss_mb_computing": max(s[2] for s in working) * mb if working else None,
+        "peak_rss_mb_assembling": max(s[2] for s in assembling) * mb if assembling else None,
+        "trace": [(round(s[0], 1), s[1], round(s[2] * mb, 1), round(s[3] * mb, 1)) for s in samples[::step]],
+        "trace_columns": ["t_s", "parts_done", "rss_mb", "workers_rss_mb"],
+        "samples": len(samples),
+        "stdout": stdout.strip(),
+    }
+
+
+def bare(items) -> dict:
+    """``[poise.region(c) for c in items]``: the baseline without any batching."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    for c in items:
+        poise.region(c, tol=1e-6)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {"n": len(items), "wall_s": wall, "rate_wall": len(items) / wall, "rate_per_cpu_s": len(items) / cpu}
+
+
+def _median(values):
+    v = [x for x in values if x is not None]
+    return float(np.median(v)) if v else None
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small batches (a smoke run)")
+    ap.add_argument("--n", type=int, default=None, help="stances per measured batch (default 600; quick 150)")
+    ap.add_argument("--rounds", type=int, default=None, help="rounds of 1 worker, 2 workers, Dask (default 3; quick 1)")
+    ap.add_argument("--skip-memory", action="store_true", help="skip the 100,000-stance Parquet run")
+    ap.add_argument("--memory-n", type=int, default=None, help="stances of the memory run (default 100,000)")
+    ap.add_argument("--memory-stances", choices=["tripods", "flat"], default="tripods",
+                    help="the memory run's stances: the benchmark's tripods (default), or tripods on flat ground "
+                    "(vertical normals: the region is the support triangle, several times cheaper; for a shared machine)")
+    ap.add_argument("--out", default=str(HERE / "results" / "batch.json"))
+    args = ap.parse_args(argv)
+    n = args.n or (150 if args.quick else 600)
+    rounds = args.rounds or (1 if args.quick else 3)
+    n_mem = args.memory_n or (5_000 if args.quick else 100_000)
+    res: dict = {
+        "machine": {"cpus": batch.cpu_count(), "python": platform.python_version(), "load_1min": os.getloadavg()[0]},
+        "poise": poise.__version__,
+        "stances": n,
+        "rounds": rounds,
+        "command": " ".join([Path(sys.argv[0]).name, *(argv if argv is not None else sys.argv[1:])]),
+    }
+    pool = stances(n)
+
+    # one core: warm up (numba kernel, caches), then the bare loop and the batch in this process
+    list(batch.regions(pool[:20], progress=False))
+    res["bare"] = bare(pool)
+    res["in_process"] = timed(pool)
+    r = res["in_process"]
+    print(f"bare loop   : {res['bare']['rate_wall']:7.1f} regions/s ({res['bare']['rate_per_cpu_s']:.1f} per CPU second)")
+    print(f"in process  : {r['rate_wall']:7.1f} regions/s ({r['rate_per_cpu_s']:.1f} per CPU second)   per stance "
+          f"median {r['ms_median']:.2f} ms, p90 {r['ms_p90']:.2f}, p99 {r['ms_p99']:.2f}, max {r['ms_max']:.1f}")
+
+    # rounds, back to back so that each ratio compares runs under the same load
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        LocalCluster = None
+        print("dask        : not installed (skipped)")
+    res["rounds_detail"] = []
+    cluster = client = None
+    try:
+        if LocalCluster is not None:
+            cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=40)
+            client = Client(cluster)
+            client.run(batch.warm_up)
+            list(batch.regions(pool[:20], client=client, progress=False))
+        for k in range(rounds):
+            one = timed(pool, workers=1)
+            two = timed(pool, workers=2)
+            dk = timed(pool, client=client) if client is not None else None
+            rd = {
+                "workers_1": one, "workers_2": two, "dask": dk,
+                "scaling_2_vs_1": two["rate_steady"] / one["rate_steady"],
+                "dask_vs_local": dk["rate_steady"] / two["rate_steady"] if dk else None,
+                "load_1min": os.getloadavg()[0],
+            }  # fmt: skip
+            res["rounds_detail"].append(rd)
+            print(f"round {k + 1}     : 1 worker {one['rate_steady']:6.1f}/s, 2 workers {two['rate_steady']:6.1f}/s"
+                  + (f", dask 2 {dk['rate_steady']:6.1f}/s" if dk else "")
+                  + f"  (starts {one['startup_s']:.1f} / {two['startup_s']:.1f} s; load {rd['load_1min']:.1f})")
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+    rds = res["rounds_detail"]
+    ratios = {
+        "per_core": res["in_process"]["rate_wall"],
+        "per_cpu_second": res["in_process"]["rate_per_cpu_s"],
+        "bare_per_cpu_second": res["bare"]["rate_per_cpu_s"],
+        "batch_overhead_cpu": res["bare"]["rate_per_cpu_s"] / res["in_process"]["rate_per_cpu_s"] - 1,
+        "scaling_2_vs_1": _median([rd["scaling_2_vs_1"] for rd in rds]),
+        "scaling_2_vs_1_all": [rd["scaling_2_vs_1"] for rd in rds],
+        "dask_vs_local": _median([rd["dask_vs_local"] for rd in rds]),
+        "dask_vs_local_all": [rd["dask_vs_local"] for rd in rds],
+    }
+    res["ratios"] = ratios
+
+    if not args.skip_memory:
+        with tempfile.TemporaryDirectory(prefix="poise-bench-batch-") as tmp:
+            mem_pool = pool[:500] if args.memory_stances == "tripods" else [
+                random_tame_tripod(np.random.default_rng(i), size=0.3, max_tilt=0.0) for i in range(500)
+            ]
+            m = bench_memory(n_mem, 2, mem_pool, Path(tmp))
+            m["stances"] = args.memory_stances
+        res["memory"] = m
+        print(f"memory      : {m['n']} {m['stances']} stances -> Parquet ({m['rows']} rows, {m['file_mb']:.0f} MB) in "
+              f"{m['wall_s']:.0f} s ({m['rate']:.0f}/s); RSS of the command at 10/50/100 %: "
+              + " / ".join(f"{m[k]['rss_mb']:.0f}" for k in ("at_10", "at_50", "at_100") if m[k])
+              + f" MB, peak {m['peak_rss_mb']:.0f} MB (computing {m['peak_rss_mb_computing']:.0f}, assembling "
+              f"{m['peak_rss_mb_assembling'] or float('nan'):.0f}); workers' peak {m['peak_workers_rss_mb']:.0f} MB")
+        ratios["memory_computing_peak_minus_min_mb"] = m["peak_rss_mb_computing"] - m["min_rss_mb_computing"]
+        ratios["memory_assembling_peak_mb"] = m["peak_rss_mb_assembling"]
+
+    def fmt(v, spec=".2f"):
+        return "n/a" if v is None else format(v, spec)
+
+    print()
+    print(f"per core            : {ratios['per_core']:.0f} regions/s, {ratios['per_cpu_second']:.0f} per CPU second "
+          f"(target >= {TARGETS['per_core']:.0f}); batching overhead {ratios['batch_overhead_cpu'] * 100:+.1f} % "
+          "CPU against the bare loop")
+    print(f"2 workers / 1 worker: {fmt(ratios['scaling_2_vs_1'])} median of {rounds} "
+          f"({', '.join(fmt(v) for v in ratios['scaling_2_vs_1_all'])}) (target >= {TARGETS['scaling_2_vs_1']})")
+    print(f"dask / local (2+2)  : {fmt(ratios['dask_vs_local'])} median of {rounds} "
+          f"({', '.join(fmt(v) for v in ratios['dask_vs_local_all'])}) (target >= {TARGETS['dask_vs_local']})")
+    if "memory" in res:
+        print(f"memory (RSS)        : {ratios['memory_computing_peak_minus_min_mb']:.1f} MB from lowest to highest while "
+              f"computing {res['memory']['n']} stances; {fmt(ratios['memory_assembling_peak_mb'], '.0f')} MB at most "
+              "while assembling")
+    print(f"load average (1 min) at the start: {res['machine']['load_1min']:.2f} on {res['machine']['cpus']} cores")
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(res, indent=1) + "\n")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
