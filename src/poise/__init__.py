@@ -20,7 +20,7 @@ from .contacts import (
     support_polygon_inside_region,
     tame_margins,
 )
-from .equilibrium import EquilibriumResult, equilibrium
+from .equilibrium import EquilibriumResult, equilibrium, equilibrium_many
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
 from .projection import project
 from .region import BoundaryPiece, Region, SupportPoint
@@ -39,6 +39,7 @@ __all__ = [
     "tame_margins",
     "EquilibriumResult",
     "equilibrium",
+    "equilibrium_many",
     "InputError",
     "MissingExtraError",
     "NotTameError",

@@ -5,31 +5,45 @@ contact forces,
 
     sum_i f_i = W e,        sum_i x_i x f_i = W (y, -x, 0),
 
-and each force must lie in its exact Coulomb cone (eq. 2). poise solves the second-order-cone
-program that, among all balancing forces, finds the one of least norm (a unique, physically tame
-witness), with Clarabel. Infeasibility comes with Clarabel's certificate.
+and each force must lie in its exact Coulomb cone (eq. 2). poise answers with the balancing forces
+of least norm (a unique, physically tame witness), found by one of two routes:
+
+* the **dedicated route** (:mod:`poise._dual`, compiled by :mod:`poise._dual_kernel` with numba):
+  semismooth Newton on the six-dimensional dual of the least-norm program. Every answer carries a
+  certificate that is checked exactly: a witness in the cones with balance residual below 1e-13
+  (unit weight and size), or a Farkas vector separating the CoM from every balancing force set.
+  It handles plain point contacts (:func:`dedicated_applies`) that are not collinear;
+* the **general route** (:func:`clarabel_program`): the same program built from the shared
+  :class:`poise._conic.ForceModel` and solved with Clarabel. It answers every problem the
+  dedicated route does not, and every point that route cannot certify (within about 1e-9 of the
+  region's boundary). It is also the oracle the tests check the dedicated route against.
+
+:func:`equilibrium_many` tests many stances, one CoM each, grouped by the number of contacts and
+vectorized across stances.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
+from . import _dual
 from ._conic import (
     ForceModel,
     clarabel_settings,
-    cone_residual,
     csc,
     max_reserve,
     soc_rows,
     solver_failure,
     status_name,
 )
-from .contacts import Contacts
+from .contacts import Contacts, tangent_frames
 from .errors import InputError
 
-__all__ = ["EquilibriumResult", "equilibrium", "FEASIBILITY_TOL"]
+__all__ = ["EquilibriumResult", "ManyResult", "equilibrium", "equilibrium_many", "dedicated_applies", "FEASIBILITY_TOL"]
 
 #: A witness is accepted when its balance and cone residuals are below this, relative to the
 #: weight (forces) or weight times stance size (torques). A CoM accepted this way may lie outside
@@ -57,6 +71,8 @@ class EquilibriumResult:
         The CoM positions tested [m].
     weight : float
         ``W`` [N].
+    route : str or ndarray of str, shape (n,)
+        Which solver answered: ``"dual"`` (the dedicated route, certified) or ``"clarabel"``.
     """
 
     feasible: bool | np.ndarray
@@ -64,6 +80,7 @@ class EquilibriumResult:
     residual: dict
     com_xy: np.ndarray
     weight: float
+    route: str | np.ndarray = "clarabel"
 
     def to_dict(self) -> dict:
         """The JSON form of ``poise check --json``: feasible, forces, residual, com_xy, weight."""
@@ -88,8 +105,48 @@ def _nan_to_none(a: np.ndarray):
     return [_nan_to_none(x) for x in a]
 
 
+def clarabel_program(model: ForceModel):
+    """The general route's least-norm program for one stance, built from the shared force model.
+
+    ``minimize |v|^2 / 2`` subject to the balance rows of eq. 1 (``model.force_rows``,
+    ``model.torque_rows``, reduced to an independent set) ``= b(com)`` and every force in its
+    cone (:func:`poise._conic.soc_rows`). Whatever the force model adds (new variables, new
+    rows, new cones) is picked up here and nowhere else.
+
+    Parameters
+    ----------
+    model : ForceModel
+        With ``cone="exact"``.
+
+    Returns
+    -------
+    solver : clarabel.DefaultSolver
+        Set up for the CoM at the contacts' centroid; re-solve for another CoM with
+        ``update(b=...)``.
+    basis : ndarray, shape (6, r)
+        Orthonormal basis of the range of the six balance rows (``r < 6`` for collinear contacts).
+    rows : ndarray, shape (r, nvar)
+        The reduced balance rows ``basis.T @ [force_rows; torque_rows]``.
+    """
+    import clarabel
+
+    rows = np.vstack([model.force_rows, model.torque_rows])  # (6, nvar)
+    u, sv, _ = np.linalg.svd(rows, full_matrices=False)
+    rank = int((sv > 1e-12 * sv[0]).sum())
+    basis = u[:, :rank]
+    reduced = basis.T @ rows
+    g = soc_rows(model)
+    a = np.vstack([reduced, g])
+    cones = [clarabel.ZeroConeT(rank)] + [clarabel.SecondOrderConeT(3)] * model.k
+    p = csc(np.eye(model.nvar))  # least-norm witness: minimize |f|^2 / 2 (local frames are orthonormal)
+    b = np.concatenate([basis.T @ np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), np.zeros(g.shape[0])])
+    solver = clarabel.DefaultSolver(p, np.zeros(model.nvar), csc(a), b, cones, clarabel_settings())
+    return solver, basis, reduced
+
+
 class _PointTester:
-    """One Clarabel problem for a stance; each CoM changes only the right-hand side (``update(b=)``).
+    """The general route for one stance: one Clarabel program (:func:`clarabel_program`); each CoM
+    changes only the right-hand side (``update(b=)``).
 
     The six balance rows are rank deficient when the contacts are collinear (the torque about
     their line vanishes): the rows are reduced to an independent set once, and a CoM whose
@@ -97,31 +154,18 @@ class _PointTester:
     """
 
     def __init__(self, contacts: Contacts):
-        import clarabel
-
         self.contacts = contacts
-        self.model = model = ForceModel(contacts, "exact")
-        k = contacts.k
-        rows = np.vstack([model.force_rows, model.torque_rows])  # (6, 3k)
-        u, sv, _ = np.linalg.svd(rows, full_matrices=False)
-        rank = int((sv > 1e-12 * sv[0]).sum())
-        self.basis = u[:, :rank]  # (6, r): range of the balance rows
-        self.rows = self.basis.T @ rows
-        g = soc_rows(model)
-        a = np.vstack([self.rows, g])
-        self.rank = rank
-        cones = [clarabel.ZeroConeT(rank)] + [clarabel.SecondOrderConeT(3)] * k
-        self._p = csc(np.eye(3 * k))  # least-norm witness: minimize |f|^2 / 2 (local frames are orthonormal)
-        self._a = csc(a)
-        self._cones = cones
-        self.solver = clarabel.DefaultSolver(self._p, np.zeros(3 * k), self._a, self._rhs(self._full(np.zeros(2))), cones, clarabel_settings())
+        self.model = ForceModel(contacts, "exact")
+        self.solver, self.basis, self.rows = clarabel_program(self.model)
+        self.rank = self.rows.shape[0]
+        self._n_cone_rows = soc_rows(self.model).shape[0]
 
     def _full(self, com_n: np.ndarray) -> np.ndarray:
         # normalized: force = e; torque = p' x e = (y', -x', 0)
         return np.array([0.0, 0.0, 1.0, com_n[1], -com_n[0], 0.0])
 
     def _rhs(self, full: np.ndarray) -> np.ndarray:
-        return np.concatenate([self.basis.T @ full, np.zeros(3 * self.contacts.k)])
+        return np.concatenate([self.basis.T @ full, np.zeros(self._n_cone_rows)])
 
     def test(self, com_xy: np.ndarray):
         model = self.model
@@ -168,17 +212,183 @@ def _accept(r: dict, forces: np.ndarray, tol_force: float, tol_torque: float) ->
 def _residuals(contacts: Contacts, forces: np.ndarray, com_xy: np.ndarray, weight: float) -> dict:
     """Largest violations of eq. 1 (forces; torques about the contacts' centroid, so that far from
     the world origin the lever arms do not magnify rounding) and of the cones."""
-    c = contacts.points.mean(axis=0)
-    p = contacts.points - c
-    fsum = forces.sum(axis=0) - np.array([0.0, 0.0, weight])
-    com3 = np.array([com_xy[0] - c[0], com_xy[1] - c[1], 0.0])
-    # torque balance: sum (x_i - c) x f_i = (x - c) x (W e)
-    tau = np.cross(p, forces).sum(axis=0) - weight * np.cross(com3, np.array([0.0, 0.0, 1.0]))
-    return {
-        "force": float(np.abs(fsum).max()),
-        "torque": float(np.abs(tau).max()),
-        "cone": float(cone_residual(contacts, forces).max()),
-    }
+    r = _residuals_stack(contacts.points, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu,
+                         forces[None], np.asarray(com_xy, dtype=float)[None], weight)
+    return {key: float(v[0]) for key, v in r.items()}
+
+
+def _residuals_stack(points, normals, tan_s, tan_t, mu, forces, com_xy, weight) -> dict:
+    """:func:`_residuals` vectorized: forces (n, k, 3), com_xy (n, 2); contacts (k, ...) or (n, k, ...).
+
+    Returns arrays of shape (n,) (NaN where the forces are NaN).
+    """
+    c = points.mean(axis=-2)  # (3,) or (n, 3)
+    p = points - c[..., None, :]
+    fsum = forces.sum(axis=-2)
+    fsum[..., 2] -= weight
+    d = com_xy - c[..., :2]  # (n, 2)
+    # torque balance: sum (x_i - c) x f_i = (x - c) x (W e) = W (d_y, -d_x, 0)
+    px, py, pz = p[..., 0], p[..., 1], p[..., 2]
+    fx, fy, fz = forces[..., 0], forces[..., 1], forces[..., 2]
+    tau = np.stack([(py * fz - pz * fy).sum(axis=-1) - weight * d[..., 1],
+                    (pz * fx - px * fz).sum(axis=-1) + weight * d[..., 0],
+                    (px * fy - py * fx).sum(axis=-1)], axis=-1)
+    fn = (forces * normals).sum(axis=-1)
+    fs = (forces * tan_s).sum(axis=-1)
+    ft = (forces * tan_t).sum(axis=-1)
+    cone = np.maximum(0.0, np.hypot(fs, ft) - mu * fn)
+    return {"force": np.abs(fsum).max(axis=-1), "torque": np.abs(tau).max(axis=-1), "cone": cone.max(axis=-1)}
+
+
+#: The Contacts fields the dedicated route models: plain point contacts with Coulomb cones.
+_PLAIN_FIELDS = ("points", "normals", "mu", "name", "tangent_s", "tangent_t", "_frame_angle")
+_EXTRA_FIELDS = tuple(f for f in dataclasses.fields(Contacts) if f.name not in _PLAIN_FIELDS)
+
+
+def dedicated_applies(contacts: Contacts) -> bool:
+    """Whether the dedicated solver models this stance: plain point contacts with Coulomb cones.
+
+    Any :class:`Contacts` field beyond points, normals and mu (force limits, torsional friction,
+    ...) that is set to something other than ``None`` or its default sends the stance to the
+    general route, which builds its program from the shared force model. A new feature that the
+    dedicated solver learns to handle is added here; until then it is handled correctly, only
+    more slowly. Collinear contacts also take the general route (their balance rows are rank
+    deficient).
+    """
+    for f in _EXTRA_FIELDS:
+        value = getattr(contacts, f.name, None)
+        if value is None:
+            continue
+        if f.default is not dataclasses.MISSING and value is f.default:
+            continue
+        return False
+    return contacts.k >= 3
+
+
+class _Plain:
+    """Cached dedicated-route data of one stance (balance rows, frames, collinearity)."""
+
+    __slots__ = ("a", "center", "length", "frames", "ok")
+
+    def __init__(self, contacts: Contacts):
+        pts, nrm = contacts.points[None], contacts.normals[None]
+        ts, tt = contacts.tangent_s[None], contacts.tangent_t[None]
+        self.a, center, length = _dual.plain_rows(pts, nrm, ts, tt)
+        self.center, self.length = center[0], float(length[0])
+        self.frames = np.stack([contacts.tangent_s, contacts.tangent_t, contacts.normals], axis=2)  # (k, 3, 3)
+        self.ok = bool(dedicated_applies(contacts) and not _collinear_stack(pts)[0])
+
+
+_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _plain(contacts: Contacts) -> _Plain:
+    try:
+        return _CACHE[contacts]
+    except KeyError:
+        data = _CACHE[contacts] = _Plain(contacts)
+        return data
+
+
+def _collinear_stack(points: np.ndarray) -> np.ndarray:
+    """Per stance (n, k, 3), whether the contacts lie on one line (relative tolerance 1e-9)."""
+    p = points - points.mean(axis=1, keepdims=True)
+    cov = np.einsum("nki,nkj->nij", p, p)
+    # rank <= 1 iff the sum of the principal 2x2 minors (lambda1 lambda2 + ...) vanishes next to trace^2
+    e2 = (cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] ** 2 + cov[:, 0, 0] * cov[:, 2, 2] - cov[:, 0, 2] ** 2
+          + cov[:, 1, 1] * cov[:, 2, 2] - cov[:, 1, 2] ** 2)
+    tr = cov[:, 0, 0] + cov[:, 1, 1] + cov[:, 2, 2]
+    return e2 <= 1e-18 * tr * tr
+
+
+def _rhs(com_n: np.ndarray) -> np.ndarray:
+    """Right-hand sides (n, 6) of the six balance rows for normalized CoMs (n, 2)."""
+    b = np.zeros((len(com_n), 6))
+    b[:, 2] = 1.0
+    b[:, 3] = com_n[:, 1]
+    b[:, 4] = -com_n[:, 0]
+    return b
+
+
+def _check_weight(weight) -> float:
+    try:
+        weight = float(weight)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"weight must be a positive number [N], got {weight!r}") from exc
+    if not (np.isfinite(weight) and weight > 0):
+        raise InputError(f"weight must be a positive number [N], got {weight!r}")
+    return weight
+
+
+def _check_coms(com_xy, name: str = "com_xy", allow_single: bool = True) -> np.ndarray:
+    shape_text = "(2,) or (n, 2)" if allow_single else "(n, 2)"
+    try:
+        com = np.asarray(com_xy, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be numbers with shape {shape_text}, got {com_xy!r}") from exc
+    if com.shape[-1:] != (2,) or com.ndim > 2 or (not allow_single and com.ndim != 2):
+        raise InputError(f"{name} must have shape {shape_text}, got {com.shape}")
+    if not np.isfinite(com).all():
+        raise InputError(f"{name} must be finite numbers")
+    return com
+
+
+def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, route, index) -> None:
+    """The general route (Clarabel) for the CoMs ``coms[index]``, writing unit-weight answers in place."""
+    if not len(index):
+        return
+    tester = _PointTester(contacts)
+    tol_force = FEASIBILITY_TOL
+    tol_torque = FEASIBILITY_TOL * contacts.scale
+    for j in index:
+        c = coms[j]
+        route[j] = "clarabel"
+        ok, f = tester.test(c)
+        if not ok:
+            continue
+        r = _residuals(contacts, f, c, 1.0)
+        if not _accept(r, f, tol_force, tol_torque):
+            # an interior-point answer that is only "almost" solved (large internal forces far from
+            # the contacts): decide with the always-feasible friction-reserve program
+            ok, f = tester.reserve_test(c)
+            if not ok:
+                continue
+            r = _residuals(contacts, f, c, 1.0)
+            if not _accept(r, f, tol_force, tol_torque):
+                continue
+        feas[j] = True
+        forces[j] = f
+        for key in res:
+            res[key][j] = r[key]
+
+
+def _dedicated_tests(contacts: Contacts, data: _Plain, coms: np.ndarray, feas, forces, res, route) -> np.ndarray:
+    """The dedicated route for every CoM; returns the indices it could not certify."""
+    n, k = len(coms), contacts.k
+    b = _rhs((coms - data.center[:2]) / data.length)
+    m = np.broadcast_to(contacts.mu, (n, k))
+    status, v, _ = _dual.point_tests(data.a, np.zeros(n, dtype=np.int64), b, m)
+    yes = status == _dual.FEASIBLE
+    f = np.einsum("kab,nkb->nka", data.frames, v[yes])
+    r = _residuals_stack(contacts.points, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu,
+                         f, coms[yes], 1.0)
+    big = np.maximum(1.0, np.abs(f).max(axis=(1, 2))) if len(f) else np.zeros(0)
+    good = (r["force"] <= _DUAL_TOL * big) & (r["torque"] <= _DUAL_TOL * contacts.scale * big) & (r["cone"] <= _DUAL_TOL * big)
+    idx = np.flatnonzero(yes)
+    feas[idx[good]] = True
+    forces[idx[good]] = f[good]
+    for key in res:
+        res[key][idx[good]] = r[key][good]
+    no = status == _dual.INFEASIBLE
+    decided = no.copy()
+    decided[idx[good]] = True
+    route[decided] = "dual"
+    return np.flatnonzero(~decided)
+
+
+#: World residuals of a dedicated-route witness (relative to the weight, or weight times size for
+#: torques) above which it is re-solved by the general route; the solver's own tolerance is 1e-13.
+_DUAL_TOL = 1e-11
 
 
 def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0) -> EquilibriumResult:
@@ -195,8 +405,10 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0) -> Equilibri
     Returns
     -------
     EquilibriumResult
-        Scalars for one position, arrays (leading axis n) for many. The solver object is built once
-        and re-solved for each position.
+        Scalars for one position, arrays (leading axis n) for many. Plain, non-collinear point
+        contacts take the dedicated route (certified Newton on the dual, vectorized over the
+        points); every point it cannot certify, and every other stance, takes the general route
+        (Clarabel, one solver object re-solved for each position). ``route`` says which answered.
 
     Raises
     ------
@@ -212,47 +424,151 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0) -> Equilibri
     """
     if not isinstance(contacts, Contacts):
         raise InputError(f"contacts must be a poise.Contacts, got {type(contacts).__name__}")
-    try:
-        com = np.asarray(com_xy, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"com_xy must be numbers with shape (2,) or (n, 2), got {com_xy!r}") from exc
-    if com.shape[-1:] != (2,) or com.ndim > 2:
-        raise InputError(f"com_xy must have shape (2,) or (n, 2), got {com.shape}")
-    if not np.isfinite(com).all():
-        raise InputError("com_xy must be finite numbers")
-    try:
-        weight = float(weight)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"weight must be a positive number [N], got {weight!r}") from exc
-    if not (np.isfinite(weight) and weight > 0):
-        raise InputError(f"weight must be a positive number [N], got {weight!r}")
-    tester = _PointTester(contacts)
+    com = _check_coms(com_xy)
+    weight = _check_weight(weight)
     single = com.ndim == 1
     coms = com.reshape(-1, 2)
     n, k = len(coms), contacts.k
     feas = np.zeros(n, dtype=bool)
     forces = np.full((n, k, 3), np.nan)
     res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
-    tol_force = FEASIBILITY_TOL
-    tol_torque = FEASIBILITY_TOL * contacts.scale
-    for j, c in enumerate(coms):
-        ok, f = tester.test(c)
-        if not ok:
-            continue
-        r = _residuals(contacts, f, c, 1.0)
-        if not _accept(r, f, tol_force, tol_torque):
-            # an interior-point answer that is only "almost" solved (large internal forces far from
-            # the contacts): decide with the always-feasible friction-reserve program
-            ok, f = tester.reserve_test(c)
-            if not ok:
-                continue
-            r = _residuals(contacts, f, c, 1.0)
-            if not _accept(r, f, tol_force, tol_torque):
-                continue
-        feas[j] = True
-        forces[j] = f * weight
-        for key in res:
-            res[key][j] = r[key] * weight
+    route = np.full(n, "clarabel", dtype=object)
+    data = _plain(contacts)
+    if data.ok:
+        rest = _dedicated_tests(contacts, data, coms, feas, forces, res, route)
+    else:
+        rest = np.arange(n)
+    _general_tests(contacts, coms, feas, forces, res, route, rest)
+    forces *= weight
+    for key in res:
+        res[key] *= weight
+    route = route.astype(str)
     if single:
-        return EquilibriumResult(bool(feas[0]), forces[0], {key: float(v[0]) for key, v in res.items()}, com.copy(), weight)
-    return EquilibriumResult(feas, forces, res, coms.copy(), weight)
+        return EquilibriumResult(bool(feas[0]), forces[0], {key: float(v[0]) for key, v in res.items()}, com.copy(),
+                                 weight, str(route[0]))
+    return EquilibriumResult(feas, forces, res, coms.copy(), weight, route)
+
+
+@dataclass(frozen=True, eq=False)
+class ManyResult:
+    """Answer of :func:`equilibrium_many`: one CoM per stance.
+
+    Attributes
+    ----------
+    feasible : ndarray of bool, shape (n,)
+    forces : ndarray, shape (n, kmax, 3)
+        Witness contact forces [N] of stance ``j`` in ``forces[j, :k_j]`` (least-norm balancing
+        set); NaN where infeasible and in the padding beyond ``k_j``.
+    residual : dict of ndarray, shape (n,)
+        ``"force"`` [N], ``"torque"`` [N m], ``"cone"`` [N] as in :class:`EquilibriumResult`.
+    com_xy : ndarray, shape (n, 2)
+        The CoM positions tested [m].
+    weight : float
+        ``W`` [N].
+    route : ndarray of str, shape (n,)
+        ``"dual"`` or ``"clarabel"``, as in :class:`EquilibriumResult`.
+    """
+
+    feasible: np.ndarray
+    forces: np.ndarray
+    residual: dict
+    com_xy: np.ndarray
+    weight: float
+    route: np.ndarray
+
+
+def equilibrium_many(stances, coms, *, weight: float = 1.0) -> ManyResult:
+    """Exact equilibrium tests of many stances, one CoM each (a planner's query; eq. 1, 2).
+
+    Stances of plain point contacts are grouped by their number of contacts ``k``; each group's
+    balance rows are built and solved at once, vectorized across stances, by the dedicated route
+    (as in :func:`equilibrium`, with the same certificates). Every other stance, and every answer
+    the dedicated route cannot certify, takes the general route (Clarabel) one by one.
+
+    Parameters
+    ----------
+    stances : iterable of Contacts, length n
+        Any mix of sizes ``k``.
+    coms : array_like, shape (n, 2)
+        One horizontal CoM position per stance [m].
+    weight : float, optional
+        The body's weight ``W`` [N]. Default 1.
+
+    Returns
+    -------
+    ManyResult
+
+    Raises
+    ------
+    InputError
+        A stance that is not a ``Contacts`` (with its index), ``coms`` not of shape (n, 2) for n
+        stances or not finite, ``weight`` not positive.
+
+    Examples
+    --------
+    >>> import poise
+    >>> flat = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, mu=0.3)
+    >>> poise.equilibrium_many([flat, flat], [[0.2, 0.2], [0.8, 0.8]]).feasible.tolist()
+    [True, False]
+    """
+    stances = list(stances)
+    for j, c in enumerate(stances):
+        if not isinstance(c, Contacts):
+            raise InputError(f"stances[{j}] must be a poise.Contacts, got {type(c).__name__}")
+    com = _check_coms(coms, "coms", allow_single=False)
+    if len(com) != len(stances):
+        raise InputError(f"coms must have one row per stance: {len(stances)} stances, got coms of shape {com.shape}")
+    weight = _check_weight(weight)
+    n = len(stances)
+    ks = np.array([c.k for c in stances], dtype=int)
+    kmax = int(ks.max()) if n else 0
+    feas = np.zeros(n, dtype=bool)
+    forces = np.full((n, kmax, 3), np.nan)
+    res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
+    route = np.full(n, "clarabel", dtype=object)
+    plain = np.array([dedicated_applies(c) for c in stances], dtype=bool)
+    rest = list(np.flatnonzero(~plain))
+    for k in np.unique(ks[plain]):
+        idx = np.flatnonzero(plain & (ks == k))
+        pts = np.stack([stances[i].points for i in idx])
+        keep = ~_collinear_stack(pts)
+        rest.extend(idx[~keep])
+        idx, pts = idx[keep], pts[keep]
+        if not len(idx):
+            continue
+        nrm = np.stack([stances[i].normals for i in idx])
+        mu = np.stack([stances[i].mu for i in idx])
+        # the least-norm witness does not depend on the tangent frames: build them at once
+        ts, tt = (x.reshape(nrm.shape) for x in tangent_frames(nrm.reshape(-1, 3)))
+        a, center, length = _dual.plain_rows(pts, nrm, ts, tt)
+        b = _rhs((com[idx] - center[:, :2]) / length[:, None])
+        status, v, _ = _dual.point_tests(a, np.arange(len(idx), dtype=np.int64), b, mu)
+        frames = np.stack([ts, tt, nrm], axis=3)
+        f = np.einsum("gkab,gkb->gka", frames, v)
+        r = _residuals_stack(pts, nrm, ts, tt, mu, f, com[idx], 1.0)
+        big = np.maximum(1.0, np.nan_to_num(np.abs(f).max(axis=(1, 2)), nan=1.0))
+        good = (status == _dual.FEASIBLE) & (r["force"] <= _DUAL_TOL * big) & (r["cone"] <= _DUAL_TOL * big)
+        good &= r["torque"] <= _DUAL_TOL * length * big
+        sel = idx[good]
+        feas[sel] = True
+        forces[sel, :k] = f[good]
+        for key in res:
+            res[key][sel] = r[key][good]
+        decided = good | (status == _dual.INFEASIBLE)
+        route[idx[decided]] = "dual"
+        rest.extend(idx[~decided])
+    for j in sorted(int(i) for i in rest):
+        c = stances[j]
+        fe, fo = np.zeros(1, dtype=bool), np.full((1, c.k, 3), np.nan)
+        rr = {key: np.full(1, np.nan) for key in res}
+        ro = np.full(1, "clarabel", dtype=object)
+        _general_tests(c, com[j : j + 1], fe, fo, rr, ro, [0])
+        feas[j] = fe[0]
+        forces[j, : c.k] = fo[0]
+        for key in res:
+            res[key][j] = rr[key][0]
+        route[j] = ro[0]
+    forces *= weight
+    for key in res:
+        res[key] *= weight
+    return ManyResult(feas, forces, res, com.copy(), weight, route.astype(str))
