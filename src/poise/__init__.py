@@ -22,6 +22,7 @@ from .contacts import (
 )
 from .equilibrium import EquilibriumResult, equilibrium, equilibrium_many
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
+from .friction import required_friction
 from .projection import project
 from .region import BoundaryPiece, Region, SupportPoint
 from .scenes import list_scenes, load_scene, scene
@@ -40,6 +41,7 @@ __all__ = [
     "EquilibriumResult",
     "equilibrium",
     "equilibrium_many",
+    "required_friction",
     "InputError",
     "MissingExtraError",
     "NotTameError",

@@ -110,7 +110,7 @@ def project(w: np.ndarray, m: np.ndarray):
     r = np.hypot(t[..., 0], t[..., 1])
     finite = np.isfinite(m)
     mf = np.where(finite, m, 0.0)
-    inside = (r <= mf * nrm) & finite
+    inside = (r <= mf * nrm) & (nrm >= 0) & finite
     polar = (mf * r <= -nrm) & finite
     edge = finite & ~inside & ~polar
     denom = 1.0 + mf * mf
@@ -259,7 +259,7 @@ def _project_only(w, m):
     r = np.hypot(t[..., 0], t[..., 1])
     finite = np.isfinite(m)
     mf = np.where(finite, m, 0.0)
-    inside = (r <= mf * nrm) & finite
+    inside = (r <= mf * nrm) & (nrm >= 0) & finite
     polar = (mf * r <= -nrm) & finite
     edge = finite & ~inside & ~polar
     alpha = (mf * r + nrm) / (1.0 + mf * mf)
@@ -282,7 +282,7 @@ def certify(a: np.ndarray, b: np.ndarray, m: np.ndarray, y0: np.ndarray, *, max_
     hyperplane ``b . y = 1`` (``E`` stacks the local normals ``(0, 0, 1)``), by damped Newton in
     the hyperplane's coordinates. ``psi = 0`` exactly where every ``(A^T y)_i`` is inside its
     polar cone with margin ``delta``: a certificate, which :func:`_farkas` then checks. ``delta``
-    is ``1e-9 |A| |y0|`` per problem, a hundred times the margin the check demands.
+    is ``1e-9 |A| |y|`` (updated at every step), a hundred times the margin the check demands.
 
     Returns
     -------
@@ -299,9 +299,7 @@ def certify(a: np.ndarray, b: np.ndarray, m: np.ndarray, y0: np.ndarray, *, max_
     _, _, vt = np.linalg.svd(b[:, None, :])
     nb = np.swapaxes(vt[:, 1:, :], 1, 2)  # (n, 6, 5)
     amax = np.abs(a).max(axis=(1, 2))
-    delta = 1e-9 * amax * np.maximum(1.0, np.abs(y).max(axis=1))
     shift = np.zeros((n, k, 3))
-    shift[..., 2] = delta[:, None]
     y_out = y.copy()
     idx = np.arange(n)
     eye5 = np.eye(5)
@@ -310,6 +308,8 @@ def certify(a: np.ndarray, b: np.ndarray, m: np.ndarray, y0: np.ndarray, *, max_
             break
         aa, mm, nn_ = a[idx], m[idx], nb[idx]
         at = np.swapaxes(aa, 1, 2)
+        # the margin follows |y| (the certificate's scale), a hundred times what _farkas demands
+        shift[idx, :, 2] = (1e-9 * amax[idx] * np.maximum(1.0, np.abs(y).max(axis=1)))[:, None]
         w = np.matmul(at, y[:, :, None])[..., 0].reshape(len(idx), k, 3) + shift[idx]
         p, jac = project(w, mm)
         good = _farkas(aa, b[idx], y, mm)
@@ -360,7 +360,7 @@ def decide(a: np.ndarray, b: np.ndarray, m: np.ndarray):
     status, v, y = solve(a, b, m, max_iter=8, max_halvings=4, y_big=1e8)
     left = np.flatnonzero(status == UNKNOWN)
     if len(left):
-        ok, yc = certify(a[left], b[left], m[left], y[left], max_iter=40, max_halvings=20)
+        ok, yc = certify(a[left], b[left], m[left], y[left], max_iter=100, max_halvings=30)
         status[left[ok]] = INFEASIBLE
         y[left[ok]] = yc[ok]
         left = left[~ok]

@@ -90,7 +90,7 @@ def _project_all_py(w, m, k, p, jac, want_jac):
                 jac[i, 2, 2] = 1.0 if nn > 0.0 else 0.0
             continue
         r = math.hypot(t0, t1)
-        if r <= mi * nn:
+        if r <= mi * nn and nn >= 0.0:
             p[3 * i] = t0
             p[3 * i + 1] = t1
             p[3 * i + 2] = nn
@@ -295,10 +295,13 @@ def _certify1_py(a, b, m, k, amax, y, iters, halvings, p, jac, w, hess, rhs, yt,
     for r in range(6):
         y[r] = y[r] / by if by > 0.0 else b[r] / bb
         ymax = max(ymax, abs(y[r]))
-    delta = 1e-9 * amax * max(1.0, ymax)
     for _ in range(iters):
         if _farkas1(a, b, y, m, k, amax, g):
             return True
+        ymax = 0.0
+        for r in range(6):
+            ymax = max(ymax, abs(y[r]))
+        delta = 1e-9 * amax * max(1.0, ymax)
         for j in range(nv):
             s = 0.0
             for r in range(6):
@@ -409,7 +412,7 @@ def _decide_all(a_all, which, b_all, m_all, status, v_all, y_all):
         if st == -1:
             for r in range(6):
                 y1[r] = y[r]
-            if _certify1(a, b, m, k, amax, y1, 40, 20, p, jac, w, hess, rhs, yt, g):
+            if _certify1(a, b, m, k, amax, y1, 100, 30, p, jac, w, hess, rhs, yt, g):
                 st = 0
                 for r in range(6):
                     y[r] = y1[r]

@@ -1,0 +1,236 @@
+"""Required friction: the smallest friction factor under which a CoM position is in equilibrium.
+
+For a CoM ``c`` and friction coefficients scaled by ``s >= 0``, let ``F(s)`` say whether balancing
+forces exist in the cones ``|f_t,i| <= s mu_i f_n,i`` (eq. 1, 2 with ``mu_i -> s mu_i``). The cones
+grow with ``s``, so ``F`` is monotone and
+
+    s*(c) = inf { s >= 0 : F(s) }  =  min over balancing f of  max_i |f_t,i| / (mu_i f_n,i)    (RF)
+
+is a quasi-convex program (a min-max of ratios; it is not a second-order-cone program in any
+variables we know of: the cone condition is bilinear in ``s`` and ``f_n``). poise brackets
+``s*`` between certified bounds, each exact point test (:mod:`poise._dual`) tightening the
+bracket by more than bisection would:
+
+* a **witness** ``f`` feasible at ``s`` is feasible at ``s' = max_i |f_t,i| / (mu_i f_n,i) <= s``,
+  so ``s* <= s'``;
+* a **Farkas vector** ``y`` proving infeasibility at ``s`` (``b . y > 0``, ``g = A^T y`` in the polar
+  cones) proves it for every ``s' <= min_i -g_n,i / (mu_i |g_t,i|)`` (``>= s``), so ``s*`` is at
+  least that (less the certificate's rounding margin).
+
+The first tests are at ``s = 0`` (frictionless: ``s* = 0`` where normal forces alone balance, as
+on flat ground inside the support polygon) and ``s = 1`` (the scene's friction); then ``s`` grows
+geometrically until a witness appears, and the bracket is halved (geometric mean while it spans
+more than a factor 2, then arithmetic) until ``upper - lower <= rtol * upper``. A test the
+dedicated route cannot certify (within about 1e-9 of ``s*``) is decided by Clarabel.
+
+``s* = inf`` is reported where no friction suffices: certified lower bounds beyond
+:data:`S_MAX` (flat ground outside the support polygon gives exact certificates, whose bound is
+infinite). On uneven ground ``s*`` is finite almost everywhere: with unbounded friction a
+sloped contact can pull down.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _dual
+from .contacts import Contacts
+from .errors import InputError
+
+__all__ = ["required_friction", "S_MAX", "S_MIN"]
+
+#: Friction factors beyond this count as "no friction suffices" (``inf``).
+S_MAX = 1e12
+#: Where no witness is found up to this factor, a linear program decides whether any friction
+#: suffices (cones replaced by the half-spaces ``f_n >= 0``); its witness bounds ``s*``.
+S_LP = 1e3
+#: The bracket also stops once its upper end is below this (``s*`` is then 0 to within it; the
+#: dedicated route proves ``s* = 0`` exactly with a frictionless witness).
+S_MIN = 1e-13
+_MAX_ROUNDS = 200
+
+
+def required_friction(contacts: Contacts, com, *, rtol: float = 1e-10, bounds: bool = False):
+    """The smallest factor ``s >= 0`` such that the CoM is in equilibrium with friction ``s * mu_i``.
+
+    Parameters
+    ----------
+    contacts : Contacts
+    com : array_like, shape (2,) or (n, 2)
+        Horizontal CoM position(s) [m].
+    rtol : float, optional
+        Relative width of the certified bracket at which to stop (default 1e-10; at least 1e-13).
+    bounds : bool, optional
+        Return the certified bracket ``(lower, upper)`` instead of ``upper``.
+
+    Returns
+    -------
+    float or ndarray, shape (n,), or a pair of them
+        ``s*`` [-] (the bracket's upper end: at friction ``upper * mu_i`` a balancing force set
+        exists). 0 where normal forces alone balance; ``inf`` where no friction suffices (see the
+        module notes). ``s* <= 1`` exactly where :func:`poise.equilibrium` says feasible.
+
+    Raises
+    ------
+    InputError
+        ``com`` of the wrong shape or not finite, ``rtol`` not in [1e-13, 1).
+
+    Examples
+    --------
+    >>> import poise
+    >>> flat = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, mu=0.3)
+    >>> float(poise.required_friction(flat, [0.2, 0.2])), float(poise.required_friction(flat, [0.8, 0.8]))
+    (0.0, inf)
+    """
+    from .equilibrium import _check_coms, _plain, _rhs
+
+    if not isinstance(contacts, Contacts):
+        raise InputError(f"contacts must be a poise.Contacts, got {type(contacts).__name__}")
+    com = _check_coms(com, "com")
+    try:
+        rtol = float(rtol)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"rtol must be a number in [1e-13, 1), got {rtol!r}") from exc
+    if not (1e-13 <= rtol < 1):
+        raise InputError(f"rtol must be a number in [1e-13, 1), got {rtol!r}")
+    single = com.ndim == 1
+    coms = com.reshape(-1, 2)
+    data = _plain(contacts)
+    if data.ok:
+        b = _rhs((coms - data.center[:2]) / data.length)
+        lo, hi = _bracket(contacts, data.a[0], b, coms, rtol)
+    else:
+        lo, hi = _bracket_general(contacts, coms, rtol)
+    if single:
+        lo, hi = float(lo[0]), float(hi[0])
+    return (lo, hi) if bounds else hi
+
+
+def _witness_bound(v: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    """``max_i |f_t,i| / (mu_i f_n,i)`` of local witnesses (n, k, 3): the scale they are feasible at."""
+    t = np.hypot(v[..., 0], v[..., 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(t > 0, t / (mu * v[..., 2]), 0.0)
+    ratio = np.where(np.isnan(ratio), np.inf, ratio)
+    return ratio.max(axis=-1)
+
+
+def _certificate_bound(a: np.ndarray, y: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    """The largest ``s`` at which the Farkas vectors ``y`` (n, 6) still prove infeasibility (rows ``a`` (6, 3k))."""
+    n, k = len(y), len(mu)
+    g = (y @ a).reshape(n, k, 3)
+    gt = np.hypot(g[..., 0], g[..., 1])
+    margin = _dual.CERT_MARGIN * np.abs(a).max() * np.abs(y).max(axis=1)
+    num = -g[..., 2] - margin[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(gt > 0, num / (mu * gt), np.where(num > 0, np.inf, -np.inf))
+    return np.maximum(s.min(axis=1), 0.0)
+
+
+def _general_feasible(contacts: Contacts, com: np.ndarray, s: float) -> bool:
+    """Clarabel's answer (the general route of :func:`poise.equilibrium`) at friction ``s * mu``."""
+    from .equilibrium import equilibrium
+
+    if s <= 0 or not np.isfinite(s):
+        raise AssertionError("general tests are for finite positive scales")
+    return bool(equilibrium(contacts.with_mu(contacts.mu * s), com).feasible)
+
+
+def _bracket(contacts: Contacts, a: np.ndarray, b: np.ndarray, coms: np.ndarray, rtol: float):
+    """Certified brackets ``(lower, upper)`` of ``s*`` for many CoMs of one stance (dedicated route)."""
+    n, k = len(b), contacts.k
+    mu = contacts.mu
+    lo = np.zeros(n)
+    hi = np.full(n, np.inf)
+    grow = np.ones(n)  # next trial while no witness is known
+    active = np.arange(n)
+    for rnd in range(_MAX_ROUNDS):
+        if not len(active):
+            break
+        if rnd == 0:
+            s = np.zeros(len(active))
+        else:
+            l_, h_ = lo[active], hi[active]
+            geo = np.sqrt(np.maximum(l_, 1e-300) * h_)
+            mid = np.where((l_ > 0) & (h_ > 2 * l_), geo, 0.5 * (l_ + h_))
+            mid = np.where(l_ <= 0, 0.5 * h_, mid)
+            s = np.where(np.isfinite(h_), mid, np.maximum(grow[active], 2 * l_))
+        status, v, y = _dual.point_tests(a[None], np.zeros(len(active), dtype=np.int64), b[active], s[:, None] * mu)
+        yes = status == _dual.FEASIBLE
+        no = status == _dual.INFEASIBLE
+        unk = ~(yes | no)
+        if yes.any():
+            ia = active[yes]
+            hi[ia] = np.minimum(hi[ia], np.minimum(_witness_bound(v[yes], mu), s[yes]))
+        if no.any():
+            ib = active[no]
+            lo[ib] = np.maximum(lo[ib], np.maximum(_certificate_bound(a, y[no], mu), s[no]))
+        for j in np.flatnonzero(unk):
+            i = active[j]
+            if s[j] <= 0:
+                continue  # frictionless test undecided: the bracket starts at 0 anyway
+            if _general_feasible(contacts, coms[i], s[j]):
+                hi[i] = min(hi[i], s[j])
+            else:
+                lo[i] = max(lo[i], s[j])
+        grow[active] = np.where(rnd == 0, 1.0, 4.0 * np.maximum(s, 0.25))
+        # beyond S_LP the conic tests grow ill-conditioned: settle "is any friction enough?" by
+        # the linear program with half-space cones f_n >= 0 (HiGHS)
+        far = active[~np.isfinite(hi[active]) & (grow[active] > S_LP)]
+        for i in far:
+            ok, v = _half_space_lp(a, b[i], k)
+            if not ok:
+                lo[i] = hi[i] = np.inf
+                continue
+            bound = _witness_bound(v[None], mu)[0]
+            hi[i] = bound if np.isfinite(bound) else S_MAX
+        h_, l_ = hi[active], lo[active]
+        with np.errstate(invalid="ignore"):
+            done = (np.isfinite(h_) & (h_ - l_ <= rtol * h_)) | (l_ >= S_MAX) | (h_ <= S_MIN) | (np.isinf(l_))
+        active = active[~done]
+    lo = np.minimum(lo, hi)
+    big = lo >= S_MAX
+    lo[big] = hi[big] = np.inf
+    return lo, hi
+
+
+def _half_space_lp(a: np.ndarray, b: np.ndarray, k: int):
+    """Whether ``A v = b`` has a solution with every ``v_n,i >= 0`` (unbounded friction), by HiGHS.
+
+    Returns ``(feasible, v)`` with ``v`` (k, 3) local forces where feasible (checked: balance
+    residual below 1e-10).
+    """
+    from scipy.optimize import linprog
+
+    bounds = [(None, None), (None, None), (0.0, None)] * k
+    res = linprog(np.zeros(3 * k), A_eq=a, b_eq=b, bounds=bounds, method="highs")
+    if res.status == 2:
+        return False, None
+    if res.status != 0 or res.x is None or np.abs(a @ res.x - b).max() > 1e-10:
+        return True, np.full((k, 3), np.nan)  # undecided: treat as finite, bound by growth
+    return True, res.x.reshape(k, 3)
+
+
+def _bracket_general(contacts: Contacts, coms: np.ndarray, rtol: float):
+    """Bisection with Clarabel point tests, for stances the dedicated route does not model."""
+    n = len(coms)
+    lo = np.zeros(n)
+    hi = np.full(n, np.inf)
+    for i, c in enumerate(coms):
+        s = 1.0
+        while not np.isfinite(hi[i]) and s < S_MAX:
+            if _general_feasible(contacts, c, s):
+                hi[i] = s
+            else:
+                lo[i] = s
+                s *= 4.0
+        if not np.isfinite(hi[i]):
+            lo[i] = np.inf
+            continue
+        while hi[i] - lo[i] > rtol * hi[i] and hi[i] > S_MIN:
+            mid = np.sqrt(lo[i] * hi[i]) if lo[i] > 0 and hi[i] > 2 * lo[i] else 0.5 * (lo[i] + hi[i])
+            if _general_feasible(contacts, c, mid):
+                hi[i] = mid
+            else:
+                lo[i] = mid
+    return lo, hi
