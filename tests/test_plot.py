@@ -451,3 +451,47 @@ def test_figure_command(tmp_path, motivational, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]
     with pytest.raises(SystemExit):
         _cli(cmd, ["fig9"])
+
+
+# -- the friction map (issue 12, item 3) ---------------------------------------------------------
+
+
+def test_friction_map_grid_matches_point_tests():
+    """The grid is required_friction on its points; s* <= 1 exactly where the point test holds."""
+    from poise.plot.frictionmap import friction_grid
+
+    c = poise.scene("paper-experiment")
+    x, y, s = friction_grid(c, 9)
+    pts = np.stack(np.meshgrid(x, y), axis=-1).reshape(-1, 2)
+    feas = poise.equilibrium(c, pts).feasible.reshape(9, 9)
+    clear = np.abs(s - 1) > 1e-3
+    assert ((s <= 1) == feas)[clear].all()
+    assert np.isinf(s).any() and (s[np.isfinite(s)] >= 0).all()
+
+
+def test_friction_map_draws_the_iso_lines(tmp_path):
+    from poise.plot.frictionmap import friction_map
+
+    c = poise.scene("motivational")
+    ax = friction_map(c, resolution=10)
+    labels = [h.get_label() for h in ax.get_legend().legend_handles]
+    assert any("= 1: boundary" in t for t in labels) and any("0.87, 1.13" in t for t in labels)
+    assert any("Fig. 3" in t for t in labels)
+    out = tmp_path / "fm.png"
+    plot.save_figure(ax.figure, out)
+    assert out.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_friction_map_from_the_cli(tmp_path, monkeypatch):
+    import importlib
+
+    fm = importlib.import_module("poise.plot.frictionmap")
+    real = fm.friction_grid
+    monkeypatch.setattr(fm, "friction_grid", lambda c, resolution=81, **kw: real(c, 8, rtol=1e-3))
+    from poise import cli
+
+    out = tmp_path / "f.png"
+    assert cli.main(["figure", "friction-map", "--scene", "paper-experiment", "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == PNG_MAGIC
+    with pytest.raises(InputError):
+        plot.figure("friction-map", mu=0.3)

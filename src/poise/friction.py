@@ -130,10 +130,14 @@ def _certificate_bound(a: np.ndarray, y: np.ndarray, mu: np.ndarray) -> np.ndarr
 def _general_feasible(contacts: Contacts, com: np.ndarray, s: float) -> bool:
     """Clarabel's answer (the general route of :func:`poise.equilibrium`) at friction ``s * mu``."""
     from .equilibrium import equilibrium
+    from .errors import SolverError
 
     if s <= 0 or not np.isfinite(s):
         raise AssertionError("general tests are for finite positive scales")
-    return bool(equilibrium(contacts.with_mu(contacts.mu * s), com).feasible)
+    try:
+        return bool(equilibrium(contacts.with_mu(contacts.mu * s), com).feasible)
+    except SolverError:
+        return None  # undecided even by Clarabel: the bracket stays as it is
 
 
 def _bracket(contacts: Contacts, a: np.ndarray, b: np.ndarray, coms: np.ndarray, rtol: float):
@@ -144,6 +148,7 @@ def _bracket(contacts: Contacts, a: np.ndarray, b: np.ndarray, coms: np.ndarray,
     hi = np.full(n, np.inf)
     grow = np.ones(n)  # next trial while no witness is known
     active = np.arange(n)
+    stuck = np.zeros(n, dtype=bool)  # no solver could decide the last trial: keep the bracket
     for rnd in range(_MAX_ROUNDS):
         if not len(active):
             break
@@ -169,7 +174,10 @@ def _bracket(contacts: Contacts, a: np.ndarray, b: np.ndarray, coms: np.ndarray,
             i = active[j]
             if s[j] <= 0:
                 continue  # frictionless test undecided: the bracket starts at 0 anyway
-            if _general_feasible(contacts, coms[i], s[j]):
+            ok = _general_feasible(contacts, coms[i], s[j])
+            if ok is None:
+                stuck[i] = True
+            elif ok:
                 hi[i] = min(hi[i], s[j])
             else:
                 lo[i] = max(lo[i], s[j])
@@ -186,7 +194,7 @@ def _bracket(contacts: Contacts, a: np.ndarray, b: np.ndarray, coms: np.ndarray,
             hi[i] = bound if np.isfinite(bound) else S_MAX
         h_, l_ = hi[active], lo[active]
         with np.errstate(invalid="ignore"):
-            done = (np.isfinite(h_) & (h_ - l_ <= rtol * h_)) | (l_ >= S_MAX) | (h_ <= S_MIN) | (np.isinf(l_))
+            done = (np.isfinite(h_) & (h_ - l_ <= rtol * h_)) | (l_ >= S_MAX) | (h_ <= S_MIN) | np.isinf(l_) | stuck[active]
         active = active[~done]
     lo = np.minimum(lo, hi)
     big = lo >= S_MAX
@@ -219,7 +227,10 @@ def _bracket_general(contacts: Contacts, coms: np.ndarray, rtol: float):
     for i, c in enumerate(coms):
         s = 1.0
         while not np.isfinite(hi[i]) and s < S_MAX:
-            if _general_feasible(contacts, c, s):
+            ok = _general_feasible(contacts, c, s)
+            if ok is None:
+                break
+            if ok:
                 hi[i] = s
             else:
                 lo[i] = s
@@ -229,7 +240,10 @@ def _bracket_general(contacts: Contacts, coms: np.ndarray, rtol: float):
             continue
         while hi[i] - lo[i] > rtol * hi[i] and hi[i] > S_MIN:
             mid = np.sqrt(lo[i] * hi[i]) if lo[i] > 0 and hi[i] > 2 * lo[i] else 0.5 * (lo[i] + hi[i])
-            if _general_feasible(contacts, c, mid):
+            ok = _general_feasible(contacts, c, mid)
+            if ok is None:
+                break
+            if ok:
                 hi[i] = mid
             else:
                 lo[i] = mid

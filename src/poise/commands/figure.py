@@ -1,9 +1,9 @@
-"""``poise figure fig2|fig3|fig5``: the paper's figures from the built-in scenes."""
+"""``poise figure fig2|fig3|fig5|friction-map``: the paper's figures from the built-in scenes."""
 
 from __future__ import annotations
 
 NAME = "figure"
-HELP = "draw the paper's Fig. 2, 3 or 5 from the built-in scenes (PNG, SVG or PDF)"
+HELP = "draw the paper's Fig. 2, 3 or 5, or a friction map, from the built-in scenes (PNG, SVG or PDF)"
 
 _DESCRIPTION = """\
 Draw one of the paper's figures:
@@ -11,6 +11,10 @@ Draw one of the paper's figures:
   fig3  the motivational example's region at mu = 0.5, 0.4, 0.2, 0.1, boundary by type
   fig5  the experiment (paper-experiment): the region at mu = 0.26 and the band
         mu = 0.26 (1 +- 0.13), with measured critical CoM positions from --csv
+  friction-map  the required friction factor s* (poise.required_friction) over the
+        support polygon (default scene: motivational), with iso-lines at s* = 1 (the
+        region at the scene's mu), s* = 0.87 and 1.13 (the regions at mu (1 -+ 0.13))
+        and Fig. 3's mu' / mu
 
 The --csv file has a header row with columns x, y (the CoM position in metres) and an
 optional mode column (what was seen: two-contact/tip-over, SSI/roll, SSS/slide, or any text);
@@ -23,7 +27,7 @@ def add_arguments(parser) -> None:
 
     parser.description = _DESCRIPTION
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("name", choices=["fig2", "fig3", "fig5"], help="which figure")
+    parser.add_argument("name", choices=["fig2", "fig3", "fig5", "friction-map"], help="which figure")
     parser.add_argument(
         "--out",
         metavar="FILE",

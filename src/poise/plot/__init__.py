@@ -23,6 +23,7 @@ from ._base import _REGION_FILL as _REGION_FILL
 from ._base import FIGURES, PIECE_STYLES, cone_generators, cone_top_view
 from ._base import clip_to_box as clip_to_box
 from .figures import figure, format_for, read_measurements, save_figure
+from .frictionmap import friction_map
 from .top import plot_region, plot_stance
 
 __all__ = [
@@ -36,6 +37,7 @@ __all__ = [
     "cone_generators",
     "PIECE_STYLES",
     "FIGURES",
+    "friction_map",
 ]
 
 # the examples of the functions defined in the submodules run with ``doctest.testmod(poise.plot)``

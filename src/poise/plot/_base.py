@@ -35,6 +35,7 @@ FIGURES = {
     "fig2": "the motivational example's friction cones at mu = 0.7 (3D) and 0.5, 0.4, 0.2 (top view)",
     "fig3": "the motivational example's region at mu = 0.5, 0.4, 0.2, 0.1, boundary by type",
     "fig5": "the experiment's region at mu = 0.26, and the band mu = 0.26 (1 +- 0.13) with measured CoMs",
+    "friction-map": "the required friction factor over the support polygon, iso-lines at s = 1 and 1 +- 0.13",
 }
 
 _REGION_FILL = "#8CC5EC"

@@ -198,6 +198,10 @@ def figure(
       at ``mu = 0.5, 0.4, 0.2``.
     - ``"fig3"`` (paper Fig. 3): the motivational example's region ``R~`` at
       ``mu = 0.5, 0.4, 0.2, 0.1``, the boundary drawn by type.
+    - ``"friction-map"``: the required friction factor ``s*`` (:func:`poise.required_friction`)
+      as a heat map over the support polygon, iso-lines at ``s* = 1`` (the region at the scene's
+      ``mu``), ``0.87`` and ``1.13`` (the band ``mu (1 -+ 0.13)``) and Fig. 3's ``mu' / mu``
+      (:func:`poise.plot.frictionmap.friction_map`); default scene ``"motivational"``.
     - ``"fig5"`` (paper Fig. 5): the experiment ``paper-experiment``. (a) ``R~`` at ``mu = 0.26``
       with the contacts and cone projections; (b) the band between ``R~`` at
       ``mu = 0.26 (1 - 0.13)`` and at ``mu = 0.26 (1 + 0.13)`` (the measured friction's standard
@@ -207,7 +211,7 @@ def figure(
 
     Parameters
     ----------
-    name : {"fig2", "fig3", "fig5"}
+    name : {"fig2", "fig3", "fig5", "friction-map"}
     out : str or os.PathLike, optional
         Also save the figure there (PNG, SVG or PDF by suffix, see :func:`save_figure`).
     csv : str or os.PathLike, optional
@@ -250,6 +254,8 @@ def figure(
         mus = _panel_mus(mu, (0.7, 0.5, 0.4, 0.2))
     elif name == "fig3":
         mus = _panel_mus(mu, (0.5, 0.4, 0.2, 0.1))
+    elif mu is not None and name == "friction-map":
+        raise InputError("the friction map takes the scene's own mu; scale it with a scene file instead")
     elif mu is not None:
         try:
             nominal = float(mu)
@@ -264,6 +270,11 @@ def figure(
         fig = _fig2(contacts, mus, tol)
     elif name == "fig3":
         fig = _fig3(contacts, mus, tol)
+    elif name == "friction-map":
+        from .frictionmap import friction_map
+
+        fig = _new_figure(7.5, 7.4)
+        friction_map(contacts, fig.subplots())
     else:
         if mu is None:
             nominal = float(np.mean(contacts.mu))
