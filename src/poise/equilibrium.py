@@ -268,7 +268,7 @@ def dedicated_applies(contacts: Contacts) -> bool:
 class _Plain:
     """Cached dedicated-route data of one stance (balance rows, frames, collinearity)."""
 
-    __slots__ = ("a", "center", "length", "frames", "ok")
+    __slots__ = ("a", "center", "length", "frames", "ok", "p", "mu1", "scale", "work")
 
     def __init__(self, contacts: Contacts):
         pts, nrm = contacts.points[None], contacts.normals[None]
@@ -277,6 +277,56 @@ class _Plain:
         self.center, self.length = center[0], float(length[0])
         self.frames = np.stack([contacts.tangent_s, contacts.tangent_t, contacts.normals], axis=2)  # (k, 3, 3)
         self.ok = bool(dedicated_applies(contacts) and not _collinear_stack(pts)[0])
+        self.p = contacts.points - contacts.points.mean(axis=0)  # about the centroid (residuals)
+        self.mu1 = np.ascontiguousarray(contacts.mu[None], dtype=float)
+        self.scale = contacts.scale
+        k = contacts.k
+        # one-point work arrays for the compiled kernel: which, status, v, y
+        self.work = (np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros((1, 3 * k)), np.zeros((1, 6)))
+
+
+_NAN_RES = {"force": float("nan"), "torque": float("nan"), "cone": float("nan")}
+
+
+def _single_dedicated(contacts: Contacts, data: _Plain, com: np.ndarray, weight: float):
+    """The dedicated route for one CoM with as few array operations as possible (the planner's
+    single call); ``None`` if it cannot certify the answer (the general route then decides)."""
+    from ._dual_kernel import kernel
+
+    fn = kernel()
+    q0 = (com[0] - data.center[0]) / data.length
+    q1 = (com[1] - data.center[1]) / data.length
+    b = np.array([[0.0, 0.0, 1.0, q1, -q0, 0.0]])
+    if fn is None:
+        status, v, _ = _dual.point_tests(data.a, data.work[0], b, data.mu1, compiled=False)
+        st, v = int(status[0]), v[0]
+    else:
+        which, status, v, y = data.work
+        fn(data.a, which, b, data.mu1, status, v, y)
+        st, v = int(status[0]), v[0].reshape(-1, 3)
+    k = contacts.k
+    if st == _dual.INFEASIBLE:
+        return EquilibriumResult(False, np.full((k, 3), np.nan), dict(_NAN_RES), com.copy(), weight, "dual")
+    if st != _dual.FEASIBLE:
+        return None
+    f = np.einsum("kab,kb->ka", data.frames, v)
+    # eq. 1 residuals (as _residuals_stack): forces, torques about the centroid, cones
+    fsum = f.sum(axis=0)
+    fsum[2] -= 1.0
+    p = data.p
+    tau = (p[:, [1, 2, 0]] * f[:, [2, 0, 1]] - p[:, [2, 0, 1]] * f[:, [1, 2, 0]]).sum(axis=0)
+    c = contacts.points.mean(axis=0)
+    tau[0] -= com[1] - c[1]
+    tau[1] += com[0] - c[0]
+    local = np.einsum("ki,kij->kj", f, data.frames)
+    r_force = float(np.abs(fsum).max())
+    r_torque = float(np.abs(tau).max())
+    r_cone = max(0.0, float((np.hypot(local[:, 0], local[:, 1]) - contacts.mu * local[:, 2]).max()))
+    big = max(1.0, float(np.abs(f).max()))
+    if r_force > _DUAL_TOL * big or r_torque > _DUAL_TOL * data.scale * big or r_cone > _DUAL_TOL * big:
+        return None
+    res = {"force": r_force * weight, "torque": r_torque * weight, "cone": r_cone * weight}
+    return EquilibriumResult(True, f * weight, res, com.copy(), weight, "dual")
 
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -427,13 +477,17 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0) -> Equilibri
     com = _check_coms(com_xy)
     weight = _check_weight(weight)
     single = com.ndim == 1
+    data = _plain(contacts)
+    if single and data.ok:
+        fast = _single_dedicated(contacts, data, com, weight)
+        if fast is not None:
+            return fast
     coms = com.reshape(-1, 2)
     n, k = len(coms), contacts.k
     feas = np.zeros(n, dtype=bool)
     forces = np.full((n, k, 3), np.nan)
     res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
     route = np.full(n, "clarabel", dtype=object)
-    data = _plain(contacts)
     if data.ok:
         rest = _dedicated_tests(contacts, data, coms, feas, forces, res, route)
     else:
