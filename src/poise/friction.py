@@ -21,7 +21,10 @@ The first tests are at ``s = 0`` (frictionless: ``s* = 0`` where normal forces a
 on flat ground inside the support polygon) and ``s = 1`` (the scene's friction); then ``s`` grows
 geometrically until a witness appears, and the bracket is halved (geometric mean while it spans
 more than a factor 2, then arithmetic) until ``upper - lower <= rtol * upper``. A test the
-dedicated route cannot certify (within about 1e-9 of ``s*``) is decided by Clarabel.
+dedicated route cannot certify (from about 1e-6 relative of ``s*`` on, on some stances) is decided
+by Clarabel; the bracket's ends are then Clarabel's decisions, accurate to its tolerances (cone
+residuals up to 1e-9, which near ``s*`` can move the answer by about 1e-6 relative where the
+feasible forces pinch to a single set).
 
 ``s* = inf`` is reported where no friction suffices: certified lower bounds beyond
 :data:`S_MAX` (flat ground outside the support polygon gives exact certificates, whose bound is
