@@ -187,7 +187,9 @@ def test_many_stances_equal_one_by_one():
         one = poise.equilibrium(c, p, weight=3.0)
         assert many.feasible[j] == one.feasible
         if one.feasible:
-            assert np.allclose(many.forces[j, : c.k], one.forces, atol=1e-9)
+            # the same route gives the same forces; Clarabel's least-norm forces agree to its accuracy
+            same = many.route[j] == one.route == "dual"
+            assert np.allclose(many.forces[j, : c.k], one.forces, atol=1e-9 if same else 1e-4)
             _check_witness(c, p, many.forces[j, : c.k], 3.0)
         assert np.isnan(many.forces[j, c.k :]).all()
 

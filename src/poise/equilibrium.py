@@ -285,6 +285,16 @@ class _Plain:
         self.work = (np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros((1, 3 * k)), np.zeros((1, 6)))
 
 
+#: Without the compiled kernel, batches smaller than this take the general route.
+_NUMPY_MIN_BATCH = 8
+
+
+def _compiled() -> bool:
+    from ._dual_kernel import kernel
+
+    return kernel() is not None
+
+
 _NAN_RES = {"force": float("nan"), "torque": float("nan"), "cone": float("nan")}
 
 
@@ -293,17 +303,13 @@ def _single_dedicated(contacts: Contacts, data: _Plain, com: np.ndarray, weight:
     single call); ``None`` if it cannot certify the answer (the general route then decides)."""
     from ._dual_kernel import kernel
 
-    fn = kernel()
+    fn = kernel()  # (the caller checked that it exists)
     q0 = (com[0] - data.center[0]) / data.length
     q1 = (com[1] - data.center[1]) / data.length
     b = np.array([[0.0, 0.0, 1.0, q1, -q0, 0.0]])
-    if fn is None:
-        status, v, _ = _dual.point_tests(data.a, data.work[0], b, data.mu1, compiled=False)
-        st, v = int(status[0]), v[0]
-    else:
-        which, status, v, y = data.work
-        fn(data.a, which, b, data.mu1, status, v, y)
-        st, v = int(status[0]), v[0].reshape(-1, 3)
+    which, status, v, y = data.work
+    fn(data.a, which, b, data.mu1, status, v, y)
+    st, v = int(status[0]), v[0].reshape(-1, 3)
     k = contacts.k
     if st == _dual.INFEASIBLE:
         return EquilibriumResult(False, np.full((k, 3), np.nan), dict(_NAN_RES), com.copy(), weight, "dual")
@@ -478,7 +484,8 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0) -> Equilibri
     weight = _check_weight(weight)
     single = com.ndim == 1
     data = _plain(contacts)
-    if single and data.ok:
+    compiled = _compiled()
+    if single and data.ok and compiled:
         fast = _single_dedicated(contacts, data, com, weight)
         if fast is not None:
             return fast
@@ -488,7 +495,9 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0) -> Equilibri
     forces = np.full((n, k, 3), np.nan)
     res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
     route = np.full(n, "clarabel", dtype=object)
-    if data.ok:
+    # without numba the numpy route pays about 1.5 ms of array overhead per call: worth it from a
+    # few points on, where it beats Clarabel's 0.4 ms per point
+    if data.ok and (compiled or n >= _NUMPY_MIN_BATCH):
         rest = _dedicated_tests(contacts, data, coms, feas, forces, res, route)
     else:
         rest = np.arange(n)
