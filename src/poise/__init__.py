@@ -22,8 +22,9 @@ from .contacts import (
     support_polygon_inside_region,
     tame_margins,
 )
-from .equilibrium import EquilibriumResult, equilibrium
+from .equilibrium import EquilibriumResult, equilibrium, equilibrium_many
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
+from .friction import required_friction
 from .projection import project
 from .region import BoundaryPiece, Center, Nearest, Region, SupportPoint
 from .scenes import list_scenes, load_scene, scene
@@ -49,6 +50,8 @@ __all__ = [
     "tame_margins",
     "EquilibriumResult",
     "equilibrium",
+    "equilibrium_many",
+    "required_friction",
     "InputError",
     "MissingExtraError",
     "NotTameError",
