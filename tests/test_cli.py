@@ -195,3 +195,19 @@ def test_check_queries_of_an_empty_region():
     q = region_queries(empty, [0.0, 0.0])
     assert q["margin"] is None and q["nearest"] is None and q["center"] is None
     assert "empty" in describe_queries(q)[0]
+
+
+@pytest.mark.parametrize("com", [(-0.01, -0.012), (0.02, 0.0)])
+def test_check_required_friction_is_the_threshold_of_exact_point_tests(com, capsys):
+    """``required_friction`` in ``check --json``: the CoM holds at 1.0001 s mu and not at 0.9999 s mu
+    (exact point tests, independent of how the factor was found)."""
+    import poise
+
+    code, out, _ = run(["check", "paper-experiment", "--com", *map(str, com), "--json", "-"], capsys)
+    assert code == 0
+    rf = json.loads(out)["required_friction"]
+    assert rf["finite"] and rf["factor"] > 0
+    c = poise.scene("paper-experiment")
+    assert rf["mu"] == pytest.approx((rf["factor"] * c.mu).tolist(), rel=1e-12)
+    assert poise.equilibrium(c.with_mu(c.mu * rf["factor"] * 1.0001), com).feasible
+    assert not poise.equilibrium(c.with_mu(c.mu * rf["factor"] * 0.9999), com).feasible

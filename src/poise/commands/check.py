@@ -1,5 +1,6 @@
 """``poise check SCENE --com X Y``: the exact equilibrium test at one CoM position, with the
-margin there, the nearest boundary piece and the motion that starts on it, and the deepest CoM."""
+margin there, the nearest boundary piece and the motion that starts on it, the friction the CoM
+needs, and the deepest CoM."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from .. import equilibrium, region
+    from .. import equilibrium, region, required_friction
     from .._io import check_outputs, emit_json
     from ..errors import InputError
 
@@ -40,6 +41,12 @@ def run(args) -> int:
     options = load_options(args)
     res = equilibrium(contacts, args.com, weight=args.weight, **options)
     queries = region_queries(region(contacts, tol=args.tol, **options), args.com)
+    if any(v is not None for v in options.values()):
+        queries["required_friction"] = None  # defined for the static stance only
+    else:
+        s = float(required_friction(contacts, args.com))
+        queries["required_friction"] = {"factor": _num(s), "finite": math.isfinite(s),
+                                        "mu": [_num(s * m) for m in contacts.mu]}
     if args.json is not None:
         data = res.to_dict()
         data.update(queries)
@@ -56,6 +63,11 @@ def run(args) -> int:
         else:
             out.append("no contact forces inside the friction cones balance the weight there")
         out.extend(describe_queries(queries))
+        rf = queries["required_friction"]
+        if rf is not None:
+            out.append("required friction: no friction coefficients suffice here" if not rf["finite"] else
+                       f"required friction: {rf['factor']:.6g} x the scene's mu "
+                       f"(mu = {', '.join(f'{m:.4g}' for m in rf['mu'])})")
         sys.stdout.write("\n".join(out) + "\n")
     return 0
 
