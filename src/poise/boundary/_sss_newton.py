@@ -1,0 +1,443 @@
+"""The SSS dual system of :mod:`.sss` solved by Newton's method, batched (numpy) or point by point
+(the compiled kernel of :mod:`._kernels`): evaluation, Jacobian blocks, force magnitudes (eq. 14),
+the damped fallback and the forces' polish.
+
+Split out of :mod:`.sss` (behaviour unchanged); :mod:`.sss` re-exports every name.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import _kernels
+
+if TYPE_CHECKING:
+    from .sss import Geometry
+
+
+#: Largest residual of eq. 4a-4b (unit weight, scaled stance) left at a point's forces unpolished.
+_PRIMAL_TOL = 1e-12
+
+# ---------------------------------------------------------------------------------------------
+# continuation in the outward normal (the fast route)
+# ---------------------------------------------------------------------------------------------
+def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
+    """The SSS dual system at normals ``theta`` (n,) and states ``y`` (n, 4), batched.
+
+    Everything is a handful of numpy calls on all contacts and points at once (the cost at a few
+    dozen points is numpy's per-call overhead): the dual components ``(c_k . n_k, c_k . s_k,
+    c_k . t_k)`` are one product with ``geom.MP``, the generators ``u_k = n_k - mu_k c_t / |c_t|``
+    (with their torque rows) one with ``geom.WE``; the cofactors of eq. 9's matrix give its
+    determinant, its derivative and (their last component) the force magnitudes of eq. 14.
+
+    Returns a dict with ``F`` (4, n), ``u`` (the generators' three components, each (3, n)), ``ctn``
+    (3, n), ``K`` (3, 3, n) the cofactors ``q_{k+1} x q_{k+2}`` of eq. 9's columns ``q_k = (u_x, u_y,
+    g)_k`` and, with ``jac``, the Jacobian blocks ``g`` (3, n), ``R`` (3, n), ``sJ`` (n,); with
+    ``dtheta`` also ``Ft`` (4, n) = dF/dtheta.
+    """
+    n = len(theta)
+    Z = np.empty((6, n))
+    Z[:4] = y.T
+    np.sin(theta, out=Z[4])
+    np.cos(theta, out=Z[5])
+    C = geom.MP @ Z  # (c.n, c.s, c.t) of the three duals
+    cs, ct = C[3:6], C[6:9]
+    ctn = np.sqrt(cs * cs + ct * ct)
+    inv = 1.0 / ctn
+    PQ = np.empty((6, n))
+    np.multiply(cs, inv, out=PQ[:3])
+    np.multiply(ct, inv, out=PQ[3:])
+    rows = 40 if jac else 30
+    VE = geom.WE[:rows] @ PQ
+    VE += geom.W0[:rows]
+    VE = VE.reshape(rows // 5, 5, n)  # (component, contact, point)
+    F = np.empty((4, n))
+    np.subtract(C[0:3], geom.muc * ctn, out=F[:3])  # h_k = c_k . n_k - mu_k |c_k,t|
+    # eq. 9 determinant: cofactors K_k = q_{k+1} x q_{k+2} (component, contact), det = q_0 . K_0
+    K = VE[1:4, 1:4] * VE[2:5, 2:5]
+    K -= VE[2:5, 1:4] * VE[1:4, 2:5]
+    F[3] = np.einsum("cn,cn->n", VE[0:3, 0], K[:, 0])
+    out = {"F": F, "u": (VE[0, 0:3], VE[1, 0:3], VE[5, 0:3]), "ctn": ctn, "K": K, "VE": VE}
+    if not jac:
+        return out
+    # d det / d(p_k, q_k) = K_k . dq_k/d(p_k, q_k); through (p, q) = (c.s, c.t) / |c_t| and MP
+    DP = geom.WK @ K.reshape(9, n)
+    p, q = PQ[:3], PQ[3:]
+    beta = (DP[:3] * q - DP[3:] * p) * inv
+    A6 = np.empty((6, n))
+    np.multiply(beta, q, out=A6[:3])
+    np.multiply(beta, p, out=A6[3:])
+    Rz = geom.MST @ A6  # d det / dZ
+    out["g"] = VE[2, 0:3]
+    out["R"] = Rz[:3]
+    out["sJ"] = Rz[3]
+    out["_d"] = (Z, PQ, Rz)
+    if dtheta:
+        out["Ft"] = _core_dtheta(geom, out)
+    return out
+
+
+def _core_dtheta(geom: Geometry, o):
+    """``dF/dtheta`` (4, n) at the states of a :func:`_core` result computed with ``jac``."""
+    Z, PQ, Rz = o["_d"]
+    dC = geom.MPT @ Z[4:6]
+    Ft = np.empty((4, Z.shape[1]))
+    w = PQ * dC[3:9]
+    np.subtract(dC[0:3], geom.muc * (w[:3] + w[3:]), out=Ft[:3])
+    Ft[3] = Rz[4] * Z[5] - Rz[5] * Z[4]
+    return Ft
+
+
+def _solve_blocks(o, rhs):
+    """Solve ``J s = rhs`` (rhs (4, n)) with ``J = [[U, g], [R, sJ]]``, ``U`` rows ``u_k``.
+
+    ``U^-1`` by its adjugate (columns ``u_{k+1} x u_{k+2}``), then the Schur complement. The
+    factorization is kept in ``o``, so a second right-hand side costs a few products.
+    """
+    fac = o.get("fac")
+    if fac is None:
+        VE = o["VE"]
+        C = VE[4:7, 1:4] * VE[5:8, 2:5]  # (component, contact, n)
+        C -= VE[5:8, 1:4] * VE[4:7, 2:5]
+        idet = 1.0 / np.einsum("cn,cn->n", VE[3:6, 0], C[:, 0])
+        zg = np.einsum("kn,ckn->cn", o["g"], C) * idet
+        R = o["R"]
+        iden = 1.0 / (o["sJ"] - np.einsum("cn,cn->n", R, zg))
+        fac = o["fac"] = (C, idet, zg, iden)
+    C, idet, zg, iden = fac
+    zf = np.einsum("kn,ckn->cn", rhs[:3], C) * idet
+    sb = (rhs[3] - np.einsum("cn,cn->n", o["R"], zf)) * iden
+    out = np.empty_like(rhs)
+    np.subtract(zf, zg * sb, out=out[:3])
+    out[3] = sb
+    return out
+
+
+def _lambda_core(geom, o):
+    """Eq. 14 from :func:`_core`'s cofactors: the null vector of eq. 9's matrix (rows ``u_x, u_y,
+    g``), scaled to ``sum lambda u_z = 1``. The cofactors' rows are the rows' cross products:
+    ``u_x x u_y``, unless those two rows are nearly parallel, then the largest of the three."""
+    ux, uy, uz = o["u"]
+    K = o["K"]
+    lam = K[2]
+    nrm = np.einsum("kn,kn->n", lam, lam)
+    ref = np.einsum("kn,kn->n", ux, ux) * np.einsum("kn,kn->n", uy, uy)
+    weak = nrm < 1e-6 * ref
+    if weak.any():  # rows u_x, u_y nearly parallel: use the row of torques too
+        alt = [lam[:, weak], K[0][:, weak], K[1][:, weak]]
+        norms = np.stack([(v * v).sum(0) for v in alt])
+        best = np.argmax(norms, axis=0)
+        lam = lam.copy()
+        lam[:, weak] = np.choose(best, alt)  # (3, w) per choice
+    with np.errstate(all="ignore"):
+        return lam / np.einsum("kn,kn->n", lam, uz)
+
+
+def _eval(geom: Geometry, theta, y, want_theta=False):
+    """Residuals ``F (n, 4)`` and dense Jacobian ``J (n, 4, 4)`` (for tests and single points)."""
+    o = _core(geom, np.asarray(theta, dtype=float), np.asarray(y, dtype=float), dtheta=want_theta)
+    ux, uy, uz = o["u"]
+    n = len(theta)
+    J = np.empty((n, 4, 4))
+    J[:, :3, 0], J[:, :3, 1], J[:, :3, 2] = ux.T, uy.T, uz.T
+    J[:, :3, 3] = o["g"].T
+    J[:, 3, 0], J[:, 3, 1], J[:, 3, 2] = o["R"]
+    J[:, 3, 3] = o["sJ"]
+    u = np.stack([ux.T, uy.T, uz.T], axis=-1)
+    if want_theta:
+        return o["F"].T, J, u, o["ctn"].T, o["Ft"].T
+    return o["F"].T, J, u, o["ctn"].T
+
+
+def newton(geom: Geometry, theta, y0, *, iters: int = 30, ftol: float = 1e-13, full: bool = False):
+    """Batched Newton on the SSS dual system at fixed normals.
+
+    A point is accepted when its residual is below ``ftol``, or when its last Newton step was
+    below ``1e-7`` (quadratic convergence puts the residual after it near ``1e-14``); either way
+    the residual at the returned state is checked (``<= 100 ftol``, relaxed by ``1e-15 / |c_t|``
+    where a dual ``c_k`` nearly vanishes: round-off in its direction limits the precision there)
+    and the force magnitudes must be positive (eq. 14).
+
+    Returns
+    -------
+    y : ndarray, shape (n, 4)
+    ok : ndarray of bool, shape (n,)
+    lam, u : (with ``full``) force magnitudes (3, n) and generators (3 arrays (3, n)) at ``y``.
+    """
+    theta = np.asarray(theta, dtype=float)
+    y = np.array(y0, dtype=float, copy=True)
+    n = len(theta)
+    idx = np.arange(n)  # points still iterating
+    done = np.zeros(n, dtype=bool)  # converged, or last step tiny: evaluated and tested at the end
+    prev = np.full(n, np.inf)
+    ok = np.zeros(n, dtype=bool)
+    lam_out = np.full((3, n), np.nan)
+    u_out = np.full((3, 3, n), np.nan)
+    dy_out = np.full((n, 4), np.nan)
+    y_base = y.copy()
+    last = np.zeros_like(y)
+    alpha = np.ones(n)
+    with np.errstate(all="ignore"):
+        for it in range(iters + 1):
+            whole = len(idx) == n
+            o = _core(geom, theta if whole else theta[idx], y if whole else y[idx])
+            F = o["F"]
+            res = np.abs(F).max(axis=0)
+            conv = res <= np.maximum(ftol, 1e-16 / np.maximum(o["ctn"].min(axis=0), 1e-300))
+            if whole and it < iters and not conv.any() and (res < prev).all():
+                # the common first iterations: every point improves (and is finite), none is done
+                step = _solve_blocks(o, F)
+                st = step.T
+                if np.isfinite(st).all() and not (np.abs(step).max(axis=0) <= 1e-7).any():
+                    prev = res
+                    y_base[:] = y
+                    last[:] = st
+                    alpha[:] = 1.0
+                    y -= st
+                    continue
+            done[idx[conv]] = True
+            act = ~conv
+            # damped Newton: a step that does not reduce the residual is halved (from its base)
+            worse = act & (~np.isfinite(res) | (res >= prev[idx]))
+            if worse.any():
+                wi = idx[worse]
+                alpha[wi] *= 0.5
+                y[wi] = y_base[wi] - alpha[wi, None] * last[wi]
+            better = act & ~worse
+            keep_w = worse & (alpha[idx] >= 1e-4)
+            if not better.any() and not keep_w.any() or it == iters:
+                break
+            bi = idx[better]
+            prev[bi] = res[better]
+            step = _solve_blocks(o, F)[:, better]
+            fin = np.isfinite(step).all(axis=0)
+            if not fin.all():
+                bi, step = bi[fin], step[:, fin]
+            st = step.T
+            y_base[bi] = y[bi]
+            last[bi] = st
+            alpha[bi] = 1.0
+            y[bi] -= st
+            small = np.abs(step).max(axis=0) <= 1e-7
+            done[bi[small]] = True
+            live = np.zeros(n, dtype=bool)
+            live[bi[~small]] = True
+            live[idx[keep_w]] = True
+            idx = np.flatnonzero(live)  # sorted: all of them is the whole batch, in order
+            if len(idx) == 0:
+                break
+        ci = np.flatnonzero(done)
+        if len(ci):
+            # the accepted states, evaluated once more (all at once): residual test, forces, slopes
+            whole = len(ci) == n
+            o = _core(geom, theta if whole else theta[ci], y if whole else y[ci], jac=full, dtheta=full)
+            res = np.abs(o["F"]).max(axis=0)
+            ctmin = o["ctn"].min(axis=0)
+            lam = _lambda_core(geom, o)
+            u = o["u"]
+            # near the end of an arc one dual c_k vanishes and the generator u_k = n_k - mu c_t/|c_t|
+            # carries round-off amplified by 1/|c_t|: the achievable residual grows accordingly
+            floor = 100 * ftol + 1e-15 / np.maximum(ctmin, 1e-300)
+            fin = np.isfinite(lam).all(axis=0)
+            rough = (res > ftol) & (res <= floor) & fin
+            if rough.any():
+                pl, pu = _polish_primal(geom, lam[:, rough], tuple(a_[:, rough] for a_ in u))
+                lam = lam.copy()
+                lam[:, rough] = pl
+                u = tuple(_put(a_, rough, b_) for a_, b_ in zip(u, pu))
+                fin = np.isfinite(lam).all(axis=0)
+            ok[ci] = (res <= floor) & fin & (lam > 0).all(axis=0) & (ctmin > 1e-10)
+            if full and whole:
+                return y, ok, lam, u, -_solve_blocks(o, o["Ft"]).T
+            lam_out[:, ci] = lam
+            for a_ in range(3):
+                u_out[a_][:, ci] = u[a_]
+            if full:  # dy/dtheta (the Hermite guesses of the next level)
+                dy_out[ci] = -_solve_blocks(o, o["Ft"]).T
+    if full:
+        return y, ok, lam_out, (u_out[0], u_out[1], u_out[2]), dy_out
+    return y, ok
+
+
+def _polish_primal(geom, lam, u, iters: int = 4):
+    """Gauss-Newton on the forces ``lambda_i u_i(phi_i)`` so that eq. 4a-4b hold to round-off.
+
+    Used where the dual residual is limited by conditioning (a vanishing ``c_k``): the
+    minimum-norm steps in ``(phi, lambda)`` keep the forces on their cone boundaries and move
+    the CoM by about that residual, so the point stays feasible and on the boundary to that
+    precision. ``lam`` (3, m), ``u`` three (3, m) arrays; returns the polished pair.
+    """
+    X, N, S, T, mu = geom.X, geom.N, geom.S, geom.T, geom.mu
+    ux, uy, uz = u
+    uu = np.stack([ux, uy, uz], axis=-1)  # (3, m, 3)
+    phi = np.arctan2(np.einsum("imk,ik->im", uu, T), np.einsum("imk,ik->im", uu, S))  # (3, m)
+    lam = lam.copy()
+    for _ in range(iters):
+        c, s_ = np.cos(phi)[..., None], np.sin(phi)[..., None]
+        U = N[:, None, :] + mu[:, None, None] * (c * S[:, None, :] + s_ * T[:, None, :])  # (3, m, 3)
+        dU = mu[:, None, None] * (-s_ * S[:, None, :] + c * T[:, None, :])
+        g = X[:, None, 0] * U[..., 1] - X[:, None, 1] * U[..., 0]
+        dg = X[:, None, 0] * dU[..., 1] - X[:, None, 1] * dU[..., 0]
+        r = np.concatenate([(lam[..., None] * U).sum(0), (lam * g).sum(0)[:, None]], axis=1)  # (m, 4)
+        r[:, 2] -= 1.0
+        J = np.concatenate(
+            [
+                np.concatenate([U, g[..., None]], axis=-1),
+                np.concatenate([lam[..., None] * dU, (lam * dg)[..., None]], axis=-1),
+            ],
+            axis=0,
+        )  # (6, m, 4): d r / d (lam_1..3, phi_1..3)
+        J = np.transpose(J, (1, 2, 0))  # (m, 4, 6)
+        step = np.einsum("mij,mi->mj", J, np.linalg.solve(J @ np.transpose(J, (0, 2, 1)), r[..., None])[..., 0])
+        lam -= step[:, :3].T
+        phi -= step[:, 3:].T
+    c, s_ = np.cos(phi)[..., None], np.sin(phi)[..., None]
+    U = N[:, None, :] + mu[:, None, None] * (c * S[:, None, :] + s_ * T[:, None, :])
+    return lam, (U[..., 0], U[..., 1], U[..., 2])
+
+
+def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: bool):
+    """Plain Newton on the SSS dual system from accurate guesses, no damping (see :func:`solve_batch`).
+
+    With numba (:mod:`._kernels`) each point iterates on its own in compiled code; otherwise the
+    whole batch takes the same full steps in numpy (no per-point bookkeeping: at a few dozen
+    points numpy's per-call cost dominates) until every point has converged or diverged.
+
+    Returns ``(y (n, 4), ok (n,), lam (3, n), u (three (3, n) arrays), dy (n, 4) or None, pres (n,))``,
+    ``pres`` the largest residual of eq. 4a-4b at the forces ``lam u`` (:func:`_primal_residual`).
+    """
+    theta = np.ascontiguousarray(theta, dtype=float)
+    kern = _kernels.kernel()
+    if kern is not None:
+        y, ok, lam, u, dy, pres = kern(
+            geom.X, geom.N, geom.S, geom.T, geom.mu, theta, np.ascontiguousarray(guess, dtype=float), iters, ftol, slopes
+        )
+        return y, ok, lam, (u[0], u[1], u[2]), (dy if slopes else None), pres
+    y = np.array(guess, dtype=float, copy=True)
+    with np.errstate(all="ignore"):
+        for it in range(iters + 1):
+            last = it == iters
+            o = _core(geom, theta, y, jac=slopes or not last)
+            F = o["F"]
+            res = np.abs(F).max(axis=0)
+            ctmin = o["ctn"].min(axis=0)
+            conv = res <= np.maximum(ftol, 1e-16 / ctmin)
+            if last or (conv | ~np.isfinite(res)).all():
+                break
+            step = _solve_blocks(o, F)
+            o = F = None  # (a lower peak of memory: the next evaluation reuses it)
+            y -= step.T
+        lam = _lambda_core(geom, o)
+        # (nan forces compare False; points that stopped on the relaxed test are left to the
+        # caller's fallback, which polishes their forces)
+        ok = (res <= ftol) & (lam > 0).all(axis=0) & (ctmin > 1e-10)
+        dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
+    return y, ok, lam, o["u"], dy, _primal_residual(geom, lam, o["u"])
+
+
+def _primal_residual(geom: Geometry, lam, u):
+    """Largest residual of eq. 4a-4b (force balance for unit weight, vertical torque) at the forces
+    ``lam_k u_k``; ``lam`` (3, n), ``u`` three (3, n) arrays. Shape (n,)."""
+    ux, uy, uz = u
+    g = geom.X[:, 0:1] * uy - geom.X[:, 1:2] * ux
+    r = np.stack([(lam * ux).sum(0), (lam * uy).sum(0), (lam * uz).sum(0) - 1.0, (lam * g).sum(0)])
+    return np.abs(r).max(axis=0)
+
+
+def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol: float = 1e-13):
+    """Newton on the SSS dual system from accurate guesses, verified, with a robust fallback.
+
+    The fast path of :func:`trace_arc`: :func:`_batch` takes at most ``iters`` full Newton steps
+    per point, until the residual is below the acceptance level of :func:`newton` (``ftol``,
+    relaxed by ``1e-16 / |c_t|`` where a dual ``c_k`` nearly vanishes). The last evaluation gives
+    the forces and, with ``slopes``, ``dy/dtheta``. Points that fail the test (or whose forces are
+    not positive, eq. 14) are solved again by the damped :func:`newton` from their guesses.
+
+    Returns
+    -------
+    y : ndarray, shape (n, 4)
+    ok : ndarray of bool, shape (n,)
+    lam : ndarray, shape (3, n)
+        Force magnitudes.
+    u : tuple of three ndarray, shape (3, n)
+        The generators' components.
+    dy : ndarray, shape (n, 4), or None
+        ``dy/dtheta`` with ``slopes`` (``nan`` where unknown).
+    """
+    y, ok, lam, u, dy, pres = _batch(geom, theta, guess, iters=iters, ftol=ftol, slopes=slopes)
+    if ok.all() and (pres <= _PRIMAL_TOL).all():
+        return y, ok, lam, u, dy
+    lam = lam.copy()
+    u = tuple(a_.copy() for a_ in u)
+    if not ok.all():
+        theta = np.asarray(theta, dtype=float)
+        # from where the plain steps got to (near an arc's end the last digits need a few more
+        # steps), then, for what still fails, from the guesses
+        for start in (y, np.asarray(guess, dtype=float)):
+            bad = np.flatnonzero(~ok)
+            if len(bad) == 0:
+                break
+            y0 = start[bad]
+            fin = np.isfinite(y0).all(axis=1)
+            bad, y0 = bad[fin], y0[fin]
+            if len(bad) == 0:
+                continue
+            yb, okb, lb, ub, db = newton(geom, theta[bad], y0, ftol=ftol, full=True)
+            y[bad] = np.where(okb[:, None], yb, y[bad])
+            ok[bad] = okb
+            lam[:, bad] = lb
+            for a_, b_ in zip(u, ub):
+                a_[:, bad] = b_
+            pres[bad] = _primal_residual(geom, lb, ub)
+            if slopes:
+                dy[bad] = db
+    # The forces of eq. 14 hold eq. 1 to the dual residual times the conditioning of eq. 9's
+    # rows: where that leaves more than round-off, polish them (they stay on their cones).
+    rough = ok & ~(pres <= _PRIMAL_TOL)
+    if rough.any():
+        pl, pu = _polish_primal(geom, lam[:, rough], tuple(a_[:, rough] for a_ in u))
+        lam[:, rough] = pl
+        for a_, b_ in zip(u, pu):
+            a_[:, rough] = b_
+        ok[rough] = np.isfinite(pl).all(axis=0) & (pl > 0).all(axis=0)
+    return y, ok, lam, u, dy
+
+
+def _put(a, mask, b):
+    a = a.copy()
+    a[:, mask] = b
+    return a
+
+
+def _forces_xy(geom, lam, u):
+    """CoM (eq. 5) ``(n, 2)`` and forces ``(n, 3, 3)`` of magnitudes ``lam`` (3, n) along ``u``."""
+    n = lam.shape[1]
+    f = np.empty((3, 3, n))  # (component, contact, point)
+    for a_ in range(3):
+        np.multiply(lam, u[a_], out=f[a_])
+    xy = (geom.MTAU @ f.reshape(9, n)).T
+    return xy, f.transpose(2, 1, 0)
+
+
+def primal(geom: Geometry, theta, y):
+    """Forces (eq. 14) and CoM (eq. 5) of converged SSS dual states.
+
+    Returns
+    -------
+    xy : ndarray, shape (n, 2)
+    forces : ndarray, shape (n, 3, 3)
+    """
+    o = _core(geom, np.asarray(theta, dtype=float), np.asarray(y, dtype=float), jac=False)
+    return _forces_xy(geom, _lambda_core(geom, o), o["u"])
+
+
+def _derivative(geom, theta, y):
+    """``dy/dtheta`` on the SSS solution branch (implicit function theorem), shape (n, 4)."""
+    if _kernels.kernel() is not None:
+        return _batch(geom, theta, y, iters=0, ftol=np.inf, slopes=True)[4]
+    with np.errstate(all="ignore"):
+        o = _core(geom, np.asarray(theta, dtype=float), np.asarray(y, dtype=float), dtheta=True)
+        return -_solve_blocks(o, o["Ft"]).T
+

@@ -1,0 +1,457 @@
+"""Tracing the SSS curves of :mod:`.sss`: certified sampling of an arc between two known end states
+(two batched levels, then level-by-level refinement), sequential continuation, the derivative at an
+SSI end, and the single loop seeded from a conic program.
+
+Split out of :mod:`.sss` (behaviour unchanged); :mod:`.sss` re-exports every name.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import SolverError
+from ._sss_newton import _batch, _derivative, _forces_xy, newton, primal, solve_batch
+
+if TYPE_CHECKING:
+    from .sss import Geometry
+
+
+
+def _march(geom, ta, ya, da, tb, yb, *, max_steps: int = 400):
+    """Sequential continuation from ``(ta, ya)`` towards ``tb`` (exclusive), adaptive steps.
+
+    The fallback where batched guesses are too far off (long arcs with fast-turning forces).
+    Returns the intermediate states ``(theta (q,), y (q, 4))``.
+    """
+    span = tb - ta
+    h = span / 16
+    t, y = ta, np.asarray(ya, dtype=float)
+    d = None if (da is None or not np.isfinite(da).all()) else np.asarray(da, dtype=float)
+    out_t, out_y = [], []
+    for _ in range(max_steps):
+        if out_t and tb - t <= 0.05 * span:
+            break  # close to the end state: the next level refines the rest (it is short)
+        if t + h >= tb - 1e-9 * span:
+            if out_t or h <= 0.05 * span:
+                break  # the end state is known: the next levels refine up to it
+            h = 0.5 * (tb - t)
+        if h <= 1e-6 * span:
+            # continuation stalls (a dual c_k nearly vanishes along the way): seed a point halfway
+            # to the end from the support problem's conic program, then continue from it
+            tm = t + 0.5 * (tb - t)
+            try:
+                ys = seed_dual(geom, tm)
+            except SolverError:
+                ys = None
+            if ys is None:
+                break
+            yn, ok = newton(geom, np.array([tm]), ys[None, :])
+            if not ok[0]:
+                break
+            t, y = tm, yn[0]
+            dd = _derivative(geom, np.array([t]), yn)[0]
+            d = dd if np.isfinite(dd).all() else None
+            out_t.append(t)
+            out_y.append(y)
+            h = 0.25 * (tb - t)
+            continue
+        if d is not None:
+            guess = y + h * d
+        else:
+            guess = y + (h / (tb - t)) * (np.asarray(yb) - y)
+        yn, ok = newton(geom, np.array([t + h]), guess[None, :])
+        if ok[0]:
+            t += h
+            y = yn[0]
+            dd = _derivative(geom, np.array([t]), yn)[0]
+            d = dd if np.isfinite(dd).all() else None
+            out_t.append(t)
+            out_y.append(y)
+            h *= 1.6
+        else:
+            h *= 0.35
+    else:
+        raise SolverError("SSS continuation did not reach the end of its arc")
+    if not out_t:
+        if tb - t > 1e-9 * span:
+            raise SolverError("SSS continuation failed to converge")
+        return np.zeros(0), np.zeros((0, 4))
+    return np.array(out_t), np.array(out_y)
+
+
+def ssi_end_derivative(geom: Geometry, theta: float, y, i: int, j: int, k: int, phi):
+    """``dy/dtheta`` where an SSS arc leaves an SSI segment's end (``c_k = 0`` there).
+
+    The SSS Jacobian is singular at that end (``c_k`` vanishes, so its direction is undefined);
+    the one-sided derivative is regular: ``c_i, c_j`` stay on their dual-cone boundaries
+    (``u_q . c_q' = 0``) and ``c_k`` grows along ``eta_k(phi_k)``, the generator the rolling
+    contact's force reaches at that end. Five linear equations in ``(y', kappa_k')``.
+    """
+    # plain floats on 3-vectors (numpy's per-call cost would dominate), one 5x5 solve
+    d1, d2 = math.cos(theta), math.sin(theta)
+    X, N, S, T, mu = geom.lists
+
+    def gen(q, sign, scale):  # scale n + sign mu (cos s + sin t): u_q (+1, 1) or eta_q (-1, mu_q^2)
+        c, s_ = math.cos(float(phi[q])), math.sin(float(phi[q]))
+        return [scale * N[q][a] + sign * mu[q] * (c * S[q][a] + s_ * T[q][a]) for a in range(3)]
+
+    def xw(q):  # x_q x (d1, d2, 0)
+        x = X[q]
+        return [-x[2] * d2, x[2] * d1, x[0] * d2 - x[1] * d1]
+
+    M = np.zeros((5, 5))
+    r = np.zeros(5)
+    for row, q in enumerate((i, j)):
+        uq = gen(q, 1.0, 1.0)
+        M[row, :3] = uq
+        M[row, 3] = uq[1] * X[q][0] - uq[0] * X[q][1]
+        w = xw(q)
+        r[row] = -(uq[0] * w[0] + uq[1] * w[1] + uq[2] * w[2])
+    eta_k = gen(k, -1.0, mu[k] * mu[k])  # -mu cos s - mu sin t + mu^2 n
+    M[2, 0] = M[3, 1] = M[4, 2] = 1.0
+    M[2:, 3] = (-X[k][1], X[k][0], 0.0)
+    M[2:, 4] = [-v for v in eta_k]
+    r[2:] = [-v for v in xw(k)]
+    try:
+        sol = np.linalg.solve(M, r)
+    except np.linalg.LinAlgError:
+        return None
+    return sol[:4] if np.isfinite(sol).all() else None
+
+
+def _hermite(t0, t1, y0, y1, d0, d1, t):
+    """Cubic Hermite interpolation of ``y`` (n, 4) at ``t`` (n,) from both ends' values and slopes."""
+    return _horner(_hermite_coeffs(t1 - t0, y0, y1, d0, d1), (t - t0) / (t1 - t0))
+
+
+def _hermite_coeffs(h, y0, y1, d0, d1):
+    """Coefficients ``(q, 4 powers of s, 4)`` of the cubic Hermite interpolants of :func:`_hermite`
+    on ``q`` intervals of lengths ``h``, in the fraction ``s`` of the interval."""
+    out = np.empty((len(h), 4, y0.shape[1]))
+    dy = y1 - y0
+    hd0 = h[:, None] * d0
+    hd1 = h[:, None] * d1
+    out[:, 0] = y0
+    out[:, 1] = hd0
+    out[:, 2] = 3 * dy - 2 * hd0 - hd1
+    out[:, 3] = hd0 + hd1 - 2 * dy
+    return out
+
+
+def _horner(coef, s):
+    """Evaluate Hermite coefficients ``(m, 4 powers, 4)`` at fractions ``s`` (m,)."""
+    s = s[:, None]
+    out = coef[:, 3] * s
+    out += coef[:, 2]
+    out *= s
+    out += coef[:, 1]
+    out *= s
+    out += coef[:, 0]
+    return out
+
+
+def _sag_all(xy, t):
+    """Distance from the tangent-line intersection to the chord, for consecutive support points
+    ``xy`` (m, 2) at normals ``t`` (m,): a certified bound on the gap between the polygon through
+    them and the convex curve between them, shape (m - 1,).
+
+    With chord ``c = p_b - p_a`` and normals ``d_a, d_b``, the tangent lines meet at
+    ``p_a + (d_b . c / sin(t_b - t_a)) d_a^perp``, at height ``|d_a . c| |d_b . c| / (|c| |sin(t_b - t_a)|)``
+    above the chord.
+    """
+    c, s_ = np.cos(t), np.sin(t)
+    ch = xy[1:] - xy[:-1]
+    cx, cy = ch[:, 0], ch[:, 1]
+    dt = t[1:] - t[:-1]
+    cl = np.hypot(cx, cy)
+    with np.errstate(all="ignore"):
+        dist = np.abs((c[:-1] * cx + s_[:-1] * cy) * (c[1:] * cx + s_[1:] * cy) / (cl * np.sin(dt)))
+    # The triangle chord / tangent lines has base angles summing to the turn dtheta, so its
+    # height is at most chord * tan(dtheta / 2) / 2: a bound that stays sound where nearly parallel
+    # tangents make the intersection ill-conditioned (round-off in the points moves it far off).
+    # A turn of pi or more bounds nothing (the tangent lines do not close a triangle).
+    adt = np.abs(dt)
+    with np.errstate(all="ignore"):
+        cap = 0.5 * cl * np.tan(0.5 * adt)
+    sag = np.where(dist <= cap, dist, cap)  # (nan distances compare False)
+    sag[adt >= np.pi] = np.inf
+    return sag
+
+
+def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *, d0=None, d1=None, max_points=200_000):
+    """Sample one SSS arc between two end states, certified to ``tol_abs`` (chord-to-curve).
+
+    ``theta1 > theta0``; the end states come from the neighbouring linear pieces (Corollary 4.1),
+    ``d0, d1`` their ``dy/dtheta`` when known. The common case takes two batched levels
+    (:func:`_two_levels`); whatever is left (unknown end slopes, points that did not converge,
+    intervals still above the tolerance) is refined level by level (:func:`_refine_levels`).
+
+    Returns
+    -------
+    theta : ndarray, shape (n,)
+    y : ndarray, shape (n, 4)
+    xy : ndarray, shape (n, 2)
+    forces : ndarray, shape (n, 3, 3)
+        Including both end points.
+    """
+    T = np.array([theta0, theta1])
+    Y = np.array([y0, y1], dtype=float)
+    XY = np.array([x0, x1], dtype=float)
+    FF = np.array([f0, f1], dtype=float)
+    D = np.full((2, 4), np.nan)  # derivatives (nan where unknown: the end states)
+    if d0 is not None:
+        D[0] = d0
+    if d1 is not None:
+        D[1] = d1
+    SAG = _sag_all(XY, T)
+    if SAG[0] > tol_abs and np.isfinite(D).all():
+        fast = _two_levels(geom, T, Y, XY, FF, D, SAG[0], tol_abs, max_points)
+        if fast is not None:
+            T, Y, XY, FF, D, SAG = fast
+    return _refine_levels(geom, T, Y, XY, FF, D, SAG, tol_abs, max_points)
+
+
+#: Residual at which a coarse node is good enough to seed the dense level (one Newton step there
+#: squares its error; the dense level re-solves it to ``ftol``).
+_PROVISIONAL = 1e-8
+
+
+def _counts(sag, tol_abs, lo, hi):
+    """New intervals per interval from the sag's quadratic decay, clipped to ``[lo, hi]``."""
+    with np.errstate(all="ignore"):
+        want = np.ceil(np.sqrt(np.maximum(sag, 0) / tol_abs) * 1.05)
+    return np.clip(np.where(np.isfinite(want), want, hi), lo, hi).astype(int)
+
+
+def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
+    """The common case of :func:`trace_arc`: both end slopes known, two batched levels.
+
+    1. *Coarse*: up to 47 nodes, spaced evenly in the normal angle, from the Hermite cubic of the
+       end states; plain Newton steps on the whole batch to a residual of :data:`_PROVISIONAL`,
+       then their slopes (implicit function theorem) and support points.
+    2. *Dense*: each coarse interval gets as many points as its sag's quadratic decay asks for
+       (its left node included), all solved in one batch by one Newton step from their Hermite
+       guesses and verified to ``ftol`` (:func:`solve_batch`; failures fall back to :func:`newton`
+       and, failing that, are dropped for :func:`_refine_levels` to fill in).
+
+    Returns ``(T, Y, XY, FF, D, SAG)`` of the sampled arc, or ``None`` where the coarse level
+    does not converge (the caller then refines from the end states alone).
+    """
+    m = int(_counts(np.array([sag]), tol_abs, 2, 48)[0])
+    t0, t1 = float(T[0]), float(T[1])
+    span = t1 - t0
+    s = np.arange(1, m) / m
+    tc = t0 + s * span
+    yc = _horner(np.repeat(_hermite_coeffs(np.array([span]), Y[:1], Y[1:], D[:1], D[1:]), m - 1, axis=0), s)
+    yc, ok, lam, uc, dc, _ = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
+    if not (ok.all() and np.isfinite(dc).all()):
+        return None
+    xc, _ = _forces_xy(geom, lam, uc)
+    Tn = np.concatenate([T[:1], tc, T[1:]])
+    Yn = np.concatenate([Y[:1], yc, Y[1:]])
+    Dn = np.concatenate([D[:1], dc, D[1:]])
+    nsub = _counts(_sag_all(np.concatenate([XY[:1], xc, XY[1:]]), Tn), tol_abs, 1, max_points)
+    total = int(nsub.sum())
+    if total > max_points:
+        raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
+    # interval q gets the fractions 0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q (the arc's start excluded)
+    rep = np.repeat(np.arange(m), nsub)
+    start = np.cumsum(nsub) - nsub
+    frac = (np.arange(total) - start[rep]) / nsub[rep]
+    rep, frac = rep[1:], frac[1:]
+    h = Tn[1:] - Tn[:-1]
+    tn = Tn[rep] + frac * h[rep]
+    coef = _hermite_coeffs(h, Yn[:-1], Yn[1:], Dn[:-1], Dn[1:])
+    # the re-solved coarse nodes keep their slopes (for any further level's Hermite guesses)
+    dn = np.full((len(tn), 4), np.nan)
+    node = frac == 0
+    dn[node] = Dn[rep[node]]
+    yn, ok, lam, uu, _ = solve_batch(geom, tn, _horner(coef[rep], frac), iters=1, slopes=False)
+    if not ok.all():
+        tn, yn, dn, lam, uu = tn[ok], yn[ok], dn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu)
+    xn, fn = _forces_xy(geom, lam, uu)
+    T = np.concatenate([T[:1], tn, T[1:]])
+    XY = np.concatenate([XY[:1], xn, XY[1:]])
+    Y = np.concatenate([Y[:1], yn, Y[1:]])
+    return T, Y, XY, np.concatenate([FF[:1], fn, FF[1:]]), np.concatenate([D[:1], dn, D[1:]]), _sag_all(XY, T)
+
+
+def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
+    """Refine a sampled arc level by level until every interval's sag is within ``tol_abs``.
+
+    Each interval above the tolerance gets as many new normals as its sag's quadratic decay asks
+    for (at most 48 with Hermite guesses, 8 with linear ones where a slope is unknown), all solved
+    in one batch; intervals none of whose new points converge are marched through sequentially.
+    """
+    need = SAG > tol_abs  # per interval
+    for _level in range(60):
+        if not need.any():
+            break
+        # derivatives (for Hermite guesses) where an interval to refine lacks them
+        ends_needed = np.zeros(len(T), dtype=bool)
+        ends_needed[:-1] |= need
+        ends_needed[1:] |= need
+        fill = ends_needed & np.isnan(D).any(axis=1)
+        fill[0] = fill[-1] = False  # the arc's own ends keep what the caller gave
+        if fill.any():
+            D[fill] = _derivative(geom, T[fill], Y[fill])
+        ia = np.flatnonzero(need)
+        ta, tb = T[ia], T[ia + 1]
+        ya, yb = Y[ia], Y[ia + 1]
+        da, db = D[ia], D[ia + 1]
+        known = ~(np.isnan(da).any(1) | np.isnan(db).any(1))
+        # Hermite guesses (both derivatives known) support long strides; linear ones do not
+        nsub = np.minimum(_counts(SAG[ia], tol_abs, 2, 48), np.where(known, 48, 8))
+        if nsub.sum() + len(T) > max_points:
+            raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
+        rep = np.repeat(np.arange(len(ia)), nsub - 1)
+        offs = np.cumsum(nsub - 1) - (nsub - 1)
+        frac = (np.arange(len(rep)) - offs[rep] + 1) / nsub[rep]
+        tn = ta[rep] + frac * (tb - ta)[rep]
+        # guesses: Hermite where both derivatives are known, else linear
+        herm_ok = known[rep]
+        guess = ya[rep] + frac[:, None] * (yb - ya)[rep]
+        if herm_ok.any():
+            r_ = rep[herm_ok]
+            guess[herm_ok] = _hermite(ta[r_], tb[r_], ya[r_], yb[r_], da[r_], db[r_], tn[herm_ok])
+        yn, ok, lam, uu, dn = solve_batch(geom, tn, guess, iters=8, slopes=True)
+        if not ok.all():
+            tn, yn, lam, uu, dn = tn[ok], yn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu), dn[ok]
+        xn, fn = _forces_xy(geom, lam, uu)
+        # intervals none of whose new points converged are marched through sequentially
+        hit = np.zeros(len(ia), dtype=bool)
+        hit[rep[ok]] = True
+        for q in np.flatnonzero(~hit):
+            mt, my = _march(geom, ta[q], ya[q], da[q], tb[q], yb[q])
+            if len(mt):
+                mx_, mf_ = primal(geom, mt, my)
+                tn = np.concatenate([tn, mt])
+                yn = np.concatenate([yn, my])
+                xn = np.concatenate([xn, mx_])
+                fn = np.concatenate([fn, mf_])
+                dn = np.concatenate([dn, np.full((len(mt), 4), np.nan)])
+        T = np.concatenate([T, tn])
+        order = np.argsort(T, kind="stable")
+        T = T[order]
+        Y = np.concatenate([Y, yn])[order]
+        XY = np.concatenate([XY, xn])[order]
+        FF = np.concatenate([FF, fn])[order]
+        D = np.concatenate([D, dn])[order]
+        SAG = _sag_all(XY, T)
+        need = SAG > tol_abs
+    if need.any():
+        raise SolverError("SSS continuation did not reach the requested tolerance")
+    return T, Y, XY, FF
+
+
+def seed_dual(geom: Geometry, theta: float):
+    """Dual ``(a, b)`` of the support problem at normal ``theta`` from a small conic program.
+
+    Seeds the single SSS loop (Corollary 4.1: no linear piece at all) -- the paper takes this
+    seed from convex optimization too. ``min a_z`` over ``(a, b)`` subject to
+    ``(c_i . n_i / mu_i, c_i . s_i, c_i . t_i) in SOC`` with ``c_i = a + x_i x m``.
+
+    Returns
+    -------
+    y : ndarray of shape (4,), or None
+        ``None`` when the dual is unbounded: the region is empty.
+    """
+    import clarabel
+    import scipy.sparse as sp
+
+    d1, d2 = np.cos(theta), np.sin(theta)
+    m0 = np.array([d2, -d1, 0.0])
+    A_rows, b_rows = [], []
+    for i in range(3):
+        R = np.vstack([geom.N[i] / geom.mu[i], geom.S[i], geom.T[i]])
+        Ai = np.column_stack([np.eye(3), np.array([-geom.X[i, 1], geom.X[i, 0], 0.0])])  # c = Ai y + k
+        k = np.cross(geom.X[i], m0)
+        A_rows.append(-R @ Ai)
+        b_rows.append(R @ k)
+    A = sp.csc_matrix(np.vstack(A_rows))
+    bb = np.concatenate(b_rows)
+    q = np.array([0.0, 0.0, 1.0, 0.0])
+    P = sp.csc_matrix((4, 4))
+    st = clarabel.DefaultSettings()
+    st.verbose = False
+    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = 1e-11
+    sol = clarabel.DefaultSolver(P, q, A, bb, [clarabel.SecondOrderConeT(3)] * 3, st).solve()
+    status = str(sol.status)
+    if "Solved" not in status:
+        if "Infeasible" in status:
+            return None
+        raise SolverError(f"the seed conic program failed: {status}")
+    return np.array(sol.x)
+
+
+def trace_loop(geom: Geometry, tol_abs, theta0: float = 0.0):
+    """Sample the single SSS loop (no linear pieces), certified to ``tol_abs``.
+
+    Returns
+    -------
+    (theta, y, xy, forces) of the closed loop (first point not repeated), or None when empty.
+    """
+    for start in (theta0, theta0 + 2.0, theta0 + 4.0):
+        theta0 = start
+        try:
+            y0 = seed_dual(geom, theta0)
+        except SolverError:
+            continue
+        if y0 is None:
+            return None
+        y, ok = newton(geom, np.array([theta0]), y0[None, :], iters=40)
+        if ok[0]:
+            break
+    else:
+        raise SolverError(
+            "the boundary has no linear piece and the conic program for its seed support point failed: "
+            "the stance may be at the very edge of having any feasible CoM (for example a mu within a hair "
+            "of a contact's quasi-flat threshold)"
+        )
+    # coarse sequential continuation around the circle
+    thetas, ys = [theta0], [y[0]]
+    step = np.pi / 8
+    t = theta0
+    yc = y[0]
+    while t < theta0 + 2 * np.pi - 1e-12:
+        h = min(step, theta0 + 2 * np.pi - t)
+        dy = _derivative(geom, np.array([t]), yc[None, :])[0]
+        yn, okn = newton(geom, np.array([t + h]), (yc + h * dy)[None, :], iters=20)
+        if okn[0]:
+            t += h
+            yc = yn[0]
+            thetas.append(t)
+            ys.append(yc)
+            step = min(step * 1.5, np.pi / 4)
+        else:
+            step /= 2
+            if step < 1e-6:
+                raise SolverError("SSS loop continuation failed")
+    T = np.array(thetas)
+    Y = np.array(ys)
+    Y[-1] = Y[0]  # the same state, one turn later
+    XY, FF = primal(geom, T, Y)
+    outT, outY, outX, outF = [], [], [], []
+    for a in range(len(T) - 1):
+        tt, yy, xx, ff = trace_arc(
+            geom,
+            T[a],
+            Y[a],
+            XY[a],
+            FF[a],
+            T[a + 1],
+            Y[a + 1],
+            XY[a + 1],
+            FF[a + 1],
+            tol_abs,
+            d0=_derivative(geom, T[a : a + 1], Y[a : a + 1])[0],
+            d1=_derivative(geom, T[a + 1 : a + 2], Y[a + 1 : a + 2])[0],
+        )
+        outT.append(tt[:-1])
+        outY.append(yy[:-1])
+        outX.append(xx[:-1])
+        outF.append(ff[:-1])
+    return np.concatenate(outT), np.concatenate(outY), np.concatenate(outX), np.concatenate(outF)
