@@ -6,6 +6,7 @@ segments (eq. 7, 8, :mod:`.ssi`; one contact rolls, two slide) and SSS curves (e
 :mod:`.sss`; all three slide), assembled counter-clockwise in :mod:`.assemble`.
 """
 
+from ._sss_newton import FALLBACKS as _FALLBACKS
 from .assemble import analytic_region, boundary_pieces
 from .planar import PlanarRegion, planar_two_contact, two_contact_segment
 from .ssi import ssi_segments
@@ -13,6 +14,7 @@ from .sss import sss_curve_beta, sss_equations, sss_lambdas
 
 __all__ = [
     "analytic_region",
+    "fallback_counts",
     "boundary_pieces",
     "planar_two_contact",
     "PlanarRegion",
@@ -22,3 +24,29 @@ __all__ = [
     "sss_equations",
     "sss_lambdas",
 ]
+
+
+def fallback_counts(reset: bool = False) -> dict[str, int]:
+    """How often each fallback of the analytic route ran in this process (for benchmarks).
+
+    Keys: ``coarse_level_failed`` (an arc's batched coarse level did not converge; the arc was
+    refined from its end states instead), ``refine_level`` (a refinement level beyond the two
+    batched ones), ``damped_newton`` / ``damped_newton_points`` (calls of the damped numpy Newton
+    on points the plain steps did not converge, and their number), ``march`` (sequential
+    continuation through an interval), ``march_conic_seed`` (a conic program re-seeding a stalled
+    continuation), ``polish_forces`` (forces polished onto eq. 4a-4b), ``loop_conic_seed`` (the single
+    SSS loop of a boundary without linear pieces, seeded by a conic program: expected there).
+
+    Parameters
+    ----------
+    reset : bool
+        Set every count back to zero after reading.
+
+    Returns
+    -------
+    dict of str to int
+    """
+    out = dict(_FALLBACKS)
+    if reset:
+        _FALLBACKS.clear()
+    return out

@@ -17,6 +17,14 @@ if TYPE_CHECKING:
     from .sss import Geometry
 
 
+#: How often each fallback of the analytic route ran (see :func:`poise.boundary.fallback_counts`).
+FALLBACKS: dict[str, int] = {}
+
+
+def _count(key: str, n: int = 1) -> None:
+    FALLBACKS[key] = FALLBACKS.get(key, 0) + n
+
+
 #: Largest residual of eq. 4a-4b (unit weight, scaled stance) left at a point's forces unpolished.
 _PRIMAL_TOL = 1e-12
 
@@ -384,6 +392,8 @@ def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol:
             bad, y0 = bad[fin], y0[fin]
             if len(bad) == 0:
                 continue
+            _count("damped_newton")
+            _count("damped_newton_points", len(bad))
             yb, okb, lb, ub, db = newton(geom, theta[bad], y0, ftol=ftol, full=True)
             y[bad] = np.where(okb[:, None], yb, y[bad])
             ok[bad] = okb
@@ -397,6 +407,7 @@ def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol:
     # rows: where that leaves more than round-off, polish them (they stay on their cones).
     rough = ok & ~(pres <= _PRIMAL_TOL)
     if rough.any():
+        _count("polish_forces")
         pl, pu = _polish_primal(geom, lam[:, rough], tuple(a_[:, rough] for a_ in u))
         lam[:, rough] = pl
         for a_, b_ in zip(u, pu):

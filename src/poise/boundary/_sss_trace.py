@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import SolverError
-from ._sss_newton import _batch, _derivative, _forces_xy, newton, primal, solve_batch
+from ._sss_newton import _batch, _count, _derivative, _forces_xy, newton, primal, solve_batch
 
 if TYPE_CHECKING:
     from .sss import Geometry
@@ -26,6 +26,7 @@ def _march(geom, ta, ya, da, tb, yb, *, max_steps: int = 400):
     The fallback where batched guesses are too far off (long arcs with fast-turning forces).
     Returns the intermediate states ``(theta (q,), y (q, 4))``.
     """
+    _count("march")
     span = tb - ta
     h = span / 16
     t, y = ta, np.asarray(ya, dtype=float)
@@ -42,6 +43,7 @@ def _march(geom, ta, ya, da, tb, yb, *, max_steps: int = 400):
             # continuation stalls (a dual c_k nearly vanishes along the way): seed a point halfway
             # to the end from the support problem's conic program, then continue from it
             tm = t + 0.5 * (tb - t)
+            _count("march_conic_seed")
             try:
                 ys = seed_dual(geom, tm)
             except SolverError:
@@ -211,6 +213,8 @@ def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *
         fast = _two_levels(geom, T, Y, XY, FF, D, SAG[0], tol_abs, max_points)
         if fast is not None:
             T, Y, XY, FF, D, SAG = fast
+        else:
+            _count("coarse_level_failed")
     return _refine_levels(geom, T, Y, XY, FF, D, SAG, tol_abs, max_points)
 
 
@@ -290,6 +294,7 @@ def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
     for _level in range(60):
         if not need.any():
             break
+        _count("refine_level")
         # derivatives (for Hermite guesses) where an interval to refine lacks them
         ends_needed = np.zeros(len(T), dtype=bool)
         ends_needed[:-1] |= need
@@ -394,6 +399,7 @@ def trace_loop(geom: Geometry, tol_abs, theta0: float = 0.0):
     -------
     (theta, y, xy, forces) of the closed loop (first point not repeated), or None when empty.
     """
+    _count("loop_conic_seed")
     for start in (theta0, theta0 + 2.0, theta0 + 4.0):
         theta0 = start
         try:
