@@ -18,7 +18,7 @@ import warnings
 
 import numpy as np
 
-__all__ = ["kernel"]
+__all__ = ["kernel", "continuation"]
 
 _STATE = {"tried": False, "kernel": None}
 
@@ -41,20 +41,102 @@ def _compile():
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
-    global _solve4
+    global _solve4, _newton_jit, _CONTINUE
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (numba's own warnings, e.g. an unwritable cache)
                 _solve4 = numba.njit(cache=cache, nogil=True)(_solve4_py)
                 fn = numba.njit(cache=cache, nogil=True)(_sss_newton)
+                _newton_jit = fn
+                cont = numba.njit(cache=cache, nogil=True)(_sss_continue)
                 e = np.eye(3)
-                fn(np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3), np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
+                args = (np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3))
+                fn(*args, np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
+                cont(*args, 0.0, np.ones(4), np.zeros(4), np.full(1, 0.1), 1, 1e-13, 0)
+            _CONTINUE = cont
             return fn
         except Exception:
             continue
     _solve4 = _solve4_py
+    _newton_jit = _sss_newton
+    _CONTINUE = None
     return None
+
+
+def continuation():
+    """The compiled :func:`_sss_continue`, or ``None`` (whenever :func:`kernel` is ``None``)."""
+    return _CONTINUE if kernel() is not None else None
+
+
+def _sss_continue(X, N, S, T, mu, t0, y0, d0, theta, iters, ftol, max_halvings):
+    """Sequential continuation of the SSS dual state from ``(t0, y0)`` (slope ``d0``) through the
+    normals ``theta`` (m,), in order: each node is reached from the last accepted state by tangent
+    predictor steps (``y + h dy/dtheta``) and plain Newton (:func:`_sss_newton`), a step that does
+    not converge to ``ftol`` with positive forces being halved (at most ``max_halvings`` times in a
+    row; a converged step lets the next one double).
+
+    Every accepted state is a KKT point of the convex dual with ``lambda > 0``, hence *the* support
+    point of its normal: the path only supplies first guesses, it cannot pick a wrong branch.
+
+    Returns ``(y, ok, lam, u, dy, pres)`` as :func:`_sss_newton`, for the nodes ``theta``; after
+    the first node that cannot be reached every later one has ``ok`` False.
+    """
+    m = theta.shape[0]
+    y_out = np.empty((m, 4))
+    ok_out = np.zeros(m, dtype=np.bool_)
+    lam_out = np.full((3, m), np.nan)
+    u_out = np.full((3, 3, m), np.nan)
+    dy_out = np.full((m, 4), np.nan)
+    pres = np.full(m, np.inf)
+    y = y0.copy()
+    d = d0.copy()
+    t = t0
+    th1 = np.empty(1)
+    g1 = np.empty((1, 4))
+    for j in range(m):
+        tj = theta[j]
+        h = tj - t
+        fails = 0
+        reached = False
+        while fails <= max_halvings:
+            tt = t + h
+            if (h > 0.0 and tt > tj) or (h < 0.0 and tt < tj) or h == 0.0:
+                tt = tj
+            th1[0] = tt
+            for r in range(4):
+                g1[0, r] = y[r] + (tt - t) * d[r]
+            yy, ok, lam, u, dy, pr = _newton_jit(X, N, S, T, mu, th1, g1, iters, ftol, True)
+            good = ok[0]
+            for r in range(4):
+                good = good and math.isfinite(dy[0, r])
+            if not good:
+                h *= 0.5
+                fails += 1
+                continue
+            fails = 0
+            for r in range(4):
+                y[r] = yy[0, r]
+                d[r] = dy[0, r]
+            t = tt
+            if tt == tj:
+                for r in range(4):
+                    y_out[j, r] = y[r]
+                    dy_out[j, r] = d[r]
+                ok_out[j] = True
+                for k in range(3):
+                    lam_out[k, j] = lam[k, 0]
+                    for c in range(3):
+                        u_out[c, k, j] = u[c, k, 0]
+                pres[j] = pr[0]
+                reached = True
+                break
+            h = 2.0 * h
+        if not reached:
+            for jj in range(j, m):
+                y_out[jj, 0] = y_out[jj, 1] = y_out[jj, 2] = y_out[jj, 3] = np.nan
+            break
+    return y_out, ok_out, lam_out, u_out, dy_out, pres
 
 
 def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
@@ -275,3 +357,5 @@ def _solve4_py(A):
 
 
 _solve4 = _solve4_py
+_newton_jit = _sss_newton
+_CONTINUE = None

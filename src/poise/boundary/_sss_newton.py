@@ -375,10 +375,30 @@ def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol:
         ``dy/dtheta`` with ``slopes`` (``nan`` where unknown).
     """
     y, ok, lam, u, dy, pres = _batch(geom, theta, guess, iters=iters, ftol=ftol, slopes=slopes)
+    return repair(geom, theta, guess, y, ok, lam, u, dy, pres, ftol=ftol, slopes=slopes)
+
+
+def repair(geom: Geometry, theta, guess, y, ok, lam, u, dy, pres, *, ftol: float, slopes: bool):
+    """The fallbacks of :func:`solve_batch` on the output of :func:`_batch`: points that did not
+    converge get more compiled steps, then the damped :func:`newton`; forces that hold eq. 4a-4b
+    only to more than round-off are polished. Returns ``(y, ok, lam, u, dy)``."""
     if ok.all() and (pres <= _PRIMAL_TOL).all():
         return y, ok, lam, u, dy
     lam = lam.copy()
     u = tuple(a_.copy() for a_ in u)
+    if not ok.all() and _kernels.kernel() is not None:
+        # first a few more compiled steps from where the plain steps got to (cheap: the damped
+        # numpy route below costs tens of numpy calls per step)
+        bad = np.flatnonzero(~ok & np.isfinite(y).all(axis=1))
+        if len(bad):
+            _count("more_plain_steps")
+            yb, okb, lb, ub, db, pb = _batch(geom, theta[bad], y[bad], iters=12, ftol=ftol, slopes=slopes)
+            good = bad[okb]
+            y[good], ok[good], lam[:, good], pres[good] = yb[okb], True, lb[:, okb], pb[okb]
+            for a_, b_ in zip(u, ub):
+                a_[:, good] = b_[:, okb]
+            if slopes:
+                dy[good] = db[okb]
     if not ok.all():
         theta = np.asarray(theta, dtype=float)
         # from where the plain steps got to (near an arc's end the last digits need a few more

@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import SolverError
-from ._sss_newton import _batch, _count, _derivative, _forces_xy, newton, primal, solve_batch
+from . import _kernels
+from ._sss_newton import _batch, _count, _derivative, _forces_xy, newton, primal, repair, solve_batch
 
 if TYPE_CHECKING:
     from .sss import Geometry
@@ -223,6 +224,91 @@ def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *
 _PROVISIONAL = 1e-8
 
 
+#: Most plain Newton steps per point of the dense level. One step from the Hermite guess is
+#: enough in the middle of an arc; near its ends (a dual ``c_k`` vanishing) the guess is worse and
+#: a single step left up to a third of an arc's points to the damped numpy :func:`newton` (issue
+#: 11's slow stances). Points stop as soon as they converge (the compiled kernel checks each).
+_DENSE_ITERS = 4
+
+
+def _continue(geom: Geometry, t0, y0, d0, theta, *, iters: int, ftol: float, max_halvings: int = 12):
+    """Sequential continuation from ``(t0, y0)`` (slope ``d0``) through the normals ``theta`` (m,)
+    in order (tangent predictor, plain Newton corrector, halved steps where it fails); see
+    :func:`._kernels._sss_continue`, compiled when numba is installed, else the same loop here
+    on numpy batches of one point.
+
+    Returns ``(y (m, 4), ok (m,), lam (3, m), u (three (3, m) arrays), dy (m, 4), pres (m,))``;
+    after the first node that cannot be reached every later one has ``ok`` False.
+    """
+    theta = np.ascontiguousarray(theta, dtype=float)
+    y0 = np.ascontiguousarray(y0, dtype=float)
+    d0 = np.ascontiguousarray(d0, dtype=float)
+    cont = _kernels.continuation()
+    if cont is not None:
+        y, ok, lam, u, dy, pres = cont(
+            geom.X, geom.N, geom.S, geom.T, geom.mu, float(t0), y0, d0, theta, iters, ftol, max_halvings
+        )
+        return y, ok, lam, (u[0], u[1], u[2]), dy, pres
+    m = len(theta)
+    y_out = np.full((m, 4), np.nan)
+    ok_out = np.zeros(m, dtype=bool)
+    lam_out = np.full((3, m), np.nan)
+    u_out = [np.full((3, m), np.nan) for _ in range(3)]
+    dy_out = np.full((m, 4), np.nan)
+    pres = np.full(m, np.inf)
+    t, y, d = float(t0), y0.copy(), d0.copy()
+    for j, tj in enumerate(theta.tolist()):
+        h, fails, reached = tj - t, 0, False
+        while fails <= max_halvings:
+            tt = tj if (h > 0 and t + h > tj) or (h < 0 and t + h < tj) or h == 0 else t + h
+            yy, ok, lam, u, dy, pr = _batch(geom, np.array([tt]), (y + (tt - t) * d)[None, :], iters=iters, ftol=ftol, slopes=True)
+            if not (ok[0] and np.isfinite(dy[0]).all()):
+                h *= 0.5
+                fails += 1
+                continue
+            fails, t, y, d = 0, tt, yy[0], dy[0]
+            if tt == tj:
+                y_out[j], dy_out[j], ok_out[j], lam_out[:, j], pres[j] = y, d, True, lam[:, 0], pr[0]
+                for a_ in range(3):
+                    u_out[a_][:, j] = u[a_][:, 0]
+                reached = True
+                break
+            h *= 2.0
+        if not reached:
+            break
+    return y_out, ok_out, lam_out, tuple(u_out), dy_out, pres
+
+
+def _rescue(geom: Geometry, Tn, Yn, Dn, rep, tn, out):
+    """Points of the dense level that Newton did not bring in from their Hermite guesses, reached
+    by continuation instead, from the coarse node that starts their interval.
+
+    Where a dual ``c_k`` nearly vanishes inside an arc (the contact almost stops sliding: its force
+    turns fast), ``y(theta)`` bends sharply between two coarse nodes and the cubic through them is
+    off by more than Newton's basin (issue 11's slow stances ran these points through the damped
+    numpy Newton, about 30 steps each). ``out`` is :func:`_batch`'s output; returns it updated.
+    """
+    y, ok, lam, u, dy, pres = out
+    bad = np.flatnonzero(~ok)
+    _count("dense_continuation")
+    lam = lam.copy()
+    u = tuple(a_.copy() for a_ in u)
+    for q in np.unique(rep[bad]).tolist():
+        sel = bad[rep[bad] == q]
+        if not np.isfinite(Dn[q]).all():
+            continue
+        yq, okq, lq, uq, _, pq = _continue(geom, Tn[q], Yn[q], Dn[q], tn[sel], iters=8, ftol=_FTOL)
+        g = sel[okq]
+        y[g], ok[g], lam[:, g], pres[g] = yq[okq], True, lq[:, okq], pq[okq]
+        for a_, b_ in zip(u, uq):
+            a_[:, g] = b_[:, okq]
+    return y, ok, lam, u, dy, pres
+
+
+#: Residual at which a point of the sampled curve is accepted (see :func:`.newton`).
+_FTOL = 1e-13
+
+
 def _counts(sag, tol_abs, lo, hi):
     """New intervals per interval from the sag's quadratic decay, clipped to ``[lo, hi]``."""
     with np.errstate(all="ignore"):
@@ -237,9 +323,11 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
        end states; plain Newton steps on the whole batch to a residual of :data:`_PROVISIONAL`,
        then their slopes (implicit function theorem) and support points.
     2. *Dense*: each coarse interval gets as many points as its sag's quadratic decay asks for
-       (its left node included), all solved in one batch by one Newton step from their Hermite
-       guesses and verified to ``ftol`` (:func:`solve_batch`; failures fall back to :func:`newton`
-       and, failing that, are dropped for :func:`_refine_levels` to fill in).
+       (its left node included), all solved in one batch from their Hermite guesses, by up to
+       :data:`_DENSE_ITERS` plain Newton steps (most points need one; those near an arc's end,
+       where a dual ``c_k`` vanishes and ``y(theta)`` bends fast, need two or three) and verified
+       to ``ftol`` (:func:`solve_batch`; failures fall back to :func:`newton` and, failing that,
+       are dropped for :func:`_refine_levels` to fill in).
 
     Returns ``(T, Y, XY, FF, D, SAG)`` of the sampled arc, or ``None`` where the coarse level
     does not converge (the caller then refines from the end states alone).
@@ -252,7 +340,14 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     yc = _horner(np.repeat(_hermite_coeffs(np.array([span]), Y[:1], Y[1:], D[:1], D[1:]), m - 1, axis=0), s)
     yc, ok, lam, uc, dc, _ = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
     if not (ok.all() and np.isfinite(dc).all()):
-        return None
+        # The cubic through the end states is a poor guess far from both ends of a long arc (one
+        # turning by most of pi or more): Newton from it lands on the other, non-physical
+        # solutions of the four equations (a force magnitude < 0) or diverges. Walk the nodes in
+        # order instead, each guessed from the last by its tangent (issue 11's slow stances).
+        _count("coarse_continuation")
+        yc, ok, lam, uc, dc, _ = _continue(geom, t0, Y[0], D[0], tc, iters=8, ftol=_PROVISIONAL)
+        if not (ok.all() and np.isfinite(dc).all()):
+            return None
     xc, _ = _forces_xy(geom, lam, uc)
     Tn = np.concatenate([T[:1], tc, T[1:]])
     Yn = np.concatenate([Y[:1], yc, Y[1:]])
@@ -273,7 +368,11 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     dn = np.full((len(tn), 4), np.nan)
     node = frac == 0
     dn[node] = Dn[rep[node]]
-    yn, ok, lam, uu, _ = solve_batch(geom, tn, _horner(coef[rep], frac), iters=1, slopes=False)
+    guess = _horner(coef[rep], frac)
+    out = _batch(geom, tn, guess, iters=_DENSE_ITERS, ftol=_FTOL, slopes=False)
+    if not out[1].all():
+        out = _rescue(geom, Tn, Yn, Dn, rep, tn, out)
+    yn, ok, lam, uu, _ = repair(geom, tn, guess, *out, ftol=_FTOL, slopes=False)
     if not ok.all():
         tn, yn, dn, lam, uu = tn[ok], yn[ok], dn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu)
     xn, fn = _forces_xy(geom, lam, uu)
@@ -392,72 +491,49 @@ def seed_dual(geom: Geometry, theta: float):
     return np.array(sol.x)
 
 
-def trace_loop(geom: Geometry, tol_abs, theta0: float = 0.0):
+def trace_loop(geom: Geometry, tol_abs, theta0: float = 0.0, *, seed=None):
     """Sample the single SSS loop (no linear pieces), certified to ``tol_abs``.
+
+    The loop is one arc from a seed support point round to itself (normal ``theta0 + 2 pi``),
+    traced by :func:`trace_arc` like any other arc: its end slopes are known, its coarse level
+    walks the loop by continuation (the cubic through the two ends bounds nothing over a full turn).
+
+    Parameters
+    ----------
+    seed : (theta, y) or None
+        A converged state to start from (a previous trace's first one); by default it comes from
+        a conic program (:func:`seed_dual`).
 
     Returns
     -------
     (theta, y, xy, forces) of the closed loop (first point not repeated), or None when empty.
     """
-    _count("loop_conic_seed")
-    for start in (theta0, theta0 + 2.0, theta0 + 4.0):
-        theta0 = start
-        try:
-            y0 = seed_dual(geom, theta0)
-        except SolverError:
-            continue
-        if y0 is None:
-            return None
-        y, ok = newton(geom, np.array([theta0]), y0[None, :], iters=40)
-        if ok[0]:
-            break
+    if seed is not None:
+        theta0, y = float(seed[0]), np.asarray(seed[1], dtype=float)[None, :]
     else:
-        raise SolverError(
-            "the boundary has no linear piece and the conic program for its seed support point failed: "
-            "the stance may be at the very edge of having any feasible CoM (for example a mu within a hair "
-            "of a contact's quasi-flat threshold)"
-        )
-    # coarse sequential continuation around the circle
-    thetas, ys = [theta0], [y[0]]
-    step = np.pi / 8
-    t = theta0
-    yc = y[0]
-    while t < theta0 + 2 * np.pi - 1e-12:
-        h = min(step, theta0 + 2 * np.pi - t)
-        dy = _derivative(geom, np.array([t]), yc[None, :])[0]
-        yn, okn = newton(geom, np.array([t + h]), (yc + h * dy)[None, :], iters=20)
-        if okn[0]:
-            t += h
-            yc = yn[0]
-            thetas.append(t)
-            ys.append(yc)
-            step = min(step * 1.5, np.pi / 4)
+        _count("loop_conic_seed")
+        for start in (theta0, theta0 + 2.0, theta0 + 4.0):
+            theta0 = start
+            try:
+                y0 = seed_dual(geom, theta0)
+            except SolverError:
+                continue
+            if y0 is None:
+                return None
+            y, ok = newton(geom, np.array([theta0]), y0[None, :], iters=40)
+            if ok[0]:
+                break
         else:
-            step /= 2
-            if step < 1e-6:
-                raise SolverError("SSS loop continuation failed")
-    T = np.array(thetas)
-    Y = np.array(ys)
-    Y[-1] = Y[0]  # the same state, one turn later
-    XY, FF = primal(geom, T, Y)
-    outT, outY, outX, outF = [], [], [], []
-    for a in range(len(T) - 1):
-        tt, yy, xx, ff = trace_arc(
-            geom,
-            T[a],
-            Y[a],
-            XY[a],
-            FF[a],
-            T[a + 1],
-            Y[a + 1],
-            XY[a + 1],
-            FF[a + 1],
-            tol_abs,
-            d0=_derivative(geom, T[a : a + 1], Y[a : a + 1])[0],
-            d1=_derivative(geom, T[a + 1 : a + 2], Y[a + 1 : a + 2])[0],
-        )
-        outT.append(tt[:-1])
-        outY.append(yy[:-1])
-        outX.append(xx[:-1])
-        outF.append(ff[:-1])
-    return np.concatenate(outT), np.concatenate(outY), np.concatenate(outX), np.concatenate(outF)
+            raise SolverError(
+                "the boundary has no linear piece and the conic program for its seed support point failed: "
+                "the stance may be at the very edge of having any feasible CoM (for example a mu within a hair "
+                "of a contact's quasi-flat threshold)"
+            )
+    th = np.array([theta0, theta0 + 2 * np.pi])
+    Y = np.vstack([y, y])
+    XY, FF = primal(geom, th, Y)
+    d = _derivative(geom, th[:1], Y[:1])[0]
+    if not np.isfinite(d).all():
+        raise SolverError("SSS loop continuation failed: no slope at the seed support point")
+    T, Y, XY, FF = trace_arc(geom, th[0], Y[0], XY[0], FF[0], th[1], Y[1], XY[1], FF[1], tol_abs, d0=d, d1=d)
+    return T[:-1], Y[:-1], XY[:-1], FF[:-1]

@@ -299,13 +299,15 @@ def _build(contacts: Contacts, tol: float):
     if not lin:
         # Corollary 4.1: one SSS loop; its size is not known before tracing, so bound the chord
         # error relative to the stance (a region far smaller than the stance is refined further).
-        loop = _sss.trace_loop(geom, min(1e-3, tol))
+        # A first pass at a coarse tolerance measures the region; the second, from the same seed
+        # (no second conic program), samples it to ``tol`` of that size.
+        loop = _sss.trace_loop(geom, 1e-3)
         if loop is None:
             return None
         T, Y, XY, FF = loop
         size = max(float(np.ptp(XY, axis=0).max()), 1e-9)
-        if tol * size < min(1e-3, tol):
-            T, Y, XY, FF = _sss.trace_loop(geom, tol * size)
+        if tol * size < 1e-3:
+            T, Y, XY, FF = _sss.trace_loop(geom, tol * size, seed=(T[0], Y[0]))
         XY = np.vstack([XY, XY[:1]])
         FF = np.concatenate([FF, FF[:1]])
         T = np.concatenate([T, T[:1] + 2 * np.pi])
