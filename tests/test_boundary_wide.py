@@ -1,0 +1,126 @@
+"""Regression tests for the slow stances of issue 11 (the wide distribution of
+:func:`poise.testing.random_wide_tripod`): each cause of the Newton failures that were fixed is
+exercised on a stance that hit it, and the boundary is checked against independent computations
+(eq. 1 at every point's forces, and the certified numerical region); never timing.
+
+Causes (see :mod:`poise.boundary._sss_trace`):
+
+- *long arcs*: the coarse level's cubic guess over an arc turning by most of pi or more landed
+  Newton on the non-physical roots (a force magnitude < 0); the nodes are now walked by
+  continuation (``coarse_continuation``);
+- *sharp bends inside an arc* (a dual nearly vanishing): dense points off Newton's basin are
+  reached by continuation from their coarse node (``dense_continuation``);
+- *arc ends*: one Newton step per dense point was not enough near an arc's end (up to four now);
+- *the single loop*: traced as one arc from its seed round to itself; the second pass reuses the
+  first's seed (one conic program per region).
+"""
+
+import numpy as np
+import pytest
+from test_boundary_assemble import NUM_TOL, _check_forces, _dist_to_polygon, compare_to_numeric
+
+import poise
+from poise.boundary import _kernels, analytic_region, fallback_counts
+from poise.boundary import _sss_trace as ST
+from poise.testing import random_wide_tripod
+
+needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba (the 'fast' extra)")
+
+#: bench_wide.py's tripod i is random_wide_tripod(default_rng([11, 3, i])); these hit the causes
+LONG_ARC = (8, 16, 21)
+SHARP_BEND = (8, 39, 49)
+ARC_ENDS = (3, 14, 17)
+LOOP = (7,)
+EMPTY = (4, 9)  # no linear piece and no loop: the seed's conic program proves it
+
+
+def _stance(i):
+    return random_wide_tripod(np.random.default_rng([11, 3, i]))
+
+
+def _run(c, **kw):
+    fallback_counts(reset=True)
+    r = analytic_region(c, tol=1e-7, **kw)
+    return r, fallback_counts(reset=True)
+
+
+@pytest.fixture
+def numpy_only(monkeypatch):
+    monkeypatch.setitem(_kernels._STATE, "tried", True)
+    monkeypatch.setitem(_kernels._STATE, "kernel", None)
+
+
+def _check(c, r):
+    _check_forces(c, r)
+    rn = poise.region(c, method="numeric", tol=NUM_TOL)
+    compare_to_numeric(c, r, rn, tol=1e-7)
+
+
+@pytest.mark.parametrize("i", sorted(set(LONG_ARC + SHARP_BEND + ARC_ENDS + LOOP + EMPTY)))
+def test_slow_stances_are_right(i):
+    c = _stance(i)
+    r, counts = _run(c)
+    _check(c, r)
+    if i in LONG_ARC:
+        assert counts.get("coarse_continuation", 0) >= 1
+    if i in SHARP_BEND:
+        assert counts.get("dense_continuation", 0) >= 1
+    if i in LOOP:
+        assert [p.type for p in r.pieces] == ["SSS"]
+        assert counts.get("loop_conic_seed", 0) == 1  # the second pass reuses the first's seed
+    if i in EMPTY:
+        assert r.status == "empty"
+    if _kernels.kernel() is not None:
+        # the causes are fixed, not papered over by the damped numpy fallback (which ran on up to
+        # a third of an arc's points before); it may still finish a point at an arc's very end,
+        # where a vanishing dual limits the residual round-off can reach
+        assert counts.get("damped_newton_points", 0) <= 2, counts
+
+
+@pytest.mark.parametrize("i", (8, 7, 39))
+def test_numpy_route_gives_the_same_boundary(i, numpy_only):
+    c = _stance(i)
+    r, _ = _run(c)
+    _check_forces(c, r)
+    assert _kernels.kernel() is None
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setitem(_kernels._STATE, "tried", False)
+        mp.setitem(_kernels._STATE, "kernel", None)
+        ref = analytic_region(c, tol=1e-7)
+    size = float(np.ptp(ref.inner, axis=0).max())
+    # both are within 1e-7 of the size of the same convex region, each between its own polygons
+    assert _dist_to_polygon(ref.outer, r.inner).max() <= 1e-9 * c.scale
+    assert _dist_to_polygon(r.outer, ref.inner).max() <= 1e-9 * c.scale
+    assert abs(r.area - ref.area) <= 4e-7 * size * size
+
+
+@needs_numba
+def test_compiled_continuation_matches_numpy_loop(monkeypatch):
+    """:func:`_kernels._sss_continue` against the same loop on numpy batches of one point."""
+    from poise.boundary import sss as S
+
+    c = _stance(16)
+    got = []
+    real = ST._continue
+
+    def spy(geom, t0, y0, d0, theta, **kw):
+        out = real(geom, t0, y0, d0, theta, **kw)
+        got.append((geom, t0, y0, d0, theta, kw, out))
+        return out
+
+    monkeypatch.setattr(ST, "_continue", spy)
+    analytic_region(c, tol=1e-7)
+    assert got
+    geom, t0, y0, d0, theta, kw, (y, ok, lam, u, dy, pres) = got[0]
+    monkeypatch.setitem(_kernels._STATE, "tried", True)
+    monkeypatch.setitem(_kernels._STATE, "kernel", None)
+    yr, okr, lamr, ur, dyr, presr = real(geom, t0, y0, d0, theta, iters=20, ftol=1e-13)
+    assert ok.all() and okr.all()
+    # each node is the unique KKT point with lambda > 0 at its normal: the same state, whichever
+    # path led there (up to the two runs' residuals, amplified by the Jacobian's conditioning)
+    scale = np.abs(yr).max()
+    assert np.abs(y - yr).max() <= 1e-6 * scale
+    assert (lam > 0).all() and np.abs(lam - lamr).max() <= 1e-6 * np.abs(lamr).max()
+    # and every node solves the four SSS equations (an independent evaluation)
+    F = S._eval(geom, theta, yr)[0]
+    assert np.abs(F).max() <= 1e-12
