@@ -126,8 +126,8 @@ def equal_accuracy_tol(r) -> float:
 def bench_tripods(cfg, log) -> dict:
     rng_seed = cfg.seed
     cs = [random_wide_tripod(np.random.default_rng([rng_seed, 3, i])) for i in range(cfg.tripods)]
-    analytic_region(cs[0], tol=ANALYTIC_TOL)  # compile / load the kernel, warm caches
-    compiled = _kernels.kernel() is not None
+    compiled = _kernels.kernel() is not None  # load (or compile) the kernel before timing
+    analytic_region(cs[0], tol=ANALYTIC_TOL)  # warm caches
     rows = []
     fallback_counts(reset=True)
     per_stance_fallbacks = []

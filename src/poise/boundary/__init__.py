@@ -15,6 +15,7 @@ from .sss import sss_curve_beta, sss_equations, sss_lambdas
 __all__ = [
     "analytic_region",
     "fallback_counts",
+    "load_kernel",
     "boundary_pieces",
     "planar_two_contact",
     "PlanarRegion",
@@ -50,3 +51,18 @@ def fallback_counts(reset: bool = False) -> dict[str, int]:
     if reset:
         _FALLBACKS.clear()
     return out
+
+
+def load_kernel() -> bool:
+    """Load the compiled SSS kernel now (numba, the ``fast`` extra), compiling it if it is not
+    cached yet (several seconds, once per install), instead of when the process has done enough
+    analytic work for it to pay (about 0.2 s; see ``docs/conventions.md``).
+
+    Returns
+    -------
+    bool
+        Whether the compiled kernel is in use (False without numba or with ``POISE_NUMBA=0``).
+    """
+    from . import _kernels
+
+    return _kernels.kernel() is not None

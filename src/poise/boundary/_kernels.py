@@ -3,39 +3,171 @@
 :func:`_sss_newton` is plain Newton on the four equations of :func:`poise.boundary.sss._core`, point
 by point in scalar code: the numpy route evaluates every point of a batch in lockstep, at a cost
 dominated by numpy's per-call overhead (a few dozen calls per Newton step, whatever the batch
-size). The arithmetic is the same (and is tested against it); the robust fallbacks (damped Newton,
-sequential continuation) stay in numpy.
+size). The arithmetic is the same (and is tested against it); :func:`_sss_continue` is sequential
+continuation over it. The robust fallbacks (damped Newton) stay in numpy.
 
-Set the environment variable ``POISE_NUMBA=0`` to use numpy only; ``POISE_NUMBA`` is read once,
-on first use.
+**When the kernel is used** (start-up, issue 11). Importing numba alone takes longer (0.3-0.5 s)
+than a whole analytic region on the numpy route (a few ms), and compiling the kernel takes several
+seconds; neither is worth paying for one region (``poise region SCENE`` on the command line). So a
+process starts on the numpy route, and the analytic route tells :func:`account` how long it took;
+once a process has spent :data:`LOAD_AFTER_S` there, the kernel pays for itself and is loaded:
+
+- from numba's on-disk cache, when a marker file says a previous process compiled this kernel
+  (same source, numba, numpy and Python): a fraction of a second, once;
+- otherwise a detached background process (``python -m poise.boundary._kernels``) compiles and
+  caches it, while this process carries on with numpy and looks again every :data:`LOAD_AFTER_S`.
+  Where no marker can be written (no writable cache directory) it is compiled in the foreground.
+
+numba's cache goes to the package's ``__pycache__`` where that is writable, else to numba's
+user-wide cache directory (``~/.cache/numba``, or ``NUMBA_CACHE_DIR``); poise's marker goes to
+``POISE_CACHE_DIR``, else ``$XDG_CACHE_HOME/poise``, else ``~/.cache/poise``.
+
+:func:`kernel` loads (or compiles) the kernel at once and returns it: benchmarks and tests call it
+to use the compiled route from the first region, and so may users (``poise.boundary.load_kernel``).
+Set the environment variable ``POISE_NUMBA=0`` to use numpy only (read when the kernel would be
+loaded).
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
+import subprocess
+import sys
+import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["kernel", "continuation"]
+__all__ = ["kernel", "active", "continuation", "account"]
 
 _STATE = {"tried": False, "kernel": None}
 
+#: Seconds of analytic work in a process after which loading the compiled kernel pays for itself.
+LOAD_AFTER_S = 0.2
+
+#: Seconds after which a background compile that left no marker is presumed dead (and retried).
+_STALE_LOCK_S = 300.0
+
+_BUDGET = {"spent": 0.0, "next": LOAD_AFTER_S}
+
 
 def kernel():
-    """The compiled :func:`_sss_newton`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed to compile).
+    """The compiled :func:`_sss_newton`, loading or compiling it now if that was not yet tried; or
+    ``None`` (no numba, ``POISE_NUMBA=0``, or it failed to compile).
 
-    Compiled on first use (cached on disk by numba where it can write, else in memory only).
+    Cached on disk by numba where it can write (see the module's docstring), else in memory only.
     """
     if not _STATE["tried"]:
         _STATE["tried"] = True
         _STATE["kernel"] = _compile()
+        if _STATE["kernel"] is not None:
+            _write_marker()
     return _STATE["kernel"]
 
 
+def active():
+    """The compiled kernel if this process has loaded it, else ``None`` (never loads: the hot paths
+    call this)."""
+    return _STATE["kernel"]
+
+
+def account(seconds: float) -> None:
+    """Record ``seconds`` of analytic work; load the kernel once :data:`LOAD_AFTER_S` is reached
+    (see the module's docstring)."""
+    if _STATE["tried"]:
+        return
+    _BUDGET["spent"] += seconds
+    if _BUDGET["spent"] < _BUDGET["next"]:
+        return
+    _BUDGET["next"] = _BUDGET["spent"] + LOAD_AFTER_S
+    if _disabled() or not _numba_installed():
+        _STATE["tried"] = True
+        return
+    marker = _marker_path()
+    if marker is not None and marker.exists():
+        kernel()  # from numba's cache
+    elif marker is None or not _spawn_background(marker):
+        kernel()  # nowhere to leave a marker (or no way to start a process): compile here
+
+
+def _disabled() -> bool:
+    return os.environ.get("POISE_NUMBA", "1").strip().lower() in ("0", "false", "no", "off")
+
+
+def _numba_installed() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("numba") is not None
+
+
+def _cache_dir() -> Path:
+    env = os.environ.get("POISE_CACHE_DIR")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "poise"
+
+
+def _marker_path():
+    """``<cache dir>/kernel-<key>.ready`` keyed by this file's source and the numba, numpy and
+    Python versions; ``None`` where the directory cannot be made or written."""
+    try:
+        from importlib.metadata import version
+
+        nb = version("numba")
+    except Exception:
+        nb = "?"
+    key = hashlib.sha1(Path(__file__).read_bytes())
+    key.update(f"{nb} {np.__version__} {sys.version}".encode())
+    d = _cache_dir()
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    if not os.access(d, os.W_OK):
+        return None
+    return d / f"kernel-{key.hexdigest()[:16]}.ready"
+
+
+def _write_marker() -> None:
+    try:
+        m = _marker_path()
+        if m is not None:
+            m.write_text("compiled\n")
+    except OSError:
+        pass
+
+
+def _spawn_background(marker: Path) -> bool:
+    """Start ``python -m poise.boundary._kernels`` detached, unless one is already running.
+    Returns whether the compile is under way."""
+    lock = marker.with_suffix(".lock")
+    try:
+        if lock.exists() and time.time() - lock.stat().st_mtime < _STALE_LOCK_S:
+            return True
+        lock.write_text(str(os.getpid()))
+        src = str(Path(__file__).resolve().parents[2])  # the directory holding the poise package
+        env = dict(os.environ)
+        env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+        subprocess.Popen(
+            [sys.executable, "-m", "poise.boundary._kernels", str(marker)],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            close_fds=True,
+            start_new_session=True,
+            env=env,
+        )
+        return True
+    except OSError:
+        return False
+
+
 def _compile():
-    if os.environ.get("POISE_NUMBA", "1").strip().lower() in ("0", "false", "no", "off"):
+    if _disabled():
         return None
     try:
         import numba
@@ -66,7 +198,7 @@ def _compile():
 
 def continuation():
     """The compiled :func:`_sss_continue`, or ``None`` (whenever :func:`kernel` is ``None``)."""
-    return _CONTINUE if kernel() is not None else None
+    return _CONTINUE if _STATE["kernel"] is not None else None
 
 
 def _sss_continue(X, N, S, T, mu, t0, y0, d0, theta, iters, ftol, max_halvings):
@@ -359,3 +491,23 @@ def _solve4_py(A):
 _solve4 = _solve4_py
 _newton_jit = _sss_newton
 _CONTINUE = None
+
+
+def _main(argv) -> int:
+    """The background compile: compile (and so cache) the kernel, then leave the marker."""
+    marker = Path(argv[0]) if argv else _marker_path()
+    try:
+        fn = _compile()
+        if fn is not None and marker is not None:
+            marker.write_text("compiled\n")
+    finally:
+        if marker is not None:
+            try:
+                marker.with_suffix(".lock").unlink()
+            except OSError:
+                pass
+    return 0 if fn is not None else 1
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))

@@ -317,7 +317,7 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
     ``pres`` the largest residual of eq. 4a-4b at the forces ``lam u`` (:func:`_primal_residual`).
     """
     theta = np.ascontiguousarray(theta, dtype=float)
-    kern = _kernels.kernel()
+    kern = _kernels.active()
     if kern is not None:
         y, ok, lam, u, dy, pres = kern(
             geom.X, geom.N, geom.S, geom.T, geom.mu, theta, np.ascontiguousarray(guess, dtype=float), iters, ftol, slopes
@@ -386,7 +386,7 @@ def repair(geom: Geometry, theta, guess, y, ok, lam, u, dy, pres, *, ftol: float
         return y, ok, lam, u, dy
     lam = lam.copy()
     u = tuple(a_.copy() for a_ in u)
-    if not ok.all() and _kernels.kernel() is not None:
+    if not ok.all() and _kernels.active() is not None:
         # first a few more compiled steps from where the plain steps got to (cheap: the damped
         # numpy route below costs tens of numpy calls per step)
         bad = np.flatnonzero(~ok & np.isfinite(y).all(axis=1))
@@ -466,7 +466,7 @@ def primal(geom: Geometry, theta, y):
 
 def _derivative(geom, theta, y):
     """``dy/dtheta`` on the SSS solution branch (implicit function theorem), shape (n, 4)."""
-    if _kernels.kernel() is not None:
+    if _kernels.active() is not None:
         return _batch(geom, theta, y, iters=0, ftol=np.inf, slopes=True)[4]
     with np.errstate(all="ignore"):
         o = _core(geom, np.asarray(theta, dtype=float), np.asarray(y, dtype=float), dtheta=True)

@@ -15,12 +15,14 @@ the tolerances are relative; results are mapped back to metres.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
 from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
 from ..region import BoundaryPiece, Region, SupportPoint
+from . import _kernels
 from . import sss as _sss
 from .planar import _two_contact_f
 from .ssi import _ssi_segments_f
@@ -450,7 +452,12 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
     >>> r.status, [p.type for p in r.pieces], round(r.area, 12)
     ('bounded', ['two-contact', 'two-contact', 'two-contact'], 0.5)
     """
-    res = _build(contacts, tol)
+    t_start = time.perf_counter()
+    try:
+        res = _build(contacts, tol)
+    finally:
+        # start-up: the compiled kernel is loaded once this process has done enough analytic work
+        _kernels.account(time.perf_counter() - t_start)
     if res is None:
         return Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), contacts, method="analytic", tol=tol)
     pieces = tuple(p for p, _ in res)

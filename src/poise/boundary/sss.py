@@ -83,11 +83,13 @@ class Geometry:
     __slots__ = ("X", "N", "S", "T", "mu", "nu", "muc", "MTAU", "lists", "_mats")
 
     def __init__(self, X, N, S, T, mu):
-        self.X = np.ascontiguousarray(X, dtype=float)
-        self.N = np.ascontiguousarray(N, dtype=float)
-        self.S = np.ascontiguousarray(S, dtype=float)
-        self.T = np.ascontiguousarray(T, dtype=float)
-        self.mu = np.ascontiguousarray(mu, dtype=float)
+        # (writable copies: numba compiles read-only arrays, such as a Contacts' own, as other
+        # types, so the kernel cached for writable ones would be compiled again at a first call)
+        self.X = np.array(X, dtype=float, order="C")
+        self.N = np.array(N, dtype=float, order="C")
+        self.S = np.array(S, dtype=float, order="C")
+        self.T = np.array(T, dtype=float, order="C")
+        self.mu = np.array(mu, dtype=float, order="C")
         #: ``(X, N, S, T, mu)`` as nested lists, for the plain-float code of the linear pieces
         self.lists = tuple(a.tolist() for a in (self.X, self.N, self.S, self.T, self.mu))
         (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = self.lists[0]
