@@ -324,25 +324,67 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
         )
         return y, ok, lam, (u[0], u[1], u[2]), (dy if slopes else None), pres
     y = np.array(guess, dtype=float, copy=True)
+    n = len(theta)
+    if n <= _COMPACT_MIN:
+        with np.errstate(all="ignore"):
+            for it in range(iters + 1):
+                last = it == iters
+                o = _core(geom, theta, y, jac=slopes or not last)
+                F = o["F"]
+                res = np.abs(F).max(axis=0)
+                ctmin = o["ctn"].min(axis=0)
+                conv = res <= np.maximum(ftol, 1e-16 / ctmin)
+                if last or (conv | ~np.isfinite(res)).all():
+                    break
+                step = _solve_blocks(o, F)
+                o = F = None  # (a lower peak of memory: the next evaluation reuses it)
+                y -= step.T
+            lam = _lambda_core(geom, o)
+            # (nan forces compare False; points that stopped on the relaxed test are left to the
+            # caller's fallback, which polishes their forces)
+            ok = (res <= ftol) & (lam > 0).all(axis=0) & (ctmin > 1e-10)
+            dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
+        return y, ok, lam, o["u"], dy, _primal_residual(geom, lam, o["u"])
+    # Large batches (a dense level: thousands of points) stop each point when it has converged,
+    # as the compiled kernel does: most need one step, and the few near an arc's end that need
+    # more then cost a few numpy calls on a handful of points, not on the whole batch.
+    res_a = np.full(n, np.inf)
+    ct_a = np.zeros(n)
+    lam_a = np.full((3, n), np.nan)
+    u_a = tuple(np.full((3, n), np.nan) for _ in range(3))
+    dy_a = np.full((n, 4), np.nan) if slopes else None
+    idx = np.arange(n)
     with np.errstate(all="ignore"):
         for it in range(iters + 1):
             last = it == iters
-            o = _core(geom, theta, y, jac=slopes or not last)
+            whole = len(idx) == n
+            o = _core(geom, theta if whole else theta[idx], y if whole else y[idx], jac=True)
             F = o["F"]
             res = np.abs(F).max(axis=0)
             ctmin = o["ctn"].min(axis=0)
-            conv = res <= np.maximum(ftol, 1e-16 / ctmin)
-            if last or (conv | ~np.isfinite(res)).all():
+            stop = (res <= np.maximum(ftol, 1e-16 / ctmin)) | ~np.isfinite(res)
+            if last:
+                stop[:] = True
+            if stop.any():
+                si = idx[stop]
+                res_a[si], ct_a[si] = res[stop], ctmin[stop]
+                lam_a[:, si] = _lambda_core(geom, o)[:, stop]
+                for a_, b_ in zip(u_a, o["u"]):
+                    a_[:, si] = b_[:, stop]
+                if slopes:
+                    dy_a[si] = -_solve_blocks(o, _core_dtheta(geom, o)).T[stop]
+            if stop.all():
                 break
-            step = _solve_blocks(o, F)
-            o = F = None  # (a lower peak of memory: the next evaluation reuses it)
-            y -= step.T
-        lam = _lambda_core(geom, o)
-        # (nan forces compare False; points that stopped on the relaxed test are left to the
-        # caller's fallback, which polishes their forces)
-        ok = (res <= ftol) & (lam > 0).all(axis=0) & (ctmin > 1e-10)
-        dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
-    return y, ok, lam, o["u"], dy, _primal_residual(geom, lam, o["u"])
+            go = ~stop
+            step = _solve_blocks(o, F)[:, go]
+            idx = idx[go]
+            y[idx] -= step.T
+        ok = (res_a <= ftol) & (lam_a > 0).all(axis=0) & (ct_a > 1e-10)
+    return y, ok, lam_a, u_a, dy_a, _primal_residual(geom, lam_a, u_a)
+
+
+#: Batches larger than this stop each point of the numpy route's :func:`_batch` on its own.
+_COMPACT_MIN = 256
 
 
 def _primal_residual(geom: Geometry, lam, u):

@@ -250,6 +250,60 @@ def _continue(geom: Geometry, t0, y0, d0, theta, *, iters: int, ftol: float, max
         )
         return y, ok, lam, (u[0], u[1], u[2]), dy, pres
     m = len(theta)
+    if m > 6:
+        return _continue_strided(geom, t0, y0, d0, theta, iters=iters, ftol=ftol, max_halvings=max_halvings)
+    return _continue_py(geom, t0, y0, d0, theta, iters=iters, ftol=ftol, max_halvings=max_halvings)
+
+
+def _continue_strided(geom: Geometry, t0, y0, d0, theta, *, iters: int, ftol: float, max_halvings: int, stride=4):
+    """The numpy route of :func:`_continue` on many nodes: walk every ``stride``-th node (and the
+    last) sequentially, then solve the others in one batch from the Hermite cubics between the
+    walked states (numpy's cost is per call, not per point); what that misses is walked from the
+    walked node before it."""
+    m = len(theta)
+    walk = np.unique(np.concatenate([np.arange(stride - 1, m, stride), [m - 1]]))
+    y, ok, lam, u, dy, pres = _continue_py(geom, t0, y0, d0, theta[walk], iters=iters, ftol=ftol, max_halvings=max_halvings)
+    y_out = np.full((m, 4), np.nan)
+    ok_out = np.zeros(m, dtype=bool)
+    lam_out = np.full((3, m), np.nan)
+    u_out = [np.full((3, m), np.nan) for _ in range(3)]
+    dy_out = np.full((m, 4), np.nan)
+    pres_out = np.full(m, np.inf)
+
+    def put(idx, y_, ok_, lam_, u_, dy_, pres_):
+        y_out[idx], ok_out[idx], lam_out[:, idx], dy_out[idx], pres_out[idx] = y_, ok_, lam_, dy_, pres_
+        for a_ in range(3):
+            u_out[a_][:, idx] = u_[a_]
+
+    put(walk, y, ok, lam, u, dy, pres)
+    if not ok.all():  # (the walk stopped: so does the continuation)
+        first = walk[np.flatnonzero(~ok)[0]]
+        ok_out[first:] = False
+        return y_out, ok_out, lam_out, tuple(u_out), dy_out, pres_out
+    rest = np.setdiff1d(np.arange(m), walk)
+    kt = np.concatenate([[float(t0)], theta[walk]])
+    ky = np.vstack([y0[None, :], y])
+    kd = np.vstack([d0[None, :], dy])
+    q = np.searchsorted(walk, rest)  # interval [kt[q], kt[q + 1]] holds node rest
+    guess = _hermite(kt[q], kt[q + 1], ky[q], ky[q + 1], kd[q], kd[q + 1], theta[rest])
+    yb, okb, lb, ub, db, pb = _batch(geom, theta[rest], guess, iters=iters, ftol=ftol, slopes=True)
+    okb = okb & np.isfinite(db).all(axis=1)
+    put(rest[okb], yb[okb], True, lb[:, okb], tuple(a_[:, okb] for a_ in ub), db[okb], pb[okb])
+    for j in np.flatnonzero(~okb).tolist():
+        qi = int(q[j])
+        yj, okj, lj, uj, dj, pj = _continue_py(
+            geom, kt[qi], ky[qi], kd[qi], theta[rest[j] : rest[j] + 1], iters=iters, ftol=ftol, max_halvings=max_halvings
+        )
+        if okj[0]:
+            put(rest[j : j + 1], yj, True, lj, uj, dj, pj)
+    if not ok_out.all():
+        ok_out[int(np.flatnonzero(~ok_out)[0]) :] = False
+    return y_out, ok_out, lam_out, tuple(u_out), dy_out, pres_out
+
+
+def _continue_py(geom: Geometry, t0, y0, d0, theta, *, iters: int, ftol: float, max_halvings: int):
+    """The numpy route of :func:`_continue`, node by node (batches of one point)."""
+    m = len(theta)
     y_out = np.full((m, 4), np.nan)
     ok_out = np.zeros(m, dtype=bool)
     lam_out = np.full((3, m), np.nan)
