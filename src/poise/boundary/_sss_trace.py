@@ -364,9 +364,13 @@ _FTOL = 1e-13
 
 
 def _counts(sag, tol_abs, lo, hi):
-    """New intervals per interval from the sag's quadratic decay, clipped to ``[lo, hi]``."""
+    """New intervals per interval from the sag's quadratic decay, clipped to ``[lo, hi]``.
+
+    With a margin of 25 %: near an arc's end the curvature changes within an interval and the
+    decay is slower than quadratic; a margin of 5 % left intervals above the tolerance on most
+    wide stances (another refinement level each, which costs more than the 10 % more points)."""
     with np.errstate(all="ignore"):
-        want = np.ceil(np.sqrt(np.maximum(sag, 0) / tol_abs) * 1.05)
+        want = np.ceil(np.sqrt(np.maximum(sag, 0) / tol_abs) * 1.25)
     return np.clip(np.where(np.isfinite(want), want, hi), lo, hi).astype(int)
 
 
