@@ -248,7 +248,7 @@ def bench_growth(cfg, log) -> dict:
         t = [best_of(lambda c=c, tol=tol: analytic_region(c, tol=tol), cfg.repeat)[1] for c in cs]
         pts = [len(analytic_region(c, tol=tol).inner) for c in cs]
         analytic[f"{tol:g}"] = {"median_ms": float(np.median(t)), "median_points": float(np.median(pts))}
-    n_tols = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
+    n_tols = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6)  # (1e-7 on k = 6 took minutes per stance on a loaded machine)
     num3, num6 = {}, {}
     c6 = [random_wide_stance(np.random.default_rng([cfg.seed, 6, i]), 6) for i in range(n)]
     for tol in n_tols:
@@ -382,14 +382,14 @@ def main(argv=None) -> int:
     ap.add_argument("--ks", default="4,6,8,12")
     ap.add_argument("--repeat", type=int, default=3, help="runs per stance of the analytic route (least kept)")
     ap.add_argument("--scene-repeat", type=int, default=50)
-    ap.add_argument("--sweep", type=int, default=None, help="stances in the tol sweeps (default 60)")
+    ap.add_argument("--sweep", type=int, default=None, help="stances in the tol sweeps (default 20)")
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--only", default="tripods,stances,scenes,growth", help="comma-separated parts to run")
     ap.add_argument("--out", default=str(HERE / "results" / "wide.json"))
     cfg = ap.parse_args(argv)
     cfg.tripods = cfg.tripods or (60 if cfg.quick else 1000)
     cfg.stances = cfg.stances or (20 if cfg.quick else 200)
-    cfg.sweep = cfg.sweep or (10 if cfg.quick else 60)
+    cfg.sweep = cfg.sweep or (10 if cfg.quick else 20)
     if cfg.quick:
         cfg.scene_repeat = min(cfg.scene_repeat, 10)
     cfg.ks = [int(k) for k in cfg.ks.split(",")]
