@@ -15,12 +15,14 @@ the tolerances are relative; results are mapped back to metres.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
 from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
 from ..region import BoundaryPiece, Region, SupportPoint
+from . import _kernels
 from . import sss as _sss
 from .planar import _two_contact_f
 from .ssi import _ssi_segments_f
@@ -304,13 +306,15 @@ def _build(contacts: Contacts, tol: float):
     if not lin:
         # Corollary 4.1: one SSS loop; its size is not known before tracing, so bound the chord
         # error relative to the stance (a region far smaller than the stance is refined further).
-        loop = _sss.trace_loop(geom, min(1e-3, tol))
+        # A first pass at a coarse tolerance measures the region; the second, from the same seed
+        # (no second conic program), samples it to ``tol`` of that size.
+        loop = _sss.trace_loop(geom, 1e-3)
         if loop is None:
             return None
         T, Y, XY, FF = loop
         size = max(float(np.ptp(XY, axis=0).max()), 1e-9)
-        if tol * size < min(1e-3, tol):
-            T, Y, XY, FF = _sss.trace_loop(geom, tol * size)
+        if tol * size < 1e-3:
+            T, Y, XY, FF = _sss.trace_loop(geom, tol * size, seed=(T[0], Y[0]))
         XY = np.vstack([XY, XY[:1]])
         FF = np.concatenate([FF, FF[:1]])
         T = np.concatenate([T, T[:1] + 2 * np.pi])
@@ -453,7 +457,12 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
     >>> r.status, [p.type for p in r.pieces], round(r.area, 12)
     ('bounded', ['two-contact', 'two-contact', 'two-contact'], 0.5)
     """
-    res = _build(contacts, tol)
+    t_start = time.perf_counter()
+    try:
+        res = _build(contacts, tol)
+    finally:
+        # start-up: the compiled kernel is loaded once this process has done enough analytic work
+        _kernels.account(time.perf_counter() - t_start)
     if res is None:
         return Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), contacts, method="analytic", tol=tol)
     pieces = tuple(p for p, _ in res)
