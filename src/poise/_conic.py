@@ -27,7 +27,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from .contacts import Contacts
 from .errors import SolverError
@@ -391,7 +390,7 @@ def solver_failure(context: str, status) -> SolverError:
     )
 
 
-def csc(a: np.ndarray) -> sp.csc_matrix:
+def csc(a: np.ndarray):
     """Dense to CSC, built directly (scipy's dense constructor is slow for many tiny matrices)."""
     a = np.asarray(a, dtype=float)
     mask = a.T != 0
@@ -399,4 +398,6 @@ def csc(a: np.ndarray) -> sp.csc_matrix:
     indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     rows = np.nonzero(mask)[1].astype(np.int64)
     data = a.T[mask]
+    import scipy.sparse as sp  # here, not at import: scipy.sparse costs ~0.15 s of `import poise`
+
     return sp.csc_matrix((data, rows, indptr), shape=a.shape)
