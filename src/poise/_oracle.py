@@ -28,6 +28,11 @@ LABEL_TOL_LIFT = 1e-4
 #: A contact whose friction reserve ``1 - |f_t| / (mu f_n)`` is below this is labelled ``slide``.
 LABEL_TOL_SLIDE = 1e-3
 #: Relaxed Clarabel tolerances for a retry when a support query stalls (near-empty regions).
+#: Label thresholds ``(tol_lift, tol_slide)`` tried in turn to read the contact states of an
+#: interior-point answer for its Newton refinement (see :meth:`_ExactOracle._refine`).
+_REFINE_THRESHOLDS = ((LABEL_TOL_LIFT, LABEL_TOL_SLIDE), (1e-6, 1e-3), (1e-6, 1e-5), (1e-8, 1e-6), (1e-3, 1e-2), (1e-2, 1e-1))
+#: Clarabel tolerance of the oracle's tight mode (see :meth:`_ExactOracle._tight_solver`).
+TIGHT_TOL = 1e-14
 _RELAXED = dict(tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8, tol_infeas_abs=1e-8, tol_infeas_rel=1e-8)
 
 
@@ -89,8 +94,14 @@ class _ExactOracle:
         # the dedicated solver handles the plain problem (four independent balance rows, no box)
         self.newton = NewtonSolver(model) if box is None and use_newton and model.full_rank else None
         self.n_newton = 0
+        self.n_refined = 0
         #: Newton-refine interior-point answers (worth it only for gaps near their rounding floor)
         self.refine = False
+        #: Solve with :data:`TIGHT_TOL` instead of :data:`~poise._conic.CLARABEL_TOL`: set by the
+        #: projection when the lines must be closer than the default answers' rounding (thin
+        #: regions, tol 1e-8); see :meth:`_tight_solver`
+        self.tight = False
+        self._tight = None
 
     def query_many(self, dirs: np.ndarray, seeds=None) -> _Batch:
         """Support answers for directions (n, 2); ``seeds`` (optional, per direction ``None`` or
@@ -121,7 +132,7 @@ class _ExactOracle:
                 zs[good, : self.m] = y_n[ok_n]
                 self.n_newton += len(good)
                 self.n_solves += len(good)
-        solver = self.solver
+        solver = self._tight_solver() if self.tight else self.solver
         clar: list[int] = []
         for j in range(n):
             if status[j]:
@@ -130,6 +141,12 @@ class _ExactOracle:
             sol = solver.solve()
             self.n_solves += 1
             st = status_name(sol.status)
+            if st == "failed" and solver is not self.solver:
+                # the tight tolerances are out of reach for this direction: the default answer
+                self.solver.update(q=q_all[j])
+                sol = self.solver.solve()
+                self.n_solves += 1
+                st = status_name(sol.status)
             if st == "failed":
                 # an interior-point stall (regions at the edge of existing): retry once, looser
                 sol = clarabel_retry(self._p, q_all[j], self._a, self.b, self._cones)
@@ -159,6 +176,23 @@ class _ExactOracle:
             upper[ok] = np.maximum(bound, np.einsum("ij,ij->i", d, xy[ok]))
         return _Batch(status, xy, upper, forces, zs[:, : self.m].copy(), local)
 
+    def _tight_solver(self):
+        """A second Clarabel solver with :data:`TIGHT_TOL` tolerances (built when first needed).
+
+        Clarabel's default answers leave each outer line about 1e-10 (normalized) loose and put the
+        polished inner point up to 1e-9 inside, because the cone violations of 1e-11 that the polish
+        removes cost ``violation / reserve`` times the region's width, and a region far smaller
+        than its stance has a small friction reserve. Three or four more interior-point iterations
+        bring both to 1e-14 (``AlmostSolved`` is fine: the certificates do not trust the status).
+        """
+        if self._tight is None:
+            import clarabel
+
+            tight = clarabel_settings(tol_gap_abs=TIGHT_TOL, tol_gap_rel=TIGHT_TOL, tol_feas=TIGHT_TOL,
+                                      tol_ktratio=TIGHT_TOL, max_iter=100)
+            self._tight = clarabel.DefaultSolver(self._p, -self.model.psi[0], self._a, self.b, self._cones, tight)
+        return self._tight
+
     def recenter(self, xy: np.ndarray) -> None:
         """Measure support objectives from ``xy`` (normalized), a point near the region."""
         self.shift = np.asarray(xy, dtype=float).copy()
@@ -167,20 +201,38 @@ class _ExactOracle:
         """Newton steps from interior-point answers (MATH.md: their forces are accurate only to
         about the square root of the solver's tolerance). Where the contact states read off the
         answer are right, Newton converges to the exact optimum in a few steps, which tightens the
-        outer line to rounding and makes the labels exact; elsewhere the answer stays as it was."""
+        outer line to rounding and makes the labels exact; elsewhere the answer stays as it was.
+
+        The states are read at several label thresholds in turn (:data:`_REFINE_THRESHOLDS`): on a
+        region far smaller than its stance, contacts carry forces of 1e-4 of the weight or less and
+        sit a hair from sliding, where the labels' default thresholds read a slide as a lift. Each
+        candidate is verified by the Newton solver (primal and dual feasibility), so a wrong guess
+        costs a few vectorized steps, never a wrong answer.
+        """
         model = self.model
-        pat = self.newton.patterns(xs[idx], LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
-        groups: dict = {}
-        for row, j in enumerate(idx):
-            if (pat[row] >= 0).all():
-                groups.setdefault(tuple(pat[row].tolist()), []).append(j)
-        for pattern, js in groups.items():
-            js = np.asarray(js)
-            ok_n, y_n, v_n = self.newton.solve(dirs[js], pattern, zs[js, : self.m], xs[js].reshape(len(js), model.k, 3), self.shift)
-            good = js[ok_n]
-            xs[good] = v_n[ok_n]
-            zs[good, : self.m] = y_n[ok_n]
-            zs[good, self.m :] = np.nan
+        left = np.asarray(idx)
+        tried: dict = {}
+        for t_lift, t_slide in _REFINE_THRESHOLDS:
+            if not len(left):
+                break
+            pat = self.newton.patterns(xs[left], t_lift, t_slide)
+            groups: dict = {}
+            for row, j in enumerate(left):
+                key = tuple(pat[row].tolist())
+                if (pat[row] >= 0).all() and key not in tried.setdefault(int(j), set()):
+                    tried[int(j)].add(key)
+                    groups.setdefault(key, []).append(j)
+            done = []
+            for pattern, js in groups.items():
+                js = np.asarray(js)
+                ok_n, y_n, v_n = self.newton.solve(dirs[js], pattern, zs[js, : self.m], xs[js].reshape(len(js), model.k, 3), self.shift)
+                good = js[ok_n]
+                xs[good] = v_n[ok_n]
+                zs[good, : self.m] = y_n[ok_n]
+                zs[good, self.m :] = np.nan
+                done.extend(good.tolist())
+                self.n_refined += len(good)
+            left = np.setdiff1d(left, done)
 
     def _polish(self, v: np.ndarray) -> np.ndarray:
         """Make solver forces (n, 3k) exactly feasible, so each support point is a certified CoM.

@@ -203,9 +203,10 @@ def intersect_halfplanes(normals: np.ndarray, offsets: np.ndarray, interior: np.
     if (h <= 0).any():
         raise ValueError("interior point is not strictly inside every half-plane")
     dual = d / h[:, None]
-    idx = convex_hull_indices(dual)
-    if idx is None:
+    if convex_hull_indices(dual) is None:
         raise ValueError("half-planes do not bound a polygon")
+    # the dual points are in the normals' angular order about the origin, inside their hull
+    idx = star_hull_indices(dual, np.zeros(2))
     idx = drop_near_parallel(d, h, np.asarray(idx))
     verts = consecutive_intersections(d[idx], h[idx])
     # An edge far shorter than the polygon has a direction that is all rounding, which would
@@ -260,3 +261,43 @@ def consecutive_intersections(d: np.ndarray, h: np.ndarray) -> np.ndarray:
     x = (h * d2[:, 1] - h2 * d[:, 1]) / det
     y = (d[:, 0] * h2 - d2[:, 0] * h) / det
     return np.column_stack([x, y])
+
+
+def star_hull_indices(pts: np.ndarray, center: np.ndarray) -> np.ndarray:
+    """Indices of the convex hull's vertices (ccw) of points given in counter-clockwise angular
+    order about ``center``, a point strictly inside their hull.
+
+    A Graham scan from the lowest point, in the given order: O(n), and no tolerance, so unlike
+    Qhull it never merges nearly collinear points of a boundary sampled finely (Qhull's merging
+    drops tight support lines of a region far smaller than its coordinates, which makes the outer
+    polygon looser than its certificates). Only exact cross-product signs are used.
+    """
+    pts = np.asarray(pts, dtype=float) - np.asarray(center, dtype=float)
+    n = len(pts)
+    if n < 3:
+        return np.arange(n)
+    ang = np.arctan2(pts[:, 1], pts[:, 0])
+    order = np.argsort(ang, kind="stable")
+    start = int(np.argmin(pts[order, 1]))
+    order = np.roll(order, -start)
+    stack: list[int] = []
+    px, py = pts[:, 0].tolist(), pts[:, 1].tolist()
+    for j in order.tolist() + [int(order[0])]:
+        while len(stack) >= 2:
+            a, b = stack[-2], stack[-1]
+            cr = (px[b] - px[a]) * (py[j] - py[a]) - (py[b] - py[a]) * (px[j] - px[a])
+            if cr > 0:
+                break
+            stack.pop()
+        stack.append(j)
+    stack.pop()  # the closing repeat of the start
+    return np.asarray(stack, dtype=int)
+
+
+def convex_hull_sorted(points: np.ndarray) -> np.ndarray:
+    """:func:`convex_hull` without Qhull's merging of nearly collinear points (see
+    :func:`star_hull_indices`); degenerate input as in :func:`convex_hull`."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if convex_hull_indices(pts) is None:
+        return convex_hull(pts)
+    return pts[star_hull_indices(pts, pts.mean(axis=0))]

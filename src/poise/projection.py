@@ -39,7 +39,7 @@ from .contacts import Contacts
 from .errors import InputError, PoiseWarning, SolverError
 from .region import Region, SupportPoint
 
-__all__ = ["project", "LABEL_TOL_LIFT", "LABEL_TOL_SLIDE", "DEFAULT_BOX_FACTOR"]
+__all__ = ["project", "default_max_solves", "LABEL_TOL_LIFT", "LABEL_TOL_SLIDE", "DEFAULT_BOX_FACTOR"]
 
 #: Unbounded regions are clipped to a square box of this many stance sizes around the contacts.
 DEFAULT_BOX_FACTOR = 10.0
@@ -51,10 +51,27 @@ _MAX_PIECES = 256
 _STAGE = 100.0
 #: Below this tol, interior-point answers are refined by Newton steps (see _ExactOracle._refine).
 _REFINE_BELOW = 1e-8
-#: Edges between directions closer than this [rad] are not split again.
+#: Edges between directions closer than this [rad] are not split evenly again; they get only the
+#: query along their inner edge's normal, when it falls strictly inside (a straight piece whose two
+#: ends were found a hair either side of its normal: the triangle it leaves is about
+#: ``length^2 * angle / 8``, 3e-9 for a normalized length 0.5 at 5e-8 rad, above tol 1e-8).
 _MIN_QUERY_ANGLE = 2e-7
+#: Edges between directions closer than this [rad] are not queried at all.
+_MIN_NORMAL_ANGLE = 1e-9
 #: Stop when this many rounds in a row have not cut the gap by 2 %.
 _STALL_ROUNDS = 10
+
+
+def default_max_solves(tol: float) -> int:
+    """The default cap on support queries for a relative area gap ``tol``.
+
+    A boundary that is curved all round (three sliding contacts) closes like a circle's polygons:
+    ``n`` directions leave a relative gap of about ``(pi / n)^2``, so ``tol`` needs about
+    ``pi / sqrt(tol)`` of them, and the uneven allocation up to twice that. The cap is
+    ``max(5000, 8 / sqrt(tol))``: 5000 down to tol 2.6e-6, 25,300 at 1e-7, 80,000 at 1e-8. Straight
+    pieces and corners close with one query each, so most regions use far fewer.
+    """
+    return int(max(5000, np.ceil(8.0 / np.sqrt(tol))))
 
 
 def _unit(theta):
@@ -75,9 +92,17 @@ class _Support:
         self.forces = np.zeros((0, k, 3))
         self.y = np.zeros((0, m))
         self.local = np.zeros((0, 3 * k))
+        self.level = np.zeros(0, dtype=int)  # the oracle's precision level each answer came at
         self.polygons = None  # (answers, inner, outer) once computed exactly
 
-    def add(self, theta, batch: _Batch):
+    def drop(self, idx):
+        """Forget the answers ``idx`` (re-asked at a finer precision)."""
+        keep = np.ones(len(self.theta), dtype=bool)
+        keep[idx] = False
+        for name in ("theta", "xy", "upper", "forces", "y", "local", "level"):
+            setattr(self, name, getattr(self, name)[keep])
+
+    def add(self, theta, batch: _Batch, level: int = 0):
         n = len(batch.status)
         theta = np.mod(np.asarray(theta, dtype=float), 2 * np.pi)
         y = batch.y if batch.y is not None else np.full((n, self.y.shape[1]), np.nan)
@@ -88,8 +113,9 @@ class _Support:
         self.forces = np.concatenate([self.forces, batch.forces])
         self.y = np.concatenate([self.y, y])
         self.local = np.concatenate([self.local, local])
+        self.level = np.concatenate([self.level, np.full(n, level, dtype=int)])
         order = np.argsort(self.theta, kind="stable")
-        for name in ("theta", "xy", "upper", "forces", "y", "local"):
+        for name in ("theta", "xy", "upper", "forces", "y", "local", "level"):
             setattr(self, name, getattr(self, name)[order])
         # Every support point is feasible, so each line may be raised to the largest d . p of the
         # points near it in angle: this keeps rounding in a dual bound from cutting a feasible point.
@@ -116,8 +142,13 @@ def _ask(oracle, support: _Support, thetas, seeds=None) -> str:
         if all(s == "infeasible" for s in st):
             return "infeasible"
         raise solver_failure("support query", "infeasible in some directions and feasible in others")
-    support.add(thetas, batch)
+    support.add(thetas, batch, _level(oracle))
     return "ok"
+
+
+def _level(oracle) -> int:
+    """The oracle's precision level: 0 default, 1 Newton-refined, 2 tight and refined."""
+    return 2 if getattr(oracle, "tight", False) else 1 if getattr(oracle, "refine", False) else 0
 
 
 def _seeds(oracle, support: _Support, edges, new_thetas):
@@ -155,8 +186,8 @@ def _edge_gaps(support: _Support):
         g = 0.5 * np.abs(e[:, 0] * (oy - p0[:, 1]) - e[:, 1] * (ox - p0[:, 0]))
     dth = np.mod(th[nxt] - th, 2 * np.pi)
     g = np.where(np.isfinite(g) & (det > 0), g, np.inf)
-    # directions closer than this are not refined further: their lines meet ill-conditioned
-    g[dth < _MIN_QUERY_ANGLE] = 0.0
+    # directions closer than this are never split again: their lines meet ill-conditioned
+    g[dth < _MIN_NORMAL_ANGLE] = 0.0
     return g, dth, e
 
 
@@ -167,6 +198,83 @@ _EDGE_RESERVE = 1e-7
 _TINY_AREA = 1e-14
 #: A strip this thin (normalized) between two certified lines is a segment.
 _TINY_WIDTH = 1e-12
+
+
+#: The slack (normalized) of a line certified in double precision at best: the rounding of
+#: ``d . Psi v`` and of the dual bound, a few units of 1e-16, doubled for the inner point.
+_FLOOR_SLACK = 1e-15
+
+
+def _perimeter(xy) -> float:
+    return float(np.linalg.norm(xy - np.roll(xy, 1, axis=0), axis=1).sum())
+
+
+def _precision_floor(a_in: float, xy) -> float:
+    """The smallest relative gap double-precision certificates can show for a region of area
+    ``a_in`` (normalized) with the boundary through ``xy``: every line is loose by about
+    :data:`_FLOOR_SLACK`, so the gap is at least the perimeter times that, over the area."""
+    return 4.0 * _FLOOR_SLACK * _perimeter(xy) / max(a_in, 1e-300)
+
+
+def _figures(contacts: Contacts, tol: float, n_solves=None, gap=None) -> str:
+    """The stance's key figures, for warnings and errors a user can send in."""
+    p = contacts.points
+    tilt = np.degrees(np.arccos(np.clip(contacts.normals[:, 2], -1.0, 1.0)))
+    parts = [
+        f"k={contacts.k}",
+        f"scale {contacts.scale:.3g} m",
+        f"{float(np.linalg.norm(p.mean(axis=0))):.3g} m from the origin",
+        f"mu {contacts.mu.min():.3g}..{contacts.mu.max():.3g}",
+        f"normals up to {tilt.max():.1f} deg from vertical",
+        f"tol {tol:g}",
+    ]
+    if n_solves is not None:
+        parts.append(f"{n_solves} solves")
+    if gap is not None:
+        parts.append(f"gap {gap:.3g}")
+    return "stance: " + ", ".join(parts)
+
+
+#: Average line slack (normalized) below which interior-point answers are Newton-refined, and
+#: below which they are solved with tight tolerances (see _set_precision).
+_REFINE_LINE = 3e-9
+_TIGHT_LINE = 1e-9
+
+
+def _set_precision(oracle, tol, a_in, xy):
+    """Ask the oracle for the precision this round needs.
+
+    The gap is the area between the inner and outer polygons, about the perimeter times the
+    average slack of a supporting line past the region (the rounding of its certificate) plus the
+    triangles between directions. So ``tol`` needs lines tighter than ``tol * area / perimeter``:
+    1e-7 for an ordinary region at tol 1e-6, but 1e-13 for a region of width 1e-5 (normalized) at
+    the same tol, far below the 1e-10 of an interior-point answer at its default tolerances. That
+    budget, not tol, decides whether the answers are Newton-refined and solved tight.
+    """
+    if not hasattr(oracle, "tight"):
+        return np.inf
+    perim = _perimeter(xy)
+    need = tol * a_in / perim if perim > 0 else 0.0
+    if need < _REFINE_LINE:
+        oracle.refine = True
+    if need < _TIGHT_LINE:
+        oracle.tight = True
+    return need
+
+
+def _requery(oracle, support: _Support, need: float) -> bool:
+    """Ask again, at the oracle's current precision, the directions answered at a coarser one
+    whose line is looser than ``need`` (the first answers, before the region's size was known).
+    Returns True if any was re-asked."""
+    slack = support.upper - np.einsum("ij,ij->i", support.dirs, support.xy)
+    redo = np.flatnonzero((support.level < _level(oracle)) & (slack > need))
+    if not len(redo):
+        return False
+    thetas = support.theta[redo].copy()
+    support.drop(redo)
+    if _ask(oracle, support, thetas) == "infeasible":
+        raise solver_failure("support query", "infeasible after feasible")
+    return True
 
 
 def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
@@ -199,6 +307,8 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
     converged = False
     checked_thin = False
     history: list[float] = []
+    target = tol  # raised to the precision floor if that is above tol (warned first)
+    support.floor = None
     while True:
         # Cheap areas while refining: the support points in angular order are (up to rounding) the
         # inner polygon, and consecutive supporting lines meet at the outer polygon's vertices.
@@ -222,20 +332,38 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
                 if width <= _TINY_WIDTH:
                     return support, True, "degenerate"
                 continue
+        need = _set_precision(oracle, tol, a_in, support.xy)
+        if _requery(oracle, support, need):
+            continue
         keep = _polygon.drop_near_parallel(dirs, support.upper, np.arange(len(dirs)))
         a_out = _polygon.area(_polygon.consecutive_intersections(dirs[keep], support.upper[keep]))
         gap = (a_out - a_in) / a_in
-        if gap <= tol:
-            # confirm with the exact polygons (hull of the points, intersection of the half-planes)
-            inner = _polygon.convex_hull(support.xy)
+        if support.floor is None and gap < 1.0:
+            # the region's size is now known to a factor of two: say now if tol is out of reach
+            support.floor = _precision_floor(a_in, support.xy)
+            if support.floor > tol:
+                target = support.floor
+                warnings.warn(
+                    f"tol={tol:g} is below this region's double-precision floor: the region is so thin "
+                    f"(area {a_in:.3g} x its stance size squared, about {2 * a_in / max(_perimeter(support.xy), 1e-300):.2g} "
+                    f"wide) that rounding in the certificates leaves a relative gap of about {support.floor:.2g}; "
+                    f"refining to tol={support.floor:.2g} instead [{_figures(oracle.contacts, tol)}]",
+                    PoiseWarning,
+                    stacklevel=4,
+                )
+        if gap <= 4 * target:
+            # confirm with the exact polygons (hull of the points, intersection of the half-planes):
+            # the cheap measure counts outer vertices that lines further away cut off, so near the
+            # target it can stay above it while the certified gap is below
+            inner = _polygon.convex_hull_sorted(support.xy)
             a_in = abs(_polygon.area(inner))
             outer = _polygon.intersect_halfplanes(dirs, support.upper, inner.mean(axis=0))
             gap = (abs(_polygon.area(outer)) - a_in) / a_in
             support.polygons = (len(support.theta), inner, outer)  # reused by _assemble
         if on_progress is not None:
             on_progress(oracle.n_solves, gap)
-        if gap <= tol:
-            converged = True
+        if gap <= target:
+            converged = gap <= tol
             break
         if oracle.n_solves >= max_solves:
             break
@@ -257,7 +385,8 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             same = (pat == pat[nxt]).all(axis=1) & (pat >= 0).all(axis=1)
         else:
             same = np.zeros(n_ans, dtype=bool)
-        smooth = live & same & np.isfinite(g)
+        tiny = dth < _MIN_QUERY_ANGLE
+        smooth = live & same & np.isfinite(g) & ~tiny
         mixed = live & ~smooth
         pieces = np.ones(n_ans, dtype=int)
         if smooth.any():
@@ -275,9 +404,12 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         tn = th[sel] + np.mod(np.arctan2(nrm[:, 1], nrm[:, 0]) - th[sel], 2 * np.pi)
         # The normal of an edge spanning a straight piece is that piece's normal, which can lie very
         # close to one end of the span: keep it (a hair inside), don't fall back to the middle.
-        margin = 0.25 * _MIN_QUERY_ANGLE
+        margin = 0.25 * np.minimum(_MIN_QUERY_ANGLE, dth[sel])
         bad = ~np.isfinite(tn) | (np.hypot(nrm[:, 0], nrm[:, 1]) <= 1e-12) | (tn <= th[sel]) | (tn >= th[sel] + dth[sel])
         tn = np.where(bad, th[sel] + 0.5 * dth[sel], np.clip(tn, th[sel] + margin, th[sel] + dth[sel] - margin))
+        # a tiny edge is queried only along a normal strictly inside its span
+        ok_sel = ~(bad & tiny[sel])
+        sel, tn = sel[ok_sel], tn[ok_sel]
         # smooth pieces: evenly spaced
         multi = np.flatnonzero(pieces > 1)
         rep = np.repeat(multi, pieces[multi] - 1)
@@ -296,6 +428,10 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             left = max(room - n_b, 0)
             if len(multi) and left:
                 scaled = np.floor((pieces[multi] - 1) * left / max(len(rep), 1)).astype(int)
+                if not scaled.any():
+                    # more edges than solves left: one split each for the largest gaps
+                    top = np.argsort(-g[multi], kind="stable")[:left]
+                    scaled[top] = 1
                 rep = np.repeat(multi, scaled)
                 steps = np.concatenate([np.arange(1, q + 1) / (q + 1) for q in scaled]) if len(multi) else np.zeros(0)
                 ts = th[rep] + steps * dth[rep]
@@ -356,7 +492,7 @@ def _is_real(x) -> bool:
 def _check_options(tol, max_solves, cone, sides):
     if not (_is_real(tol) and np.isfinite(tol) and tol > 0):
         raise InputError(f"tol must be a positive number (a relative area gap such as 1e-6), got {tol!r}")
-    if not (isinstance(max_solves, (int, np.integer)) and not isinstance(max_solves, bool) and max_solves >= 8):
+    if max_solves is not None and not (isinstance(max_solves, (int, np.integer)) and not isinstance(max_solves, bool) and max_solves >= 8):
         raise InputError(f"max_solves must be an integer >= 8, got {max_solves!r}")
     if cone not in ("exact", "pyramid-inner", "pyramid-outer"):
         raise InputError(f"cone must be 'exact', 'pyramid-inner' or 'pyramid-outer', got {cone!r}")
@@ -381,7 +517,7 @@ def project(
     cone: str = "exact",
     sides: int = 16,
     box=None,
-    max_solves: int = 5000,
+    max_solves: int | None = None,
     tol_lift: float = LABEL_TOL_LIFT,
     tol_slide: float = LABEL_TOL_SLIDE,
     solver: str = "auto",
@@ -403,9 +539,11 @@ def project(
         ``[[xmin, ymin], [xmax, ymax]]`` [m] to clip an unbounded region to. Default: a square of
         ``DEFAULT_BOX_FACTOR`` stance sizes centred on the contacts. Only used when the region is
         unbounded (it is validated in any case).
-    max_solves : int
+    max_solves : int, optional
         Safety cap on the number of support queries; a region that hits it is returned with
         ``converged=False`` and a :class:`PoiseWarning`, refined first where its gap was largest.
+        Default: :func:`default_max_solves` ``(tol)``, enough for a region whose whole boundary is
+        curved (a smooth boundary needs about ``pi / sqrt(tol)`` directions).
     tol_lift, tol_slide : float
         Label tolerances (see :data:`LABEL_TOL_LIFT`, :data:`LABEL_TOL_SLIDE`).
     solver : {"auto", "clarabel"}
@@ -439,6 +577,8 @@ def project(
     if not isinstance(contacts, Contacts):
         raise InputError(f"contacts must be a poise.Contacts, got {type(contacts).__name__}")
     _check_options(tol, max_solves, cone, sides)
+    if max_solves is None:
+        max_solves = default_max_solves(tol)
     if solver not in ("auto", "clarabel"):
         raise InputError(f"solver must be 'auto' or 'clarabel', got {solver!r}")
     if box is not None:
@@ -454,16 +594,16 @@ def project(
         support, converged, status = _iterate(oracle, tol, max_solves, on_progress)
     except _Unbounded:
         return _unbounded_region(contacts, cone, sides, box, tol, max_solves, labels, oracle, method)
-    except SolverError:
+    except SolverError as err:
         # Interior-point steps stall where the region is about to vanish. Decide with the
         # friction-reserve program, which is always strictly feasible.
         if not hasattr(oracle, "reserve") or oracle.reserve() > _EDGE_RESERVE:
-            raise
+            raise SolverError(f"{err} [{_figures(contacts, tol, oracle.n_solves)}]") from err
         return _empty(contacts, method, oracle.n_solves, tol)
     if status == "empty":
         return _empty(contacts, method, oracle.n_solves, tol)
     return _assemble(contacts, support, oracle.norm, status, converged, method, oracle.n_solves, tol, labels,
-                     certified=getattr(oracle, "certified", True))
+                     certified=getattr(oracle, "certified", True), max_solves=max_solves)
 
 
 def _on_vertical_line(contacts: Contacts) -> bool:
@@ -479,28 +619,23 @@ def _empty(contacts, method, n_solves, tol, **kw):
 
 
 def _assemble(contacts, support, norm, status, converged, method, n_solves, tol, labels, box=None, unbounded=None,
-              certified=True):
+              certified=True, max_solves=None):
     cached = getattr(support, "polygons", None)
     if cached is not None and cached[0] == len(support.theta) and status != "degenerate":
         inner_n, outer_n = cached[1], cached[2]
     else:
-        inner_n = _polygon.convex_hull(support.xy)
+        inner_n = _polygon.convex_hull_sorted(support.xy) if status != "degenerate" else _polygon.convex_hull(support.xy)
         if status == "degenerate":
             outer_n = inner_n.copy()  # a certified strip of zero width: the segment itself
         else:
             outer_n = _polygon.intersect_halfplanes(support.dirs, support.upper, inner_n.mean(axis=0))
     # vertices a hair apart (normalized 1e-12) are one vertex: the polygons change by less than that
     inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
-    outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 1e-12))
+    # (outer vertices only where they coincide: dropping a vertex of a convex polygon cuts a corner,
+    # by up to the eps, and the outer polygon must keep containing the region)
+    outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
     verts = _support_points(contacts, support, norm, labels[0], labels[1])
-    if not converged:
-        warnings.warn(
-            f"the region did not reach tol={tol:g} (the solve limit was reached, or the gap stopped shrinking at "
-            "the certificates' rounding floor); its certified gap is reported in Region.gap",
-            PoiseWarning,
-            stacklevel=3,
-        )
-    return Region(
+    region = Region(
         status if unbounded is None else "unbounded",
         inner,
         outer,
@@ -514,6 +649,18 @@ def _assemble(contacts, support, norm, status, converged, method, n_solves, tol,
         converged=converged,
         certified=certified,
     )
+    if not converged:
+        floor = getattr(support, "floor", None)
+        why = (f"the gap is at this region's double-precision floor (about {floor:.2g})" if floor is not None and floor > tol
+               else f"the solve limit (max_solves={max_solves}) was reached" if max_solves is not None and n_solves >= max_solves
+               else "the gap stopped shrinking")
+        warnings.warn(
+            f"the region did not reach tol={tol:g}: {why}; its certified gap {region.gap:.3g} is reported in "
+            f"Region.gap [{_figures(contacts, tol, n_solves, region.gap)}]",
+            PoiseWarning,
+            stacklevel=3,
+        )
+    return region
 
 
 def _degenerate_region(contacts, cone, sides, method, tol, labels, box):
@@ -572,7 +719,7 @@ def _unbounded_region(contacts, cone, sides, box, tol, max_solves, labels, free_
         return Region("unbounded", np.zeros((0, 2)), np.zeros((0, 2)), contacts, unbounded_directions=rays, box=box,
                       method=method, n_solves=n, tol=tol)
     return _assemble(contacts, support, oracle.norm, status, converged, method, n, tol, labels, box=box,
-                     unbounded=rays, certified=getattr(oracle, "certified", True))
+                     unbounded=rays, certified=getattr(oracle, "certified", True), max_solves=max_solves)
 
 
 def _recession_rays(contacts: Contacts, samples: int = 72, iters: int = 45) -> np.ndarray:
