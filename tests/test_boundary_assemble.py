@@ -8,6 +8,8 @@ Hausdorff distance is within the numerical gap's bound, and the piece types agre
 numerical lift/slide/stick labels of the support points.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -216,6 +218,24 @@ def _sweep():
 SWEEP = _sweep()
 
 
+def _numeric(c):
+    """The numeric region at NUM_TOL. What is asserted is what it certifies (inner within exact
+    within outer, below), not that the solver lands on the tolerance to the last bit: a region
+    that stops short must say so with the documented warning, naming its gap and the stance."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", poise.PoiseWarning)
+        rn = poise.region(c, method="numeric", tol=NUM_TOL)
+    said = [str(w.message) for w in caught if issubclass(w.category, poise.PoiseWarning)]
+    if rn.status != "bounded":
+        pass
+    elif rn.converged:
+        assert rn.gap <= 1.05 * NUM_TOL, rn.gap  # polygons in world units: rounding only
+    else:
+        assert any("did not reach" in m and "stance: k=3" in m for m in said), said
+        assert np.isfinite(rn.gap) and rn.gap > 0
+    return rn
+
+
 @pytest.mark.parametrize("block", range(6))
 def test_against_certified_numeric_region(block):
     """300 arrangements, in six blocks of 50 (each block mixes the kinds)."""
@@ -225,7 +245,7 @@ def test_against_certified_numeric_region(block):
         ra = analytic_region(c, tol=1e-7)
         _check_forces(c, ra)
         try:
-            rn = poise.region(c, method="numeric", tol=NUM_TOL)
+            rn = _numeric(c)
         except SolverError:
             # the conic solver cannot certify some hair-thin (mu a hair below a quasi-flat
             # threshold) regions; the analytic side is still checked above

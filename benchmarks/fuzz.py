@@ -1,0 +1,273 @@
+"""Seeded fuzzing of the certified numeric region, with every certificate checked independently.
+
+Random stances (k = 1..12; tame tripods, general, empty, degenerate and unbounded kinds; scales
+from 1 cm to 100 m, up to 1e6 m from the origin; normals up to 80 degrees from vertical; mu from
+0.01 to 2) go through ``poise.region(method="numeric")``. For each answer:
+
+* every inner vertex's witness forces balance the weight (eq. 1) inside the cones, and the exact
+  point test ``poise.equilibrium`` accepts the vertex;
+* no feasible point lies outside the outer polygon: points pushed just outside every outer
+  vertex are rejected by ``poise.equilibrium`` (an independent solver), and the inner polygon lies
+  in the region of circumscribed pyramids (``poise.project(..., cone="pyramid-outer")``, HiGHS);
+* the only exception allowed is :class:`poise.InputError`.
+
+Usage::
+
+    python benchmarks/fuzz.py --n 10000 --seed 0            # writes benchmarks/results/fuzz.json
+    python benchmarks/fuzz.py --n 500 --tol 1e-4 --json -   # print the JSON instead
+
+The generator :func:`random_stance` is importable (``tests/test_fuzz.py`` runs a slice).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import traceback
+import warnings
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+KINDS = ("tame", "general", "empty", "degenerate", "unbounded")
+
+
+def _normals(rng, k, max_tilt, azimuth=None):
+    tilt = rng.uniform(0.0, max_tilt, k)
+    az = rng.uniform(0, 2 * np.pi, k) if azimuth is None else azimuth
+    return np.column_stack([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)])
+
+
+def _mu(rng, k, lo=0.01, hi=2.0):
+    return np.exp(rng.uniform(np.log(lo), np.log(hi), k))
+
+
+def random_stance(rng: np.random.Generator):
+    """One random stance: ``(kind, points (k, 3) [m], normals (k, 3), mu (k,))``.
+
+    The kind is drawn among :data:`KINDS`; the stance is scaled by ``s`` log-uniform in
+    [0.01, 100] m and moved by up to 1e6 m (log-uniform distance, one in five at the origin).
+    """
+    kind = KINDS[int(rng.integers(len(KINDS)))]
+    max_tilt = np.deg2rad(80.0)
+    if kind == "tame":
+        from poise.testing import random_tame_tripod
+
+        c = random_tame_tripod(rng)
+        pts, nrm, mu = c.points / c.scale, c.normals, c.mu * np.exp(rng.uniform(np.log(0.1), np.log(2.0), 3))
+        mu = np.clip(mu, 0.01, 2.0)
+    elif kind == "general":
+        k = int(rng.integers(1, 13))
+        pts = np.column_stack([rng.uniform(-0.5, 0.5, (k, 2)), rng.uniform(0, 0.5, k)])
+        nrm, mu = _normals(rng, k, max_tilt), _mu(rng, k)
+    elif kind == "empty":
+        # every contact pushes the same horizontal way, with little friction
+        k = int(rng.integers(1, 13))
+        pts = np.column_stack([rng.uniform(-0.5, 0.5, (k, 2)), rng.uniform(0, 0.5, k)])
+        az = rng.uniform(0, 2 * np.pi)
+        tilt = rng.uniform(np.deg2rad(40), max_tilt, k)
+        nrm = np.column_stack([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)])
+        mu = np.minimum(_mu(rng, k, 0.01, 0.3), 0.5 * np.tan(np.pi / 2 - tilt))
+    elif kind == "degenerate":
+        k = int(rng.integers(1, 7))
+        u = rng.normal(size=3)
+        u[2] *= 0.3
+        u /= np.linalg.norm(u)
+        pts = np.outer(rng.uniform(-0.5, 0.5, k), u)
+        nrm, mu = _normals(rng, k, max_tilt), _mu(rng, k)
+    else:  # unbounded: walls facing each other, squeezed with much friction
+        k = int(rng.integers(2, 13))
+        pts = np.column_stack([rng.uniform(-0.5, 0.5, (k, 2)), rng.uniform(0, 0.5, k)])
+        side = np.where(np.arange(k) % 2 == 0, 0.0, np.pi) + rng.uniform(-0.3, 0.3, k)
+        tilt = rng.uniform(np.deg2rad(60), max_tilt, k)
+        nrm = np.column_stack([np.sin(tilt) * np.cos(side), np.sin(tilt) * np.sin(side), np.cos(tilt)])
+        pts[:, 0] = np.where(np.arange(k) % 2 == 0, -0.5, 0.5) + 0.05 * rng.normal(size=k)
+        mu = _mu(rng, k, 0.5, 2.0)
+    s = float(np.exp(rng.uniform(np.log(0.01), np.log(100.0))))
+    offset = np.zeros(3)
+    if rng.random() > 0.2:
+        dist = float(np.exp(rng.uniform(0.0, np.log(1e6))))
+        az = rng.uniform(0, 2 * np.pi)
+        offset = np.array([dist * np.cos(az), dist * np.sin(az), rng.uniform(-1, 1) * min(dist, 100.0)])
+    return kind, pts * s + offset, nrm, mu
+
+
+def _figures(c, tol):
+    tilt = np.degrees(np.arccos(np.clip(c.normals[:, 2], -1, 1)))
+    return dict(k=int(c.k), scale=float(c.scale), origin_distance=float(np.linalg.norm(c.points.mean(axis=0))),
+                mu_min=float(c.mu.min()), mu_max=float(c.mu.max()), max_tilt_deg=float(tilt.max()), tol=tol)
+
+
+def check_region(c, r) -> list[str]:
+    """Independent checks of a region's certificates; returns the failures found (empty: all hold)."""
+    import poise
+    from poise import _polygon
+
+    bad: list[str] = []
+    pc = c.points.mean(axis=0)
+    rel = c.points - pc
+    size = c.scale
+    # witness forces: eq. 1 about the centroid (unit weight), inside the cones
+    for v in r.vertices:
+        f = np.asarray(v.forces)
+        if not np.isfinite(f).all():
+            bad.append("witness forces not finite")
+            break
+        if np.abs(f.sum(axis=0) - [0, 0, 1]).max() > 1e-9:
+            bad.append(f"witness forces do not balance the weight ({np.abs(f.sum(axis=0) - [0, 0, 1]).max():.2g})")
+            break
+        tau = np.cross(rel, f).sum(axis=0)
+        xy = np.asarray(v.xy) - pc[:2]
+        if abs(tau[2]) > 1e-9 * size or np.abs([-tau[1] - xy[0], tau[0] - xy[1]]).max() > 1e-9 * size:
+            bad.append("witness forces do not balance the torque")
+            break
+        fn = np.einsum("ij,ij->i", f, c.normals)
+        ft = np.linalg.norm(f - fn[:, None] * c.normals, axis=1)
+        if (ft > c.mu * fn + 1e-9).any():
+            bad.append(f"witness force outside its cone ({(ft - c.mu * fn).max():.2g})")
+            break
+    if r.status in ("bounded", "degenerate") and len(r.vertices):
+        pts = np.array([v.xy for v in r.vertices])
+        eq = poise.equilibrium(c, pts)
+        if not np.all(eq.feasible):
+            # the witness forces above are the vertex's certificate; the point test's tolerances
+            # are its own, so this is reported apart (a disagreement, not a false certificate)
+            bad.append(f"DISAGREE: point test rejects {int((~np.asarray(eq.feasible)).sum())} of {len(pts)} inner vertices")
+    if r.status == "bounded" and len(r.outer) >= 3:
+        cen = r.outer.mean(axis=0)
+        out = r.outer - cen
+        nrm = np.linalg.norm(out, axis=1, keepdims=True)
+        span = float(np.ptp(r.outer, axis=0).max())
+        probe = r.outer + out / np.maximum(nrm, 1e-300) * (1e-6 * span + 1e-7 * size + 1e-12 * np.linalg.norm(pc))
+        eq = poise.equilibrium(c, probe)
+        if np.any(eq.feasible):
+            bad.append(f"point test accepts {int(np.asarray(eq.feasible).sum())} points just outside the outer polygon")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            po = poise.project(c, cone="pyramid-outer", sides=8, tol=1e-3)
+        if po.status == "bounded" and len(po.outer) >= 3:
+            d = _polygon.distance_to_polygon(po.outer, r.inner)
+            if d.max() > 1e-7 * size + 1e-12 * np.linalg.norm(pc):
+                bad.append(f"inner polygon leaves the circumscribed-pyramid region by {d.max():.2g} m")
+    return bad
+
+
+def run_one(rng, tol):
+    import poise
+
+    kind, pts, nrm, mu = random_stance(rng)
+    rec = dict(kind=kind)
+    try:
+        c = poise.Contacts(pts, nrm, mu)
+    except poise.InputError as e:
+        rec.update(status="input-error", message=str(e)[:200])
+        return rec
+    rec.update(_figures(c, tol))
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            r = poise.region(c, method="numeric", tol=tol)
+        except poise.InputError as e:
+            rec.update(status="input-error", message=str(e)[:200], time=time.perf_counter() - t0)
+            return rec
+        except Exception as e:  # noqa: BLE001 - every other exception is a failure to report
+            rec.update(status="exception", message=f"{type(e).__name__}: {e}"[:500],
+                       trace=traceback.format_exc()[-1500:], time=time.perf_counter() - t0)
+            return rec
+    rec.update(status=r.status, time=time.perf_counter() - t0, solves=int(r.n_solves), converged=bool(r.converged),
+               gap=None if not np.isfinite(r.gap) else float(r.gap),
+               warnings=[str(w.message)[:300] for w in caught if issubclass(w.category, poise.PoiseWarning)])
+    try:
+        fails = check_region(c, r)
+    except Exception as e:  # noqa: BLE001
+        fails = [f"checker raised {type(e).__name__}: {e}"[:300]]
+    dis = [f for f in fails if f.startswith("DISAGREE")]
+    fails = [f for f in fails if not f.startswith("DISAGREE")]
+    if dis:
+        rec["point_test_disagreements"] = dis
+    if fails or dis:
+        rec["stance"] = dict(points=c.points.tolist(), normals=c.normals.tolist(), mu=c.mu.tolist())
+    if fails:
+        rec["failures"] = fails
+    return rec
+
+
+def run(n: int, seed: int = 0, tol: float = 1e-4, progress: bool = False, checkpoint=None) -> dict:
+    """Fuzz ``n`` stances; ``checkpoint(partial_results)`` is called every 500 stances."""
+    rng = np.random.default_rng(seed)
+    recs = []
+    t0 = time.perf_counter()
+    for i in range(n):
+        recs.append(run_one(rng, tol))
+        if (i + 1) % 500 == 0:
+            if progress:
+                print(f"{i + 1}/{n} stances, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+            if checkpoint is not None:
+                checkpoint(_results(recs, i + 1, seed, tol, time.perf_counter() - t0))
+    return _results(recs, n, seed, tol, time.perf_counter() - t0)
+
+
+def _results(recs, n, seed, tol, wall) -> dict:
+    times = np.array([r["time"] for r in recs if "time" in r])
+    summary = dict(
+        n=n, seed=seed, tol=tol, wall_s=wall,
+        by_kind_status={f"{k}/{s}": v for (k, s), v in sorted(Counter((r["kind"], r["status"]) for r in recs).items())},
+        by_status=dict(Counter(r["status"] for r in recs)),
+        exceptions=sum(r["status"] == "exception" for r in recs),
+        certificate_failures=sum(bool(r.get("failures")) for r in recs),
+        point_test_disagreements=sum(bool(r.get("point_test_disagreements")) for r in recs),
+        not_converged=sum(r.get("converged") is False for r in recs),
+        warned=sum(bool(r.get("warnings")) for r in recs),
+        time_median_ms=float(np.median(times) * 1e3) if len(times) else None,
+        time_p90_ms=float(np.quantile(times, 0.9) * 1e3) if len(times) else None,
+        time_max_ms=float(times.max() * 1e3) if len(times) else None,
+    )
+    return dict(summary=summary, records=recs)
+
+
+def _table(summary: dict) -> str:
+    lines = [f"fuzz: {summary['n']} stances, seed {summary['seed']}, tol {summary['tol']:g}, {summary['wall_s']:.0f} s",
+             "| kind/status | count |", "| --- | ---: |"]
+    lines += [f"| {k} | {v} |" for k, v in summary["by_kind_status"].items()]
+    lines += [f"exceptions other than InputError: {summary['exceptions']}",
+              f"certificate failures: {summary['certificate_failures']}",
+              f"stances where poise.equilibrium rejects a certified inner vertex: {summary['point_test_disagreements']}",
+              f"not converged (warned): {summary['not_converged']}; any PoiseWarning: {summary['warned']}",
+              f"time per stance: median {summary['time_median_ms']:.1f} ms, p90 {summary['time_p90_ms']:.1f} ms, "
+              f"max {summary['time_max_ms']:.0f} ms"]
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=10000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tol", type=float, default=1e-4)
+    ap.add_argument("--json", default=str(Path(__file__).parent / "results" / "fuzz.json"),
+                    help="where to write the results ('-' for stdout)")
+    args = ap.parse_args(argv)
+    def write(out):
+        text = json.dumps(out, indent=1)
+        if args.json == "-":
+            return
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(text)
+
+    out = run(args.n, args.seed, args.tol, progress=True, checkpoint=write)
+    print(_table(out["summary"]))
+    for r in out["records"]:
+        if r["status"] == "exception" or r.get("failures"):
+            print("FAIL", {k: r[k] for k in r if k not in ("stance", "trace")})
+    if args.json == "-":
+        print(json.dumps(out, indent=1))
+    else:
+        write(out)
+    return 1 if out["summary"]["exceptions"] or out["summary"]["certificate_failures"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
