@@ -267,7 +267,7 @@ def _requery(oracle, support: _Support, need: float) -> bool:
     whose line is looser than ``need`` (the first answers, before the region's size was known).
     Returns True if any was re-asked."""
     slack = support.upper - np.einsum("ij,ij->i", support.dirs, support.xy)
-    redo = np.flatnonzero((support.level < _level(oracle)) & (slack > need))
+    redo = np.flatnonzero((support.level < _level(oracle)) & (slack > 0.1 * need))
     if not len(redo):
         return False
     thetas = support.theta[redo].copy()
@@ -409,6 +409,14 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         tn = np.where(bad, th[sel] + 0.5 * dth[sel], np.clip(tn, th[sel] + margin, th[sel] + dth[sel] - margin))
         # a tiny edge is queried only along a normal strictly inside its span
         ok_sel = ~(bad & tiny[sel])
+        if not ok_sel.any() and not (pieces > 1).any():
+            # only tiny edges were picked and none can be queried: the largest other gap instead
+            g_other = np.where(tiny | ~np.isfinite(g), 0.0, g)
+            j = int(np.argmax(g_other))
+            if g_other[j] > 0:
+                sel = np.array([j])
+                tn = np.array([th[j] + 0.5 * dth[j]])
+                ok_sel = np.array([True])
         sel, tn = sel[ok_sel], tn[ok_sel]
         # smooth pieces: evenly spaced
         multi = np.flatnonzero(pieces > 1)
