@@ -110,6 +110,9 @@ def check_region(c, r) -> list[str]:
     pc = c.points.mean(axis=0)
     rel = c.points - pc
     size = c.scale
+    # world coordinates 1e6 m from the origin round to 2e-10 m: allow that (and the solver's 1e-9)
+    far = 1e-14 * float(np.linalg.norm(pc))
+    size_tol = 1e-9 * size + far
     # witness forces: eq. 1 about the centroid (unit weight), inside the cones
     for v in r.vertices:
         f = np.asarray(v.forces)
@@ -121,8 +124,9 @@ def check_region(c, r) -> list[str]:
             break
         tau = np.cross(rel, f).sum(axis=0)
         xy = np.asarray(v.xy) - pc[:2]
-        if abs(tau[2]) > 1e-9 * size or np.abs([-tau[1] - xy[0], tau[0] - xy[1]]).max() > 1e-9 * size:
-            bad.append("witness forces do not balance the torque")
+        err = max(abs(tau[2]), np.abs([-tau[1] - xy[0], tau[0] - xy[1]]).max())
+        if err > size_tol:
+            bad.append(f"witness forces do not balance the torque ({err:.2g} N m per N)")
             break
         fn = np.einsum("ij,ij->i", f, c.normals)
         ft = np.linalg.norm(f - fn[:, None] * c.normals, axis=1)
@@ -150,7 +154,7 @@ def check_region(c, r) -> list[str]:
             po = poise.project(c, cone="pyramid-outer", sides=8, tol=1e-3)
         if po.status == "bounded" and len(po.outer) >= 3:
             d = _polygon.distance_to_polygon(po.outer, r.inner)
-            if d.max() > 1e-7 * size + 1e-12 * np.linalg.norm(pc):
+            if d.max() > 1e-7 * size + 100 * far:
                 bad.append(f"inner polygon leaves the circumscribed-pyramid region by {d.max():.2g} m")
     return bad
 
