@@ -110,16 +110,19 @@ def check_region(c, r) -> list[str]:
     pc = c.points.mean(axis=0)
     rel = c.points - pc
     size = c.scale
-    # world coordinates 1e6 m from the origin round to 2e-10 m: allow that (and the solver's 1e-9)
-    far = 1e-14 * float(np.linalg.norm(pc))
-    size_tol = 1e-9 * size + far
+    # world coordinates 1e6 m from the origin round to 1e-10 m: allow a few units of that
+    far = 1e-15 * float(np.linalg.norm(pc))
+    size_tol = 1e-12 * size + far
+    # a zero-area region has no strictly feasible force set to mix rounding-level cone violations
+    # away with (projection.py's polish): its witnesses hold to the conic solver's precision
+    cone_tol = 1e-9 if r.status == "degenerate" else 1e-12
     # witness forces: eq. 1 about the centroid (unit weight), inside the cones
     for v in r.vertices:
         f = np.asarray(v.forces)
         if not np.isfinite(f).all():
             bad.append("witness forces not finite")
             break
-        if np.abs(f.sum(axis=0) - [0, 0, 1]).max() > 1e-9:
+        if np.abs(f.sum(axis=0) - [0, 0, 1]).max() > 1e-12:
             bad.append(f"witness forces do not balance the weight ({np.abs(f.sum(axis=0) - [0, 0, 1]).max():.2g})")
             break
         tau = np.cross(rel, f).sum(axis=0)
@@ -130,7 +133,7 @@ def check_region(c, r) -> list[str]:
             break
         fn = np.einsum("ij,ij->i", f, c.normals)
         ft = np.linalg.norm(f - fn[:, None] * c.normals, axis=1)
-        if (ft > c.mu * fn + 1e-9).any():
+        if (ft > c.mu * fn + cone_tol).any():
             bad.append(f"witness force outside its cone ({(ft - c.mu * fn).max():.2g})")
             break
     if r.status in ("bounded", "degenerate") and len(r.vertices):
@@ -141,14 +144,30 @@ def check_region(c, r) -> list[str]:
             # are its own, so this is reported apart (a disagreement, not a false certificate)
             bad.append(f"DISAGREE: point test rejects {int((~np.asarray(eq.feasible)).sum())} of {len(pts)} inner vertices")
     if r.status == "bounded" and len(r.outer) >= 3:
-        cen = r.outer.mean(axis=0)
-        out = r.outer - cen
-        nrm = np.linalg.norm(out, axis=1, keepdims=True)
+        # probes: every outer edge's midpoint pushed out along the edge's normal, so each lies
+        # outside the outer polygon by the margin, whatever the polygon's shape (slivers too)
+        a, b = r.outer, np.roll(r.outer, -1, axis=0)
+        e = b - a
+        ln = np.linalg.norm(e, axis=1)
+        keep = ln > 0
+        nrm = np.column_stack([e[keep, 1], -e[keep, 0]]) / ln[keep, None]  # outward for ccw polygons
         span = float(np.ptp(r.outer, axis=0).max())
-        probe = r.outer + out / np.maximum(nrm, 1e-300) * (1e-6 * span + 1e-7 * size + 1e-12 * np.linalg.norm(pc))
+        probe = 0.5 * (a[keep] + b[keep]) + nrm * (1e-6 * span + 1e-7 * size + 100 * far)
         eq = poise.equilibrium(c, probe)
-        if np.any(eq.feasible):
-            bad.append(f"point test accepts {int(np.asarray(eq.feasible).sum())} points just outside the outer polygon")
+        acc = np.asarray(eq.feasible)
+        if acc.any():
+            # a counterexample only if its witness forces are feasible to rounding: the point test
+            # accepts cone violations of its own tolerance (1e-11 of the weight), which on a sliver
+            # 1e-10 m wide is worth far more than the probe's distance
+            res = eq.residual
+            exact = acc & (np.nan_to_num(res["cone"], nan=1.0) <= 1e-14) & (np.nan_to_num(res["force"], nan=1.0) <= 1e-12)
+            exact &= np.nan_to_num(res["torque"], nan=1.0) <= 1e-12 * size + far
+            if exact.any():
+                bad.append(f"point test accepts {int(exact.sum())} points just outside the outer polygon, "
+                           "with witness forces feasible to rounding")
+            else:
+                bad.append(f"DISAGREE: point test accepts {int(acc.sum())} points just outside the outer polygon "
+                           f"within its tolerances (cone residual up to {np.nanmax(res['cone']):.2g})")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             po = poise.project(c, cone="pyramid-outer", sides=8, tol=1e-3)
