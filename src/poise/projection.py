@@ -58,7 +58,7 @@ _REFINE_BELOW = 1e-8
 _MIN_QUERY_ANGLE = 2e-7
 #: Edges between directions closer than this [rad] are not queried at all.
 _MIN_NORMAL_ANGLE = 1e-9
-#: Stop when this many rounds in a row have not cut the gap by 2 %.
+#: Stop when this many rounds in a row have not cut the gap 2 % below its best so far.
 _STALL_ROUNDS = 10
 
 
@@ -368,7 +368,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         if oracle.n_solves >= max_solves:
             break
         history.append(gap)
-        if len(history) > _STALL_ROUNDS and gap > 0.98 * history[-1 - _STALL_ROUNDS]:
+        if len(history) > _STALL_ROUNDS and gap > 0.98 * min(history[: -_STALL_ROUNDS]):
             # the gap no longer shrinks: the certificates' rounding floor has been reached (a
             # region far smaller than its stance); report what is certified
             break
