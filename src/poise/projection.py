@@ -237,7 +237,7 @@ _REFINE_LINE = 3e-9
 _TIGHT_LINE = 1e-9
 
 
-def _set_precision(oracle, tol, a_in, xy):
+def _set_precision(oracle, tol, a_in, support):
     """Ask the oracle for the precision this round needs.
 
     The gap is the area between the inner and outer polygons, about the perimeter times the
@@ -245,15 +245,21 @@ def _set_precision(oracle, tol, a_in, xy):
     triangles between directions. So ``tol`` needs lines tighter than ``tol * area / perimeter``:
     1e-7 for an ordinary region at tol 1e-6, but 1e-13 for a region of width 1e-5 (normalized) at
     the same tol, far below the 1e-10 of an interior-point answer at its default tolerances. That
-    budget, not tol, decides whether the answers are Newton-refined and solved tight.
+    budget, not tol, decides whether the answers are Newton-refined and solved tight; and so do
+    the answers themselves: where a line is looser than a tenth of the budget (a dual violation of
+    1e-10 costs up to ``1 / kappa`` times that, 1e3 on steep stances with little friction), the
+    next precision level is taken, and :func:`_requery` asks those directions again.
     """
     if not hasattr(oracle, "tight"):
         return np.inf
-    perim = _perimeter(xy)
+    perim = _perimeter(support.xy)
     need = tol * a_in / perim if perim > 0 else 0.0
-    if need < _REFINE_LINE:
+    slack = support.upper - np.einsum("ij,ij->i", support.dirs, support.xy)
+    loose = slack > 0.1 * need
+    level = _level(oracle)
+    if need < _REFINE_LINE or (level == 0 and loose.any()):
         oracle.refine = True
-    if need < _TIGHT_LINE:
+    if need < _TIGHT_LINE or (level == 1 and (loose & (support.level == 1)).any()):
         oracle.tight = True
     return need
 
@@ -328,7 +334,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
                 if width <= _TINY_WIDTH:
                     return support, True, "degenerate"
                 continue
-        need = _set_precision(oracle, tol, a_in, support.xy)
+        need = _set_precision(oracle, tol, a_in, support)
         if _requery(oracle, support, need):
             continue
         keep = _polygon.drop_near_parallel(dirs, support.upper, np.arange(len(dirs)))
