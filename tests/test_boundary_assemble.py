@@ -261,6 +261,19 @@ def test_against_certified_numeric_region(block):
     assert total_bad <= 0.01 * total_checked, (total_bad, total_checked)
 
 
+@pytest.mark.parametrize("tol", [1e-5, 1e-6, 1e-7])
+def test_hair_thin_quasi_flat_tripod_reaches_tol(tol):
+    """The stance of issue 10: mu a hair below a quasi-flat threshold, a region of 3.3e-9 m^2
+    (2e-8 of its stance size squared) that stopped at gap 1.07e-5 for tol 1e-5 on one machine."""
+    _, c = SWEEP[4::6][43]
+    assert np.allclose(c.mu, [0.217, 0.193, 0.346], atol=1e-3)
+    rn = poise.region(c, method="numeric", tol=tol)  # a PoiseWarning would fail the test
+    assert rn.status == "bounded" and rn.converged and rn.gap <= 1.05 * tol
+    assert rn.area < 1e-8
+    ra = analytic_region(c, tol=1e-7)
+    compare_to_numeric(c, ra, rn, tol=1e-7)
+
+
 def test_sweep_has_every_kind_of_boundary():
     kinds = set()
     for _, c in SWEEP[::5]:

@@ -306,15 +306,14 @@ def test_contacts_on_a_vertical_line_hold_a_two_dimensional_region():
 
 
 @pytest.mark.parametrize("eps", [3e-4, 1e-4, 1e-5])
-# the thinnest sliver's 1e-6 relative gap is about 1e-12 m wide, at the certificates' rounding
-# floor: it may stop short of tol (with the warning) and is still within 1e-6 in area
-@pytest.mark.filterwarnings("ignore::poise.errors.PoiseWarning")
 def test_thin_slivers_are_not_called_degenerate(eps):
+    # the thinnest sliver's 1e-6 relative gap is about 1e-12 m wide; its precision floor (about
+    # 4e-15 perimeter / area = 2e-9) is far below tol, so it must converge, with no warning
     for a in np.linspace(0, np.pi, 5):
         rot = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
         s = poise.Contacts(np.array([[0, 0, 0], [1, 0, 0], [0.5, eps, 0]]) @ rot.T, [[0, 0, 1]] * 3, 0.5)
         r = poise.project(s)
-        assert r.status == "bounded"
+        assert r.status == "bounded" and r.converged
         assert abs(r.area - 0.5 * eps) <= 1e-6 * 0.5 * eps
         assert r.contains(r.inner.mean(axis=0)[None], polygon="outer")[0]
 
@@ -369,3 +368,52 @@ def test_region_routes_numeric_options(paper):
     assert r.method == "pyramid-inner"
     with pytest.raises(InputError, match="belong to method='numeric'"):
         poise.region(paper, method="analytic", sides=8)
+
+
+# -- reliability (issue 10) -----------------------------------------------------------------------
+
+
+def test_default_solve_cap_grows_as_a_curved_boundary_needs():
+    from poise.projection import default_max_solves
+
+    assert default_max_solves(1e-4) == 5000
+    # a circle's polygons with n sides leave a relative gap of about (pi / n)^2
+    for tol in (1e-7, 1e-8, 1e-9):
+        assert default_max_solves(tol) >= 2 * np.pi / np.sqrt(tol)
+
+
+def test_a_tol_below_the_precision_floor_is_warned_before_the_work():
+    sliver = poise.Contacts([[0, 0, 0], [1, 0, 0], [0.5, 1e-5, 0]], [[0, 0, 1]] * 3, 0.5)
+    seen = []
+    with pytest.warns(poise.PoiseWarning, match="double-precision floor") as rec:
+        r = poise.project(sliver, tol=1e-13, on_progress=lambda n, g: seen.append(n))
+    first = str(rec[0].message)
+    assert "double-precision floor" in first and "stance: k=3" in first and "tol 1e-13" in first
+    floor = float(first.split("refining to tol=")[1].split()[0])
+    assert 1e-13 < floor < 1e-6
+    # warned early (after a few dozen of the solves), refined to the floor, certified as ever
+    assert not r.converged and r.gap <= 1.05 * floor
+    assert abs(r.area - 0.5e-5) <= 1e-9 * 0.5e-5
+    _check_certificates(sliver, r)
+
+
+def test_warnings_name_the_stance():
+    c = poise.scene("hexapod-rough")
+    with pytest.warns(poise.PoiseWarning, match="did not reach") as rec:
+        r = poise.project(c, tol=1e-9, max_solves=200)
+    msg = [str(w.message) for w in rec if "did not reach" in str(w.message)][0]
+    assert f"k={c.k}" in msg and "from the origin" in msg and "max_solves=200" in msg
+    assert f"{r.n_solves} solves" in msg and f"gap {r.gap:.3g}" in msg
+
+
+def test_sorted_hull_matches_qhull():
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        pts = rng.normal(size=(200, 2)) * rng.uniform(1e-6, 1e3) + rng.normal(size=2) * 10.0
+        mine = _polygon.convex_hull_sorted(pts)
+        ref = pts[ConvexHull(pts).vertices]
+        assert abs(_polygon.area(mine) - _polygon.area(ref)) <= 1e-12 * _polygon.area(ref)
+        assert _polygon.area(mine) > 0  # counter-clockwise
+        assert {tuple(p) for p in mine} == {tuple(p) for p in ref}
