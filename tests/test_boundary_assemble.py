@@ -261,7 +261,7 @@ def test_against_certified_numeric_region(block):
     assert total_bad <= 0.01 * total_checked, (total_bad, total_checked)
 
 
-@pytest.mark.parametrize("tol", [1e-5, 1e-6, 1e-7])
+@pytest.mark.parametrize("tol", [1e-5, 1e-6])  # 1e-7 too (8,100 solves): benchmarks, not tests
 def test_hair_thin_quasi_flat_tripod_reaches_tol(tol):
     """The stance of issue 10: mu a hair below a quasi-flat threshold, a region of 3.3e-9 m^2
     (2e-8 of its stance size squared) that stopped at gap 1.07e-5 for tol 1e-5 on one machine."""

@@ -85,7 +85,8 @@ class _ExactOracle:
         self.n_solves = 0
         # Least-norm correction onto the balance equations (eq. 4a, 4b).
         self._bal = model.balance
-        self._bal_pinv = self._bal.T @ np.linalg.inv(self._bal @ self._bal.T)
+        # (SVD: rows that are nearly dependent, on a nearly collinear stance, stay well handled)
+        self._bal_pinv = np.linalg.pinv(self._bal)
         self._target = model.target
         self._v0 = False  # interior force set, computed when first needed
         self.certified = True
@@ -141,6 +142,8 @@ class _ExactOracle:
             sol = solver.solve()
             self.n_solves += 1
             st = status_name(sol.status)
+            if solver is not self.solver and st == "optimal" and not self._consistent(np.asarray(sol.x)):
+                st = "failed"  # a tight answer that lost feasibility (AlmostSolved on ill-posed rows)
             if st == "failed" and solver is not self.solver:
                 # the tight tolerances are out of reach for this direction: the default answer
                 self.solver.update(q=q_all[j])
@@ -175,6 +178,19 @@ class _ExactOracle:
             bound = self._upper_bound(q_all[ok], zs[ok], d) + d @ self.shift
             upper[ok] = np.maximum(bound, np.einsum("ij,ij->i", d, xy[ok]))
         return _Batch(status, xy, upper, forces, zs[:, : self.m].copy(), local)
+
+    def _consistent(self, x: np.ndarray) -> bool:
+        """Whether an answer satisfies the balance rows (and the box) to 1e-9."""
+        m = self.m
+        if not np.isfinite(x).all():
+            return False
+        if np.abs(self.a[:m] @ x - self.b[:m]).max() > 1e-9:
+            return False
+        if self.box is not None:
+            k = self.model.k
+            if (self.a[m + 3 * k :] @ x - self.b[m + 3 * k :]).max() > 1e-9:
+                return False
+        return True
 
     def _tight_solver(self):
         """A second Clarabel solver with :data:`TIGHT_TOL` tolerances (built when first needed).
@@ -245,7 +261,10 @@ class _ExactOracle:
         """
         k = self.model.k
         mu = self.contacts.mu
-        v = v + (self._target - v @ self._bal.T) @ self._bal_pinv.T
+        # (repeated: on a nearly collinear stance the balance rows are nearly dependent and one
+        # step with their explicit pseudo-inverse leaves residuals of 1e-8; each repeat squares it)
+        for _ in range(3):
+            v = v + (self._target - v @ self._bal.T) @ self._bal_pinv.T
         loc = v.reshape(-1, k, 3)
         phi = mu * loc[..., 2] - np.hypot(loc[..., 0], loc[..., 1])
         bad = (phi < 0).any(axis=1)

@@ -93,12 +93,14 @@ class _Support:
 
     def drop(self, idx):
         """Forget the answers ``idx`` (re-asked at a finer precision)."""
+        self.polygons = None
         keep = np.ones(len(self.theta), dtype=bool)
         keep[idx] = False
         for name in ("theta", "xy", "upper", "forces", "y", "local", "level"):
             setattr(self, name, getattr(self, name)[keep])
 
     def add(self, theta, batch: _Batch, level: int = 0):
+        self.polygons = None
         n = len(batch.status)
         theta = np.mod(np.asarray(theta, dtype=float), 2 * np.pi)
         y = batch.y if batch.y is not None else np.full((n, self.y.shape[1]), np.nan)
