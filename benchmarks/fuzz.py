@@ -122,18 +122,21 @@ def check_region(c, r) -> list[str]:
         if not np.isfinite(f).all():
             bad.append("witness forces not finite")
             break
-        if np.abs(f.sum(axis=0) - [0, 0, 1]).max() > 1e-12:
+        # squeezing forces (a box-clipped unbounded region) can reach 1e9 times the weight, and
+        # their rounding with them: every tolerance scales with the largest force
+        big = max(1.0, float(np.abs(f).max()))
+        if np.abs(f.sum(axis=0) - [0, 0, 1]).max() > 1e-12 * big:
             bad.append(f"witness forces do not balance the weight ({np.abs(f.sum(axis=0) - [0, 0, 1]).max():.2g})")
             break
         tau = np.cross(rel, f).sum(axis=0)
         xy = np.asarray(v.xy) - pc[:2]
         err = max(abs(tau[2]), np.abs([-tau[1] - xy[0], tau[0] - xy[1]]).max())
-        if err > size_tol:
+        if err > size_tol * big:
             bad.append(f"witness forces do not balance the torque ({err:.2g} N m per N)")
             break
         fn = np.einsum("ij,ij->i", f, c.normals)
         ft = np.linalg.norm(f - fn[:, None] * c.normals, axis=1)
-        if (ft > c.mu * fn + cone_tol).any():
+        if (ft > c.mu * fn + cone_tol * big).any():
             bad.append(f"witness force outside its cone ({(ft - c.mu * fn).max():.2g})")
             break
     if r.status in ("bounded", "degenerate") and len(r.vertices):
