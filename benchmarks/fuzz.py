@@ -146,6 +146,12 @@ def check_region(c, r) -> list[str]:
             # the witness forces above are the vertex's certificate; the point test's tolerances
             # are its own, so this is reported apart (a disagreement, not a false certificate)
             bad.append(f"DISAGREE: point test rejects {int((~np.asarray(eq.feasible)).sum())} of {len(pts)} inner vertices")
+            # and a hair inside (1e-9 of the way to the centroid): is it only the boundary's rounding?
+            if len(pts) >= 3:
+                inward = pts + 1e-9 * (pts.mean(axis=0) - pts)
+                n_in = int((~np.asarray(poise.equilibrium(c, inward).feasible)).sum())
+                if n_in:
+                    bad.append(f"DISAGREE-INSIDE: point test rejects {n_in} points 1e-9 inside the inner vertices")
     if r.status == "bounded" and len(r.outer) >= 3:
         # probes: every outer edge's midpoint pushed out along the edge's normal, so each lies
         # outside the outer polygon by the margin, whatever the polygon's shape (slivers too)
@@ -246,6 +252,7 @@ def _results(recs, n, seed, tol, wall) -> dict:
         exceptions=sum(r["status"] == "exception" for r in recs),
         certificate_failures=sum(bool(r.get("failures")) for r in recs),
         point_test_disagreements=sum(bool(r.get("point_test_disagreements")) for r in recs),
+        point_test_rejects_inside=sum(any("INSIDE" in m for m in r.get("point_test_disagreements", ())) for r in recs),
         not_converged=sum(r.get("converged") is False for r in recs),
         warned=sum(bool(r.get("warnings")) for r in recs),
         time_median_ms=float(np.median(times) * 1e3) if len(times) else None,
@@ -261,7 +268,8 @@ def _table(summary: dict) -> str:
     lines += [f"| {k} | {v} |" for k, v in summary["by_kind_status"].items()]
     lines += [f"exceptions other than InputError: {summary['exceptions']}",
               f"certificate failures: {summary['certificate_failures']}",
-              f"stances where poise.equilibrium rejects a certified inner vertex: {summary['point_test_disagreements']}",
+              f"stances where poise.equilibrium rejects a certified inner vertex: {summary['point_test_disagreements']}"
+              f" (and points 1e-9 inside them: {summary['point_test_rejects_inside']})",
               f"not converged (warned): {summary['not_converged']}; any PoiseWarning: {summary['warned']}",
               f"time per stance: median {summary['time_median_ms']:.1f} ms, p90 {summary['time_p90_ms']:.1f} ms, "
               f"max {summary['time_max_ms']:.0f} ms"]
