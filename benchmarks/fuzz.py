@@ -15,6 +15,7 @@ Usage::
 
     python benchmarks/fuzz.py --n 10000 --seed 0            # writes benchmarks/results/fuzz.json
     python benchmarks/fuzz.py --n 500 --tol 1e-4 --json -   # print the JSON instead
+    python benchmarks/fuzz.py --tol8                        # tol 1e-8 over the benchmark tripods
 
 The generator :func:`random_stance` is importable (``tests/test_fuzz.py`` runs a slice).
 """
@@ -276,6 +277,35 @@ def _table(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def tol8(n_tame: int = 50, tol: float = 1e-8) -> dict:
+    """The numeric region at ``tol`` over every bounded tame tripod of the benchmark sets (the
+    paper's scenes, the motivational example, ``scenes.tame_tripods(n_tame)``, the built-in scenes)."""
+    import poise
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    import scenes as S
+
+    sets = S.paper_scenes() + S.motivational_scenes()[0] + S.tame_tripods(n_tame) + S.builtin_scenes()
+    rows = []
+    for sc in sets:
+        c = sc.contacts
+        if c.k != 3 or not c.is_tame:
+            continue
+        t0 = time.perf_counter()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            r = poise.region(c, method="numeric", tol=tol)
+        if r.status == "bounded":
+            rows.append(dict(scene=sc.name, converged=bool(r.converged), gap=float(r.gap), solves=int(r.n_solves),
+                             time=time.perf_counter() - t0, warnings=[str(w.message)[:300] for w in caught]))
+    ts = np.array([r["time"] for r in rows])
+    ns = np.array([r["solves"] for r in rows])
+    return dict(tol=tol, n=len(rows), converged=sum(r["converged"] for r in rows), max_gap=max(r["gap"] for r in rows),
+                solves_median=float(np.median(ns)), solves_max=int(ns.max()), time_median_ms=float(np.median(ts) * 1e3),
+                time_p90_ms=float(np.quantile(ts, 0.9) * 1e3), time_max_ms=float(ts.max() * 1e3),
+                not_converged=[r for r in rows if not r["converged"]])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10000)
@@ -283,7 +313,12 @@ def main(argv=None):
     ap.add_argument("--tol", type=float, default=1e-4)
     ap.add_argument("--json", default=str(Path(__file__).parent / "results" / "fuzz.json"),
                     help="where to write the results ('-' for stdout)")
+    ap.add_argument("--tol8", action="store_true",
+                    help="instead: tol 1e-8 over the bounded tame tripods of the benchmark sets (prints only)")
     args = ap.parse_args(argv)
+    if args.tol8:
+        print(json.dumps(tol8(), indent=1))
+        return 0
     def write(out):
         text = json.dumps(out, indent=1)
         if args.json == "-":
