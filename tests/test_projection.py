@@ -417,3 +417,25 @@ def test_sorted_hull_matches_qhull():
         assert abs(_polygon.area(mine) - _polygon.area(ref)) <= 1e-12 * _polygon.area(ref)
         assert _polygon.area(mine) > 0  # counter-clockwise
         assert {tuple(p) for p in mine} == {tuple(p) for p in ref}
+
+
+def test_a_stance_collinear_up_to_rounding_is_warned_before_the_work():
+    # three contacts drawn on a line (benchmarks/fuzz.py, seed 0), 6.5e5 m from the origin: their
+    # coordinates round to 1e-10 m, so they are off the line by rounding only, and the region is a
+    # sliver that wide, which no certificate resolves to tol 1e-4
+    pts = [[-647429.1776824575, -14812.629188683217, 6.5024700403524625],
+           [-647429.1757206337, -14812.627341241616, 6.502131891979491],
+           [-647429.1736861441, -14812.625425370818, 6.501781218598568]]
+    nrm = [[0.08241952895087203, -0.2613889144315209, 0.9617083012326698],
+           [-0.5707410305970773, 0.7395367099144013, 0.3568474893872294],
+           [-0.00571013269952765, -0.03938820320269765, 0.9992076680215264]]
+    c = poise.Contacts(pts, nrm, [0.03448256513835798, 0.025093736402512997, 0.4019113118269838])
+    assert not c.is_collinear
+    seen = []
+    with pytest.warns(poise.PoiseWarning) as rec:
+        poise.project(c, tol=1e-4, max_solves=300, on_progress=lambda n, g: seen.append(n))
+    first = str(rec[0].message)
+    assert "up to the rounding of their coordinates" in first and "stance: k=3" in first
+    # the same stance near the origin is no sliver: no warning (they are errors in the tests)
+    near = poise.Contacts(np.asarray(pts) - np.asarray(pts[0]) + [0.01, 0.02, 0.0], nrm, c.mu)
+    poise.project(near, tol=1e-4)

@@ -599,6 +599,7 @@ def project(
     labels = (tol_lift, tol_slide)
     if contacts.is_collinear and not _on_vertical_line(contacts):
         return _degenerate_region(contacts, cone, sides, method, tol, labels, box)
+    _warn_rounding_collinear(contacts, tol)
     oracle = _oracle(contacts, cone, sides, solver=solver)
     # Clarabel's answers leave lines about 1e-10 (normalized) loose: below tol 1e-8 refine them
     oracle.refine = tol < _REFINE_BELOW
@@ -616,6 +617,33 @@ def project(
         return _empty(contacts, method, oracle.n_solves, tol)
     return _assemble(contacts, support, oracle.norm, status, converged, method, oracle.n_solves, tol, labels,
                      certified=getattr(oracle, "certified", True), max_solves=max_solves)
+
+
+#: Contacts off their best-fit line by less than this many units in the last place of their
+#: coordinates are collinear up to rounding (see _warn_rounding_collinear).
+_ROUNDING_ULPS = 64
+
+
+def _warn_rounding_collinear(contacts: Contacts, tol: float) -> None:
+    """Warn before the work when the contacts lie on a line up to the rounding of their coordinates
+    (a collinear stance placed far from the origin): the region is then a sliver as wide as that
+    rounding, and no certificate can resolve it to a relative gap near ``tol``."""
+    p = contacts.points
+    if contacts.k < 2 or contacts.is_collinear:
+        return
+    rel = p - p.mean(axis=0)
+    _, sv, vt = np.linalg.svd(rel, full_matrices=False)
+    off = float(np.linalg.norm(rel - np.outer(rel @ vt[0], vt[0]), axis=1).max())
+    ulp = float(np.spacing(np.abs(p).max()))
+    if off <= _ROUNDING_ULPS * ulp:
+        warnings.warn(
+            f"the contacts lie on a line up to the rounding of their coordinates (off it by {off:.2g} m, "
+            f"{off / ulp:.0f} units in the last place at {np.abs(p).max():.3g} m from the origin): the region "
+            f"is a sliver about that wide, and its gap may stop far above tol={tol:g}; express the stance "
+            f"near the origin, or make it exactly collinear [{_figures(contacts, tol)}]",
+            PoiseWarning,
+            stacklevel=3,
+        )
 
 
 def _on_vertical_line(contacts: Contacts) -> bool:
