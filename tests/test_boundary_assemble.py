@@ -8,6 +8,8 @@ Hausdorff distance is within the numerical gap's bound, and the piece types agre
 numerical lift/slide/stick labels of the support points.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -216,6 +218,24 @@ def _sweep():
 SWEEP = _sweep()
 
 
+def _numeric(c):
+    """The numeric region at NUM_TOL. What is asserted is what it certifies (inner within exact
+    within outer, below), not that the solver lands on the tolerance to the last bit: a region
+    that stops short must say so with the documented warning, naming its gap and the stance."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", poise.PoiseWarning)
+        rn = poise.region(c, method="numeric", tol=NUM_TOL)
+    said = [str(w.message) for w in caught if issubclass(w.category, poise.PoiseWarning)]
+    if rn.status != "bounded":
+        pass
+    elif rn.converged:
+        assert rn.gap <= 1.05 * NUM_TOL, rn.gap  # polygons in world units: rounding only
+    else:
+        assert any("did not reach" in m and "stance: k=3" in m for m in said), said
+        assert np.isfinite(rn.gap) and rn.gap > 0
+    return rn
+
+
 @pytest.mark.parametrize("block", range(6))
 def test_against_certified_numeric_region(block):
     """300 arrangements, in six blocks of 50 (each block mixes the kinds)."""
@@ -225,7 +245,7 @@ def test_against_certified_numeric_region(block):
         ra = analytic_region(c, tol=1e-7)
         _check_forces(c, ra)
         try:
-            rn = poise.region(c, method="numeric", tol=NUM_TOL)
+            rn = _numeric(c)
         except SolverError:
             # the conic solver cannot certify some hair-thin (mu a hair below a quasi-flat
             # threshold) regions; the analytic side is still checked above
@@ -239,6 +259,19 @@ def test_against_certified_numeric_region(block):
     # the numerical labels come from solver forces accurate to about sqrt(solver tol): a few
     # points right next to a junction may carry the neighbour's label
     assert total_bad <= 0.01 * total_checked, (total_bad, total_checked)
+
+
+@pytest.mark.parametrize("tol", [1e-5, 1e-6])  # 1e-7 too (8,100 solves): benchmarks, not tests
+def test_hair_thin_quasi_flat_tripod_reaches_tol(tol):
+    """The stance of issue 10: mu a hair below a quasi-flat threshold, a region of 3.3e-9 m^2
+    (2e-8 of its stance size squared) that stopped at gap 1.07e-5 for tol 1e-5 on one machine."""
+    _, c = SWEEP[4::6][43]
+    assert np.allclose(c.mu, [0.217, 0.193, 0.346], atol=1e-3)
+    rn = poise.region(c, method="numeric", tol=tol)  # a PoiseWarning would fail the test
+    assert rn.status == "bounded" and rn.converged and rn.gap <= 1.05 * tol
+    assert rn.area < 1e-8
+    ra = analytic_region(c, tol=1e-7)
+    compare_to_numeric(c, ra, rn, tol=1e-7)
 
 
 def test_sweep_has_every_kind_of_boundary():
