@@ -1,0 +1,620 @@
+"""Typed boundary pieces for any number of contacts (the paper's first open direction).
+
+Theorem 1 types the boundary of a tame tripod's region ``R~``; for ``k > 3`` contacts the paper
+notes that "the same three types of curves ... together with new types of curves associated with
+higher number of contacts" appear. This module finds them for any bounded region, with the support
+function ``h(d) = max d . (x, y)`` over all balancing forces (MATH.md, "Numerics for any k"):
+
+* every boundary point ``p(theta)`` maximizes ``d(theta) . p`` and carries forces whose contact
+  states (lift: zero force; roll: nonzero force inside its cone; slide: on the cone's boundary) are
+  its **active set**. A **piece** is a maximal arc of the boundary with one active set;
+* three kinds of ``theta``-sets appear: an interval over which ``p`` moves (a **curved** piece, e.g.
+  SSS), an interval over which ``p`` stays put (a **corner**, not a piece), and a single ``theta``
+  where the maximizer is a whole segment (a **linear** piece, e.g. two-contact or SSI);
+* answers are Clarabel's (:class:`poise._oracle._ExactOracle`), then made exact by Newton steps on
+  the dual equations of their active set (:class:`poise._newton.NewtonSolver`, verified: primal
+  forces in their cones, dual in the dual cones with a margin); curved pieces are traced by that
+  continuation, seeded by interpolation, until the chord-to-curve sag is below ``tol``;
+* a junction between two curved pieces is located by bisection in ``theta`` between two verified
+  answers of different active sets, down to :data:`THETA_TOL`;
+* a linear piece is detected as a chord whose normal's support query lands on the chord with an
+  active set of its own; its ends are replaced by the closed forms where they exist: Prop. 2.2 for
+  two rolling contacts (any pair, the others lifted; :mod:`poise.boundary.planar`) and eq. 7-8 for
+  one rolling and two sliding contacts (any triple, the others lifted; :mod:`poise.boundary.ssi`).
+
+Piece types are named by the numbers of rolling and sliding contacts (``R<r>S<s>``), except the
+paper's three: ``R2S0`` is ``two-contact``, ``R1S2`` is ``SSI``, ``R0S3`` is ``SSS`` (see
+docs/conventions.md, "Typed pieces for any k"). The region's polygons (its certificate) are not
+touched: pieces are an additional description of the same boundary.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .contacts import Contacts
+from .errors import InputError
+from .region import BoundaryPiece, Region
+
+__all__ = ["typed_pieces", "trace_pieces", "PieceTrace", "piece_type", "THETA_TOL"]
+
+#: Junctions are bisected down to this step in the normal's angle [rad].
+THETA_TOL = 1e-10
+#: Two answers closer than this (normalized: the stance has unit size) are one point (a corner).
+_POINT_TOL = 1e-9
+#: The same for answers Newton could not verify (interior-point answers at corners).
+_POINT_TOL_INEXACT = 1e-7
+#: A support answer this close to a chord's line (normalized) lies on it (a linear piece).
+_FACE_TOL = 1e-8
+#: Closed-form ends are used when they lie this close (normalized) to the numeric ones.
+_MATCH_TOL = 1e-5
+_INITIAL = 32
+
+_LIFT, _SLIDE, _STICK = 0, 1, 2
+
+
+def piece_type(n_roll: int, n_slide: int) -> str:
+    """The type name of an active set with ``n_roll`` rolling and ``n_slide`` sliding contacts.
+
+    ``two-contact`` (2, 0), ``SSI`` (1, 2) and ``SSS`` (0, 3) keep the paper's names (Theorem 1);
+    every other active set is ``"R<n_roll>S<n_slide>"``, e.g. ``"R0S4"`` (four contacts sliding).
+    """
+    named = {(2, 0): "two-contact", (1, 2): "SSI", (0, 3): "SSS"}
+    return named.get((int(n_roll), int(n_slide)), f"R{int(n_roll)}S{int(n_slide)}")
+
+
+@dataclass(frozen=True, eq=False)
+class PieceTrace:
+    """Typed pieces with how each was obtained.
+
+    Attributes
+    ----------
+    pieces : tuple of BoundaryPiece
+        Counter-clockwise; consecutive pieces share their end points (up to :data:`THETA_TOL`
+        times the local radius of curvature), except across a corner, where both end at it.
+    linear : tuple of bool
+        Per piece: a straight segment (its maximizers at one normal) or a curve.
+    closed_form : tuple of bool
+        Per piece: its end points come from a closed form (Prop. 2.2 or eq. 7-8).
+    exact : tuple of bool
+        Per piece: every point is a Newton-verified support answer (or a closed form).
+    n_solves : int
+        Clarabel solves used.
+    n_newton : int
+        Newton solves used.
+    """
+
+    pieces: tuple
+    linear: tuple
+    closed_form: tuple
+    exact: tuple
+    n_solves: int
+    n_newton: int
+
+
+class _Sample:
+    __slots__ = ("theta", "xy", "v", "y", "pat", "exact")
+
+    def __init__(self, theta, xy, v, y, pat, exact):
+        self.theta, self.xy, self.v, self.y, self.pat, self.exact = theta, xy, v, y, pat, exact
+
+    def shifted(self, dt):
+        return _Sample(self.theta + dt, self.xy, self.v, self.y, self.pat, self.exact)
+
+
+class _Tracer:
+    """The sampling state of one stance, in the oracle's normalized coordinates."""
+
+    def __init__(self, contacts: Contacts, tol: float, max_solves: int):
+        from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _ExactOracle
+
+        self.contacts = contacts
+        self.oracle = _ExactOracle(contacts, use_newton=True)
+        self.model = self.oracle.model
+        self.newton = self.oracle.newton
+        self.k = contacts.k
+        self.tol = tol
+        self.max_solves = max_solves
+        self.labels = (LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
+        self.n_newton = 0
+        self.status = "bounded"
+
+    # -- support answers ---------------------------------------------------------------------
+    def _pattern(self, v):
+        from ._conic import contact_states
+
+        st = contact_states(v.reshape(1, self.k, 3), self.contacts.mu, tol_lift=self.labels[0], tol_slide=self.labels[1])
+        return tuple(int(s) for s in st[0])
+
+    def _newton(self, theta, pat, y0, v0):
+        """A verified Newton answer at ``theta`` with active set ``pat``, or None."""
+        if self.newton is None or y0 is None or not np.isfinite(y0).all() or min(pat) < 0:
+            return None
+        d = np.array([[np.cos(theta), np.sin(theta)]])
+        ok, y, v = self.newton.solve(d, pat, y0[None, :], v0.reshape(1, self.k, 3), self.oracle.shift)
+        self.n_newton += 1
+        if not ok[0]:
+            return None
+        return _Sample(theta, v[0] @ self.model.psi.T, v[0], y[0], tuple(pat), True)
+
+    def clarabel(self, theta, alt=()):
+        """Clarabel's answer at ``theta``, made exact by Newton on its own active set or on one
+        of ``alt`` (the neighbours' active sets: labels read near a junction can be off)."""
+        d = np.array([[np.cos(theta), np.sin(theta)]])
+        b = self.oracle.query_many(d)
+        st = b.status[0]
+        if st != "optimal":
+            self.status = st
+            raise _Stop(st)
+        v, y = b.local[0], (b.y[0] if b.y is not None else None)
+        pat = self._pattern(v)
+        for p in (pat, *alt):
+            s = self._newton(theta, p, y, v)
+            if s is not None:
+                return s
+        return _Sample(theta, b.xy[0], v, y, pat, False)
+
+    def between(self, a, b, theta):
+        """An answer at ``theta`` between two answers: Newton on their active sets (seeded by
+        interpolation) first, Clarabel if neither verifies."""
+        w = (theta - a.theta) / (b.theta - a.theta)
+        for s in (a, b) if w <= 0.5 else (b, a):
+            if s.exact and s.y is not None:
+                o = b if s is a else a
+                y0 = (1 - w) * a.y + w * b.y if (o.exact and o.pat == s.pat) else s.y
+                v0 = (1 - w) * a.v + w * b.v if (o.exact and o.pat == s.pat) else s.v
+                got = self._newton(theta, s.pat, y0, v0)
+                if got is not None:
+                    return got
+        return self.clarabel(theta, alt=tuple({a.pat, b.pat}))
+
+    @property
+    def n_solves(self):
+        return self.oracle.n_solves
+
+
+class _Stop(Exception):
+    pass
+
+
+def _sag(a, b):
+    """Height over the chord ``ab`` of the triangle its two supporting lines make (normalized)."""
+    dt = b.theta - a.theta
+    s = np.sin(dt)
+    if abs(dt) < 1e-14 or s <= 0:
+        return 0.0 if np.linalg.norm(b.xy - a.xy) <= _POINT_TOL else np.inf
+    da = np.array([np.cos(a.theta), np.sin(a.theta)])
+    db = np.array([np.cos(b.theta), np.sin(b.theta)])
+    ta = np.array([-da[1], da[0]])
+    alpha = db @ (b.xy - a.xy) / s
+    o = a.xy + alpha * ta
+    e = b.xy - a.xy
+    ne = np.linalg.norm(e)
+    if ne == 0:
+        return 0.0
+    return abs(e[0] * (o[1] - a.xy[1]) - e[1] * (o[0] - a.xy[0])) / ne
+
+
+def _chord_normal(a, b):
+    """The outward normal angle of the chord ``ab``, unwrapped into ``(a.theta, b.theta)`` if it
+    falls there, else the middle angle."""
+    e = b.xy - a.xy
+    t = np.arctan2(-e[0], e[1])  # outward normal (e_y, -e_x) of a counter-clockwise chord
+    t = a.theta + np.mod(t - a.theta, 2 * np.pi)
+    if not (a.theta < t < b.theta):
+        return 0.5 * (a.theta + b.theta), False
+    return t, True
+
+
+def _approach(tr, s, tf):
+    """Follow the curve of the verified answer ``s`` by Newton continuation towards the normal
+    ``tf`` (geometric steps), to the last verified answer: the limit of the curve where a linear
+    piece starts. Unverified answers (corners) are returned as they are."""
+    if not s.exact:
+        return s
+    gap = tf - s.theta
+    cur = s
+    for _ in range(40):
+        if abs(gap) <= THETA_TOL:
+            break
+        gap *= 0.5
+        nxt = tr._newton(tf - gap, s.pat, cur.y, cur.v)
+        if nxt is None:
+            continue
+        cur = nxt
+        gap = tf - cur.theta
+    return cur
+
+
+def _on_line(c, a, theta):
+    d = np.array([np.cos(theta), np.sin(theta)])
+    return abs(d @ (c.xy - a.xy)) <= _FACE_TOL
+
+
+def trace_pieces(obj, *, tol: float = 1e-7, max_solves: int = 20000) -> PieceTrace:
+    """Typed boundary pieces of a bounded region of any number of contacts, with provenance.
+
+    Parameters
+    ----------
+    obj : Region or Contacts
+        A region (its ``contacts`` are used; its polygons are not changed) or a stance.
+    tol : float
+        Largest chord-to-curve distance along curved pieces, relative to the region's size.
+    max_solves : int
+        Safety cap on Clarabel solves.
+
+    Returns
+    -------
+    PieceTrace
+        Empty pieces when the region is not bounded (empty, unbounded or degenerate).
+
+    Raises
+    ------
+    InputError
+        ``obj`` is neither, or bad options.
+    """
+    if isinstance(obj, Region):
+        contacts = obj.contacts
+        if obj.status != "bounded":
+            return PieceTrace((), (), (), (), 0, 0)
+    elif isinstance(obj, Contacts):
+        contacts = obj
+    else:
+        raise InputError(f"expected a poise.Region or poise.Contacts, got {type(obj).__name__}")
+    if not (isinstance(tol, (float, int)) and not isinstance(tol, bool) and np.isfinite(tol) and 0 < tol < 1):
+        raise InputError(f"tol must be a number in (0, 1) (a relative chord error such as 1e-7), got {tol!r}")
+    if not (isinstance(max_solves, (int, np.integer)) and not isinstance(max_solves, bool) and max_solves >= 64):
+        raise InputError(f"max_solves must be an integer >= 64, got {max_solves!r}")
+    if contacts.k < 3 or contacts.is_collinear:
+        return PieceTrace((), (), (), (), 0, 0)
+    tr = _Tracer(contacts, float(tol), int(max_solves))
+    try:
+        return _trace(tr)
+    except _Stop:
+        return PieceTrace((), (), (), (), tr.n_solves, tr.n_newton)
+
+
+def typed_pieces(obj, *, tol: float = 1e-7, max_solves: int = 20000) -> tuple:
+    """Typed boundary pieces of a bounded region of any number of contacts.
+
+    Parameters
+    ----------
+    obj : Region or Contacts
+        A region of any method (its polygons are not changed) or a stance.
+    tol : float
+        Largest chord-to-curve distance along curved pieces, relative to the region's size.
+    max_solves : int
+        Safety cap on Clarabel solves.
+
+    Returns
+    -------
+    tuple of BoundaryPiece
+        Counter-clockwise, as :attr:`poise.Region.pieces` (``()`` when the region is not
+        bounded). ``type`` names the active set (:func:`piece_type`), ``contacts`` the contacts
+        with nonzero force, ``motion`` the onset motion ``{lift, roll, slide}``,
+        ``sliding_directions`` the unit direction each sliding contact starts to slide in
+        (against its friction force, at the piece's middle point), ``points`` (n, 2) [m],
+        ``forces`` (n, k, 3) for unit weight, ``normals`` (n, 2) the outward normals.
+
+    Examples
+    --------
+    >>> import poise
+    >>> from poise.pieces import typed_pieces
+    >>> flat = poise.Contacts([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 0, 1]] * 4, mu=0.5)
+    >>> [p.type for p in typed_pieces(flat)]
+    ['two-contact', 'two-contact', 'two-contact', 'two-contact']
+    """
+    return trace_pieces(obj, tol=tol, max_solves=max_solves).pieces
+
+
+def _trace(tr: _Tracer) -> PieceTrace:
+    th0 = 0.1234 + 2 * np.pi * np.arange(_INITIAL) / _INITIAL
+    samples = [tr.clarabel(t) for t in th0]
+    size = float(np.ptp(np.array([s.xy for s in samples]), axis=0).max())
+    if size <= 1e-12:
+        return PieceTrace((), (), (), (), tr.n_solves, tr.n_newton)
+    tol_abs = tr.tol * size
+    long_len = 1e-3 * size
+    edges = []  # (kind, a, b, face_sample)
+    stack = []
+    n = len(samples)
+    for i in range(n):
+        a = samples[i]
+        b = samples[(i + 1) % n] if i + 1 < n else samples[0].shifted(2 * np.pi)
+        stack.append((a, b))
+    stack.reverse()
+
+    def face_found(a, b, c, tf):
+        """Record a linear piece at normal ``tf`` (its interior answer ``c``) between ``a`` and
+        ``b`` (both on its line), its ends moved onto the limits of the neighbouring curves."""
+        lo, hi = _approach(tr, a, tf), _approach(tr, b, tf)
+        edges.append(("face", lo, hi, c, tf))
+        stack.append((hi, b))
+        stack.append((a, lo))
+
+    forced: set = set()
+    for _round in range(8):
+        _refine(tr, stack, edges, face_found, tol_abs, long_len, forced)
+        # A short linear piece between two arcs of one active set (an SSI segment between SSS
+        # arcs) hides inside one accepted edge: its chord stays long as its angle step shrinks.
+        # Such an edge's apparent radius of curvature (chord / angle step) stands out from its
+        # neighbours'; split it again, and test it for a linear piece once the step is tiny.
+        edges.sort(key=lambda e: e[1].theta)
+        curves = [i for i, e in enumerate(edges) if e[0] == "curve"]
+        rho = {i: np.linalg.norm(edges[i][2].xy - edges[i][1].xy) / max(edges[i][2].theta - edges[i][1].theta, 1e-300)
+               for i in curves}
+        redo = []
+        for i in curves:
+            nb = [rho[j] for j in (i - 1, i + 1) if j in rho and edges[j][1].pat == edges[i][1].pat]
+            a, b = edges[i][1], edges[i][2]
+            if nb and rho[i] > 4.0 * max(nb) and (b.theta - a.theta) > THETA_TOL and id(a) not in forced:
+                redo.append(i)
+        if not redo:
+            break
+        for i in sorted(redo, reverse=True):
+            _, a, b, _, _ = edges.pop(i)
+            forced.add(id(a))
+            stack.append((a, b))
+    edges.sort(key=lambda e: e[1].theta)
+    return _assemble(tr, edges)
+
+
+def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
+    """Split the intervals on ``stack`` until each is a corner, a curve edge within ``tol_abs``,
+    a linear piece or a junction (bisected to :data:`THETA_TOL`)."""
+    while stack:
+        if tr.n_solves > tr.max_solves:
+            raise _Stop("max_solves")
+        a, b = stack.pop()
+        dist = float(np.linalg.norm(b.xy - a.xy))
+        dth = b.theta - a.theta
+        if dist <= (_POINT_TOL if (a.exact and b.exact) else _POINT_TOL_INEXACT):
+            edges.append(("corner", a, b, None, None))
+            continue
+        # one active set at both ends: one curve (answers Newton could not verify keep their
+        # interior-point labels and positions, and the piece is reported inexact)
+        same = a.pat == b.pat
+        if dth <= THETA_TOL:
+            tf, inside = _chord_normal(a, b)
+            if dist > long_len and inside:
+                c = tr.clarabel(tf)
+                if _on_line(c, a, tf) and c.pat not in (a.pat, b.pat):
+                    edges.append(("face", a, b, c, tf))
+                    continue
+            edges.append(("curve" if same else "break", a, b, None, None))
+            continue
+        if same:
+            sag = _sag(a, b)
+            if id(a) in forced:
+                # a suspected hidden linear piece: bisect down to a tiny step, then test it
+                if dth <= 1e-8:
+                    tf, inside = _chord_normal(a, b)
+                    c = tr.clarabel(tf, alt=(a.pat,)) if inside else None
+                    if c is not None and _on_line(c, a, tf) and c.pat != a.pat:
+                        face_found(a, b, c, tf)
+                    else:
+                        edges.append(("curve", a, b, None, None))
+                    continue
+                c = tr.between(a, b, 0.5 * (a.theta + b.theta))
+                nxt = b if np.linalg.norm(c.xy - a.xy) < np.linalg.norm(b.xy - c.xy) else a
+                if nxt is b:
+                    forced.discard(id(a))
+                    forced.add(id(c))
+                stack.append((c, b))
+                stack.append((a, c))
+                continue
+            if sag <= tol_abs and dist <= long_len:
+                edges.append(("curve", a, b, None, None))
+                continue
+            if sag <= tol_abs:
+                tf, inside = _chord_normal(a, b)
+                c = tr.clarabel(tf, alt=(a.pat,)) if inside else tr.between(a, b, tf)
+                if inside and _on_line(c, a, tf):
+                    if c.pat != a.pat:
+                        face_found(a, b, c, tf)
+                    else:
+                        edges.append(("curve", a, b, None, None))
+                    continue
+            else:
+                tm = 0.5 * (a.theta + b.theta)
+                c = tr.between(a, b, tm)
+            stack.append((c, b))
+            stack.append((a, c))
+            continue
+        # different active sets (or an answer Newton could not verify): a junction, a corner or a
+        # linear piece lies between
+        tf, inside = _chord_normal(a, b)
+        if a.exact and b.exact:
+            # bisect with Newton on the two active sets, unless a linear piece sits between
+            tm = 0.5 * (a.theta + b.theta)
+            c = tr.between(a, b, tm)
+            if not c.exact and inside:
+                c = tr.clarabel(tf, alt=(a.pat, b.pat))
+                if _on_line(c, a, tf) and c.pat not in (a.pat, b.pat):
+                    face_found(a, b, c, tf)
+                    continue
+        else:
+            c = tr.clarabel(tf, alt=(a.pat, b.pat))
+            if inside and _on_line(c, a, tf) and c.pat not in (a.pat, b.pat):
+                face_found(a, b, c, tf)
+                continue
+        stack.append((c, b))
+        stack.append((a, c))
+    edges.sort(key=lambda e: e[1].theta)
+    return _assemble(tr, edges)
+
+
+def _assemble(tr: _Tracer, edges) -> PieceTrace:
+    """Group the edges into pieces: a run of curve edges with one active set is a curved piece;
+    a face edge is a linear piece; corners and breaks end pieces."""
+    # start after a break, a corner or a face, so no piece wraps around
+    start = next((i for i, e in enumerate(edges) if e[0] != "curve"), None)
+    if start is not None:
+        edges = edges[start + 1 :] + edges[: start + 1]
+    groups = []  # (kind, pattern, [samples], face_theta)
+    cur = None
+    for kind, a, b, c, tf in edges:
+        if kind == "curve":
+            if cur is not None and cur[1] == a.pat and cur[2][-1] is a:
+                cur[2].append(b)
+            else:
+                cur = ["curve", a.pat, [a, b], None, a.exact and b.exact]
+                groups.append(cur)
+            cur[4] = cur[4] and b.exact
+        elif kind == "face":
+            groups.append(["face", c.pat, [a, b], tf, a.exact and b.exact])
+            cur = None
+        elif kind == "break" and cur is not None and cur[1] == b.pat and cur[2][-1] is a:
+            cur[2].append(b)  # one curve across an answer Newton could not verify
+        else:
+            cur = None
+    # Counting the dual equations (docs/conventions.md): an active set can hold over an interval
+    # of normals only if 3 (rolling) + (sliding) <= 4; with fewer than three loaded contacts the
+    # point cannot move. A "curve" of any other active set is a misread label next to a junction
+    # (a force below the lift tolerance, a reserve below the slide one): give its answers to the
+    # neighbouring curve, or drop them next to a corner or a linear piece.
+    def curve_ok(pat):
+        n_t, n_s = pat.count(_STICK), pat.count(_SLIDE)
+        return n_t == 0 and n_s >= 3 and n_s <= 4
+
+    i = 0
+    while i < len(groups):
+        g = groups[i]
+        if g[0] != "curve" or curve_ok(g[1]) or len(groups) == 1:
+            i += 1
+            continue
+        nxt, prv = groups[(i + 1) % len(groups)], groups[i - 1]
+        if nxt[0] == "curve" and curve_ok(nxt[1]) and np.linalg.norm(nxt[2][0].xy - g[2][-1].xy) <= _MATCH_TOL:
+            nxt[2] = g[2] + nxt[2][1:]
+            nxt[4] = False
+        elif prv[0] == "curve" and curve_ok(prv[1]) and np.linalg.norm(prv[2][-1].xy - g[2][0].xy) <= _MATCH_TOL:
+            prv[2] = prv[2] + g[2][1:]
+            prv[4] = False
+        groups.pop(i)
+    # one curve split by answers Newton could not verify: rejoin consecutive curves of one active
+    # set that meet with a continuous normal (a corner would turn it)
+    def joins(g, h):
+        p, q = g[2][-1], h[2][0]
+        dt = np.mod(q.theta - p.theta + np.pi, 2 * np.pi) - np.pi
+        return (g[0] == h[0] == "curve" and g[1] == h[1] and np.linalg.norm(q.xy - p.xy) <= _POINT_TOL_INEXACT
+                and abs(dt) <= 1e-6)
+
+    merged = []
+    for g in groups:
+        if merged and joins(merged[-1], g):
+            merged[-1][2] = merged[-1][2] + g[2][1:]
+            merged[-1][4] = merged[-1][4] and g[4]
+        else:
+            merged.append(g)
+    if len(merged) > 1 and joins(merged[-1], merged[0]):
+        last = merged.pop()
+        merged[0][2] = last[2] + merged[0][2][1:]
+        merged[0][4] = merged[0][4] and last[4]
+    groups = merged
+    pieces, linear, closed, exact = [], [], [], []
+    norm = tr.model.norm
+    k = tr.k
+    for kind, pat, ss, tf, ex in groups:
+        if len(pat) != k or min(pat) < 0:
+            continue
+        xy = np.array([s.xy for s in ss])
+        forces = np.array([(tr.model.to_force @ s.v).reshape(k, 3) for s in ss])
+        if kind == "face":
+            thetas = np.array([tf, tf])
+            cf = _closed_form(tr, pat, xy, tf)
+            if cf is not None:
+                xy, forces = cf
+                ex = True
+        else:
+            thetas = np.array([s.theta for s in ss])
+            cf = None
+        if kind == "curve" and np.linalg.norm(xy[-1] - xy[0]) <= _POINT_TOL * 10:
+            continue
+        pieces.append(_piece(tr.contacts, pat, norm.xy_to_world(xy), forces, thetas))
+        linear.append(kind == "face")
+        closed.append(cf is not None)
+        exact.append(bool(ex))
+    # snap neighbours' shared ends onto closed-form ends
+    npc = len(pieces)
+    for i in range(npc):
+        if not closed[i]:
+            continue
+        for j, end, mine in (((i - 1) % npc, -1, 0), ((i + 1) % npc, 0, -1)):
+            if j == i or closed[j]:
+                continue
+            pj = pieces[j]
+            if np.linalg.norm(pj.points[end] - pieces[i].points[mine]) <= _MATCH_TOL * norm.length:
+                pts = np.array(pj.points)
+                pts[end] = pieces[i].points[mine]
+                pieces[j] = BoundaryPiece(pj.type, pj.contacts, pj.motion, pj.sliding_directions, pts, pj.forces,
+                                          pj.normals)
+    return PieceTrace(tuple(pieces), tuple(linear), tuple(closed), tuple(exact), tr.n_solves, tr.n_newton)
+
+
+def _piece(contacts, pat, pts, forces, thetas) -> BoundaryPiece:
+    lift = [i for i, s in enumerate(pat) if s == _LIFT]
+    roll = [i for i, s in enumerate(pat) if s == _STICK]
+    slide = [i for i, s in enumerate(pat) if s == _SLIDE]
+    mid = forces[len(forces) // 2] if len(forces) > 2 else 0.5 * (forces[0] + forces[-1])
+    sliding = {}
+    for c in slide:
+        f = mid[c]
+        n = contacts.normals[c]
+        ft = f - (f @ n) * n
+        nt = np.linalg.norm(ft)
+        if nt > 0:
+            sliding[int(c)] = -ft / nt
+    normals = np.column_stack([np.cos(thetas), np.sin(thetas)])
+    return BoundaryPiece(
+        piece_type(len(roll), len(slide)),
+        tuple(sorted(roll + slide)),
+        {"lift": lift, "roll": roll, "slide": slide},
+        sliding,
+        np.asarray(pts, dtype=float),
+        np.asarray(forces, dtype=float),
+        normals,
+    )
+
+
+def _closed_form(tr: _Tracer, pat, xy, tf):
+    """Exact ends ``(xy (2, 2), forces (2, k, 3))`` of a linear piece from Prop. 2.2 (two rolling
+    contacts, the others lifted) or eq. 7-8 (one rolling, two sliding, the others lifted), in
+    normalized coordinates, or None when no closed form applies or it does not match."""
+    from .boundary.planar import _two_contact_f
+    from .boundary.ssi import _ssi_segments_f
+
+    c = tr.contacts
+    norm = tr.model.norm
+    X = ((c.points - norm.center) / norm.length).tolist()
+    N, S, T, MU = (a.tolist() for a in (c.normals, c.tangent_s, c.tangent_t, c.mu))
+    roll = [i for i, s in enumerate(pat) if s == _STICK]
+    slide = [i for i, s in enumerate(pat) if s == _SLIDE]
+    cands = []  # (ends (2, 2), forces (2, k, 3) )
+    if len(roll) == 2 and not slide:
+        i, j = roll
+        seg = _two_contact_f([X[i], X[j]], [N[i], N[j]], [MU[i], MU[j]], 0, 1)
+        if seg is not None:
+            ends, f3 = seg
+            f = np.zeros((2, tr.k, 3))
+            f[:, i], f[:, j] = np.array(f3)[:, 0], np.array(f3)[:, 1]
+            cands.append((np.array(ends), f))
+    elif len(roll) == 1 and len(slide) == 2:
+        tri = [slide[0], slide[1], roll[0]]
+        sub = [[A[q] for q in tri] for A in (X, N, S, T, MU)]
+        for s in _ssi_segments_f(*sub, 2):
+            f = np.zeros((2, tr.k, 3))
+            for slot, q in enumerate(tri):
+                f[:, q] = s.forces[:, slot]
+            d = np.array([np.cos(tf), np.sin(tf)])
+            if s.normal @ d > 1 - 1e-6:
+                cands.append((np.array(s.points), f))
+    for ends, f in cands:
+        if not np.isfinite(ends).all() or not np.isfinite(f).all():
+            continue
+        for order in ((0, 1), (1, 0)):
+            e = ends[list(order)]
+            if np.abs(e - xy[[0, -1]]).max() <= _MATCH_TOL:
+                return e, f[list(order)]
+    return None
