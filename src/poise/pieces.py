@@ -48,8 +48,12 @@ _POINT_TOL = 1e-9
 _POINT_TOL_INEXACT = 1e-7
 #: A support answer this close to a chord's line (normalized) lies on it (a linear piece).
 _FACE_TOL = 1e-8
-#: Closed-form ends are used when they lie this close (normalized) to the numeric ones.
+#: Two piece ends this close (normalized) are one point, when joining pieces.
 _MATCH_TOL = 1e-5
+#: Closed-form ends are used when their line's normal matches and they lie this close
+#: (normalized) to the numeric ones (which may stop short of a junction next to an answer Newton
+#: could not verify); neighbouring ends this close are moved onto them.
+_CLOSED_TOL = 1e-3
 _INITIAL = 32
 
 _LIFT, _SLIDE, _STICK = 0, 1, 2
@@ -228,6 +232,19 @@ def _approach(tr, s, tf):
     return cur
 
 
+def _curve_ok(pat) -> bool:
+    """Whether an active set can hold over an interval of normals with a moving point: no rolling
+    contact and three or four sliding ones (see :func:`_assemble`)."""
+    n_t, n_s = pat.count(_STICK), pat.count(_SLIDE)
+    return n_t == 0 and 3 <= n_s <= 4
+
+
+def _is_face(c, a, b, tf) -> bool:
+    """``c`` (the answer at the chord's normal ``tf``) lies on the chord ``ab`` with an active set
+    that is not a curve's: the chord is a linear piece."""
+    return _on_line(c, a, tf) and (c.pat not in (a.pat, b.pat) or not _curve_ok(c.pat))
+
+
 def _on_line(c, a, theta):
     d = np.array([np.cos(theta), np.sin(theta)])
     return abs(d @ (c.xy - a.xy)) <= _FACE_TOL
@@ -375,12 +392,12 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
             continue
         # one active set at both ends: one curve (answers Newton could not verify keep their
         # interior-point labels and positions, and the piece is reported inexact)
-        same = a.pat == b.pat
+        same = a.pat == b.pat and _curve_ok(a.pat)
         if dth <= THETA_TOL:
             tf, inside = _chord_normal(a, b)
             if dist > long_len and inside:
                 c = tr.clarabel(tf)
-                if _on_line(c, a, tf) and c.pat not in (a.pat, b.pat):
+                if _is_face(c, a, b, tf):
                     edges.append(("face", a, b, c, tf))
                     continue
             edges.append(("curve" if same else "break", a, b, None, None))
@@ -432,12 +449,12 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
             c = tr.between(a, b, tm)
             if not c.exact and inside:
                 c = tr.clarabel(tf, alt=(a.pat, b.pat))
-                if _on_line(c, a, tf) and c.pat not in (a.pat, b.pat):
+                if _is_face(c, a, b, tf):
                     face_found(a, b, c, tf)
                     continue
         else:
             c = tr.clarabel(tf, alt=(a.pat, b.pat))
-            if inside and _on_line(c, a, tf) and c.pat not in (a.pat, b.pat):
+            if inside and _is_face(c, a, b, tf):
                 face_found(a, b, c, tf)
                 continue
         stack.append((c, b))
@@ -475,31 +492,31 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
     # point cannot move. A "curve" of any other active set is a misread label next to a junction
     # (a force below the lift tolerance, a reserve below the slide one): give its answers to the
     # neighbouring curve, or drop them next to a corner or a linear piece.
-    def curve_ok(pat):
-        n_t, n_s = pat.count(_STICK), pat.count(_SLIDE)
-        return n_t == 0 and n_s >= 3 and n_s <= 4
-
     i = 0
     while i < len(groups):
         g = groups[i]
-        if g[0] != "curve" or curve_ok(g[1]) or len(groups) == 1:
+        if g[0] != "curve" or _curve_ok(g[1]) or len(groups) == 1:
             i += 1
             continue
         nxt, prv = groups[(i + 1) % len(groups)], groups[i - 1]
-        if nxt[0] == "curve" and curve_ok(nxt[1]) and np.linalg.norm(nxt[2][0].xy - g[2][-1].xy) <= _MATCH_TOL:
-            nxt[2] = g[2] + nxt[2][1:]
-            nxt[4] = False
-        elif prv[0] == "curve" and curve_ok(prv[1]) and np.linalg.norm(prv[2][-1].xy - g[2][0].xy) <= _MATCH_TOL:
-            prv[2] = prv[2] + g[2][1:]
-            prv[4] = False
+        if nxt[0] == "curve" and _curve_ok(nxt[1]) and np.linalg.norm(nxt[2][0].xy - g[2][-1].xy) <= _MATCH_TOL:
+            far = [q for q in g[2][:-1] if np.linalg.norm(q.xy - nxt[2][0].xy) > _POINT_TOL_INEXACT]
+            nxt[2] = far + nxt[2]
+            nxt[4] = nxt[4] and not far
+        elif prv[0] == "curve" and _curve_ok(prv[1]) and np.linalg.norm(prv[2][-1].xy - g[2][0].xy) <= _MATCH_TOL:
+            far = [q for q in g[2][1:] if np.linalg.norm(q.xy - prv[2][-1].xy) > _POINT_TOL_INEXACT]
+            prv[2] = prv[2] + far
+            prv[4] = prv[4] and not far
         groups.pop(i)
+        if i > len(groups):
+            i = 0
     # one curve split by answers Newton could not verify: rejoin consecutive curves of one active
     # set that meet with a continuous normal (a corner would turn it)
     def joins(g, h):
         p, q = g[2][-1], h[2][0]
         dt = np.mod(q.theta - p.theta + np.pi, 2 * np.pi) - np.pi
-        return (g[0] == h[0] == "curve" and g[1] == h[1] and np.linalg.norm(q.xy - p.xy) <= _POINT_TOL_INEXACT
-                and abs(dt) <= 1e-6)
+        return (g[0] == h[0] == "curve" and g[1] == h[1] and np.linalg.norm(q.xy - p.xy) <= _MATCH_TOL
+                and abs(dt) <= 1e-4)
 
     merged = []
     for g in groups:
@@ -545,7 +562,7 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
             if j == i or closed[j]:
                 continue
             pj = pieces[j]
-            if np.linalg.norm(pj.points[end] - pieces[i].points[mine]) <= _MATCH_TOL * norm.length:
+            if np.linalg.norm(pj.points[end] - pieces[i].points[mine]) <= _CLOSED_TOL * norm.length:
                 pts = np.array(pj.points)
                 pts[end] = pieces[i].points[mine]
                 pieces[j] = BoundaryPiece(pj.type, pj.contacts, pj.motion, pj.sliding_directions, pts, pj.forces,
@@ -615,6 +632,6 @@ def _closed_form(tr: _Tracer, pat, xy, tf):
             continue
         for order in ((0, 1), (1, 0)):
             e = ends[list(order)]
-            if np.abs(e - xy[[0, -1]]).max() <= _MATCH_TOL:
+            if np.abs(e - xy[[0, -1]]).max() <= _CLOSED_TOL:
                 return e, f[list(order)]
     return None

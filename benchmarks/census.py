@@ -1,0 +1,136 @@
+"""Census of typed boundary pieces over random tame 4- and 6-contact stances (issue 15, item 3).
+
+Stances: feet around a square (k = 4) or a regular hexagon (k = 6) of unit size, each foot moved by
+up to 0.15 in x and y, heights uniform in [-0.15, 0.15], normals tilted up to 40 deg from vertical
+(uniform tilt and azimuth), mu uniform in [0.2, 0.9]; only tame stances (``Contacts.is_tame``) are
+kept. Each stance's boundary is typed by :func:`poise.pieces.trace_pieces`.
+
+    PYTHONPATH=src python benchmarks/census.py --n 500 --out benchmarks/results/census.jsonl
+    PYTHONPATH=src python benchmarks/census.py --summary benchmarks/results/census.jsonl > docs/census.md
+
+One JSON line per stance (appended as it goes, so a partial run is usable).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import time
+
+import numpy as np
+
+import poise
+from poise.pieces import trace_pieces
+
+
+def stance(rng, k):
+    ang = 2 * np.pi * np.arange(k) / k + (np.pi / 4 if k == 4 else 0.0)
+    xy = 0.5 * np.column_stack([np.cos(ang), np.sin(ang)]) + rng.uniform(-0.15, 0.15, size=(k, 2))
+    z = rng.uniform(-0.15, 0.15, size=k)
+    tilt = rng.uniform(0, np.deg2rad(40), size=k)
+    az = rng.uniform(0, 2 * np.pi, size=k)
+    n = np.column_stack([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)])
+    mu = rng.uniform(0.2, 0.9, size=k)
+    return poise.Contacts(np.column_stack([xy, z]), n, mu)
+
+
+def run(args):
+    rng = np.random.default_rng(args.seed)
+    with open(args.out, "a") as fh:
+        for k in args.k:
+            done = tried = 0
+            while done < args.n:
+                c = stance(rng, k)
+                tried += 1
+                if not c.is_tame:
+                    continue
+                t0 = time.perf_counter()
+                tr = trace_pieces(c, tol=args.tol)
+                dt = time.perf_counter() - t0
+                rec = {
+                    "k": k,
+                    "seed": args.seed,
+                    "index": tried,
+                    "types": [p.type for p in tr.pieces],
+                    "contacts": [list(p.contacts) for p in tr.pieces],
+                    "linear": list(tr.linear),
+                    "closed_form": list(tr.closed_form),
+                    "exact": list(tr.exact),
+                    "n_solves": tr.n_solves,
+                    "n_newton": tr.n_newton,
+                    "seconds": dt,
+                }
+                fh.write(json.dumps(rec) + "\n")
+                fh.flush()
+                done += 1
+
+
+def summary(path):
+    recs = [json.loads(line) for line in open(path)]
+    out = ["# Census of boundary piece types, 4 and 6 contacts", ""]
+    out.append("Produced by (see the docstring of `benchmarks/census.py` for the stance distribution):")
+    out.append("")
+    out.append("```")
+    out.append("nohup env PYTHONPATH=src python benchmarks/census.py --n 500 --k 4 6 --out benchmarks/results/census.jsonl")
+    out.append("PYTHONPATH=src python benchmarks/census.py --summary benchmarks/results/census.jsonl > docs/census.md")
+    out.append("```")
+    out.append("")
+    for k in sorted({r["k"] for r in recs}):
+        rs = [r for r in recs if r["k"] == k]
+        bounded = [r for r in rs if r["types"]]
+        out.append(f"## k = {k}: {len(rs)} tame stances, {len(bounded)} with a bounded region")
+        out.append("")
+        occ = collections.Counter()
+        cnt = collections.Counter()
+        lin = collections.defaultdict(collections.Counter)
+        cf = collections.Counter()
+        for r in bounded:
+            for t in set(r["types"]):
+                occ[t] += 1
+            for t, li, c in zip(r["types"], r["linear"], r["closed_form"]):
+                cnt[t] += 1
+                lin[t]["linear" if li else "curved"] += 1
+                cf[t] += bool(c)
+        out.append("| type | stances where it occurs | pieces | linear | curved | closed-form ends |")
+        out.append("|---|---|---|---|---|---|")
+        for t, n in sorted(cnt.items(), key=lambda kv: -kv[1]):
+            out.append(f"| {t} | {occ[t]} ({100 * occ[t] / max(len(bounded), 1):.1f} %) | {n} | {lin[t]['linear']} | "
+                       f"{lin[t]['curved']} | {cf[t]} |")
+        npcs = np.array([len(r["types"]) for r in bounded])
+        if len(npcs):
+            q = np.percentile(npcs, [0, 25, 50, 75, 100])
+            out.append("")
+            out.append(f"Pieces per boundary: min {q[0]:.0f}, quartiles {q[1]:.0f} / {q[2]:.0f} / {q[3]:.0f}, max {q[4]:.0f}, "
+                       f"mean {npcs.mean():.2f}.")
+            hist = collections.Counter(npcs.tolist())
+            out.append("")
+            out.append("| pieces | stances |")
+            out.append("|---|---|")
+            for n, m in sorted(hist.items()):
+                out.append(f"| {n} | {m} |")
+        sec = np.array([r["seconds"] for r in rs])
+        out.append("")
+        out.append(f"Time per stance: median {np.median(sec):.2f} s, 90th percentile {np.percentile(sec, 90):.2f} s, "
+                   f"max {sec.max():.2f} s (shared 2-core machine).")
+        out.append("")
+    print("\n".join(out))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, default=500, help="tame stances per k")
+    ap.add_argument("--k", type=int, nargs="+", default=[4, 6])
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tol", type=float, default=1e-5)
+    ap.add_argument("--out", default="benchmarks/results/census.jsonl")
+    ap.add_argument("--summary", default=None, help="summarize a JSONL file to markdown on stdout")
+    args = ap.parse_args()
+    if args.summary:
+        summary(args.summary)
+    else:
+        run(args)
+
+
+if __name__ == "__main__":
+    main()
