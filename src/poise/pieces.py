@@ -143,6 +143,37 @@ class _Tracer:
             return None
         return _Sample(theta, v[0] @ self.model.psi.T, v[0], y[0], tuple(pat), True)
 
+    def _near(self, v, pat):
+        """Active sets one label away from ``pat``: contacts whose force or friction reserve is
+        within ten times its label tolerance switch (lift <-> slide, slide <-> stick), one at a
+        time and all together. Near a junction the labels read off an interior-point answer can
+        be off; Newton then verifies the true one."""
+        loc = v.reshape(self.k, 3)
+        mag = np.linalg.norm(loc, axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            res = 1 - np.hypot(loc[:, 0], loc[:, 1]) / (self.contacts.mu * loc[:, 2])
+        flips = []
+        for i, st in enumerate(pat):
+            if st == _LIFT and mag[i] <= 10 * self.labels[0]:
+                flips.append((i, _SLIDE))
+            elif st == _SLIDE and res[i] <= 10 * self.labels[1] and mag[i] > 10 * self.labels[0]:
+                flips.append((i, _STICK))
+            elif st == _SLIDE and mag[i] <= 10 * self.labels[0]:
+                flips.append((i, _LIFT))
+            elif st == _STICK and res[i] <= 10 * self.labels[1]:
+                flips.append((i, _SLIDE))
+        out = []
+        for i, to in flips[:4]:
+            q = list(pat)
+            q[i] = to
+            out.append(tuple(q))
+        if len(flips) > 1:
+            q = list(pat)
+            for i, to in flips[:4]:
+                q[i] = to
+            out.append(tuple(q))
+        return out
+
     def clarabel(self, theta, alt=()):
         """Clarabel's answer at ``theta``, made exact by Newton on its own active set or on one
         of ``alt`` (the neighbours' active sets: labels read near a junction can be off)."""
@@ -154,7 +185,7 @@ class _Tracer:
             raise _Stop(st)
         v, y = b.local[0], (b.y[0] if b.y is not None else None)
         pat = self._pattern(v)
-        for p in (pat, *alt):
+        for p in (pat, *alt, *self._near(v, pat)):
             s = self._newton(theta, p, y, v)
             if s is not None:
                 return s
@@ -239,10 +270,14 @@ def _curve_ok(pat) -> bool:
     return n_t == 0 and 3 <= n_s <= 4
 
 
-def _is_face(c, a, b, tf) -> bool:
-    """``c`` (the answer at the chord's normal ``tf``) lies on the chord ``ab`` with an active set
-    that is not a curve's: the chord is a linear piece."""
-    return _on_line(c, a, tf) and (c.pat not in (a.pat, b.pat) or not _curve_ok(c.pat))
+def _is_face(tr, c, a, b, tf) -> bool:
+    """``c`` (the answer at the chord's normal ``tf``) lies on the chord ``ab``, and the active set
+    in the chord's middle (of ``c``, or of the mean of the end forces, which holds the middle point
+    when the chord is on the boundary: eq. 1 is linear and the cones convex) is not a curve's."""
+    if not _on_line(c, a, tf):
+        return False
+    mid = tr._pattern(0.5 * (a.v + b.v))
+    return c.pat not in (a.pat, b.pat) or not _curve_ok(c.pat) or mid not in (a.pat, b.pat)
 
 
 def _on_line(c, a, theta):
@@ -397,7 +432,11 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
             tf, inside = _chord_normal(a, b)
             if dist > long_len and inside:
                 c = tr.clarabel(tf)
-                if _is_face(c, a, b, tf):
+                if _is_face(tr, c, a, b, tf):
+                    edges.append(("face", a, b, c, tf))
+                    continue
+                if dist > 1e3 * _POINT_TOL_INEXACT:
+                    # the boundary jumps between two normals a hair apart: a linear piece
                     edges.append(("face", a, b, c, tf))
                     continue
             edges.append(("curve" if same else "break", a, b, None, None))
@@ -409,12 +448,16 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
                 if dth <= 1e-8:
                     tf, inside = _chord_normal(a, b)
                     c = tr.clarabel(tf, alt=(a.pat,)) if inside else None
-                    if c is not None and _on_line(c, a, tf) and c.pat != a.pat:
+                    if c is not None and _is_face(tr, c, a, b, tf):
                         face_found(a, b, c, tf)
                     else:
                         edges.append(("curve", a, b, None, None))
                     continue
                 c = tr.between(a, b, 0.5 * (a.theta + b.theta))
+                e = b.xy - a.xy
+                if not _curve_ok(c.pat) and _is_face(tr, c, a, b, float(np.arctan2(-e[0], e[1]))):
+                    face_found(a, b, c, 0.5 * (a.theta + b.theta))
+                    continue
                 nxt = b if np.linalg.norm(c.xy - a.xy) < np.linalg.norm(b.xy - c.xy) else a
                 if nxt is b:
                     forced.discard(id(a))
@@ -428,11 +471,13 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
             if sag <= tol_abs:
                 tf, inside = _chord_normal(a, b)
                 c = tr.clarabel(tf, alt=(a.pat,)) if inside else tr.between(a, b, tf)
-                if inside and _on_line(c, a, tf):
-                    if c.pat != a.pat:
-                        face_found(a, b, c, tf)
-                    else:
-                        edges.append(("curve", a, b, None, None))
+                if inside and _is_face(tr, c, a, b, tf):
+                    face_found(a, b, c, tf)
+                    continue
+                if c.pat == a.pat:
+                    # a point of the same curve: both halves are within tolerance already
+                    edges.append(("curve", a, c, None, None))
+                    edges.append(("curve", c, b, None, None))
                     continue
             else:
                 tm = 0.5 * (a.theta + b.theta)
@@ -442,21 +487,30 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
             continue
         # different active sets (or an answer Newton could not verify): a junction, a corner or a
         # linear piece lies between
+        if _curve_ok(a.pat) != _curve_ok(b.pat) and dist <= long_len and _sag(a, b) <= tol_abs:
+            # a curve running into a corner (an answer with too few sliding contacts to move): the
+            # corner is the curve's end, and the triangle of the two supporting lines holds the
+            # arc between; no need to bisect for the junction
+            if _curve_ok(a.pat):
+                edges.append(("curve", a, _Sample(b.theta, b.xy, b.v, b.y, a.pat, False), None, None))
+            else:
+                edges.append(("curve", _Sample(a.theta, a.xy, a.v, a.y, b.pat, False), b, None, None))
+            continue
         tf, inside = _chord_normal(a, b)
+        e = b.xy - a.xy
+        tn = float(np.arctan2(-e[0], e[1]))  # the chord's normal, even when outside the span
         if a.exact and b.exact:
             # bisect with Newton on the two active sets, unless a linear piece sits between
-            tm = 0.5 * (a.theta + b.theta)
-            c = tr.between(a, b, tm)
-            if not c.exact and inside:
+            c = tr.between(a, b, 0.5 * (a.theta + b.theta))
+            if not c.exact:
                 c = tr.clarabel(tf, alt=(a.pat, b.pat))
-                if _is_face(c, a, b, tf):
-                    face_found(a, b, c, tf)
-                    continue
         else:
             c = tr.clarabel(tf, alt=(a.pat, b.pat))
-            if inside and _is_face(c, a, b, tf):
-                face_found(a, b, c, tf)
-                continue
+        if not (a.exact and b.exact and c.exact) and _is_face(tr, c, a, b, tn):
+            # (answers on a linear piece's line, found at normals a hair off its own, land
+            # anywhere on it: Clarabel's objective is flat there)
+            face_found(a, b, c, tf if inside else 0.5 * (a.theta + b.theta))
+            continue
         stack.append((c, b))
         stack.append((a, c))
     edges.sort(key=lambda e: e[1].theta)
@@ -481,7 +535,16 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
                 groups.append(cur)
             cur[4] = cur[4] and b.exact
         elif kind == "face":
-            groups.append(["face", c.pat, [a, b], tf, a.exact and b.exact])
+            # the answer in the face's middle names it; when that answer reads like a curve's
+            # (an interior-point answer at a normal a hair off the face's), the mean of the end
+            # forces does (it holds the middle point: eq. 1 is linear and the cones convex)
+            pat = c.pat if not _curve_ok(c.pat) else tr._pattern(0.5 * (a.v + b.v))
+            if sum(q != _LIFT for q in pat) == 2:
+                # two loaded contacts: the region's edge is a two-contact segment (Prop. 2.2), where
+                # the body tips about the line through them and both roll, even when one force lies
+                # on its cone's boundary all along (a narrow planar sector)
+                pat = tuple(_STICK if q != _LIFT else _LIFT for q in pat)
+            groups.append(["face", pat, [a, b], tf, a.exact and b.exact])
             cur = None
         elif kind == "break" and cur is not None and cur[1] == b.pat and cur[2][-1] is a:
             cur[2].append(b)  # one curve across an answer Newton could not verify
@@ -518,9 +581,17 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
         return (g[0] == h[0] == "curve" and g[1] == h[1] and np.linalg.norm(q.xy - p.xy) <= _MATCH_TOL
                 and abs(dt) <= 1e-4)
 
+    def same_face(g, h):
+        dt = np.mod(h[3] - g[3] + np.pi, 2 * np.pi) - np.pi if g[0] == h[0] == "face" else np.inf
+        return g[1] == h[1] and abs(dt) <= 1e-6
+
     merged = []
     for g in groups:
-        if merged and joins(merged[-1], g):
+        if merged and same_face(merged[-1], g):
+            # one linear piece found in parts (answers landing inside it)
+            merged[-1][2] = [merged[-1][2][0], g[2][-1]]
+            merged[-1][4] = merged[-1][4] and g[4]
+        elif merged and joins(merged[-1], g):
             merged[-1][2] = merged[-1][2] + g[2][1:]
             merged[-1][4] = merged[-1][4] and g[4]
         else:
@@ -563,10 +634,9 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
                 continue
             pj = pieces[j]
             if np.linalg.norm(pj.points[end] - pieces[i].points[mine]) <= _CLOSED_TOL * norm.length:
-                pts = np.array(pj.points)
-                pts[end] = pieces[i].points[mine]
-                pieces[j] = BoundaryPiece(pj.type, pj.contacts, pj.motion, pj.sliding_directions, pts, pj.forces,
-                                          pj.normals)
+                pts, ff = np.array(pj.points), np.array(pj.forces)
+                pts[end], ff[end] = pieces[i].points[mine], pieces[i].forces[mine]
+                pieces[j] = BoundaryPiece(pj.type, pj.contacts, pj.motion, pj.sliding_directions, pts, ff, pj.normals)
     return PieceTrace(tuple(pieces), tuple(linear), tuple(closed), tuple(exact), tr.n_solves, tr.n_newton)
 
 
