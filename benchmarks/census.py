@@ -5,8 +5,10 @@ up to 0.15 in x and y, heights uniform in [-0.15, 0.15], normals tilted up to 40
 (uniform tilt and azimuth), mu uniform in [0.2, 0.9]; only tame stances (``Contacts.is_tame``) are
 kept. Each stance's boundary is typed by :func:`poise.pieces.trace_pieces`.
 
-    PYTHONPATH=src python benchmarks/census.py --n 500 --out benchmarks/results/census.jsonl
-    PYTHONPATH=src python benchmarks/census.py --summary benchmarks/results/census.jsonl > docs/census.md
+    PYTHONPATH=src nohup python benchmarks/census.py --n 500 --k 4 --seed 0 --out benchmarks/results/census4.jsonl &
+    PYTHONPATH=src nohup python benchmarks/census.py --n 500 --k 6 --seed 1 --out benchmarks/results/census6.jsonl &
+    PYTHONPATH=src python benchmarks/census.py --summary benchmarks/results/census4.jsonl \
+        benchmarks/results/census6.jsonl > docs/census.md
 
 One JSON line per stance (appended as it goes, so a partial run is usable).
 """
@@ -66,14 +68,16 @@ def run(args):
                 done += 1
 
 
-def summary(path):
-    recs = [json.loads(line) for line in open(path)]
+def summary(paths):
+    recs = [json.loads(line) for path in paths for line in open(path)]
     out = ["# Census of boundary piece types, 4 and 6 contacts", ""]
     out.append("Produced by (see the docstring of `benchmarks/census.py` for the stance distribution):")
     out.append("")
     out.append("```")
-    out.append("nohup env PYTHONPATH=src python benchmarks/census.py --n 500 --k 4 6 --out benchmarks/results/census.jsonl")
-    out.append("PYTHONPATH=src python benchmarks/census.py --summary benchmarks/results/census.jsonl > docs/census.md")
+    out.append("nohup env PYTHONPATH=src python benchmarks/census.py --n 500 --k 4 --seed 0 --out benchmarks/results/census4.jsonl &")
+    out.append("nohup env PYTHONPATH=src python benchmarks/census.py --n 500 --k 6 --seed 1 --out benchmarks/results/census6.jsonl &")
+    out.append("PYTHONPATH=src python benchmarks/census.py --summary benchmarks/results/census4.jsonl "
+               "benchmarks/results/census6.jsonl > docs/census.md")
     out.append("```")
     out.append("")
     for k in sorted({r["k"] for r in recs}):
@@ -124,7 +128,7 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tol", type=float, default=1e-5)
     ap.add_argument("--out", default="benchmarks/results/census.jsonl")
-    ap.add_argument("--summary", default=None, help="summarize a JSONL file to markdown on stdout")
+    ap.add_argument("--summary", nargs="+", default=None, help="summarize JSONL files to markdown on stdout")
     args = ap.parse_args()
     if args.summary:
         summary(args.summary)

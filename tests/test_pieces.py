@@ -173,3 +173,12 @@ def test_not_bounded_and_bad_input():
         typed_pieces([[0, 0, 0]])
     with pytest.raises(InputError, match="tol"):
         typed_pieces(_flat([[0, 0], [1, 0], [0, 1]]), tol=-1)
+
+
+def test_docstring_examples():
+    import doctest
+
+    import poise.pieces
+
+    result = doctest.testmod(poise.pieces, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0

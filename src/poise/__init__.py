@@ -22,6 +22,7 @@ from .contacts import (
 )
 from .equilibrium import EquilibriumResult, equilibrium
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
+from .pieces import typed_pieces
 from .projection import project
 from .region import BoundaryPiece, Region, SupportPoint
 from .scenes import list_scenes, load_scene, scene
@@ -46,6 +47,7 @@ __all__ = [
     "PoiseWarning",
     "SolverError",
     "project",
+    "typed_pieces",
     "region",
     "BoundaryPiece",
     "Region",
