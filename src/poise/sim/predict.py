@@ -1,0 +1,156 @@
+"""What poise predicts along a ray of the virtual experiment: the crossing, its piece and motion."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _polygon
+from ..contacts import Contacts
+from .results import _predicted_seen_form, motion_type  # noqa: F401
+
+
+def _ray_polygon_distance(poly: np.ndarray, start: np.ndarray, u: np.ndarray) -> float:
+    """Largest ``s`` with ``start + s u`` in the convex polygon (start inside) [m]."""
+    a, b = _polygon.halfplanes(poly)
+    au = a @ u
+    slack = b - a @ start
+    with np.errstate(divide="ignore"):
+        cand = np.where(au > 1e-15, slack / np.where(au > 1e-15, au, 1.0), np.inf)
+    return float(cand.min())
+
+
+def _polyline_distance(points: np.ndarray, p: np.ndarray) -> float:
+    pts = np.asarray(points, dtype=float)
+    if len(pts) == 1:
+        return float(np.linalg.norm(pts[0] - p))
+    d = np.inf
+    for a, b in zip(pts[:-1], pts[1:]):
+        d = min(d, float(_polygon.segment_distance(np.array([a, b]), p[None])[0]))
+    return d
+
+
+def _slide_directions(contacts: Contacts, forces: np.ndarray, sliding) -> dict:
+    """Unit direction each sliding contact starts to slide in: against its friction force's
+    tangential part (Sec. 4.3), from witness forces (k, 3)."""
+    out = {}
+    for i in sliding:
+        f = np.asarray(forces[i], dtype=float)
+        n = contacts.normals[i]
+        t = f - (f @ n) * n
+        norm = np.linalg.norm(t)
+        if norm > 0:
+            out[int(i)] = -t / norm
+    return out
+
+
+def _nearest_forces(points: np.ndarray, forces, p: np.ndarray):
+    """Witness forces of a piece at its point nearest to ``p``, interpolated linearly between the
+    two samples around it (exact on SSI and two-contact segments, where the forces are affine along
+    the segment), or None."""
+    if forces is None:
+        return None
+    forces = np.asarray(forces, dtype=float)
+    pts = np.asarray(points, dtype=float)
+    if forces.ndim != 3 or len(forces) != len(pts) or len(pts) == 0:
+        return None
+    if len(pts) == 1:
+        return forces[0]
+    best, arg = np.inf, (0, 0.0)
+    for a in range(len(pts) - 1):
+        ab = pts[a + 1] - pts[a]
+        t = float(np.clip((p - pts[a]) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0))
+        dist = float(np.linalg.norm(pts[a] + t * ab - p))
+        if dist < best:
+            best, arg = dist, (a, t)
+    a, t = arg
+    return (1 - t) * forces[a] + t * forces[a + 1]
+
+
+def _vertex_type(v) -> str:
+    lift, slide = len(v.lift), len(v.slide)
+    if lift and not slide:
+        return "two-contact"
+    if lift and slide:
+        return "junction"
+    if slide == 3:
+        return "SSS"
+    if slide == 2:
+        return "SSI"
+    return "?"
+
+
+def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
+    """Where and how the predicted boundary is crossed along one ray.
+
+    Parameters
+    ----------
+    region : Region
+        From ``poise.region`` (analytic pieces are used when present, else the support points'
+        labels).
+    start : array_like, shape (2,)
+        A point inside the region [m].
+    direction : array_like, shape (2,)
+        Unit ray direction.
+    junction_tol : float
+        A hit within this distance [m] of another piece counts as near a junction.
+
+    Returns
+    -------
+    dict
+        ``distance`` [m], ``xy`` (2,), ``type``, ``motion`` (``{"lift","slide","stay"}``),
+        ``sliding_directions``, ``near_junction``, ``alternatives`` (motions of nearby pieces).
+    """
+    start = np.asarray(start, dtype=float)
+    u = np.asarray(direction, dtype=float)
+    k = region.contacts.k
+    dist = _ray_polygon_distance(region.inner, start, u)
+    hit = start + dist * u
+    out = {
+        "distance": dist,
+        "xy": hit,
+        "type": "?",
+        "motion": {"lift": [], "slide": [], "stay": list(range(k))},
+        "sliding_directions": {},
+        "near_junction": False,
+        "alternatives": (),
+    }
+    pieces = tuple(getattr(region, "pieces", ()) or ())
+    if pieces:
+        d = np.array([_polyline_distance(p.points, hit) for p in pieces])
+        best = int(np.argmin(d))
+        piece = pieces[best]
+        out["type"] = piece.type
+        out["motion"] = _predicted_seen_form(piece.motion, k)
+        f_hit = _nearest_forces(piece.points, getattr(piece, "forces", None), hit)
+        if f_hit is not None:  # at the hit, not the piece's middle (an SSS curve's directions vary)
+            out["sliding_directions"] = _slide_directions(region.contacts, f_hit, out["motion"]["slide"])
+        else:
+            out["sliding_directions"] = {
+                int(c): np.asarray(v, dtype=float) for c, v in piece.sliding_directions.items()
+            }
+        others = [i for i in range(len(pieces)) if i != best and d[i] <= junction_tol]
+        out["near_junction"] = bool(others)
+        out["alternatives"] = tuple(_predicted_seen_form(pieces[i].motion, k) for i in others)
+        return out
+    verts = tuple(region.vertices)
+    if not verts:
+        return out
+    xy = np.array([v.xy for v in verts])
+    order = np.argsort(np.linalg.norm(xy - hit, axis=1))
+    types = [_vertex_type(verts[i]) for i in order]
+    chosen = next((i for i, t in zip(order, types) if t not in ("junction", "?")), order[0])
+    v = verts[chosen]
+    ctype = _vertex_type(v)
+    out["type"] = ctype
+    out["motion"] = {"lift": sorted(v.lift), "slide": sorted(v.slide), "stay": sorted(v.stick)}
+    out["sliding_directions"] = _slide_directions(region.contacts, v.forces, v.slide)
+    near = [i for i in order if np.linalg.norm(xy[i] - hit) <= junction_tol and _vertex_type(verts[i]) != ctype]
+    out["near_junction"] = bool(near)
+    alts = []
+    for i in near:
+        w = verts[i]
+        m = {"lift": sorted(w.lift), "slide": sorted(w.slide), "stay": sorted(w.stick)}
+        if m not in alts:
+            alts.append(m)
+    out["alternatives"] = tuple(alts)
+    return out
