@@ -263,6 +263,20 @@ def _approach(tr, s, tf):
     return cur
 
 
+def _face_pattern(tr, c, a, b):
+    """The active set of a linear piece from ``a`` to ``b`` whose middle answer is ``c``."""
+    # the answer in the face's middle names it; when that answer reads like a curve's (an
+    # interior-point answer at a normal a hair off the face's), the mean of the end forces does
+    # (it holds the middle point: eq. 1 is linear and the cones convex)
+    pat = c.pat if not _curve_ok(c.pat) else tr._pattern(0.5 * (a.v + b.v))
+    if sum(q != _LIFT for q in pat) == 2:
+        # two loaded contacts: the region's edge is a two-contact segment (Prop. 2.2), where the
+        # body tips about the line through them and both roll, even when one force lies on its
+        # cone's boundary all along (a narrow planar sector)
+        pat = tuple(_STICK if q != _LIFT else _LIFT for q in pat)
+    return pat
+
+
 def _curve_ok(pat) -> bool:
     """Whether an active set can hold over an interval of normals with a moving point: no rolling
     contact and three or four sliding ones (see :func:`_assemble`)."""
@@ -381,7 +395,15 @@ def _trace(tr: _Tracer) -> PieceTrace:
     def face_found(a, b, c, tf):
         """Record a linear piece at normal ``tf`` (its interior answer ``c``) between ``a`` and
         ``b`` (both on its line), its ends moved onto the limits of the neighbouring curves."""
-        lo, hi = _approach(tr, a, tf), _approach(tr, b, tf)
+        cf = _closed_form(tr, _face_pattern(tr, c, a, b), np.array([a.xy, b.xy]), tf)
+        if cf is not None:
+            # exact ends at once; the arcs from a to the start and from the end to b carry on
+            # with the neighbours' active sets
+            loc = np.einsum("kji,nkj->nki", tr.model.frames, cf[1]).reshape(2, -1)
+            lo = _Sample(tf, cf[0][0], loc[0], a.y, a.pat, a.exact)
+            hi = _Sample(tf, cf[0][1], loc[1], b.y, b.pat, b.exact)
+        else:
+            lo, hi = _approach(tr, a, tf), _approach(tr, b, tf)
         edges.append(("face", lo, hi, c, tf))
         stack.append((hi, b))
         stack.append((a, lo))
@@ -538,13 +560,7 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
             # the answer in the face's middle names it; when that answer reads like a curve's
             # (an interior-point answer at a normal a hair off the face's), the mean of the end
             # forces does (it holds the middle point: eq. 1 is linear and the cones convex)
-            pat = c.pat if not _curve_ok(c.pat) else tr._pattern(0.5 * (a.v + b.v))
-            if sum(q != _LIFT for q in pat) == 2:
-                # two loaded contacts: the region's edge is a two-contact segment (Prop. 2.2), where
-                # the body tips about the line through them and both roll, even when one force lies
-                # on its cone's boundary all along (a narrow planar sector)
-                pat = tuple(_STICK if q != _LIFT else _LIFT for q in pat)
-            groups.append(["face", pat, [a, b], tf, a.exact and b.exact])
+            groups.append(["face", _face_pattern(tr, c, a, b), [a, b], tf, a.exact and b.exact])
             cur = None
         elif kind == "break" and cur is not None and cur[1] == b.pat and cur[2][-1] is a:
             cur[2].append(b)  # one curve across an answer Newton could not verify
