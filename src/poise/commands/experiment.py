@@ -37,6 +37,13 @@ def add_arguments(parser) -> None:
         help="a built-in scene name or a .json/.yaml scene file (default: paper-experiment)",
     )
     parser.add_argument(
+        "--scene",
+        dest="scene_option",
+        metavar="SCENE",
+        default=None,
+        help="the scene, as an option (any number of contacts: e.g. quadruped-rough, hexapod-rough)",
+    )
+    parser.add_argument(
         "--mu", type=float, default=None, metavar="MU", help="override every contact's friction coefficient"
     )
     parser.add_argument(
@@ -62,6 +69,10 @@ def run(args) -> int:
     from ..errors import InputError
     from ._common import load, scene_path
 
+    if getattr(args, "scene_option", None) is not None:
+        if args.scene not in ("paper-experiment", args.scene_option):
+            raise InputError(f"two scenes given: {args.scene!r} and --scene {args.scene_option!r}; give one")
+        args.scene = args.scene_option
     if args.rays < 1:
         raise InputError(f"--rays must be a positive integer, got {args.rays!r}")
     if not (math.isfinite(args.step) and args.step > 0):

@@ -207,6 +207,14 @@ def experiment(
         raise InputError(f"bracket must be (a, b) with 0 < a < 1 < b, got {bracket!r}")
     if region is None:
         region = poise.region(contacts)
+    if region.status == "bounded" and not region.pieces:
+        # numeric regions (k != 3, or not tame): type their boundary, so that every ray is compared
+        # with the active set of the piece it crosses (issue 15)
+        from dataclasses import replace
+
+        from ..pieces import typed_pieces
+
+        region = replace(region, pieces=typed_pieces(region))
     if region.status == "empty" or len(region.inner) < 3:
         raise InputError(f"the predicted region is {region.status}: no experiment can start inside it")
     start = _polygon_centroid(region.inner) if start is None else np.asarray(start, dtype=float)
