@@ -210,3 +210,16 @@ def test_csv_to_file_object(paper, paper_region):
     write_csv(res, buf)
     header = buf.getvalue().splitlines()[0].split(",")
     assert header[:3] == ["x", "y", "mode"] and "predicted_distance" in header
+
+
+def test_experiment_types_numeric_regions_any_k():
+    """A four-foot stance (numeric region): the experiment types its boundary with poise.pieces and
+    compares the ray with the piece it crosses (issue 15)."""
+    c = poise.scene("quadruped-rough")
+    res = experiment(c, rays=1, first_angle=0.3)
+    assert res.region.method == "numeric" and res.region.pieces
+    r = res.rays[0]
+    assert r.predicted_type in {p.type for p in res.region.pieces}
+    assert r.rest_inside.at_rest and r.moved_outside.moved
+    assert abs(r.error) <= 1e-3
+    assert r.match and r.match_loaded and r.dragged == ()

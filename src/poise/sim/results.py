@@ -68,6 +68,11 @@ def _predicted_seen_form(motion: dict, k: int) -> dict:
     return {"lift": lift, "slide": slide, "stay": stay}
 
 
+#: A foot predicted to lift that slides while carrying at most this fraction of the feet's total
+#: force at the onset is an unloaded foot dragged along (see :attr:`RayResult.dragged`).
+DRAG_LOAD = 0.05
+
+
 @dataclass(frozen=True, eq=False)
 class RayResult:
     """One ray of the experiment.
@@ -161,6 +166,33 @@ class RayResult:
         return _seen_sets(self.seen_motion) == _seen_sets(self.predicted_motion)
 
     @property
+    def dragged(self) -> tuple:
+        """Feet predicted to lift (zero force at the boundary) that are seen sliding while carrying at
+        most :data:`DRAG_LOAD` of the feet's total force at the onset: unloaded feet dragged along
+        by the sliding body instead of separating. Whether a zero-force foot separates or stays on
+        its plate depends on the body's onset twist, which the active set does not fix."""
+        feet = self.grid_trial.feet
+        total = sum(float(np.linalg.norm(f.force)) for f in feet) or 1.0
+        lift = set(self.predicted_motion.get("lift", []))
+        return tuple(
+            int(i) for i in self.seen_motion.get("slide", [])
+            if int(i) in lift and float(np.linalg.norm(feet[int(i)].force)) <= DRAG_LOAD * total
+        )
+
+    @property
+    def match_loaded(self) -> bool:
+        """``match`` once the :attr:`dragged` feet count as lifted: the feet that carry load move as
+        the piece's active set says."""
+        if self.match:
+            return True
+        drag = set(self.dragged)
+        if not drag:
+            return False
+        seen = {key: [i for i in val if not (key == "slide" and i in drag)] for key, val in self.seen_motion.items()}
+        seen["lift"] = sorted(set(seen.get("lift", [])) | drag)
+        return _seen_sets(seen) == _seen_sets(self.predicted_motion)
+
+    @property
     def direction_errors(self) -> dict:
         """Contact -> angle [rad] between the seen and the predicted sliding direction, for the
         contacts that both slid and were predicted to slide."""
@@ -205,6 +237,8 @@ class RayResult:
             "seen_type": self.seen_type,
             "match": bool(self.match),
             "match_or_neighbour": bool(self.match_or_neighbour),
+            "dragged": [int(i) for i in self.dragged],
+            "match_loaded": bool(self.match_loaded),
             "direction_errors_deg": {str(i): float(np.degrees(a)) for i, a in self.direction_errors.items()},
             "sliding_onset_distance": num(self.sliding_onset_distance),
             "n_trials": int(self.n_trials),
@@ -250,6 +284,7 @@ class ExperimentResult:
             "within_1mm": int(sum(abs(r.error) <= 1e-3 for r in rays)),
             "motion_match": int(sum(r.match for r in rays)),
             "motion_match_or_neighbour": int(sum(r.match_or_neighbour for r in rays)),
+            "motion_match_loaded": int(sum(r.match_loaded for r in rays)),
             "max_creep_inside": float(max((r.rest_inside.creep for r in rays), default=float("nan"))),
             "trials": int(sum(r.n_trials for r in rays)),
         }
@@ -359,7 +394,8 @@ def format_table(result: ExperimentResult) -> str:
         f"moving at {result.params.get('bracket', (0.97, 1.03))[1]:g} x: {s['moved_outside']}, "
         f"|error| max {s['max_abs_error'] * 1e3:.3f} mm median {s['median_abs_error'] * 1e3:.3f} mm, "
         f"within 1 mm: {s['within_1mm']}, motion matches: {s['motion_match']} "
-        f"({s['motion_match_or_neighbour']} counting junction neighbours), trials {s['trials']}\n"
+        f"({s['motion_match_or_neighbour']} counting junction neighbours, {s['motion_match_loaded']} counting "
+        f"unloaded feet dragged along as lifted), trials {s['trials']}\n"
     )
     return out.getvalue()
 
