@@ -25,6 +25,9 @@ import numpy as np
 import poise
 from poise.pieces import trace_pieces
 
+#: What counting the dual equations predicts (docs/conventions.md, "Typed pieces for any k").
+GENERIC = {"two-contact": "segment", "SSI": "segment", "R0S5": "segment", "SSS": "curve", "R0S4": "curve"}
+
 
 def stance(rng, k):
     ang = 2 * np.pi * np.arange(k) / k + (np.pi / 4 if k == 4 else 0.0)
@@ -89,6 +92,7 @@ def summary(paths):
         cnt = collections.Counter()
         lin = collections.defaultdict(collections.Counter)
         cf = collections.Counter()
+        ex = collections.Counter()
         for r in bounded:
             for t in set(r["types"]):
                 occ[t] += 1
@@ -96,11 +100,14 @@ def summary(paths):
                 cnt[t] += 1
                 lin[t]["linear" if li else "curved"] += 1
                 cf[t] += bool(c)
-        out.append("| type | stances where it occurs | pieces | linear | curved | closed-form ends |")
-        out.append("|---|---|---|---|---|---|")
+            for t, e in zip(r["types"], r["exact"]):
+                ex[t] += bool(e)
+        out.append("| type | generic kind (conventions) | stances where it occurs | pieces | linear | curved | "
+                   "closed-form ends | exact |")
+        out.append("|---|---|---|---|---|---|---|---|")
         for t, n in sorted(cnt.items(), key=lambda kv: -kv[1]):
-            out.append(f"| {t} | {occ[t]} ({100 * occ[t] / max(len(bounded), 1):.1f} %) | {n} | {lin[t]['linear']} | "
-                       f"{lin[t]['curved']} | {cf[t]} |")
+            out.append(f"| {t} | {GENERIC.get(t, 'not generic')} | {occ[t]} ({100 * occ[t] / max(len(bounded), 1):.1f} %) | "
+                       f"{n} | {lin[t]['linear']} | {lin[t]['curved']} | {cf[t]} | {ex[t]} |")
         npcs = np.array([len(r["types"]) for r in bounded])
         if len(npcs):
             q = np.percentile(npcs, [0, 25, 50, 75, 100])
