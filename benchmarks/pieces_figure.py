@@ -43,7 +43,7 @@ def panel(ax, contacts, title, exp_json):
             ax.plot(crit[~ok, 0], crit[~ok, 1], "x", color="k", ms=7, label="simulated, motion differs")
     ax.set_aspect("equal")
     ax.set_title(title, fontsize=10)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3)
 
 
 def main():
