@@ -125,7 +125,51 @@ def summary(paths):
         out.append(f"Time per stance: median {np.median(sec):.2f} s, 90th percentile {np.percentile(sec, 90):.2f} s, "
                    f"max {sec.max():.2f} s (shared 2-core machine).")
         out.append("")
+    out.extend(_experiment_section())
     print("\n".join(out))
+
+
+def _experiment_section():
+    """The simulator check of the typed pieces, from the `poise experiment` JSON files."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    runs = [("quadruped-rough", "", "experiment_quadruped.json"),
+            ("quadruped-rough", "--mu 0.3", "experiment_quadruped_mu0.3.json"),
+            ("hexapod-rough", "", "experiment_hexapod.json")]
+    rows = []
+    for scene, opt, name in runs:
+        f = root / name
+        if not f.exists():
+            continue
+        d = json.loads(f.read_text())
+        s = d["summary"]
+        types = collections.Counter(r["predicted_type"] for r in d["rays"])
+        rows.append(f"| `{scene}` {opt} | {s['rays']} | {s['rest_inside']} | {s['moved_outside']} | "
+                    f"{s['max_abs_error'] * 1e3:.3f} / {s['median_abs_error'] * 1e3:.3f} | {s['within_1mm']} | "
+                    f"{s['motion_match']} | {s.get('motion_match_loaded', s['motion_match'] if s['motion_match'] == s['rays'] else '-')} | "
+                    f"{', '.join(f'{t} {n}' for t, n in types.most_common())} |")
+    if not rows:
+        return []
+    out = ["## The pieces in the simulator (point feet, rigid body, tilted plates)", ""]
+    out.append("`poise experiment --scene SCENE [--mu MU] --rays 12 --json benchmarks/results/experiment_*.json` "
+               "(the region and its pieces from `poise.region` + `poise.pieces.typed_pieces`; the body, masses and "
+               "contact model of the tripod experiment, one point foot per contact).")
+    out.append("")
+    out.append("| scene | rays | at rest at 0.97 | moving at 1.03 | abs. error max / median [mm] | within 1 mm | "
+               "motion matches | matches, dragged feet as lifted | pieces crossed |")
+    out.append("|---|---|---|---|---|---|---|---|---|")
+    out.extend(rows)
+    out.append("")
+    out.append("Every mismatch is a foot the piece lifts (zero force at the boundary) that the simulator shows "
+               "sliding: it stays on its plate, dragged by the sliding body, instead of separating. The second "
+               "count treats such a foot as lifted when it carries at most 5 % of the feet's total force at the "
+               "onset (`RayResult.dragged`; the one hexapod ray it does not rescue, 150 deg, drags a foot carrying more
+than that); whether a zero-force foot separates or slides depends on the body's "
+               "onset twist, which the active set does not fix (issue 15, item 5). Picture: "
+               "`docs/images/pieces.png` (`benchmarks/pieces_figure.py`).")
+    out.append("")
+    return out
 
 
 def main():
