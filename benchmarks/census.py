@@ -164,8 +164,8 @@ def _experiment_section():
     out.append("Every mismatch is a foot the piece lifts (zero force at the boundary) that the simulator shows "
                "sliding: it stays on its plate, dragged by the sliding body, instead of separating. The second "
                "count treats such a foot as lifted when it carries at most 5 % of the feet's total force at the "
-               "onset (`RayResult.dragged`; the one hexapod ray it does not rescue, 150 deg, drags a foot carrying more
-than that); whether a zero-force foot separates or slides depends on the body's "
+               "onset (`RayResult.dragged`; the one hexapod ray it does not rescue, 150 deg, drags a foot carrying "
+               "more than that); whether a zero-force foot separates or slides depends on the body's "
                "onset twist, which the active set does not fix (issue 15, item 5). Picture: "
                "`docs/images/pieces.png` (`benchmarks/pieces_figure.py`).")
     out.append("")
