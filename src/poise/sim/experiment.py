@@ -23,9 +23,14 @@ Prediction
 The predicted boundary is ``poise.region(contacts)``: the distance along the ray to its inner
 polygon, and the boundary piece hit. With the analytic method (``region.pieces``, tame tripods) the
 piece's ``motion`` gives the expected onset (two-contact: tip-over, the third contact lifts, the
-two others roll; SSI: the interior contact rolls, the two others slide; SSS: all three slide). With
-the numeric method the support points' labels (``lift``/``slide``/``stick``) nearest to the hit are
-used. "Roll" and "stick" are both seen as a foot that stays in place.
+two others roll; SSI: the interior contact rolls, the two others slide; SSS: all three slide). A
+bounded numeric region (any number of contacts) is typed first by :func:`poise.pieces.typed_pieces`
+(``R0S4``: four contacts slide, and so on), and its pieces are used the same way; only a region
+without pieces falls back to the support points' labels (``lift``/``slide``/``stick``) nearest to
+the hit. "Roll" and "stick" are both seen as a foot that stays in place. With more than three feet,
+a foot the piece lifts (zero force) may stay on its plate and be dragged along by the sliding body:
+:attr:`~poise.sim.results.RayResult.dragged` lists those carrying at most 5 % of the load, and
+``match_loaded`` counts them as lifted.
 
 Where simulator and theory part: SSI pieces on tilted plates
 -----------------------------------------------------------
