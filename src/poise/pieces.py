@@ -599,7 +599,8 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
 
     def same_face(g, h):
         dt = np.mod(h[3] - g[3] + np.pi, 2 * np.pi) - np.pi if g[0] == h[0] == "face" else np.inf
-        return g[1] == h[1] and abs(dt) <= 1e-6
+        # (one active set's segment has one normal: eq. 7-8 or Prop. 2.2 give isolated lines)
+        return g[1] == h[1] and abs(dt) <= 1e-4
 
     merged = []
     for g in groups:
@@ -612,6 +613,10 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
             merged[-1][4] = merged[-1][4] and g[4]
         else:
             merged.append(g)
+    if len(merged) > 1 and same_face(merged[-1], merged[0]):
+        last = merged.pop()
+        merged[0][2] = [last[2][0], merged[0][2][-1]]
+        merged[0][4] = merged[0][4] and last[4]
     if len(merged) > 1 and joins(merged[-1], merged[0]):
         last = merged.pop()
         merged[0][2] = last[2] + merged[0][2][1:]
