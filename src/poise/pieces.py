@@ -46,6 +46,8 @@ THETA_TOL = 1e-10
 _POINT_TOL = 1e-9
 #: The same for answers Newton could not verify (interior-point answers at corners).
 _POINT_TOL_INEXACT = 1e-7
+#: Pieces shorter than this (normalized) are dropped (junction round-off).
+_MIN_PIECE = 1e-6
 #: A support answer this close to a chord's line (normalized) lies on it (a linear piece).
 _FACE_TOL = 1e-8
 #: Two piece ends this close (normalized) are one point, when joining pieces.
@@ -284,14 +286,17 @@ def _curve_ok(pat) -> bool:
     return n_t == 0 and 3 <= n_s <= 4
 
 
-def _is_face(tr, c, a, b, tf) -> bool:
+def _is_face(tr, c, a, b, tf, use_mid=False) -> bool:
     """``c`` (the answer at the chord's normal ``tf``) lies on the chord ``ab``, and the active set
     in the chord's middle (of ``c``, or of the mean of the end forces, which holds the middle point
     when the chord is on the boundary: eq. 1 is linear and the cones convex) is not a curve's."""
     if not _on_line(c, a, tf):
         return False
-    mid = tr._pattern(0.5 * (a.v + b.v))
-    return c.pat not in (a.pat, b.pat) or not _curve_ok(c.pat) or mid not in (a.pat, b.pat)
+    if c.pat not in (a.pat, b.pat) or not _curve_ok(c.pat):
+        return True
+    # the mean of the end forces is only telling where the boundary jumps between two normals a
+    # hair apart (on a flat stretch of a curve it is inside the cones too)
+    return use_mid and tr._pattern(0.5 * (a.v + b.v)) not in (a.pat, b.pat)
 
 
 def _on_line(c, a, theta):
@@ -454,7 +459,7 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
             tf, inside = _chord_normal(a, b)
             if dist > long_len and inside:
                 c = tr.clarabel(tf)
-                if _is_face(tr, c, a, b, tf):
+                if _is_face(tr, c, a, b, tf, use_mid=True):
                     edges.append(("face", a, b, c, tf))
                     continue
                 if dist > 1e3 * _POINT_TOL_INEXACT:
@@ -470,7 +475,7 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
                 if dth <= 1e-8:
                     tf, inside = _chord_normal(a, b)
                     c = tr.clarabel(tf, alt=(a.pat,)) if inside else None
-                    if c is not None and _is_face(tr, c, a, b, tf):
+                    if c is not None and _is_face(tr, c, a, b, tf, use_mid=True):
                         face_found(a, b, c, tf)
                     else:
                         edges.append(("curve", a, b, None, None))
@@ -602,6 +607,10 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
         # (one active set's segment has one normal: eq. 7-8 or Prop. 2.2 give isolated lines)
         return g[1] == h[1] and abs(dt) <= 1e-4
 
+    # pieces shorter than this (normalized) are junction round-off: a hair of a curve or a segment
+    # between two pieces that meet there
+    if len(groups) > 1:
+        groups = [g for g in groups if np.linalg.norm(g[2][-1].xy - g[2][0].xy) > _MIN_PIECE] or groups[:1]
     merged = []
     for g in groups:
         if merged and same_face(merged[-1], g):
@@ -628,6 +637,8 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
     for kind, pat, ss, tf, ex in groups:
         if len(pat) != k or min(pat) < 0:
             continue
+        if kind == "face" and sum(q != _LIFT for q in pat) < 2:
+            continue  # one loaded contact holds a single point: a corner misread as a segment
         xy = np.array([s.xy for s in ss])
         forces = np.array([(tr.model.to_force @ s.v).reshape(k, 3) for s in ss])
         if kind == "face":
