@@ -25,6 +25,7 @@ from .contacts import (
 from .equilibrium import EquilibriumResult, equilibrium, equilibrium_many
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
 from .friction import required_friction
+from .pieces import typed_pieces
 from .projection import project
 from .region import BoundaryPiece, Center, Nearest, Region, SupportPoint
 from .scenes import list_scenes, load_scene, scene
@@ -59,6 +60,7 @@ __all__ = [
     "PoiseWarning",
     "SolverError",
     "project",
+    "typed_pieces",
     "region",
     "regions",
     "StanceResult",

@@ -273,7 +273,7 @@ def _piece_types(reg) -> tuple:
     """The types of a region's pieces, from its compact arrays when it has them (not building the pieces)."""
     types = getattr(reg, "piece_types", None)
     if types is None:
-        types = [p.type for p in reg.pieces]
+        types = [p.type for p in reg.known_pieces()]  # (batches do not trace numeric regions' pieces)
     return tuple(str(t) for t in types)
 
 

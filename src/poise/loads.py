@@ -221,7 +221,7 @@ class LoadFrame:
         if np.linalg.det(self.a) < 0:
             verts.reverse()
         pieces = []
-        for p in reg.pieces:
+        for p in reg.known_pieces():  # (a numeric region's pieces are not traced for a turned frame)
             pieces.append(BoundaryPiece(
                 p.type, p.contacts, p.motion,
                 {c: np.asarray(d, dtype=float) @ self.rotation for c, d in p.sliding_directions.items()},

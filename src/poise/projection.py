@@ -684,6 +684,9 @@ def _assemble(contacts, support, norm, status, converged, method, n_solves, tol,
         unbounded_directions=np.zeros((0, 2)) if unbounded is None else unbounded,
         box=box,
         method=method,
+        # a bounded exact-cone region of point contacts traces its typed pieces when first asked for
+        pieces=None if (method == "numeric" and status == "bounded" and unbounded is None
+                        and contacts.point_contact_model) else (),
         n_solves=n_solves,
         tol=tol,
         converged=converged,

@@ -520,9 +520,12 @@ class Region:
     method : str
         ``"numeric"``, ``"analytic"`` or ``"pyramid-inner"``/``"pyramid-outer"`` (m-sided cones).
     pieces : BoundaryPieces
-        The typed analytic boundary, counter-clockwise (empty for numeric methods): a sequence of
-        :class:`BoundaryPiece` built on demand (slices give tuples). The constructor also takes a
-        tuple of :class:`BoundaryPiece`.
+        The typed boundary, counter-clockwise: a sequence of :class:`BoundaryPiece` built on
+        demand (slices give tuples). Analytic regions carry theirs; a bounded numeric region
+        (exact cones, no loads) traces its own on first access with :func:`poise.typed_pieces`
+        (issue 15: any k; that costs 15-20 times the region, so it happens only when asked for;
+        :meth:`known_pieces` never traces). Empty for other regions. The constructor takes a
+        tuple of :class:`BoundaryPiece`, or ``None`` to trace them on first access.
     contacts : Contacts
     n_solves : int
         Number of conic or linear programs solved.
@@ -565,8 +568,14 @@ class Region:
             object.__setattr__(self, "box", box)
         # stacked arrays instead of one object per vertex (issue 14); items are built on demand
         object.__setattr__(self, "vertices", SupportPoints.from_points(self.vertices))
-        object.__setattr__(self, "pieces", BoundaryPieces.from_pieces(self.pieces, share=self.inner,
-                                                                      stance=self.contacts))
+        if self.__dict__.get("_pieces") is not None:  # None: a numeric region's pieces, traced on first use
+            object.__setattr__(self, "pieces", BoundaryPieces.from_pieces(self.__dict__["_pieces"], share=self.inner,
+                                                                          stance=self.contacts))
+
+    def known_pieces(self) -> BoundaryPieces | tuple:
+        """:attr:`pieces` if they are at hand, without tracing a numeric region's pieces (then ``()``)."""
+        value = self.__dict__.get("_pieces")
+        return () if value is None else value
 
     def __setstate__(self, state):
         # unpickling: the arrays are the unpickler's own, so freeze them in place (no copies)
@@ -791,5 +800,26 @@ class Region:
     def __repr__(self) -> str:
         return (
             f"<Region {self.status} method={self.method} area={self.area:.6g} m^2 gap={self.gap:.2e} "
-            f"vertices={len(self.vertices)} pieces={len(self.pieces)} solves={self.n_solves}>"
+            f"vertices={len(self.vertices)} pieces={len(self.known_pieces())} solves={self.n_solves}>"
         )
+
+
+def _get_pieces(self) -> BoundaryPieces:
+    value = self.__dict__.get("_pieces")
+    if value is None:  # a static numeric region: trace its typed pieces now, once (poise.pieces)
+        from .pieces import typed_pieces
+
+        value = BoundaryPieces.from_pieces(typed_pieces(self), stance=self.contacts)
+        self.__dict__["_pieces"] = value
+    return value
+
+
+def _set_pieces(self, value) -> None:
+    self.__dict__["_pieces"] = value
+
+
+# ``pieces`` is a dataclass field (the constructor takes it) read through this property, so that a
+# numeric region's typed pieces (issue 15) are traced only when asked for: they cost 15-20 times the
+# region itself. ``pieces=None`` in the constructor asks for that; ``()`` means "no pieces".
+Region.pieces = property(_get_pieces, _set_pieces,
+                         doc="The typed boundary pieces, counter-clockwise (:class:`BoundaryPieces`).")
