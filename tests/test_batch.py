@@ -37,7 +37,8 @@ def _check_equal(res: StanceResult, reg, index):
     """A batch result against poise.region() computed here, independently."""
     assert res.index == index
     assert res.status == reg.status and res.method == reg.method
-    assert res.piece_types == tuple(p.type for p in reg.pieces)
+    # (numeric regions' typed pieces are traced only with pieces=True: see the test below)
+    assert res.piece_types == tuple(p.type for p in reg.known_pieces())
     if reg.status == "empty":
         assert res.inner.shape == (0, 2)
         return
@@ -78,6 +79,15 @@ def test_regions_local_processes_equal_sequential():
     assert [r.index for r in results] == list(range(10))
     for i, (res, reg) in enumerate(zip(results, seq)):
         _check_equal(res, reg, i)
+
+
+def test_pieces_true_traces_numeric_regions_typed_pieces():
+    stances = [random_stance(np.random.default_rng(4), 4, size=0.6), poise.scene("paper-experiment")]
+    plain = list(poise.regions(stances, progress=False))
+    typed = list(poise.regions(stances, progress=False, pieces=True))
+    assert plain[0].method == "numeric" and plain[0].piece_types == ()
+    assert typed[0].piece_types == tuple(p.type for p in poise.region(stances[0]).pieces) != ()
+    assert typed[1].piece_types == plain[1].piece_types != ()  # analytic: always typed
 
 
 def test_failing_stance_does_not_abort_the_batch():
@@ -244,9 +254,12 @@ def test_cli_parquet_schema_and_rows(tmp_path):
     for row, c in zip(rows[:2], stances):
         reg = poise.region(c)
         assert row["status"] == reg.status and row["method"] == reg.method and row["error"] is None
-        assert row["piece_types"] == [p.type for p in reg.pieces]
-        assert np.allclose(np.array(row["inner"]), reg.inner, rtol=0, atol=1e-12)
-        assert np.allclose(np.array(row["outer"]), reg.outer, rtol=0, atol=1e-12)
+        assert row["piece_types"] == [p.type for p in reg.known_pieces()]
+        # (the CLI's process and this one may take the numpy or the compiled route of the analytic
+        # boundary: the same points to far below the certified tolerance, not to the last bit)
+        inner, outer = np.array(row["inner"]), np.array(row["outer"])
+        assert inner.shape == reg.inner.shape and np.allclose(inner, reg.inner, rtol=0, atol=1e-9)
+        assert outer.shape == reg.outer.shape and np.allclose(outer, reg.outer, rtol=0, atol=1e-9)
         assert row["area"] == pytest.approx(reg.area, rel=1e-9)
     bad = rows[2]
     assert bad["status"] == "error" and "mu" in bad["error"] and "c.json" in bad["error"]
@@ -302,7 +315,7 @@ def _run_until_parts(args, parts: Path, n_parts: int, sig, **popen):
 @pytest.mark.slow
 @pytest.mark.parametrize("sig, workers", [(signal.SIGKILL, []), (signal.SIGINT, ["--workers", "2"])])
 def test_resume_after_killing_the_cli(tmp_path, sig, workers):
-    n, chunk = 160, 4
+    n, chunk = 400, 4  # (enough that the batch is still running when a worker is killed)
     stances = _write_jsonl(tmp_path / "s.jsonl", n, seed=8)
     out = tmp_path / "r.jsonl"
     parts = Path(str(out) + ".parts")
@@ -406,7 +419,7 @@ def test_hausdorff_nested_equals_the_all_pairs_distance():
 @pytest.mark.slow
 def test_resume_after_a_worker_is_killed(tmp_path):
     psutil = pytest.importorskip("psutil")
-    n, chunk = 160, 4
+    n, chunk = 400, 4  # (enough that the batch is still running when a worker is killed)
     _write_jsonl(tmp_path / "s.jsonl", n, seed=11)
     out = tmp_path / "r.jsonl"
     parts = Path(str(out) + ".parts")

@@ -86,10 +86,14 @@ def test_check_margin_nearest_center(capsys):
     assert f"margin: {data['margin']['value'] * 1000:+.3f} mm" in text
     assert f"onset: {near.onset}" in text and f"{near.type} piece {near.piece}" in text
     assert f"deepest CoM: ({xy[0]:.6f}, {xy[1]:.6f}) m" in text
-    # outside: a negative margin; a numeric scene: no piece type, labels from support points
+    # outside: a negative margin; a numeric scene: the piece of its traced typed boundary (issue 15)
     code, out, _ = run(["check", "quadruped-rough", "--com", "1", "0", "--json", "-"], capsys)
     data = json.loads(out)
-    assert data["feasible"] is False and data["margin"]["value"] < 0 and data["nearest"]["type"] is None
+    assert data["feasible"] is False and data["margin"]["value"] < 0
+    import poise
+
+    pieces = poise.region(poise.scene("quadruped-rough")).pieces
+    assert data["nearest"]["type"] == pieces[data["nearest"]["piece"]].type
     assert data["nearest"]["onset"] in ("lift", "roll", "slide")
 
 
@@ -162,7 +166,8 @@ def test_json_output_has_ordinary_permissions(tmp_path, capsys):
 def test_warnings_are_one_line(capsys, monkeypatch):
     import poise.projection as proj
 
-    monkeypatch.setattr(proj, "_STAGE", 1e300)
+    # a solve cap far below what tol 1e-9 needs: the region stops short, with the documented warning
+    monkeypatch.setattr(proj, "default_max_solves", lambda tol: 40)
     code, _, err = run(["region", "hexapod-rough", "--method", "numeric", "--tol", "1e-9"], capsys)
     lines = [ln for ln in err.splitlines() if "warning" in ln]
     assert code == 0 and len(lines) == 1 and lines[0].startswith("poise region: warning:")

@@ -2,6 +2,8 @@
 1, 2 and 8), each against an independent computation: exact point tests (poise.equilibrium), a
 finer and separately sampled boundary, plain brute-force distances written out here, grid search."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -153,8 +155,10 @@ def test_nearest_piece_and_onset_against_point_tests(analytic_cases):
 
 def test_nearest_numeric_uses_support_labels():
     c = poise.scene("quadruped-rough")
-    r = poise.region(c, tol=1e-6)
-    assert len(r.pieces) == 0
+    traced = poise.region(c, tol=1e-6)
+    # the same region without its typed pieces (Region.pieces would trace them): labels only
+    r = dataclasses.replace(traced, pieces=())
+    assert len(r.pieces) == 0 and len(traced.known_pieces()) == 0
     rng = np.random.default_rng(3)
     size = _size(r)
     agree = 0

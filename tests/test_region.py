@@ -92,7 +92,7 @@ def test_pickle_round_trip_and_read_only(paper):
         for a, b in zip(back.pieces, r.pieces):
             np.testing.assert_array_equal(a.forces, b.forces)
             assert not a.points.flags.writeable or a.points.base is None
-        if len(back.pieces):
+        if r.method == "analytic":  # (a numeric region's traced pieces are not its inner polygon)
             assert back.pieces.body is back.inner  # still stored once after a round trip
         with pytest.raises(ValueError):
             back.inner[0, 0] = 1.0

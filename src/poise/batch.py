@@ -39,7 +39,7 @@ __all__ = ["regions", "StanceResult", "WorkerLostError", "BATCH_STATUSES", "COLU
 BATCH_STATUSES = ("bounded", "empty", "unbounded", "degenerate", "error")
 
 #: Options of :func:`poise.region` that a batch passes on (per stance).
-_OPTIONS = {"cone", "sides", "box", "max_solves", "solver", "tol_lift", "tol_slide"}
+_OPTIONS = {"cone", "sides", "box", "max_solves", "solver", "tol_lift", "tol_slide", "pieces"}
 
 _NO_POLY = np.zeros((0, 2))
 _NO_POLY.setflags(write=False)
@@ -335,6 +335,8 @@ def run_chunk(items, method: str, tol: float, options: dict) -> list[StanceResul
     """
     from .api import region
 
+    options = dict(options)
+    typed = bool(options.pop("pieces", False))  # trace numeric regions' typed pieces (issue 15)
     out = []
     for index, kind, payload, source in items:
         t0 = time.perf_counter()
@@ -345,6 +347,8 @@ def run_chunk(items, method: str, tol: float, options: dict) -> list[StanceResul
                 contacts = _stance_of(kind, payload, source)
                 name = str(contacts.name or "")
                 reg = region(contacts, tol=tol, method=method, **options)
+                if typed:
+                    reg.pieces  # noqa: B018 (traced now, inside the timing and the warnings' record)
             messages = tuple(f"{w.category.__name__}: {w.message}" for w in caught)
             out.append(StanceResult.from_region(index, reg, seconds=time.perf_counter() - t0, caught=messages, source=source))
         except Exception as exc:  # one stance's failure is its result, not the batch's
@@ -693,7 +697,10 @@ def regions(
         fewer so that each worker gets at least 4 tasks when ``stances`` has a length).
     **options
         Passed to :func:`poise.region` for every stance (``cone``, ``sides``, ``box``,
-        ``max_solves``, ``solver``, ``tol_lift``, ``tol_slide``).
+        ``max_solves``, ``solver``, ``tol_lift``, ``tol_slide``), except ``pieces=True``: trace the
+        typed pieces of numeric regions too (:func:`poise.typed_pieces`, 15-20 times the cost of the
+        region), so that their ``piece_types`` are filled. Without it a numeric stance's
+        ``piece_types`` is empty; analytic stances always have theirs.
 
     Returns
     -------
