@@ -149,7 +149,28 @@ def _rebuild(cls, names, values):
 _STATES = ("lift", "slide", "stick")
 
 
-class SupportPoints(Sequence):
+class _Stacked(Sequence):
+    """A sequence of result objects kept as stacked arrays; subclasses build item ``j`` with
+    ``_item(j)``. Slices give tuples; negative indices count from the end."""
+
+    __slots__ = ()
+    _ITEM = "item"  # the word in an index error
+
+    def __getitem__(self, j):
+        if isinstance(j, slice):
+            return tuple(self._item(i) for i in range(len(self))[j])
+        n = len(self)
+        j = int(j)
+        if not -n <= j < n:
+            raise IndexError(f"{self._ITEM} index {j} out of range for {n}")
+        return self._item(j % n)
+
+    def __iter__(self):
+        for j in range(len(self)):
+            yield self._item(j)
+
+
+class SupportPoints(_Stacked):
     """A region's support points as stacked arrays; item ``j`` is a :class:`SupportPoint`, built on
     demand (one Python object per vertex only while the caller holds it).
 
@@ -166,6 +187,7 @@ class SupportPoints(Sequence):
     """
 
     __slots__ = ("xy", "direction", "upper", "forces", "state")
+    _ITEM = "support point"
 
     def __init__(self, xy, direction, upper, forces, state):
         self.xy = _readonly(xy).reshape(-1, 2)
@@ -203,19 +225,6 @@ class SupportPoints(Sequence):
         row = self.state[j]
         lab = [tuple(int(c) for c in np.flatnonzero(row == code)) for code in range(3)]
         return SupportPoint(self.xy[j], self.direction[j], float(self.upper[j]), self.forces[j], *lab)
-
-    def __getitem__(self, j):
-        if isinstance(j, slice):
-            return tuple(self._item(i) for i in range(len(self))[j])
-        n = len(self)
-        j = int(j)
-        if not -n <= j < n:
-            raise IndexError(f"support point index {j} out of range for {n} points")
-        return self._item(j % n)
-
-    def __iter__(self):
-        for j in range(len(self)):
-            yield self._item(j)
 
     def __reduce__(self):
         return (_rebuild, (SupportPoints, self.__slots__, (self.xy, self.direction, self.upper, self.forces,
@@ -278,7 +287,7 @@ def _decode_forces(code: str, data, contacts: Contacts | None) -> np.ndarray:
     return np.array(data)
 
 
-class BoundaryPieces(Sequence):
+class BoundaryPieces(_Stacked):
     """A region's typed boundary as stacked arrays; item ``j`` is a :class:`BoundaryPiece`, built
     on demand.
 
@@ -310,6 +319,7 @@ class BoundaryPieces(Sequence):
 
     __slots__ = ("types", "contacts", "motion", "sliding", "starts", "body", "ends", "force_codes", "force_data",
                  "normals", "stance")
+    _ITEM = "piece"
 
     def __init__(self, types, contacts, motion, sliding, starts, body, ends, force_codes, force_data, normals,
                  stance=None):
@@ -386,19 +396,6 @@ class BoundaryPieces(Sequence):
         contacts = tuple(int(c) for c in np.flatnonzero(self.contacts[j]))
         return BoundaryPiece(self.types[j], contacts, self.motion_of(j), sliding, self.points_of(j),
                              self.forces_of(j), self.normals[j])
-
-    def __getitem__(self, j):
-        if isinstance(j, slice):
-            return tuple(self._item(i) for i in range(len(self))[j])
-        n = len(self)
-        j = int(j)
-        if not -n <= j < n:
-            raise IndexError(f"piece index {j} out of range for {n} pieces")
-        return self._item(j % n)
-
-    def __iter__(self):
-        for j in range(len(self)):
-            yield self._item(j)
 
     def __reduce__(self):
         return (_rebuild, (BoundaryPieces, self.__slots__, tuple(getattr(self, a) for a in self.__slots__)))

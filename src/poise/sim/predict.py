@@ -14,7 +14,7 @@ def _ray_polygon_distance(poly: np.ndarray, start: np.ndarray, u: np.ndarray) ->
     a, b = _polygon.halfplanes(poly)
     au = a @ u
     slack = b - a @ start
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
         cand = np.where(au > 1e-15, slack / np.where(au > 1e-15, au, 1.0), np.inf)
     return float(cand.min())
 

@@ -49,8 +49,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import _polygon
 from ..errors import InputError
+from .predict import _polyline_distance, _ray_polygon_distance
 from .robot_model import (
     GO2_FEET,
     GO2_PLATES,
@@ -92,22 +92,6 @@ __all__ = [
 # -- prediction -------------------------------------------------------------------------------
 
 
-def _ray_distance(poly: np.ndarray, start: np.ndarray, u: np.ndarray) -> float:
-    a, b = _polygon.halfplanes(poly)
-    au = a @ u
-    slack = b - a @ start
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cand = np.where(au > 1e-15, slack / np.where(au > 1e-15, au, 1.0), np.inf)
-    return float(cand.min())
-
-
-def _polyline_distance(points: np.ndarray, p: np.ndarray) -> float:
-    pts = np.asarray(points, dtype=float)
-    if len(pts) == 1:
-        return float(np.linalg.norm(pts[0] - p))
-    return float(min(_polygon.segment_distance(np.array([a, b]), p[None])[0] for a, b in zip(pts[:-1], pts[1:])))
-
-
 def _motion_of_piece(piece, k: int) -> dict:
     lift = sorted(int(i) for i in piece.motion.get("lift", []))
     slide = sorted(int(i) for i in piece.motion.get("slide", []))
@@ -144,7 +128,7 @@ def predict_crossing(region, start, direction, *, junction_tol: float = 1e-3) ->
     start = np.asarray(start, dtype=float)
     u = np.asarray(direction, dtype=float)
     k = region.contacts.k
-    dist = _ray_distance(region.inner, start, u)
+    dist = _ray_polygon_distance(region.inner, start, u)
     hit = start + dist * u
     pieces = tuple(getattr(region, "pieces", ()) or ())
     if pieces:
