@@ -398,7 +398,7 @@ def _per_contact(name: str, value, k: int, *, lower: float, strict: bool, allow_
         arr = np.full(k, float(arr))
     if arr.shape != (k,):
         raise InputError(f"{name} must be a number or have shape (k,) = ({k},), got shape {arr.shape}")
-    bad = np.isnan(arr) | (arr < lower) | ((arr <= lower) if strict else False) | (np.isinf(arr) & ~allow_inf)
+    bad = np.isnan(arr) | (arr < lower) | ((arr <= lower) if strict else False) | (np.isinf(arr) & (not allow_inf))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         rel = ">" if strict else ">="

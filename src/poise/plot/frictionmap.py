@@ -98,9 +98,7 @@ def friction_map(contacts, ax=None, *, resolution: int = 81, unit: str = "auto",
     poly = contacts.support_polygon
     f, uname = _unit_factor(unit, float(np.ptp(poly, axis=0).max()))
     shown = np.ma.masked_invalid(np.where(np.isinf(s), np.nan, s))
-    cmap = mpl.colormaps["viridis"].copy()
-    cmap.set_over("#F2E6D0")
-    cmap.set_bad("#D9D9D9")
+    cmap = mpl.colormaps["viridis"].with_extremes(over="#F2E6D0", bad="#D9D9D9")
     mesh = ax.pcolormesh(x * f, y * f, shown, cmap=cmap, vmin=0.0, vmax=S_TOP, shading="nearest", rasterized=True)
     cbar = ax.figure.colorbar(mesh, ax=ax, extend="max", shrink=0.9)
     cbar.set_label(r"required friction factor $s^* = \mu_{needed} / \mu$ (grey: no friction suffices)")
