@@ -95,7 +95,9 @@ def test_mu_05_contact_3_stops_being_quasi_flat(regions):
         _check_segment_ends(c, e, tc[e])
     # numerically: x~1, x~2 feasible, x~3 not; the whole edge x1-x2 is feasible
     assert _feasible(c, c.points[:, :2]).tolist() == [True, True, False]
-    assert _edge_feasibility(c, (0, 1), np.linspace(0, 1, 9)).all()
+    # (not at the ends: 1e-9 inside the support polygon next to a corner can be 1e-10 outside R~,
+    # where the region's corner is sharper than the polygon's; the point test decides those by rounding)
+    assert _edge_feasibility(c, (0, 1), np.linspace(0, 1, 9)[1:-1]).all()
     assert rn.contains(c.points[2, :2], polygon="outer") == np.False_
 
 
@@ -115,7 +117,9 @@ def test_mu_04_edge_x2_x3_leaves_the_region(regions):
     # x1-x3 still contributes a segment; x1-x2 is still whole
     assert 0.05 * _edge_len(c, (0, 2)) < np.linalg.norm(tc[(0, 2)][1] - tc[(0, 2)][0]) < 0.95 * _edge_len(c, (0, 2))
     _check_segment_ends(c, (0, 2), tc[(0, 2)])
-    assert _edge_feasibility(c, (0, 1), np.linspace(0, 1, 9)).all()
+    # (not at the ends: 1e-9 inside the support polygon next to a corner can be 1e-10 outside R~,
+    # where the region's corner is sharper than the polygon's; the point test decides those by rounding)
+    assert _edge_feasibility(c, (0, 1), np.linspace(0, 1, 9)[1:-1]).all()
     # the numerical labels: support points on x1-x2 lift contact 3, none lifts contact 1
     lifts = {v.lift for v in rn.vertices if len(v.lift) == 1}
     assert (2,) in lifts and (0,) not in lifts

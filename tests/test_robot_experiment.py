@@ -48,7 +48,10 @@ def test_mujoco_model_mass_com_inertia(four):
     assert model.body_subtreemass[b] == pytest.approx(four.body.mass, rel=1e-9)
     np.testing.assert_allclose(data.subtree_com[b], four.body.com, atol=1e-9)
     rot = data.ximat[b].reshape(3, 3)
-    np.testing.assert_allclose(rot @ np.diag(model.body_inertia[b]) @ rot.T, four.body.inertia, atol=1e-9)
+    # (MuJoCo diagonalizes the full inertia; before 3.3 that leaves ~3e-8 kg m^2 on a 0.5 kg m^2 tensor)
+    inertia = np.asarray(four.body.inertia)
+    np.testing.assert_allclose(rot @ np.diag(model.body_inertia[b]) @ rot.T, inertia, rtol=0,
+                               atol=1e-6 * np.abs(inertia).max())
 
 
 def test_payload_puts_the_whole_com_where_asked(four):

@@ -282,9 +282,10 @@ def test_html_renders_offline_in_headless_chromium(tmp_path):
     # The probe can fail: the same page with plotly's entry point broken reports the error and
     # draws nothing.
     broken = tmp_path / "broken.html"
-    broken.write_text(
-        probe.read_text(encoding="utf-8").replace("Plotly.newPlot(", "Plotly.noSuchFunction(", 1), encoding="utf-8"
-    )
+    # (the page's own call is the last "Plotly.newPlot(": older plotly.js bundles contain the text too)
+    head, sep, tail = probe.read_text(encoding="utf-8").rpartition("Plotly.newPlot(")
+    assert sep
+    broken.write_text(head + "Plotly.noSuchFunction(" + tail, encoding="utf-8")
     png2 = tmp_path / "broken.png"
     proc = _chromium(broken, png2)
     errors = _dumped(proc.stdout, "poise-js-errors")
