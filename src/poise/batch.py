@@ -529,7 +529,12 @@ def _drive(workers, client, chunks, method, tol, options, ordered):
                 except StopIteration:
                     exhausted = True
                     break
-                pending[key] = engine.submit(items, method, tol, options)
+                try:
+                    pending[key] = engine.submit(items, method, tol, options)
+                except BrokenProcessPool:  # (Python 3.10 reports a dead worker at the next submit)
+                    raise WorkerLostError(
+                        "a worker process died (killed or out of memory) while computing a chunk of stances"
+                    ) from None
             if not pending:
                 finished = True
                 return
