@@ -14,10 +14,10 @@ Clarabel).
 from __future__ import annotations
 
 import math
-import os
-import warnings
 
 import numpy as np
+
+from ._jit import compile_kernel
 
 __all__ = ["kernel"]
 
@@ -38,34 +38,28 @@ def kernel():
 
 
 def _compile():
-    if os.environ.get("POISE_NUMBA", "1").strip().lower() in ("0", "false", "no", "off"):
-        return None
-    try:
-        import numba
-    except Exception:
-        return None
     global _project_all, _gauss, _farkas1, _newton_d, _certify1
-    py = (_project_all_py, _gauss_py, _farkas1_py, _newton_d_py, _certify1_py)
-    for cache in (True, False):
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                _project_all = numba.njit(cache=cache, nogil=True)(_project_all_py)
-                _gauss = numba.njit(cache=cache, nogil=True)(_gauss_py)
-                _farkas1 = numba.njit(cache=cache, nogil=True)(_farkas1_py)
-                _newton_d = numba.njit(cache=cache, nogil=True)(_newton_d_py)
-                _certify1 = numba.njit(cache=cache, nogil=True)(_certify1_py)
-                fn = numba.njit(cache=cache, nogil=True)(_decide_all)
-                a = np.zeros((1, 6, 9))
-                for i in range(3):
-                    a[0, :3, 3 * i : 3 * i + 3] = np.eye(3)
-                fn(a, np.zeros(1, dtype=np.int64), np.array([[0.0, 0, 1, 0, 0, 0]]), np.full((1, 3), 0.5),
-                   np.zeros(1, dtype=np.int64), np.zeros((1, 9)), np.zeros((1, 6)))
-            return fn
-        except Exception:
-            continue
-    _project_all, _gauss, _farkas1, _newton_d, _certify1 = py
-    return None
+
+    def build(numba, cache):
+        global _project_all, _gauss, _farkas1, _newton_d, _certify1
+        _project_all = numba.njit(cache=cache, nogil=True)(_project_all_py)
+        _gauss = numba.njit(cache=cache, nogil=True)(_gauss_py)
+        _farkas1 = numba.njit(cache=cache, nogil=True)(_farkas1_py)
+        _newton_d = numba.njit(cache=cache, nogil=True)(_newton_d_py)
+        _certify1 = numba.njit(cache=cache, nogil=True)(_certify1_py)
+        fn = numba.njit(cache=cache, nogil=True)(_decide_all)
+        a = np.zeros((1, 6, 9))
+        for i in range(3):
+            a[0, :3, 3 * i : 3 * i + 3] = np.eye(3)
+        fn(a, np.zeros(1, dtype=np.int64), np.array([[0.0, 0, 1, 0, 0, 0]]), np.full((1, 3), 0.5),
+           np.zeros(1, dtype=np.int64), np.zeros((1, 9)), np.zeros((1, 6)))
+        return fn
+
+    fn = compile_kernel(build)
+    if fn is None:  # the helpers stay (or go back to) plain Python for the numpy route
+        _project_all, _gauss, _farkas1, _newton_d, _certify1 = (
+            _project_all_py, _gauss_py, _farkas1_py, _newton_d_py, _certify1_py)
+    return fn
 
 
 def _project_all_py(w, m, k, p, jac, want_jac):

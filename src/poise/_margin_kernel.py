@@ -10,10 +10,10 @@ result is the same minimum. ``POISE_NUMBA=0`` keeps numpy (read once, on first u
 from __future__ import annotations
 
 import math
-import os
-import warnings
 
 import numpy as np
+
+from ._jit import compile_kernel
 
 _STATE = {"tried": False, "kernel": None, "pruned": None}
 #: Edges (and vertices) per block of the pruned kernel.
@@ -62,28 +62,18 @@ def kernel():
 
 
 def _compile():
-    if os.environ.get("POISE_NUMBA", "1").strip().lower() in ("0", "false", "no", "off"):
-        return None
-    try:
-        import numba
-    except Exception:  # not installed, or not for this numpy: the numpy route is used
-        return None
-    for cache in (True, False):
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                fn = numba.njit(cache=cache, nogil=True)(_signed_distance)
-                sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-                a = np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
-                fn(sq, a, np.array([0.0, 1.0, 1.0, 0.0]), np.zeros((1, 2)), np.zeros(1))
-                pruned = numba.njit(cache=cache, nogil=True)(_signed_distance_pruned)
-                pruned(sq, a, np.array([0.0, 1.0, 1.0, 0.0]), *blocks(sq, a, np.array([0.0, 1.0, 1.0, 0.0]), 2),
-                       np.zeros((1, 2)), np.zeros(1))
-            _STATE["pruned"] = pruned
-            return fn
-        except Exception:
-            continue
-    return None
+    def build(numba, cache):
+        fn = numba.njit(cache=cache, nogil=True)(_signed_distance)
+        sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+        a = np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+        fn(sq, a, np.array([0.0, 1.0, 1.0, 0.0]), np.zeros((1, 2)), np.zeros(1))
+        pruned = numba.njit(cache=cache, nogil=True)(_signed_distance_pruned)
+        pruned(sq, a, np.array([0.0, 1.0, 1.0, 0.0]), *blocks(sq, a, np.array([0.0, 1.0, 1.0, 0.0]), 2),
+               np.zeros((1, 2)), np.zeros(1))
+        _STATE["pruned"] = pruned
+        return fn
+
+    return compile_kernel(build)
 
 
 def _signed_distance(P, a, b, Q, out):

@@ -41,6 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._jit import numba_disabled
+
 __all__ = ["kernel", "active", "continuation", "account"]
 
 _STATE = {"tried": False, "kernel": None}
@@ -83,7 +85,7 @@ def account(seconds: float) -> None:
     if _BUDGET["spent"] < _BUDGET["next"]:
         return
     _BUDGET["next"] = _BUDGET["spent"] + LOAD_AFTER_S
-    if _disabled() or not _numba_installed():
+    if numba_disabled() or not _numba_installed():
         _STATE["tried"] = True
         return
     marker = _marker_path()
@@ -91,10 +93,6 @@ def account(seconds: float) -> None:
         kernel()  # from numba's cache
     elif marker is None or not _spawn_background(marker):
         kernel()  # nowhere to leave a marker (or no way to start a process): compile here
-
-
-def _disabled() -> bool:
-    return os.environ.get("POISE_NUMBA", "1").strip().lower() in ("0", "false", "no", "off")
 
 
 def _numba_installed() -> bool:
@@ -167,7 +165,7 @@ def _spawn_background(marker: Path) -> bool:
 
 
 def _compile():
-    if _disabled():
+    if numba_disabled():
         return None
     try:
         import numba
