@@ -191,7 +191,7 @@ def _median(values):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small batches (a smoke run)")
-    ap.add_argument("--n", type=int, default=None, help="stances per measured batch (default 600; quick 150)")
+    ap.add_argument("--n", type=int, default=None, help="stances per measured batch (default 2000; quick 150)")
     ap.add_argument("--rounds", type=int, default=None, help="rounds of 1 worker, 2 workers, Dask (default 3; quick 1)")
     ap.add_argument("--skip-memory", action="store_true", help="skip the 100,000-stance Parquet run")
     ap.add_argument("--memory-n", type=int, default=None, help="stances of the memory run (default 100,000)")
@@ -200,7 +200,7 @@ def main(argv=None) -> int:
                     "(vertical normals: the region is the support triangle, several times cheaper; for a shared machine)")
     ap.add_argument("--out", default=str(HERE / "results" / "batch.json"))
     args = ap.parse_args(argv)
-    n = args.n or (150 if args.quick else 600)
+    n = args.n or (150 if args.quick else 2000)
     rounds = args.rounds or (1 if args.quick else 3)
     n_mem = args.memory_n or (5_000 if args.quick else 100_000)
     res: dict = {
@@ -212,8 +212,10 @@ def main(argv=None) -> int:
     }
     pool = stances(n)
 
-    # one core: warm up (numba kernel, caches), then the bare loop and the batch in this process
-    list(batch.regions(pool[:20], progress=False))
+    # one core: warm up (load the numba kernel now, as the workers do, instead of after 0.2 s of
+    # analytic work inside the measured loop; caches), then the bare loop and the batch in this process
+    batch.warm_up()
+    list(batch.regions(pool[:50], progress=False))
     res["bare"] = bare(pool)
     res["in_process"] = timed(pool)
     r = res["in_process"]

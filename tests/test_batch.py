@@ -411,9 +411,15 @@ def test_hausdorff_nested_equals_the_all_pairs_distance():
         both = np.vstack([inner, extra])
         outer = both[ConvexHull(both).vertices]
         expected = _polygon.hausdorff(inner, outer)
-        assert hausdorff_nested(inner, outer) == pytest.approx(expected, rel=1e-9, abs=1e-14)
+        for compiled in (True, False):  # the numba kernel (when installed) and the numpy route
+            got = hausdorff_nested(inner, outer, compiled=compiled)
+            assert got == pytest.approx(expected, rel=1e-9, abs=1e-14)
+            if trial % 10 == 0:  # repeated vertices (zero-length edges) are dropped, not divided by
+                twice = np.repeat(inner, 2, axis=0)
+                assert hausdorff_nested(twice, outer, compiled=compiled) == pytest.approx(expected, rel=1e-9, abs=1e-14)
     square = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1]])
     assert hausdorff_nested(square, square) == 0.0
+    assert hausdorff_nested(square, square, compiled=False) == 0.0
 
 
 @pytest.mark.slow
@@ -448,3 +454,19 @@ def test_resume_after_a_worker_is_killed(tmp_path):
     assert again.returncode == 0, again.stderr
     assert f"{n - done} computed" in again.stdout
     assert [r["index"] for r in _jsonl_rows(out)] == list(range(n))
+
+
+@pytest.mark.parametrize("total, size, parallel", [(600, 32, 2), (7, 32, 2), (1, 5, 4), (1000, 64, 3), (50, 1, 2)])
+def test_tapered_chunks_cover_the_batch_in_order_and_shrink_at_its_end(total, size, parallel):
+    from poise.batch import tapered
+
+    chunks = list(tapered(iter(range(total)), size, total, parallel))
+    assert [k for k, _ in chunks] == list(range(len(chunks)))
+    assert [x for _, c in chunks for x in c] == list(range(total))  # every item once, in order
+    lengths = [len(c) for _, c in chunks]
+    assert max(lengths) <= size and min(lengths) >= 1
+    assert lengths == sorted(lengths, reverse=True)  # never growing
+    done = 0
+    for n in lengths:  # each chunk at most half a worker's share of what is left
+        assert n <= max(1, -(-(total - done) // (2 * parallel)))
+        done += n

@@ -111,3 +111,25 @@ def test_tame_tripod_region_is_compact(paper):
 def test_deep_sizeof_counts_what_it_should():
     a = np.zeros(1000)
     assert deep_sizeof(a) >= 8000 and deep_sizeof([a, a]) < 2 * 8000
+
+
+def test_sss_force_decoding_matches_a_linear_solve(paper, tame_tripods):
+    """The compact SSS encoding (cone angles) rebuilds forces by Cramer's rule: the same as a
+    pivoted linear solve of eq. 14, and forces that balance the weight on their cones' boundaries."""
+    from poise.region import _sss_decode
+
+    rng = np.random.default_rng(3)
+    for c in [paper] + tame_tripods[:6]:
+        phi = rng.uniform(-np.pi, np.pi, size=(50, 3))
+        got = _sss_decode(phi, c)
+        u = c.normals[None] + c.mu[None, :, None] * (np.cos(phi)[..., None] * c.tangent_s[None]
+                                                     + np.sin(phi)[..., None] * c.tangent_t[None])
+        lam = np.linalg.solve(np.swapaxes(u, 1, 2), np.broadcast_to([0.0, 0.0, 1.0], (50, 3))[..., None])[..., 0]
+        cond = np.linalg.cond(np.swapaxes(u, 1, 2))
+        ok = cond < 1e8
+        np.testing.assert_allclose(got[ok], (lam[..., None] * u)[ok], rtol=0, atol=1e-15 * cond[ok].max() * 10)
+        np.testing.assert_allclose(got[ok].sum(axis=1), np.broadcast_to([0.0, 0.0, 1.0], (ok.sum(), 3)), atol=1e-9)
+        # each force on its cone's boundary: tangential part mu times the normal part
+        fn = np.einsum("nkj,kj->nk", got[ok], c.normals)
+        ft = np.linalg.norm(got[ok] - fn[..., None] * c.normals[None], axis=2)
+        np.testing.assert_allclose(ft, np.abs(fn) * c.mu[None], rtol=1e-9, atol=1e-12)

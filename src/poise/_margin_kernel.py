@@ -183,3 +183,126 @@ def _signed_distance_pruned(P, a, b, starts, beta, abar, rho, cen, rad, Q, out):
                 res = math.sqrt(rx * rx + ry * ry)
                 break
         out[k] = -res
+
+
+# -- Hausdorff distance between nested convex polygons (``poise.batch.hausdorff_nested``) ---------
+
+_HAUSDORFF = {"tried": False, "kernel": None}
+
+
+def hausdorff_kernel():
+    """The compiled :func:`_hausdorff_nested`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed)."""
+    if not _HAUSDORFF["tried"]:
+        _HAUSDORFF["tried"] = True
+
+        def build(numba, cache):
+            fn = numba.njit(cache=cache, nogil=True)(_hausdorff_nested)
+            sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+            fn(sq, 2.0 * sq - 0.5)
+            return fn
+
+        _HAUSDORFF["kernel"] = compile_kernel(build)
+    return _HAUSDORFF["kernel"]
+
+
+def _hausdorff_nested(V, Q):
+    """Scalar code of :func:`poise.batch.hausdorff_nested` (the same steps, vertex by vertex):
+    ``V`` (n, 2) the inner polygon (ccw, convex), ``Q`` (m, 2) the outer polygon's vertices.
+    Returns ``-1.0`` where the numpy route must decide (fewer than three distinct vertices, no
+    area, or not ccw around its centroid)."""
+    nv = V.shape[0]
+    keep = np.empty(nv, dtype=np.int64)
+    n = 0
+    for i in range(nv):  # drop the vertices that repeat their successor (zero-length edges)
+        j = (i + 1) % nv
+        if V[j, 0] != V[i, 0] or V[j, 1] != V[i, 1]:
+            keep[n] = i
+            n += 1
+    if n < 3 or Q.shape[0] < 3:
+        return -1.0
+    P = np.empty((n, 2))
+    cx = 0.0
+    cy = 0.0
+    for i in range(n):
+        P[i, 0] = V[keep[i], 0]
+        P[i, 1] = V[keep[i], 1]
+        cx += P[i, 0]
+        cy += P[i, 1]
+    cx /= n
+    cy /= n
+    area2 = 0.0
+    for i in range(n):
+        j = (i + 1) % n
+        area2 += P[i, 0] * P[j, 1] - P[j, 0] * P[i, 1]
+    if not abs(area2) > 0.0:
+        return -1.0
+    ang = np.empty(n)  # unwrapped angles about the centroid (as numpy.unwrap)
+    for i in range(n):
+        a_ = math.atan2(P[i, 1] - cy, P[i, 0] - cx)
+        if i > 0:
+            d = a_ - ang[i - 1]
+            d = d - 2.0 * math.pi * math.floor((d + math.pi) / (2.0 * math.pi))
+            a_ = ang[i - 1] + d
+            if not a_ > ang[i - 1]:
+                return -1.0
+        ang[i] = a_
+    ex = np.empty(n)
+    ey = np.empty(n)
+    l2 = np.empty(n)
+    nx = np.empty(n)
+    ny = np.empty(n)
+    off = np.empty(n)
+    for i in range(n):
+        j = (i + 1) % n
+        ex[i] = P[j, 0] - P[i, 0]
+        ey[i] = P[j, 1] - P[i, 1]
+        l2[i] = ex[i] * ex[i] + ey[i] * ey[i]
+        ln = math.sqrt(l2[i])
+        nx[i] = ey[i] / ln
+        ny[i] = -ex[i] / ln
+        off[i] = nx[i] * P[i, 0] + ny[i] * P[i, 1]
+    two_pi = 2.0 * math.pi
+    worst = 0.0
+    for k in range(Q.shape[0]):
+        x = Q[k, 0]
+        y = Q[k, 1]
+        aq = math.atan2(y - cy, x - cx) - ang[0]
+        aq = ang[0] + (aq - math.floor(aq / two_pi) * two_pi)
+        lo = 0
+        hi = n  # the first index with ang > aq, minus one (searchsorted, side "right")
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if ang[mid] <= aq:
+                lo = mid + 1
+            else:
+                hi = mid
+        idx = (lo - 1) % n
+        cur = nx[idx] * x + ny[idx] * y - off[idx]
+        if not cur > 0.0:
+            continue
+        for _ in range(n):
+            r = (idx + 1) % n
+            left = (idx - 1) % n
+            sr = nx[r] * x + ny[r] * y - off[r]
+            sl = nx[left] * x + ny[left] * y - off[left]
+            if sr > cur:
+                idx = r
+                cur = sr
+            elif sl > cur:
+                idx = left
+                cur = sl
+            else:
+                break
+        best = math.inf
+        for sh in range(-2, 3):
+            i = (idx + sh) % n
+            t = ((x - P[i, 0]) * ex[i] + (y - P[i, 1]) * ey[i]) / l2[i]
+            t = min(max(t, 0.0), 1.0)
+            dx = x - (P[i, 0] + t * ex[i])
+            dy = y - (P[i, 1] + t * ey[i])
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < best:
+                best = d
+        if best > worst:
+            worst = best
+    return worst

@@ -200,7 +200,7 @@ def _hausdorff(reg) -> float:
     return hausdorff_nested(np.asarray(reg.inner, dtype=float), np.asarray(reg.outer, dtype=float))
 
 
-def hausdorff_nested(inner: np.ndarray, outer: np.ndarray) -> float:
+def hausdorff_nested(inner: np.ndarray, outer: np.ndarray, *, compiled: bool = True) -> float:
     """Hausdorff distance between nested convex polygons ``inner ⊆ outer`` (both counter-clockwise) [m],
     in ``O((n + m) w)`` instead of all pairs (``w`` a few hill-climbing steps).
 
@@ -217,6 +217,9 @@ def hausdorff_nested(inner: np.ndarray, outer: np.ndarray) -> float:
     ----------
     inner : ndarray, shape (n, 2)
     outer : ndarray, shape (m, 2)
+    compiled : bool
+        Use the compiled kernel (``poise._margin_kernel``, the same steps in scalar code) when numba
+        is at hand; False keeps numpy (the tests compare the two).
 
     Returns
     -------
@@ -225,6 +228,14 @@ def hausdorff_nested(inner: np.ndarray, outer: np.ndarray) -> float:
     """
     from . import _polygon
 
+    if compiled and len(inner) >= 3 and len(outer) >= 3:
+        from ._margin_kernel import hausdorff_kernel
+
+        fast = hausdorff_kernel()
+        if fast is not None:
+            got = fast(np.ascontiguousarray(inner, dtype=float), np.ascontiguousarray(outer, dtype=float))
+            if got >= 0:
+                return float(got)
     if len(inner) >= 3:
         step = np.roll(inner, -1, axis=0) - inner
         inner = inner[np.hypot(step[:, 0], step[:, 1]) > 0]
@@ -232,14 +243,14 @@ def hausdorff_nested(inner: np.ndarray, outer: np.ndarray) -> float:
         return _polygon.hausdorff(inner, outer)
     n = len(inner)
     a = inner
-    e = np.roll(inner, -1, axis=0) - a
-    length2 = (e * e).sum(axis=1)
-    normal = np.column_stack([e[:, 1], -e[:, 0]]) / np.sqrt(length2)[:, None]  # outward (ccw)
-    offset = (normal * a).sum(axis=1)
     c = inner.mean(axis=0)
     ang = np.unwrap(np.arctan2(inner[:, 1] - c[1], inner[:, 0] - c[0]))
     if not (np.diff(ang) > 0).all():  # (not ccw around its centroid: not a convex ccw polygon)
         return _polygon.hausdorff(inner, outer)
+    e = np.roll(inner, -1, axis=0) - a
+    length2 = (e * e).sum(axis=1)
+    normal = np.column_stack([e[:, 1], -e[:, 0]]) / np.sqrt(length2)[:, None]  # outward (ccw)
+    offset = (normal * a).sum(axis=1)
     aq = np.arctan2(outer[:, 1] - c[1], outer[:, 0] - c[0])
     aq = ang[0] + np.mod(aq - ang[0], 2 * np.pi)
     idx = np.searchsorted(ang, aq, side="right") - 1  # the edge the ray from c through q crosses
@@ -273,7 +284,9 @@ def _piece_types(reg) -> tuple:
     """The types of a region's pieces, from its compact arrays when it has them (not building the pieces)."""
     types = getattr(reg, "piece_types", None)
     if types is None:
-        types = [p.type for p in reg.known_pieces()]  # (batches do not trace numeric regions' pieces)
+        known = reg.known_pieces()  # (batches do not trace numeric regions' pieces)
+        # the stacked pieces' types, without building (and decoding the forces of) every piece
+        types = known.types if hasattr(known, "types") else [p.type for p in known]
     return tuple(str(t) for t in types)
 
 
@@ -381,9 +394,11 @@ def _worker_init(parent: int) -> None:
 def warm_up() -> None:
     """Import the analytic boundary and load (or compile) its numba kernel, so the first chunk of a
     fresh worker is not slower than the others. Safe to call on Dask workers (``client.run(warm_up)``)."""
+    from . import _margin_kernel
     from .boundary import _kernels
 
     _kernels.kernel()
+    _margin_kernel.hausdorff_kernel()  # (each result row's Hausdorff distance)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -648,20 +663,44 @@ def chunked(items: Iterable, size: int) -> Iterator:
         yield key, chunk
 
 
+def tapered(items: Iterable, size: int, total: int, parallel: int) -> Iterator:
+    """:func:`chunked`, with the chunks shrinking towards the end of a batch of known length
+    ``total``: each chunk has at most ``remaining / (2 * parallel)`` stances (and at least 1), so
+    that the workers finish together instead of one of them computing a last full chunk alone."""
+    chunk: list = []
+    key = 0
+    left = int(total)
+    want = max(1, min(size, math.ceil(left / (2 * parallel))))
+    for item in items:
+        chunk.append(item)
+        if len(chunk) >= want:
+            yield key, chunk
+            key += 1
+            left -= len(chunk)
+            chunk = []
+            want = max(1, min(size, math.ceil(left / (2 * parallel))))
+    if chunk:
+        yield key, chunk
+
+
+def _parallel(workers=None, client=None) -> int:
+    """The number of tasks that run at once on an engine (1 in this process)."""
+    if client is not None:
+        try:
+            return max(1, sum(client.nthreads().values()))
+        except Exception:  # pragma: no cover (no worker yet)
+            return 1
+    return 1 if workers is None else int(workers)
+
+
 def default_chunk_size(workers=None, client=None, total: int | None = None) -> int:
     """Stances per task: large enough that a task's overhead (about 1 ms locally, a few ms on Dask)
     is small against its work (1-30 ms per stance), small enough to keep every worker busy (at
     least 4 tasks per worker when the batch's length ``total`` is known)."""
-    if client is not None:
-        base = 64
-        try:
-            parallel = max(1, sum(client.nthreads().values()))
-        except Exception:  # pragma: no cover (no worker yet)
-            parallel = 1
-    elif workers is None:
+    if client is None and workers is None:
         return 16
-    else:
-        base, parallel = 32, int(workers)
+    base = 64 if client is not None else 32
+    parallel = _parallel(workers, client)
     if total is None:
         return base
     return max(1, min(base, math.ceil(total / (4 * parallel))))
@@ -699,7 +738,9 @@ def regions(
         each chunk (``total`` is ``None`` when ``stances`` has no length).
     chunk_size : int, optional
         Stances per task (default 16 in this process; 32 for local processes and 64 on Dask, or
-        fewer so that each worker gets at least 4 tasks when ``stances`` has a length).
+        fewer so that each worker gets at least 4 tasks when ``stances`` has a length). On
+        workers or Dask, with ``stances`` of known length, the last chunks are smaller
+        (:func:`tapered`), so that the workers finish together.
     **options
         Passed to :func:`poise.region` for every stance (``cone``, ``sides``, ``box``,
         ``max_solves``, ``solver``, ``tol_lift``, ``tol_slide``), except ``pieces=True``: trace the
@@ -743,14 +784,17 @@ def regions(
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
         raise InputError(f"chunk_size must be a positive int, got {chunk_size!r}")
     step, close = make_progress(progress, total)
-    return _ordered_results(stances, method, tol, options, workers, client, int(chunk_size), step, close)
+    return _ordered_results(stances, method, tol, options, workers, client, int(chunk_size), step, close, total)
 
 
-def _ordered_results(stances, method, tol, options, workers, client, chunk_size, step, close):
+def _ordered_results(stances, method, tol, options, workers, client, chunk_size, step, close, total=None):
+    parallel = _parallel(workers, client)
+    if total is not None and parallel > 1:
+        chunks = tapered(_items(stances), chunk_size, total, parallel)  # (the workers finish together)
+    else:
+        chunks = chunked(_items(stances), chunk_size)
     try:
-        for _, results in run_chunks(
-            chunked(_items(stances), chunk_size), method=method, tol=tol, options=options, workers=workers, client=client
-        ):
+        for _, results in run_chunks(chunks, method=method, tol=tol, options=options, workers=workers, client=client):
             step(len(results))
             yield from results
     finally:

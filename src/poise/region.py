@@ -248,10 +248,27 @@ _EZ = np.array([0.0, 0.0, 1.0])
 def _sss_decode(phi: np.ndarray, contacts: Contacts) -> np.ndarray:
     """Forces (n, 3, 3) from cone angles (n, 3): ``u_i = n_i + mu_i (cos phi_i s_i + sin phi_i t_i)``
     and ``sum_i lambda_i u_i = e_z`` (eq. 14)."""
-    c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
-    mu = contacts.mu[None, :, None]
-    u = contacts.normals[None] + mu * (c * contacts.tangent_s[None] + s * contacts.tangent_t[None])  # (n, 3, 3)
-    lam = np.linalg.solve(np.swapaxes(u, 1, 2), np.broadcast_to(_EZ, (len(phi), 3))[..., None])[..., 0]
+    c, s = np.cos(phi), np.sin(phi)
+    ms = contacts.mu[:, None] * contacts.tangent_s  # (3, 3)
+    mt = contacts.mu[:, None] * contacts.tangent_t
+    u = np.empty(phi.shape + (3,))  # (n, 3, 3)
+    for j in range(3):
+        u[..., j] = contacts.normals[:, j] + ms[:, j] * c + mt[:, j] * s
+    # Cramer's rule for [u_0 u_1 u_2] lambda = e_z: lambda_i = (u_j x u_k)_z / det, (i, j, k) cyclic
+    # (a singular matrix gives inf / nan rows, which the encoder's check keeps as they are)
+    # and one step of iterative refinement (the residual solved the same way), which brings the
+    # rebuilt forces to the rounding of a pivoted solve
+    x, y, z = u[..., 0], u[..., 1], u[..., 2]  # (n, 3) each
+    cross = np.empty(u.shape)  # cross[:, i] = u_j x u_k
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        cross[:, i, 0] = y[:, j] * z[:, k] - z[:, j] * y[:, k]
+        cross[:, i, 1] = z[:, j] * x[:, k] - x[:, j] * z[:, k]
+        cross[:, i, 2] = x[:, j] * y[:, k] - y[:, j] * x[:, k]
+    det = u[:, 0, 0] * cross[:, 0, 0] + u[:, 0, 1] * cross[:, 0, 1] + u[:, 0, 2] * cross[:, 0, 2]
+    lam = cross[:, :, 2] / det[:, None]
+    res = lam[:, 0, None] * u[:, 0] + lam[:, 1, None] * u[:, 1] + lam[:, 2, None] * u[:, 2]  # M lambda
+    res[:, 2] -= 1.0
+    lam -= (cross[..., 0] * res[:, 0, None] + cross[..., 1] * res[:, 1, None] + cross[..., 2] * res[:, 2, None]) / det[:, None]
     return lam[..., None] * u
 
 
@@ -261,15 +278,11 @@ def _encode_forces(f: np.ndarray, contacts: Contacts | None, all_slide: bool):
     if all_slide and k == 3 and contacts is not None and contacts.k == 3 and len(f):
         phi = np.arctan2(np.einsum("nkj,kj->nk", f, contacts.tangent_t), np.einsum("nkj,kj->nk", f, contacts.tangent_s))
         with np.errstate(all="ignore"):
-            try:
-                back = _sss_decode(phi, contacts)
-            except np.linalg.LinAlgError:
-                back = None
-        if back is not None:
-            bad = ~(np.abs(back - f).max(axis=(1, 2)) <= FORCE_TOL)  # (NaN counts as bad)
-            if bad.sum() <= 0.1 * len(f):
-                # the few rows where the cone matrix is ill-conditioned are kept as they are
-                return "sss", (phi, np.flatnonzero(bad), f[bad])
+            back = _sss_decode(phi, contacts)
+        bad = ~(np.abs(back - f).max(axis=(1, 2)) <= FORCE_TOL)  # (NaN counts as bad)
+        if bad.sum() <= 0.1 * len(f):
+            # the few rows where the cone matrix is ill-conditioned are kept as they are
+            return "sss", (phi, np.flatnonzero(bad), f[bad])
     if k >= 2 and len(f) and np.abs(f.sum(axis=1) - _EZ).max() <= FORCE_TOL:
         return "balance", f[:, :-1]
     return "full", f
