@@ -147,12 +147,19 @@ def check_region(c, r) -> list[str]:
             # the witness forces above are the vertex's certificate; the point test's tolerances
             # are its own, so this is reported apart (a disagreement, not a false certificate)
             bad.append(f"DISAGREE: point test rejects {int((~np.asarray(eq.feasible)).sum())} of {len(pts)} inner vertices")
-            # and a hair inside (1e-9 of the way to the centroid): is it only the boundary's rounding?
+            # and a hair inside: is it only the boundary's rounding? Each vertex moves towards the
+            # centroid by 1e-9 of the stance size plus 100 units of the coordinates' rounding (far
+            # from the origin a move of 1e-9 of a small region is below the last bit of the
+            # coordinates, not inside), at most 1e-3 of the way
             if len(pts) >= 3:
-                inward = pts + 1e-9 * (pts.mean(axis=0) - pts)
+                to_c = pts.mean(axis=0) - pts
+                dist = np.linalg.norm(to_c, axis=1, keepdims=True)
+                step = np.minimum(1e-9 * size + 100 * far, 1e-3 * dist)
+                inward = pts + step * to_c / np.where(dist > 0, dist, 1.0)
                 n_in = int((~np.asarray(poise.equilibrium(c, inward).feasible)).sum())
                 if n_in:
-                    bad.append(f"DISAGREE-INSIDE: point test rejects {n_in} points 1e-9 inside the inner vertices")
+                    bad.append(f"DISAGREE-INSIDE: point test rejects {n_in} points 1e-9 of the stance size inside the "
+                               "inner vertices")
     if r.status == "bounded" and len(r.outer) >= 3:
         # probes: every outer edge's midpoint pushed out along the edge's normal, so each lies
         # outside the outer polygon by the margin, whatever the polygon's shape (slivers too)
@@ -270,7 +277,7 @@ def _table(summary: dict) -> str:
     lines += [f"exceptions other than InputError: {summary['exceptions']}",
               f"certificate failures: {summary['certificate_failures']}",
               f"stances where poise.equilibrium rejects a certified inner vertex: {summary['point_test_disagreements']}"
-              f" (and points 1e-9 inside them: {summary['point_test_rejects_inside']})",
+              f" (and points 1e-9 of the stance size inside them: {summary['point_test_rejects_inside']})",
               f"not converged (warned): {summary['not_converged']}; any PoiseWarning: {summary['warned']}",
               f"time per stance: median {summary['time_median_ms']:.1f} ms, p90 {summary['time_p90_ms']:.1f} ms, "
               f"max {summary['time_max_ms']:.0f} ms"]

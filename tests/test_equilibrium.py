@@ -202,3 +202,29 @@ def test_many_bad_input():
         poise.equilibrium_many([c, c], [[0, 0]])
     with pytest.raises(InputError, match=r"shape \(n, 2\)"):
         poise.equilibrium_many([c], [0, 0])
+
+
+@pytest.mark.parametrize("index", [172, 544])
+def test_points_just_inside_steep_low_friction_regions_are_feasible(index):
+    """Stances of the fuzz benchmark (seed 0; k = 10 and 9, normals 70-76 deg from vertical, mu
+    down to 0.01, near the origin) where CoMs 1e-9 of the stance size inside the certified inner
+    polygon were rejected: the friction reserve there (about 1e-11) is below Clarabel's default
+    tolerances, so the point test now re-decides with tight ones."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import fuzz
+
+    rng = np.random.default_rng(0)
+    for _ in range(index):
+        fuzz.random_stance(rng)
+    _, pts, nrm, mu = fuzz.random_stance(rng)
+    c = poise.Contacts(pts, nrm, mu)
+    r = poise.region(c, tol=1e-4, method="numeric")
+    xy = np.array([v.xy for v in r.vertices])
+    to_c = xy.mean(axis=0) - xy
+    inward = xy + 1e-9 * c.scale * to_c / np.linalg.norm(to_c, axis=1, keepdims=True)
+    lower, _ = r.margin_bounds(inward)
+    assert (lower > 0).all()  # certified inside (the inner polygon's vertices have witness forces)
+    assert np.all(poise.equilibrium(c, inward).feasible)

@@ -203,12 +203,16 @@ class _PointTester:
         self.torques = model.torques(v)
         return True, model.forces(v)
 
-    def reserve_test(self, com_xy: np.ndarray):
+    def reserve_test(self, com_xy: np.ndarray, *, tight: bool = False):
+        """The friction-reserve program at ``com_xy``; ``tight``: at Clarabel tolerances of
+        :data:`_TIGHT_TOL` (for CoMs within about 1e-8 of the stance size of the boundary, where the
+        default tolerances leave the reserve's sign to rounding)."""
         full = self._full(self.model.norm.xy_from_world(com_xy))
-        return self._by_reserve(self._rhs(full))
+        return self._by_reserve(self._rhs(full), tight=tight)
 
-    def _by_reserve(self, b: np.ndarray):
-        st, v, r = max_reserve(self.model, self.rows, b[: self.rank])
+    def _by_reserve(self, b: np.ndarray, *, tight: bool = False):
+        settings = dict(tol_gap_abs=_TIGHT_TOL, tol_gap_rel=_TIGHT_TOL, tol_feas=_TIGHT_TOL, max_iter=300) if tight else {}
+        st, v, r = max_reserve(self.model, self.rows, b[: self.rank], **settings)
         if st == "infeasible":
             return False, None
         if st != "optimal":
@@ -217,6 +221,10 @@ class _PointTester:
             return False, None
         self.torques = self.model.torques(v)
         return True, self.model.forces(v)
+
+
+#: Clarabel's tolerances for the last word on a CoM at the boundary (see ``_PointTester.reserve_test``).
+_TIGHT_TOL = 1e-12
 
 
 def _accept(r: dict, forces: np.ndarray, tol_force: float, tol_torque: float) -> bool:
@@ -437,12 +445,18 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
         r = _residuals(contacts, f, c, 1.0, None if torques is None else tester.torques)
         if not _accept(r, f, tol_force, tol_torque):
             # an interior-point answer that is only "almost" solved (large internal forces far from
-            # the contacts): decide with the always-feasible friction-reserve program
-            ok, f = tester.reserve_test(c)
+            # the contacts, or a CoM a hair inside the boundary): decide with the always-feasible
+            # friction-reserve program, at the default tolerances and, failing those, tight ones
+            # (a reserve of 1e-11 is within the default tolerances' rounding: seen on steep,
+            # low-friction stances with CoMs 1e-9 of the stance size inside the region)
+            for tight in (False, True):
+                ok, f = tester.reserve_test(c, tight=tight)
+                if ok:
+                    r = _residuals(contacts, f, c, 1.0, None if torques is None else tester.torques)
+                    if _accept(r, f, tol_force, tol_torque):
+                        break
+                ok = False
             if not ok:
-                continue
-            r = _residuals(contacts, f, c, 1.0, None if torques is None else tester.torques)
-            if not _accept(r, f, tol_force, tol_torque):
                 continue
         feas[j] = True
         forces[j] = f
