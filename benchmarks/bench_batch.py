@@ -20,7 +20,9 @@ at ``tol=1e-6``. All ratios come from the same run, one after the other, on the 
    numba kernel: 1-2 s on a quiet machine) is reported apart; the rates are *steady*: the stances
    after the first chunk, over the time from the first result to the last. The ratios 2 workers /
    1 worker and Dask / local are the medians over the rounds.
-3. **Memory**: ``poise batch`` (the CLI, in a subprocess) on a JSON-lines file of 100,000 stances
+3. **Size**: each bounded region's pickled size (the issue's limit: 30 kB at tol 1e-6), with its
+   number of boundary points.
+4. **Memory**: ``poise batch`` (the CLI, in a subprocess) on a JSON-lines file of 100,000 stances
    (500 distinct tripods, cycled; ``--memory-stances flat``: tripods on flat ground, cheaper) into
    Parquet with ``--workers 2``; the resident memory (RSS) of the command and of its workers sampled
    every 0.5 s, reported at 10 %, 50 % and 100 % of the stances, at its peak while computing and
@@ -183,6 +185,28 @@ def bare(items) -> dict:
     return {"n": len(items), "wall_s": wall, "rate_wall": len(items) / wall, "rate_per_cpu_s": len(items) / cpu}
 
 
+def sizes(items, limit: int = 30_000) -> dict:
+    """Pickled size of each bounded region (the issue's limit: 30 kB at tol 1e-6), with the
+    boundary points it holds: the inner polygon alone takes 16 bytes a point."""
+    import pickle
+
+    nbytes, points = [], []
+    for c in items:
+        r = poise.region(c, tol=1e-6)
+        if r.status == "bounded":
+            nbytes.append(len(pickle.dumps(r)))
+            points.append(len(r.inner))
+    b, p = np.array(nbytes, dtype=float), np.array(points, dtype=float)
+    over = b > limit
+    return {
+        "n_bounded": len(b), "bytes_median": float(np.median(b)), "bytes_p90": float(np.percentile(b, 90)),
+        "bytes_max": float(b.max()), "share_within_limit": float(1 - over.mean()), "limit": limit,
+        "points_median": float(np.median(p)), "points_max": float(p.max()),
+        "bytes_per_point_median": float(np.median(b / p)),
+        "points_min_over_limit": float(p[over].min()) if over.any() else None,
+    }  # fmt: skip
+
+
 def _median(values):
     v = [x for x in values if x is not None]
     return float(np.median(v)) if v else None
@@ -218,6 +242,11 @@ def main(argv=None) -> int:
     list(batch.regions(pool[:50], progress=False))
     res["bare"] = bare(pool)
     res["in_process"] = timed(pool)
+    res["sizes"] = sz = sizes(pool)
+    print(f"region size : pickled median {sz['bytes_median'] / 1e3:.1f} kB, p90 {sz['bytes_p90'] / 1e3:.1f}, max "
+          f"{sz['bytes_max'] / 1e3:.1f}; {sz['share_within_limit'] * 100:.0f} % of {sz['n_bounded']} bounded regions within "
+          f"{sz['limit'] / 1e3:.0f} kB; {sz['bytes_per_point_median']:.0f} bytes per boundary point (median), "
+          f"points median {sz['points_median']:.0f}, max {sz['points_max']:.0f}")
     r = res["in_process"]
     print(f"bare loop   : {res['bare']['rate_wall']:7.1f} regions/s ({res['bare']['rate_per_cpu_s']:.1f} per CPU second)")
     print(f"in process  : {r['rate_wall']:7.1f} regions/s ({r['rate_per_cpu_s']:.1f} per CPU second)   per stance "
