@@ -133,3 +133,33 @@ def test_sss_force_decoding_matches_a_linear_solve(paper, tame_tripods):
         fn = np.einsum("nkj,kj->nk", got[ok], c.normals)
         ft = np.linalg.norm(got[ok] - fn[..., None] * c.normals[None], axis=2)
         np.testing.assert_allclose(ft, np.abs(fn) * c.mu[None], rtol=1e-9, atol=1e-12)
+
+
+def test_compiled_sss_encoder_matches_numpy(paper, tame_tripods, monkeypatch):
+    """The compiled SSS encoder (boundary._kernels._sss_encode) gives numpy's cone angles, and the
+    forces the numpy decoder rebuilds from them are the analytic route's to FORCE_TOL."""
+    import importlib
+
+    from poise.boundary import _kernels
+
+    if _kernels.kernel() is None:
+        pytest.skip("numba is not installed (the fast extra)")
+    region_module = importlib.import_module("poise.region")
+    checked = 0
+    for c in [paper] + tame_tripods[:8]:
+        r = poise.region(c, tol=1e-6)
+        for j, p in enumerate(r.pieces):
+            if r.pieces.force_codes[j] != "sss":
+                continue
+            f = np.array(p.forces)
+            code, (phi, rows, kept) = region_module._encode_forces(f, c, True)
+            with monkeypatch.context() as mp:
+                mp.setattr(_kernels, "_ENCODE", None)
+                code0, (phi0, rows0, _) = region_module._encode_forces(f, c, True)
+            assert code == code0 == "sss"
+            good = np.setdiff1d(np.arange(len(f)), np.union1d(rows, rows0))
+            np.testing.assert_allclose(phi[good], phi0[good], rtol=0, atol=1e-12)
+            back = region_module._decode_forces(code, (phi, rows, kept), c)
+            np.testing.assert_allclose(back, f, rtol=0, atol=FORCE_TOL)
+            checked += 1
+    assert checked >= 3

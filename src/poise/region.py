@@ -276,10 +276,22 @@ def _encode_forces(f: np.ndarray, contacts: Contacts | None, all_slide: bool):
     """The most compact encoding of a piece's forces (n, k, 3) that rebuilds them to FORCE_TOL."""
     k = f.shape[1]
     if all_slide and k == 3 and contacts is not None and contacts.k == 3 and len(f):
-        phi = np.arctan2(np.einsum("nkj,kj->nk", f, contacts.tangent_t), np.einsum("nkj,kj->nk", f, contacts.tangent_s))
-        with np.errstate(all="ignore"):
-            back = _sss_decode(phi, contacts)
-        bad = ~(np.abs(back - f).max(axis=(1, 2)) <= FORCE_TOL)  # (NaN counts as bad)
+        from .boundary._kernels import encoder
+
+        fast = encoder()
+        if fast is not None:  # the same arithmetic in one compiled pass (half the tolerance: the
+            # numpy decoder rebuilds the same forces to rounding, not bit for bit)
+            # (writable C arrays: the types the kernel was compiled for, no new specialization)
+            f = f if f.flags.c_contiguous and f.flags.writeable and f.dtype == float else np.array(f, dtype=float)
+            phi, err = np.empty(f.shape[:2]), np.empty(len(f))
+            frame = [np.array(a, dtype=float) for a in (contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu)]
+            fast(f, *frame, phi, err)
+            bad = ~(err <= 0.5 * FORCE_TOL)
+        else:
+            phi = np.arctan2(np.einsum("nkj,kj->nk", f, contacts.tangent_t), np.einsum("nkj,kj->nk", f, contacts.tangent_s))
+            with np.errstate(all="ignore"):
+                back = _sss_decode(phi, contacts)
+            bad = ~(np.abs(back - f).max(axis=(1, 2)) <= FORCE_TOL)  # (NaN counts as bad)
         if bad.sum() <= 0.1 * len(f):
             # the few rows where the cone matrix is ill-conditioned are kept as they are
             return "sss", (phi, np.flatnonzero(bad), f[bad])

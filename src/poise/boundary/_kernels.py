@@ -171,7 +171,7 @@ def _compile():
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
-    global _solve4, _newton_jit, _CONTINUE
+    global _solve4, _newton_jit, _CONTINUE, _ENCODE
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
@@ -180,18 +180,77 @@ def _compile():
                 fn = numba.njit(cache=cache, nogil=True)(_sss_newton)
                 _newton_jit = fn
                 cont = numba.njit(cache=cache, nogil=True)(_sss_continue)
+                enc = numba.njit(cache=cache, nogil=True)(_sss_encode)
                 e = np.eye(3)
                 args = (np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3))
                 fn(*args, np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
                 cont(*args, 0.0, np.ones(4), np.zeros(4), np.full(1, 0.1), 1, 1e-13, 0)
+                enc(np.ones((1, 3, 3)), *args[1:], np.zeros((1, 3)), np.zeros(1))
             _CONTINUE = cont
+            _ENCODE = enc
             return fn
         except Exception:
             continue
     _solve4 = _solve4_py
     _newton_jit = _sss_newton
     _CONTINUE = None
+    _ENCODE = None
     return None
+
+
+_ENCODE = None
+
+
+def encoder():
+    """The compiled :func:`_sss_encode`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _ENCODE if _STATE["kernel"] is not None else None
+
+
+def _sss_encode(F, N, S, T, mu, phi, err):
+    """The compact SSS encoding of forces ``F`` (n, 3, 3) and how well it rebuilds them, point by
+    point (the arithmetic of ``poise.region._encode_forces`` and ``_sss_decode``): each contact's
+    cone angle ``phi_i = atan2(f_i . t_i, f_i . s_i)`` into ``phi`` (n, 3), and into ``err`` (n,)
+    the largest difference between ``F`` and the forces rebuilt from ``phi`` (``u_i(phi_i)``,
+    ``lambda`` from ``sum_i lambda_i u_i = e_z`` by Cramer's rule and one refinement step; ``inf``
+    where the cone matrix is singular)."""
+    u = np.empty((3, 3))
+    cr = np.empty((3, 3))
+    lam = np.empty(3)
+    res = np.empty(3)
+    for p in range(F.shape[0]):
+        for i in range(3):
+            fs = F[p, i, 0] * S[i, 0] + F[p, i, 1] * S[i, 1] + F[p, i, 2] * S[i, 2]
+            ft = F[p, i, 0] * T[i, 0] + F[p, i, 1] * T[i, 1] + F[p, i, 2] * T[i, 2]
+            a = math.atan2(ft, fs)
+            phi[p, i] = a
+            c = math.cos(a)
+            s_ = math.sin(a)
+            for j in range(3):
+                u[i, j] = N[i, j] + mu[i] * S[i, j] * c + mu[i] * T[i, j] * s_
+        for i in range(3):
+            j = (i + 1) % 3
+            k = (i + 2) % 3
+            cr[i, 0] = u[j, 1] * u[k, 2] - u[j, 2] * u[k, 1]
+            cr[i, 1] = u[j, 2] * u[k, 0] - u[j, 0] * u[k, 2]
+            cr[i, 2] = u[j, 0] * u[k, 1] - u[j, 1] * u[k, 0]
+        det = u[0, 0] * cr[0, 0] + u[0, 1] * cr[0, 1] + u[0, 2] * cr[0, 2]
+        if not (det != 0.0 and math.isfinite(det)):
+            err[p] = math.inf
+            continue
+        for i in range(3):
+            lam[i] = cr[i, 2] / det
+        for j in range(3):
+            res[j] = lam[0] * u[0, j] + lam[1] * u[1, j] + lam[2] * u[2, j]
+        res[2] -= 1.0
+        for i in range(3):
+            lam[i] -= (cr[i, 0] * res[0] + cr[i, 1] * res[1] + cr[i, 2] * res[2]) / det
+        worst = 0.0
+        for i in range(3):
+            for j in range(3):
+                d = abs(lam[i] * u[i, j] - F[p, i, j])
+                if not d <= worst:
+                    worst = d if d == d else math.inf
+        err[p] = worst
 
 
 def continuation():
