@@ -25,6 +25,7 @@ from .contacts import (
 from .equilibrium import EquilibriumResult, equilibrium, equilibrium_many
 from .errors import InputError, MissingExtraError, NotTameError, PoiseError, PoiseWarning, SolverError
 from .friction import required_friction
+from .motion import OnsetTwist, onset_twist
 from .pieces import typed_pieces
 from .projection import project
 from .region import BoundaryPiece, Center, Nearest, Region, SupportPoint
@@ -53,6 +54,8 @@ __all__ = [
     "equilibrium",
     "equilibrium_many",
     "required_friction",
+    "onset_twist",
+    "OnsetTwist",
     "InputError",
     "MissingExtraError",
     "NotTameError",

@@ -328,6 +328,9 @@ def experiment(
             sliding_onset_distance=float(sc),
             n_trials=trials,
             boundary_distance=_signed_boundary_distance(region.inner, crit_xy) if math.isfinite(crit) else float("nan"),
+            twist_status=pred["twist"].status if pred.get("twist") is not None else "",
+            twist_motion=pred.get("twist_motion"),
+            twist_sliding_directions=pred.get("twist_sliding_directions", {}),
         )
         results.append(ray)
         if progress is not None:

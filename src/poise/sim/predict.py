@@ -19,6 +19,17 @@ def _ray_polygon_distance(poly: np.ndarray, start: np.ndarray, u: np.ndarray) ->
     return float(cand.min())
 
 
+def _edge_normal(poly: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Outward unit normal of the counter-clockwise polygon's edge nearest to ``p``."""
+    best, arg = np.inf, None
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        dist = float(_polygon.segment_distance(np.array([a, b]), p[None])[0])
+        if dist < best:
+            e = b - a
+            best, arg = dist, np.array([e[1], -e[0]]) / max(np.linalg.norm(e), 1e-300)
+    return arg
+
+
 def _polyline_distance(points: np.ndarray, p: np.ndarray) -> float:
     pts = np.asarray(points, dtype=float)
     if len(pts) == 1:
@@ -66,6 +77,31 @@ def _nearest_forces(points: np.ndarray, forces, p: np.ndarray):
     return (1 - t) * forces[a] + t * forces[a + 1]
 
 
+def _twist_prediction(out: dict, contacts: Contacts, at, **kw) -> None:
+    """Add the onset twist's motion to a prediction (``twist``, ``twist_motion``,
+    ``twist_sliding_directions``): the unique consistent twist's, else the nearest kinematic twist's
+    (status ``"inconsistent"``: the contacts stay on their plates, the slip directions miss the
+    friction forces), else nothing (``twist_motion`` None)."""
+    from ..errors import PoiseError
+    from ..motion import onset_twist
+
+    try:
+        tw = onset_twist(contacts, at, **kw)
+    except PoiseError:  # e.g. soft-finger contacts: a prediction without a twist is still one
+        out.update(twist=None, twist_motion=None, twist_sliding_directions={})
+        return
+    xi = tw.twist if tw.status == "unique" else (tw.nearest if tw.status == "inconsistent" else None)
+    motion = tw.motion if tw.status == "unique" else (tw.nearest_motion if xi is not None else None)
+    dirs = {}
+    if xi is not None:
+        vel = xi[:3] + np.cross(xi[3:], contacts.points - tw.reference)
+        for i in motion["slide"]:
+            v = vel[i] - (vel[i] @ contacts.normals[i]) * contacts.normals[i]
+            if np.linalg.norm(v) > 0:
+                dirs[int(i)] = v / np.linalg.norm(v)
+    out.update(twist=tw, twist_motion=motion, twist_sliding_directions=dirs)
+
+
 def _vertex_type(v) -> str:
     lift, slide = len(v.lift), len(v.slide)
     if lift and not slide:
@@ -98,7 +134,12 @@ def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
     -------
     dict
         ``distance`` [m], ``xy`` (2,), ``type``, ``motion`` (``{"lift","slide","stay"}``),
-        ``sliding_directions``, ``near_junction``, ``alternatives`` (motions of nearby pieces).
+        ``sliding_directions``, ``near_junction``, ``alternatives`` (motions of nearby pieces),
+        and from the onset twist at the hit (:func:`poise.onset_twist`): ``twist``
+        (:class:`~poise.motion.OnsetTwist` or None), ``twist_motion`` (the contacts' motion under
+        the unique twist, or under the nearest kinematic twist when no twist slides every sliding
+        contact against its friction force; None when no twist exists) and
+        ``twist_sliding_directions`` (contact -> unit slip direction (3,) of that twist).
     """
     start = np.asarray(start, dtype=float)
     u = np.asarray(direction, dtype=float)
@@ -113,6 +154,9 @@ def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
         "sliding_directions": {},
         "near_junction": False,
         "alternatives": (),
+        "twist": None,
+        "twist_motion": None,
+        "twist_sliding_directions": {},
     }
     pieces = tuple(getattr(region, "pieces", ()) or ())
     if pieces:
@@ -128,6 +172,7 @@ def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
             out["sliding_directions"] = {
                 int(c): np.asarray(v, dtype=float) for c, v in piece.sliding_directions.items()
             }
+        _twist_prediction(out, region.contacts, piece, xy=hit, direction=_edge_normal(region.inner, hit))
         others = [i for i in range(len(pieces)) if i != best and d[i] <= junction_tol]
         out["near_junction"] = bool(others)
         out["alternatives"] = tuple(_predicted_seen_form(pieces[i].motion, k) for i in others)
@@ -144,6 +189,7 @@ def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
     out["type"] = ctype
     out["motion"] = {"lift": sorted(v.lift), "slide": sorted(v.slide), "stay": sorted(v.stick)}
     out["sliding_directions"] = _slide_directions(region.contacts, v.forces, v.slide)
+    _twist_prediction(out, region.contacts, v)
     near = [i for i in order if np.linalg.norm(xy[i] - hit) <= junction_tol and _vertex_type(verts[i]) != ctype]
     out["near_junction"] = bool(near)
     alts = []

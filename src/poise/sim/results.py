@@ -37,6 +37,10 @@ CSV_COLUMNS = (
     "sliding_onset_distance",
     "creep_inside",
     "n_trials",
+    "twist_status",
+    "twist_motion",
+    "match_twist",
+    "direction_error_twist_deg",
 )
 
 
@@ -114,6 +118,17 @@ class RayResult:
         the simulator), when that is before the predicted boundary; ``nan`` otherwise [m].
     n_trials : int
         Simulations run for this ray.
+    boundary_distance : float
+        Signed distance of the critical CoM to the predicted boundary [m] (positive outside).
+    twist_status : str
+        Status of the onset twist at the predicted hit (:func:`poise.onset_twist`), ``""`` if none
+        was computed.
+    twist_motion : dict or None
+        ``{"lift", "slide", "stay"}`` the onset twist predicts: of the unique consistent twist, or
+        of the nearest kinematic twist when the status is ``"inconsistent"``; None without a twist.
+        A zero-force foot that twist drags along its plate is predicted to slide.
+    twist_sliding_directions : dict
+        Contact -> unit slip direction (3,) of that twist.
     """
 
     angle: float
@@ -136,6 +151,9 @@ class RayResult:
     sliding_onset_distance: float
     n_trials: int
     boundary_distance: float = float("nan")
+    twist_status: str = ""
+    twist_motion: dict | None = None
+    twist_sliding_directions: dict = field(default_factory=dict)
 
     @property
     def critical_xy(self) -> np.ndarray:
@@ -164,6 +182,27 @@ class RayResult:
     def match(self) -> bool:
         """The motion seen is the predicted one (lifting and sliding feet both agree)."""
         return _seen_sets(self.seen_motion) == _seen_sets(self.predicted_motion)
+
+    @property
+    def twist_predicted_motion(self) -> dict:
+        """The motion the comparison uses: :attr:`twist_motion`, else the active set's."""
+        return self.twist_motion if self.twist_motion is not None else self.predicted_motion
+
+    @property
+    def match_twist(self) -> bool:
+        """The motion seen is :attr:`twist_predicted_motion` (lifting and sliding feet both agree)."""
+        return _seen_sets(self.seen_motion) == _seen_sets(self.twist_predicted_motion)
+
+    @property
+    def direction_errors_twist(self) -> dict:
+        """Contact -> angle [rad] between the seen slip direction and the twist's, for the
+        contacts that both slid and slide under the twist."""
+        out = {}
+        for i, d in self.twist_sliding_directions.items():
+            foot = self.grid_trial.feet[int(i)]
+            if foot.motion == "slide":
+                out[int(i)] = float(np.arccos(np.clip(foot.direction @ d, -1.0, 1.0)))
+        return out
 
     @property
     def dragged(self) -> tuple:
@@ -242,6 +281,11 @@ class RayResult:
             "direction_errors_deg": {str(i): float(np.degrees(a)) for i, a in self.direction_errors.items()},
             "sliding_onset_distance": num(self.sliding_onset_distance),
             "n_trials": int(self.n_trials),
+            "twist_status": self.twist_status,
+            "twist_motion": None if self.twist_motion is None
+            else {key: [int(i) for i in val] for key, val in self.twist_motion.items()},
+            "match_twist": bool(self.match_twist),
+            "direction_errors_twist_deg": {str(i): float(np.degrees(a)) for i, a in self.direction_errors_twist.items()},
         }
 
 
@@ -285,6 +329,7 @@ class ExperimentResult:
             "motion_match": int(sum(r.match for r in rays)),
             "motion_match_or_neighbour": int(sum(r.match_or_neighbour for r in rays)),
             "motion_match_loaded": int(sum(r.match_loaded for r in rays)),
+            "motion_match_twist": int(sum(r.match_twist for r in rays)),
             "max_creep_inside": float(max((r.rest_inside.creep for r in rays), default=float("nan"))),
             "trials": int(sum(r.n_trials for r in rays)),
         }
@@ -339,6 +384,12 @@ class ExperimentResult:
                     "sliding_onset_distance": r.sliding_onset_distance,
                     "creep_inside": r.rest_inside.creep,
                     "n_trials": r.n_trials,
+                    "twist_status": r.twist_status,
+                    "twist_motion": motion_text(r.twist_motion, names=True) if r.twist_motion is not None else "",
+                    "match_twist": int(r.match_twist),
+                    "direction_error_twist_deg": float(np.degrees(max(r.direction_errors_twist.values())))
+                    if r.direction_errors_twist
+                    else float("nan"),
                 }
             )
         return rows
@@ -373,27 +424,31 @@ def format_table(result: ExperimentResult) -> str:
     out = io.StringIO()
     head = (
         f"{'ray':>5} {'pred mm':>8} {'crit mm':>8} {'err mm':>7} {'grid mm':>7} {'.97':>4} {'1.03':>4}  "
-        f"{'predicted':<10} {'predicted motion':<24} {'seen motion':<24} {'match':<5} {'dir deg':>7} {'onset mm':>9}"
+        f"{'predicted':<10} {'twist motion':<24} {'seen motion':<24} {'twist':<5} {'set':<5} {'dir deg':>7} "
+        f"{'onset mm':>9}"
     )
     out.write(head + "\n")
     out.write("-" * len(head) + "\n")
     for r in result.rays:
         sc = f"{r.sliding_onset_distance * 1e3:9.3f}" if math.isfinite(r.sliding_onset_distance) else f"{'-':>9}"
         match = "yes" if r.match else ("nbr" if r.match_or_neighbour else "NO")
-        de = r.direction_errors
+        tmatch = "yes" if r.match_twist else "NO"
+        de = r.direction_errors_twist or r.direction_errors
         dtext = f"{np.degrees(max(de.values())):7.1f}" if de else f"{'-':>7}"
         out.write(
             f"{np.degrees(r.angle):5.0f} {r.predicted_distance * 1e3:8.3f} {r.critical_distance * 1e3:8.3f} "
             f"{r.error * 1e3:+7.3f} {r.grid_distance * 1e3:7.0f} {'rest' if r.rest_inside.at_rest else 'MOVE':>4} "
             f"{'move' if r.moved_outside.moved else 'REST':>4}  {r.predicted_type:<10} "
-            f"{motion_text(r.predicted_motion, names=True):<24} {motion_text(r.seen_motion, names=True):<24} {match:<5} {dtext} {sc}\n"
+            f"{motion_text(r.twist_predicted_motion, names=True):<24} {motion_text(r.seen_motion, names=True):<24} "
+            f"{tmatch:<5} {match:<5} {dtext} {sc}\n"
         )
     s = result.summary
     out.write(
         f"rays {s['rays']}: at rest at {result.params.get('bracket', (0.97, 1.03))[0]:g} x predicted: {s['rest_inside']}, "
         f"moving at {result.params.get('bracket', (0.97, 1.03))[1]:g} x: {s['moved_outside']}, "
         f"|error| max {s['max_abs_error'] * 1e3:.3f} mm median {s['median_abs_error'] * 1e3:.3f} mm, "
-        f"within 1 mm: {s['within_1mm']}, motion matches: {s['motion_match']} "
+        f"within 1 mm: {s['within_1mm']}, motion matches: {s['motion_match_twist']} with the onset twist, "
+        f"{s['motion_match']} with the active set "
         f"({s['motion_match_or_neighbour']} counting junction neighbours, {s['motion_match_loaded']} counting "
         f"unloaded feet dragged along as lifted), trials {s['trials']}\n"
     )

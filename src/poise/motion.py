@@ -1,0 +1,474 @@
+"""The kinematically consistent onset twist at a boundary point (issue 15, item 5).
+
+At a point of the region's boundary the witness forces name an active set (lift: zero force;
+roll: inside the cone; slide: on the cone's boundary, Sec. 4.3). The forces alone do not say how
+the body starts to move: a zero-force contact may separate or stay on its plate and be dragged
+along, and a sliding contact must slide *against* its friction force. :func:`onset_twist` finds the
+rigid twist ``(v, omega)`` of the body that is consistent with the active set:
+
+* a rolling contact does not move: ``u_i = 0`` (3 equations);
+* a sliding contact stays on its plate, ``n_i . u_i = 0``, and slides against the tangential part
+  ``t_i`` of its friction force: ``u_i = -lam_i t_i / |t_i|`` with ``lam_i >= 0`` (one more
+  equation, ``(n_i x t_i) . u_i = 0``, and one inequality);
+* a zero-force contact does not enter its plate: ``n_i . u_i >= 0``;
+* the sense is the one in which the CoM crosses the boundary: with ``d`` the outward normal of the
+  supporting line, ``omega . (e x d) >= 0`` (see below),
+
+where ``u_i = v + omega x (x_i - x_ref)`` is the velocity of the body point at contact ``i`` and
+``v`` that of the body point at the reference ``x_ref`` (the contacts' centroid).
+
+Why not the dual certificate. The dual of the support problem ``max d . c`` at that point is also a
+twist: its stationarity in ``c`` fixes ``omega_xy = (e x d)_xy / W`` (so the sense above is the
+dual's), and complementary slackness gives ``u_i = 0`` at rolling contacts, ``n_i . u_i >= 0`` with
+``u_i`` in the dual cone at zero-force ones, and at a sliding contact ``u_i`` along the normal of the
+cone's tangent plane at the force, ``eta_i = mu_i n_i - t_i / |t_i|`` (MATH.md, eq. 6 with the sign
+fixed): against the friction force, but *leaving* the plate at the rate ``mu_i |u_t|`` (the
+associated flow rule; Coulomb friction is non-associated). So the dual twist is the exact onset of
+a tip-over (only rolling and zero-force contacts: both constructions give the rotation about the
+edge through the two rolling contacts) but not of sliding, where it is the twist above that keeps
+the sliding contacts on their plates.
+
+Energy. For a twist that satisfies the equations above, the virtual power of the balanced forces
+(eq. 4a, 4b) gives ``W e . v_com = sum_i f_i . u_i = -sum_i lam_i |t_i|``: the CoM does not rise, it
+sinks at the rate the friction dissipates. Moving the CoM by ``eps d`` outward adds
+``eps W omega . (e x d)`` to the power of gravity, which is why the sense is fixed by that sign.
+
+Existence and uniqueness. Rolling and on-plate conditions are linear; their null space has
+dimension ``m``. Generically the direction equations over-determine it: for a tripod's SSS point
+they are 6 homogeneous equations in 6 unknowns, for an SSI point 7, so an exact twist exists only
+on special stances (e.g. horizontal plates level with the rolling contact, or isolated points of
+an SSS curve). The result then has ``status="inconsistent"`` and no ``twist``; ``nearest`` is the
+twist that meets the rolling, on-plate and non-penetration conditions exactly and the direction
+conditions in least squares, with the angles it misses them by (``misalignment``). Statuses:
+
+``"unique"``
+    One twist (up to a positive factor) meets every condition: ``twist``, ``velocities``, ``motion``.
+``"ambiguous"``
+    Several independent twists do (e.g. a contact set that lets the body move in two ways); no
+    ``twist`` is returned.
+``"inconsistent"``
+    Twists keep the contacts on their plates but none slides every sliding contact against its
+    friction force: ``nearest`` and ``misalignment`` only.
+``"none"``
+    No nonzero twist meets the kinematic conditions (the active set locks the body).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .contacts import Contacts
+from .errors import InputError
+
+__all__ = ["OnsetTwist", "onset_twist", "RANK_TOL", "MOTION_TOL"]
+
+#: Relative singular-value threshold for the null spaces: the witness forces of analytic and
+#: Newton-verified pieces are exact to about 1e-12, so 1e-7 separates "exactly consistent" from the
+#: generic case (misses of 1e-4 and more on the scenes measured) with a wide margin.
+RANK_TOL = 1e-7
+#: A contact whose speed is below this fraction of the largest contact speed stays; one whose normal
+#: speed is above it lifts; the others slide.
+MOTION_TOL = 1e-3
+
+_E = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True, eq=False)
+class OnsetTwist:
+    """The onset twist at one boundary point (see the module docstring for the conditions).
+
+    Attributes
+    ----------
+    status : str
+        ``"unique"``, ``"ambiguous"``, ``"inconsistent"`` or ``"none"``.
+    twist : ndarray, shape (6,), or None
+        ``(v, omega)`` in the world frame: ``v`` the velocity of the body point at ``reference``
+        [m/s], ``omega`` the angular velocity [rad/s], scaled so that ``|(v, L omega)| = 1`` with
+        ``L = contacts.scale`` [m]. Only when ``status == "unique"``.
+    reference : ndarray, shape (3,)
+        The reference point (the contacts' centroid) [m].
+    velocities : ndarray, shape (k, 3), or None
+        Velocity of the body point at each contact for ``twist`` [m/s].
+    motion : dict or None
+        ``{"lift": [...], "slide": [...], "stay": [...]}`` (0-based) read from ``velocities``: stay
+        below :data:`MOTION_TOL` of the largest contact speed, lift with a normal speed above it,
+        slide otherwise (a zero-force contact the twist drags along its plate slides).
+    active : dict
+        The active set used, ``{"lift", "roll", "slide"}``.
+    nearest : ndarray, shape (6,), or None
+        The twist that meets the rolling, on-plate and non-penetration conditions exactly and the
+        sliding directions in least squares (equal to ``twist`` when unique); None when status is
+        ``"none"``.
+    nearest_motion : dict or None
+        ``motion`` of ``nearest``.
+    misalignment : dict
+        Sliding contact -> angle [rad] between the slip of ``nearest`` and ``-t_i`` (0 when exact;
+        ``pi`` when the contact does not move).
+    residual : float
+        Smallest singular value of the direction equations on the kinematic twists, relative (0 for
+        an exact twist).
+    """
+
+    status: str
+    twist: np.ndarray | None
+    reference: np.ndarray
+    velocities: np.ndarray | None
+    motion: dict | None
+    active: dict
+    nearest: np.ndarray | None = None
+    nearest_motion: dict | None = None
+    misalignment: dict = field(default_factory=dict)
+    residual: float = 0.0
+
+    def velocity_at(self, point, *, nearest: bool = False) -> np.ndarray:
+        """Velocity [m/s] of the body point at ``point`` (shape (..., 3)) for ``twist`` (or ``nearest``)."""
+        xi = self.nearest if nearest else self.twist
+        if xi is None:
+            raise InputError(f"no twist to evaluate: the onset twist's status is {self.status!r}")
+        p = np.asarray(point, dtype=float)
+        return xi[:3] + np.cross(xi[3:], p - self.reference)
+
+    def to_dict(self) -> dict:
+        def arr(a):
+            return None if a is None else [float(v) for v in np.ravel(a)]
+
+        return {
+            "status": self.status,
+            "twist": arr(self.twist),
+            "reference": arr(self.reference),
+            "motion": self.motion,
+            "nearest": arr(self.nearest),
+            "nearest_motion": self.nearest_motion,
+            "misalignment_deg": {str(i): float(np.degrees(a)) for i, a in self.misalignment.items()},
+            "residual": float(self.residual),
+        }
+
+
+def _null_space(a: np.ndarray, n: int, tol: float) -> np.ndarray:
+    """Orthonormal basis (n, m) of the null space of ``a`` (rows normalized to unit length first)."""
+    if a.shape[0] == 0:
+        return np.eye(n)
+    _, s, vt = np.linalg.svd(a)
+    rank = int((s > tol * max(s[0], 1.0)).sum())
+    return vt[rank:].T
+
+
+def _active_from(contacts: Contacts, forces: np.ndarray):
+    from ._conic import label_forces
+    from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE
+
+    lift, slide, stick = label_forces(contacts, forces, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
+    return {"lift": sorted(int(i) for i in lift), "roll": sorted(int(i) for i in stick),
+            "slide": sorted(int(i) for i in slide)}
+
+
+def _resolve(contacts, at, xy, forces, active, direction):
+    """(forces (k, 3), active set, outward normal (2,) or None) from the ``at`` argument."""
+    from .region import BoundaryPiece, SupportPoint
+
+    if isinstance(at, SupportPoint):
+        f = np.asarray(at.forces, dtype=float)
+        act = {"lift": list(at.lift), "roll": list(at.stick), "slide": list(at.slide)}
+        d = np.asarray(at.direction, dtype=float)
+    elif isinstance(at, BoundaryPiece):
+        if xy is None:
+            raise InputError("a BoundaryPiece needs xy=: the boundary point (2,) [m] at which to take its forces")
+        p = np.asarray(xy, dtype=float)
+        if p.shape != (2,) or not np.isfinite(p).all():
+            raise InputError(f"xy must be a finite point of shape (2,), got {xy!r}")
+        pts = np.asarray(at.points, dtype=float)
+        fs = np.asarray(at.forces, dtype=float)
+        j, t = _nearest_on_polyline(pts, p)
+        f = fs[j] if t == 0.0 or len(pts) == 1 else (1 - t) * fs[j] + t * fs[j + 1]
+        m = at.motion
+        act = {"lift": list(m.get("lift", [])), "roll": list(m.get("roll", [])), "slide": list(m.get("slide", []))}
+        if at.normals is not None and len(at.normals) == len(pts):
+            nr = np.asarray(at.normals, dtype=float)
+            d = nr[j] if t == 0.0 or len(pts) == 1 else (1 - t) * nr[j] + t * nr[j + 1]
+        elif len(pts) >= 2:
+            e = pts[min(j + 1, len(pts) - 1)] - pts[min(j, len(pts) - 2)]
+            d = np.array([e[1], -e[0]])  # counter-clockwise pieces: outward is to the right
+        else:
+            d = None
+    else:
+        if forces is None and at is None:
+            raise InputError("give a SupportPoint, a BoundaryPiece with xy=, or forces= (k, 3)")
+        f = np.asarray(at if forces is None else forces, dtype=float)
+        act = None
+        d = None
+    if f.shape != (contacts.k, 3) or not np.isfinite(f).all():
+        raise InputError(f"forces must be finite with shape ({contacts.k}, 3), got shape {np.shape(f)}")
+    if active is not None:
+        act = {key: sorted(int(i) for i in active.get(key, [])) for key in ("lift", "roll", "slide")}
+        # a "stay"/"stick" key (the simulator's or SupportPoint's name) counts as rolling
+        act["roll"] = sorted(set(act["roll"]) | {int(i) for key in ("stay", "stick") for i in active.get(key, [])})
+    if act is None:
+        act = _active_from(contacts, f)
+    seen = act["lift"] + act["roll"] + act["slide"]
+    if sorted(seen) != list(range(contacts.k)):
+        raise InputError(
+            f"the active set must name each of the {contacts.k} contacts exactly once (lift, roll, slide), got {act!r}"
+        )
+    if direction is not None:
+        d = np.asarray(direction, dtype=float)
+    if d is not None:
+        if d.shape != (2,) or not np.isfinite(d).all() or np.linalg.norm(d) == 0:
+            raise InputError(f"direction must be a nonzero outward normal of shape (2,), got {direction!r}")
+        d = d / np.linalg.norm(d)
+    return f, {key: sorted(int(i) for i in v) for key, v in act.items()}, d
+
+
+def _nearest_on_polyline(pts: np.ndarray, p: np.ndarray):
+    if len(pts) == 1:
+        return 0, 0.0
+    best, arg = np.inf, (0, 0.0)
+    for a in range(len(pts) - 1):
+        ab = pts[a + 1] - pts[a]
+        t = float(np.clip((p - pts[a]) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0))
+        dist = float(np.linalg.norm(pts[a] + t * ab - p))
+        if dist < best:
+            best, arg = dist, (a, t)
+    return arg
+
+
+def _motion_of(contacts: Contacts, vel: np.ndarray, tol: float) -> dict:
+    speed = np.linalg.norm(vel, axis=1)
+    top = float(speed.max()) if len(speed) else 0.0
+    out = {"lift": [], "slide": [], "stay": []}
+    for i in range(contacts.k):
+        un = float(vel[i] @ contacts.normals[i])
+        if speed[i] <= tol * top:
+            out["stay"].append(i)
+        elif un > tol * top:
+            out["lift"].append(i)
+        else:
+            out["slide"].append(i)
+    return out
+
+
+def onset_twist(
+    contacts: Contacts,
+    at=None,
+    *,
+    xy=None,
+    forces=None,
+    active: dict | None = None,
+    direction=None,
+    rank_tol: float = RANK_TOL,
+    motion_tol: float = MOTION_TOL,
+) -> OnsetTwist:
+    """The kinematically consistent onset twist at a boundary point (any k, point contacts).
+
+    Parameters
+    ----------
+    contacts : Contacts
+    at : SupportPoint, BoundaryPiece or array_like of shape (k, 3), optional
+        The boundary point: a support point (its forces, labels and direction), a typed piece
+        (with ``xy``: its forces interpolated at the point of the piece nearest to ``xy``, its
+        motion as the active set, its normal as the direction), or the witness forces themselves
+        (for unit weight [-]; same as ``forces=``).
+    xy : array_like, shape (2,), optional
+        With a piece: the boundary point [m].
+    forces : array_like, shape (k, 3), optional
+        Witness forces [-] (instead of ``at``).
+    active : dict, optional
+        ``{"lift": [...], "roll": [...], "slide": [...]}`` (0-based; ``"stay"``/``"stick"`` read as
+        roll). Default: the piece's motion, the support point's labels, or the forces labelled with
+        the support oracle's tolerances.
+    direction : array_like, shape (2,), optional
+        Outward normal ``d`` of the supporting line; fixes the sense of the twist
+        (``omega . (e x d) >= 0``). Without it (and without one from ``at``) a twist whose sense
+        the other conditions leave open is ``"ambiguous"``.
+    rank_tol : float
+        Relative singular-value threshold of the null spaces (:data:`RANK_TOL`).
+    motion_tol : float
+        Relative speed threshold of the per-contact motion (:data:`MOTION_TOL`).
+
+    Returns
+    -------
+    OnsetTwist
+
+    Raises
+    ------
+    InputError
+        Forces of the wrong shape, an active set that does not name every contact once, a piece
+        without ``xy``, a zero direction, or soft-finger contacts (point contacts only).
+
+    Examples
+    --------
+    A tripod tipping over its edge ``x0 x1``: the twist turns about that edge, ``x2`` lifts.
+
+    >>> import numpy as np, poise
+    >>> c = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, mu=0.5)
+    >>> f = np.array([[0, 0, 0.5], [0, 0, 0.5], [0, 0, 0]])
+    >>> t = poise.onset_twist(c, forces=f, direction=[0, -1])
+    >>> t.status, t.motion
+    ('unique', {'lift': [2], 'slide': [], 'stay': [0, 1]})
+    >>> np.round(t.twist[3:] / np.linalg.norm(t.twist[3:]), 12).tolist()
+    [1.0, 0.0, 0.0]
+    """
+    if not isinstance(contacts, Contacts):
+        raise InputError(f"contacts must be a poise.Contacts, got {type(contacts).__name__}")
+    if contacts.torsional is not None and np.any(contacts.torsional > 0):
+        raise InputError("onset_twist handles point contacts only; these contacts have torsional friction")
+    f, act, d = _resolve(contacts, at, xy, forces, active, direction)
+    P, N = contacts.points, contacts.normals
+    L = float(contacts.scale)
+    ref = P.mean(axis=0)
+    R = (P - ref) / L
+
+    def row(i, a):  # a . u_i on the scaled twist (v, L omega): a . v + (r_i x a) . (L omega)
+        return np.concatenate([a, np.cross(R[i], a)])
+
+    eq, dirs, ineq = [], [], []
+    tdir = {}
+    for i in act["roll"]:
+        eq += [row(i, a) for a in np.eye(3)]
+    for i in act["slide"]:
+        n = N[i]
+        t = f[i] - (f[i] @ n) * n
+        nt = np.linalg.norm(t)
+        eq.append(row(i, n))
+        if nt <= 1e-12 * max(np.linalg.norm(f[i]), 1e-300):
+            continue  # no tangential force: nothing to slide against (cannot be on a cone's boundary)
+        t = t / nt
+        tdir[i] = t
+        dirs.append(row(i, np.cross(n, t)))
+        ineq.append(row(i, -t))
+    for i in act["lift"]:
+        ineq.append(row(i, N[i]))
+    if d is not None:
+        axis = np.cross(_E, np.array([d[0], d[1], 0.0]))
+        ineq.append(np.concatenate([np.zeros(3), axis]))
+    eq = np.array(eq).reshape(-1, 6)
+    dirs = np.array(dirs).reshape(-1, 6)
+    ineq = np.array(ineq).reshape(-1, 6)
+
+    def unscale(y):
+        return np.concatenate([y[:3], y[3:] / L])
+
+    def finish(status, xi, near, resid, mis):
+        vel = None if xi is None else xi[:3] + np.cross(xi[3:], P - ref)
+        vnear = None if near is None else near[:3] + np.cross(near[3:], P - ref)
+        return OnsetTwist(
+            status=status,
+            twist=xi,
+            reference=ref,
+            velocities=vel,
+            motion=None if vel is None else _motion_of(contacts, vel, motion_tol),
+            active=act,
+            nearest=near,
+            nearest_motion=None if vnear is None else _motion_of(contacts, vnear, motion_tol),
+            misalignment=mis,
+            residual=float(resid),
+        )
+
+    B = _null_space(eq, 6, rank_tol)  # twists meeting rolling and on-plate conditions
+    m = B.shape[1]
+    if m == 0:
+        return finish("none", None, None, np.nan, {})
+    QB = dirs @ B
+    if QB.shape[0]:
+        _, s, wt = np.linalg.svd(QB, full_matrices=True)
+        sv = np.zeros(m)
+        sv[: len(s)] = s
+        order = np.argsort(sv)
+        sv, W = sv[order], wt[order].T  # columns: directions in the null space, by misfit
+    else:
+        sv, W = np.zeros(m), np.eye(m)
+    exact = sv <= rank_tol
+    G = ineq @ B
+    G = G / np.maximum(np.linalg.norm(ineq, axis=1), 1e-300)[:, None] if G.shape[0] else G
+    tol_g = rank_tol * 10
+
+    def misalign(y):
+        xi = unscale(B @ y)
+        out = {}
+        for i, t in tdir.items():
+            u = xi[:3] + np.cross(xi[3:], P[i] - ref)
+            nu = np.linalg.norm(u)
+            out[int(i)] = float(np.pi) if nu <= 1e-12 else float(np.arccos(np.clip(-(u @ t) / nu, -1.0, 1.0)))
+        return out
+
+    def normed(y):
+        xi = unscale(B @ y)
+        return xi / np.linalg.norm(np.concatenate([xi[:3], L * xi[3:]]))
+
+    p = int(exact.sum())
+    if p >= 1:
+        ray = _single_ray(G @ W[:, :p], tol_g)
+        if ray is None:
+            return finish("ambiguous", None, None, 0.0, {})
+        if not isinstance(ray, str):
+            y = W[:, :p] @ ray
+            return finish("unique", normed(y), normed(y), 0.0, misalign(y))
+    # no exact twist: the one that meets the kinematic conditions and the inequalities exactly
+    # and the sliding directions in least squares
+    y, resid = _nearest(QB, G, tol_g)
+    if y is None:
+        return finish("none", None, None, np.nan, {})
+    return finish("inconsistent", None, normed(y), resid, misalign(y))
+
+
+def _nearest(qb: np.ndarray, g: np.ndarray, tol: float):
+    """``min |qb y|`` over unit ``y`` with ``g y >= 0``: on each face of the cone (some rows of ``g``
+    held at zero) the minimizers are eigenvectors of ``qb^T qb`` on that face's subspace, so all
+    faces' eigenvectors (both signs) are tried and the best feasible one kept. Returns
+    ``(y, misfit)`` or ``(None, nan)`` when the cone is ``{0}``."""
+    from itertools import combinations
+
+    m = qb.shape[1]
+    rows = g.shape[0]
+    best, arg = np.inf, None
+    for size in range(0, min(rows, m - 1) + 1):
+        for face in combinations(range(rows), size):
+            basis = _null_space(g[list(face)], m, RANK_TOL) if face else np.eye(m)
+            if basis.shape[1] == 0:
+                continue
+            h = qb @ basis
+            if h.shape[0]:
+                _, s, vt = np.linalg.svd(h, full_matrices=True)
+                sv = np.zeros(basis.shape[1])
+                sv[: len(s)] = s
+                vecs = vt.T
+            else:
+                sv, vecs = np.zeros(basis.shape[1]), np.eye(basis.shape[1])
+            for j in range(basis.shape[1]):
+                for sgn in (1.0, -1.0):
+                    y = sgn * basis @ vecs[:, j]
+                    if rows and not (g @ y >= -tol).all():
+                        continue
+                    if sv[j] < best - 1e-15:
+                        best, arg = float(sv[j]), y
+    if arg is None:
+        return None, float("nan")
+    return arg, best
+
+
+def _single_ray(g: np.ndarray, tol: float):
+    """For the cone ``{z : g z >= 0}`` (``z`` in R^p, p >= 2): a unit ``z`` if it is one ray,
+    ``"none"`` if it is ``{0}``, None if it is larger."""
+    from scipy.optimize import linprog
+
+    p = g.shape[1]
+    if g.shape[0] == 0:
+        return None
+    # the cone is {0} iff no z with g z >= 0 and sum(g z) = 1 exists and g has full column rank
+    if np.linalg.matrix_rank(g, tol=tol) < p:
+        return None  # a line of twists meets every inequality with equality
+    found = []
+    for sgn in (1.0, -1.0):
+        for k in range(p):
+            c = np.zeros(p)
+            c[k] = -sgn
+            res = linprog(c, A_ub=-g, b_ub=np.zeros(g.shape[0]), bounds=[(-1, 1)] * p, method="highs")
+            if res.status == 0 and np.linalg.norm(res.x) > 1e-9:
+                found.append(res.x / np.linalg.norm(res.x))
+    if not found:
+        return "none"
+    z0 = found[0]
+    if all(np.linalg.norm(z - z0) <= 1e-6 for z in found):
+        return z0
+    return None
