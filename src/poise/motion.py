@@ -50,7 +50,10 @@ conditions in least squares, with the angles it misses them by (``misalignment``
     Twists keep the contacts on their plates but none slides every sliding contact against its
     friction force: ``nearest`` and ``misalignment`` only.
 ``"none"``
-    No nonzero twist meets the kinematic conditions (the active set locks the body).
+    No nonzero twist meets the conditions: the rolling and on-plate conditions lock the body, or
+    every twist they allow presses a zero-force contact into its plate (or slides a contact along
+    its friction force). ``nearest`` is then the allowed twist that breaks the inequalities least
+    and ``violation`` the rate at which it does (a soft contact model can follow it).
 """
 
 from __future__ import annotations
@@ -99,8 +102,10 @@ class OnsetTwist:
         The active set used, ``{"lift", "roll", "slide"}``.
     nearest : ndarray, shape (6,), or None
         The twist that meets the rolling, on-plate and non-penetration conditions exactly and the
-        sliding directions in least squares (equal to ``twist`` when unique); None when status is
-        ``"none"``.
+        sliding directions in least squares (equal to ``twist`` when unique); with status
+        ``"none"``, the kinematic twist that breaks the inequalities least (see ``violation``);
+        None when no nonzero twist keeps the rolling contacts fixed and the sliding ones on their
+        plates.
     nearest_motion : dict or None
         ``motion`` of ``nearest``.
     misalignment : dict
@@ -109,6 +114,10 @@ class OnsetTwist:
     residual : float
         Smallest singular value of the direction equations on the kinematic twists, relative (0 for
         an exact twist).
+    violation : float
+        With ``status == "none"``: ``nearest`` is the kinematic twist that breaks the inequalities
+        least, and this is the largest rate at which it does (a zero-force contact's speed into its
+        plate, or a sliding contact's speed along its friction force, per unit twist). 0 otherwise.
     """
 
     status: str
@@ -121,6 +130,7 @@ class OnsetTwist:
     nearest_motion: dict | None = None
     misalignment: dict = field(default_factory=dict)
     residual: float = 0.0
+    violation: float = 0.0
 
     def velocity_at(self, point, *, nearest: bool = False) -> np.ndarray:
         """Velocity [m/s] of the body point at ``point`` (shape (..., 3)) for ``twist`` (or ``nearest``)."""
@@ -143,6 +153,7 @@ class OnsetTwist:
             "nearest_motion": self.nearest_motion,
             "misalignment_deg": {str(i): float(np.degrees(a)) for i, a in self.misalignment.items()},
             "residual": float(self.residual),
+            "violation": float(self.violation),
         }
 
 
@@ -339,9 +350,15 @@ def onset_twist(
         ineq.append(row(i, -t))
     for i in act["lift"]:
         ineq.append(row(i, N[i]))
-    if d is not None:
-        axis = np.cross(_E, np.array([d[0], d[1], 0.0]))
-        ineq.append(np.concatenate([np.zeros(3), axis]))
+    weight = float(f[:, 2].sum())
+    if d is not None and weight > 0:
+        # the CoM just beyond the boundary, c + eps d, does not rise (eq. 5 gives c from the forces):
+        # -e . v_com = -e . v - (L omega) . ((c + eps d - x_ref) / L x e) >= 0; at a tip-over the
+        # first term vanishes and the second is eps omega . (e x d), the dual certificate's sense
+        tau = np.cross(P, f).sum(axis=0)
+        com = np.array([-tau[1], tau[0]]) / weight + MOTION_TOL * L * d
+        r = np.array([com[0] - ref[0], com[1] - ref[1], 0.0]) / L
+        ineq.append(np.concatenate([-_E, -np.cross(r, _E)]))
     eq = np.array(eq).reshape(-1, 6)
     dirs = np.array(dirs).reshape(-1, 6)
     ineq = np.array(ineq).reshape(-1, 6)
@@ -349,7 +366,7 @@ def onset_twist(
     def unscale(y):
         return np.concatenate([y[:3], y[3:] / L])
 
-    def finish(status, xi, near, resid, mis):
+    def finish(status, xi, near, resid, mis, viol=0.0):
         vel = None if xi is None else xi[:3] + np.cross(xi[3:], P - ref)
         vnear = None if near is None else near[:3] + np.cross(near[3:], P - ref)
         return OnsetTwist(
@@ -363,6 +380,7 @@ def onset_twist(
             nearest_motion=None if vnear is None else _motion_of(contacts, vnear, motion_tol),
             misalignment=mis,
             residual=float(resid),
+            violation=float(viol),
         )
 
     B = _null_space(eq, 6, rank_tol)  # twists meeting rolling and on-plate conditions
@@ -408,8 +426,38 @@ def onset_twist(
     # and the sliding directions in least squares
     y, resid = _nearest(QB, G, tol_g)
     if y is None:
-        return finish("none", None, None, np.nan, {})
+        # no twist meets the inequalities: the one that violates them least (a rigid body cannot
+        # move so; a soft contact model may, by pressing a foot into its plate at that rate)
+        y, viol = _least_violation(G)
+        return finish("none", None, normed(y), np.nan, misalign(y), viol)
     return finish("inconsistent", None, normed(y), resid, misalign(y))
+
+
+def _least_violation(g: np.ndarray):
+    """The unit ``y`` that maximizes ``min_j (g y)_j`` (rows of ``g`` unit), and
+    ``-min_j (g y)_j``: the largest rate (per unit twist) at which it breaks an inequality.
+
+    The problem is homogeneous, so it is solved on the unit sphere of the (small) null space by
+    enumeration: both signs for one dimension, 3600 directions for two, a Fibonacci sphere of 4000
+    for three, 4000 seeded random directions beyond (a diagnostic, not a certificate)."""
+    m = g.shape[1]
+    if m == 1:
+        cand = np.array([[1.0], [-1.0]])
+    elif m == 2:
+        a = np.linspace(0, 2 * np.pi, 3600, endpoint=False)
+        cand = np.column_stack([np.cos(a), np.sin(a)])
+    elif m == 3:
+        i = np.arange(4000) + 0.5
+        z = 1 - 2 * i / 4000
+        rho = np.sqrt(1 - z * z)
+        phi = np.pi * (3 - np.sqrt(5)) * i
+        cand = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
+    else:
+        cand = np.random.default_rng(0).standard_normal((4000, m))
+        cand /= np.linalg.norm(cand, axis=1)[:, None]
+    worst = (cand @ g.T).min(axis=1) if g.shape[0] else np.zeros(len(cand))
+    j = int(np.argmax(worst))
+    return cand[j], float(max(0.0, -worst[j]))
 
 
 def _nearest(qb: np.ndarray, g: np.ndarray, tol: float):

@@ -240,7 +240,9 @@ def experiment(
             stacklevel=2,
         )
     opts = dict(sim_options or {})
+    from .mujoco_model import DEFAULTS
 
+    label_fraction = float(opts.get("label_fraction", DEFAULTS["label_fraction"]))
     trials = 0
 
     def run(s: float, u: np.ndarray) -> SimResult:
@@ -253,7 +255,7 @@ def experiment(
         trials = 0
         angle = first_angle + 2 * np.pi * index / rays
         u = np.array([np.cos(angle), np.sin(angle)])
-        pred = predict_along_ray(region, start, u, junction_tol=junction_tol)
+        pred = predict_along_ray(region, start, u, junction_tol=junction_tol, label_fraction=label_fraction)
         rho = pred["distance"]
         inside = run(lo_frac * rho, u)
         outside = run(hi_frac * rho, u)
@@ -331,6 +333,7 @@ def experiment(
             twist_status=pred["twist"].status if pred.get("twist") is not None else "",
             twist_motion=pred.get("twist_motion"),
             twist_sliding_directions=pred.get("twist_sliding_directions", {}),
+            twist_seen_motion=pred.get("twist_seen_motion"),
         )
         results.append(ray)
         if progress is not None:

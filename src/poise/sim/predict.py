@@ -77,29 +77,90 @@ def _nearest_forces(points: np.ndarray, forces, p: np.ndarray):
     return (1 - t) * forces[a] + t * forces[a + 1]
 
 
-def _twist_prediction(out: dict, contacts: Contacts, at, **kw) -> None:
+def marker_motion(contacts: Contacts, velocities, label_fraction: float) -> dict:
+    """The contacts' motion as the simulator's foot markers would label it at the onset.
+
+    From rest the body's displacement at the onset is along its onset twist, so each foot's gap
+    (normal) and slip (tangential) displacement are proportional to the normal and tangential parts
+    of its velocity. :func:`~poise.sim.simulate` stops when some foot's gap or slip reaches
+    ``move_tol`` and labels a foot ``lift`` when its gap exceeds ``label_fraction * move_tol``,
+    else ``slide`` when its slip does, else ``stay``; this applies the same rule to the velocities
+    (shape (k, 3), any common scale). A foot that leaves its plate at a shallow angle is therefore
+    *seen* sliding although it lifts.
+    """
+    vel = np.asarray(velocities, dtype=float)
+    un = np.einsum("ij,ij->i", vel, contacts.normals)
+    ut = np.linalg.norm(vel - un[:, None] * contacts.normals, axis=1)
+    top = float(max(np.maximum(un, 0.0).max(), ut.max()))
+    out = {"lift": [], "slide": [], "stay": []}
+    for i in range(contacts.k):
+        if top > 0 and un[i] > label_fraction * top:
+            out["lift"].append(i)
+        elif top > 0 and ut[i] > label_fraction * top:
+            out["slide"].append(i)
+        else:
+            out["stay"].append(i)
+    return out
+
+
+def _merge(active: dict, twist_motion: dict, k: int) -> dict:
+    """The loaded contacts as the active set says (roll: stay; slide: slide), the zero-force ones as
+    the twist moves them (lift, slide = dragged along the plate, or stay)."""
+    out = {"lift": [], "slide": [], "stay": []}
+    lift = {int(i) for i in active.get("lift", [])}
+    for i in range(k):
+        if i in lift:
+            key = next(key for key in ("lift", "slide", "stay") if i in twist_motion[key])
+        else:
+            key = "slide" if i in active.get("slide", []) else "stay"
+        out[key].append(i)
+    return out
+
+
+def _twist_prediction(out: dict, contacts: Contacts, at, label_fraction: float | None = None, **kw) -> None:
     """Add the onset twist's motion to a prediction (``twist``, ``twist_motion``,
-    ``twist_sliding_directions``): the unique consistent twist's, else the nearest kinematic twist's
-    (status ``"inconsistent"``: the contacts stay on their plates, the slip directions miss the
-    friction forces), else nothing (``twist_motion`` None)."""
+    ``twist_seen_motion``, ``twist_sliding_directions``).
+
+    The twist used is the unique consistent one, else the nearest kinematic one (status
+    ``"inconsistent"``: the contacts stay on their plates, the slip directions miss the friction
+    forces), else none (the motions are then None). It decides the zero-force contacts only (lift,
+    dragged along the plate, stay); the loaded contacts move as the active set says: where no twist
+    is consistent, the nearest one's speeds at loaded contacts are not a prediction."""
     from ..errors import PoiseError
     from ..motion import onset_twist
 
+    out.update(twist=None, twist_motion=None, twist_seen_motion=None, twist_sliding_directions={})
     try:
         tw = onset_twist(contacts, at, **kw)
     except PoiseError:  # e.g. soft-finger contacts: a prediction without a twist is still one
-        out.update(twist=None, twist_motion=None, twist_sliding_directions={})
         return
+    out["twist"] = tw
     xi = tw.twist if tw.status == "unique" else (tw.nearest if tw.status == "inconsistent" else None)
-    motion = tw.motion if tw.status == "unique" else (tw.nearest_motion if xi is not None else None)
+    if tw.status == "none" and tw.nearest is not None and label_fraction is not None:
+        # no rigid twist, but one that presses zero-force feet into their plates slower than the
+        # markers' threshold (the soft contacts take that up): the feet it presses are dragged
+        vel = tw.nearest[:3] + np.cross(tw.nearest[3:], contacts.points - tw.reference)
+        top = float(np.linalg.norm(vel, axis=1).max())
+        un = np.einsum("ij,ij->i", vel, contacts.normals)
+        lift = list(tw.active["lift"])
+        press = float(max(0.0, -un[lift].min())) / top if lift and top > 0 else 0.0
+        out["twist_press"] = press
+        if press <= label_fraction and tw.violation <= label_fraction * top:
+            xi = tw.nearest
+    if xi is None:
+        return
+    active = tw.active
+    vel = xi[:3] + np.cross(xi[3:], contacts.points - tw.reference)
+    kin = tw.motion if tw.status == "unique" else tw.nearest_motion
+    out["twist_motion"] = _merge(active, kin, contacts.k)
+    if label_fraction is not None:
+        out["twist_seen_motion"] = _merge(active, marker_motion(contacts, vel, label_fraction), contacts.k)
     dirs = {}
-    if xi is not None:
-        vel = xi[:3] + np.cross(xi[3:], contacts.points - tw.reference)
-        for i in motion["slide"]:
-            v = vel[i] - (vel[i] @ contacts.normals[i]) * contacts.normals[i]
-            if np.linalg.norm(v) > 0:
-                dirs[int(i)] = v / np.linalg.norm(v)
-    out.update(twist=tw, twist_motion=motion, twist_sliding_directions=dirs)
+    for i in out["twist_motion"]["slide"]:
+        v = vel[i] - (vel[i] @ contacts.normals[i]) * contacts.normals[i]
+        if np.linalg.norm(v) > 0:
+            dirs[int(i)] = v / np.linalg.norm(v)
+    out["twist_sliding_directions"] = dirs
 
 
 def _vertex_type(v) -> str:
@@ -115,7 +176,7 @@ def _vertex_type(v) -> str:
     return "?"
 
 
-def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
+def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3, label_fraction: float | None = None):
     """Where and how the predicted boundary is crossed along one ray.
 
     Parameters
@@ -129,6 +190,10 @@ def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
         Unit ray direction.
     junction_tol : float
         A hit within this distance [m] of another piece counts as near a junction.
+    label_fraction : float, optional
+        The simulator's foot-label threshold (:func:`~poise.sim.simulate`); when given,
+        ``twist_seen_motion`` is the twist's motion as the foot markers would label it
+        (:func:`marker_motion`), else None.
 
     Returns
     -------
@@ -139,6 +204,7 @@ def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
         (:class:`~poise.motion.OnsetTwist` or None), ``twist_motion`` (the contacts' motion under
         the unique twist, or under the nearest kinematic twist when no twist slides every sliding
         contact against its friction force; None when no twist exists) and
+        ``twist_seen_motion`` (the same, labelled by the foot markers' rule) and
         ``twist_sliding_directions`` (contact -> unit slip direction (3,) of that twist).
     """
     start = np.asarray(start, dtype=float)
@@ -156,6 +222,7 @@ def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
         "alternatives": (),
         "twist": None,
         "twist_motion": None,
+        "twist_seen_motion": None,
         "twist_sliding_directions": {},
     }
     pieces = tuple(getattr(region, "pieces", ()) or ())
@@ -172,7 +239,9 @@ def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
             out["sliding_directions"] = {
                 int(c): np.asarray(v, dtype=float) for c, v in piece.sliding_directions.items()
             }
-        _twist_prediction(out, region.contacts, piece, xy=hit, direction=_edge_normal(region.inner, hit))
+        _twist_prediction(
+            out, region.contacts, piece, label_fraction, xy=hit, direction=_edge_normal(region.inner, hit)
+        )
         others = [i for i in range(len(pieces)) if i != best and d[i] <= junction_tol]
         out["near_junction"] = bool(others)
         out["alternatives"] = tuple(_predicted_seen_form(pieces[i].motion, k) for i in others)
@@ -189,7 +258,7 @@ def predict_along_ray(region, start, direction, *, junction_tol: float = 1e-3):
     out["type"] = ctype
     out["motion"] = {"lift": sorted(v.lift), "slide": sorted(v.slide), "stay": sorted(v.stick)}
     out["sliding_directions"] = _slide_directions(region.contacts, v.forces, v.slide)
-    _twist_prediction(out, region.contacts, v)
+    _twist_prediction(out, region.contacts, v, label_fraction)
     near = [i for i in order if np.linalg.norm(xy[i] - hit) <= junction_tol and _vertex_type(verts[i]) != ctype]
     out["near_junction"] = bool(near)
     alts = []

@@ -129,6 +129,10 @@ class RayResult:
         A zero-force foot that twist drags along its plate is predicted to slide.
     twist_sliding_directions : dict
         Contact -> unit slip direction (3,) of that twist.
+    twist_seen_motion : dict or None
+        :attr:`twist_motion` as the simulator's foot markers label it (:func:`poise.sim.predict.marker_motion`:
+        the twist's normal and tangential displacement against the simulator's own
+        ``label_fraction``): a foot that leaves its plate at a shallow angle is seen sliding.
     """
 
     angle: float
@@ -154,6 +158,7 @@ class RayResult:
     twist_status: str = ""
     twist_motion: dict | None = None
     twist_sliding_directions: dict = field(default_factory=dict)
+    twist_seen_motion: dict | None = None
 
     @property
     def critical_xy(self) -> np.ndarray:
@@ -185,13 +190,23 @@ class RayResult:
 
     @property
     def twist_predicted_motion(self) -> dict:
-        """The motion the comparison uses: :attr:`twist_motion`, else the active set's."""
-        return self.twist_motion if self.twist_motion is not None else self.predicted_motion
+        """The motion the comparison uses: :attr:`twist_seen_motion`, else :attr:`twist_motion`, else
+        the active set's."""
+        for m in (self.twist_seen_motion, self.twist_motion):
+            if m is not None:
+                return m
+        return self.predicted_motion
 
     @property
     def match_twist(self) -> bool:
         """The motion seen is :attr:`twist_predicted_motion` (lifting and sliding feet both agree)."""
         return _seen_sets(self.seen_motion) == _seen_sets(self.twist_predicted_motion)
+
+    @property
+    def match_twist_kinematic(self) -> bool:
+        """The motion seen is :attr:`twist_motion` (a foot with any positive normal speed lifts)."""
+        m = self.twist_motion if self.twist_motion is not None else self.predicted_motion
+        return _seen_sets(self.seen_motion) == _seen_sets(m)
 
     @property
     def direction_errors_twist(self) -> dict:
@@ -284,7 +299,10 @@ class RayResult:
             "twist_status": self.twist_status,
             "twist_motion": None if self.twist_motion is None
             else {key: [int(i) for i in val] for key, val in self.twist_motion.items()},
+            "twist_seen_motion": None if self.twist_seen_motion is None
+            else {key: [int(i) for i in val] for key, val in self.twist_seen_motion.items()},
             "match_twist": bool(self.match_twist),
+            "match_twist_kinematic": bool(self.match_twist_kinematic),
             "direction_errors_twist_deg": {str(i): float(np.degrees(a)) for i, a in self.direction_errors_twist.items()},
         }
 
@@ -330,6 +348,7 @@ class ExperimentResult:
             "motion_match_or_neighbour": int(sum(r.match_or_neighbour for r in rays)),
             "motion_match_loaded": int(sum(r.match_loaded for r in rays)),
             "motion_match_twist": int(sum(r.match_twist for r in rays)),
+            "motion_match_twist_kinematic": int(sum(r.match_twist_kinematic for r in rays)),
             "max_creep_inside": float(max((r.rest_inside.creep for r in rays), default=float("nan"))),
             "trials": int(sum(r.n_trials for r in rays)),
         }
@@ -385,7 +404,7 @@ class ExperimentResult:
                     "creep_inside": r.rest_inside.creep,
                     "n_trials": r.n_trials,
                     "twist_status": r.twist_status,
-                    "twist_motion": motion_text(r.twist_motion, names=True) if r.twist_motion is not None else "",
+                    "twist_motion": motion_text(r.twist_predicted_motion, names=True),
                     "match_twist": int(r.match_twist),
                     "direction_error_twist_deg": float(np.degrees(max(r.direction_errors_twist.values())))
                     if r.direction_errors_twist
@@ -447,8 +466,8 @@ def format_table(result: ExperimentResult) -> str:
         f"rays {s['rays']}: at rest at {result.params.get('bracket', (0.97, 1.03))[0]:g} x predicted: {s['rest_inside']}, "
         f"moving at {result.params.get('bracket', (0.97, 1.03))[1]:g} x: {s['moved_outside']}, "
         f"|error| max {s['max_abs_error'] * 1e3:.3f} mm median {s['median_abs_error'] * 1e3:.3f} mm, "
-        f"within 1 mm: {s['within_1mm']}, motion matches: {s['motion_match_twist']} with the onset twist, "
-        f"{s['motion_match']} with the active set "
+        f"within 1 mm: {s['within_1mm']}, motion matches: {s['motion_match_twist']} with the onset twist "
+        f"({s['motion_match_twist_kinematic']} reading any lift speed as a lift), {s['motion_match']} with the active set "
         f"({s['motion_match_or_neighbour']} counting junction neighbours, {s['motion_match_loaded']} counting "
         f"unloaded feet dragged along as lifted), trials {s['trials']}\n"
     )
