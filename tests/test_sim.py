@@ -223,3 +223,23 @@ def test_experiment_types_numeric_regions_any_k():
     assert r.rest_inside.at_rest and r.moved_outside.moved
     assert abs(r.error) <= 1e-3
     assert r.match and r.match_loaded and r.dragged == ()
+
+
+def test_experiment_onset_twist_decides_the_unloaded_foot():
+    """quadruped-rough at mu 0.3, the ray at 240 degrees crosses an SSI piece with foot x1 at zero
+    force: the active set says it lifts, the simulator's marker sees it slide. The onset twist
+    lifts it at a shallow angle (normal speed below the markers' threshold of the largest
+    displacement rate), so the twist's prediction, read with the simulator's own rule, is a slide."""
+    c = poise.scene("quadruped-rough", mu=0.3)
+    res = experiment(c, rays=1, first_angle=np.radians(240.0))
+    r = res.rays[0]
+    assert r.predicted_type == "SSI" and r.predicted_motion["lift"] == [0]
+    assert r.twist_status in ("unique", "inconsistent")
+    assert r.twist_motion["lift"] == [0]  # kinematically it leaves its plate ...
+    assert r.twist_seen_motion["slide"] == [0, 1, 2]  # ... too slowly for the marker to call it a lift
+    foot = r.grid_trial.feet[0]
+    label = r.grid_trial.params["label_fraction"] * r.grid_trial.params["move_tol"]
+    assert 0 < foot.gap < label < foot.slip  # what the simulator measured: a small gap, a long slip
+    assert r.match_twist and not r.match
+    s = res.summary
+    assert s["motion_match_twist"] == 1 and s["motion_match"] == 0

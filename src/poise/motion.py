@@ -317,7 +317,7 @@ def onset_twist(
     >>> t = poise.onset_twist(c, forces=f, direction=[0, -1])
     >>> t.status, t.motion
     ('unique', {'lift': [2], 'slide': [], 'stay': [0, 1]})
-    >>> np.round(t.twist[3:] / np.linalg.norm(t.twist[3:]), 12).tolist()
+    >>> (np.round(t.twist[3:] / np.linalg.norm(t.twist[3:]), 12) + 0.0).tolist()
     [1.0, 0.0, 0.0]
     """
     if not isinstance(contacts, Contacts):
