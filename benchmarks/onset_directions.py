@@ -45,6 +45,7 @@ import numpy as np
 import poise
 from poise.sim import experiment, simulate, sliding_onsets_all3
 from poise.sim.mujoco_model import body_inertia
+from poise.sim.predict import predict_along_ray
 
 HERE = pathlib.Path(__file__).resolve().parent
 
@@ -87,7 +88,15 @@ def analyse(name, contacts, rays):
         feet = r.grid_trial.feet
         sim = {i: feet[i].direction for i in range(3)}
         fr = {i: _angle(sim[i], d) for i, d in r.predicted_sliding_directions.items()}
-        tw = {i: _angle(sim[i], d) for i, d in r.twist_sliding_directions.items()}
+        twist = predict_along_ray(region, res.start, r.direction)["twist"]
+        xi = twist.twist if twist.twist is not None else twist.nearest
+        tw = {}
+        if xi is not None:
+            vel = twist.velocity_at(contacts.points, nearest=twist.twist is None)
+            for i in range(3):
+                d = _tangent_unit(vel[i], contacts.normals[i])
+                if d is not None:
+                    tw[i] = _angle(sim[i], d)
         mass, com, inertia = body_inertia(contacts, r.grid_xy)
         roots = sliding_onsets_all3(contacts, r.grid_xy, mass=mass, com=com, inertia=inertia)
         dyn = None

@@ -32,6 +32,26 @@ a foot the piece lifts (zero force) may stay on its plate and be dragged along b
 :attr:`~poise.sim.results.RayResult.dragged` lists those carrying at most 5 % of the load, and
 ``match_loaded`` counts them as lifted.
 
+The onset twist decides the zero-force feet (:func:`poise.onset_twist`, docs/conventions.md "The onset
+twist"): at the hit the rigid twist that keeps rolling feet fixed, sliding feet on their plates
+(against their friction where possible) and zero-force feet out of their plates says whether each
+zero-force foot lifts, is dragged along its plate or stays; the loaded feet move as the active set
+says. That motion is read with the simulator's own marker rule
+(:func:`poise.sim.predict.marker_motion`), and ``RayResult.match_twist`` compares it with the motion
+seen (``match``, the active set's comparison, is kept beside it). Measured on quadruped-rough at
+mu 0.3 (12 rays): every former miss is a zero-force foot that the twist *lifts*, at a shallow angle
+(normal speed 0.11-0.18 of the largest displacement rate), and the simulator's foot indeed leaves
+its plate, by 0.08-0.18 mm when the fastest foot has moved 1 mm, below the 0.2 mm lift label: it
+was never dragged, it was labelled "slide". With the twist 12 of 12 rays match (active set: 8).
+
+Sliding directions at SSS onsets (``benchmarks/onset_directions.py``): no rigid twist slides the
+three feet against the static friction forces (status ``inconsistent``), and the rigid-body onset
+from rest (:func:`sliding_onsets_all3`) slides them within a few degrees of those directions; the
+simulated feet differ from both by up to 40 degrees because the simulator's own friction force does
+not oppose its slip: on the feet more than 15 degrees off the prediction, the simulator's mean
+friction force is a median 32 degrees off the simulated slip but only 11 degrees off the predicted
+friction direction (the feet chatter: zero normal force at about half of the checks).
+
 Where simulator and theory part: SSI pieces on tilted plates
 -----------------------------------------------------------
 The region is the set of CoM positions for which *some* balancing forces exist (weak stability).

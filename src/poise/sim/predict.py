@@ -155,8 +155,15 @@ def _twist_prediction(out: dict, contacts: Contacts, at, label_fraction: float |
     out["twist_motion"] = _merge(active, kin, contacts.k)
     if label_fraction is not None:
         out["twist_seen_motion"] = _merge(active, marker_motion(contacts, vel, label_fraction), contacts.k)
+    # slip directions: the twist's where it is exact, and for the feet it drags; a loaded foot's
+    # under a twist that is only nearest is not a prediction (the friction force's is kept)
     dirs = {}
+    lifted = set(active["lift"])
     for i in out["twist_motion"]["slide"]:
+        if tw.status != "unique" and i not in lifted:
+            if i in out["sliding_directions"]:
+                dirs[int(i)] = np.asarray(out["sliding_directions"][i], dtype=float)
+            continue
         v = vel[i] - (vel[i] @ contacts.normals[i]) * contacts.normals[i]
         if np.linalg.norm(v) > 0:
             dirs[int(i)] = v / np.linalg.norm(v)

@@ -224,7 +224,9 @@ class RayResult:
         """Feet predicted to lift (zero force at the boundary) that are seen sliding while carrying at
         most :data:`DRAG_LOAD` of the feet's total force at the onset: unloaded feet dragged along
         by the sliding body instead of separating. Whether a zero-force foot separates or stays on
-        its plate depends on the body's onset twist, which the active set does not fix."""
+        its plate depends on the body's onset twist, which the active set does not fix: see
+        :attr:`match_twist` (on the scenes measured these feet do leave their plates, at a shallow
+        angle the foot markers label "slide")."""
         feet = self.grid_trial.feet
         total = sum(float(np.linalg.norm(f.force)) for f in feet) or 1.0
         lift = set(self.predicted_motion.get("lift", []))
