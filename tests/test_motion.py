@@ -263,3 +263,27 @@ def test_marker_motion_reads_shallow_lifts_as_slides():
     vel = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.6, 0.0, 0.15]])
     assert marker_motion(c, vel, 0.2) == {"lift": [], "slide": [1, 2], "stay": [0]}
     assert marker_motion(c, vel, 0.1) == {"lift": [2], "slide": [1], "stay": [0]}
+
+
+def test_pressed_into_its_plate_is_none_with_the_least_violating_twist():
+    """Tipping about x0 x1 moves x2 straight up; under a ceiling (normal down) that presses it in:
+    no rigid twist, and the nearest one (the tip-over itself) breaks the condition at x2's speed."""
+    pts = [[0, 0, 0], [1, 0, 0], [0.5, 1, 0]]
+    nrm = [[0, 0, 1], [0, 0, 1], [0, 0, -1]]
+    c = poise.Contacts(pts, nrm, 0.5)
+    f = np.array([[0, 0, 0.5], [0, 0, 0.5], [0, 0, 0]])
+    tw = onset_twist(c, forces=f, active={"roll": [0, 1], "lift": [2]}, direction=[0, -1])
+    assert tw.status == "none" and tw.twist is None
+    vel = velocities(tw, c.points, nearest=True)
+    assert vel[2] @ c.normals[2] < 0  # pressed into the ceiling
+    assert np.linalg.norm(np.cross(unit(tw.nearest[3:]), [1.0, 0, 0])) <= 1e-9
+    assert tw.violation > 0
+
+
+def test_one_rolling_contact_leaves_several_twists():
+    """One rolling contact, the two others unloaded: every small turn about x0 that lifts both is
+    allowed, a cone of twists, not one."""
+    c = tilted_tripod()
+    f = np.zeros((3, 3))
+    f[0] = [0, 0, 1.0]
+    assert onset_twist(c, forces=f, active={"roll": [0], "lift": [1, 2]}).status == "ambiguous"

@@ -351,7 +351,8 @@ def onset_twist(
     for i in act["lift"]:
         ineq.append(row(i, N[i]))
     weight = float(f[:, 2].sum())
-    if d is not None and weight > 0:
+    has_descent = d is not None and weight > 0
+    if has_descent:
         # the CoM just beyond the boundary, c + eps d, does not rise (eq. 5 gives c from the forces):
         # -e . v_com = -e . v - (L omega) . ((c + eps d - x_ref) / L x e) >= 0; at a tip-over the
         # first term vanishes and the second is eps omega . (e x d), the dual certificate's sense
@@ -428,14 +429,15 @@ def onset_twist(
     if y is None:
         # no twist meets the inequalities: the one that violates them least (a rigid body cannot
         # move so; a soft contact model may, by pressing a foot into its plate at that rate)
-        y, viol = _least_violation(G)
+        y, viol = _least_violation(G, n_hard=1 if has_descent else 0)
         return finish("none", None, normed(y), np.nan, misalign(y), viol)
     return finish("inconsistent", None, normed(y), resid, misalign(y))
 
 
-def _least_violation(g: np.ndarray):
+def _least_violation(g: np.ndarray, n_hard: int = 0):
     """The unit ``y`` that maximizes ``min_j (g y)_j`` (rows of ``g`` unit), and
-    ``-min_j (g y)_j``: the largest rate (per unit twist) at which it breaks an inequality.
+    ``-min_j (g y)_j``: the largest rate (per unit twist) at which it breaks an inequality. The last
+    ``n_hard`` rows (the CoM's descent: what makes it an onset) are kept, not traded.
 
     The problem is homogeneous, so it is solved on the unit sphere of the (small) null space by
     enumeration: both signs for one dimension, 3600 directions for two, a Fibonacci sphere of 4000
@@ -455,9 +457,15 @@ def _least_violation(g: np.ndarray):
     else:
         cand = np.random.default_rng(0).standard_normal((4000, m))
         cand /= np.linalg.norm(cand, axis=1)[:, None]
-    worst = (cand @ g.T).min(axis=1) if g.shape[0] else np.zeros(len(cand))
+    gy = cand @ g.T
+    soft = gy[:, : g.shape[0] - n_hard]
+    worst = soft.min(axis=1) if soft.shape[1] else np.zeros(len(cand))
+    if n_hard:
+        keep = (gy[:, g.shape[0] - n_hard :] >= -RANK_TOL * 10).all(axis=1)
+        if keep.any():
+            worst = np.where(keep, worst, -np.inf)
     j = int(np.argmax(worst))
-    return cand[j], float(max(0.0, -worst[j]))
+    return cand[j], float(max(0.0, -gy[j].min()))
 
 
 def _nearest(qb: np.ndarray, g: np.ndarray, tol: float):
