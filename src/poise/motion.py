@@ -112,8 +112,9 @@ class OnsetTwist:
         Sliding contact -> angle [rad] between the slip of ``nearest`` and ``-t_i`` (0 when exact;
         ``pi`` when the contact does not move).
     residual : float
-        Smallest singular value of the direction equations on the kinematic twists, relative (0 for
-        an exact twist).
+        The direction misfit of ``nearest``: the norm of ``((n_i x t_i) . u_i)_i`` over the sliding
+        contacts for the unit scaled twist (positions in units of ``L``) [-]; 0 for an exact twist,
+        NaN when there is no nearest twist.
     violation : float
         With ``status == "none"``: ``nearest`` is the kinematic twist that breaks the inequalities
         least, and this is the largest rate at which it does (a zero-force contact's speed into its
