@@ -287,3 +287,47 @@ def test_one_rolling_contact_leaves_several_twists():
     f = np.zeros((3, 3))
     f[0] = [0, 0, 1.0]
     assert onset_twist(c, forces=f, active={"roll": [0], "lift": [1, 2]}).status == "ambiguous"
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_tripods_every_returned_twist_meets_its_conditions(seed):
+    """On random tame tripods, at points of every analytic piece: the statuses are the documented
+    ones, and every twist returned as unique meets the conditions, checked here from its velocities:
+    rolling contacts at rest, sliding ones on their plates against their friction force, zero-force
+    ones not entering their plates, and the CoM just beyond the boundary not rising."""
+    from poise.testing import random_tame_tripod
+
+    c = random_tame_tripod(np.random.default_rng(seed))
+    r = poise.region(c)
+    seen = set()
+    for piece in r.pieces:
+        idx = sorted({0, len(piece.points) // 3, len(piece.points) // 2, (2 * len(piece.points)) // 3})
+        for j in idx:
+            tw = onset_twist(c, piece, xy=piece.points[j])
+            seen.add((piece.type, tw.status))
+            assert tw.status in ("unique", "ambiguous", "inconsistent", "none")
+            if piece.type == "two-contact":
+                assert tw.status == "unique"
+            if tw.status != "unique":
+                assert tw.twist is None and tw.motion is None
+                continue
+            vel = velocities(tw, c.points)
+            top = np.linalg.norm(vel, axis=1).max()
+            f = piece.forces[j]
+            for i in piece.motion["roll"]:
+                assert np.linalg.norm(vel[i]) <= 1e-8 * top
+            for i in piece.motion["slide"]:
+                n = c.normals[i]
+                t = f[i] - (f[i] @ n) * n
+                assert abs(vel[i] @ n) <= 1e-8 * top
+                if np.linalg.norm(t) > 1e-9:
+                    assert np.linalg.norm(np.cross(vel[i], t)) <= 1e-6 * top * np.linalg.norm(t)
+                    assert vel[i] @ t <= 1e-9 * top * np.linalg.norm(t)
+            for i in piece.motion["lift"]:
+                assert vel[i] @ c.normals[i] >= -1e-8 * top
+            # the CoM (any height) just outside the piece descends or stays level
+            e = piece.points[min(j + 1, len(piece.points) - 1)] - piece.points[max(j - 1, 0)]
+            d = unit([e[1], -e[0]])
+            com = np.array([*(piece.points[j] + 1e-3 * c.scale * d), 0.3])
+            assert tw.velocity_at(com)[2] <= 1e-8 * top
+    assert any(t == "two-contact" for t, _ in seen)
