@@ -32,6 +32,26 @@ a foot the piece lifts (zero force) may stay on its plate and be dragged along b
 :attr:`~poise.sim.results.RayResult.dragged` lists those carrying at most 5 % of the load, and
 ``match_loaded`` counts them as lifted.
 
+The onset twist decides the zero-force feet (:func:`poise.onset_twist`, docs/conventions.md "The onset
+twist"): at the hit the rigid twist that keeps rolling feet fixed, sliding feet on their plates
+(against their friction where possible) and zero-force feet out of their plates says whether each
+zero-force foot lifts, is dragged along its plate or stays; the loaded feet move as the active set
+says. That motion is read with the simulator's own marker rule
+(:func:`poise.sim.predict.marker_motion`), and ``RayResult.match_twist`` compares it with the motion
+seen (``match``, the active set's comparison, is kept beside it). Measured on quadruped-rough at
+mu 0.3 (12 rays): every former miss is a zero-force foot that the twist *lifts*, at a shallow angle
+(normal speed 0.11-0.18 of the largest displacement rate), and the simulator's foot indeed leaves
+its plate, by 0.08-0.18 mm when the fastest foot has moved 1 mm, below the 0.2 mm lift label: it
+was never dragged, it was labelled "slide". With the twist 12 of 12 rays match (active set: 8).
+
+Sliding directions at SSS onsets (``benchmarks/onset_directions.py``): no rigid twist slides the
+three feet against the static friction forces (status ``inconsistent``), and the rigid-body onset
+from rest (:func:`sliding_onsets_all3`) slides them within a few degrees of those directions; the
+simulated feet differ from both by up to 40 degrees because the simulator's own friction force does
+not oppose its slip: on the feet more than 15 degrees off the prediction, the simulator's mean
+friction force is a median 32 degrees off the simulated slip but only 11 degrees off the predicted
+friction direction (the feet chatter: zero normal force at about half of the checks).
+
 Where simulator and theory part: SSI pieces on tilted plates
 -----------------------------------------------------------
 The region is the set of CoM positions for which *some* balancing forces exist (weak stability).
@@ -240,7 +260,9 @@ def experiment(
             stacklevel=2,
         )
     opts = dict(sim_options or {})
+    from .mujoco_model import DEFAULTS
 
+    label_fraction = float(opts.get("label_fraction", DEFAULTS["label_fraction"]))
     trials = 0
 
     def run(s: float, u: np.ndarray) -> SimResult:
@@ -253,7 +275,7 @@ def experiment(
         trials = 0
         angle = first_angle + 2 * np.pi * index / rays
         u = np.array([np.cos(angle), np.sin(angle)])
-        pred = predict_along_ray(region, start, u, junction_tol=junction_tol)
+        pred = predict_along_ray(region, start, u, junction_tol=junction_tol, label_fraction=label_fraction)
         rho = pred["distance"]
         inside = run(lo_frac * rho, u)
         outside = run(hi_frac * rho, u)
@@ -328,6 +350,10 @@ def experiment(
             sliding_onset_distance=float(sc),
             n_trials=trials,
             boundary_distance=_signed_boundary_distance(region.inner, crit_xy) if math.isfinite(crit) else float("nan"),
+            twist_status=pred["twist"].status if pred.get("twist") is not None else "",
+            twist_motion=pred.get("twist_motion"),
+            twist_sliding_directions=pred.get("twist_sliding_directions", {}),
+            twist_seen_motion=pred.get("twist_seen_motion"),
         )
         results.append(ray)
         if progress is not None:
