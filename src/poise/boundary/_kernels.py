@@ -221,10 +221,14 @@ def _sss_encode(F, N, S, T, mu, phi, err):
         for i in range(3):
             fs = F[p, i, 0] * S[i, 0] + F[p, i, 1] * S[i, 1] + F[p, i, 2] * S[i, 2]
             ft = F[p, i, 0] * T[i, 0] + F[p, i, 1] * T[i, 1] + F[p, i, 2] * T[i, 2]
-            a = math.atan2(ft, fs)
-            phi[p, i] = a
-            c = math.cos(a)
-            s_ = math.sin(a)
+            phi[p, i] = math.atan2(ft, fs)
+            r = math.hypot(fs, ft)  # cos and sin of that angle, without evaluating them
+            if r > 0.0:
+                c = fs / r
+                s_ = ft / r
+            else:
+                c = 1.0
+                s_ = 0.0
             for j in range(3):
                 u[i, j] = N[i, j] + mu[i] * S[i, j] * c + mu[i] * T[i, j] * s_
         for i in range(3):
