@@ -35,8 +35,8 @@ PIECE_COLORS = {"SSI": "tab:blue", "SSS": "tab:orange"}
 def table(results):
     lines = [
         "| stance | region | rays | at rest at 0.97 | moving at 1.03 | critical-CoM error median / max [mm] "
-        "| within 1 mm | onset match | match or junction neighbour |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| within 1 mm | onset match (active set) | match or junction neighbour | onset match (twist) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for res in results:
         s = res.summary
@@ -44,7 +44,8 @@ def table(results):
         lines.append(
             f"| {s['stance']} | {s['region_method']} | {n} | {100 * s['rest_inside'] / n:.0f} % "
             f"| {100 * s['moved_outside'] / n:.0f} % | {s['median_abs_error'] * 1e3:.2f} / {s['max_abs_error'] * 1e3:.2f} "
-            f"| {s['within_bound']}/{n} | {100 * s['motion_match'] / n:.0f} % | {100 * s['motion_match_or_neighbour'] / n:.0f} % |"
+            f"| {s['within_bound']}/{n} | {100 * s['motion_match'] / n:.0f} % | {100 * s['motion_match_or_neighbour'] / n:.0f} % "
+            f"| {100 * s['motion_match_twist'] / n:.0f} % |"
         )
     return "\n".join(lines)
 
@@ -59,7 +60,7 @@ def main(quick=False, save=False):
         d = ray.to_dict()
         print(f"  ray {np.degrees(ray.angle):5.1f} deg: predicted {ray.predicted_distance * 1e3:6.1f} mm "
               f"({ray.predicted['type']}), error {ray.error * 1e3:+.2f} mm, seen {d['seen_motion']}, "
-              f"{'match' if ray.match else 'MISMATCH'}")
+              f"{'match' if ray.match else 'MISMATCH'} (active set), {'match' if ray.match_twist else 'MISMATCH'} (twist)")
 
     results = []
     for lift in [None, *rx.GO2_FEET] if stances is None else stances:

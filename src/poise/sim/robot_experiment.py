@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from .predict import _polyline_distance, _ray_polygon_distance
+from .predict import _edge_normal, _polyline_distance, _ray_polygon_distance, _twist_prediction
 from .robot_model import (
     GO2_FEET,
     GO2_PLATES,
@@ -111,7 +111,7 @@ def _type_of(motion: dict, k: int) -> str:
     return f"{n_roll} roll {n_slide} slide"
 
 
-def predict_crossing(region, start, direction, *, junction_tol: float = 1e-3) -> dict:
+def predict_crossing(region, start, direction, *, junction_tol: float = 1e-3, label_fraction: float | None = None) -> dict:
     """Where a ray from ``start`` leaves the predicted region, and the onset motion expected there.
 
     The motion is the analytic piece's (when the region has typed pieces), else the labels of the
@@ -123,7 +123,10 @@ def predict_crossing(region, start, direction, *, junction_tol: float = 1e-3) ->
         ``distance`` [m], ``xy`` (2,), ``type`` (the piece's type, or for vertices e.g.
         ``"2 roll"`` / ``"1 roll 2 slide"``), ``motion`` (``{"lift", "slide", "stay"}``, 0-based),
         ``alternatives`` (motions of other pieces or vertices within ``junction_tol`` of the
-        crossing: a junction, where either neighbour's onset is expected).
+        crossing: a junction, where either neighbour's onset is expected), and the onset twist's
+        prediction as in :func:`poise.sim.predict_along_ray` (``twist``, ``twist_motion``,
+        ``twist_seen_motion``: the zero-force feet moved as the twist moves them, labelled with the
+        simulator's marker rule when ``label_fraction`` is given).
     """
     start = np.asarray(start, dtype=float)
     u = np.asarray(direction, dtype=float)
@@ -137,6 +140,7 @@ def predict_crossing(region, start, direction, *, junction_tol: float = 1e-3) ->
         motion = _motion_of_piece(pieces[best], k)
         alts = [_motion_of_piece(pieces[i], k) for i in np.flatnonzero(d <= junction_tol) if i != best]
         kind = pieces[best].type
+        twist_at, twist_kw = pieces[best], {"xy": hit}
     else:
         # the crossing lies on the inner polygon's edge between two support points; their witness
         # forces, interpolated, are a witness at the crossing (forces -> CoM is linear for unit
@@ -161,11 +165,16 @@ def predict_crossing(region, start, direction, *, junction_tol: float = 1e-3) ->
         motion = {"lift": sorted(lift), "slide": sorted(slide), "stay": sorted(stick)}
         alts = [_motion_of_vertex(verts[i]) for i in (a, b) if np.linalg.norm(xy[i] - hit) <= junction_tol]
         kind = _type_of(motion, k)
+        twist_at, twist_kw = forces, {"active": {"lift": sorted(lift), "slide": sorted(slide), "roll": sorted(stick)}}
     uniq = []
     for m in alts:
         if m != motion and m not in uniq:
             uniq.append(m)
-    return {"distance": dist, "xy": hit, "type": kind, "motion": motion, "alternatives": tuple(uniq)}
+    out = {"distance": dist, "xy": hit, "type": kind, "motion": motion, "alternatives": tuple(uniq),
+           "sliding_directions": {}}
+    _twist_prediction(out, region.contacts, twist_at, label_fraction, direction=_edge_normal(region.inner, hit),
+                      **twist_kw)
+    return out
 
 
 def _sets(m: dict):
@@ -221,6 +230,14 @@ class RobotRay:
         """``match``, or the crossing is at a junction and the motion is a neighbour's."""
         return self.match or any(_sets(self.onset.motion) == _sets(m) for m in self.predicted["alternatives"])
 
+    @property
+    def match_twist(self) -> bool:
+        """The feet seen lifting and sliding are the predicted ones, the zero-force feet moved as
+        the onset twist moves them and labelled with the simulator's marker rule (the active set's
+        prediction where no twist applies); see :func:`poise.sim.predict_along_ray`."""
+        seen = self.predicted.get("twist_seen_motion") or self.predicted["motion"]
+        return _sets(self.onset.motion) == _sets(seen)
+
     def to_dict(self, feet=None) -> dict:
         def names(m):
             return {key: [feet[i] if feet else int(i) for i in val] for key, val in m.items()}
@@ -242,6 +259,10 @@ class RobotRay:
             "seen_motion": names(self.onset.motion),
             "match": bool(self.match),
             "match_or_neighbour": bool(self.match_or_neighbour),
+            "twist_status": None if self.predicted.get("twist") is None else self.predicted["twist"].status,
+            "twist_seen_motion": None if self.predicted.get("twist_seen_motion") is None
+            else names(self.predicted["twist_seen_motion"]),
+            "match_twist": bool(self.match_twist),
             "com_shift_at_rest": float(np.linalg.norm(self.rest_inside.com_shift)),
             "rest_forces_per_weight": (np.asarray(self.rest_inside.forces) / self.rest_inside.weight).tolist(),
             "rest_friction_use": [num(v) for v in self.rest_inside.friction_use],
@@ -287,6 +308,7 @@ class RobotExperiment:
             "bound": float(bound),
             "motion_match": int(sum(x.match for x in r)),
             "motion_match_or_neighbour": int(sum(x.match_or_neighbour for x in r)),
+            "motion_match_twist": int(sum(x.match_twist for x in r)),
             "max_com_shift_at_rest": float(max((np.linalg.norm(x.rest_inside.com_shift) for x in r), default=float("nan"))),
             "trials": int(sum(x.n_trials for x in r)),
         }
@@ -372,7 +394,8 @@ def robot_experiment(
     for index in range(int(rays)):
         angle = first_angle + 2 * np.pi * index / rays
         u = np.array([np.cos(angle), np.sin(angle)])
-        pred = predict_crossing(region, start, u, junction_tol=junction_tol)
+        pred = predict_crossing(region, start, u, junction_tol=junction_tol,
+                                label_fraction={**SIM_DEFAULTS, **opts}["label_fraction"])
         rho = pred["distance"]
         n = 0
 
