@@ -146,14 +146,14 @@ def draw(results):
             u = np.array([np.cos(ray.angle), np.sin(ray.angle)])
             crit = res.start + ray.critical_distance * u
             ax.plot(*np.array([res.start, crit]).T, color="0.6", lw=0.7)
-            ax.plot(*crit, "o", ms=7, mfc="tab:green" if ray.match else "tab:red", mec="k")
+            ax.plot(*crit, "o", ms=7, mfc="tab:green" if ray.match_twist else "tab:red", mec="k")
         for kind, col in PIECE_COLORS.items():
             ax.plot([], [], lw=3, alpha=0.6, color=col, label=f"{kind} piece (tripods)")
-        ax.plot([], [], "o", mfc="tab:green", mec="k", label="critical CoM, onset as predicted")
+        ax.plot([], [], "o", mfc="tab:green", mec="k", label="critical CoM, onset as predicted (onset twist)")
         ax.plot([], [], "o", mfc="tab:red", mec="k", label="critical CoM, other onset")
         s = res.summary
         ax.set_title(f"{st.name}: error median {s['median_abs_error'] * 1e3:.2f} mm, max {s['max_abs_error'] * 1e3:.2f} mm, "
-                     f"match {s['motion_match']}/{s['rays']}", fontsize=10)
+                     f"match {s['motion_match_twist']}/{s['rays']} ({s['motion_match']} active set)", fontsize=10)
         ax.set_aspect("equal")
         ax.set_xlim(-0.32, 0.28)
         ax.set_ylim(-0.27, 0.27)
@@ -164,7 +164,7 @@ def draw(results):
     if bx is not None:
         for j, res in enumerate(results):
             err = np.array([r.error for r in res.rays]) * 1e3
-            col = ["tab:green" if r.match else "tab:red" for r in res.rays]
+            col = ["tab:green" if r.match_twist else "tab:red" for r in res.rays]
             bx.scatter(np.full(len(err), j) + np.linspace(-0.2, 0.2, len(err)), err, c=col, edgecolors="k", s=30)
         bx.axhspan(-1, 1, color="tab:blue", alpha=0.1, label="stated bound, 1 mm")
         bx.axhline(0, color="k", lw=0.7)

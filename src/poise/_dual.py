@@ -351,13 +351,28 @@ def certify(a: np.ndarray, b: np.ndarray, m: np.ndarray, y0: np.ndarray, *, max_
     return ok, y_out
 
 
+#: A dual iterate this many times larger than the first (after the first Newton steps) is taken as
+#: running off along a Farkas ray: the infeasibility certificate is sought at once (else Newton
+#: goes on first: on wide stances feasible CoMs near the boundary often need 6-25 steps).
+RUN_OFF = 1e3
+
+
 def decide(a: np.ndarray, b: np.ndarray, m: np.ndarray):
-    """Point tests for a batch: :func:`solve` briefly, :func:`certify` what is left, then
-    :func:`solve` again, warm, for what neither settled.
+    """Point tests for a batch: :func:`solve` briefly, more :func:`solve` steps where the dual
+    has not run off, :func:`certify` what is left, then :func:`solve` again, warm, for what none
+    settled.
 
     Parameters and returns as :func:`solve` (``y`` is a Farkas certificate where INFEASIBLE).
     """
-    status, v, y = solve(a, b, m, max_iter=8, max_halvings=4, y_big=1e8)
+    y0 = np.linalg.solve(np.matmul(a, np.swapaxes(a, 1, 2)), b[..., None])[..., 0]
+    status, v, y = solve(a, b, m, y0=y0, max_iter=5, max_halvings=4, y_big=1e8)
+    # undecided with a dual that has not run off (infeasible problems send it out along a Farkas
+    # ray within a few steps): most likely converging, so more Newton steps come first
+    left = np.flatnonzero(status == UNKNOWN)
+    slow = left[np.abs(y[left]).max(axis=1) <= RUN_OFF * np.maximum(np.abs(y0[left]).max(axis=1), 1.0)]
+    if len(slow):
+        s1, v1, y1 = solve(a[slow], b[slow], m[slow], y0=y[slow], max_iter=20, max_halvings=4, y_big=1e8)
+        status[slow], v[slow], y[slow] = s1, v1, y1
     left = np.flatnonzero(status == UNKNOWN)
     if len(left):
         ok, yc = certify(a[left], b[left], m[left], y[left], max_iter=100, max_halvings=30)

@@ -364,6 +364,10 @@ def _certify1_py(a, b, m, k, amax, y, iters, halvings, p, jac, w, hess, rhs, yt,
     return _farkas1(a, b, y, m, k, amax, g)
 
 
+#: As :data:`poise._dual.RUN_OFF` (the same schedule as :func:`poise._dual.decide`).
+_RUN_OFF = 1e3
+
+
 def _decide_all(a_all, which, b_all, m_all, status, v_all, y_all):
     """Point tests of problems ``j``: rows ``a_all[which[j]]``, right-hand side ``b_all[j]``, cone
     coefficients ``m_all[j]``; fills ``status`` (1 / 0 / -1), ``v_all`` (local witness forces)
@@ -402,7 +406,18 @@ def _decide_all(a_all, which, b_all, m_all, status, v_all, y_all):
         else:
             for r in range(6):
                 y[r] = b[r]
-        st = _newton_d(a, b, m, k, amax, y, 8, 4, p, jac, w, hess, rhs, yt, g, 1e8)
+        y0max = 0.0
+        for r in range(6):
+            y0max = max(y0max, abs(y[r]))
+        st = _newton_d(a, b, m, k, amax, y, 5, 4, p, jac, w, hess, rhs, yt, g, 1e8)
+        if st == -1:
+            # still undecided: a dual that has not run off (infeasible problems send it out along
+            # a Farkas ray within a few steps) is most likely converging: more Newton steps first
+            ymax = 0.0
+            for r in range(6):
+                ymax = max(ymax, abs(y[r]))
+            if ymax <= _RUN_OFF * max(y0max, 1.0):
+                st = _newton_d(a, b, m, k, amax, y, 20, 4, p, jac, w, hess, rhs, yt, g, 1e8)
         if st == -1:
             for r in range(6):
                 y1[r] = y[r]
