@@ -152,8 +152,8 @@ def draw(results):
         ax.plot([], [], "o", mfc="tab:green", mec="k", label="critical CoM, onset as predicted (onset twist)")
         ax.plot([], [], "o", mfc="tab:red", mec="k", label="critical CoM, other onset")
         s = res.summary
-        ax.set_title(f"{st.name}: error median {s['median_abs_error'] * 1e3:.2f} mm, max {s['max_abs_error'] * 1e3:.2f} mm, "
-                     f"match {s['motion_match_twist']}/{s['rays']} ({s['motion_match']} active set)", fontsize=10)
+        ax.set_title(f"{st.name}: error median {s['median_abs_error'] * 1e3:.2f} mm, max {s['max_abs_error'] * 1e3:.2f} mm\n"
+                     f"onset match {s['motion_match_twist']}/{s['rays']} (active set alone {s['motion_match']})", fontsize=10)
         ax.set_aspect("equal")
         ax.set_xlim(-0.32, 0.28)
         ax.set_ylim(-0.27, 0.27)
