@@ -66,14 +66,9 @@ def _nearest_forces(points: np.ndarray, forces, p: np.ndarray):
         return None
     if len(pts) == 1:
         return forces[0]
-    best, arg = np.inf, (0, 0.0)
-    for a in range(len(pts) - 1):
-        ab = pts[a + 1] - pts[a]
-        t = float(np.clip((p - pts[a]) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0))
-        dist = float(np.linalg.norm(pts[a] + t * ab - p))
-        if dist < best:
-            best, arg = dist, (a, t)
-    a, t = arg
+    from ..motion import _nearest_on_polyline
+
+    a, t = _nearest_on_polyline(pts, p)
     return (1 - t) * forces[a] + t * forces[a + 1]
 
 

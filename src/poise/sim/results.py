@@ -212,8 +212,13 @@ class RayResult:
     def direction_errors_twist(self) -> dict:
         """Contact -> angle [rad] between the seen slip direction and the twist's, for the
         contacts that both slid and slide under the twist."""
+        return self._angles_to(self.twist_sliding_directions)
+
+    def _angles_to(self, directions: dict) -> dict:
+        """Contact -> angle [rad] between the seen slip direction and ``directions[contact]``, for
+        the contacts seen sliding."""
         out = {}
-        for i, d in self.twist_sliding_directions.items():
+        for i, d in directions.items():
             foot = self.grid_trial.feet[int(i)]
             if foot.motion == "slide":
                 out[int(i)] = float(np.arccos(np.clip(foot.direction @ d, -1.0, 1.0)))
@@ -252,12 +257,7 @@ class RayResult:
     def direction_errors(self) -> dict:
         """Contact -> angle [rad] between the seen and the predicted sliding direction, for the
         contacts that both slid and were predicted to slide."""
-        out = {}
-        for i, d in self.predicted_sliding_directions.items():
-            foot = self.grid_trial.feet[int(i)]
-            if foot.motion == "slide":
-                out[int(i)] = float(np.arccos(np.clip(foot.direction @ d, -1.0, 1.0)))
-        return out
+        return self._angles_to(self.predicted_sliding_directions)
 
     @property
     def match_or_neighbour(self) -> bool:
