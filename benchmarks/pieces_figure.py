@@ -37,7 +37,9 @@ def panel(ax, contacts, title, exp_json):
     if exp_json.exists():
         d = json.loads(exp_json.read_text())
         crit = np.array([r["critical_xy"] for r in d["rays"]])
-        ok = np.array([r["match_loaded"] if "match_loaded" in r else r["match"] for r in d["rays"]])
+        # the onset motion as predicted: the pieces' active sets, the zero-force feet moved by the
+        # onset twist (poise.onset_twist), both read with the simulator's marker rule
+        ok = np.array([r.get("match_twist", r["match"]) for r in d["rays"]])
         ax.plot(crit[ok, 0], crit[ok, 1], "o", mfc="none", mec="k", ms=7, label="simulated, motion matches")
         if (~ok).any():
             ax.plot(crit[~ok, 0], crit[~ok, 1], "x", color="k", ms=7, label="simulated, motion differs")
