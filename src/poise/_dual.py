@@ -171,7 +171,7 @@ def solve(a: np.ndarray, b: np.ndarray, m: np.ndarray, *, y0: np.ndarray | None 
         Warm start; default ``(A A^T)^{-1} b`` (the unconstrained least-norm multipliers).
     max_iter, max_halvings : int
         Newton steps, and halvings of a step in its line search.
-    y_big : float
+    y_big : float or ndarray of shape (n,)
         Give up on a problem (UNKNOWN) once ``|y|_inf`` exceeds this: the dual running out along a
         ray, a sign of infeasibility better settled by :func:`certify`.
 
@@ -194,6 +194,7 @@ def solve(a: np.ndarray, b: np.ndarray, m: np.ndarray, *, y0: np.ndarray | None 
     else:
         y = np.array(y0, dtype=float)
     y_out = y.copy()
+    y_big = np.broadcast_to(np.asarray(y_big, dtype=float), (n,))  # (a bound per problem, or one for all)
     idx = np.arange(n)
     eye6 = np.eye(6)
     for _ in range(max_iter):
@@ -213,7 +214,7 @@ def solve(a: np.ndarray, b: np.ndarray, m: np.ndarray, *, y0: np.ndarray | None 
         if cert.any():
             status[idx[cert]] = INFEASIBLE
         y_out[idx] = y
-        keep = ~(done | cert) & (np.abs(y).max(axis=1) <= y_big)
+        keep = ~(done | cert) & (np.abs(y).max(axis=1) <= y_big[idx])
         if not keep.all():
             idx, y, aa, bb, mm, at, p, jac, pv, grad = (
                 idx[keep], y[keep], aa[keep], bb[keep], mm[keep], at[keep], p[keep], jac[keep], pv[keep], grad[keep])
@@ -371,7 +372,8 @@ def decide(a: np.ndarray, b: np.ndarray, m: np.ndarray):
     left = np.flatnonzero(status == UNKNOWN)
     slow = left[np.abs(y[left]).max(axis=1) <= RUN_OFF * np.maximum(np.abs(y0[left]).max(axis=1), 1.0)]
     if len(slow):
-        s1, v1, y1 = solve(a[slow], b[slow], m[slow], y0=y[slow], max_iter=20, max_halvings=4, y_big=1e8)
+        big = 10 * RUN_OFF * np.maximum(np.abs(y0[slow]).max(axis=1), 1.0)  # (per problem)
+        s1, v1, y1 = solve(a[slow], b[slow], m[slow], y0=y[slow], max_iter=20, max_halvings=4, y_big=big)
         status[slow], v[slow], y[slow] = s1, v1, y1
     left = np.flatnonzero(status == UNKNOWN)
     if len(left):

@@ -417,7 +417,7 @@ def _decide_all(a_all, which, b_all, m_all, status, v_all, y_all):
             for r in range(6):
                 ymax = max(ymax, abs(y[r]))
             if ymax <= _RUN_OFF * max(y0max, 1.0):
-                st = _newton_d(a, b, m, k, amax, y, 20, 4, p, jac, w, hess, rhs, yt, g, 1e8)
+                st = _newton_d(a, b, m, k, amax, y, 20, 4, p, jac, w, hess, rhs, yt, g, 10 * _RUN_OFF * max(y0max, 1.0))
         if st == -1:
             for r in range(6):
                 y1[r] = y[r]
