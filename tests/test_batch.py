@@ -465,8 +465,9 @@ def test_tapered_chunks_cover_the_batch_in_order_and_shrink_at_its_end(total, si
     assert [x for _, c in chunks for x in c] == list(range(total))  # every item once, in order
     lengths = [len(c) for _, c in chunks]
     assert max(lengths) <= size and min(lengths) >= 1
-    assert lengths == sorted(lengths, reverse=True)  # never growing
+    assert lengths[:-1] == sorted(lengths[:-1], reverse=True)  # never growing (the last is what is left)
+    floor = max(1, size // 8)
     done = 0
-    for n in lengths:  # each chunk at most half a worker's share of what is left
-        assert n <= max(1, -(-(total - done) // (2 * parallel)))
+    for n in lengths[:-1]:  # each chunk at most half a worker's share of what is left, at least size / 8
+        assert floor <= n <= max(floor, -(-(total - done) // (2 * parallel)))
         done += n

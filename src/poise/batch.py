@@ -665,12 +665,18 @@ def chunked(items: Iterable, size: int) -> Iterator:
 
 def tapered(items: Iterable, size: int, total: int, parallel: int) -> Iterator:
     """:func:`chunked`, with the chunks shrinking towards the end of a batch of known length
-    ``total``: each chunk has at most ``remaining / (2 * parallel)`` stances (and at least 1), so
-    that the workers finish together instead of one of them computing a last full chunk alone."""
+    ``total``: each chunk has at most ``remaining / (2 * parallel)`` stances and at least
+    ``size / 8`` (a task's overhead stays small against its work), so that the workers finish
+    together instead of one of them computing a last full chunk alone."""
     chunk: list = []
     key = 0
     left = int(total)
-    want = max(1, min(size, math.ceil(left / (2 * parallel))))
+    floor = max(1, size // 8)
+
+    def want_for(left):
+        return max(floor, min(size, math.ceil(left / (2 * parallel))))
+
+    want = want_for(left)
     for item in items:
         chunk.append(item)
         if len(chunk) >= want:
@@ -678,7 +684,7 @@ def tapered(items: Iterable, size: int, total: int, parallel: int) -> Iterator:
             key += 1
             left -= len(chunk)
             chunk = []
-            want = max(1, min(size, math.ceil(left / (2 * parallel))))
+            want = want_for(left)
     if chunk:
         yield key, chunk
 
