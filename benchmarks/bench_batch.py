@@ -25,8 +25,9 @@ at ``tol=1e-6``. All ratios come from the same run, one after the other, on the 
 4. **Memory**: ``poise batch`` (the CLI, in a subprocess) on a JSON-lines file of 100,000 stances
    (500 distinct tripods, cycled; ``--memory-stances flat``: tripods on flat ground, cheaper) into
    Parquet with ``--workers 2``; the resident memory (RSS) of the command and of its workers sampled
-   every 0.5 s, reported at 10 %, 50 % and 100 % of the stances, at its peak while computing and
-   while assembling ``OUT``, with the trace in the JSON.
+   every 0.5 s, reported at 10 %, 50 % and 100 % of the stances, as the median over the first and the
+   last third of the computing (flat: no growth between them), at its peak while computing and while
+   assembling ``OUT``, with the trace in the JSON.
 
 Prints a table and writes ``benchmarks/results/batch.json``. Targets: at least 400 regions per
 second per core; 2 workers at least 1.7 times 1 worker; the LocalCluster at least 80 % of the local
@@ -100,6 +101,13 @@ def timed(items, **kwargs) -> dict:
     }
 
 
+def _third(samples, j: int) -> float:
+    """Median RSS of the command over third ``j`` (0, 1, 2) of ``samples``."""
+    m = len(samples)
+    part = samples[j * m // 3 : max(j * m // 3 + 1, (j + 1) * m // 3)]
+    return float(np.median([s[2] for s in part]))
+
+
 def bench_memory(n: int, workers: int, pool: list, tmp: Path) -> dict:
     import psutil
 
@@ -169,6 +177,10 @@ def bench_memory(n: int, workers: int, pool: list, tmp: Path) -> dict:
         "peak_workers_rss_mb": max(s[3] for s in compute) * mb if compute else None,
         "peak_rss_mb_computing": max(s[2] for s in working) * mb if working else None,
         "peak_rss_mb_assembling": max(s[2] for s in assembling) * mb if assembling else None,
+        # flatness: the command's median RSS over the first and the last third of the computing
+        # phase (the RSS swings with the rows of the chunks in flight; growth would show here)
+        "rss_mb_median_first_third": _third(working, 0) * mb if working else None,
+        "rss_mb_median_last_third": _third(working, 2) * mb if working else None,
         "trace": [(round(s[0], 1), s[1], round(s[2] * mb, 1), round(s[3] * mb, 1)) for s in samples[::step]],
         "trace_columns": ["t_s", "parts_done", "rss_mb", "workers_rss_mb"],
         "samples": len(samples),
@@ -314,6 +326,7 @@ def main(argv=None) -> int:
               + f" MB, peak {m['peak_rss_mb']:.0f} MB (computing {m['peak_rss_mb_computing']:.0f}, assembling "
               f"{m['peak_rss_mb_assembling'] or float('nan'):.0f}); workers' peak {m['peak_workers_rss_mb']:.0f} MB")
         ratios["memory_computing_peak_minus_min_mb"] = m["peak_rss_mb_computing"] - m["min_rss_mb_computing"]
+        ratios["memory_median_last_minus_first_third_mb"] = m["rss_mb_median_last_third"] - m["rss_mb_median_first_third"]
         ratios["memory_assembling_peak_mb"] = m["peak_rss_mb_assembling"]
 
     def fmt(v, spec=".2f"):
@@ -328,9 +341,12 @@ def main(argv=None) -> int:
     print(f"dask / local (2+2)  : {fmt(ratios['dask_vs_local'])} median of {rounds} "
           f"({', '.join(fmt(v) for v in ratios['dask_vs_local_all'])}) (target >= {TARGETS['dask_vs_local']})")
     if "memory" in res:
-        print(f"memory (RSS)        : {ratios['memory_computing_peak_minus_min_mb']:.1f} MB from lowest to highest while "
-              f"computing {res['memory']['n']} stances; {fmt(ratios['memory_assembling_peak_mb'], '.0f')} MB at most "
-              "while assembling")
+        mm = res["memory"]
+        print(f"memory (RSS)        : median {mm['rss_mb_median_first_third']:.0f} MB over the first third of the "
+              f"computing, {mm['rss_mb_median_last_third']:.0f} MB over the last "
+              f"({ratios['memory_median_last_minus_first_third_mb']:+.1f} MB); swings of "
+              f"{ratios['memory_computing_peak_minus_min_mb']:.0f} MB from lowest to highest while computing "
+              f"{mm['n']} stances; {fmt(ratios['memory_assembling_peak_mb'], '.0f')} MB at most while assembling")
     print(f"load average (1 min) at the start: {res['machine']['load_1min']:.2f} on {res['machine']['cpus']} cores")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(res, indent=1) + "\n")
