@@ -37,6 +37,41 @@ def convex_hull_indices(pts: np.ndarray):
     return hull.vertices
 
 
+def hull_indices(pts: np.ndarray, eps: float = 1e-12):
+    """Indices of the convex hull's vertices, counter-clockwise, collinear points dropped
+    (Andrew's monotone chain on a handful of points: no Qhull set-up), or None when the hull has
+    no area (fewer than three vertices).
+
+    Parameters
+    ----------
+    pts : ndarray, shape (k, 2)
+    eps : float
+        A turn whose cross product is at most ``eps * span^2`` counts as straight.
+    """
+    pts = np.asarray(pts, dtype=float)
+    if len(pts) < 3:
+        return None
+    span = float(np.ptp(pts, axis=0).max())
+    tol = eps * span * span
+    order = np.lexsort((pts[:, 1], pts[:, 0])).tolist()
+    xy = pts.tolist()
+
+    def turn(o, a, b):
+        return (xy[a][0] - xy[o][0]) * (xy[b][1] - xy[o][1]) - (xy[a][1] - xy[o][1]) * (xy[b][0] - xy[o][0])
+
+    chain: list = []
+    for seq in (order, order[::-1]):
+        part: list = []
+        for q in seq:
+            while len(part) >= 2 and turn(part[-2], part[-1], q) <= tol:
+                part.pop()
+            part.append(q)
+        chain += part[:-1]
+    if len(chain) < 3:
+        return None
+    return np.array(chain, dtype=int)
+
+
 def _monotone_chain(pts: np.ndarray) -> np.ndarray:
     """Andrew's monotone chain (exact fallback for degenerate input)."""
     if len(pts) == 0:
@@ -214,16 +249,41 @@ def intersect_halfplanes(normals: np.ndarray, offsets: np.ndarray, interior: np.
     verts = consecutive_intersections(d[idx], h[idx])
     # An edge far shorter than the polygon has a direction that is all rounding, which would
     # spoil point-in-polygon tests: drop its line (its neighbours then meet just outside it, so the
-    # polygon still contains everything the half-planes do).
+    # polygon still contains everything the half-planes do). So is an edge of negative length: a
+    # line the dual hull kept by rounding (nearly parallel neighbours) though it is redundant, whose
+    # intersections with its neighbours would cut the polygon inside the half-planes.
     size = float(np.ptp(verts, axis=0).max()) if len(verts) else 0.0
     while len(idx) > 3:
-        edge = np.linalg.norm(verts - np.roll(verts, 1, axis=0), axis=1)  # edge on line idx[j]
+        # signed length of the edge on line idx[j], from verts[j - 1] to verts[j] (ccw along it)
+        step = verts - np.roll(verts, 1, axis=0)
+        edge = d[idx, 0] * step[:, 1] - d[idx, 1] * step[:, 0]
         j = int(np.argmin(edge))
         if edge[j] > MIN_EDGE * size:
             break
         idx = np.delete(idx, j)
         verts = consecutive_intersections(d[idx], h[idx])
+    verts = _push_outward(d[idx], h[idx], verts)
     return verts + np.asarray(interior, dtype=float)
+
+
+def _push_outward(d: np.ndarray, h: np.ndarray, verts: np.ndarray) -> np.ndarray:
+    """Move each vertex ``verts[j]`` (lines ``j`` and ``j + 1`` meet there) along the bisector of
+    the two normals until it is on or outside both lines. Two nearly parallel lines meet at a point
+    computed with an error of about the rounding of ``h`` over their angle (1e-16 / 3e-8 rad = 3e-9
+    for a straight piece queried a hair either side of its normal), in any direction; a vertex that
+    landed inside a line would make the outer polygon cut the region it must contain."""
+    d2 = np.roll(d, -1, axis=0)
+    h2 = np.roll(h, -1)
+    inside_a = h - np.einsum("ij,ij->i", d, verts)
+    inside_b = h2 - np.einsum("ij,ij->i", d2, verts)
+    bad = (inside_a > 0) | (inside_b > 0)
+    if not bad.any():
+        return verts
+    u = d + d2
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    t = np.maximum(np.maximum(inside_a / np.einsum("ij,ij->i", d, u), inside_b / np.einsum("ij,ij->i", d2, u)), 0.0)
+    t = np.where(bad, t * (1 + 1e-9) + 4e-16 * (1.0 + np.abs(verts).max(axis=1)), 0.0)
+    return verts + t[:, None] * u
 
 
 #: Consecutive lines closer than this in angle [rad] meet at an ill-conditioned point (its error is

@@ -41,6 +41,8 @@ __all__ = ["project", "default_max_solves", "LABEL_TOL_LIFT", "LABEL_TOL_SLIDE",
 DEFAULT_BOX_FACTOR = 10.0
 
 _INITIAL_DIRECTIONS = 8
+#: The fixed start's first direction [rad]: not axis-aligned, where flat, axis-aligned stances tie.
+_OFFSET = 0.1234
 #: Share of the allowed gap (tol * area) that edges on smooth pieces are refined to in one go.
 _SMOOTH_SHARE = 0.5
 _MAX_PIECES = 256
@@ -121,7 +123,8 @@ class _Support:
         n_all = len(self.theta)
         for shift in range(1, min(4, n_all)):
             for sgn in (1, -1):
-                self.upper = np.maximum(self.upper, np.einsum("ij,ij->i", dirs, np.roll(self.xy, sgn * shift, axis=0)))
+                nb = self.xy[(np.arange(n_all) - sgn * shift) % n_all]
+                self.upper = np.maximum(self.upper, np.einsum("ij,ij->i", dirs, nb))
 
     @property
     def dirs(self):
@@ -281,6 +284,46 @@ def _requery(oracle, support: _Support, need: float) -> bool:
     return True
 
 
+#: The precision level of closed-form answers (exact to rounding): never asked again.
+_EXACT_LEVEL = 3
+
+
+def _closed_form_start(oracle):
+    """The closed-form start (:mod:`poise._start`) where it applies (exact cones, the paper's
+    contact model, no box), else None: the fixed directions then start the refinement."""
+    if not hasattr(oracle, "newton") or not _USE_CLOSED_FORM_START:
+        return None
+    from ._start import closed_form_start
+
+    return closed_form_start(oracle)
+
+
+def _fill_gaps(start) -> np.ndarray:
+    """Directions [rad] that split evenly every angular gap of the closed-form start wider than
+    ``2 pi / _INITIAL_DIRECTIONS``, except between two closed-form answers at the same point (a
+    corner of the support polygon that belongs to the region: nothing is left to find there). The
+    start then has the fixed start's density where it matters, and refinement no more rounds to go."""
+    theta = np.concatenate([start.theta, start.open_theta])
+    if not len(theta):
+        return _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
+    xy = np.concatenate([start.xy, np.full((len(start.open_theta), 2), np.nan)])
+    t = np.mod(theta, 2 * np.pi)
+    order = np.argsort(t, kind="stable")
+    t, xy = t[order], xy[order]
+    nxt = np.append(np.arange(1, len(t)), 0)
+    gaps = np.mod(t[nxt] - t, 2 * np.pi)
+    if len(t) == 1:
+        gaps[:] = 2 * np.pi
+    closed = np.linalg.norm(xy[nxt] - xy, axis=1) <= 1e-12  # False where either is NaN
+    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / _INITIAL_DIRECTIONS) - 1e-9)).astype(int)
+    out = [t[a] + gaps[a] * np.arange(1, n[a]) / n[a] for a in np.flatnonzero(n > 1)]
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+#: Start from the closed-form answers (False: the fixed directions, as before; for comparisons).
+_USE_CLOSED_FORM_START = True
+
+
 def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
     """Bretl-Lall refinement with certified polygons, in normalized coordinates.
 
@@ -301,10 +344,21 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
     When the solve limit cuts a round short, the queries of the edges with the largest gaps go first.
     """
     support = _Support(oracle.contacts.k, getattr(oracle, "m", 4))
-    offset = 0.1234  # avoid axis-aligned directions, which tie on flat, axis-aligned stances
-    first = offset + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
-    if _ask(oracle, support, first) == "infeasible":
-        return support, True, "empty"
+    start = _closed_form_start(oracle)
+    if start is not None:
+        if len(start.theta):
+            n = len(start.theta)
+            known = _Batch(["optimal"] * n, start.xy, start.upper, start.forces, start.y, start.local)
+            support.add(start.theta, known, _EXACT_LEVEL)
+        ask = np.concatenate([start.open_theta, _fill_gaps(start)])
+        if len(ask) and _ask(oracle, support, ask) == "infeasible":
+            if len(start.theta):
+                raise solver_failure("support query", "infeasible where closed-form feasible points exist")
+            return support, True, "empty"
+    else:
+        first = _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
+        if _ask(oracle, support, first) == "infeasible":
+            return support, True, "empty"
     if hasattr(oracle, "recenter"):
         oracle.recenter(support.xy.mean(axis=0))
     newton = getattr(oracle, "newton", None)
