@@ -9,6 +9,15 @@ from __future__ import annotations
 import numpy as np
 
 
+def roll1(a: np.ndarray, shift: int) -> np.ndarray:
+    """``np.roll(a, shift, axis=0)`` for ``shift`` = +1 or -1, without np.roll's general set-up
+    (several times faster on the few-dozen-row arrays of a refinement round)."""
+    a = np.asarray(a)
+    if shift == -1:
+        return np.concatenate((a[1:], a[:1]))
+    return np.concatenate((a[-1:], a[:-1]))
+
+
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Convex hull, counter-clockwise, collinear points dropped.
 
@@ -106,7 +115,7 @@ def drop_repeats(poly: np.ndarray, eps: float) -> np.ndarray:
     lines meet give repeated vertices; a zero-length edge has no direction)."""
     if len(poly) < 2:
         return poly
-    keep = np.linalg.norm(poly - np.roll(poly, 1, axis=0), axis=1) > eps
+    keep = np.linalg.norm(poly - roll1(poly, 1), axis=1) > eps
     if keep.sum() < min(3, len(poly)):
         return poly
     return poly[keep]
@@ -118,12 +127,12 @@ def area(poly: np.ndarray) -> float:
         return 0.0
     # relative to the first vertex: far from the origin the plain shoelace sum cancels badly
     x, y = poly[:, 0] - poly[0, 0], poly[:, 1] - poly[0, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return 0.5 * float(np.dot(x, roll1(y, -1)) - np.dot(y, roll1(x, -1)))
 
 
 def halfplanes(poly: np.ndarray):
     """Outward unit normals ``a`` and offsets ``b`` of the edges: inside is ``a @ p <= b``."""
-    edges = np.roll(poly, -1, axis=0) - poly
+    edges = roll1(poly, -1) - poly
     a = np.column_stack([edges[:, 1], -edges[:, 0]])
     norm = np.linalg.norm(a, axis=1)
     keep = norm > 0
@@ -206,7 +215,7 @@ def distance_to_polygon(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
     pts = np.asarray(pts, dtype=float).reshape(-1, 2)
     if len(poly) < 3:
         return segment_distance(poly, pts)
-    d = _segments_distance(poly, np.roll(poly, -1, axis=0), pts)
+    d = _segments_distance(poly, roll1(poly, -1), pts)
     d[contains(poly, pts)] = 0.0
     return d
 
@@ -226,7 +235,7 @@ def boundary_distance(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
     pts = np.asarray(pts, dtype=float).reshape(-1, 2)
     if len(poly) < 2:
         return segment_distance(poly, pts)
-    return _segments_distance(poly, np.roll(poly, -1, axis=0), pts)
+    return _segments_distance(poly, roll1(poly, -1), pts)
 
 
 def intersect_halfplanes(normals: np.ndarray, offsets: np.ndarray, interior: np.ndarray) -> np.ndarray:
@@ -241,7 +250,10 @@ def intersect_halfplanes(normals: np.ndarray, offsets: np.ndarray, interior: np.
     if (h <= 0).any():
         raise ValueError("interior point is not strictly inside every half-plane")
     dual = d / h[:, None]
-    if convex_hull_indices(dual) is None:
+    # bounded iff the dual points surround the origin: no angular gap of pi or more between the
+    # normals (an O(n log n) test instead of a Qhull set-up)
+    ang = np.sort(np.arctan2(d[:, 1], d[:, 0]))
+    if len(ang) < 3 or np.diff(np.append(ang, ang[0] + 2 * np.pi)).max() >= np.pi:
         raise ValueError("half-planes do not bound a polygon")
     # the dual points are in the normals' angular order about the origin, inside their hull
     idx = star_hull_indices(dual, np.zeros(2))
@@ -255,7 +267,7 @@ def intersect_halfplanes(normals: np.ndarray, offsets: np.ndarray, interior: np.
     size = float(np.ptp(verts, axis=0).max()) if len(verts) else 0.0
     while len(idx) > 3:
         # signed length of the edge on line idx[j], from verts[j - 1] to verts[j] (ccw along it)
-        step = verts - np.roll(verts, 1, axis=0)
+        step = verts - roll1(verts, 1)
         edge = d[idx, 0] * step[:, 1] - d[idx, 1] * step[:, 0]
         j = int(np.argmin(edge))
         if edge[j] > MIN_EDGE * size:
@@ -272,8 +284,8 @@ def _push_outward(d: np.ndarray, h: np.ndarray, verts: np.ndarray) -> np.ndarray
     computed with an error of about the rounding of ``h`` over their angle (1e-16 / 3e-8 rad = 3e-9
     for a straight piece queried a hair either side of its normal), in any direction; a vertex that
     landed inside a line would make the outer polygon cut the region it must contain."""
-    d2 = np.roll(d, -1, axis=0)
-    h2 = np.roll(h, -1)
+    d2 = roll1(d, -1)
+    h2 = roll1(h, -1)
     inside_a = h - np.einsum("ij,ij->i", d, verts)
     inside_b = h2 - np.einsum("ij,ij->i", d2, verts)
     bad = (inside_a > 0) | (inside_b > 0)
@@ -318,8 +330,8 @@ def drop_near_parallel(d: np.ndarray, h: np.ndarray, idx: np.ndarray) -> np.ndar
 
 
 def consecutive_intersections(d: np.ndarray, h: np.ndarray) -> np.ndarray:
-    d2 = np.roll(d, -1, axis=0)
-    h2 = np.roll(h, -1)
+    d2 = roll1(d, -1)
+    h2 = roll1(h, -1)
     det = d[:, 0] * d2[:, 1] - d[:, 1] * d2[:, 0]
     x = (h * d2[:, 1] - h2 * d[:, 1]) / det
     y = (d[:, 0] * h2 - d2[:, 0] * h) / det
@@ -333,7 +345,7 @@ def edge_keep_mask(poly: np.ndarray, box, eps: float) -> np.ndarray:
     """Which edges ``poly[j] -> poly[j + 1]`` are real boundary: False for edges on a side of
     ``box`` (``[[xmin, ymin], [xmax, ymax]]``, an unbounded region's clipping box) and for
     zero-length edges."""
-    nxt = np.roll(poly, -1, axis=0)
+    nxt = roll1(poly, -1)
     keep = np.linalg.norm(nxt - poly, axis=1) > 0
     if box is not None:
         box = np.asarray(box, dtype=float)
@@ -362,7 +374,7 @@ def signed_distance(poly: np.ndarray, pts: np.ndarray, *, keep=None, chunk: int 
     o = poly.mean(axis=0)  # work relative to the polygon: far from the origin a . p - b cancels
     P = poly - o
     Q = pts - o
-    nxt = np.roll(P, -1, axis=0)
+    nxt = roll1(P, -1)
     edges = nxt - P
     if keep is None:
         keep = np.linalg.norm(edges, axis=1) > 0
@@ -419,8 +431,8 @@ def _signed_distance_fast(P, a, b, Q, chunk):
         return out
     m = len(P)
     V2 = (P * P).sum(axis=1)
-    e_next = np.roll(P, -1, axis=0) - P  # e_j = v_{j+1} - v_j
-    e_prev = np.roll(e_next, 1, axis=0)  # v_j - v_{j-1}
+    e_next = roll1(P, -1) - P  # e_j = v_{j+1} - v_j
+    e_prev = roll1(e_next, 1)  # v_j - v_{j-1}
     out = np.empty(len(Q))
     for s in range(0, len(Q), chunk):
         q = Q[s : s + chunk]
@@ -487,7 +499,7 @@ def chebyshev_center(poly: np.ndarray, *, keep=None, box=None):
     poly = np.asarray(poly, dtype=float)
     o = poly.mean(axis=0)
     P = poly - o
-    nxt = np.roll(P, -1, axis=0)
+    nxt = roll1(P, -1)
     edges = nxt - P
     n = np.column_stack([edges[:, 1], -edges[:, 0]])
     norm = np.linalg.norm(n, axis=1)
@@ -555,6 +567,12 @@ def convex_hull_sorted(points: np.ndarray) -> np.ndarray:
     """:func:`convex_hull` without Qhull's merging of nearly collinear points (see
     :func:`star_hull_indices`); degenerate input as in :func:`convex_hull`."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    if convex_hull_indices(pts) is None:
+    if len(pts) < 3:
         return convex_hull(pts)
-    return pts[star_hull_indices(pts, pts.mean(axis=0))]
+    # the mean is strictly inside a hull of positive area; a hull of (nearly) zero area is
+    # degenerate input, handled as Qhull's threshold in convex_hull_indices decides
+    hull = pts[star_hull_indices(pts, pts.mean(axis=0))]
+    span = float(np.ptp(pts, axis=0).max())
+    if len(hull) < 3 or area(hull) <= 1e-14 * span * span:
+        return convex_hull(pts)
+    return hull

@@ -87,9 +87,9 @@ class ClosedFormStart:
     certified: np.ndarray
 
 
-def edge_certificate(p: np.ndarray, normals: np.ndarray, mu: np.ndarray, tan_s: np.ndarray, tan_t: np.ndarray,
-                     i: int, j: int):
-    """The pure-torque dual certificate of the support-polygon edge ``(i, j)`` (see the module text).
+def edge_certificates(p: np.ndarray, normals: np.ndarray, mu: np.ndarray, tan_s: np.ndarray, tan_t: np.ndarray,
+                      edges: np.ndarray):
+    """The pure-torque dual certificates of support-polygon edges (see the module text).
 
     Parameters
     ----------
@@ -98,45 +98,45 @@ def edge_certificate(p: np.ndarray, normals: np.ndarray, mu: np.ndarray, tan_s: 
     normals, tan_s, tan_t : ndarray, shape (k, 3)
         The contacts' frames.
     mu : ndarray, shape (k,)
-    i, j : int
-        The edge, counter-clockwise (the polygon's inside on its left).
+    edges : ndarray of int, shape (E, 2)
+        Edges ``(i, j)``, counter-clockwise (the polygon's inside on their left).
 
     Returns
     -------
     (ok, theta, bound, y, margin)
-        Whether the certificate holds (every other contact's margin ``a.n - mu |a_t|`` at least
-        :data:`DUAL_MARGIN`), the outward normal's angle [rad], the bound ``d . x~_i`` (without
-        :data:`BOUND_SLACK`), the multipliers ``y`` (4,) and the smallest margin (``inf`` for
-        ``k = 2``).
+        Per edge: whether the certificate holds (every other contact's margin ``a.n - mu |a_t|``
+        at least :data:`DUAL_MARGIN`), shape (E,); the outward normal's angle [rad]; the bound
+        ``d . x~_i`` (without :data:`BOUND_SLACK`); the multipliers ``y`` (E, 4); the smallest
+        margin (``inf`` for ``k = 2``).
     """
-    delta = p[j] - p[i]
-    hn = float(np.hypot(delta[0], delta[1]))
-    u = delta / hn
-    theta = float(np.arctan2(-u[0], u[1]))  # outward normal (u_y, -u_x)
-    bound = float(u[1] * p[i, 0] - u[0] * p[i, 1])
-    y = np.array([*np.cross(p[i], u), u[2]])
-    others = np.array([c for c in range(len(p)) if c not in (i, j)], dtype=int)
-    if not len(others):
-        return True, theta, bound, y, np.inf
-    a = np.cross(u, p[others] - p[i])
-    a_n = np.einsum("ij,ij->i", a, normals[others])
-    a_t = np.hypot(np.einsum("ij,ij->i", a, tan_s[others]), np.einsum("ij,ij->i", a, tan_t[others]))
-    margin = float((a_n - mu[others] * a_t).min())
+    edges = np.asarray(edges, dtype=int).reshape(-1, 2)
+    ii, jj = edges[:, 0], edges[:, 1]
+    pi = p[ii]
+    delta = p[jj] - pi
+    u = delta / np.hypot(delta[:, 0], delta[:, 1])[:, None]
+    theta = np.arctan2(-u[:, 0], u[:, 1])  # outward normal (u_y, -u_x)
+    bound = u[:, 1] * pi[:, 0] - u[:, 0] * pi[:, 1]
+    y = np.column_stack([pi[:, 1] * u[:, 2] - pi[:, 2] * u[:, 1], pi[:, 2] * u[:, 0] - pi[:, 0] * u[:, 2],
+                         pi[:, 0] * u[:, 1] - pi[:, 1] * u[:, 0], u[:, 2]])
+    r = p[None, :, :] - pi[:, None, :]  # (E, k, 3)
+    ue = u[:, None, :]
+    a = np.stack([ue[..., 1] * r[..., 2] - ue[..., 2] * r[..., 1], ue[..., 2] * r[..., 0] - ue[..., 0] * r[..., 2],
+                  ue[..., 0] * r[..., 1] - ue[..., 1] * r[..., 0]], axis=-1)  # u x (x_c - x_i)
+    a_n = np.einsum("ekc,kc->ek", a, normals)
+    a_t = np.hypot(np.einsum("ekc,kc->ek", a, tan_s), np.einsum("ekc,kc->ek", a, tan_t))
+    marg = a_n - mu[None, :] * a_t
+    rows = np.arange(len(edges))
+    marg[rows, ii] = np.inf  # contacts on the line: no moment about it
+    marg[rows, jj] = np.inf
+    margin = marg.min(axis=1)
     return margin >= DUAL_MARGIN, theta, bound, y, margin
 
 
-def _polish(model, v: np.ndarray) -> np.ndarray:
-    """Least-norm corrections onto the balance rows (eq. 4a, 4b) of each force set (n, 3k), in the
-    columns of its loaded contacts only: the lifted ones stay exactly zero. The corrections are
-    rounding-sized, far inside the cones' :data:`MU_SHRINK` margin."""
-    out = v.copy()
-    for r in range(len(v)):
-        cols = np.flatnonzero(np.repeat(np.abs(v[r].reshape(-1, 3)).max(axis=1) > 0, 3))
-        b = model.balance[:, cols]
-        pinv = np.linalg.pinv(b)
-        for _ in range(2):
-            out[r, cols] += pinv @ (model.target - b @ out[r, cols])
-    return out
+def edge_certificate(p, normals, mu, tan_s, tan_t, i: int, j: int):
+    """:func:`edge_certificates` for one edge ``(i, j)``: ``(ok, theta, bound, y, margin)`` as scalars
+    (``y`` of shape (4,))."""
+    ok, theta, bound, y, margin = edge_certificates(p, normals, mu, tan_s, tan_t, np.array([[i, j]]))
+    return bool(ok[0]), float(theta[0]), float(bound[0]), y[0], float(margin[0])
 
 
 def closed_form_start(oracle) -> ClosedFormStart | None:
@@ -145,8 +145,9 @@ def closed_form_start(oracle) -> ClosedFormStart | None:
     than the paper's), a clipping box, dependent balance rows, or contacts whose horizontal
     projections have no two-dimensional hull.
 
-    Every witness is put on the balance rows (:func:`_polish`) and kept only if it then lies in its
-    cones and balances the weight to :data:`BALANCE_TOL`.
+    Every witness is kept only if it lies in its cones (exactly, in floating point: the segments
+    are computed with :data:`MU_SHRINK`) and balances the weight to :data:`BALANCE_TOL`; an edge
+    none of whose witnesses passed is left to the oracle.
     """
     model = oracle.model
     if not model.plain or not model.full_rank or getattr(oracle, "box", None) is not None:
@@ -158,49 +159,40 @@ def closed_form_start(oracle) -> ClosedFormStart | None:
     if hull is None:
         return None
     nrm, ts, tt, mu = contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu
+    frames = model.frames  # (k, 3, 3), columns s t n: local = f @ frames[c]
     n_edges = len(hull)
-    edges = np.column_stack([hull, np.roll(hull, -1)])
+    edges = np.column_stack([hull, _polygon.roll1(hull, -1)])
+    ok, theta, bound, y, _ = edge_certificates(p, nrm, mu, ts, tt, edges)
     certified = np.zeros(n_edges, dtype=bool)
-    rows_edge, rows_theta, rows_v, rows_up, rows_y = [], [], [], [], []
-    open_theta = []
+    rows_edge, rows_v = [], []
     plist, nlist, mulist = p.tolist(), nrm.tolist(), (mu * (1.0 - MU_SHRINK)).tolist()
     for e, (i, j) in enumerate(edges.tolist()):
-        ok, theta, bound, y, _ = edge_certificate(p, nrm, mu, ts, tt, i, j)
-        seg = _two_contact_f([plist[i], plist[j]], [nlist[i], nlist[j]], [mulist[i], mulist[j]], 0, 1) if ok else None
-        v_ends = []
-        if seg is not None:
-            for f_end in seg[1]:
-                fi, fj = np.asarray(f_end[0]), np.asarray(f_end[1])
-                if not (np.isfinite(fi).all() and np.isfinite(fj).all()):
-                    continue
-                v = np.zeros(3 * k)
-                v[3 * i : 3 * i + 3] = (ts[i] @ fi, tt[i] @ fi, nrm[i] @ fi)
-                v[3 * j : 3 * j + 3] = (ts[j] @ fj, tt[j] @ fj, nrm[j] @ fj)
-                v_ends.append(v)
-        if not v_ends:
-            open_theta.append(theta)
+        if not ok[e]:
             continue
-        for v in v_ends:
+        seg = _two_contact_f([plist[i], plist[j]], [nlist[i], nlist[j]], [mulist[i], mulist[j]], 0, 1)
+        if seg is None:
+            continue
+        for f_end in seg[1]:
+            fi, fj = np.asarray(f_end[0]), np.asarray(f_end[1])
+            if not (np.isfinite(fi).all() and np.isfinite(fj).all()):
+                continue  # an infinite end (not on a certified edge in exact arithmetic)
+            v = np.zeros(3 * k)
+            v[3 * i : 3 * i + 3] = fi @ frames[i]
+            v[3 * j : 3 * j + 3] = fj @ frames[j]
             rows_edge.append(e)
-            rows_theta.append(theta)
             rows_v.append(v)
-            rows_up.append(bound + BOUND_SLACK)
-            rows_y.append(y)
     if rows_v:
-        v = _polish(model, np.array(rows_v))
+        v = np.array(rows_v)
         good = (model.slack(v) >= 0).all(axis=1) & (np.abs(v @ model.balance.T - model.target).max(axis=1) <= BALANCE_TOL)
-        rows_edge = np.array(rows_edge)
-        certified[rows_edge[good]] = True
-        # an edge none of whose witnesses passed goes to the oracle
-        for e in np.setdiff1d(rows_edge, rows_edge[good]):
-            open_theta.append(rows_theta[int(np.flatnonzero(rows_edge == e)[0])])
-        v, theta_a = v[good], np.array(rows_theta)[good]
-        up = np.array(rows_up)[good]
-        y_a = np.array(rows_y)[good]
+        rows_edge = np.array(rows_edge)[good]
+        certified[rows_edge] = True
+        v = v[good]
+        theta_a, up, y_a = theta[rows_edge], bound[rows_edge] + BOUND_SLACK, y[rows_edge]
     else:
         v, theta_a, up, y_a = np.zeros((0, 3 * k)), np.zeros(0), np.zeros(0), np.zeros((0, 4))
+    open_theta = theta[~certified]
     xy = v @ model.psi.T
     d = np.column_stack([np.cos(theta_a), np.sin(theta_a)])
     up = np.maximum(up, np.einsum("ij,ij->i", d, xy))
     forces = (v @ model.to_force.T).reshape(-1, k, 3)
-    return ClosedFormStart(theta_a, xy, up, v, forces, y_a, np.array(open_theta, dtype=float), edges, certified)
+    return ClosedFormStart(theta_a, xy, up, v, forces, y_a, open_theta, edges, certified)

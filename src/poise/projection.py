@@ -175,7 +175,7 @@ def _edge_gaps(support: _Support):
     """Per edge between consecutive directions: the triangle between the inner edge and the two
     supporting lines (the part of the outer polygon the edge does not cover), and the angle step."""
     th, pts, up, dirs = support.theta, support.xy, support.upper, support.dirs
-    nxt = np.roll(np.arange(len(th)), -1)
+    nxt = _polygon.roll1(np.arange(len(th)), -1)
     p0, p1 = pts, pts[nxt]
     d0, d1 = dirs, dirs[nxt]
     h0, h1 = up, up[nxt]
@@ -207,7 +207,7 @@ _FLOOR_SLACK = 1e-15
 
 
 def _perimeter(xy) -> float:
-    return float(np.linalg.norm(xy - np.roll(xy, 1, axis=0), axis=1).sum())
+    return float(np.linalg.norm(xy - _polygon.roll1(xy, 1), axis=1).sum())
 
 
 def _precision_floor(a_in: float, xy) -> float:
@@ -439,7 +439,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         live = g > 0
         if newton is not None:
             pat = newton.patterns(support.local, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
-            nxt = np.roll(np.arange(n_ans), -1)
+            nxt = _polygon.roll1(np.arange(n_ans), -1)
             same = (pat == pat[nxt]).all(axis=1) & (pat >= 0).all(axis=1)
         else:
             same = np.zeros(n_ans, dtype=bool)
@@ -525,7 +525,7 @@ def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> t
     n = len(xy)
     if n == 0:
         return ()
-    step = np.linalg.norm(xy - np.roll(xy, 1, axis=0), axis=1)
+    step = np.linalg.norm(xy - _polygon.roll1(xy, 1), axis=1)
     keep = step > 1e-9
     if not keep.any():
         keep[0] = True
