@@ -27,6 +27,13 @@ far slower, is run once per stance):
   ``--sweep`` tripods); numeric time against ``tol`` (tripods and k = 6) and against k.
 
 Writes ``benchmarks/results/wide.json`` (every number) and ``benchmarks/results/wide.md`` (tables).
+
+    python benchmarks/bench_wide.py --only numeric --ks 3,4,6,8,12 --stances 200 --start both
+
+times only the numeric region (tol 1e-2 and 1e-6; ``k = 3`` are the wide tame tripods) and, with
+``--start both``, each stance with the closed-form start (:mod:`poise._start`) and with the fixed
+directions, alternately, so both see the same load; it prints medians, p90, p99, max and the ratio
+of the medians (closed-form / fixed). ``--start fixed`` or ``closed-form`` times one of them.
 """
 
 from __future__ import annotations
@@ -219,6 +226,64 @@ def bench_stances(cfg, log) -> dict:
     return out
 
 
+def bench_numeric(cfg, log) -> dict:
+    """Numeric region only, at tol 1e-2 and 1e-6, per k (3: the wide tame tripods), with the
+    closed-form start and / or the fixed one (``--start``), timed alternately per stance."""
+    from poise import projection
+
+    starts = {"both": ("closed-form", "fixed"), "closed-form": ("closed-form",), "fixed": ("fixed",)}[cfg.start]
+    out = {}
+    for k in cfg.ks:
+        if k == 3:
+            cs = [random_wide_tripod(np.random.default_rng([cfg.seed, 3, i])) for i in range(cfg.stances)]
+        else:
+            cs = [random_wide_stance(np.random.default_rng([cfg.seed, k, i]), k) for i in range(cfg.stances)]
+        numeric(cs[0], 1e-2)
+        row: dict = {"n": len(cs)}
+        for tol in (1e-2, 1e-6):
+            times = {s_: [] for s_ in starts}
+            solves = {s_: [] for s_ in starts}
+            for c in cs:
+                for s_ in starts:
+                    projection._USE_CLOSED_FORM_START = s_ == "closed-form"
+                    r, t = best_of(lambda c=c, tol=tol: numeric(c, tol), 1)
+                    times[s_].append(t)
+                    solves[s_].append(r.n_solves)
+            projection._USE_CLOSED_FORM_START = True
+            for s_ in starts:
+                row[f"{s_}_{tol:g}_ms"] = stats(times[s_])
+                row[f"{s_}_{tol:g}_solves_median"] = float(np.median(solves[s_]))
+            if len(starts) == 2:
+                row[f"ratio_{tol:g}_median"] = row[f"closed-form_{tol:g}_ms"]["median"] / row[f"fixed_{tol:g}_ms"]["median"]
+            msg = ", ".join(f"{s_} {np.median(times[s_]):.2f} ms ({np.median(solves[s_]):.0f} solves)" for s_ in starts)
+            log(f"  k = {k}, tol {tol:g}: {msg}")
+        out[str(k)] = row
+    return out
+
+
+def numeric_markdown(res) -> str:
+    lines = [
+        "# Numeric region, closed-form start vs fixed directions",
+        "",
+        f"`{res['command']}` ({res['cpu_count']} cores, load {res['load_average']}); single runs, alternated per stance.",
+        "",
+        "| k | tol | start | median ms | p90 | p99 | max | median solves | ratio of medians |",
+        "| ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for k, row in res["numeric"].items():
+        for tol in (1e-2, 1e-6):
+            for s_ in ("closed-form", "fixed"):
+                st = row.get(f"{s_}_{tol:g}_ms")
+                if not st:
+                    continue
+                ratio = row.get(f"ratio_{tol:g}_median")
+                lines.append(
+                    f"| {k} | {tol:g} | {s_} | {_f(st['median'])} | {_f(st['p90'])} | {_f(st['p99'])} | {_f(st['max'])} "
+                    f"| {row[f'{s_}_{tol:g}_solves_median']:.0f} | {_f(ratio) if ratio is not None and s_ == 'closed-form' else ''} |"
+                )
+    return "\n".join(lines) + "\n"
+
+
 def bench_scenes(cfg) -> dict:
     out = {}
     for name in poise.scenes.list_scenes():
@@ -385,7 +450,9 @@ def main(argv=None) -> int:
     ap.add_argument("--sweep", type=int, default=None, help="stances in the tol sweeps (default 20)")
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--only", default="tripods,stances,scenes,growth", help="comma-separated parts to run")
-    ap.add_argument("--out", default=str(HERE / "results" / "wide.json"))
+    ap.add_argument("--start", default="both", choices=("both", "closed-form", "fixed"),
+                    help="numeric part only: which start(s) of the projection to time (default both)")
+    ap.add_argument("--out", default=None, help="JSON output (default results/wide.json, results/numeric.json for --only numeric)")
     cfg = ap.parse_args(argv)
     cfg.tripods = cfg.tripods or (60 if cfg.quick else 1000)
     cfg.stances = cfg.stances or (20 if cfg.quick else 200)
@@ -394,6 +461,8 @@ def main(argv=None) -> int:
         cfg.scene_repeat = min(cfg.scene_repeat, 10)
     cfg.ks = [int(k) for k in cfg.ks.split(",")]
     parts = set(cfg.only.split(","))
+    if cfg.out is None:
+        cfg.out = str(HERE / "results" / ("numeric.json" if parts == {"numeric"} else "wide.json"))
     t_start = time.perf_counter()
 
     def log(msg):
@@ -424,6 +493,9 @@ def main(argv=None) -> int:
     if "stances" in parts:
         log(f"stances ({cfg.stances} per k)")
         res["stances"] = bench_stances(cfg, log)
+    if "numeric" in parts:
+        log(f"numeric ({cfg.stances} per k, start {cfg.start})")
+        res["numeric"] = bench_numeric(cfg, log)
     if "scenes" in parts:
         log("scenes")
         res["scenes"] = bench_scenes(cfg)
@@ -436,6 +508,10 @@ def main(argv=None) -> int:
     out.write_text(json.dumps(res, indent=1))
     if {"tripods", "stances", "scenes"} <= parts:
         md = markdown(res)
+        out.with_suffix(".md").write_text(md)
+        print(md)
+    elif "numeric" in parts:
+        md = numeric_markdown(res)
         out.with_suffix(".md").write_text(md)
         print(md)
     else:
