@@ -30,10 +30,14 @@ Writes ``benchmarks/results/wide.json`` (every number) and ``benchmarks/results/
 
     python benchmarks/bench_wide.py --only numeric --ks 3,4,6,8,12 --stances 200 --start both
 
+    python benchmarks/bench_wide.py --only numeric --against /path/to/other/src
+
 times only the numeric region (tol 1e-2 and 1e-6; ``k = 3`` are the wide tame tripods) and, with
 ``--start both``, each stance with the closed-form start (:mod:`poise._start`) and with the fixed
-directions, alternately, so both see the same load; it prints medians, p90, p99, max and the ratio
+directions, one after the other (which goes first alternates), so both see the same load; it prints medians, p90, p99, max and the ratio
 of the medians (closed-form / fixed). ``--start fixed`` or ``closed-form`` times one of them.
+``--against SRC`` times this checkout against another source tree instead (two worker processes
+asked the same stance one after the other: before / after a change, under the same load).
 """
 
 from __future__ import annotations
@@ -243,8 +247,10 @@ def bench_numeric(cfg, log) -> dict:
         for tol in (1e-2, 1e-6):
             times = {s_: [] for s_ in starts}
             solves = {s_: [] for s_ in starts}
-            for c in cs:
-                for s_ in starts:
+            for i, c in enumerate(cs):
+                # alternate which start goes first: the first run of a stance also fills the
+                # Contacts' cached properties
+                for s_ in starts if i % 2 == 0 else starts[::-1]:
                     projection._USE_CLOSED_FORM_START = s_ == "closed-form"
                     r, t = best_of(lambda c=c, tol=tol: numeric(c, tol), 1)
                     times[s_].append(t)
@@ -261,9 +267,75 @@ def bench_numeric(cfg, log) -> dict:
     return out
 
 
+_WORKER = """
+import sys, time, warnings
+import numpy as np
+import poise
+from poise.testing import random_wide_stance, random_wide_tripod
+warnings.simplefilter("ignore")
+for line in sys.stdin:
+    seed, k, i, tol = line.split()
+    seed, k, i, tol = int(seed), int(k), int(i), float(tol)
+    rng = np.random.default_rng([seed, k, i])
+    c = random_wide_tripod(rng) if k == 3 else random_wide_stance(rng, k)
+    t0 = time.perf_counter()
+    r = poise.region(c, method="numeric", tol=tol)
+    print((time.perf_counter() - t0) * 1e3, r.n_solves, flush=True)
+"""
+
+
+def bench_against(cfg, log) -> dict:
+    """Numeric region of this checkout against another source tree (``--against SRC``, e.g. an
+    older commit's ``src``): two worker processes, one per tree, asked the same stance one after
+    the other (which goes first alternates), so both see the same load. Per k and tol: medians,
+    p90, p99, max of each, and the ratio of the medians (this / other)."""
+    import subprocess
+
+    trees = {"this": str(HERE.parent / "src"), "other": cfg.against}
+    workers = {}
+    for name, src in trees.items():
+        env = dict(os.environ, PYTHONPATH=src)
+        workers[name] = subprocess.Popen([sys.executable, "-c", _WORKER], stdin=subprocess.PIPE,
+                                         stdout=subprocess.PIPE, text=True, env=env)
+
+    def ask(name, k, i, tol):
+        w = workers[name]
+        w.stdin.write(f"{cfg.seed} {k} {i} {tol!r}\n")
+        w.stdin.flush()
+        t, n = w.stdout.readline().split()
+        return float(t), int(n)
+
+    out = {}
+    try:
+        for k in cfg.ks:
+            row: dict = {"n": cfg.stances}
+            for tol in (1e-2, 1e-6):
+                for name in workers:
+                    ask(name, k, 0, tol)  # imports and first-call costs
+                times = {n_: [] for n_ in workers}
+                solves = {n_: [] for n_ in workers}
+                for i in range(cfg.stances):
+                    for name in list(workers) if i % 2 == 0 else list(workers)[::-1]:
+                        t, n = ask(name, k, i, tol)
+                        times[name].append(t)
+                        solves[name].append(n)
+                for name in workers:
+                    row[f"{name}_{tol:g}_ms"] = stats(times[name])
+                    row[f"{name}_{tol:g}_solves_median"] = float(np.median(solves[name]))
+                row[f"ratio_{tol:g}_median"] = row[f"this_{tol:g}_ms"]["median"] / row[f"other_{tol:g}_ms"]["median"]
+                log(f"  k = {k}, tol {tol:g}: this {np.median(times['this']):.2f} ms, other "
+                    f"{np.median(times['other']):.2f} ms, ratio {row[f'ratio_{tol:g}_median']:.2f}")
+            out[str(k)] = row
+    finally:
+        for w in workers.values():
+            w.stdin.close()
+            w.wait()
+    return out
+
+
 def numeric_markdown(res) -> str:
     lines = [
-        "# Numeric region, closed-form start vs fixed directions",
+        "# Numeric region: closed-form start vs fixed directions (or this tree vs --against)",
         "",
         f"`{res['command']}` ({res['cpu_count']} cores, load {res['load_average']}); single runs, alternated per stance.",
         "",
@@ -272,14 +344,14 @@ def numeric_markdown(res) -> str:
     ]
     for k, row in res["numeric"].items():
         for tol in (1e-2, 1e-6):
-            for s_ in ("closed-form", "fixed"):
+            for s_ in ("closed-form", "fixed", "this", "other"):
                 st = row.get(f"{s_}_{tol:g}_ms")
                 if not st:
                     continue
                 ratio = row.get(f"ratio_{tol:g}_median")
                 lines.append(
                     f"| {k} | {tol:g} | {s_} | {_f(st['median'])} | {_f(st['p90'])} | {_f(st['p99'])} | {_f(st['max'])} "
-                    f"| {row[f'{s_}_{tol:g}_solves_median']:.0f} | {_f(ratio) if ratio is not None and s_ == 'closed-form' else ''} |"
+                    f"| {row[f'{s_}_{tol:g}_solves_median']:.0f} | {_f(ratio) if ratio is not None and s_ in ('closed-form', 'this') else ''} |"
                 )
     return "\n".join(lines) + "\n"
 
@@ -452,6 +524,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="tripods,stances,scenes,growth", help="comma-separated parts to run")
     ap.add_argument("--start", default="both", choices=("both", "closed-form", "fixed"),
                     help="numeric part only: which start(s) of the projection to time (default both)")
+    ap.add_argument("--against", default=None, metavar="SRC",
+                    help="numeric part only: time this checkout against another source tree (e.g. an older commit's src)")
     ap.add_argument("--out", default=None, help="JSON output (default results/wide.json, results/numeric.json for --only numeric)")
     cfg = ap.parse_args(argv)
     cfg.tripods = cfg.tripods or (60 if cfg.quick else 1000)
@@ -495,7 +569,7 @@ def main(argv=None) -> int:
         res["stances"] = bench_stances(cfg, log)
     if "numeric" in parts:
         log(f"numeric ({cfg.stances} per k, start {cfg.start})")
-        res["numeric"] = bench_numeric(cfg, log)
+        res["numeric"] = bench_against(cfg, log) if cfg.against else bench_numeric(cfg, log)
     if "scenes" in parts:
         log("scenes")
         res["scenes"] = bench_scenes(cfg)

@@ -43,7 +43,8 @@ DUAL_MARGIN = 1e-12
 #: projection's double-precision floor (``projection._FLOOR_SLACK``).
 BOUND_SLACK = 1e-15
 #: The segments are computed with ``mu (1 - MU_SHRINK)``: their witness forces are then strictly
-#: inside the true cones by far more than the rounding of the balance projection that follows.
+#: inside the true cones by far more than their own rounding (a few 1e-16 of the weight), so the
+#: cone test in floating point cannot reject a good witness.
 MU_SHRINK = 1e-12
 #: Witness forces must balance the weight to this (unit weight, normalized torques).
 BALANCE_TOL = 1e-12
@@ -67,13 +68,16 @@ class ClosedFormStart:
     forces : ndarray, shape (n, k, 3)
         The same in world coordinates.
     y : ndarray, shape (n, 4)
-        The dual multipliers of the balance rows (eq. 4a, 4b) that certify ``upper``.
+        The dual multipliers of the balance rows (eq. 4a, 4b) that certify ``upper``, in the sign
+        convention of Clarabel's ``z`` for those rows with the objective unshifted (the Newton
+        solver's seeds).
     open_theta : ndarray, shape (m,)
         Normals of the hull edges left to the oracle (no certificate, or no segment).
     edges : ndarray of int, shape (p, 2)
         The support polygon's edges ``(i, j)``, counter-clockwise.
     certified : ndarray of bool, shape (p,)
-        Per edge, whether its outer half-plane is certified in closed form.
+        Per edge, whether its closed-form answers are used: the certificate holds, the segment is
+        nonempty and at least one of its witnesses passed the checks.
     """
 
     theta: np.ndarray
