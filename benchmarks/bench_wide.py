@@ -568,7 +568,7 @@ def main(argv=None) -> int:
         log(f"stances ({cfg.stances} per k)")
         res["stances"] = bench_stances(cfg, log)
     if "numeric" in parts:
-        log(f"numeric ({cfg.stances} per k, start {cfg.start})")
+        log(f"numeric ({cfg.stances} per k, " + (f"against {cfg.against})" if cfg.against else f"start {cfg.start})"))
         res["numeric"] = bench_against(cfg, log) if cfg.against else bench_numeric(cfg, log)
     if "scenes" in parts:
         log("scenes")

@@ -314,14 +314,29 @@ def drop_near_parallel(d: np.ndarray, h: np.ndarray, idx: np.ndarray) -> np.ndar
     steps = np.mod(np.diff(np.concatenate([ang, ang[:1]])), 2 * np.pi)
     if steps.min() >= MIN_LINE_ANGLE:
         return idx  # the common case: nothing to merge
-    keep = [0]
-    for j in range(1, len(idx)):
-        step = np.mod(ang[j] - ang[keep[-1]], 2 * np.pi)
-        if step < MIN_LINE_ANGLE:
-            if h[idx[j]] < h[idx[keep[-1]]]:
-                keep[-1] = j
-        else:
-            keep.append(j)
+    # Chains of nearly parallel lines (line j + 1 within MIN_LINE_ANGLE of line j; steps[j] is
+    # from j to j + 1) are merged one chain at a time; between chains every line is kept. (A
+    # chain starts after a step of at least MIN_LINE_ANGLE, so it is merged as the scan over all
+    # lines would merge it.)
+    small = np.flatnonzero(steps[:-1] < MIN_LINE_ANGLE)  # j -> j + 1 without the wrap-around
+    keep_mask = np.ones(len(idx), dtype=bool)
+    hv = h[idx]
+    a = 0
+    while a < len(small):
+        b = a
+        while b + 1 < len(small) and small[b + 1] == small[b] + 1:
+            b += 1
+        first, last = int(small[a]), int(small[b]) + 1  # the chain's lines first..last
+        kept = [first]
+        for j in range(first + 1, last + 1):
+            if np.mod(ang[j] - ang[kept[-1]], 2 * np.pi) < MIN_LINE_ANGLE:
+                keep_mask[kept[-1] if hv[j] < hv[kept[-1]] else j] = False
+                if hv[j] < hv[kept[-1]]:
+                    kept[-1] = j
+            else:
+                kept.append(j)
+        a = b + 1
+    keep = np.flatnonzero(keep_mask).tolist()
     if len(keep) > 3 and np.mod(ang[keep[0]] - ang[keep[-1]], 2 * np.pi) < MIN_LINE_ANGLE:
         if h[idx[keep[-1]]] < h[idx[keep[0]]]:
             keep[0] = keep[-1]
