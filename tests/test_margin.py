@@ -78,8 +78,10 @@ def test_boundary_from_bisection_has_zero_margin(analytic_cases):
             assert abs(float(coarse.margin(edge))) <= COARSE * size + 1e-9 * size
 
 
-def test_margin_bounds_bracket_the_true_margin():
+def test_margin_bounds_bracket_the_true_margin(monkeypatch):
     c = poise.scene("quadruped-rough")
+    # the fixed start: the closed-form one closes this stance to a gap of 2e-4 in one solve
+    monkeypatch.setattr("poise.projection._USE_CLOSED_FORM_START", False)
     with pytest.warns(poise.errors.PoiseWarning):  # a coarse region: the bounds differ visibly
         coarse = poise.region(c, tol=1e-2, max_solves=8)
     fine = poise.region(c, tol=1e-8)

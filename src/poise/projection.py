@@ -41,6 +41,8 @@ __all__ = ["project", "default_max_solves", "LABEL_TOL_LIFT", "LABEL_TOL_SLIDE",
 DEFAULT_BOX_FACTOR = 10.0
 
 _INITIAL_DIRECTIONS = 8
+#: The closed-form start splits every open angular gap wider than ``2 pi / _FILL_DIRECTIONS``.
+_FILL_DIRECTIONS = 8
 #: The fixed start's first direction [rad]: not axis-aligned, where flat, axis-aligned stances tie.
 _OFFSET = 0.1234
 #: Share of the allowed gap (tol * area) that edges on smooth pieces are refined to in one go.
@@ -315,7 +317,7 @@ def _fill_gaps(start) -> np.ndarray:
     if len(t) == 1:
         gaps[:] = 2 * np.pi
     closed = np.linalg.norm(xy[nxt] - xy, axis=1) <= 1e-12  # False where either is NaN
-    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / _INITIAL_DIRECTIONS) - 1e-9)).astype(int)
+    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / _FILL_DIRECTIONS) - 1e-9)).astype(int)
     out = [t[a] + gaps[a] * np.arange(1, n[a]) / n[a] for a in np.flatnonzero(n > 1)]
     return np.concatenate(out) if out else np.zeros(0)
 
