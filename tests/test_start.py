@@ -145,6 +145,14 @@ def test_flat_ground_is_answered_without_a_conic_solve(seed):
     assert r.status == "bounded" and r.converged and r.n_solves == 0
     assert _polygon.hausdorff(r.inner, sp) <= 1e-12 * c.scale and _polygon.hausdorff(sp, r.outer) <= 1e-12 * c.scale
     assert r.gap <= 1e-12
+    # each edge's middle is a vertex where only the edge's two contacts carry weight (the labels of
+    # a two-contact segment), as an interior-point oracle would report it
+    hull = _polygon.hull_indices(c.points[:, :2])
+    for i, j in zip(hull, np.roll(hull, -1)):
+        mid = 0.5 * (c.points[i, :2] + c.points[j, :2])
+        v = min(r.vertices, key=lambda v: float(np.linalg.norm(v.xy - mid)))
+        assert np.linalg.norm(v.xy - mid) <= 1e-12 * c.scale
+        assert set(v.lift) == set(range(c.k)) - {int(i), int(j)}
 
 
 def test_not_applicable_where_the_program_has_more_terms():

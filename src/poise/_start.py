@@ -5,7 +5,7 @@ What is known about ``R~`` without a conic solve (the paper's third future direc
 * **Inner points.** On every edge ``x~_i x~_j`` of the support polygon, the two-contact segment of
   Prop. 2.2 (MATH.md item 1, :func:`poise.boundary.planar._two_contact_f`) with every other contact
   lifted: its end points are feasible CoMs whose witness forces (in the vertical plane ``V_ij``)
-  come in closed form.
+  come in closed form; so is its middle, with the mean of the two force sets.
 * **Outer half-planes.** For the edge's outward normal ``d``, the pure torque about the spatial
   line ``L`` through ``x_i, x_j`` is a dual vector of the support program (eq. 4a, 4b, 5). With
   ``u = (x_j - x_i) / |x~_j - x~_i|`` (its horizontal part is the unit edge direction), the
@@ -57,8 +57,9 @@ class ClosedFormStart:
     Attributes
     ----------
     theta : ndarray, shape (n,)
-        Direction angle [rad] of each answer: the outward normal of its hull edge (two answers,
-        the segment's ends in counter-clockwise order, per certified edge).
+        Direction angle [rad] of each answer: the outward normal of its hull edge (three answers
+        per certified edge, in counter-clockwise order: the segment's ends and its middle, where
+        both contacts carry weight; one where the segment is a point).
     xy : ndarray, shape (n, 2)
         The answers' feasible CoMs.
     upper : ndarray, shape (n,)
@@ -176,6 +177,7 @@ def closed_form_start(oracle) -> ClosedFormStart | None:
         seg = _two_contact_f([plist[i], plist[j]], [nlist[i], nlist[j]], [mulist[i], mulist[j]], 0, 1)
         if seg is None:
             continue
+        ends = []
         for f_end in seg[1]:
             fi, fj = np.asarray(f_end[0]), np.asarray(f_end[1])
             if not (np.isfinite(fi).all() and np.isfinite(fj).all()):
@@ -183,8 +185,13 @@ def closed_form_start(oracle) -> ClosedFormStart | None:
             v = np.zeros(3 * k)
             v[3 * i : 3 * i + 3] = fi @ frames[i]
             v[3 * j : 3 * j + 3] = fj @ frames[j]
-            rows_edge.append(e)
-            rows_v.append(v)
+            ends.append(v)
+        if len(ends) == 2 and np.abs(ends[1] - ends[0]).max() > 0:
+            # and the middle, both contacts loaded (feasible by convexity): the point an
+            # interior-point oracle reports for the edge's normal, whose labels name the segment
+            ends.insert(1, 0.5 * (ends[0] + ends[1]))
+        rows_edge += [e] * len(ends)
+        rows_v += ends
     if rows_v:
         v = np.array(rows_v)
         good = (model.slack(v) >= 0).all(axis=1) & (np.abs(v @ model.balance.T - model.target).max(axis=1) <= BALANCE_TOL)
