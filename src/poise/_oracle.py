@@ -81,10 +81,8 @@ class _ExactOracle:
             cones.append(clarabel.NonnegativeConeT(len(model.limited)))
         self.a = np.vstack(rows)
         self.b = np.concatenate(rhs)
-        self._p = csc(np.zeros((model.nvar, model.nvar)))
-        self._a = csc(self.a)
         self._cones = cones
-        self.solver = clarabel.DefaultSolver(self._p, -model.psi[0], self._a, self.b, cones, clarabel_settings())
+        self._solver = None  # built when first asked (a closed-form start may need no solve)
         # A direction strictly inside every dual cone bounds the forces: |f_i| <= v.e / kappa_i.
         self.force_bound = _force_bound(contacts)
         if len(model.limited):  # a limited contact's force is at most sqrt(1 + mu^2) fmax
@@ -113,6 +111,19 @@ class _ExactOracle:
         #: regions, tol 1e-8); see :meth:`_tight_solver`
         self.tight = False
         self._tight = None
+
+    @property
+    def solver(self):
+        """The Clarabel solver of the support program (default tolerances), re-solved with
+        ``update(q=...)``; built when first needed."""
+        if self._solver is None:
+            import clarabel
+
+            self._p = csc(np.zeros((self.model.nvar, self.model.nvar)))
+            self._a = csc(self.a)
+            self._solver = clarabel.DefaultSolver(self._p, -self.model.psi[0], self._a, self.b, self._cones,
+                                                  clarabel_settings())
+        return self._solver
 
     def query_many(self, dirs: np.ndarray, seeds=None) -> _Batch:
         """Support answers for directions (n, 2); ``seeds`` (optional, per direction ``None`` or
@@ -213,6 +224,7 @@ class _ExactOracle:
         if self._tight is None:
             import clarabel
 
+            self.solver  # noqa: B018 (builds the shared matrices)
             tight = clarabel_settings(tol_gap_abs=TIGHT_TOL, tol_gap_rel=TIGHT_TOL, tol_feas=TIGHT_TOL,
                                       tol_ktratio=TIGHT_TOL, max_iter=100)
             self._tight = clarabel.DefaultSolver(self._p, -self.model.psi[0], self._a, self.b, self._cones, tight)
