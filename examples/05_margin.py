@@ -5,12 +5,14 @@ Draws the analytic region of ``paper-experiment`` with its typed boundary (two-c
 tip-over; SSI: roll and slide; SSS: all slide), a heat map and contour lines of the margin
 (``Region.margin``, signed distance [mm], positive inside), the deepest CoM with its largest disc
 (``Region.center``), and for one CoM the nearest boundary point, its piece and onset motion
-(``Region.nearest``). Saves docs/images/margin.png (or the path in ``POISE_MARGIN_PNG``).
+(``Region.nearest``). With ``--save`` it writes docs/images/margin.png (or the path in
+``POISE_MARGIN_PNG``); without, it prints the figures only (as the tests run it).
 
-Run: python examples/05_margin.py
+Run: python examples/05_margin.py [--save]
 """
 
 import os
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -77,7 +79,8 @@ ax.set_xlabel("CoM x [mm]")
 ax.set_ylabel("CoM y [mm]")
 ax.set_title(f"paper-experiment (mu = {stance.mu[0]:g}): margin, deepest CoM, nearest failure", fontsize=10)
 fig.legend(loc="outside lower center", ncol=2, fontsize=7.5, frameon=False)
-OUT.parent.mkdir(parents=True, exist_ok=True)
-fig.savefig(OUT, dpi=130)
+if "--save" in sys.argv[1:] or "POISE_MARGIN_PNG" in os.environ:
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(OUT, dpi=130)
+    print(f"wrote {OUT}")
 plt.close(fig)
-print(f"wrote {OUT}")
