@@ -732,8 +732,12 @@ def _closed_form(tr: _Tracer, pat, xy, tf):
     for ends, f in cands:
         if not np.isfinite(ends).all() or not np.isfinite(f).all():
             continue
-        for order in ((0, 1), (1, 0)):
-            e = ends[list(order)]
-            if np.abs(e - xy[[0, -1]]).max() <= _CLOSED_TOL:
-                return e, f[list(order)]
+        # the order that puts each closed-form end next to its numeric one; on a piece shorter
+        # than _CLOSED_TOL both orders pass the tolerance, and the swapped one would hand each
+        # neighbouring arc the far end of the piece (an interval spanning the whole piece again,
+        # found again and again at normals where the support objective is flat along it)
+        dev = [np.abs(ends[list(o)] - xy[[0, -1]]).max() for o in ((0, 1), (1, 0))]
+        order = [(0, 1), (1, 0)][int(dev[1] < dev[0])]
+        if min(dev) <= _CLOSED_TOL:
+            return ends[list(order)], f[list(order)]
     return None
