@@ -111,6 +111,11 @@ def test_pieces_are_support_points_with_their_active_set(k, seed):
             break
     reg = poise.project(c, tol=1e-7)
     tr = trace_pieces(reg, tol=1e-5)
+    _check_pieces(c, reg, tr)
+
+
+def _check_pieces(c, reg, tr):
+    """Every piece point a support point with the piece's active set, on the certified boundary."""
     assert tr.pieces
     size = float(np.ptp(reg.inner, axis=0).max())
     from poise import _polygon
@@ -182,3 +187,65 @@ def test_docstring_examples():
 
     result = doctest.testmod(poise.pieces, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0
+
+
+def _slow_tail_stance():
+    """The census' slow k = 6 stance (seed 1, the 268th draw: 157 s and 13018 solves before the
+    closed-form ends of its short two-contact segment were ordered, see _closed_form)."""
+    rng = np.random.default_rng(1)
+    for _ in range(268):
+        c = stance(rng, 6)
+    assert c.is_tame
+    return c
+
+
+def test_closed_form_ends_keep_the_numeric_order_on_a_short_segment():
+    """A two-contact segment shorter than the closed-form matching tolerance: its exact ends
+    (Prop. 2.2: the two feet, flat ground) come back in the order of the numeric ends given, both
+    ways round (the swapped order handed each neighbouring arc the far end of the segment)."""
+    from poise.pieces import _closed_form, _Tracer
+
+    c = _flat([[0, 0], [1, 0], [1, 5e-4], [0, 1]])
+    tr = _Tracer(c, 1e-5, 20000)
+    norm = tr.model.norm
+    feet = norm.xy_from_world(c.points[1:3, :2])  # normalized, (2, 2)
+    assert np.linalg.norm(feet[1] - feet[0]) < 1e-3  # shorter than _CLOSED_TOL
+    tf = 0.0  # the segment x = 1 faces +x
+    for order in ((0, 1), (1, 0)):
+        numeric = feet[list(order)] + 1e-6  # numeric ends a hair off the exact ones
+        xy, forces = _closed_form(tr, (0, 2, 2, 0), numeric, tf)
+        assert np.abs(xy - feet[list(order)]).max() < 1e-12
+        # each end's force is the whole weight on its own foot
+        loaded = [int(np.argmax(np.linalg.norm(f, axis=1))) for f in forces]
+        assert loaded == [1 + order[0], 1 + order[1]]
+
+
+def test_slow_tail_stance_pieces_and_solve_budget():
+    """The census' slowest stance: its typed pieces go around the certified region's boundary in
+    order, each point a support point with the piece's active set (the checks of
+    test_pieces_are_support_points_with_their_active_set), and the Clarabel solves stay within
+    the budget of the method (docs/census.md): 32 initial queries; per piece, the bisection of one
+    junction from the initial step 2 pi / 32 down to THETA_TOL, at most two queries a halving; and
+    at most one query per point the pieces keep."""
+    from poise.pieces import THETA_TOL
+
+    c = _slow_tail_stance()
+    reg = poise.project(c, tol=1e-7)
+    tr = trace_pieces(reg, tol=1e-5)
+    _check_pieces(c, reg, tr)
+    # in order: consecutive pieces share their ends (to 1e-4 of the stance, as test_pieces_close_up)
+    # and their outward normals turn counter-clockwise, once around
+    ps = tr.pieces
+    for p, q in zip(ps, ps[1:] + ps[:1]):
+        assert np.linalg.norm(p.points[-1] - q.points[0]) <= 1e-4 * c.scale
+    th = np.unwrap(np.concatenate([np.arctan2(p.normals[:, 1], p.normals[:, 0]) for p in ps]))
+    assert (np.diff(th) >= -1e-9).all()
+    assert 2 * np.pi - 1e-3 <= th[-1] - th[0] <= 2 * np.pi
+    # the short two-contact segment on feet 0 and 5 (normalized length under _CLOSED_TOL) is there,
+    # with its closed-form ends: both feet carry weight, the others none
+    seg = [i for i, p in enumerate(ps) if p.type == "two-contact" and tuple(p.contacts) == (0, 5)]
+    assert len(seg) == 1 and tr.linear[seg[0]] and tr.closed_form[seg[0]]
+    halvings = int(np.ceil(np.log2(2 * np.pi / 32 / THETA_TOL)))
+    n_points = sum(len(p.points) for p in ps)
+    budget = 32 + 2 * halvings * len(ps) + n_points
+    assert tr.n_solves <= budget, (tr.n_solves, budget)

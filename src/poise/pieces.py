@@ -138,6 +138,10 @@ class _Tracer:
         """A verified Newton answer at ``theta`` with active set ``pat``, or None."""
         if self.newton is None or y0 is None or not np.isfinite(y0).all() or min(pat) < 0:
             return None
+        if sum(q != _LIFT for q in pat) < 2:
+            # one loaded contact (the CoM above its foot, a corner): its 4 balance rows act on 3
+            # force unknowns, so the Newton system is singular and can never be verified
+            return None
         d = np.array([[np.cos(theta), np.sin(theta)]])
         ok, y, v = self.newton.solve(d, pat, y0[None, :], v0.reshape(1, self.k, 3), self.oracle.shift)
         self.n_newton += 1
@@ -187,7 +191,8 @@ class _Tracer:
             raise _Stop(st)
         v, y = b.local[0], (b.y[0] if b.y is not None else None)
         pat = self._pattern(v)
-        for p in (pat, *alt, *self._near(v, pat)):
+        # (each candidate once: one direction and one seed give one Newton answer)
+        for p in dict.fromkeys((pat, *alt, *self._near(v, pat))):
             s = self._newton(theta, p, y, v)
             if s is not None:
                 return s
@@ -197,11 +202,16 @@ class _Tracer:
         """An answer at ``theta`` between two answers: Newton on their active sets (seeded by
         interpolation) first, Clarabel if neither verifies."""
         w = (theta - a.theta) / (b.theta - a.theta)
-        for s in (a, b) if w <= 0.5 else (b, a):
+        order = (a, b) if w <= 0.5 else (b, a)
+        for s in order:
             if s.exact and s.y is not None:
                 o = b if s is a else a
-                y0 = (1 - w) * a.y + w * b.y if (o.exact and o.pat == s.pat) else s.y
-                v0 = (1 - w) * a.v + w * b.v if (o.exact and o.pat == s.pat) else s.v
+                if o.exact and o.pat == s.pat:
+                    if s is order[1]:
+                        break  # (the same Newton solve, seeded the same, has just failed)
+                    y0, v0 = (1 - w) * a.y + w * b.y, (1 - w) * a.v + w * b.v
+                else:
+                    y0, v0 = s.y, s.v
                 got = self._newton(theta, s.pat, y0, v0)
                 if got is not None:
                     return got
@@ -529,7 +539,8 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
         if a.exact and b.exact:
             # bisect with Newton on the two active sets, unless a linear piece sits between
             c = tr.between(a, b, 0.5 * (a.theta + b.theta))
-            if not c.exact:
+            if not c.exact and tf != c.theta:
+                # (at the same normal Clarabel has just answered, inside between())
                 c = tr.clarabel(tf, alt=(a.pat, b.pat))
         else:
             c = tr.clarabel(tf, alt=(a.pat, b.pat))
