@@ -507,7 +507,11 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
                 continue
             if sag <= tol_abs:
                 tf, inside = _chord_normal(a, b)
-                c = tr.clarabel(tf, alt=(a.pat,)) if inside else tr.between(a, b, tf)
+                # Newton on the curve's active set first: an answer it verifies is the maximizer
+                # at tf (the problem is convex), Clarabel's up to its rounding, with the same
+                # active set; only if it fails does Clarabel answer (a linear piece or a junction
+                # lies between)
+                c = tr.between(a, b, tf)
                 if inside and _is_face(tr, c, a, b, tf):
                     face_found(a, b, c, tf)
                     continue
