@@ -136,18 +136,33 @@ class _Tracer:
 
     def _newton(self, theta, pat, y0, v0):
         """A verified Newton answer at ``theta`` with active set ``pat``, or None."""
-        if self.newton is None or y0 is None or not np.isfinite(y0).all() or min(pat) < 0:
-            return None
+        return self._newton_many([theta], pat, [y0], [v0])[0]
+
+    def _newton_many(self, thetas, pat, y0s, v0s):
+        """Verified Newton answers (or None) at each of ``thetas`` with one active set ``pat``,
+        seeded by ``y0s`` (n, 4) and ``v0s`` (n, 3k): one vectorized solve (the rows are
+        independent)."""
+        out = [None] * len(thetas)
+        if self.newton is None or min(pat) < 0:
+            return out
         if sum(q != _LIFT for q in pat) < 2:
             # one loaded contact (the CoM above its foot, a corner): its 4 balance rows act on 3
             # force unknowns, so the Newton system is singular and can never be verified
-            return None
-        d = np.array([[np.cos(theta), np.sin(theta)]])
-        ok, y, v = self.newton.solve(d, pat, y0[None, :], v0.reshape(1, self.k, 3), self.oracle.shift)
-        self.n_newton += 1
-        if not ok[0]:
-            return None
-        return _Sample(theta, v[0] @ self.model.psi.T, v[0], y[0], tuple(pat), True)
+            return out
+        rows = [j for j, y0 in enumerate(y0s) if y0 is not None and np.isfinite(y0).all()]
+        if not rows:
+            return out
+        th = np.array([thetas[j] for j in rows], dtype=float)
+        d = np.column_stack([np.cos(th), np.sin(th)])
+        y0 = np.array([y0s[j] for j in rows])
+        v0 = np.array([v0s[j] for j in rows]).reshape(len(rows), self.k, 3)
+        ok, y, v = self.newton.solve(d, pat, y0, v0, self.oracle.shift)
+        self.n_newton += len(rows)
+        xy = v @ self.model.psi.T
+        for r, j in enumerate(rows):
+            if ok[r]:
+                out[j] = _Sample(thetas[j], xy[r], v[r], y[r], tuple(pat), True)
+        return out
 
     def _near(self, v, pat):
         """Active sets one label away from ``pat``: contacts whose force or friction reserve is
@@ -197,6 +212,38 @@ class _Tracer:
             if s is not None:
                 return s
         return _Sample(theta, b.xy[0], v, y, pat, False)
+
+    def clarabel_many(self, thetas):
+        """:meth:`clarabel` at each of ``thetas`` (no ``alt``): the same answers, with the Newton
+        attempts of one rank (own active set first, then the near ones in order) batched by
+        active set."""
+        pend = []  # (index, v, y, pat, candidates)
+        out = [None] * len(thetas)
+        for j, theta in enumerate(thetas):
+            b = self.oracle.query_many(np.array([[np.cos(theta), np.sin(theta)]]))
+            if b.status[0] != "optimal":
+                self.status = b.status[0]
+                raise _Stop(b.status[0])
+            v, y = b.local[0], (b.y[0] if b.y is not None else None)
+            pat = self._pattern(v)
+            out[j] = _Sample(theta, b.xy[0], v, y, pat, False)
+            pend.append((j, v, y, pat, list(dict.fromkeys((pat, *self._near(v, pat))))))
+        rank = 0
+        while pend:
+            groups: dict = {}
+            for q in pend:
+                if rank < len(q[4]):
+                    groups.setdefault(q[4][rank], []).append(q)
+            done = set()
+            for p, qs in groups.items():
+                got = self._newton_many([thetas[q[0]] for q in qs], p, [q[2] for q in qs], [q[1] for q in qs])
+                for q, s in zip(qs, got):
+                    if s is not None:
+                        out[q[0]] = s
+                        done.add(q[0])
+            rank += 1
+            pend = [q for q in pend if q[0] not in done and rank < len(q[4])]
+        return out
 
     def between(self, a, b, theta):
         """An answer at ``theta`` between two answers: Newton on their active sets (seeded by
@@ -392,7 +439,7 @@ def typed_pieces(obj, *, tol: float = 1e-7, max_solves: int = 20000) -> tuple:
 
 def _trace(tr: _Tracer) -> PieceTrace:
     th0 = 0.1234 + 2 * np.pi * np.arange(_INITIAL) / _INITIAL
-    samples = [tr.clarabel(t) for t in th0]
+    samples = tr.clarabel_many(th0)
     size = float(np.ptp(np.array([s.xy for s in samples]), axis=0).max())
     if size <= 1e-12:
         return PieceTrace((), (), (), (), tr.n_solves, tr.n_newton)
