@@ -121,9 +121,14 @@ def summary(paths):
             for n, m in sorted(hist.items()):
                 out.append(f"| {n} | {m} |")
         sec = np.array([r["seconds"] for r in rs])
+        sol = np.array([r["n_solves"] for r in rs])
+        nwt = np.array([r["n_newton"] for r in rs])
         out.append("")
         out.append(f"Time per stance: median {np.median(sec):.2f} s, 90th percentile {np.percentile(sec, 90):.2f} s, "
-                   f"max {sec.max():.2f} s (shared 2-core machine).")
+                   f"99th {np.percentile(sec, 99):.2f} s, max {sec.max():.2f} s (shared 2-core machine). "
+                   f"Clarabel solves per stance: median {np.median(sol):.0f}, 90th percentile "
+                   f"{np.percentile(sol, 90):.0f}, 99th {np.percentile(sol, 99):.0f}, max {sol.max()}; "
+                   f"Newton solves: median {np.median(nwt):.0f}, max {nwt.max()}.")
         out.append("")
     out.extend(_experiment_section())
     print("\n".join(out))

@@ -224,9 +224,10 @@ def test_slow_tail_stance_pieces_and_solve_budget():
     """The census' slowest stance: its typed pieces go around the certified region's boundary in
     order, each point a support point with the piece's active set (the checks of
     test_pieces_are_support_points_with_their_active_set), and the Clarabel solves stay within
-    the budget of the method (docs/census.md): 32 initial queries; per piece, the bisection of one
-    junction from the initial step 2 pi / 32 down to THETA_TOL, at most two queries a halving; and
-    at most one query per point the pieces keep."""
+    the budget of the method: 32 initial queries, and per piece the bisection of one junction from
+    the initial step 2 pi / 32 down to THETA_TOL, at most two queries a halving (the points along
+    curves come from Newton continuation, with Clarabel only where it fails). Before the fix this
+    stance took 13018 solves against a budget of 1210."""
     from poise.pieces import THETA_TOL
 
     c = _slow_tail_stance()
@@ -246,6 +247,5 @@ def test_slow_tail_stance_pieces_and_solve_budget():
     seg = [i for i, p in enumerate(ps) if p.type == "two-contact" and tuple(p.contacts) == (0, 5)]
     assert len(seg) == 1 and tr.linear[seg[0]] and tr.closed_form[seg[0]]
     halvings = int(np.ceil(np.log2(2 * np.pi / 32 / THETA_TOL)))
-    n_points = sum(len(p.points) for p in ps)
-    budget = 32 + 2 * halvings * len(ps) + n_points
+    budget = 32 + 2 * halvings * len(ps)
     assert tr.n_solves <= budget, (tr.n_solves, budget)
