@@ -132,7 +132,8 @@ def _check_pieces(c, reg, tr):
         assert _polygon.distance_to_polygon(reg.inner, p.points).max() <= reg.hausdorff + 1e-9 * size
         # the active set, read off the forces at the points away from the ends (for a linear piece,
         # the mean of its end forces holds its middle point: eq. 1 is linear and the cones convex)
-        loc = to_local(c, p.forces[1:-1] if not lin else 0.5 * (p.forces[:1] + p.forces[-1:]))
+        # (a curve of two points has none away from its ends: its ends' labels are the junctions')
+        loc = to_local(c, p.forces[1:-1] if not lin and len(p.forces) > 2 else 0.5 * (p.forces[:1] + p.forces[-1:]))
         mag = np.linalg.norm(loc, axis=-1)
         for q in p.motion["lift"]:
             assert mag[:, q].max() <= 1e-3
@@ -249,3 +250,28 @@ def test_slow_tail_stance_pieces_and_solve_budget():
     halvings = int(np.ceil(np.log2(2 * np.pi / 32 / THETA_TOL)))
     budget = 32 + 2 * halvings * len(ps)
     assert tr.n_solves <= budget, (tr.n_solves, budget)
+
+
+@pytest.mark.parametrize("k,seed,draw", [(4, 0, 26), (6, 1, 219)])
+def test_no_pieces_inside_a_segment(k, seed, draw):
+    """Census stances where Clarabel's answers a hair off an SSI segment's normal landed inside
+    the segment (its objective is flat along it): the neighbouring arc was sent back along the
+    segment, leaving a curve at a single normal and the segment in two parts. Each linear piece is
+    one piece, each curve turns its normal, and the pieces are support points in order."""
+    rng = np.random.default_rng(seed)
+    for _ in range(draw):
+        c = stance(rng, k)
+    reg = poise.project(c, tol=1e-7)
+    tr = trace_pieces(reg, tol=1e-5)
+    _check_pieces(c, reg, tr)
+    seen = set()
+    for p, lin in zip(tr.pieces, tr.linear):
+        th = np.unwrap(np.arctan2(p.normals[:, 1], p.normals[:, 0]))
+        if lin:
+            key = (p.type, tuple(p.contacts), round(float(th[0]), 6))
+            assert key not in seen
+            seen.add(key)
+        else:
+            assert th[-1] - th[0] > 1e-6, (p.type, p.contacts, th[-1] - th[0])
+    for p, q in zip(tr.pieces, tr.pieces[1:] + tr.pieces[:1]):
+        assert np.linalg.norm(p.points[-1] - q.points[0]) <= 1e-4 * c.scale

@@ -126,6 +126,8 @@ class _Tracer:
         self.labels = (LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
         self.n_newton = 0
         self.status = "bounded"
+        #: linear pieces found with closed-form ends: (normal, start, end) samples
+        self.faces = []
 
     # -- support answers ---------------------------------------------------------------------
     def _pattern(self, v):
@@ -211,7 +213,26 @@ class _Tracer:
             s = self._newton(theta, p, y, v)
             if s is not None:
                 return s
-        return _Sample(theta, b.xy[0], v, y, pat, False)
+        return self._off_face(_Sample(theta, b.xy[0], v, y, pat, False))
+
+    def _off_face(self, s):
+        """An unverified answer ``s`` that lies strictly inside a linear piece found already (with
+        closed-form ends) is moved onto the piece's end on its side of the piece's normal: a point
+        inside a segment maximizes only the segment's own normal, so ``s`` is an answer at a normal
+        a hair off it, where Clarabel's objective is flat along the segment to within its
+        tolerance and its answer lands anywhere on it; the true answer is within (radius of
+        curvature) x (normal offset) of that end. (Left there, it would send the neighbouring arc
+        back along the segment.)"""
+        for tf, lo, hi in self.faces:
+            e = hi.xy - lo.xy
+            ee = float(e @ e)
+            r = s.xy - lo.xy
+            # (on the line through the exact ends: tf, read off answers, is off by their rounding
+            # over the piece's length)
+            if ee > 0 and 0 < r @ e / ee < 1 and abs(e[0] * r[1] - e[1] * r[0]) <= _FACE_TOL * np.sqrt(ee):
+                end = lo if np.mod(s.theta - tf + np.pi, 2 * np.pi) - np.pi < 0 else hi
+                return _Sample(s.theta, end.xy.copy(), end.v.copy(), s.y, s.pat, False)
+        return s
 
     def clarabel_many(self, thetas):
         """:meth:`clarabel` at each of ``thetas`` (no ``alt``): the same answers, with the Newton
@@ -464,6 +485,18 @@ def _trace(tr: _Tracer) -> PieceTrace:
             loc = np.einsum("kji,nkj->nki", tr.model.frames, cf[1]).reshape(2, -1)
             lo = _Sample(tf, cf[0][0], loc[0], a.y, a.pat, a.exact)
             hi = _Sample(tf, cf[0][1], loc[1], b.y, b.pat, b.exact)
+            # Clarabel's answers at normals a hair off the piece's own land anywhere on it (the
+            # objective is flat along it to within its tolerance): an unverified one strictly
+            # between the exact ends is the end next to it (the support point there is within
+            # (radius of curvature) x (normal offset) of it), not a point of the neighbouring arc
+            # past the junction, which would send the arc back along the piece
+            # (see _Tracer._off_face; a and b were found before the piece was)
+            tr.faces.append((tf, lo, hi))
+            for s in (a, b):
+                t = s if s.exact else tr._off_face(s)
+                if t is not s:
+                    s.xy[...] = t.xy
+                    s.v[...] = t.v
         else:
             lo, hi = _approach(tr, a, tf), _approach(tr, b, tf)
         edges.append(("face", lo, hi, c, tf))
