@@ -126,6 +126,8 @@ class _Tracer:
         self.labels = (LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
         self.n_newton = 0
         self.status = "bounded"
+        #: linear pieces found with closed-form ends: (normal, start, end) samples
+        self.faces = []
 
     # -- support answers ---------------------------------------------------------------------
     def _pattern(self, v):
@@ -136,14 +138,33 @@ class _Tracer:
 
     def _newton(self, theta, pat, y0, v0):
         """A verified Newton answer at ``theta`` with active set ``pat``, or None."""
-        if self.newton is None or y0 is None or not np.isfinite(y0).all() or min(pat) < 0:
-            return None
-        d = np.array([[np.cos(theta), np.sin(theta)]])
-        ok, y, v = self.newton.solve(d, pat, y0[None, :], v0.reshape(1, self.k, 3), self.oracle.shift)
-        self.n_newton += 1
-        if not ok[0]:
-            return None
-        return _Sample(theta, v[0] @ self.model.psi.T, v[0], y[0], tuple(pat), True)
+        return self._newton_many([theta], pat, [y0], [v0])[0]
+
+    def _newton_many(self, thetas, pat, y0s, v0s):
+        """Verified Newton answers (or None) at each of ``thetas`` with one active set ``pat``,
+        seeded by ``y0s`` (n, 4) and ``v0s`` (n, 3k): one vectorized solve (the rows are
+        independent)."""
+        out = [None] * len(thetas)
+        if self.newton is None or min(pat) < 0:
+            return out
+        if sum(q != _LIFT for q in pat) < 2:
+            # one loaded contact (the CoM above its foot, a corner): its 4 balance rows act on 3
+            # force unknowns, so the Newton system is singular and can never be verified
+            return out
+        rows = [j for j, y0 in enumerate(y0s) if y0 is not None and np.isfinite(y0).all()]
+        if not rows:
+            return out
+        th = np.array([thetas[j] for j in rows], dtype=float)
+        d = np.column_stack([np.cos(th), np.sin(th)])
+        y0 = np.array([y0s[j] for j in rows])
+        v0 = np.array([v0s[j] for j in rows]).reshape(len(rows), self.k, 3)
+        ok, y, v = self.newton.solve(d, pat, y0, v0, self.oracle.shift)
+        self.n_newton += len(rows)
+        xy = v @ self.model.psi.T
+        for r, j in enumerate(rows):
+            if ok[r]:
+                out[j] = _Sample(thetas[j], xy[r], v[r], y[r], tuple(pat), True)
+        return out
 
     def _near(self, v, pat):
         """Active sets one label away from ``pat``: contacts whose force or friction reserve is
@@ -187,21 +208,78 @@ class _Tracer:
             raise _Stop(st)
         v, y = b.local[0], (b.y[0] if b.y is not None else None)
         pat = self._pattern(v)
-        for p in (pat, *alt, *self._near(v, pat)):
+        # (each candidate once: one direction and one seed give one Newton answer)
+        for p in dict.fromkeys((pat, *alt, *self._near(v, pat))):
             s = self._newton(theta, p, y, v)
             if s is not None:
                 return s
-        return _Sample(theta, b.xy[0], v, y, pat, False)
+        return self._off_face(_Sample(theta, b.xy[0], v, y, pat, False))
+
+    def _off_face(self, s):
+        """An unverified answer ``s`` that lies strictly inside a linear piece found already (with
+        closed-form ends) is moved onto the piece's end on its side of the piece's normal: a point
+        inside a segment maximizes only the segment's own normal, so ``s`` is an answer at a normal
+        a hair off it, where Clarabel's objective is flat along the segment to within its
+        tolerance and its answer lands anywhere on it; the true answer is within (radius of
+        curvature) x (normal offset) of that end. (Left there, it would send the neighbouring arc
+        back along the segment.)"""
+        for tf, lo, hi in self.faces:
+            e = hi.xy - lo.xy
+            ee = float(e @ e)
+            r = s.xy - lo.xy
+            # (on the line through the exact ends: tf, read off answers, is off by their rounding
+            # over the piece's length)
+            if ee > 0 and 0 < r @ e / ee < 1 and abs(e[0] * r[1] - e[1] * r[0]) <= _FACE_TOL * np.sqrt(ee):
+                end = lo if np.mod(s.theta - tf + np.pi, 2 * np.pi) - np.pi < 0 else hi
+                return _Sample(s.theta, end.xy.copy(), end.v.copy(), s.y, s.pat, False)
+        return s
+
+    def clarabel_many(self, thetas):
+        """:meth:`clarabel` at each of ``thetas`` (no ``alt``): the same answers, with the Newton
+        attempts of one rank (own active set first, then the near ones in order) batched by
+        active set."""
+        pend = []  # (index, v, y, pat, candidates)
+        out = [None] * len(thetas)
+        for j, theta in enumerate(thetas):
+            b = self.oracle.query_many(np.array([[np.cos(theta), np.sin(theta)]]))
+            if b.status[0] != "optimal":
+                self.status = b.status[0]
+                raise _Stop(b.status[0])
+            v, y = b.local[0], (b.y[0] if b.y is not None else None)
+            pat = self._pattern(v)
+            out[j] = _Sample(theta, b.xy[0], v, y, pat, False)
+            pend.append((j, v, y, pat, list(dict.fromkeys((pat, *self._near(v, pat))))))
+        rank = 0
+        while pend:
+            groups: dict = {}
+            for q in pend:
+                if rank < len(q[4]):
+                    groups.setdefault(q[4][rank], []).append(q)
+            done = set()
+            for p, qs in groups.items():
+                got = self._newton_many([thetas[q[0]] for q in qs], p, [q[2] for q in qs], [q[1] for q in qs])
+                for q, s in zip(qs, got):
+                    if s is not None:
+                        out[q[0]] = s
+                        done.add(q[0])
+            rank += 1
+            pend = [q for q in pend if q[0] not in done and rank < len(q[4])]
+        return out
 
     def between(self, a, b, theta):
         """An answer at ``theta`` between two answers: Newton on their active sets (seeded by
         interpolation) first, Clarabel if neither verifies."""
         w = (theta - a.theta) / (b.theta - a.theta)
-        for s in (a, b) if w <= 0.5 else (b, a):
+        order = (a, b) if w <= 0.5 else (b, a)
+        for s in order:
             if s.exact and s.y is not None:
                 o = b if s is a else a
-                y0 = (1 - w) * a.y + w * b.y if (o.exact and o.pat == s.pat) else s.y
-                v0 = (1 - w) * a.v + w * b.v if (o.exact and o.pat == s.pat) else s.v
+                if o.exact and o.pat == s.pat:
+                    if s is order[1]:
+                        break  # (the same Newton solve, seeded the same, has just failed)
+                    y0, v0 = (1 - w) * a.y + w * b.y, (1 - w) * a.v + w * b.v
+                else:
+                    y0, v0 = s.y, s.v
                 got = self._newton(theta, s.pat, y0, v0)
                 if got is not None:
                     return got
@@ -382,7 +460,7 @@ def typed_pieces(obj, *, tol: float = 1e-7, max_solves: int = 20000) -> tuple:
 
 def _trace(tr: _Tracer) -> PieceTrace:
     th0 = 0.1234 + 2 * np.pi * np.arange(_INITIAL) / _INITIAL
-    samples = [tr.clarabel(t) for t in th0]
+    samples = tr.clarabel_many(th0)
     size = float(np.ptp(np.array([s.xy for s in samples]), axis=0).max())
     if size <= 1e-12:
         return PieceTrace((), (), (), (), tr.n_solves, tr.n_newton)
@@ -407,6 +485,18 @@ def _trace(tr: _Tracer) -> PieceTrace:
             loc = np.einsum("kji,nkj->nki", tr.model.frames, cf[1]).reshape(2, -1)
             lo = _Sample(tf, cf[0][0], loc[0], a.y, a.pat, a.exact)
             hi = _Sample(tf, cf[0][1], loc[1], b.y, b.pat, b.exact)
+            # Clarabel's answers at normals a hair off the piece's own land anywhere on it (the
+            # objective is flat along it to within its tolerance): an unverified one strictly
+            # between the exact ends is the end next to it (the support point there is within
+            # (radius of curvature) x (normal offset) of it), not a point of the neighbouring arc
+            # past the junction, which would send the arc back along the piece
+            # (see _Tracer._off_face; a and b were found before the piece was)
+            tr.faces.append((tf, lo, hi))
+            for s in (a, b):
+                t = s if s.exact else tr._off_face(s)
+                if t is not s:
+                    s.xy[...] = t.xy
+                    s.v[...] = t.v
         else:
             lo, hi = _approach(tr, a, tf), _approach(tr, b, tf)
         edges.append(("face", lo, hi, c, tf))
@@ -497,7 +587,11 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
                 continue
             if sag <= tol_abs:
                 tf, inside = _chord_normal(a, b)
-                c = tr.clarabel(tf, alt=(a.pat,)) if inside else tr.between(a, b, tf)
+                # Newton on the curve's active set first: an answer it verifies is the maximizer
+                # at tf (the problem is convex), Clarabel's up to its rounding, with the same
+                # active set; only if it fails does Clarabel answer (a linear piece or a junction
+                # lies between)
+                c = tr.between(a, b, tf)
                 if inside and _is_face(tr, c, a, b, tf):
                     face_found(a, b, c, tf)
                     continue
@@ -529,7 +623,8 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
         if a.exact and b.exact:
             # bisect with Newton on the two active sets, unless a linear piece sits between
             c = tr.between(a, b, 0.5 * (a.theta + b.theta))
-            if not c.exact:
+            if not c.exact and tf != c.theta:
+                # (at the same normal Clarabel has just answered, inside between())
                 c = tr.clarabel(tf, alt=(a.pat, b.pat))
         else:
             c = tr.clarabel(tf, alt=(a.pat, b.pat))
@@ -732,8 +827,12 @@ def _closed_form(tr: _Tracer, pat, xy, tf):
     for ends, f in cands:
         if not np.isfinite(ends).all() or not np.isfinite(f).all():
             continue
-        for order in ((0, 1), (1, 0)):
-            e = ends[list(order)]
-            if np.abs(e - xy[[0, -1]]).max() <= _CLOSED_TOL:
-                return e, f[list(order)]
+        # the order that puts each closed-form end next to its numeric one; on a piece shorter
+        # than _CLOSED_TOL both orders pass the tolerance, and the swapped one would hand each
+        # neighbouring arc the far end of the piece (an interval spanning the whole piece again,
+        # found again and again at normals where the support objective is flat along it)
+        dev = [np.abs(ends[list(o)] - xy[[0, -1]]).max() for o in ((0, 1), (1, 0))]
+        order = [(0, 1), (1, 0)][int(dev[1] < dev[0])]
+        if min(dev) <= _CLOSED_TOL:
+            return ends[list(order)], f[list(order)]
     return None
