@@ -152,7 +152,7 @@ def _experiment_section():
         types = collections.Counter(r["predicted_type"] for r in d["rays"])
         rows.append(f"| `{scene}` {opt} | {s['rays']} | {s['rest_inside']} | {s['moved_outside']} | "
                     f"{s['max_abs_error'] * 1e3:.3f} / {s['median_abs_error'] * 1e3:.3f} | {s['within_1mm']} | "
-                    f"{s['motion_match']} | {s.get('motion_match_loaded', s['motion_match'] if s['motion_match'] == s['rays'] else '-')} | "
+                    f"{s['motion_match']} | {s.get('motion_match_twist', '-')} | "
                     f"{', '.join(f'{t} {n}' for t, n in types.most_common())} |")
     if not rows:
         return []
@@ -162,16 +162,17 @@ def _experiment_section():
                "contact model of the tripod experiment, one point foot per contact).")
     out.append("")
     out.append("| scene | rays | at rest at 0.97 | moving at 1.03 | abs. error max / median [mm] | within 1 mm | "
-               "motion matches | matches, dragged feet as lifted | pieces crossed |")
+               "motion matches (active set) | motion matches (onset twist) | pieces crossed |")
     out.append("|---|---|---|---|---|---|---|---|---|")
     out.extend(rows)
     out.append("")
-    out.append("Every mismatch is a foot the piece lifts (zero force at the boundary) that the simulator shows "
-               "sliding: it stays on its plate, dragged by the sliding body, instead of separating. The second "
-               "count treats such a foot as lifted when it carries at most 5 % of the feet's total force at the "
-               "onset (`RayResult.dragged`; the one hexapod ray it does not rescue, 150 deg, drags a foot carrying "
-               "more than that); whether a zero-force foot separates or slides depends on the body's "
-               "onset twist, which the active set does not fix (issue 15, item 5). Picture: "
+    out.append("The active set alone misses where a foot the piece lifts (zero force at the boundary) is seen "
+               "sliding. With the onset twist (`poise.onset_twist`; the zero-force feet move as the body's onset "
+               "twist moves them, and both the predicted and the seen motions are read with the simulator's "
+               "marker rule, a lift being a rise above 0.2 of the travel) those feet do leave their plates, at a "
+               "shallow angle (0.1-0.2 of the fastest foot's speed on quadruped-rough at mu 0.3) that the markers "
+               "read as sliding. The hexapod's one miss, 180 deg, is a foot the twist lifts at 0.25 of the top "
+               "speed and the simulator at 0.18, against the 0.2 threshold. Picture: "
                "`docs/images/pieces.png` (`benchmarks/pieces_figure.py`).")
     out.append("")
     return out

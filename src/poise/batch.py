@@ -750,7 +750,7 @@ def regions(
     **options
         Passed to :func:`poise.region` for every stance (``cone``, ``sides``, ``box``,
         ``max_solves``, ``solver``, ``tol_lift``, ``tol_slide``), except ``pieces=True``: trace the
-        typed pieces of numeric regions too (:func:`poise.typed_pieces`, 15-20 times the cost of the
+        typed pieces of numeric regions too (:func:`poise.typed_pieces`, 8-10 times the cost of the
         region), so that their ``piece_types`` are filled. Without it a numeric stance's
         ``piece_types`` is empty; analytic stances always have theirs.
 

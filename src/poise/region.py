@@ -545,7 +545,7 @@ class Region:
         The typed boundary, counter-clockwise: a sequence of :class:`BoundaryPiece` built on
         demand (slices give tuples). Analytic regions carry theirs; a bounded numeric region
         (exact cones, no loads) traces its own on first access with :func:`poise.typed_pieces`
-        (issue 15: any k; that costs 15-20 times the region, so it happens only when asked for;
+        (issue 15: any k; that costs 8-10 times the region, so it happens only when asked for;
         :meth:`known_pieces` never traces). Empty for other regions. The constructor takes a
         tuple of :class:`BoundaryPiece`, or ``None`` to trace them on first access.
     contacts : Contacts
@@ -841,7 +841,7 @@ def _set_pieces(self, value) -> None:
 
 
 # ``pieces`` is a dataclass field (the constructor takes it) read through this property, so that a
-# numeric region's typed pieces (issue 15) are traced only when asked for: they cost 15-20 times the
+# numeric region's typed pieces (issue 15) are traced only when asked for: they cost 8-10 times the
 # region itself. ``pieces=None`` in the constructor asks for that; ``()`` means "no pieces".
 Region.pieces = property(_get_pieces, _set_pieces,
                          doc="The typed boundary pieces, counter-clockwise (:class:`BoundaryPieces`).")
