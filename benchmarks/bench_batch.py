@@ -14,7 +14,9 @@ at ``tol=1e-6``. All ratios come from the same run, one after the other, on the 
    the batch's CPU overhead against the bare loop, and the per-stance time (median, 90th and 99th
    percentiles) the results report.
 2. **Local processes and Dask**, in rounds (``--rounds``, default 3), each round back to back so
-   that its ratios compare runs under the same load: ``workers=1``, ``workers=2``, and a
+   that its ratios compare runs under the same load: first what the two cores give at that moment
+   (the bare loop in one process, then in two independent processes at once: on a shared virtual
+   machine often well below 2, the ceiling of any 2-worker scaling), then ``workers=1``, ``workers=2``, and a
    ``dask.distributed.LocalCluster`` with 2 worker processes (1 thread each, started and warmed up
    once with ``client.run(poise.batch.warm_up)``). A local pool's start (processes, imports, the
    numba kernel: 1-2 s on a quiet machine) is reported apart; the rates are *steady*: the stances
@@ -219,6 +221,42 @@ def sizes(items, limit: int = 30_000) -> dict:
     }  # fmt: skip
 
 
+_BARE_CHILD = """
+import sys, time, numpy as np, poise
+from poise import batch
+from poise.testing import random_tame_tripod
+rng = np.random.default_rng(int(sys.argv[1]))
+items = [random_tame_tripod(rng, size=0.3) for _ in range(int(sys.argv[2]))]
+batch.warm_up()
+for c in items[:50]:
+    poise.region(c, tol=1e-6)
+t0 = time.perf_counter()
+for c in items:
+    poise.region(c, tol=1e-6)
+print(len(items) / (time.perf_counter() - t0))
+"""
+
+
+def hardware_scaling(n: int) -> dict:
+    """What two cores give this moment: the bare loop in one process alone, then in two
+    independent processes at once (no batching, no shared state); ``ratio`` = the pair's summed
+    rate over the lone one's. On a shared virtual machine it is often well below 2."""
+
+    def start(seed):
+        env = dict(os.environ, PYTHONPATH=str(Path(poise.__file__).resolve().parents[1]))
+        return subprocess.Popen([sys.executable, "-c", _BARE_CHILD, str(seed), str(n)], stdout=subprocess.PIPE,
+                                text=True, env=env)
+
+    def rate(proc):
+        out, _ = proc.communicate()
+        return float(out.strip().splitlines()[-1])
+
+    solo = rate(start(1))
+    a, b = start(2), start(3)
+    pair = rate(a) + rate(b)
+    return {"solo": solo, "pair": pair, "ratio": pair / solo}
+
+
 def _median(values):
     v = [x for x in values if x is not None]
     return float(np.median(v)) if v else None
@@ -280,6 +318,7 @@ def main(argv=None) -> int:
             client.run(batch.warm_up)
             list(batch.regions(pool[:20], client=client, progress=False))
         for k in range(rounds):
+            hw = hardware_scaling(min(n, 1000))
             one = timed(pool, workers=1)
             two = timed(pool, workers=2)
             dk = timed(pool, client=client) if client is not None else None
@@ -287,11 +326,13 @@ def main(argv=None) -> int:
                 "workers_1": one, "workers_2": two, "dask": dk,
                 "scaling_2_vs_1": two["rate_steady"] / one["rate_steady"],
                 "dask_vs_local": dk["rate_steady"] / two["rate_steady"] if dk else None,
+                "hardware": hw,
                 "load_1min": os.getloadavg()[0],
             }  # fmt: skip
             res["rounds_detail"].append(rd)
             print(f"round {k + 1}     : 1 worker {one['rate_steady']:6.1f}/s, 2 workers {two['rate_steady']:6.1f}/s"
                   + (f", dask 2 {dk['rate_steady']:6.1f}/s" if dk else "")
+                  + f"; two independent bare loops at once / one alone {hw['ratio']:.2f}"
                   + f"  (starts {one['startup_s']:.1f} / {two['startup_s']:.1f} s; load {rd['load_1min']:.1f})")
     finally:
         if client is not None:
@@ -307,6 +348,8 @@ def main(argv=None) -> int:
         "batch_overhead_cpu": res["bare"]["rate_per_cpu_s"] / res["in_process"]["rate_per_cpu_s"] - 1,
         "scaling_2_vs_1": _median([rd["scaling_2_vs_1"] for rd in rds]),
         "scaling_2_vs_1_all": [rd["scaling_2_vs_1"] for rd in rds],
+        "hardware_2_vs_1": _median([rd["hardware"]["ratio"] for rd in rds]),
+        "hardware_2_vs_1_all": [rd["hardware"]["ratio"] for rd in rds],
         "dask_vs_local": _median([rd["dask_vs_local"] for rd in rds]),
         "dask_vs_local_all": [rd["dask_vs_local"] for rd in rds],
     }
@@ -338,6 +381,8 @@ def main(argv=None) -> int:
           "CPU against the bare loop")
     print(f"2 workers / 1 worker: {fmt(ratios['scaling_2_vs_1'])} median of {rounds} "
           f"({', '.join(fmt(v) for v in ratios['scaling_2_vs_1_all'])}) (target >= {TARGETS['scaling_2_vs_1']})")
+    print(f"hardware (2 bare loops at once / 1): {fmt(ratios['hardware_2_vs_1'])} median of {rounds} "
+          f"({', '.join(fmt(v) for v in ratios['hardware_2_vs_1_all'])}): what the two cores gave, the ceiling of the above")
     print(f"dask / local (2+2)  : {fmt(ratios['dask_vs_local'])} median of {rounds} "
           f"({', '.join(fmt(v) for v in ratios['dask_vs_local_all'])}) (target >= {TARGETS['dask_vs_local']})")
     if "memory" in res:
