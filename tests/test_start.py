@@ -70,11 +70,12 @@ def test_inner_points_pass_the_point_test(idx):
         return
     pts = _world_xy(o, s.xy)
     # the end points lie on the region's boundary, where a point test decides by rounding: test
-    # them a hair (1e-9 of the stance size) towards their centroid, feasible by convexity
+    # them a hair (1e-8 of the stance size) towards their centroid, feasible by convexity (at 1e-9
+    # the point test's answer can depend on the Clarabel release: see test_equilibrium.py)
     centre = pts.mean(axis=0)
     step = centre - pts
     nrm = np.linalg.norm(step, axis=1, keepdims=True)
-    inward = pts + np.where(nrm > 0, step / np.maximum(nrm, 1e-300), 0.0) * np.minimum(nrm, 1e-9 * c.scale)
+    inward = pts + np.where(nrm > 0, step / np.maximum(nrm, 1e-300), 0.0) * np.minimum(nrm, 1e-8 * c.scale)
     res = poise.equilibrium(c, inward)
     assert np.all(res.feasible)
 
