@@ -649,18 +649,27 @@ def _short(obj) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def chunked(items: Iterable, size: int) -> Iterator:
-    """``(chunk number, list of up to size items)`` from an iterable, lazily."""
+def _cut(items: Iterable, want) -> Iterator:
+    """``(chunk number, list of items)`` from an iterable, lazily; each chunk has ``want(done)``
+    items (``done`` the number of items in the chunks before), the last one what is left."""
     chunk: list = []
-    key = 0
+    key = done = 0
+    size = want(done)
     for item in items:
         chunk.append(item)
-        if len(chunk) == size:
+        if len(chunk) >= size:
             yield key, chunk
             key += 1
+            done += len(chunk)
             chunk = []
+            size = want(done)
     if chunk:
         yield key, chunk
+
+
+def chunked(items: Iterable, size: int) -> Iterator:
+    """``(chunk number, list of up to size items)`` from an iterable, lazily."""
+    return _cut(items, lambda done: size)
 
 
 def tapered(items: Iterable, size: int, total: int, parallel: int) -> Iterator:
@@ -668,25 +677,8 @@ def tapered(items: Iterable, size: int, total: int, parallel: int) -> Iterator:
     ``total``: each chunk has at most ``remaining / (2 * parallel)`` stances and at least
     ``size / 8`` (a task's overhead stays small against its work), so that the workers finish
     together instead of one of them computing a last full chunk alone."""
-    chunk: list = []
-    key = 0
-    left = int(total)
     floor = max(1, size // 8)
-
-    def want_for(left):
-        return max(floor, min(size, math.ceil(left / (2 * parallel))))
-
-    want = want_for(left)
-    for item in items:
-        chunk.append(item)
-        if len(chunk) >= want:
-            yield key, chunk
-            key += 1
-            left -= len(chunk)
-            chunk = []
-            want = want_for(left)
-    if chunk:
-        yield key, chunk
+    return _cut(items, lambda done: max(floor, min(size, math.ceil((int(total) - done) / (2 * parallel)))))
 
 
 def _parallel(workers=None, client=None) -> int:
