@@ -53,6 +53,9 @@ REF_TOL = 1e-8
 TOL_SWEEP = (1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 SCALING_TOLS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 SIDES = (4, 8, 16, 32, 64)
+#: poise analytic (tame tripods) is also swept over its curve tolerance: the accuracy-time plot then
+#: shows poise's fastest route at every accuracy level (issue 11), not only the numeric one.
+ANALYTIC_TOLS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-7)
 
 
 def hpp_sides(k: int):
@@ -273,9 +276,16 @@ def run_scene(sc, cfg, av):
     if av.get("analytic") and c.k == 3 and c.is_tame:
         try:
             t, r, n = measure(lambda: poise.region(c, method="analytic"), R, "analytic")
-            M["poise analytic"] = compare(r.inner, ref, t, r.n_solves, n, {"pieces": len(r.pieces)})
+            M["poise analytic"] = compare(r.inner, ref, t, r.n_solves, n, {"pieces": len(r.pieces), "tol": 1e-6})
         except Exception as exc:
             out["errors"]["poise analytic"] = f"{type(exc).__name__}: {exc}"
+        for tol in cfg.analytic_tols:
+            name = f"poise analytic tol={tol:.0e}"
+            try:
+                t, r, n = measure(lambda tol=tol: poise.region(c, method="analytic", tol=tol), R, name)
+                M[name] = compare(r.inner, ref, t, r.n_solves, n, {"pieces": len(r.pieces), "tol": tol})
+            except Exception as exc:
+                out["errors"][name] = f"{type(exc).__name__}: {exc}"
     # pypoman, as shipped and with the scene scaled to ~100 m
     if av.get("pypoman"):
         for m in cfg.sides:
@@ -586,31 +596,41 @@ def summarize(scene_rows, groups):
     return out
 
 
-def equal_accuracy_ratio(scene_rows, groups, peer, tols):
-    """Per scene: peer time / poise-numeric time at the loosest swept tolerance whose |area error| is
-    no larger than the peer's (and whose Hausdorff is no larger either). Median over scenes."""
+def _poise_candidates(methods, tols, analytic: bool):
+    """poise's runs of one scene that a peer may be matched against: the numeric tolerance sweep and,
+    with ``analytic``, the analytic boundary at each of its curve tolerances."""
+    out = [f"poise numeric tol={tol:.0e}" for tol in tols]
+    if analytic:
+        out += ["poise analytic"] + [m for m in methods if m.startswith("poise analytic tol=")]
+    return [m for m in out if m in methods]
+
+
+def equal_accuracy_ratio(scene_rows, groups, peer, tols, analytic: bool = False):
+    """Per scene: peer time / the time of poise's fastest run whose |area error| and Hausdorff distance
+    are no larger than the peer's. Candidates: poise numeric at the swept tolerances and, with
+    ``analytic``, the analytic boundary at its swept tolerances too. Median and minimum over scenes."""
     ratios, used = [], []
     for r in scene_rows:
         if r["group"] not in groups or peer not in r["methods"]:
             continue
         p = r["methods"][peer]
-        cands = []
-        for tol in sorted(tols, reverse=True):
-            q = r["methods"].get(f"poise numeric tol={tol:.0e}")
-            if q and abs(q["area_err"]) <= abs(p["area_err"]) and q["hausdorff"] <= p["hausdorff"]:
-                cands.append((tol, q))
-                break
-        if cands:
-            tol, q = cands[0]
-            ratios.append(p["time"] / q["time"])
-            used.append(tol)
+        best = None
+        for m in _poise_candidates(r["methods"], tols, analytic):
+            q = r["methods"][m]
+            if m == peer or not (abs(q["area_err"]) <= abs(p["area_err"]) and q["hausdorff"] <= p["hausdorff"]):
+                continue
+            if best is None or q["time"] < best[1]["time"]:
+                best = (m, q)
+        if best is not None:
+            ratios.append(p["time"] / best[1]["time"])
+            used.append(best[1].get("tol", np.nan))
     if not ratios:
         return None
     return {
         "median_ratio": float(np.median(ratios)),
         "min_ratio": float(np.min(ratios)),
         "n": len(ratios),
-        "median_matching_tol": float(np.median(used)),
+        "median_matching_tol": float(np.nanmedian(used)) if np.isfinite(used).any() else float("nan"),
     }
 
 
@@ -652,14 +672,22 @@ def targets(res, av):
         + [f"pypoman m={m} (scaled)" for m in SIDES]
         + [f"hpp PP m={m}" for m in SIDES]
     ):
-        er = equal_accuracy_ratio(rows, g, peer, res["config"]["tols"])
+        # issue 11: faster than every peer at every accuracy level (5x against pypoman m=64 scaled),
+        # with poise's fastest route at that accuracy; the numeric route alone is given beside it
+        er = equal_accuracy_ratio(rows, g, peer, res["config"]["tols"], analytic=bool(av.get("analytic")))
+        en = equal_accuracy_ratio(rows, g, peer, res["config"]["tols"])
         if er is None:
             continue
+        goal = 5.0 if peer == "pypoman m=64 (scaled)" else 1.0
+        numeric_only = (
+            f"; numeric route alone: median {en['median_ratio']:.2f}, min {en['min_ratio']:.2f}" if en else ""
+        )
         add(
-            f">=10x faster than {peer} at equal accuracy",
+            f"faster than {peer} at equal accuracy" + (" (5x)" if goal > 1 else ""),
             er["median_ratio"],
-            10.0,
-            f"median over {er['n']} scenes; poise matched at tol ~{er['median_matching_tol']:.0e}; min ratio {er['min_ratio']:.2f}",
+            goal,
+            f"median over {er['n']} scenes of its time / poise's fastest route (analytic or numeric) at no "
+            f"larger error; min ratio {er['min_ratio']:.2f}{numeric_only}",
         )
     if av.get("analytic"):
         for variant in ("as shipped", "scaled"):
@@ -943,7 +971,16 @@ def plot(res, path):
             for p in pts:
                 ax.annotate(f"{p[0]:.0f}", (p[1], p[2]), fontsize=7, xytext=(3, 3), textcoords="offset points")
     series("hpp PP", num, "hpp-centroidal-dynamics PP (label: m)", "^-")
-    for m, mk in (("poise analytic", "*"), ("cvxpy exact tol=1e-06", "D")):
+    pts = sorted(
+        (-(num(m) if "=" in m else 1e-6), sm[m]["time"], max(sm[m]["abs_area_err"], 1e-12), m)
+        for m in sm
+        if m.startswith("poise analytic") and sm[m].get("n") and np.isfinite(sm[m]["abs_area_err"])
+    )
+    if pts:
+        ax.plot([p[1] for p in pts], [p[2] for p in pts], "*-", markersize=9, label="poise analytic (label: tol)")
+        for p in pts:
+            ax.annotate(f"{-p[0]:.0e}", (p[1], p[2]), fontsize=7, xytext=(3, -9), textcoords="offset points")
+    for m, mk in (("cvxpy exact tol=1e-06", "D"),):
         s = sm.get(m)
         if s and s.get("n"):
             ax.plot([s["time"]], [max(s["abs_area_err"], 1e-12)], mk, markersize=12, label=m)
@@ -974,6 +1011,7 @@ class Config:
             self.n_stance = 1
             self.stance_ks = (4, 6)
             self.tols = (1e-1, 1e-2, 1e-3, 1e-4, 1e-6, 1e-8)
+            self.analytic_tols = (1e-1, 1e-3)
             self.sides = (4, 16, 64)
             self.hpp_sides = (4, 16)
             self.grid_n = 31
@@ -990,6 +1028,7 @@ class Config:
             self.n_stance = 8
             self.stance_ks = (4, 6, 8)
             self.tols = TOL_SWEEP
+            self.analytic_tols = ANALYTIC_TOLS
             self.sides = SIDES
             self.hpp_sides = SIDES
             self.grid_n = 61
