@@ -142,17 +142,31 @@ def project(w: np.ndarray, m: np.ndarray):
 
 def _farkas(a: np.ndarray, b: np.ndarray, y: np.ndarray, m: np.ndarray) -> np.ndarray:
     """Whether each ``y`` (n, 6) is a strict Farkas certificate of infeasibility (see the module doc)."""
+    return _farkas_b(b, y) & _farkas_polar(a, y, m)
+
+
+def _farkas_b(b: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The CoM part of :func:`_farkas`: ``b . y`` (n,) above its margin (b, y of shape (n, 6))."""
+    by = np.einsum("ij,ij->i", b, y)
+    return by > CERT_MARGIN * np.abs(b).max(axis=1) * np.abs(y).max(axis=1)
+
+
+def _farkas_polar(a: np.ndarray, y: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """The stance part of :func:`_farkas`: every ``(A^T y)_i`` inside its polar cone with margin.
+
+    ``a`` (n, 6, 3k), ``y`` (n, 6), ``m`` (n, k); returns (n,) of bool. It does not depend on the
+    CoM: a ``y`` that passes it certifies every CoM whose ``b`` passes :func:`_farkas_b`.
+    """
     n, k = m.shape
     g = np.matmul(y[:, None, :], a)[:, 0, :].reshape(n, k, 3)
     scale = np.abs(y).max(axis=1) * np.abs(a).max(axis=(1, 2))
-    by = np.einsum("ij,ij->i", b, y)
     gt = np.hypot(g[..., 0], g[..., 1])
     finite = np.isfinite(m)
     slack = np.where(finite, -(g[..., 2] + np.where(finite, m, 0.0) * gt), np.where(gt == 0, -g[..., 2], -np.inf))
     # infinite m: the polar of the half-space is the ray g_t = 0, g_n <= 0; the rows are then
     # checked exactly only when g_t vanishes, which never happens in floating point: treat as no
     # certificate unless it is exactly zero.
-    return (by > CERT_MARGIN * np.abs(b).max(axis=1) * np.abs(y).max(axis=1)) & (slack.min(axis=1) > CERT_MARGIN * scale)
+    return slack.min(axis=1) > CERT_MARGIN * scale
 
 
 def solve(a: np.ndarray, b: np.ndarray, m: np.ndarray, *, y0: np.ndarray | None = None, max_iter: int = MAX_ITER,
@@ -418,3 +432,105 @@ def point_tests(a_stack: np.ndarray, which: np.ndarray, b: np.ndarray, m: np.nda
     fn(np.ascontiguousarray(a_stack, dtype=float), np.ascontiguousarray(which, dtype=np.int64),
        np.ascontiguousarray(b, dtype=float), np.ascontiguousarray(m, dtype=float), status, v, y)
     return status, v.reshape(n, nv // 3, 3), y
+
+
+#: :func:`screened_tests`: the first block's size (decided without a screen; its certificates seed
+#: the cache), the growth of later blocks, and the most certificates kept.
+SCREEN_FIRST = 16
+SCREEN_GROWTH = 2
+SCREEN_CACHE = 512
+#: How many of the most useful certificates are tried on a whole block before the rest.
+_SCREEN_FRONT = 16
+
+
+def screened_tests(a: np.ndarray, b: np.ndarray, m: np.ndarray, *, compiled: bool | None = None,
+                   first: int = SCREEN_FIRST, growth: int = SCREEN_GROWTH, cache: int = SCREEN_CACHE):
+    """:func:`point_tests` for many CoMs of ONE stance, screened by the certificates found so far.
+
+    The rows ``A`` and the cones are the stance's; only ``b = b(c)`` depends on the CoM, affinely
+    (eq. 4a/4b with ``c = Psi(f)``, eq. 5). So the stance part of a strict Farkas certificate
+    ``y`` (:func:`_farkas_polar`: every ``(A^T y)_i`` strictly inside its polar cone) holds for
+    every CoM at once, and ``y`` proves infeasible every CoM ``c'`` with ``b(c') . y`` above the
+    margin (:func:`_farkas_b`): each certificate is a certified outer half-plane
+    ``c'_y y_3 - c'_x y_4 > -y_2 + margin`` of the CoM plane.
+
+    The CoMs are taken in a fixed pseudo-random order (a sorted or gridded batch still seeds the
+    cache from all over), in blocks: the first (``first`` points) is decided by
+    :func:`point_tests`; each later one (``growth`` times larger) is first tested against every
+    cached certificate with one matrix product, and only the CoMs none of them covers are decided
+    by :func:`point_tests`, whose new certificates join the cache (the newest ``cache`` are kept).
+    A screened CoM gets exactly what the route would report for an infeasible one: status
+    :data:`INFEASIBLE`, NaN forces, and as ``y`` a certificate that passes :func:`_farkas` for its
+    own ``b`` (both parts re-checked by the same numpy expressions, so the answer does not hinge on
+    the matrix product's rounding). Feasible CoMs are decided one by one as before (their witness
+    is the least-norm force set, which a combination of other CoMs' witnesses is not).
+
+    Parameters
+    ----------
+    a : ndarray, shape (6, 3k)
+        The stance's balance rows (:func:`plain_rows`).
+    b : ndarray, shape (n, 6)
+        Right-hand sides (normalized CoMs).
+    m : ndarray, shape (k,)
+        The stance's cone coefficients.
+    compiled : bool or None
+        As :func:`point_tests`.
+    first, growth, cache : int
+        The block schedule and the cache size (defaults :data:`SCREEN_FIRST`,
+        :data:`SCREEN_GROWTH`, :data:`SCREEN_CACHE`).
+
+    Returns
+    -------
+    status (n,), v (n, k, 3), y (n, 6), as :func:`point_tests`.
+    """
+    n, nv = len(b), a.shape[1]
+    k = nv // 3
+    a1 = np.ascontiguousarray(a[None], dtype=float)
+    m1 = np.ascontiguousarray(m, dtype=float)
+    status = np.empty(n, dtype=np.int64)
+    v = np.full((n, k, 3), np.nan)
+    y = np.empty((n, 6))
+    order = np.random.default_rng(0).permutation(n) if n > first else np.arange(n)
+    bmax = np.abs(b).max(axis=1)
+    certs = np.empty((0, 6))  # raw certificates (they passed _farkas_polar)
+    unit = np.empty((0, 6))  # the same divided by |y|_inf, for the screen
+    hits = np.empty(0, dtype=np.int64)  # CoMs each has covered (the most useful are tried first)
+    start, size = 0, max(1, int(first))
+    while start < n:
+        idx = order[start : start + size]
+        start += size
+        size *= max(1, int(growth))
+        if len(certs):
+            # the few most useful certificates first, then all of them for what those left
+            rank = np.argsort(-hits, kind="stable")
+            for part in (rank[:_SCREEN_FRONT], rank[_SCREEN_FRONT:]):
+                if not (len(part) and len(idx)):
+                    continue
+                # b . y / |y| > margin |b|, the CoM part of _farkas, for these y at once
+                score = b[idx] @ unit[part].T  # (block, part)
+                best = np.argmax(score, axis=1)
+                hit = score[np.arange(len(idx)), best] > CERT_MARGIN * bmax[idx]
+                if hit.any():
+                    cand = part[best[hit]]
+                    hit[hit] = _farkas_b(b[idx[hit]], certs[cand])  # the exact check, as the route does it
+                    cand = part[best[hit]]
+                    status[idx[hit]] = INFEASIBLE
+                    y[idx[hit]] = certs[cand]
+                    np.add.at(hits, cand, 1)
+                idx = idx[~hit]
+        if not len(idx):
+            continue
+        st, vv, yy = point_tests(a1, np.zeros(len(idx), dtype=np.int64), b[idx], np.broadcast_to(m1, (len(idx), k)),
+                                 compiled=compiled)
+        status[idx], v[idx], y[idx] = st, vv, yy
+        new = yy[st == INFEASIBLE]
+        if len(new):
+            new = new[_farkas_polar(np.broadcast_to(a1, (len(new), 6, nv)), new, np.broadcast_to(m1, (len(new), k)))]
+            certs = np.concatenate([certs, new])
+            unit = np.concatenate([unit, new / np.abs(new).max(axis=1)[:, None]])
+            hits = np.concatenate([hits, np.ones(len(new), dtype=np.int64)])
+            if len(certs) > cache:  # drop the least useful (among equals, the oldest)
+                keep = np.sort(np.argsort(-hits[::-1], kind="stable")[:cache])
+                keep = np.sort(len(certs) - 1 - keep)
+                certs, unit, hits = certs[keep], unit[keep], hits[keep]
+    return status, v, y

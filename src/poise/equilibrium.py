@@ -470,8 +470,11 @@ def _dedicated_tests(contacts: Contacts, data: _Plain, coms: np.ndarray, feas, f
     """The dedicated route for every CoM; returns the indices it could not certify."""
     n, k = len(coms), contacts.k
     b = _rhs((coms - data.center[:2]) / data.length)
-    m = np.broadcast_to(contacts.mu, (n, k))
-    status, v, _ = _dual.point_tests(data.a, np.zeros(n, dtype=np.int64), b, m)
+    if n >= _SCREEN_MIN_BATCH:
+        # one stance: the Farkas certificates found so far screen the points not yet decided
+        status, v, _ = _dual.screened_tests(data.a[0], b, contacts.mu)
+    else:
+        status, v, _ = _dual.point_tests(data.a, np.zeros(n, dtype=np.int64), b, np.broadcast_to(contacts.mu, (n, k)))
     yes = status == _dual.FEASIBLE
     f = np.einsum("kab,nkb->nka", data.frames, v[yes])
     r = _residuals_stack(contacts.points, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu,
@@ -488,6 +491,11 @@ def _dedicated_tests(contacts: Contacts, data: _Plain, coms: np.ndarray, feas, f
     decided[idx[good]] = True
     route[decided] = "dual"
     return np.flatnonzero(~decided)
+
+
+#: Batches of at least this many CoMs are screened by cached Farkas certificates
+#: (:func:`poise._dual.screened_tests`); ``inf`` turns the screen off (benchmarks compare both).
+_SCREEN_MIN_BATCH = 2 * _dual.SCREEN_FIRST
 
 
 #: World residuals of a dedicated-route witness (relative to the weight, or weight times size for
