@@ -17,6 +17,10 @@ Scenes:
   k = 3..12 (tripods tame; no tameness asked of k > 3). Seeded.
 
 CoM positions are uniform in the stance's bounding box padded by 30 % (so both answers occur).
+
+Batched figures are given screened (the default: cached Farkas certificates decide most
+infeasible CoMs, :func:`poise._dual.screened_tests`) and unscreened (every CoM solved), measured
+alternately in the same run on the same stances and points.
 """
 
 from __future__ import annotations
@@ -117,6 +121,12 @@ def bench_batched(scenes, rng, n_points, repeats):
             cpus.append(time.process_time() - u)
             ts.append(time.perf_counter() - t)
             routes = r.route
+        tb = []
+        with _unscreened():
+            for _ in range(repeats):
+                t = time.perf_counter()
+                poise.equilibrium(c, pts)
+                tb.append(time.perf_counter() - t)
         sub = pts[: max(50, n_points // 20)]
         t = time.perf_counter()
         ref = clarabel_tests(c, sub)
@@ -125,6 +135,7 @@ def bench_batched(scenes, rng, n_points, repeats):
         out[name] = {
             "points_per_s": float(n_points / np.median(ts)),
             "points_per_cpu_s": float(n_points / np.median(cpus)),
+            "unscreened_points_per_s": float(n_points / np.median(tb)),
             "clarabel_points_per_s": float(len(sub) / t_ref),
             "fallback_fraction": float(np.mean(routes != "dual")),
             "agrees_with_clarabel": agree,
@@ -132,26 +143,61 @@ def bench_batched(scenes, rng, n_points, repeats):
     return out
 
 
+def _unscreened():
+    """A context in which batches are not screened by cached Farkas certificates (the baseline)."""
+    import contextlib
+
+    import poise.equilibrium as eq
+
+    @contextlib.contextmanager
+    def ctx():
+        old = eq._SCREEN_MIN_BATCH
+        eq._SCREEN_MIN_BATCH = np.inf
+        try:
+            yield
+        finally:
+            eq._SCREEN_MIN_BATCH = old
+
+    return ctx()
+
+
 def bench_wide_batched(rng, ks, per_k, n_points):
-    """Batched points over many wide stances: points/s per stance, median and p1 (the slow tail)."""
+    """Batched points over many wide stances: points/s per stance, median and p1 (the slow tail),
+    screened by cached Farkas certificates (the default) and unscreened, alternately on the same
+    stance and points (the ratio is per stance: same load, same points)."""
     out = {}
     for k in ks:
-        rates, fallback, ref_rates = [], [], []
+        rates, base, ratio, fallback, ref_rates, inf_frac = [], [], [], [], [], []
         for j in range(per_k):
             c = wide_stance(rng, k)
             pts = coms_for(c, n_points, rng)
             poise.equilibrium(c, pts[:1])
-            t = time.perf_counter()
-            r = poise.equilibrium(c, pts)
-            rates.append(n_points / (time.perf_counter() - t))
+            ts, tb = [], []
+            for _ in range(3):
+                t = time.perf_counter()
+                r = poise.equilibrium(c, pts)
+                ts.append(time.perf_counter() - t)
+                with _unscreened():
+                    t = time.perf_counter()
+                    r0 = poise.equilibrium(c, pts)
+                    tb.append(time.perf_counter() - t)
+            assert (r.feasible == r0.feasible).all(), "the screen changed an answer"
+            rates.append(n_points / np.median(ts))
+            base.append(n_points / np.median(tb))
+            ratio.append(np.median(tb) / np.median(ts))
             fallback.append(float(np.mean(r.route != "dual")))
+            inf_frac.append(float(np.mean(~r.feasible)))
             if j < 3:
                 t = time.perf_counter()
                 ref = clarabel_tests(c, pts[:30])
                 ref_rates.append(30 / (time.perf_counter() - t))
                 assert (ref == r.feasible[:30]).all(), "the dedicated route disagrees with Clarabel"
-        rates = np.array(rates)
+        rates, base, ratio = np.array(rates), np.array(base), np.array(ratio)
         out[f"k={k}"] = {"points_per_s_median": float(np.median(rates)), "points_per_s_p1": float(np.percentile(rates, 1)),
+                         "unscreened_points_per_s_median": float(np.median(base)),
+                         "unscreened_points_per_s_p1": float(np.percentile(base, 1)),
+                         "screen_speedup_median": float(np.median(ratio)), "screen_speedup_p1": float(np.percentile(ratio, 1)),
+                         "infeasible_fraction_mean": float(np.mean(inf_frac)),
                          "fallback_fraction_mean": float(np.mean(fallback)),
                          "clarabel_points_per_s_median": float(np.median(ref_rates))}
     return out
@@ -225,7 +271,7 @@ def main(argv=None):
     results = {
         "single": bench_single(paper + wide, rng, 200 if q else 2000),
         "batched": bench_batched(paper + wide, rng, 2000 if q else 20000, 3 if q else 5),
-        "wide_batched": bench_wide_batched(rng, (3, 4, 6, 8, 12), 5 if q else 40, 500 if q else 2000),
+        "wide_batched": bench_wide_batched(rng, range(3, 13), 5 if q else 40, 500 if q else 2000),
         "many": bench_many(rng, 5000 if q else 50000, 2 if q else 3),
         "required_friction": bench_friction(paper + wide[:1], rng, 100 if q else 1000),
     }
@@ -243,12 +289,18 @@ def main(argv=None):
               f"{c['median'] * 1e6:.0f} us ({c['p99'] * 1e6:.0f}) | {c['median'] / d['median']:.1f}x |")
     for name, r in results["batched"].items():
         print(f"| batched points/s (per CPU s) | {name} | {r['points_per_s']:.0f} ({r['points_per_cpu_s']:.0f}), "
-              f"fallback {r['fallback_fraction']:.2%} | "
+              f"unscreened {r['unscreened_points_per_s']:.0f}, fallback {r['fallback_fraction']:.2%} | "
               f"{r['clarabel_points_per_s']:.0f} | {r['points_per_s'] / r['clarabel_points_per_s']:.0f}x |")
     for name, r in results["wide_batched"].items():
         print(f"| batched points/s, median (p1) over stances | wide {name} | {r['points_per_s_median']:.0f} "
               f"({r['points_per_s_p1']:.0f}), fallback {r['fallback_fraction_mean']:.2%} | "
               f"{r['clarabel_points_per_s_median']:.0f} | {r['points_per_s_median'] / r['clarabel_points_per_s_median']:.0f}x |")
+    print("\n| wide stances, batched | points/s screened, median (p1) | unscreened, median (p1) | "
+          "speed-up per stance, median (p1) | infeasible |\n|---|---:|---:|---:|---:|")
+    for name, r in results["wide_batched"].items():
+        print(f"| {name} | {r['points_per_s_median']:.0f} ({r['points_per_s_p1']:.0f}) | "
+              f"{r['unscreened_points_per_s_median']:.0f} ({r['unscreened_points_per_s_p1']:.0f}) | "
+              f"{r['screen_speedup_median']:.2f}x ({r['screen_speedup_p1']:.2f}x) | {r['infeasible_fraction_mean']:.0%} |")
     for name, r in results["many"].items():
         print(f"| equilibrium_many stances/s (per CPU s) | wide {name} | {r['stances_per_s']:.0f} "
               f"({r['stances_per_cpu_s']:.0f}), fallback {r['fallback_fraction']:.2%} | "
