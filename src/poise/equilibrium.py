@@ -18,6 +18,10 @@ of least norm (a unique, physically tame witness), found by one of two routes:
   dedicated route does not, and every point that route cannot certify (within about 1e-9 of the
   region's boundary). It is also the oracle the tests check the dedicated route against.
 
+Many CoMs of one stance are screened first by the Farkas certificates found so far: each is a
+certified outer half-plane of the CoM plane (:func:`poise._dual.screened_tests`), so most
+infeasible CoMs of a batch cost one matrix product instead of a Newton solve.
+
 :func:`equilibrium_many` tests many stances, one CoM each, grouped by the number of contacts and
 vectorized across stances.
 """
@@ -530,6 +534,9 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0, acceleration
         contacts take the dedicated route (certified Newton on the dual, vectorized over the
         points); every point it cannot certify, and every other stance, takes the general route
         (Clarabel, one solver object re-solved for each position). ``route`` says which answered.
+        In a batch, a CoM that a Farkas certificate found for another CoM of the batch already
+        proves infeasible is answered from it (route ``"dual"``; docs/conventions.md, "Batched
+        point tests over one stance").
 
     Raises
     ------
