@@ -568,7 +568,7 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0, acceleration
     feas = np.zeros(n, dtype=bool)
     forces = np.full((n, k, 3), np.nan)
     res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
-    route = np.full(n, "clarabel", dtype=object)
+    route = np.full(n, "clarabel", dtype="<U8")  # ("dual" or "clarabel"; an object array costs 0.5 us a point to convert)
     torques = np.full((n, k), np.nan) if contacts.has_torsion else None
     # without numba the numpy route pays about 1.5 ms of array overhead per call: worth it from a
     # few points on, where it beats Clarabel's 0.4 ms per point
