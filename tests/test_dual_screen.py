@@ -202,3 +202,28 @@ def _dual_kernel_available():
     from poise._dual_kernel import kernel
 
     return kernel() is not None
+
+
+def test_equilibrium_screens_batches_from_the_threshold_on(monkeypatch):
+    """poise.equilibrium hands a batch of _SCREEN_MIN_BATCH CoMs or more to the screen, smaller ones
+    straight to the route; the answers are the screen's."""
+    calls = []
+    real = _dual.screened_tests
+
+    def spy(*args, **kw):
+        out = real(*args, **kw)
+        calls.append(out[0])
+        return out
+
+    monkeypatch.setattr(_dual, "screened_tests", spy)
+    rng = np.random.default_rng(27)
+    c = _stances(27, ks=(6,))[0]
+    small = _around(c, _SCREEN_MIN_BATCH - 1, rng)
+    poise.equilibrium(c, small)
+    assert not calls
+    pts = _around(c, 200, rng)
+    res = poise.equilibrium(c, pts)
+    assert len(calls) == 1
+    status = calls[0]
+    decided = status >= 0
+    assert (res.feasible[decided] == (status[decided] == _dual.FEASIBLE)).all()
