@@ -146,8 +146,9 @@ def bench_batched(scenes, rng, n_points, repeats):
 def _unscreened():
     """A context in which batches are not screened by cached Farkas certificates (the baseline)."""
     import contextlib
+    import importlib
 
-    import poise.equilibrium as eq
+    eq = importlib.import_module("poise.equilibrium")  # (the module; poise.equilibrium is the function)
 
     @contextlib.contextmanager
     def ctx():
