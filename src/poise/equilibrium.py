@@ -18,6 +18,10 @@ of least norm (a unique, physically tame witness), found by one of two routes:
   dedicated route does not, and every point that route cannot certify (within about 1e-9 of the
   region's boundary). It is also the oracle the tests check the dedicated route against.
 
+Many CoMs of one stance are screened first by the Farkas certificates found so far: each is a
+certified outer half-plane of the CoM plane (:func:`poise._dual.screened_tests`), so most
+infeasible CoMs of a batch cost one matrix product instead of a Newton solve.
+
 :func:`equilibrium_many` tests many stances, one CoM each, grouped by the number of contacts and
 vectorized across stances.
 """
@@ -470,8 +474,11 @@ def _dedicated_tests(contacts: Contacts, data: _Plain, coms: np.ndarray, feas, f
     """The dedicated route for every CoM; returns the indices it could not certify."""
     n, k = len(coms), contacts.k
     b = _rhs((coms - data.center[:2]) / data.length)
-    m = np.broadcast_to(contacts.mu, (n, k))
-    status, v, _ = _dual.point_tests(data.a, np.zeros(n, dtype=np.int64), b, m)
+    if n >= _SCREEN_MIN_BATCH:
+        # one stance: the Farkas certificates found so far screen the points not yet decided
+        status, v, _ = _dual.screened_tests(data.a[0], b, contacts.mu)
+    else:
+        status, v, _ = _dual.point_tests(data.a, np.zeros(n, dtype=np.int64), b, np.broadcast_to(contacts.mu, (n, k)))
     yes = status == _dual.FEASIBLE
     f = np.einsum("kab,nkb->nka", data.frames, v[yes])
     r = _residuals_stack(contacts.points, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu,
@@ -488,6 +495,11 @@ def _dedicated_tests(contacts: Contacts, data: _Plain, coms: np.ndarray, feas, f
     decided[idx[good]] = True
     route[decided] = "dual"
     return np.flatnonzero(~decided)
+
+
+#: Batches of at least this many CoMs are screened by cached Farkas certificates
+#: (:func:`poise._dual.screened_tests`); ``inf`` turns the screen off (benchmarks compare both).
+_SCREEN_MIN_BATCH = 2 * _dual.SCREEN_FIRST
 
 
 #: World residuals of a dedicated-route witness (relative to the weight, or weight times size for
@@ -522,6 +534,9 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0, acceleration
         contacts take the dedicated route (certified Newton on the dual, vectorized over the
         points); every point it cannot certify, and every other stance, takes the general route
         (Clarabel, one solver object re-solved for each position). ``route`` says which answered.
+        In a batch, a CoM that a Farkas certificate found for another CoM of the batch already
+        proves infeasible is answered from it (route ``"dual"``; docs/conventions.md, "Batched
+        point tests over one stance").
 
     Raises
     ------
@@ -553,7 +568,7 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0, acceleration
     feas = np.zeros(n, dtype=bool)
     forces = np.full((n, k, 3), np.nan)
     res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
-    route = np.full(n, "clarabel", dtype=object)
+    route = np.full(n, "clarabel", dtype="<U8")  # ("dual" or "clarabel"; an object array costs 0.5 us a point to convert)
     torques = np.full((n, k), np.nan) if contacts.has_torsion else None
     # without numba the numpy route pays about 1.5 ms of array overhead per call: worth it from a
     # few points on, where it beats Clarabel's 0.4 ms per point
