@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._conic import LIFT, SLIDE, STICK, contact_states
+from ._newton_kernel import kernel as _kernel
 
 #: Newton stops when the largest residual is below this (normalized units: unit weight, unit size);
 #: an answer is kept only if it reached this (it then widens an outer line by no more than the
@@ -44,12 +45,14 @@ class NewtonSolver:
         self.model = model
         k = model.k
         self.k = k
-        self.mu = model.contacts.mu
+        self.mu = np.array(model.contacts.mu, dtype=float)  # (a writable copy: one kernel signature)
         # B_i: (4, 3) columns of the balance rows for contact i (local coordinates)
         self.bal_blocks = np.stack([model.balance[:, 3 * i : 3 * i + 3] for i in range(k)])  # (k, 4, 3)
         self.psi_blocks = np.stack([model.psi[:, 3 * i : 3 * i + 3] for i in range(k)])  # (k, 2, 3)
-        self.fz_blocks = model.force_rows[2].reshape(k, 3)  # sum of vertical forces, per contact
+        self.fz_blocks = np.ascontiguousarray(model.force_rows[2], dtype=float).reshape(k, 3)  # sum of vertical forces, per contact
         self.target = np.array([0.0, 0.0, 1.0, 0.0])
+        #: Run Newton in the compiled kernel when numba is available (False: the numpy route)
+        self.use_kernel = True
 
     def patterns(self, local: np.ndarray, tol_lift: float, tol_slide: float) -> np.ndarray:
         """Active-set patterns (n, k) of LIFT/SLIDE/STICK for local forces (n, 3k); -1 where unknown."""
@@ -81,10 +84,12 @@ class NewtonSolver:
         if shift is not None:
             # the same objective as the conic solver's: d . (xy - shift) (see _ExactOracle)
             c = c - (dirs @ shift)[:, None, None] * self.fz_blocks[None]
+        kern = _kernel() if self.use_kernel else None
+        if kern is not None:
+            return self._solve_compiled(kern, dirs, pattern, y0, f0, shift, c, slides, sticks)
         y = y0.copy()
         nu = np.stack([np.maximum(f0[:, i, 2], 1e-6) for i in slides], axis=1) if s_n else np.zeros((n, 0))
         fs = np.stack([f0[:, i, :] for i in sticks], axis=1) if t_n else np.zeros((n, 0, 3))
-        ok = np.zeros(n, dtype=bool)
         sl = np.asarray(slides, dtype=int)
         st = np.asarray(sticks, dtype=int)
         Bs = B[sl]  # (S, 4, 3)
@@ -139,6 +144,27 @@ class NewtonSolver:
                 nu = nu + step[:, 4 : 4 + s_n]
             if t_n:
                 fs = fs + step[:, 4 + s_n :].reshape(n, t_n, 3)
+        return self._verify(dirs, pattern, c, y, nu, fs, err, slides, sticks)
+
+    def _solve_compiled(self, kern, dirs, pattern, y0, f0, shift, c, slides, sticks):
+        """:meth:`solve` by the compiled kernel (:mod:`poise._newton_kernel`), verified as the numpy route."""
+        n = len(dirs)
+        s_n, t_n = len(slides), len(sticks)
+        dirs = np.ascontiguousarray(dirs, dtype=float)
+        sh = np.zeros(2) if shift is None else np.ascontiguousarray(shift, dtype=float)
+        y = np.empty((n, 4))
+        nu = np.empty((n, max(s_n, 1)))
+        fs = np.empty((n, max(t_n, 1), 3))
+        err = np.empty(n)
+        kern(dirs, np.asarray(pattern, dtype=np.int64), np.ascontiguousarray(y0, dtype=float),
+             np.ascontiguousarray(f0, dtype=float), self.bal_blocks, self.psi_blocks, self.fz_blocks, sh, self.mu,
+             self.target, MAX_ITER, RESIDUAL_TOL, y, nu, fs, err)
+        return self._verify(dirs, pattern, c, y, nu[:, :s_n], fs[:, :t_n], err, slides, sticks)
+
+    def _verify(self, dirs, pattern, c, y, nu, fs, err, slides, sticks):
+        """Assemble the local forces of a Newton iterate and keep it only where it is optimal:
+        residual below tolerance, forces strictly in their cones, dual strictly feasible."""
+        n, k, mu, B = len(dirs), self.k, self.mu, self.bal_blocks
         # assemble forces and verify
         g = np.tensordot(y, B, axes=([1], [1])) - c
         v = np.zeros((n, k, 3))

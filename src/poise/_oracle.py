@@ -36,6 +36,45 @@ TIGHT_TOL = 1e-14
 _RELAXED = dict(tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8, tol_infeas_abs=1e-8, tol_infeas_rel=1e-8)
 
 
+@dataclass(frozen=True)
+class Seeds:
+    """Newton seeds for a batch of ``n`` support queries (see :meth:`_ExactOracle.query_many`).
+
+    Attributes
+    ----------
+    pattern : ndarray of int, shape (n, k)
+        The active set to try per query (LIFT / SLIDE / STICK per contact); a row with a negative
+        entry has no seed (that query goes to the next alternative, or to Clarabel).
+    y0 : ndarray, shape (n, 4)
+        Seed multipliers of the balance rows.
+    f0 : ndarray, shape (n, 3k)
+        Seed forces in the contacts' local frames.
+    """
+
+    pattern: np.ndarray
+    y0: np.ndarray
+    f0: np.ndarray
+
+
+def _alternatives(seeds, n: int, k: int, m: int) -> list:
+    """``seeds`` as a list of :class:`Seeds` tried in turn: a :class:`Seeds`, a list of them, or
+    the older per-query list of ``None`` or ``(pattern, y0, local0)``."""
+    if isinstance(seeds, Seeds):
+        return [seeds]
+    seeds = list(seeds)
+    if all(isinstance(sd, Seeds) for sd in seeds):
+        return seeds
+    pattern = np.full((n, k), -1, dtype=int)
+    y0 = np.zeros((n, m))
+    f0 = np.zeros((n, 3 * k))
+    for j, sd in enumerate(seeds):
+        if sd is not None:
+            pattern[j] = sd[0]
+            y0[j] = sd[1]
+            f0[j] = np.asarray(sd[2], dtype=float).reshape(-1)
+    return [Seeds(pattern, y0, f0)]
+
+
 @dataclass
 class _Batch:
     """Answers of a batch of support queries, in the oracle's normalized coordinates
@@ -126,8 +165,9 @@ class _ExactOracle:
         return self._solver
 
     def query_many(self, dirs: np.ndarray, seeds=None) -> _Batch:
-        """Support answers for directions (n, 2); ``seeds`` (optional, per direction ``None`` or
-        ``(pattern, y0, local0)``) lets the Newton solver try first."""
+        """Support answers for directions (n, 2). ``seeds`` (optional: a :class:`Seeds`, a list of
+        them tried in turn, or per direction ``None`` or ``(pattern, y0, local0)``) lets the Newton
+        solver try first; a query it cannot verify goes to the next alternative, then to Clarabel."""
         model = self.model
         n = len(dirs)
         # objective d . (xy - shift): on balanced forces the shift is constant (sum f_z = 1), and
@@ -138,22 +178,24 @@ class _ExactOracle:
         zs = np.full((n, len(self.b)), np.nan)
         status = [""] * n
         if self.newton is not None and seeds is not None:
-            groups: dict = {}
-            for j, sd in enumerate(seeds):
-                if sd is not None:
-                    groups.setdefault(sd[0], []).append(j)
-            for pattern, idx in groups.items():
-                idx = np.asarray(idx)
-                y0 = np.array([seeds[j][1] for j in idx])
-                f0 = np.array([seeds[j][2] for j in idx]).reshape(len(idx), model.k, 3)
-                ok_n, y_n, v_n = self.newton.solve(dirs[idx], pattern, y0, f0, self.shift)
-                good = idx[ok_n]
-                for j in good:
-                    status[j] = "optimal"
-                xs[good] = v_n[ok_n]
-                zs[good, : self.m] = y_n[ok_n]
-                self.n_newton += len(good)
-                self.n_solves += len(good)
+            for alt in _alternatives(seeds, n, model.k, self.m):
+                # queries still open whose seed names a pattern: one Newton batch per pattern
+                todo = np.flatnonzero(np.array([not s_ for s_ in status]) & (alt.pattern >= 0).all(axis=1))
+                if not len(todo):
+                    continue
+                pats, inv = np.unique(alt.pattern[todo], axis=0, return_inverse=True)
+                inv = inv.reshape(-1)
+                for g in range(len(pats)):
+                    idx = todo[inv == g]
+                    ok_n, y_n, v_n = self.newton.solve(dirs[idx], tuple(pats[g].tolist()), alt.y0[idx],
+                                                       alt.f0[idx].reshape(len(idx), model.k, 3), self.shift)
+                    good = idx[ok_n]
+                    for j in good:
+                        status[j] = "optimal"
+                    xs[good] = v_n[ok_n]
+                    zs[good, : self.m] = y_n[ok_n]
+                    self.n_newton += len(good)
+                    self.n_solves += len(good)
         solver = self._tight_solver() if self.tight else self.solver
         clar: list[int] = []
         for j in range(n):

@@ -29,11 +29,11 @@ from ._conic import (
     label_forces,
     solver_failure,
 )
-from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _oracle
+from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, Seeds, _Batch, _oracle
 from ._recession import _recession_rays
 from .contacts import Contacts
 from .errors import InputError, PoiseWarning, SolverError
-from .region import Region, SupportPoint
+from .region import Region, SupportPoint, SupportPoints
 
 __all__ = ["project", "default_max_solves", "LABEL_TOL_LIFT", "LABEL_TOL_SLIDE", "DEFAULT_BOX_FACTOR"]
 
@@ -154,23 +154,41 @@ def _level(oracle) -> int:
     return 2 if getattr(oracle, "tight", False) else 1 if getattr(oracle, "refine", False) else 0
 
 
-def _seeds(oracle, support: _Support, edges, new_thetas):
-    """Newton seeds for new directions inside edges: interpolate the two end answers when their
-    contacts are in the same states."""
+def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
+    """Newton seeds (a list of :class:`~poise._oracle.Seeds` alternatives) for new directions
+    inside edges between consecutive answers.
+
+    An edge whose two ends have their contacts in the same states lies on one smooth piece: the
+    two end answers are interpolated, with that pattern. An edge across a junction (different
+    states) is tried with the pattern of its nearer end, seeded by that end's answer, then with
+    the other end's: a junction query usually lands at a corner or on one of the two pieces,
+    where one of them is the active set. Newton verifies what it returns (primal and dual
+    feasibility); a query neither pattern solves goes to Clarabel.
+    """
     newton = getattr(oracle, "newton", None)
     if newton is None or not len(edges):
         return None
     edges = np.asarray(edges)
     n_ans = len(support.theta)
-    pat = newton.patterns(support.local, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)  # (n_ans, k)
+    if pat is None:
+        pat = newton.patterns(support.local, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)  # (n_ans, k)
     a, b = edges, (edges + 1) % n_ans
-    same = (pat[a] == pat[b]).all(axis=1) & (pat[a] >= 0).all(axis=1) & np.isfinite(support.y[a]).all(axis=1)
-    same &= np.isfinite(support.y[b]).all(axis=1)
+    fin = np.isfinite(support.y).all(axis=1) & (pat >= 0).all(axis=1)
+    same = (pat[a] == pat[b]).all(axis=1) & fin[a] & fin[b]
     span = np.mod(support.theta[b] - support.theta[a], 2 * np.pi)
     w = np.where(span > 0, np.mod(np.asarray(new_thetas) - support.theta[a], 2 * np.pi) / np.where(span > 0, span, 1), 0.5)
-    y0 = (1 - w)[:, None] * support.y[a] + w[:, None] * support.y[b]
-    f0 = (1 - w)[:, None] * support.local[a] + w[:, None] * support.local[b]
-    return [(tuple(pat[a[j]].tolist()), y0[j], f0[j]) if same[j] else None for j in range(len(edges))]
+    # smooth edges: interpolate; junctions: the nearer end first, then the other
+    near = np.where(w <= 0.5, a, b)
+    far = np.where(w <= 0.5, b, a)
+    w1 = np.where(same, w, (near == b).astype(float))
+    y0 = (1 - w1)[:, None] * support.y[a] + w1[:, None] * support.y[b]
+    f0 = (1 - w1)[:, None] * support.local[a] + w1[:, None] * support.local[b]
+    p1 = np.where((same | fin[near])[:, None], pat[near], -1)
+    alts = [Seeds(p1, y0, f0)]
+    second = ~same & fin[far]
+    if second.any():
+        alts.append(Seeds(np.where(second[:, None], pat[far], -1), support.y[far], support.local[far]))
+    return alts
 
 
 def _edge_gaps(support: _Support):
@@ -353,7 +371,9 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             known = _Batch(["optimal"] * n, start.xy, start.upper, start.forces, start.y, start.local)
             support.add(start.theta, known, _EXACT_LEVEL)
         ask = np.concatenate([start.open_theta, _fill_gaps(start)])
-        if len(ask) and _ask(oracle, support, ask) == "infeasible":
+        # Newton seeds from the closed-form answers either side (Clarabel where they fail)
+        seeds = _seeds(oracle, support, _enclosing(support.theta, ask), np.mod(ask, 2 * np.pi)) if len(support.theta) >= 2 else None
+        if len(ask) and _ask(oracle, support, ask, seeds) == "infeasible":
             if len(start.theta):
                 raise solver_failure("support query", "infeasible where closed-form feasible points exist")
             return support, True, "empty"
@@ -509,10 +529,16 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             new_edge = np.concatenate([sel[order_b], rep]).astype(int)
             if not len(new_theta):
                 break
-        seeds = _seeds(oracle, support, new_edge, np.mod(new_theta, 2 * np.pi))
+        seeds = _seeds(oracle, support, new_edge, np.mod(new_theta, 2 * np.pi), pat if newton is not None else None)
         if _ask(oracle, support, new_theta, seeds) == "infeasible":
             raise solver_failure("support query", "infeasible after feasible")
     return support, converged, "bounded"
+
+
+def _enclosing(theta: np.ndarray, t) -> np.ndarray:
+    """Per angle of ``t``, the index ``a`` of the edge ``(a, a + 1)`` of the sorted angles
+    ``theta`` (cyclic) whose span holds it."""
+    return (np.searchsorted(theta, np.mod(np.asarray(t, dtype=float), 2 * np.pi), side="right") - 1) % len(theta)
 
 
 def _nearest(theta: np.ndarray, t: float) -> int:
@@ -520,13 +546,13 @@ def _nearest(theta: np.ndarray, t: float) -> int:
     return int(np.argmin(d))
 
 
-def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> tuple[SupportPoint, ...]:
+def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> SupportPoints:
     """Support points in ccw order (world coordinates), one per distinct position (corners are
-    found many times)."""
+    found many times), stacked (the Region's own storage: no per-point objects)."""
     xy = support.xy
     n = len(xy)
     if n == 0:
-        return ()
+        return SupportPoints.from_points(())
     step = np.linalg.norm(xy - _polygon.roll1(xy, 1), axis=1)
     keep = step > 1e-9
     if not keep.any():
@@ -535,22 +561,10 @@ def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> t
     f = support.forces[idx]
     from ._conic import to_local
 
-    state = contact_states(to_local(contacts, f), contacts.mu, tol_lift=tol_lift, tol_slide=tol_slide).tolist()
-    xy_k = norm.xy_to_world(xy[idx])
+    state = contact_states(to_local(contacts, f), contacts.mu, tol_lift=tol_lift, tol_slide=tol_slide)
     dirs_k = support.dirs[idx]
-    forces_k = f.copy()
-    upper_k = (dirs_k @ norm.center[:2] + norm.length * support.upper[idx]).tolist()
-    for arr in (xy_k, dirs_k, forces_k):
-        arr.setflags(write=False)
-    out = []
-    labels: dict[tuple, tuple] = {}  # few distinct states: build each label triple once
-    for row in range(len(idx)):
-        st = tuple(state[row])
-        lab = labels.get(st)
-        if lab is None:
-            lab = labels[st] = tuple(tuple(i for i, s_ in enumerate(st) if s_ == m) for m in (0, 1, 2))
-        out.append(SupportPoint(xy_k[row], dirs_k[row], upper_k[row], forces_k[row], *lab))
-    return tuple(out)
+    upper_k = dirs_k @ norm.center[:2] + norm.length * support.upper[idx]
+    return SupportPoints(norm.xy_to_world(xy[idx]), dirs_k, upper_k, f.copy(), state)
 
 
 def _is_real(x) -> bool:

@@ -1,0 +1,208 @@
+"""Compiled kernel of the batched Newton support solver (optional: needs numba, ``pip install "poise[fast]"``).
+
+:meth:`poise._newton.NewtonSolver.solve` runs the same Newton iteration vectorized in numpy, where
+each of the ~30 array operations of a step costs its Python overhead once per batch, whatever the
+batch's size: about 1 ms per pattern group and round, the largest share of a region at tol 1e-6.
+This kernel runs the iteration query by query in compiled code (a dense Gaussian elimination
+with partial pivoting on the ``(4 + S + 3T)``-square system), stopping each query as soon as *its*
+residual is below the tolerance. The answers are verified afterwards by the same numpy code as the
+numpy route's, so the kernel changes the cost, never what is certified.
+
+``POISE_NUMBA=0`` (see :mod:`poise._jit`) keeps the numpy route.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import compile_kernel
+
+_STATE = {"tried": False, "kernel": None}
+
+
+def kernel():
+    """The compiled :func:`_newton_batch`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed)."""
+    if not _STATE["tried"]:
+        _STATE["tried"] = True
+        _STATE["kernel"] = _compile()
+    return _STATE["kernel"]
+
+
+def _compile():
+    def build(numba, cache):
+        fn = numba.njit(cache=cache, nogil=True)(_newton_batch)
+        # warm up on a flat tripod with one slide and one stick (compiles the one signature)
+        k = 3
+        bal = np.zeros((k, 4, 3))
+        bal[:, 2, 2] = 1.0
+        fn(np.array([[1.0, 0.0]]), np.array([0, 1, 2], dtype=np.int64), np.zeros((1, 4)), np.ones((1, k, 3)),
+           bal, np.zeros((k, 2, 3)), np.zeros((k, 3)), np.zeros(2), np.full(k, 0.5), np.array([0.0, 0.0, 1.0, 0.0]),
+           8, 1e-13, np.zeros((1, 4)), np.zeros((1, 1)), np.zeros((1, 1, 3)), np.zeros(1))
+        return fn
+
+    return compile_kernel(build)
+
+
+def _newton_batch(dirs, pattern, y0, f0, B, psi, fz, shift, mu, target, max_iter, tol, y_out, nu_out, fs_out, err_out):
+    """Newton on the optimality conditions of one active-set ``pattern`` (per contact 0 lift,
+    1 slide, 2 stick; see :mod:`poise._newton`) for each query of a batch.
+
+    ``dirs`` (n, 2); seeds ``y0`` (n, 4), ``f0`` (n, k, 3) local forces; ``B`` (k, 4, 3) the balance
+    columns, ``psi`` (k, 2, 3) the CoM map, ``fz`` (k, 3) the vertical-force row, per contact;
+    ``shift`` (2,) the objective's origin. Writes ``y_out`` (n, 4), ``nu_out`` (n, S) the sliding
+    contacts' normal forces, ``fs_out`` (n, T, 3) the sticking contacts' forces and ``err_out``
+    (n,) the largest residual at the returned iterate (``inf`` where a step was singular).
+    """
+    n = dirs.shape[0]
+    k = pattern.shape[0]
+    s_n = 0
+    t_n = 0
+    for i in range(k):
+        if pattern[i] == 1:
+            s_n += 1
+        elif pattern[i] == 2:
+            t_n += 1
+    slides = np.empty(s_n, dtype=np.int64)
+    sticks = np.empty(t_n, dtype=np.int64)
+    a = 0
+    b = 0
+    for i in range(k):
+        if pattern[i] == 1:
+            slides[a] = i
+            a += 1
+        elif pattern[i] == 2:
+            sticks[b] = i
+            b += 1
+    dim = 4 + s_n + 3 * t_n
+    res = np.empty(dim)
+    jac = np.empty((dim, dim))
+    c = np.empty((k, 3))
+    y = np.empty(4)
+    nu = np.empty(max(s_n, 1))
+    fs = np.empty((max(t_n, 1), 3))
+    for q in range(n):
+        dx = dirs[q, 0]
+        dy = dirs[q, 1]
+        ds = dx * shift[0] + dy * shift[1]
+        for i in range(k):
+            for j in range(3):
+                c[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
+        for r in range(4):
+            y[r] = y0[q, r]
+        for s in range(s_n):
+            nu[s] = max(f0[q, slides[s], 2], 1e-6)
+        for t in range(t_n):
+            for j in range(3):
+                fs[t, j] = f0[q, sticks[t], j]
+        err = math.inf
+        for it in range(max_iter + 1):
+            for r in range(dim):
+                res[r] = 0.0
+                for col in range(dim):
+                    jac[r, col] = 0.0
+            for r in range(4):
+                res[r] = -target[r]
+            for s in range(s_n):
+                i = slides[s]
+                g0 = -c[i, 0]
+                g1 = -c[i, 1]
+                g2 = -c[i, 2]
+                for r in range(4):
+                    g0 += B[i, r, 0] * y[r]
+                    g1 += B[i, r, 1] * y[r]
+                    g2 += B[i, r, 2] * y[r]
+                rho = max(math.hypot(g0, g1), 1e-300)
+                h0 = g0 / rho
+                h1 = g1 / rho
+                w0 = -mu[i] * h0
+                w1 = -mu[i] * h1
+                # proj = I - h h^T; d w_t / d y = -mu proj B_t^T / rho
+                p00 = 1.0 - h0 * h0
+                p01 = -h0 * h1
+                p11 = 1.0 - h1 * h1
+                f = -mu[i] / rho * nu[s]
+                for r in range(4):
+                    bw = B[i, r, 0] * w0 + B[i, r, 1] * w1 + B[i, r, 2]
+                    res[r] += nu[s] * bw
+                    jac[r, 4 + s] = bw
+                    # row r of B_t (1x2) times proj (2x2) times B_t^T (2x4)
+                    u0 = B[i, r, 0] * p00 + B[i, r, 1] * p01
+                    u1 = B[i, r, 0] * p01 + B[i, r, 1] * p11
+                    for col in range(4):
+                        jac[r, col] += f * (u0 * B[i, col, 0] + u1 * B[i, col, 1])
+                res[4 + s] = g2 / mu[i] - rho
+                for col in range(4):
+                    jac[4 + s, col] = B[i, col, 2] / mu[i] - (B[i, col, 0] * h0 + B[i, col, 1] * h1)
+            base = 4 + s_n
+            for t in range(t_n):
+                i = sticks[t]
+                for j in range(3):
+                    g = -c[i, j]
+                    for r in range(4):
+                        g += B[i, r, j] * y[r]
+                        res[r] += B[i, r, j] * fs[t, j]
+                        jac[r, base + 3 * t + j] = B[i, r, j]
+                        jac[base + 3 * t + j, r] = B[i, r, j]
+                    res[base + 3 * t + j] = g
+            err = 0.0
+            for r in range(dim):
+                e = abs(res[r])
+                if not (e <= err):  # NaN propagates as inf
+                    err = e if e == e else math.inf
+            if err <= tol or it == max_iter:
+                break
+            # Gaussian elimination with partial pivoting: jac step = -res (in place)
+            for r in range(dim):
+                res[r] = -res[r]
+            singular = False
+            for col in range(dim):
+                piv = col
+                best = abs(jac[col, col])
+                for r in range(col + 1, dim):
+                    v = abs(jac[r, col])
+                    if v > best:
+                        best = v
+                        piv = r
+                if not (best > 0.0):
+                    singular = True
+                    break
+                if piv != col:
+                    for j in range(col, dim):
+                        tmp = jac[col, j]
+                        jac[col, j] = jac[piv, j]
+                        jac[piv, j] = tmp
+                    tmp = res[col]
+                    res[col] = res[piv]
+                    res[piv] = tmp
+                inv = 1.0 / jac[col, col]
+                for r in range(col + 1, dim):
+                    fct = jac[r, col] * inv
+                    if fct != 0.0:
+                        for j in range(col + 1, dim):
+                            jac[r, j] -= fct * jac[col, j]
+                        res[r] -= fct * res[col]
+            if singular:
+                err = math.inf
+                break
+            for r in range(dim - 1, -1, -1):
+                acc = res[r]
+                for j in range(r + 1, dim):
+                    acc -= jac[r, j] * res[j]
+                res[r] = acc / jac[r, r]
+            for r in range(4):
+                y[r] += res[r]
+            for s in range(s_n):
+                nu[s] += res[4 + s]
+            for t in range(t_n):
+                for j in range(3):
+                    fs[t, j] += res[base + 3 * t + j]
+        for r in range(4):
+            y_out[q, r] = y[r]
+        for s in range(s_n):
+            nu_out[q, s] = nu[s]
+        for t in range(t_n):
+            for j in range(3):
+                fs_out[q, t, j] = fs[t, j]
+        err_out[q] = err
