@@ -146,20 +146,69 @@ class NewtonSolver:
                 fs = fs + step[:, 4 + s_n :].reshape(n, t_n, 3)
         return self._verify(dirs, pattern, c, y, nu, fs, err, slides, sticks)
 
+    def repair(self, dirs: np.ndarray, pattern, y: np.ndarray, v: np.ndarray, shift=None) -> np.ndarray:
+        """Next active sets to try (n, k) for queries a pattern did not solve: the primal-dual
+        active-set rule applied to the failed Newton iterate ``y`` (n, 4), ``v`` (n, 3k).
+
+        A lifted contact whose dual ``g_i`` left its dual cone is made to slide (its force would
+        turn the objective up); a sliding contact whose normal force went negative is lifted,
+        and one whose dual tangential part vanished sticks; a sticking contact whose force left
+        its cone slides, or lifts if its normal force went negative. Rows with a non-finite
+        iterate are -1 (nothing to try). The caller verifies whatever the new pattern gives.
+        """
+        n, k, mu = len(dirs), self.k, self.mu
+        c = np.tensordot(dirs, self.psi_blocks, axes=([1], [1]))
+        if shift is not None:
+            c = c - (dirs @ shift)[:, None, None] * self.fz_blocks[None]
+        g = np.tensordot(y, self.bal_blocks, axes=([1], [1])) - c  # (n, k, 3) duals
+        f = v.reshape(n, k, 3)
+        pat = np.broadcast_to(np.asarray(pattern, dtype=int), (n, k)).copy()
+        dual_in = g[..., 2] / mu - np.hypot(g[..., 0], g[..., 1])
+        fn = f[..., 2]
+        reserve = mu * fn - np.hypot(f[..., 0], f[..., 1])
+        rho = np.hypot(g[..., 0], g[..., 1])
+        new = pat.copy()
+        new[(pat == LIFT) & (dual_in < 0)] = SLIDE
+        new[(pat == SLIDE) & (fn < 0)] = LIFT
+        new[(pat == SLIDE) & (fn >= 0) & (rho <= _MARGIN)] = STICK
+        new[(pat == STICK) & (reserve < 0)] = SLIDE
+        new[(pat == STICK) & (fn < 0)] = LIFT
+        bad = ~(np.isfinite(y).all(axis=1) & np.isfinite(v).all(axis=1)) | (new == pat).all(axis=1)
+        new[bad] = -1
+        return new
+
     def _solve_compiled(self, kern, dirs, pattern, y0, f0, shift, c, slides, sticks):
-        """:meth:`solve` by the compiled kernel (:mod:`poise._newton_kernel`), verified as the numpy route."""
+        """:meth:`solve` by the compiled kernel (:mod:`poise._newton_kernel`), which verifies its
+        answers with the same test as :meth:`_verify`."""
         n = len(dirs)
-        s_n, t_n = len(slides), len(sticks)
-        dirs = np.ascontiguousarray(dirs, dtype=float)
+        pats = np.broadcast_to(np.asarray(pattern, dtype=np.int64), (n, self.k))
+        ok, y, v = self._run_kernel(kern, dirs, pats, y0, f0, shift, 0)
+        return ok, y, v
+
+    def solve_many(self, dirs: np.ndarray, patterns: np.ndarray, y0: np.ndarray, f0: np.ndarray, shift=None,
+                   repairs: int = 0):
+        """Newton with each query's own pattern, ``patterns`` (n, k) (a row with a negative entry
+        is not attempted), its active set repaired up to ``repairs`` times where it fails (the
+        rule of :meth:`repair`); verified as :meth:`solve`.
+
+        Returns ``(ok, y, v)`` as :meth:`solve`, or ``None`` without the compiled kernel (the
+        caller then groups the queries by pattern for :meth:`solve`).
+        """
+        kern = _kernel() if self.use_kernel else None
+        if kern is None:
+            return None
+        return self._run_kernel(kern, dirs, np.asarray(patterns, dtype=np.int64), y0, f0, shift, repairs)
+
+    def _run_kernel(self, kern, dirs, patterns, y0, f0, shift, repairs):
+        n = len(dirs)
         sh = np.zeros(2) if shift is None else np.ascontiguousarray(shift, dtype=float)
         y = np.empty((n, 4))
-        nu = np.empty((n, max(s_n, 1)))
-        fs = np.empty((n, max(t_n, 1), 3))
-        err = np.empty(n)
-        kern(dirs, np.asarray(pattern, dtype=np.int64), np.ascontiguousarray(y0, dtype=float),
-             np.ascontiguousarray(f0, dtype=float), self.bal_blocks, self.psi_blocks, self.fz_blocks, sh, self.mu,
-             self.target, MAX_ITER, RESIDUAL_TOL, y, nu, fs, err)
-        return self._verify(dirs, pattern, c, y, nu[:, :s_n], fs[:, :t_n], err, slides, sticks)
+        v = np.empty((n, self.k, 3))
+        ok = np.empty(n, dtype=bool)
+        kern(np.ascontiguousarray(dirs, dtype=float), np.ascontiguousarray(patterns), np.ascontiguousarray(y0, dtype=float),
+             np.ascontiguousarray(np.reshape(f0, (n, self.k, 3)), dtype=float), self.bal_blocks, self.psi_blocks,
+             self.fz_blocks, sh, self.mu, self.target, MAX_ITER, RESIDUAL_TOL, _MARGIN, int(repairs), y, v, ok)
+        return ok, y, v.reshape(n, 3 * self.k)
 
     def _verify(self, dirs, pattern, c, y, nu, fs, err, slides, sticks):
         """Assemble the local forces of a Newton iterate and keep it only where it is optimal:

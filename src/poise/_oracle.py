@@ -31,6 +31,9 @@ LABEL_TOL_SLIDE = 1e-3
 #: Label thresholds ``(tol_lift, tol_slide)`` tried in turn to read the contact states of an
 #: interior-point answer for its Newton refinement (see :meth:`_ExactOracle._refine`).
 _REFINE_THRESHOLDS = ((LABEL_TOL_LIFT, LABEL_TOL_SLIDE), (1e-6, 1e-3), (1e-6, 1e-5), (1e-8, 1e-6), (1e-3, 1e-2), (1e-2, 1e-1))
+#: Newton retries per pattern group with the active set repaired (see :meth:`NewtonSolver.repair`)
+#: before the queries it leaves go to Clarabel.
+_REPAIRS = 2
 #: Clarabel tolerance of the oracle's tight mode (see :meth:`_ExactOracle._tight_solver`).
 TIGHT_TOL = 1e-14
 _RELAXED = dict(tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8, tol_infeas_abs=1e-8, tol_infeas_rel=1e-8)
@@ -183,19 +186,47 @@ class _ExactOracle:
                 todo = np.flatnonzero(np.array([not s_ for s_ in status]) & (alt.pattern >= 0).all(axis=1))
                 if not len(todo):
                     continue
-                pats, inv = np.unique(alt.pattern[todo], axis=0, return_inverse=True)
-                inv = inv.reshape(-1)
-                for g in range(len(pats)):
-                    idx = todo[inv == g]
-                    ok_n, y_n, v_n = self.newton.solve(dirs[idx], tuple(pats[g].tolist()), alt.y0[idx],
-                                                       alt.f0[idx].reshape(len(idx), model.k, 3), self.shift)
-                    good = idx[ok_n]
+                many = self.newton.solve_many(dirs[todo], alt.pattern[todo], alt.y0[todo], alt.f0[todo], self.shift,
+                                              _REPAIRS)
+                if many is not None:  # the compiled kernel: every pattern in one call
+                    ok_n, y_n, v_n = many
+                    good = todo[ok_n]
                     for j in good:
                         status[j] = "optimal"
                     xs[good] = v_n[ok_n]
                     zs[good, : self.m] = y_n[ok_n]
                     self.n_newton += len(good)
                     self.n_solves += len(good)
+                    continue
+                pats, inv = np.unique(alt.pattern[todo], axis=0, return_inverse=True)
+                inv = inv.reshape(-1)
+                for g in range(len(pats)):
+                    idx = todo[inv == g]
+                    pattern = tuple(pats[g].tolist())
+                    y0, f0 = alt.y0[idx], alt.f0[idx]
+                    for attempt in range(_REPAIRS + 1):
+                        ok_n, y_n, v_n = self.newton.solve(dirs[idx], pattern, y0, f0.reshape(len(idx), model.k, 3),
+                                                           self.shift)
+                        good = idx[ok_n]
+                        for j in good:
+                            status[j] = "optimal"
+                        xs[good] = v_n[ok_n]
+                        zs[good, : self.m] = y_n[ok_n]
+                        self.n_newton += len(good)
+                        self.n_solves += len(good)
+                        if attempt == _REPAIRS or ok_n.all():
+                            break
+                        # the failed queries: the active-set rule's next pattern, the most common first
+                        # (one Newton batch per attempt, from the same seeds)
+                        nxt = self.newton.repair(dirs[idx[~ok_n]], pattern, y_n[~ok_n], v_n[~ok_n], self.shift)
+                        valid = (nxt >= 0).all(axis=1)
+                        if not valid.any():
+                            break
+                        cand, counts = np.unique(nxt[valid], axis=0, return_counts=True)
+                        best = cand[int(np.argmax(counts))]
+                        sel = valid & (nxt == best).all(axis=1)
+                        keep = np.flatnonzero(~ok_n)[sel]
+                        idx, y0, f0, pattern = idx[keep], y0[keep], f0[keep], tuple(best.tolist())
         solver = self._tight_solver() if self.tight else self.solver
         clar: list[int] = []
         for j in range(n):
