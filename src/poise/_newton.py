@@ -34,6 +34,9 @@ from ._newton_kernel import kernel as _kernel
 #: rounding of an interior-point answer).
 RESIDUAL_TOL = 1e-13
 MAX_ITER = 8
+#: Newton steps per attempt in the compiled kernel: a query stops at its own convergence there, so
+#: more steps cost only the queries that need them (seeds far from a curved piece's optimum).
+KERNEL_MAX_ITER = 25
 #: Verification margins: slides need |g_t| clear of 0; sticks and lifts strictly inside.
 _MARGIN = 1e-9
 
@@ -182,32 +185,50 @@ class NewtonSolver:
         answers with the same test as :meth:`_verify`."""
         n = len(dirs)
         pats = np.broadcast_to(np.asarray(pattern, dtype=np.int64), (n, self.k))
-        ok, y, v = self._run_kernel(kern, dirs, pats, y0, f0, shift, 0)
-        return ok, y, v
+        return self._run_kernel(kern, dirs, pats[:, None], np.asarray(y0)[:, None], np.asarray(f0)[:, None], shift, 0)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether Newton runs in the compiled kernel (many alternatives per query are then cheap)."""
+        return self.use_kernel and _kernel() is not None
 
     def solve_many(self, dirs: np.ndarray, patterns: np.ndarray, y0: np.ndarray, f0: np.ndarray, shift=None,
                    repairs: int = 0):
-        """Newton with each query's own pattern, ``patterns`` (n, k) (a row with a negative entry
-        is not attempted), its active set repaired up to ``repairs`` times where it fails (the
-        rule of :meth:`repair`); verified as :meth:`solve`.
+        """Newton with each query's own active sets, verified as :meth:`solve`.
 
-        Returns ``(ok, y, v)`` as :meth:`solve`, or ``None`` without the compiled kernel (the
-        caller then groups the queries by pattern for :meth:`solve`).
+        Parameters
+        ----------
+        dirs : (n, 2) unit directions.
+        patterns : (n, k) or (n, A, k) per query one pattern or ``A`` alternatives tried in turn
+            (a row with a negative entry is skipped).
+        y0 : (n, 4) or (n, A, 4) seed multipliers; f0 : (n, 3k) or (n, A, 3k) seed local forces.
+        repairs : int
+            Retries per alternative with the active set of :meth:`repair` where one fails.
+
+        Returns
+        -------
+        ``(ok, y, v)`` as :meth:`solve`, or ``None`` without the compiled kernel (the caller then
+        groups the queries by pattern for :meth:`solve`).
         """
         kern = _kernel() if self.use_kernel else None
         if kern is None:
             return None
-        return self._run_kernel(kern, dirs, np.asarray(patterns, dtype=np.int64), y0, f0, shift, repairs)
+        patterns = np.asarray(patterns, dtype=np.int64)
+        if patterns.ndim == 2:
+            patterns, y0, f0 = patterns[:, None], np.asarray(y0)[:, None], np.asarray(f0)[:, None]
+        return self._run_kernel(kern, dirs, patterns, y0, f0, shift, repairs)
 
     def _run_kernel(self, kern, dirs, patterns, y0, f0, shift, repairs):
-        n = len(dirs)
+        n, n_alt = patterns.shape[:2]
         sh = np.zeros(2) if shift is None else np.ascontiguousarray(shift, dtype=float)
         y = np.empty((n, 4))
         v = np.empty((n, self.k, 3))
         ok = np.empty(n, dtype=bool)
-        kern(np.ascontiguousarray(dirs, dtype=float), np.ascontiguousarray(patterns), np.ascontiguousarray(y0, dtype=float),
-             np.ascontiguousarray(np.reshape(f0, (n, self.k, 3)), dtype=float), self.bal_blocks, self.psi_blocks,
-             self.fz_blocks, sh, self.mu, self.target, MAX_ITER, RESIDUAL_TOL, _MARGIN, int(repairs), y, v, ok)
+        kern(np.ascontiguousarray(dirs, dtype=float), np.ascontiguousarray(patterns, dtype=np.int64),
+             np.ascontiguousarray(np.reshape(y0, (n, n_alt, 4)), dtype=float),
+             np.ascontiguousarray(np.reshape(f0, (n, n_alt, self.k, 3)), dtype=float), self.bal_blocks,
+             self.psi_blocks, self.fz_blocks, sh, self.mu, self.target, KERNEL_MAX_ITER, RESIDUAL_TOL, _MARGIN,
+             int(repairs), y, v, ok)
         return ok, y, v.reshape(n, 3 * self.k)
 
     def _verify(self, dirs, pattern, c, y, nu, fs, err, slides, sticks):

@@ -37,7 +37,7 @@ def _compile():
         k = 3
         bal = np.zeros((k, 4, 3))
         bal[:, 2, 2] = 1.0
-        fn(np.array([[1.0, 0.0]]), np.array([[0, 1, 2]], dtype=np.int64), np.zeros((1, 4)), np.ones((1, k, 3)),
+        fn(np.array([[1.0, 0.0]]), np.array([[[0, 1, 2]]], dtype=np.int64), np.zeros((1, 1, 4)), np.ones((1, 1, k, 3)),
            bal, np.zeros((k, 2, 3)), np.zeros((k, 3)), np.zeros(2), np.full(k, 0.5), np.array([0.0, 0.0, 1.0, 0.0]),
            8, 1e-13, 1e-9, 2, np.zeros((1, 4)), np.zeros((1, k, 3)), np.zeros(1, dtype=np.bool_))
         return fn
@@ -47,11 +47,12 @@ def _compile():
 
 def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter, tol, margin, repairs,
                  y_out, v_out, ok_out):
-    """Newton on the optimality conditions of each query's own active set (``patterns`` (n, k),
-    per contact 0 lift, 1 slide, 2 stick; see :mod:`poise._newton`), verified, and repaired up to
-    ``repairs`` times where it fails.
+    """Newton on the optimality conditions of each query's own active sets (``patterns``
+    (n, A, k): ``A`` alternatives tried in turn, per contact 0 lift, 1 slide, 2 stick, a row with
+    a negative entry skipped; see :mod:`poise._newton`), verified, and repaired up to ``repairs``
+    times where it fails.
 
-    ``dirs`` (n, 2); seeds ``y0`` (n, 4), ``f0`` (n, k, 3) local forces; ``B`` (k, 4, 3) the balance
+    ``dirs`` (n, 2); seeds ``y0`` (n, A, 4), ``f0`` (n, A, k, 3) local forces per alternative; ``B`` (k, 4, 3) the balance
     columns, ``psi`` (k, 2, 3) the CoM map, ``fz`` (k, 3) the vertical-force row, per contact;
     ``shift`` (2,) the objective's origin; ``margin`` the verification margin. Writes ``y_out``
     (n, 4), ``v_out`` (n, k, 3) local forces and ``ok_out`` (n,): the iterate's residual is at most
@@ -63,7 +64,8 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
     :meth:`poise._newton.NewtonSolver.repair` applied to its last iterate, tried from the same seed.
     """
     n = dirs.shape[0]
-    k = patterns.shape[1]
+    n_alt = patterns.shape[1]
+    k = patterns.shape[2]
     dmax = 4 + 3 * k
     res = np.empty(dmax)
     jac = np.empty((dmax, dmax))
@@ -83,193 +85,196 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
         for i in range(k):
             for j in range(3):
                 c[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
-        valid = True
-        for i in range(k):
-            pattern[i] = patterns[q, i]
-            if pattern[i] < 0 or pattern[i] > 2:
-                valid = False
-        if not valid:
-            continue
-        for attempt in range(repairs + 1):
-            s_n = 0
-            t_n = 0
+        for alt in range(n_alt):
+            if ok_out[q]:
+                break
+            valid = True
             for i in range(k):
-                if pattern[i] == 1:
-                    slides[s_n] = i
-                    s_n += 1
-                elif pattern[i] == 2:
-                    sticks[t_n] = i
-                    t_n += 1
-            dim = 4 + s_n + 3 * t_n
-            for r in range(4):
-                y[r] = y0[q, r]
-            for s in range(s_n):
-                nu[s] = max(f0[q, slides[s], 2], 1e-6)
-            for t in range(t_n):
-                for j in range(3):
-                    fs[t, j] = f0[q, sticks[t], j]
-            err = math.inf
-            for it in range(max_iter + 1):
-                for r in range(dim):
-                    res[r] = 0.0
-                    for col in range(dim):
-                        jac[r, col] = 0.0
+                pattern[i] = patterns[q, alt, i]
+                if pattern[i] < 0 or pattern[i] > 2:
+                    valid = False
+            if not valid:
+                continue
+            for attempt in range(repairs + 1):
+                s_n = 0
+                t_n = 0
+                for i in range(k):
+                    if pattern[i] == 1:
+                        slides[s_n] = i
+                        s_n += 1
+                    elif pattern[i] == 2:
+                        sticks[t_n] = i
+                        t_n += 1
+                dim = 4 + s_n + 3 * t_n
                 for r in range(4):
-                    res[r] = -target[r]
+                    y[r] = y0[q, alt, r]
+                for s in range(s_n):
+                    nu[s] = max(f0[q, alt, slides[s], 2], 1e-6)
+                for t in range(t_n):
+                    for j in range(3):
+                        fs[t, j] = f0[q, alt, sticks[t], j]
+                err = math.inf
+                for it in range(max_iter + 1):
+                    for r in range(dim):
+                        res[r] = 0.0
+                        for col in range(dim):
+                            jac[r, col] = 0.0
+                    for r in range(4):
+                        res[r] = -target[r]
+                    for s in range(s_n):
+                        i = slides[s]
+                        g0 = -c[i, 0]
+                        g1 = -c[i, 1]
+                        g2 = -c[i, 2]
+                        for r in range(4):
+                            g0 += B[i, r, 0] * y[r]
+                            g1 += B[i, r, 1] * y[r]
+                            g2 += B[i, r, 2] * y[r]
+                        rho = max(math.hypot(g0, g1), 1e-300)
+                        h0 = g0 / rho
+                        h1 = g1 / rho
+                        w0 = -mu[i] * h0
+                        w1 = -mu[i] * h1
+                        # proj = I - h h^T; d w_t / d y = -mu proj B_t^T / rho
+                        p00 = 1.0 - h0 * h0
+                        p01 = -h0 * h1
+                        p11 = 1.0 - h1 * h1
+                        f = -mu[i] / rho * nu[s]
+                        for r in range(4):
+                            bw = B[i, r, 0] * w0 + B[i, r, 1] * w1 + B[i, r, 2]
+                            res[r] += nu[s] * bw
+                            jac[r, 4 + s] = bw
+                            # row r of B_t (1x2) times proj (2x2) times B_t^T (2x4)
+                            u0 = B[i, r, 0] * p00 + B[i, r, 1] * p01
+                            u1 = B[i, r, 0] * p01 + B[i, r, 1] * p11
+                            for col in range(4):
+                                jac[r, col] += f * (u0 * B[i, col, 0] + u1 * B[i, col, 1])
+                        res[4 + s] = g2 / mu[i] - rho
+                        for col in range(4):
+                            jac[4 + s, col] = B[i, col, 2] / mu[i] - (B[i, col, 0] * h0 + B[i, col, 1] * h1)
+                    base = 4 + s_n
+                    for t in range(t_n):
+                        i = sticks[t]
+                        for j in range(3):
+                            gg = -c[i, j]
+                            for r in range(4):
+                                gg += B[i, r, j] * y[r]
+                                res[r] += B[i, r, j] * fs[t, j]
+                                jac[r, base + 3 * t + j] = B[i, r, j]
+                                jac[base + 3 * t + j, r] = B[i, r, j]
+                            res[base + 3 * t + j] = gg
+                    err = 0.0
+                    for r in range(dim):
+                        e = abs(res[r])
+                        if not (e <= err):  # NaN propagates as inf
+                            err = e if e == e else math.inf
+                    if err <= tol or it == max_iter:
+                        break
+                    # Gaussian elimination with partial pivoting: jac step = -res (in place)
+                    for r in range(dim):
+                        res[r] = -res[r]
+                    singular = False
+                    for col in range(dim):
+                        piv = col
+                        best = abs(jac[col, col])
+                        for r in range(col + 1, dim):
+                            v = abs(jac[r, col])
+                            if v > best:
+                                best = v
+                                piv = r
+                        if not (best > 0.0):
+                            singular = True
+                            break
+                        if piv != col:
+                            for j in range(col, dim):
+                                tmp = jac[col, j]
+                                jac[col, j] = jac[piv, j]
+                                jac[piv, j] = tmp
+                            tmp = res[col]
+                            res[col] = res[piv]
+                            res[piv] = tmp
+                        inv = 1.0 / jac[col, col]
+                        for r in range(col + 1, dim):
+                            fct = jac[r, col] * inv
+                            if fct != 0.0:
+                                for j in range(col + 1, dim):
+                                    jac[r, j] -= fct * jac[col, j]
+                                res[r] -= fct * res[col]
+                    if singular:
+                        err = math.inf
+                        break
+                    for r in range(dim - 1, -1, -1):
+                        acc = res[r]
+                        for j in range(r + 1, dim):
+                            acc -= jac[r, j] * res[j]
+                        res[r] = acc / jac[r, r]
+                    for r in range(4):
+                        y[r] += res[r]
+                    for s in range(s_n):
+                        nu[s] += res[4 + s]
+                    for t in range(t_n):
+                        for j in range(3):
+                            fs[t, j] += res[base + 3 * t + j]
+                # the iterate: local forces and duals, then the verification
+                ok = err <= 10.0 * tol
+                for r in range(4):
+                    if not (abs(y[r]) < math.inf):
+                        ok = False
+                for i in range(k):
+                    for j in range(3):
+                        acc = -c[i, j]
+                        for r in range(4):
+                            acc += B[i, r, j] * y[r]
+                        g[i, j] = acc
+                        v_out[q, i, j] = 0.0
                 for s in range(s_n):
                     i = slides[s]
-                    g0 = -c[i, 0]
-                    g1 = -c[i, 1]
-                    g2 = -c[i, 2]
-                    for r in range(4):
-                        g0 += B[i, r, 0] * y[r]
-                        g1 += B[i, r, 1] * y[r]
-                        g2 += B[i, r, 2] * y[r]
-                    rho = max(math.hypot(g0, g1), 1e-300)
-                    h0 = g0 / rho
-                    h1 = g1 / rho
-                    w0 = -mu[i] * h0
-                    w1 = -mu[i] * h1
-                    # proj = I - h h^T; d w_t / d y = -mu proj B_t^T / rho
-                    p00 = 1.0 - h0 * h0
-                    p01 = -h0 * h1
-                    p11 = 1.0 - h1 * h1
-                    f = -mu[i] / rho * nu[s]
-                    for r in range(4):
-                        bw = B[i, r, 0] * w0 + B[i, r, 1] * w1 + B[i, r, 2]
-                        res[r] += nu[s] * bw
-                        jac[r, 4 + s] = bw
-                        # row r of B_t (1x2) times proj (2x2) times B_t^T (2x4)
-                        u0 = B[i, r, 0] * p00 + B[i, r, 1] * p01
-                        u1 = B[i, r, 0] * p01 + B[i, r, 1] * p11
-                        for col in range(4):
-                            jac[r, col] += f * (u0 * B[i, col, 0] + u1 * B[i, col, 1])
-                    res[4 + s] = g2 / mu[i] - rho
-                    for col in range(4):
-                        jac[4 + s, col] = B[i, col, 2] / mu[i] - (B[i, col, 0] * h0 + B[i, col, 1] * h1)
-                base = 4 + s_n
+                    rho = math.hypot(g[i, 0], g[i, 1])
+                    rr = max(rho, 1e-300)
+                    v_out[q, i, 0] = -mu[i] * g[i, 0] / rr * nu[s]
+                    v_out[q, i, 1] = -mu[i] * g[i, 1] / rr * nu[s]
+                    v_out[q, i, 2] = nu[s]
+                    if not (nu[s] > margin and rho > margin):
+                        ok = False
                 for t in range(t_n):
                     i = sticks[t]
                     for j in range(3):
-                        gg = -c[i, j]
-                        for r in range(4):
-                            gg += B[i, r, j] * y[r]
-                            res[r] += B[i, r, j] * fs[t, j]
-                            jac[r, base + 3 * t + j] = B[i, r, j]
-                            jac[base + 3 * t + j, r] = B[i, r, j]
-                        res[base + 3 * t + j] = gg
-                err = 0.0
-                for r in range(dim):
-                    e = abs(res[r])
-                    if not (e <= err):  # NaN propagates as inf
-                        err = e if e == e else math.inf
-                if err <= tol or it == max_iter:
-                    break
-                # Gaussian elimination with partial pivoting: jac step = -res (in place)
-                for r in range(dim):
-                    res[r] = -res[r]
-                singular = False
-                for col in range(dim):
-                    piv = col
-                    best = abs(jac[col, col])
-                    for r in range(col + 1, dim):
-                        v = abs(jac[r, col])
-                        if v > best:
-                            best = v
-                            piv = r
-                    if not (best > 0.0):
-                        singular = True
-                        break
-                    if piv != col:
-                        for j in range(col, dim):
-                            tmp = jac[col, j]
-                            jac[col, j] = jac[piv, j]
-                            jac[piv, j] = tmp
-                        tmp = res[col]
-                        res[col] = res[piv]
-                        res[piv] = tmp
-                    inv = 1.0 / jac[col, col]
-                    for r in range(col + 1, dim):
-                        fct = jac[r, col] * inv
-                        if fct != 0.0:
-                            for j in range(col + 1, dim):
-                                jac[r, j] -= fct * jac[col, j]
-                            res[r] -= fct * res[col]
-                if singular:
-                    err = math.inf
-                    break
-                for r in range(dim - 1, -1, -1):
-                    acc = res[r]
-                    for j in range(r + 1, dim):
-                        acc -= jac[r, j] * res[j]
-                    res[r] = acc / jac[r, r]
-                for r in range(4):
-                    y[r] += res[r]
-                for s in range(s_n):
-                    nu[s] += res[4 + s]
-                for t in range(t_n):
-                    for j in range(3):
-                        fs[t, j] += res[base + 3 * t + j]
-            # the iterate: local forces and duals, then the verification
-            ok = err <= 10.0 * tol
-            for r in range(4):
-                if not (abs(y[r]) < math.inf):
-                    ok = False
-            for i in range(k):
-                for j in range(3):
-                    acc = -c[i, j]
-                    for r in range(4):
-                        acc += B[i, r, j] * y[r]
-                    g[i, j] = acc
-                    v_out[q, i, j] = 0.0
-            for s in range(s_n):
-                i = slides[s]
-                rho = math.hypot(g[i, 0], g[i, 1])
-                rr = max(rho, 1e-300)
-                v_out[q, i, 0] = -mu[i] * g[i, 0] / rr * nu[s]
-                v_out[q, i, 1] = -mu[i] * g[i, 1] / rr * nu[s]
-                v_out[q, i, 2] = nu[s]
-                if not (nu[s] > margin and rho > margin):
-                    ok = False
-            for t in range(t_n):
-                i = sticks[t]
-                for j in range(3):
-                    v_out[q, i, j] = fs[t, j]
-                if not (mu[i] * fs[t, 2] - math.hypot(fs[t, 0], fs[t, 1]) > margin):
-                    ok = False
-            for i in range(k):
-                if pattern[i] == 0 and not (g[i, 2] / mu[i] - math.hypot(g[i, 0], g[i, 1]) > margin):
-                    ok = False
-                for j in range(3):
-                    if not (abs(v_out[q, i, j]) < math.inf):
+                        v_out[q, i, j] = fs[t, j]
+                    if not (mu[i] * fs[t, 2] - math.hypot(fs[t, 0], fs[t, 1]) > margin):
                         ok = False
-            for r in range(4):
-                y_out[q, r] = y[r]
-            if ok:
-                ok_out[q] = True
-                break
-            if attempt == repairs or not (err < math.inf):
-                break
-            # the primal-dual active-set rule (NewtonSolver.repair)
-            changed = False
-            for i in range(k):
-                p = pattern[i]
-                gt = math.hypot(g[i, 0], g[i, 1])
-                fn = v_out[q, i, 2]
-                if p == 0:
-                    if g[i, 2] / mu[i] - gt < 0.0:
-                        pattern[i] = 1
-                elif p == 1:
-                    if fn < 0.0:
-                        pattern[i] = 0
-                    elif gt <= margin:
-                        pattern[i] = 2
-                else:
-                    if fn < 0.0:
-                        pattern[i] = 0
-                    elif mu[i] * fn - math.hypot(v_out[q, i, 0], v_out[q, i, 1]) < 0.0:
-                        pattern[i] = 1
-                if pattern[i] != p:
-                    changed = True
-            if not changed:
-                break
+                for i in range(k):
+                    if pattern[i] == 0 and not (g[i, 2] / mu[i] - math.hypot(g[i, 0], g[i, 1]) > margin):
+                        ok = False
+                    for j in range(3):
+                        if not (abs(v_out[q, i, j]) < math.inf):
+                            ok = False
+                for r in range(4):
+                    y_out[q, r] = y[r]
+                if ok:
+                    ok_out[q] = True
+                    break
+                if attempt == repairs or not (err < math.inf):
+                    break
+                # the primal-dual active-set rule (NewtonSolver.repair)
+                changed = False
+                for i in range(k):
+                    p = pattern[i]
+                    gt = math.hypot(g[i, 0], g[i, 1])
+                    fn = v_out[q, i, 2]
+                    if p == 0:
+                        if g[i, 2] / mu[i] - gt < 0.0:
+                            pattern[i] = 1
+                    elif p == 1:
+                        if fn < 0.0:
+                            pattern[i] = 0
+                        elif gt <= margin:
+                            pattern[i] = 2
+                    else:
+                        if fn < 0.0:
+                            pattern[i] = 0
+                        elif mu[i] * fn - math.hypot(v_out[q, i, 0], v_out[q, i, 1]) < 0.0:
+                            pattern[i] = 1
+                    if pattern[i] != p:
+                        changed = True
+                if not changed:
+                    break

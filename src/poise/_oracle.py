@@ -181,22 +181,27 @@ class _ExactOracle:
         zs = np.full((n, len(self.b)), np.nan)
         status = [""] * n
         if self.newton is not None and seeds is not None:
-            for alt in _alternatives(seeds, n, model.k, self.m):
+            alts = _alternatives(seeds, n, model.k, self.m)
+            many = None
+            if len(alts):
+                # the compiled kernel: every pattern and alternative in one call
+                many = self.newton.solve_many(dirs, np.stack([a_.pattern for a_ in alts], axis=1),
+                                              np.stack([a_.y0 for a_ in alts], axis=1),
+                                              np.stack([a_.f0 for a_ in alts], axis=1), self.shift, _REPAIRS)
+            if many is not None:
+                ok_n, y_n, v_n = many
+                good = np.flatnonzero(ok_n)
+                for j in good:
+                    status[j] = "optimal"
+                xs[good] = v_n[ok_n]
+                zs[good, : self.m] = y_n[ok_n]
+                self.n_newton += len(good)
+                self.n_solves += len(good)
+                alts = []
+            for alt in alts:
                 # queries still open whose seed names a pattern: one Newton batch per pattern
                 todo = np.flatnonzero(np.array([not s_ for s_ in status]) & (alt.pattern >= 0).all(axis=1))
                 if not len(todo):
-                    continue
-                many = self.newton.solve_many(dirs[todo], alt.pattern[todo], alt.y0[todo], alt.f0[todo], self.shift,
-                                              _REPAIRS)
-                if many is not None:  # the compiled kernel: every pattern in one call
-                    ok_n, y_n, v_n = many
-                    good = todo[ok_n]
-                    for j in good:
-                        status[j] = "optimal"
-                    xs[good] = v_n[ok_n]
-                    zs[good, : self.m] = y_n[ok_n]
-                    self.n_newton += len(good)
-                    self.n_solves += len(good)
                     continue
                 pats, inv = np.unique(alt.pattern[todo], axis=0, return_inverse=True)
                 inv = inv.reshape(-1)

@@ -154,6 +154,11 @@ def _level(oracle) -> int:
     return 2 if getattr(oracle, "tight", False) else 1 if getattr(oracle, "refine", False) else 0
 
 
+#: Junction edges whose two ends differ in at most this many contacts' states also try the
+#: mixtures of the two (``2^d - 2`` active sets) before Clarabel.
+_MAX_MIX_CONTACTS = 4
+
+
 def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     """Newton seeds (a list of :class:`~poise._oracle.Seeds` alternatives) for new directions
     inside edges between consecutive answers.
@@ -188,6 +193,24 @@ def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     second = ~same & fin[far]
     if second.any():
         alts.append(Seeds(np.where(second[:, None], pat[far], -1), support.y[far], support.local[far]))
+    if second.any() and getattr(newton, "compiled", False):
+        # then the mixtures of the two ends' states (the contacts that differ taking either end's
+        # state), seeded by the nearer end: a corner between pieces often has a third active set
+        # made of the two (cheap in the compiled kernel, which tries them all in one call)
+        mixes = []
+        for j in np.flatnonzero(second):
+            diff = np.flatnonzero(pat[a[j]] != pat[b[j]])
+            if len(diff) > _MAX_MIX_CONTACTS:
+                continue
+            for bits in range(1, 2 ** len(diff) - 1):
+                row = pat[a[j]].copy()
+                take = [(bits >> q) & 1 for q in range(len(diff))]
+                row[diff] = np.where(take, pat[b[j], diff], pat[a[j], diff])
+                while len(mixes) <= bits - 1:
+                    mixes.append(np.full(pat.shape[1:], -1)[None].repeat(len(edges), axis=0))
+                mixes[bits - 1][j] = row
+        for m in mixes:
+            alts.append(Seeds(m, support.y[near], support.local[near]))
     return alts
 
 
