@@ -142,3 +142,27 @@ def test_region_certificates_with_and_without_the_kernel(c, monkeypatch):
 
         assert _polygon.distance_to_polygon(b.outer, a.inner).max() <= 1e-9 * c.scale
         assert _polygon.distance_to_polygon(a.outer, b.inner).max() <= 1e-9 * c.scale
+
+
+@pytest.mark.skipif(__import__("poise._hull_kernel", fromlist=["kernel"]).kernel() is None, reason="numba missing or disabled")
+def test_compiled_graham_scan_matches_the_python_loop(monkeypatch):
+    """The compiled scan of star_hull_indices returns the same indices as the Python loop, on
+    finely sampled boundaries with rounding-level wiggles (where exact signs matter)."""
+    from poise import _hull_kernel, _polygon
+
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        n = int(rng.integers(3, 300))
+        th = np.sort(rng.uniform(0, 2 * np.pi, n))
+        r = 1 + rng.uniform(-1, 1, n) * 10.0 ** rng.uniform(-16, -1)
+        pts = np.column_stack([r * np.cos(th), r * np.sin(th)]) * 10.0 ** rng.uniform(-6, 3)
+        fast = _polygon.star_hull_indices(pts, np.zeros(2))
+        monkeypatch.setattr(_hull_kernel, "_STATE", {"tried": True, "kernel": None})
+        slow = _polygon.star_hull_indices(pts, np.zeros(2))
+        monkeypatch.undo()
+        assert np.array_equal(fast, slow)
+        # and it is the hull: every point on or inside every hull edge
+        h = pts[slow]
+        e = np.roll(h, -1, axis=0) - h
+        cross = e[:, 0, None] * (pts[None, :, 1] - h[:, 1, None]) - e[:, 1, None] * (pts[None, :, 0] - h[:, 0, None])
+        assert (cross >= -1e-12 * np.abs(pts).max() ** 2).all()

@@ -564,6 +564,11 @@ def star_hull_indices(pts: np.ndarray, center: np.ndarray) -> np.ndarray:
     order = np.argsort(ang, kind="stable")
     start = int(np.argmin(pts[order, 1]))
     order = np.roll(order, -start)
+    from ._hull_kernel import kernel
+
+    scan = kernel()
+    if scan is not None:
+        return scan(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), order.astype(np.int64)).astype(int)
     stack: list[int] = []
     px, py = pts[:, 0].tolist(), pts[:, 1].tolist()
     for j in order.tolist() + [int(order[0])]:

@@ -82,10 +82,15 @@ class _Unbounded(Exception):
     pass
 
 
+_FIELDS = ("theta", "xy", "upper", "forces", "y", "local", "level", "pattern")
+
+
 class _Support:
     """The support answers gathered so far (normalized coordinates), sorted by direction angle."""
 
-    def __init__(self, k: int, m: int = 4):
+    def __init__(self, k: int, m: int = 4, mu=None):
+        self.mu = None if mu is None else np.asarray(mu, dtype=float)
+        self.pattern = np.zeros((0, k), dtype=int)  # the answers' contact states (with mu), else -1
         self.theta = np.zeros(0)
         self.xy = np.zeros((0, 2))
         self.upper = np.zeros(0)
@@ -100,7 +105,7 @@ class _Support:
         self.polygons = None
         keep = np.ones(len(self.theta), dtype=bool)
         keep[idx] = False
-        for name in ("theta", "xy", "upper", "forces", "y", "local", "level"):
+        for name in _FIELDS:
             setattr(self, name, getattr(self, name)[keep])
 
     def add(self, theta, batch: _Batch, level: int = 0):
@@ -116,8 +121,14 @@ class _Support:
         self.y = np.concatenate([self.y, y])
         self.local = np.concatenate([self.local, local])
         self.level = np.concatenate([self.level, np.full(n, level, dtype=int)])
+        if self.mu is not None:
+            # the contact states at the refinement's label thresholds, read once per answer
+            pat = contact_states(local.reshape(n, -1, 3), self.mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
+        else:
+            pat = np.full((n, self.pattern.shape[1]), -1, dtype=int)
+        self.pattern = np.concatenate([self.pattern, pat])
         order = np.argsort(self.theta, kind="stable")
-        for name in ("theta", "xy", "upper", "forces", "y", "local", "level"):
+        for name in _FIELDS:
             setattr(self, name, getattr(self, name)[order])
         # Every support point is feasible, so each line may be raised to the largest d . p of the
         # points near it in angle: this keeps rounding in a dual bound from cutting a feasible point.
@@ -154,11 +165,6 @@ def _level(oracle) -> int:
     return 2 if getattr(oracle, "tight", False) else 1 if getattr(oracle, "refine", False) else 0
 
 
-#: Junction edges whose two ends differ in at most this many contacts' states also try the
-#: mixtures of the two (``2^d - 2`` active sets) before Clarabel.
-_MAX_MIX_CONTACTS = 4
-
-
 def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     """Newton seeds (a list of :class:`~poise._oracle.Seeds` alternatives) for new directions
     inside edges between consecutive answers.
@@ -166,9 +172,9 @@ def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     An edge whose two ends have their contacts in the same states lies on one smooth piece: the
     two end answers are interpolated, with that pattern. An edge across a junction (different
     states) is tried with the pattern of its nearer end, seeded by that end's answer, then with
-    the other end's: a junction query usually lands at a corner or on one of the two pieces,
-    where one of them is the active set. Newton verifies what it returns (primal and dual
-    feasibility); a query neither pattern solves goes to Clarabel.
+    the other end's (and the oracle tries their mixtures): a junction query usually lands at a
+    corner or on one of the two pieces, where one of them is the active set. Newton verifies what
+    it returns (primal and dual feasibility); a query no pattern solves goes to Clarabel.
     """
     newton = getattr(oracle, "newton", None)
     if newton is None or not len(edges):
@@ -176,7 +182,7 @@ def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     edges = np.asarray(edges)
     n_ans = len(support.theta)
     if pat is None:
-        pat = newton.patterns(support.local, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)  # (n_ans, k)
+        pat = support.pattern if support.mu is not None else newton.patterns(support.local, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
     a, b = edges, (edges + 1) % n_ans
     fin = np.isfinite(support.y).all(axis=1) & (pat >= 0).all(axis=1)
     same = (pat[a] == pat[b]).all(axis=1) & fin[a] & fin[b]
@@ -193,24 +199,6 @@ def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     second = ~same & fin[far]
     if second.any():
         alts.append(Seeds(np.where(second[:, None], pat[far], -1), support.y[far], support.local[far]))
-    if second.any() and getattr(newton, "compiled", False):
-        # then the mixtures of the two ends' states (the contacts that differ taking either end's
-        # state), seeded by the nearer end: a corner between pieces often has a third active set
-        # made of the two (cheap in the compiled kernel, which tries them all in one call)
-        mixes = []
-        for j in np.flatnonzero(second):
-            diff = np.flatnonzero(pat[a[j]] != pat[b[j]])
-            if len(diff) > _MAX_MIX_CONTACTS:
-                continue
-            for bits in range(1, 2 ** len(diff) - 1):
-                row = pat[a[j]].copy()
-                take = [(bits >> q) & 1 for q in range(len(diff))]
-                row[diff] = np.where(take, pat[b[j], diff], pat[a[j], diff])
-                while len(mixes) <= bits - 1:
-                    mixes.append(np.full(pat.shape[1:], -1)[None].repeat(len(edges), axis=0))
-                mixes[bits - 1][j] = row
-        for m in mixes:
-            alts.append(Seeds(m, support.y[near], support.local[near]))
     return alts
 
 
@@ -386,7 +374,8 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
 
     When the solve limit cuts a round short, the queries of the edges with the largest gaps go first.
     """
-    support = _Support(oracle.contacts.k, getattr(oracle, "m", 4))
+    newton = getattr(oracle, "newton", None)
+    support = _Support(oracle.contacts.k, getattr(oracle, "m", 4), newton.mu if newton is not None else None)
     start = _closed_form_start(oracle)
     if start is not None:
         if len(start.theta):
@@ -483,7 +472,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         budget = max(tol, gap / _STAGE) * a_in
         live = g > 0
         if newton is not None:
-            pat = newton.patterns(support.local, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
+            pat = support.pattern
             nxt = _polygon.roll1(np.arange(n_ans), -1)
             same = (pat == pat[nxt]).all(axis=1) & (pat >= 0).all(axis=1)
         else:
