@@ -33,10 +33,22 @@ from ._newton_kernel import kernel as _kernel
 #: an answer is kept only if it reached this (it then widens an outer line by no more than the
 #: rounding of an interior-point answer).
 RESIDUAL_TOL = 1e-13
+#: An answer is kept if its residual is at most this: ten times :data:`RESIDUAL_TOL`, where the
+#: steps stagnate near a corner of the region (a sliding contact about to stick leaves a
+#: Jacobian conditioned like ``1 / |g_t|``). Far below the 1e-10 an interior-point answer leaves;
+#: and the certificates do not rest on it (the witness forces are put on the balance equations
+#: exactly, and the outer line's bound charges any dual violation).
+ACCEPT_RESIDUAL = 1e-12
+#: The same at the oracle's default precision (no refinement, no tight mode): the 1e-10 that
+#: Clarabel's own answers leave, so a stagnating corner query is kept instead of re-solved by it.
+ACCEPT_DEFAULT = 1e-10
 MAX_ITER = 8
 #: Newton steps per attempt in the compiled kernel: a query stops at its own convergence there, so
 #: more steps cost only the queries that need them (seeds far from a curved piece's optimum).
 KERNEL_MAX_ITER = 25
+#: The compiled kernel shortens Newton steps longer than this (max norm; the unknowns, unit-weight
+#: forces and multipliers, are of order one): full steps from a poor seed run away.
+STEP_CAP = 0.5
 #: Verification margins: slides need |g_t| clear of 0; sticks and lifts strictly inside.
 _MARGIN = 1e-9
 
@@ -193,7 +205,7 @@ class NewtonSolver:
         return self.use_kernel and _kernel() is not None
 
     def solve_many(self, dirs: np.ndarray, patterns: np.ndarray, y0: np.ndarray, f0: np.ndarray, shift=None,
-                   repairs: int = 0):
+                   repairs: int = 0, accept: float = ACCEPT_RESIDUAL):
         """Newton with each query's own active sets, verified as :meth:`solve`.
 
         Parameters
@@ -204,6 +216,8 @@ class NewtonSolver:
         y0 : (n, 4) or (n, A, 4) seed multipliers; f0 : (n, 3k) or (n, A, 3k) seed local forces.
         repairs : int
             Retries per alternative with the active set of :meth:`repair` where one fails.
+        accept : float
+            Largest residual kept (default :data:`ACCEPT_RESIDUAL`).
 
         Returns
         -------
@@ -216,9 +230,9 @@ class NewtonSolver:
         patterns = np.asarray(patterns, dtype=np.int64)
         if patterns.ndim == 2:
             patterns, y0, f0 = patterns[:, None], np.asarray(y0)[:, None], np.asarray(f0)[:, None]
-        return self._run_kernel(kern, dirs, patterns, y0, f0, shift, repairs)
+        return self._run_kernel(kern, dirs, patterns, y0, f0, shift, repairs, accept)
 
-    def _run_kernel(self, kern, dirs, patterns, y0, f0, shift, repairs):
+    def _run_kernel(self, kern, dirs, patterns, y0, f0, shift, repairs, accept=ACCEPT_RESIDUAL):
         n, n_alt = patterns.shape[:2]
         sh = np.zeros(2) if shift is None else np.ascontiguousarray(shift, dtype=float)
         y = np.empty((n, 4))
@@ -227,8 +241,8 @@ class NewtonSolver:
         kern(np.ascontiguousarray(dirs, dtype=float), np.ascontiguousarray(patterns, dtype=np.int64),
              np.ascontiguousarray(np.reshape(y0, (n, n_alt, 4)), dtype=float),
              np.ascontiguousarray(np.reshape(f0, (n, n_alt, self.k, 3)), dtype=float), self.bal_blocks,
-             self.psi_blocks, self.fz_blocks, sh, self.mu, self.target, KERNEL_MAX_ITER, RESIDUAL_TOL, _MARGIN,
-             int(repairs), y, v, ok)
+             self.psi_blocks, self.fz_blocks, sh, self.mu, self.target, KERNEL_MAX_ITER, RESIDUAL_TOL, accept, _MARGIN,
+             int(repairs), STEP_CAP, y, v, ok)
         return ok, y, v.reshape(n, 3 * self.k)
 
     def _verify(self, dirs, pattern, c, y, nu, fs, err, slides, sticks):
@@ -238,7 +252,7 @@ class NewtonSolver:
         # assemble forces and verify
         g = np.tensordot(y, B, axes=([1], [1])) - c
         v = np.zeros((n, k, 3))
-        ok = np.isfinite(y).all(axis=1) & (err <= 10 * RESIDUAL_TOL)
+        ok = np.isfinite(y).all(axis=1) & (err <= ACCEPT_RESIDUAL)
         for col, i in enumerate(slides):
             gt = g[:, i, :2]
             rho = np.hypot(gt[:, 0], gt[:, 1])

@@ -39,14 +39,14 @@ def _compile():
         bal[:, 2, 2] = 1.0
         fn(np.array([[1.0, 0.0]]), np.array([[[0, 1, 2]]], dtype=np.int64), np.zeros((1, 1, 4)), np.ones((1, 1, k, 3)),
            bal, np.zeros((k, 2, 3)), np.zeros((k, 3)), np.zeros(2), np.full(k, 0.5), np.array([0.0, 0.0, 1.0, 0.0]),
-           8, 1e-13, 1e-9, 2, np.zeros((1, 4)), np.zeros((1, k, 3)), np.zeros(1, dtype=np.bool_))
+           8, 1e-13, 1e-12, 1e-9, 2, 0.5, np.zeros((1, 4)), np.zeros((1, k, 3)), np.zeros(1, dtype=np.bool_))
         return fn
 
     return compile_kernel(build)
 
 
-def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter, tol, margin, repairs,
-                 y_out, v_out, ok_out):
+def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter, tol, accept, margin, repairs,
+                 step_cap, y_out, v_out, ok_out):
     """Newton on the optimality conditions of each query's own active sets (``patterns``
     (n, A, k): ``A`` alternatives tried in turn, per contact 0 lift, 1 slide, 2 stick, a row with
     a negative entry skipped; see :mod:`poise._newton`), verified, and repaired up to ``repairs``
@@ -54,9 +54,10 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
 
     ``dirs`` (n, 2); seeds ``y0`` (n, A, 4), ``f0`` (n, A, k, 3) local forces per alternative; ``B`` (k, 4, 3) the balance
     columns, ``psi`` (k, 2, 3) the CoM map, ``fz`` (k, 3) the vertical-force row, per contact;
-    ``shift`` (2,) the objective's origin; ``margin`` the verification margin. Writes ``y_out``
-    (n, 4), ``v_out`` (n, k, 3) local forces and ``ok_out`` (n,): the iterate's residual is at most
-    ``10 tol``, every sliding contact has ``nu > margin`` and ``|g_t| > margin``, every sticking
+    ``shift`` (2,) the objective's origin; ``margin`` the verification margin; ``step_cap`` the
+    largest step (max norm) taken. Writes ``y_out``
+    (n, 4), ``v_out`` (n, k, 3) local forces and ``ok_out`` (n,): Newton stops at a residual of
+    ``tol``; the iterate is kept if its residual is at most ``accept``, every sliding contact has ``nu > margin`` and ``|g_t| > margin``, every sticking
     force a friction reserve above ``margin``, every lifted contact's dual ``g_n / mu - |g_t|``
     above ``margin`` (:meth:`poise._newton.NewtonSolver._verify`, the same test in numpy).
 
@@ -208,15 +209,23 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
                         for j in range(r + 1, dim):
                             acc -= jac[r, j] * res[j]
                         res[r] = acc / jac[r, r]
+                    # a step longer than STEP_CAP (unit weight and size: the unknowns are of order
+                    # one) is shortened to it: from a seed on the far side of a kink of the
+                    # slide conditions, full steps run away instead of converging
+                    big = 0.0
+                    for r in range(dim):
+                        if abs(res[r]) > big:
+                            big = abs(res[r])
+                    scale = 1.0 if big <= step_cap else step_cap / big
                     for r in range(4):
-                        y[r] += res[r]
+                        y[r] += scale * res[r]
                     for s in range(s_n):
-                        nu[s] += res[4 + s]
+                        nu[s] += scale * res[4 + s]
                     for t in range(t_n):
                         for j in range(3):
-                            fs[t, j] += res[base + 3 * t + j]
+                            fs[t, j] += scale * res[base + 3 * t + j]
                 # the iterate: local forces and duals, then the verification
-                ok = err <= 10.0 * tol
+                ok = err <= accept
                 for r in range(4):
                     if not (abs(y[r]) < math.inf):
                         ok = False

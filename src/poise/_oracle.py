@@ -18,7 +18,7 @@ from ._conic import (
     solver_failure,
     status_name,
 )
-from ._newton import NewtonSolver
+from ._newton import ACCEPT_DEFAULT, ACCEPT_RESIDUAL, NewtonSolver
 from .contacts import Contacts
 
 #: A contact whose witness force is below this fraction of the weight is labelled ``lift``.
@@ -190,7 +190,8 @@ class _ExactOracle:
                 # the compiled kernel: every pattern and alternative in one call
                 many = self.newton.solve_many(dirs, np.stack([a_.pattern for a_ in alts], axis=1),
                                               np.stack([a_.y0 for a_ in alts], axis=1),
-                                              np.stack([a_.f0 for a_ in alts], axis=1), self.shift, _REPAIRS)
+                                              np.stack([a_.f0 for a_ in alts], axis=1), self.shift, _REPAIRS,
+                                              self._accept)
             if many is not None:
                 ok_n, y_n, v_n = many
                 if len(alts) >= 2 and not ok_n.all():
@@ -308,11 +309,17 @@ class _ExactOracle:
             pats[r, : len(bits)] = mix
         y0 = np.broadcast_to(alts[0].y0[rows][:, None], (len(rows), n_mix, alts[0].y0.shape[1]))
         f0 = np.broadcast_to(alts[0].f0[rows][:, None], (len(rows), n_mix, alts[0].f0.shape[1]))
-        ok_m, y_m, v_m = self.newton.solve_many(dirs[rows], pats, y0, f0, self.shift, _REPAIRS)
+        ok_m, y_m, v_m = self.newton.solve_many(dirs[rows], pats, y0, f0, self.shift, _REPAIRS, self._accept)
         good = rows[ok_m]
         ok[good] = True
         y[good] = y_m[ok_m]
         v[good] = v_m[ok_m]
+
+    @property
+    def _accept(self) -> float:
+        """The largest Newton residual kept: an interior-point answer's accuracy at the default
+        precision, ten times the Newton tolerance once answers are refined or solved tight."""
+        return ACCEPT_RESIDUAL if (self.refine or self.tight) else ACCEPT_DEFAULT
 
     def _consistent(self, x: np.ndarray) -> bool:
         """Whether an answer satisfies the balance rows (and the box) to 1e-9."""

@@ -394,7 +394,12 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         if _ask(oracle, support, first) == "infeasible":
             return support, True, "empty"
     if hasattr(oracle, "recenter"):
-        oracle.recenter(support.xy.mean(axis=0))
+        center = support.xy.mean(axis=0)
+        oracle.recenter(center)
+        # the multipliers of the answers so far, to the shifted objective d . (xy - center): on
+        # balanced forces the shift is (d . center) times the vertical-force row, which is the
+        # balance row of eq. 4a's z component, so only that multiplier moves (Newton seeds)
+        support.y[:, 2] -= support.dirs @ center
     newton = getattr(oracle, "newton", None)
     converged = False
     checked_thin = False
