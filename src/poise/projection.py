@@ -132,12 +132,20 @@ class _Support:
             setattr(self, name, getattr(self, name)[order])
         # Every support point is feasible, so each line may be raised to the largest d . p of the
         # points near it in angle: this keeps rounding in a dual bound from cutting a feasible point.
-        dirs = self.dirs
+        # (Only the lines within three places of a new answer see new neighbours; the others were
+        # raised over the same neighbours before.)
         n_all = len(self.theta)
-        for shift in range(1, min(4, n_all)):
+        reach = min(4, n_all)
+        pos = np.flatnonzero(order >= n_all - n)  # where the new answers went
+        rows = np.unique((pos[:, None] + np.arange(-(reach - 1), reach)[None, :]) % n_all)
+        th = self.theta[rows]
+        dirs = np.column_stack([np.cos(th), np.sin(th)])
+        up = self.upper[rows]
+        for shift in range(1, reach):
             for sgn in (1, -1):
-                nb = self.xy[(np.arange(n_all) - sgn * shift) % n_all]
-                self.upper = np.maximum(self.upper, np.einsum("ij,ij->i", dirs, nb))
+                nb = self.xy[(rows - sgn * shift) % n_all]
+                up = np.maximum(up, dirs[:, 0] * nb[:, 0] + dirs[:, 1] * nb[:, 1])
+        self.upper[rows] = up
 
     @property
     def dirs(self):
@@ -518,7 +526,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         # smooth pieces: evenly spaced
         multi = np.flatnonzero(pieces > 1)
         rep = np.repeat(multi, pieces[multi] - 1)
-        steps = np.concatenate([np.arange(1, p) / p for p in pieces[multi]]) if len(multi) else np.zeros(0)
+        steps = _even_steps(pieces[multi] - 1)
         ts = th[rep] + steps * dth[rep]
         new_theta = np.concatenate([tn, ts])
         new_edge = np.concatenate([sel, rep]).astype(int)
@@ -538,7 +546,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
                     top = np.argsort(-g[multi], kind="stable")[:left]
                     scaled[top] = 1
                 rep = np.repeat(multi, scaled)
-                steps = np.concatenate([np.arange(1, q + 1) / (q + 1) for q in scaled]) if len(multi) else np.zeros(0)
+                steps = _even_steps(scaled)
                 ts = th[rep] + steps * dth[rep]
             else:
                 rep, ts = rep[:0], ts[:0]
@@ -550,6 +558,18 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         if _ask(oracle, support, new_theta, seeds) == "infeasible":
             raise solver_failure("support query", "infeasible after feasible")
     return support, converged, "bounded"
+
+
+def _even_steps(counts) -> np.ndarray:
+    """For each count ``q``, the fractions ``1 / (q + 1), ..., q / (q + 1)`` (``q`` evenly spaced
+    interior points of an edge), concatenated: shape ``(sum(counts),)``."""
+    counts = np.asarray(counts, dtype=int)
+    total = int(counts.sum()) if len(counts) else 0
+    if total == 0:
+        return np.zeros(0)
+    first = np.repeat(np.cumsum(counts) - counts, counts)
+    j = np.arange(total) - first + 1
+    return j / np.repeat(counts + 1, counts)
 
 
 def _enclosing(theta: np.ndarray, t) -> np.ndarray:
