@@ -34,9 +34,6 @@ _REFINE_THRESHOLDS = ((LABEL_TOL_LIFT, LABEL_TOL_SLIDE), (1e-6, 1e-3), (1e-6, 1e
 #: Newton retries per pattern group with the active set repaired (see :meth:`NewtonSolver.repair`)
 #: before the queries it leaves go to Clarabel.
 _REPAIRS = 2
-#: Junction queries whose two alternatives differ in at most this many contacts' states also try
-#: the ``2^d - 2`` mixtures of the two (:meth:`_ExactOracle._mixtures`) before Clarabel.
-_MAX_MIX_CONTACTS = 4
 #: Clarabel tolerance of the oracle's tight mode (see :meth:`_ExactOracle._tight_solver`).
 TIGHT_TOL = 1e-14
 _RELAXED = dict(tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8, tol_infeas_abs=1e-8, tol_infeas_rel=1e-8)
@@ -194,9 +191,6 @@ class _ExactOracle:
                                               self._accept)
             if many is not None:
                 ok_n, y_n, v_n = many
-                if len(alts) >= 2 and not ok_n.all():
-                    # junctions the two ends' active sets did not solve: their mixtures
-                    self._mixtures(dirs, alts, ok_n, y_n, v_n)
                 good = np.flatnonzero(ok_n)
                 for j in good:
                     status[j] = "optimal"
@@ -284,36 +278,6 @@ class _ExactOracle:
             bound = self._upper_bound(q_all[ok], zs[ok], d) + d @ self.shift
             upper[ok] = np.maximum(bound, np.einsum("ij,ij->i", d, xy[ok]))
         return _Batch(status, xy, upper, forces, zs[:, : self.m].copy(), local[:, : 3 * model.k].copy())
-
-    def _mixtures(self, dirs, alts, ok, y, v):
-        """Newton on the mixtures of two alternatives' active sets (each contact on which they
-        differ taking either's state; at most :data:`_MAX_MIX_CONTACTS` of them), seeded by the
-        first, for the queries neither solved (updates ``ok``, ``y``, ``v`` in place): a corner
-        between two boundary pieces often has an active set made of theirs."""
-        p0, p1 = alts[0].pattern, alts[1].pattern
-        diff = p0 != p1
-        nd = diff.sum(axis=1)
-        rows = np.flatnonzero(~ok & (p0 >= 0).all(axis=1) & (p1 >= 0).all(axis=1) & (nd >= 1)
-                              & (nd <= _MAX_MIX_CONTACTS))
-        if not len(rows):
-            return
-        n_mix = 2 ** _MAX_MIX_CONTACTS - 2
-        k = p0.shape[1]
-        pats = np.full((len(rows), n_mix, k), -1, dtype=np.int64)
-        for r, j in enumerate(rows):
-            cols = np.flatnonzero(diff[j])
-            bits = np.arange(1, 2 ** len(cols) - 1)
-            take = (bits[:, None] >> np.arange(len(cols))[None, :]) & 1  # (2^d - 2, d)
-            mix = np.broadcast_to(p0[j], (len(bits), k)).copy()
-            mix[:, cols] = np.where(take == 1, p1[j, cols][None, :], p0[j, cols][None, :])
-            pats[r, : len(bits)] = mix
-        y0 = np.broadcast_to(alts[0].y0[rows][:, None], (len(rows), n_mix, alts[0].y0.shape[1]))
-        f0 = np.broadcast_to(alts[0].f0[rows][:, None], (len(rows), n_mix, alts[0].f0.shape[1]))
-        ok_m, y_m, v_m = self.newton.solve_many(dirs[rows], pats, y0, f0, self.shift, _REPAIRS, self._accept)
-        good = rows[ok_m]
-        ok[good] = True
-        y[good] = y_m[ok_m]
-        v[good] = v_m[ok_m]
 
     @property
     def _accept(self) -> float:

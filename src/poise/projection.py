@@ -180,8 +180,8 @@ def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     An edge whose two ends have their contacts in the same states lies on one smooth piece: the
     two end answers are interpolated, with that pattern. An edge across a junction (different
     states) is tried with the pattern of its nearer end, seeded by that end's answer, then with
-    the other end's (and the oracle tries their mixtures): a junction query usually lands at a
-    corner or on one of the two pieces, where one of them is the active set. Newton verifies what
+    the other end's: a junction query usually lands at a corner or on one of the two pieces,
+    where one of them is the active set. Newton verifies what
     it returns (primal and dual feasibility); a query no pattern solves goes to Clarabel.
     """
     newton = getattr(oracle, "newton", None)
@@ -391,9 +391,9 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             known = _Batch(["optimal"] * n, start.xy, start.upper, start.forces, start.y, start.local)
             support.add(start.theta, known, _EXACT_LEVEL)
         ask = np.concatenate([start.open_theta, _fill_gaps(start)])
-        # Newton seeds from the closed-form answers either side (Clarabel where they fail)
-        seeds = _seeds(oracle, support, _enclosing(support.theta, ask), np.mod(ask, 2 * np.pi)) if len(support.theta) >= 2 else None
-        if len(ask) and _ask(oracle, support, ask, seeds) == "infeasible":
+        # (no Newton seeds here: the closed-form answers carry one or two contacts, far from the
+        # active sets of the open directions, which Newton from them did not find)
+        if len(ask) and _ask(oracle, support, ask) == "infeasible":
             if len(start.theta):
                 raise solver_failure("support query", "infeasible where closed-form feasible points exist")
             return support, True, "empty"
@@ -570,12 +570,6 @@ def _even_steps(counts) -> np.ndarray:
     first = np.repeat(np.cumsum(counts) - counts, counts)
     j = np.arange(total) - first + 1
     return j / np.repeat(counts + 1, counts)
-
-
-def _enclosing(theta: np.ndarray, t) -> np.ndarray:
-    """Per angle of ``t``, the index ``a`` of the edge ``(a, a + 1)`` of the sorted angles
-    ``theta`` (cyclic) whose span holds it."""
-    return (np.searchsorted(theta, np.mod(np.asarray(t, dtype=float), 2 * np.pi), side="right") - 1) % len(theta)
 
 
 def _nearest(theta: np.ndarray, t: float) -> int:
