@@ -1,0 +1,188 @@
+"""The support answers of the iterative projection and their bookkeeping (private).
+
+Split from :mod:`poise.projection` (behaviour unchanged): :class:`_Support`, the answers gathered
+so far in angular order with their certified lines, witness forces, multipliers and contact states;
+:func:`_ask`, one batch of support queries; :func:`_seeds`, the Newton seeds for new directions
+inside edges; :func:`_edge_gaps`, the gap each edge leaves between the inner and outer polygons.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _polygon
+from ._conic import contact_states, solver_failure
+from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, Seeds, _Batch
+
+#: Edges between directions closer than this [rad] are not queried at all.
+_MIN_NORMAL_ANGLE = 1e-9
+
+
+class _Unbounded(Exception):
+    pass
+
+
+_FIELDS = ("theta", "xy", "upper", "forces", "y", "local", "level", "pattern")
+
+
+class _Support:
+    """The support answers gathered so far (normalized coordinates), sorted by direction angle."""
+
+    def __init__(self, k: int, m: int = 4, mu=None):
+        self.mu = None if mu is None else np.asarray(mu, dtype=float)
+        self.pattern = np.zeros((0, k), dtype=int)  # the answers' contact states (with mu), else -1
+        self.theta = np.zeros(0)
+        self.xy = np.zeros((0, 2))
+        self.upper = np.zeros(0)
+        self.forces = np.zeros((0, k, 3))
+        self.y = np.zeros((0, m))
+        self.local = np.zeros((0, 3 * k))
+        self.level = np.zeros(0, dtype=int)  # the oracle's precision level each answer came at
+        self.polygons = None  # (answers, inner, outer) once computed exactly
+
+    def drop(self, idx):
+        """Forget the answers ``idx`` (re-asked at a finer precision)."""
+        self.polygons = None
+        keep = np.ones(len(self.theta), dtype=bool)
+        keep[idx] = False
+        for name in _FIELDS:
+            setattr(self, name, getattr(self, name)[keep])
+
+    def add(self, theta, batch: _Batch, level: int = 0):
+        self.polygons = None
+        n = len(batch.status)
+        theta = np.mod(np.asarray(theta, dtype=float), 2 * np.pi)
+        y = batch.y if batch.y is not None else np.full((n, self.y.shape[1]), np.nan)
+        local = batch.local if batch.local is not None else np.full((n, self.local.shape[1]), np.nan)
+        self.theta = np.concatenate([self.theta, theta])
+        self.xy = np.concatenate([self.xy, batch.xy])
+        self.upper = np.concatenate([self.upper, batch.upper])
+        self.forces = np.concatenate([self.forces, batch.forces])
+        self.y = np.concatenate([self.y, y])
+        self.local = np.concatenate([self.local, local])
+        self.level = np.concatenate([self.level, np.full(n, level, dtype=int)])
+        if self.mu is not None:
+            # the contact states at the refinement's label thresholds, read once per answer
+            pat = contact_states(local.reshape(n, -1, 3), self.mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
+        else:
+            pat = np.full((n, self.pattern.shape[1]), -1, dtype=int)
+        self.pattern = np.concatenate([self.pattern, pat])
+        order = np.argsort(self.theta, kind="stable")
+        for name in _FIELDS:
+            setattr(self, name, getattr(self, name)[order])
+        # Every support point is feasible, so each line may be raised to the largest d . p of the
+        # points near it in angle: this keeps rounding in a dual bound from cutting a feasible point.
+        # (Only the lines within three places of a new answer see new neighbours; the others were
+        # raised over the same neighbours before.)
+        n_all = len(self.theta)
+        reach = min(4, n_all)
+        pos = np.flatnonzero(order >= n_all - n)  # where the new answers went
+        rows = np.unique((pos[:, None] + np.arange(-(reach - 1), reach)[None, :]) % n_all)
+        th = self.theta[rows]
+        dirs = np.column_stack([np.cos(th), np.sin(th)])
+        up = self.upper[rows]
+        for shift in range(1, reach):
+            for sgn in (1, -1):
+                nb = self.xy[(rows - sgn * shift) % n_all]
+                up = np.maximum(up, dirs[:, 0] * nb[:, 0] + dirs[:, 1] * nb[:, 1])
+        self.upper[rows] = up
+
+    @property
+    def dirs(self):
+        return np.column_stack([np.cos(self.theta), np.sin(self.theta)])
+
+
+def _ask(oracle, support: _Support, thetas, seeds=None) -> str:
+    thetas = np.asarray(thetas, dtype=float)
+    batch = oracle.query_many(np.column_stack([np.cos(thetas), np.sin(thetas)]), seeds)
+    st = batch.status
+    if "unbounded" in st:
+        raise _Unbounded()
+    if "failed" in st:
+        raise solver_failure("support query", [s for s in st if s == "failed"][0])
+    if "infeasible" in st:
+        if all(s == "infeasible" for s in st):
+            return "infeasible"
+        raise solver_failure("support query", "infeasible in some directions and feasible in others")
+    support.add(thetas, batch, _level(oracle))
+    return "ok"
+
+
+def _level(oracle) -> int:
+    """The oracle's precision level: 0 default, 1 Newton-refined, 2 tight and refined."""
+    return 2 if getattr(oracle, "tight", False) else 1 if getattr(oracle, "refine", False) else 0
+
+
+def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
+    """Newton seeds (a list of :class:`~poise._oracle.Seeds` alternatives) for new directions
+    inside edges between consecutive answers.
+
+    An edge whose two ends have their contacts in the same states lies on one smooth piece: the
+    two end answers are interpolated, with that pattern. An edge across a junction (different
+    states) is tried with the pattern of its nearer end, seeded by that end's answer, then with
+    the other end's: a junction query usually lands at a corner or on one of the two pieces,
+    where one of them is the active set. Newton verifies what
+    it returns (primal and dual feasibility); a query no pattern solves goes to Clarabel.
+    """
+    newton = getattr(oracle, "newton", None)
+    if newton is None or not len(edges):
+        return None
+    edges = np.asarray(edges)
+    n_ans = len(support.theta)
+    if pat is None:
+        pat = support.pattern if support.mu is not None else newton.patterns(support.local, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
+    a, b = edges, (edges + 1) % n_ans
+    fin = np.isfinite(support.y).all(axis=1) & (pat >= 0).all(axis=1)
+    same = (pat[a] == pat[b]).all(axis=1) & fin[a] & fin[b]
+    span = np.mod(support.theta[b] - support.theta[a], 2 * np.pi)
+    w = np.where(span > 0, np.mod(np.asarray(new_thetas) - support.theta[a], 2 * np.pi) / np.where(span > 0, span, 1), 0.5)
+    # smooth edges: interpolate; junctions: the nearer end first, then the other
+    near = np.where(w <= 0.5, a, b)
+    far = np.where(w <= 0.5, b, a)
+    w1 = np.where(same, w, (near == b).astype(float))
+    y0 = (1 - w1)[:, None] * support.y[a] + w1[:, None] * support.y[b]
+    f0 = (1 - w1)[:, None] * support.local[a] + w1[:, None] * support.local[b]
+    p1 = np.where((same | fin[near])[:, None], pat[near], -1)
+    alts = [Seeds(p1, y0, f0)]
+    second = ~same & fin[far]
+    if second.any():
+        alts.append(Seeds(np.where(second[:, None], pat[far], -1), support.y[far], support.local[far]))
+    return alts
+
+
+def _edge_gaps(support: _Support):
+    """Per edge between consecutive directions: the triangle between the inner edge and the two
+    supporting lines (the part of the outer polygon the edge does not cover), and the angle step."""
+    th, pts, up, dirs = support.theta, support.xy, support.upper, support.dirs
+    nxt = _polygon.roll1(np.arange(len(th)), -1)
+    p0, p1 = pts, pts[nxt]
+    d0, d1 = dirs, dirs[nxt]
+    h0, h1 = up, up[nxt]
+    det = d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ox = (h0 * d1[:, 1] - h1 * d0[:, 1]) / det
+        oy = (d0[:, 0] * h1 - d1[:, 0] * h0) / det
+        e = p1 - p0
+        g = 0.5 * np.abs(e[:, 0] * (oy - p0[:, 1]) - e[:, 1] * (ox - p0[:, 0]))
+    dth = np.mod(th[nxt] - th, 2 * np.pi)
+    g = np.where(np.isfinite(g) & (det > 0), g, np.inf)
+    # directions closer than this are never split again: their lines meet ill-conditioned
+    g[dth < _MIN_NORMAL_ANGLE] = 0.0
+    return g, dth, e
+
+
+def _even_steps(counts) -> np.ndarray:
+    """For each count ``q``, the fractions ``1 / (q + 1), ..., q / (q + 1)`` (``q`` evenly spaced
+    interior points of an edge), concatenated: shape ``(sum(counts),)``."""
+    counts = np.asarray(counts, dtype=int)
+    total = int(counts.sum()) if len(counts) else 0
+    if total == 0:
+        return np.zeros(0)
+    first = np.repeat(np.cumsum(counts) - counts, counts)
+    j = np.arange(total) - first + 1
+    return j / np.repeat(counts + 1, counts)
+
+
+def _nearest(theta: np.ndarray, t: float) -> int:
+    d = np.abs(np.mod(theta - t + np.pi, 2 * np.pi) - np.pi)
+    return int(np.argmin(d))
