@@ -18,7 +18,7 @@ from ._conic import (
     solver_failure,
     status_name,
 )
-from ._newton import NewtonSolver
+from ._newton import ACCEPT_DEFAULT, ACCEPT_RESIDUAL, NewtonSolver
 from .contacts import Contacts
 
 #: A contact whose witness force is below this fraction of the weight is labelled ``lift``.
@@ -31,9 +31,51 @@ LABEL_TOL_SLIDE = 1e-3
 #: Label thresholds ``(tol_lift, tol_slide)`` tried in turn to read the contact states of an
 #: interior-point answer for its Newton refinement (see :meth:`_ExactOracle._refine`).
 _REFINE_THRESHOLDS = ((LABEL_TOL_LIFT, LABEL_TOL_SLIDE), (1e-6, 1e-3), (1e-6, 1e-5), (1e-8, 1e-6), (1e-3, 1e-2), (1e-2, 1e-1))
+#: Newton retries per pattern group with the active set repaired (see :meth:`NewtonSolver.repair`)
+#: before the queries it leaves go to Clarabel.
+_REPAIRS = 2
 #: Clarabel tolerance of the oracle's tight mode (see :meth:`_ExactOracle._tight_solver`).
 TIGHT_TOL = 1e-14
 _RELAXED = dict(tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8, tol_infeas_abs=1e-8, tol_infeas_rel=1e-8)
+
+
+@dataclass(frozen=True)
+class Seeds:
+    """Newton seeds for a batch of ``n`` support queries (see :meth:`_ExactOracle.query_many`).
+
+    Attributes
+    ----------
+    pattern : ndarray of int, shape (n, k)
+        The active set to try per query (LIFT / SLIDE / STICK per contact); a row with a negative
+        entry has no seed (that query goes to the next alternative, or to Clarabel).
+    y0 : ndarray, shape (n, 4)
+        Seed multipliers of the balance rows.
+    f0 : ndarray, shape (n, 3k)
+        Seed forces in the contacts' local frames.
+    """
+
+    pattern: np.ndarray
+    y0: np.ndarray
+    f0: np.ndarray
+
+
+def _alternatives(seeds, n: int, k: int, m: int) -> list:
+    """``seeds`` as a list of :class:`Seeds` tried in turn: a :class:`Seeds`, a list of them, or
+    the older per-query list of ``None`` or ``(pattern, y0, local0)``."""
+    if isinstance(seeds, Seeds):
+        return [seeds]
+    seeds = list(seeds)
+    if all(isinstance(sd, Seeds) for sd in seeds):
+        return seeds
+    pattern = np.full((n, k), -1, dtype=int)
+    y0 = np.zeros((n, m))
+    f0 = np.zeros((n, 3 * k))
+    for j, sd in enumerate(seeds):
+        if sd is not None:
+            pattern[j] = sd[0]
+            y0[j] = sd[1]
+            f0[j] = np.asarray(sd[2], dtype=float).reshape(-1)
+    return [Seeds(pattern, y0, f0)]
 
 
 @dataclass
@@ -126,8 +168,9 @@ class _ExactOracle:
         return self._solver
 
     def query_many(self, dirs: np.ndarray, seeds=None) -> _Batch:
-        """Support answers for directions (n, 2); ``seeds`` (optional, per direction ``None`` or
-        ``(pattern, y0, local0)``) lets the Newton solver try first."""
+        """Support answers for directions (n, 2). ``seeds`` (optional: a :class:`Seeds`, a list of
+        them tried in turn, or per direction ``None`` or ``(pattern, y0, local0)``) lets the Newton
+        solver try first; a query it cannot verify goes to the next alternative, then to Clarabel."""
         model = self.model
         n = len(dirs)
         # objective d . (xy - shift): on balanced forces the shift is constant (sum f_z = 1), and
@@ -138,22 +181,58 @@ class _ExactOracle:
         zs = np.full((n, len(self.b)), np.nan)
         status = [""] * n
         if self.newton is not None and seeds is not None:
-            groups: dict = {}
-            for j, sd in enumerate(seeds):
-                if sd is not None:
-                    groups.setdefault(sd[0], []).append(j)
-            for pattern, idx in groups.items():
-                idx = np.asarray(idx)
-                y0 = np.array([seeds[j][1] for j in idx])
-                f0 = np.array([seeds[j][2] for j in idx]).reshape(len(idx), model.k, 3)
-                ok_n, y_n, v_n = self.newton.solve(dirs[idx], pattern, y0, f0, self.shift)
-                good = idx[ok_n]
+            alts = _alternatives(seeds, n, model.k, self.m)
+            many = None
+            if len(alts):
+                # the compiled kernel: every pattern and alternative in one call
+                many = self.newton.solve_many(dirs, np.stack([a_.pattern for a_ in alts], axis=1),
+                                              np.stack([a_.y0 for a_ in alts], axis=1),
+                                              np.stack([a_.f0 for a_ in alts], axis=1), self.shift, _REPAIRS,
+                                              self._accept)
+            if many is not None:
+                ok_n, y_n, v_n = many
+                good = np.flatnonzero(ok_n)
                 for j in good:
                     status[j] = "optimal"
                 xs[good] = v_n[ok_n]
                 zs[good, : self.m] = y_n[ok_n]
                 self.n_newton += len(good)
                 self.n_solves += len(good)
+                alts = []
+            for alt in alts:
+                # queries still open whose seed names a pattern: one Newton batch per pattern
+                todo = np.flatnonzero(np.array([not s_ for s_ in status]) & (alt.pattern >= 0).all(axis=1))
+                if not len(todo):
+                    continue
+                pats, inv = np.unique(alt.pattern[todo], axis=0, return_inverse=True)
+                inv = inv.reshape(-1)
+                for g in range(len(pats)):
+                    idx = todo[inv == g]
+                    pattern = tuple(pats[g].tolist())
+                    y0, f0 = alt.y0[idx], alt.f0[idx]
+                    for attempt in range(_REPAIRS + 1):
+                        ok_n, y_n, v_n = self.newton.solve(dirs[idx], pattern, y0, f0.reshape(len(idx), model.k, 3),
+                                                           self.shift)
+                        good = idx[ok_n]
+                        for j in good:
+                            status[j] = "optimal"
+                        xs[good] = v_n[ok_n]
+                        zs[good, : self.m] = y_n[ok_n]
+                        self.n_newton += len(good)
+                        self.n_solves += len(good)
+                        if attempt == _REPAIRS or ok_n.all():
+                            break
+                        # the failed queries: the active-set rule's next pattern, the most common first
+                        # (one Newton batch per attempt, from the same seeds)
+                        nxt = self.newton.repair(dirs[idx[~ok_n]], pattern, y_n[~ok_n], v_n[~ok_n], self.shift)
+                        valid = (nxt >= 0).all(axis=1)
+                        if not valid.any():
+                            break
+                        cand, counts = np.unique(nxt[valid], axis=0, return_counts=True)
+                        best = cand[int(np.argmax(counts))]
+                        sel = valid & (nxt == best).all(axis=1)
+                        keep = np.flatnonzero(~ok_n)[sel]
+                        idx, y0, f0, pattern = idx[keep], y0[keep], f0[keep], tuple(best.tolist())
         solver = self._tight_solver() if self.tight else self.solver
         clar: list[int] = []
         for j in range(n):
@@ -199,6 +278,12 @@ class _ExactOracle:
             bound = self._upper_bound(q_all[ok], zs[ok], d) + d @ self.shift
             upper[ok] = np.maximum(bound, np.einsum("ij,ij->i", d, xy[ok]))
         return _Batch(status, xy, upper, forces, zs[:, : self.m].copy(), local[:, : 3 * model.k].copy())
+
+    @property
+    def _accept(self) -> float:
+        """The largest Newton residual kept: an interior-point answer's accuracy at the default
+        precision, ten times the Newton tolerance once answers are refined or solved tight."""
+        return ACCEPT_RESIDUAL if (self.refine or self.tight) else ACCEPT_DEFAULT
 
     def _consistent(self, x: np.ndarray) -> bool:
         """Whether an answer satisfies the balance rows (and the box) to 1e-9."""

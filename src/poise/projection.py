@@ -31,9 +31,10 @@ from ._conic import (
 )
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _oracle
 from ._recession import _recession_rays
+from ._support import _ask, _edge_gaps, _even_steps, _level, _nearest, _seeds, _Support, _Unbounded
 from .contacts import Contacts
 from .errors import InputError, PoiseWarning, SolverError
-from .region import Region, SupportPoint
+from .region import Region, SupportPoint, SupportPoints
 
 __all__ = ["project", "default_max_solves", "LABEL_TOL_LIFT", "LABEL_TOL_SLIDE", "DEFAULT_BOX_FACTOR"]
 
@@ -56,8 +57,6 @@ _REFINE_BELOW = 1e-8
 #: ends were found a hair either side of its normal: the triangle it leaves is about
 #: ``length^2 * angle / 8``, 3e-9 for a normalized length 0.5 at 5e-8 rad, above tol 1e-8).
 _MIN_QUERY_ANGLE = 2e-7
-#: Edges between directions closer than this [rad] are not queried at all.
-_MIN_NORMAL_ANGLE = 1e-9
 #: Stop when this many rounds in a row have not cut the gap 2 % below its best so far.
 _STALL_ROUNDS = 10
 
@@ -76,122 +75,6 @@ def default_max_solves(tol: float) -> int:
 
 def _unit(theta):
     return np.array([np.cos(theta), np.sin(theta)])
-
-
-class _Unbounded(Exception):
-    pass
-
-
-class _Support:
-    """The support answers gathered so far (normalized coordinates), sorted by direction angle."""
-
-    def __init__(self, k: int, m: int = 4):
-        self.theta = np.zeros(0)
-        self.xy = np.zeros((0, 2))
-        self.upper = np.zeros(0)
-        self.forces = np.zeros((0, k, 3))
-        self.y = np.zeros((0, m))
-        self.local = np.zeros((0, 3 * k))
-        self.level = np.zeros(0, dtype=int)  # the oracle's precision level each answer came at
-        self.polygons = None  # (answers, inner, outer) once computed exactly
-
-    def drop(self, idx):
-        """Forget the answers ``idx`` (re-asked at a finer precision)."""
-        self.polygons = None
-        keep = np.ones(len(self.theta), dtype=bool)
-        keep[idx] = False
-        for name in ("theta", "xy", "upper", "forces", "y", "local", "level"):
-            setattr(self, name, getattr(self, name)[keep])
-
-    def add(self, theta, batch: _Batch, level: int = 0):
-        self.polygons = None
-        n = len(batch.status)
-        theta = np.mod(np.asarray(theta, dtype=float), 2 * np.pi)
-        y = batch.y if batch.y is not None else np.full((n, self.y.shape[1]), np.nan)
-        local = batch.local if batch.local is not None else np.full((n, self.local.shape[1]), np.nan)
-        self.theta = np.concatenate([self.theta, theta])
-        self.xy = np.concatenate([self.xy, batch.xy])
-        self.upper = np.concatenate([self.upper, batch.upper])
-        self.forces = np.concatenate([self.forces, batch.forces])
-        self.y = np.concatenate([self.y, y])
-        self.local = np.concatenate([self.local, local])
-        self.level = np.concatenate([self.level, np.full(n, level, dtype=int)])
-        order = np.argsort(self.theta, kind="stable")
-        for name in ("theta", "xy", "upper", "forces", "y", "local", "level"):
-            setattr(self, name, getattr(self, name)[order])
-        # Every support point is feasible, so each line may be raised to the largest d . p of the
-        # points near it in angle: this keeps rounding in a dual bound from cutting a feasible point.
-        dirs = self.dirs
-        n_all = len(self.theta)
-        for shift in range(1, min(4, n_all)):
-            for sgn in (1, -1):
-                nb = self.xy[(np.arange(n_all) - sgn * shift) % n_all]
-                self.upper = np.maximum(self.upper, np.einsum("ij,ij->i", dirs, nb))
-
-    @property
-    def dirs(self):
-        return np.column_stack([np.cos(self.theta), np.sin(self.theta)])
-
-
-def _ask(oracle, support: _Support, thetas, seeds=None) -> str:
-    thetas = np.asarray(thetas, dtype=float)
-    batch = oracle.query_many(np.column_stack([np.cos(thetas), np.sin(thetas)]), seeds)
-    st = batch.status
-    if "unbounded" in st:
-        raise _Unbounded()
-    if "failed" in st:
-        raise solver_failure("support query", [s for s in st if s == "failed"][0])
-    if "infeasible" in st:
-        if all(s == "infeasible" for s in st):
-            return "infeasible"
-        raise solver_failure("support query", "infeasible in some directions and feasible in others")
-    support.add(thetas, batch, _level(oracle))
-    return "ok"
-
-
-def _level(oracle) -> int:
-    """The oracle's precision level: 0 default, 1 Newton-refined, 2 tight and refined."""
-    return 2 if getattr(oracle, "tight", False) else 1 if getattr(oracle, "refine", False) else 0
-
-
-def _seeds(oracle, support: _Support, edges, new_thetas):
-    """Newton seeds for new directions inside edges: interpolate the two end answers when their
-    contacts are in the same states."""
-    newton = getattr(oracle, "newton", None)
-    if newton is None or not len(edges):
-        return None
-    edges = np.asarray(edges)
-    n_ans = len(support.theta)
-    pat = newton.patterns(support.local, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)  # (n_ans, k)
-    a, b = edges, (edges + 1) % n_ans
-    same = (pat[a] == pat[b]).all(axis=1) & (pat[a] >= 0).all(axis=1) & np.isfinite(support.y[a]).all(axis=1)
-    same &= np.isfinite(support.y[b]).all(axis=1)
-    span = np.mod(support.theta[b] - support.theta[a], 2 * np.pi)
-    w = np.where(span > 0, np.mod(np.asarray(new_thetas) - support.theta[a], 2 * np.pi) / np.where(span > 0, span, 1), 0.5)
-    y0 = (1 - w)[:, None] * support.y[a] + w[:, None] * support.y[b]
-    f0 = (1 - w)[:, None] * support.local[a] + w[:, None] * support.local[b]
-    return [(tuple(pat[a[j]].tolist()), y0[j], f0[j]) if same[j] else None for j in range(len(edges))]
-
-
-def _edge_gaps(support: _Support):
-    """Per edge between consecutive directions: the triangle between the inner edge and the two
-    supporting lines (the part of the outer polygon the edge does not cover), and the angle step."""
-    th, pts, up, dirs = support.theta, support.xy, support.upper, support.dirs
-    nxt = _polygon.roll1(np.arange(len(th)), -1)
-    p0, p1 = pts, pts[nxt]
-    d0, d1 = dirs, dirs[nxt]
-    h0, h1 = up, up[nxt]
-    det = d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ox = (h0 * d1[:, 1] - h1 * d0[:, 1]) / det
-        oy = (d0[:, 0] * h1 - d1[:, 0] * h0) / det
-        e = p1 - p0
-        g = 0.5 * np.abs(e[:, 0] * (oy - p0[:, 1]) - e[:, 1] * (ox - p0[:, 0]))
-    dth = np.mod(th[nxt] - th, 2 * np.pi)
-    g = np.where(np.isfinite(g) & (det > 0), g, np.inf)
-    # directions closer than this are never split again: their lines meet ill-conditioned
-    g[dth < _MIN_NORMAL_ANGLE] = 0.0
-    return g, dth, e
 
 
 #: A stance whose best friction reserve is below this (unit weight) holds no CoM with margin: when
@@ -345,7 +228,8 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
 
     When the solve limit cuts a round short, the queries of the edges with the largest gaps go first.
     """
-    support = _Support(oracle.contacts.k, getattr(oracle, "m", 4))
+    newton = getattr(oracle, "newton", None)
+    support = _Support(oracle.contacts.k, getattr(oracle, "m", 4), newton.mu if newton is not None else None)
     start = _closed_form_start(oracle)
     if start is not None:
         if len(start.theta):
@@ -353,6 +237,8 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             known = _Batch(["optimal"] * n, start.xy, start.upper, start.forces, start.y, start.local)
             support.add(start.theta, known, _EXACT_LEVEL)
         ask = np.concatenate([start.open_theta, _fill_gaps(start)])
+        # (no Newton seeds here: the closed-form answers carry one or two contacts, far from the
+        # active sets of the open directions, which Newton from them did not find)
         if len(ask) and _ask(oracle, support, ask) == "infeasible":
             if len(start.theta):
                 raise solver_failure("support query", "infeasible where closed-form feasible points exist")
@@ -362,7 +248,12 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         if _ask(oracle, support, first) == "infeasible":
             return support, True, "empty"
     if hasattr(oracle, "recenter"):
-        oracle.recenter(support.xy.mean(axis=0))
+        center = support.xy.mean(axis=0)
+        oracle.recenter(center)
+        # the multipliers of the answers so far, to the shifted objective d . (xy - center): on
+        # balanced forces the shift is (d . center) times the vertical-force row, which is the
+        # balance row of eq. 4a's z component, so only that multiplier moves (Newton seeds)
+        support.y[:, 2] -= support.dirs @ center
     newton = getattr(oracle, "newton", None)
     converged = False
     checked_thin = False
@@ -440,7 +331,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         budget = max(tol, gap / _STAGE) * a_in
         live = g > 0
         if newton is not None:
-            pat = newton.patterns(support.local, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
+            pat = support.pattern
             nxt = _polygon.roll1(np.arange(n_ans), -1)
             same = (pat == pat[nxt]).all(axis=1) & (pat >= 0).all(axis=1)
         else:
@@ -481,7 +372,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         # smooth pieces: evenly spaced
         multi = np.flatnonzero(pieces > 1)
         rep = np.repeat(multi, pieces[multi] - 1)
-        steps = np.concatenate([np.arange(1, p) / p for p in pieces[multi]]) if len(multi) else np.zeros(0)
+        steps = _even_steps(pieces[multi] - 1)
         ts = th[rep] + steps * dth[rep]
         new_theta = np.concatenate([tn, ts])
         new_edge = np.concatenate([sel, rep]).astype(int)
@@ -501,7 +392,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
                     top = np.argsort(-g[multi], kind="stable")[:left]
                     scaled[top] = 1
                 rep = np.repeat(multi, scaled)
-                steps = np.concatenate([np.arange(1, q + 1) / (q + 1) for q in scaled]) if len(multi) else np.zeros(0)
+                steps = _even_steps(scaled)
                 ts = th[rep] + steps * dth[rep]
             else:
                 rep, ts = rep[:0], ts[:0]
@@ -509,24 +400,19 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             new_edge = np.concatenate([sel[order_b], rep]).astype(int)
             if not len(new_theta):
                 break
-        seeds = _seeds(oracle, support, new_edge, np.mod(new_theta, 2 * np.pi))
+        seeds = _seeds(oracle, support, new_edge, np.mod(new_theta, 2 * np.pi), pat if newton is not None else None)
         if _ask(oracle, support, new_theta, seeds) == "infeasible":
             raise solver_failure("support query", "infeasible after feasible")
     return support, converged, "bounded"
 
 
-def _nearest(theta: np.ndarray, t: float) -> int:
-    d = np.abs(np.mod(theta - t + np.pi, 2 * np.pi) - np.pi)
-    return int(np.argmin(d))
-
-
-def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> tuple[SupportPoint, ...]:
+def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> SupportPoints:
     """Support points in ccw order (world coordinates), one per distinct position (corners are
-    found many times)."""
+    found many times), stacked (the Region's own storage: no per-point objects)."""
     xy = support.xy
     n = len(xy)
     if n == 0:
-        return ()
+        return SupportPoints.from_points(())
     step = np.linalg.norm(xy - _polygon.roll1(xy, 1), axis=1)
     keep = step > 1e-9
     if not keep.any():
@@ -535,22 +421,10 @@ def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> t
     f = support.forces[idx]
     from ._conic import to_local
 
-    state = contact_states(to_local(contacts, f), contacts.mu, tol_lift=tol_lift, tol_slide=tol_slide).tolist()
-    xy_k = norm.xy_to_world(xy[idx])
+    state = contact_states(to_local(contacts, f), contacts.mu, tol_lift=tol_lift, tol_slide=tol_slide)
     dirs_k = support.dirs[idx]
-    forces_k = f.copy()
-    upper_k = (dirs_k @ norm.center[:2] + norm.length * support.upper[idx]).tolist()
-    for arr in (xy_k, dirs_k, forces_k):
-        arr.setflags(write=False)
-    out = []
-    labels: dict[tuple, tuple] = {}  # few distinct states: build each label triple once
-    for row in range(len(idx)):
-        st = tuple(state[row])
-        lab = labels.get(st)
-        if lab is None:
-            lab = labels[st] = tuple(tuple(i for i, s_ in enumerate(st) if s_ == m) for m in (0, 1, 2))
-        out.append(SupportPoint(xy_k[row], dirs_k[row], upper_k[row], forces_k[row], *lab))
-    return tuple(out)
+    upper_k = dirs_k @ norm.center[:2] + norm.length * support.upper[idx]
+    return SupportPoints(norm.xy_to_world(xy[idx]), dirs_k, upper_k, f.copy(), state)
 
 
 def _is_real(x) -> bool:
