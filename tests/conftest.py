@@ -4,7 +4,16 @@ import numpy as np
 import pytest
 
 import poise
+from poise import _jit
 from poise.testing import random_stance, random_tame_tripod
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _compiled_kernels():
+    """The compiled kernels from the first test on (where numba is installed), as a long job
+    would have them: a process otherwise starts on the numpy routes (``poise._jit``); the tests of
+    that policy run in subprocesses."""
+    _jit.load_all()
 
 
 @pytest.fixture(scope="session")

@@ -32,6 +32,28 @@ from .region import BoundaryPiece, Center, Nearest, Region, SupportPoint
 from .scenes import list_scenes, load_scene, scene
 
 
+def load_kernels() -> bool:
+    """Load every compiled kernel now (numba, the ``fast`` extra): the analytic boundary's, the
+    point tests', the numeric region's Newton solver, the polygon distances. Each is loaded from
+    numba's cache, or compiled if it is not cached yet (several seconds each, once per install).
+
+    Without this call a process starts on the numpy routes and loads the kernels once it has worked
+    long enough for them to pay (about 0.2 s), compiling them in a background process the first
+    time, so no call waits for a compile (``docs/conventions.md``, "When the compiled kernels are
+    loaded"). Call it at the start of a long job to use the compiled routes from its first call.
+
+    Returns
+    -------
+    bool
+        Whether every kernel is compiled (False without numba, or with ``POISE_NUMBA=0``).
+    """
+    from . import _jit
+    from .boundary import _kernels
+
+    boundary = _kernels.kernel() is not None
+    return _jit.load_all() and boundary
+
+
 def com_from_mujoco(model, data, body):
     """A MuJoCo body's subtree center of mass and mass: see :func:`poise.sim.contacts.com_from_mujoco`."""
     from .sim.contacts import com_from_mujoco as _com
@@ -76,6 +98,7 @@ __all__ = [
     "load_scene",
     "scene",
     "com_from_mujoco",
+    "load_kernels",
     "robots",
     "terrain",
 ]

@@ -404,8 +404,9 @@ def decide(a: np.ndarray, b: np.ndarray, m: np.ndarray):
 def point_tests(a_stack: np.ndarray, which: np.ndarray, b: np.ndarray, m: np.ndarray, *, compiled: bool | None = None):
     """:func:`decide` for problems that share rows: problem ``j`` has rows ``a_stack[which[j]]``.
 
-    Uses the compiled kernel of :mod:`poise._dual_kernel` when numba is available (``compiled``
-    None or True), else the numpy route.
+    Uses the compiled kernel of :mod:`poise._dual_kernel` when numba is available: with
+    ``compiled=True`` loaded (or compiled) now; with ``None`` once it pays (:func:`poise._jit.lazy`);
+    else, and with ``False``, the numpy route.
 
     Parameters
     ----------
@@ -421,9 +422,10 @@ def point_tests(a_stack: np.ndarray, which: np.ndarray, b: np.ndarray, m: np.nda
     n, nv = len(b), a_stack.shape[2]
     fn = None
     if compiled is not False:
-        from ._dual_kernel import kernel
+        from . import _dual_kernel
+        from ._jit import lazy
 
-        fn = kernel()
+        fn = _dual_kernel.kernel() if compiled else lazy(_dual_kernel._STATE, _dual_kernel.kernel)
     if fn is None:
         return decide(a_stack[which], b, m)
     status = np.empty(n, dtype=np.int64)

@@ -27,7 +27,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._conic import LIFT, SLIDE, STICK, contact_states
-from ._newton_kernel import kernel as _kernel
+from . import _newton_kernel
+from ._jit import lazy
 
 #: Newton stops when the largest residual is below this (normalized units: unit weight, unit size);
 #: an answer is kept only if it reached this (it then widens an outer line by no more than the
@@ -271,3 +272,8 @@ class NewtonSolver:
                 ok &= gi[:, 2] / mu[i] - np.hypot(gi[:, 0], gi[:, 1]) > _MARGIN
         ok &= np.isfinite(v).all(axis=(1, 2))
         return ok, y, v.reshape(n, 3 * k)
+
+
+def _kernel():
+    """The compiled Newton kernel once it pays (:func:`poise._jit.lazy`), else ``None``."""
+    return lazy(_newton_kernel._STATE, _newton_kernel.kernel)

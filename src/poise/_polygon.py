@@ -432,9 +432,11 @@ def _signed_distance_fast(P, a, b, Q, chunk):
     cone. So: the nearest vertex (by ``-2 p . v + |v|^2``), its cone test (and its neighbours',
     against ties between vertices a hair apart), else the largest edge violation.
     """
-    from ._margin_kernel import BLOCK, blocks, kernel, pruned_kernel
+    from . import _margin_kernel
+    from ._jit import lazy
+    from ._margin_kernel import BLOCK, blocks, pruned_kernel
 
-    fn = kernel()
+    fn = lazy(_margin_kernel._STATE, _margin_kernel.kernel)
     if fn is not None:
         out = np.empty(len(Q))
         P_, a_, b_, Q_ = (np.ascontiguousarray(x) for x in (P, a, b, Q))
@@ -564,9 +566,10 @@ def star_hull_indices(pts: np.ndarray, center: np.ndarray) -> np.ndarray:
     order = np.argsort(ang, kind="stable")
     start = int(np.argmin(pts[order, 1]))
     order = np.roll(order, -start)
-    from ._hull_kernel import kernel
+    from . import _hull_kernel
+    from ._jit import lazy
 
-    scan = kernel()
+    scan = lazy(_hull_kernel._STATE, _hull_kernel.kernel)
     if scan is not None:
         return scan(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), order.astype(np.int64)).astype(int)
     stack: list[int] = []

@@ -229,9 +229,10 @@ def hausdorff_nested(inner: np.ndarray, outer: np.ndarray, *, compiled: bool = T
     from . import _polygon
 
     if compiled and len(inner) >= 3 and len(outer) >= 3:
-        from ._margin_kernel import hausdorff_kernel
+        from . import _margin_kernel
+        from ._jit import lazy
 
-        fast = hausdorff_kernel()
+        fast = lazy(_margin_kernel._HAUSDORFF, _margin_kernel.hausdorff_kernel)
         if fast is not None:
             got = fast(np.ascontiguousarray(inner, dtype=float), np.ascontiguousarray(outer, dtype=float))
             if got >= 0:

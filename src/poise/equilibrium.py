@@ -333,9 +333,10 @@ _NUMPY_MIN_BATCH = 8
 
 
 def _compiled() -> bool:
-    from ._dual_kernel import kernel
+    from . import _dual_kernel
+    from ._jit import lazy
 
-    return kernel() is not None
+    return lazy(_dual_kernel._STATE, _dual_kernel.kernel) is not None
 
 
 _NAN_RES = {"force": float("nan"), "torque": float("nan"), "cone": float("nan")}

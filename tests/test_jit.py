@@ -1,0 +1,114 @@
+"""When the compiled kernels are loaded (poise._jit): no user call waits for a compile.
+
+Each check runs in a fresh interpreter with its own marker directory, since the test session
+itself loads every kernel up front (conftest)."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+import poise
+from poise import _jit
+
+needs_numba = pytest.mark.skipif(_jit.numba_disabled() or not _jit.numba_installed(), reason="numba missing or disabled")
+
+
+def _run_py(code, tmp_path, **env):
+    e = dict(os.environ, POISE_CACHE_DIR=str(tmp_path / "cache"))
+    e.update(env)
+    e["PYTHONPATH"] = os.pathsep.join([os.path.dirname(os.path.dirname(poise.__file__)), e.get("PYTHONPATH", "")])
+    return subprocess.run([sys.executable, "-c", code], env=e, capture_output=True, text=True, check=True).stdout
+
+
+_STUB_SPAWN = (
+    "from poise import _jit\n"
+    "spawned = []\n"
+    "_jit.spawn_background = lambda marker, module: spawned.append((marker.name, module)) or True\n"
+)
+
+
+def test_short_work_stays_on_numpy_and_never_imports_numba(tmp_path):
+    """A one-off command (a few point tests, a numeric region, a margin query) stays on the numpy
+    routes: numba is not imported and no background compile starts."""
+    code = (
+        "import sys, numpy as np, poise\n"
+        "from poise import _dual_kernel, _newton_kernel\n"
+        "c = poise.scene('paper-experiment')\n"
+        "poise.equilibrium(c, [0.0, 0.0]); poise.equilibrium(c, np.zeros((50, 2)))\n"
+        "r = poise.region(poise.scene('quadruped-rough'), tol=1e-2)\n"
+        "r.margin(np.zeros((5, 2)))\n"
+        "print(_dual_kernel._STATE['tried'], _newton_kernel._STATE['tried'], 'numba' in sys.modules)\n"
+    )
+    assert _run_py(code, tmp_path).split() == ["False", "False", "False"]
+    assert not (tmp_path / "cache").exists() or not list((tmp_path / "cache").glob("*.lock"))
+
+
+@needs_numba
+def test_enough_work_starts_one_background_compile_then_loads_from_the_marked_cache(tmp_path):
+    """Past LOAD_AFTER_S without a marker: one background compile is started (stubbed here) and the
+    call still answers on numpy; once the marker is there, the next look loads the kernel."""
+    code = _STUB_SPAWN + (
+        "import numpy as np, poise\n"
+        "from poise import _dual_kernel\n"
+        "c = poise.scene('paper-experiment')\n"
+        "_jit._LAZY['next'] = 0.0\n"
+        "a = poise.equilibrium(c, np.zeros((40, 2)))\n"
+        "print(len(spawned), spawned[0][1], _dual_kernel._STATE['tried'], bool(a.feasible.all()))\n"
+        "_jit._marker().write_text('compiled')\n"
+        "_jit._LAZY['next'] = 0.0\n"
+        "b = poise.equilibrium(c, np.zeros((40, 2)))\n"
+        "print(_dual_kernel._STATE['kernel'] is not None, bool((a.feasible == b.feasible).all()))\n"
+    )
+    assert _run_py(code, tmp_path).split() == ["1", "poise._kernel_build", "False", "True", "True", "True"]
+
+
+@needs_numba
+def test_without_a_writable_marker_directory_the_kernel_is_compiled_here(tmp_path):
+    blocker = tmp_path / "not-a-dir"
+    blocker.write_text("")
+    code = _STUB_SPAWN + (
+        "import numpy as np, poise\n"
+        "from poise import _dual_kernel\n"
+        "_jit._LAZY['next'] = 0.0\n"
+        "poise.equilibrium(poise.scene('paper-experiment'), np.zeros((40, 2)))\n"
+        "print(len(spawned), _dual_kernel._STATE['kernel'] is not None)\n"
+    )
+    assert _run_py(code, tmp_path, POISE_CACHE_DIR=str(blocker / "sub")).split() == ["0", "True"]
+
+
+def test_poise_numba_0_is_respected_when_work_accumulates(tmp_path):
+    code = _STUB_SPAWN + (
+        "import sys, numpy as np, poise\n"
+        "from poise import _dual_kernel\n"
+        "_jit._LAZY['next'] = 0.0\n"
+        "poise.equilibrium(poise.scene('paper-experiment'), np.zeros((40, 2)))\n"
+        "print(len(spawned), _dual_kernel._STATE['kernel'] is None, 'numba' in sys.modules)\n"
+    )
+    assert _run_py(code, tmp_path, POISE_NUMBA="0").split() == ["0", "True", "False"]
+
+
+@needs_numba
+def test_background_entry_point_compiles_every_kernel_and_leaves_the_marker(tmp_path):
+    marker = tmp_path / "kernels-test.ready"
+    marker.with_suffix(".lock").write_text("1")
+    e = dict(os.environ)
+    e["PYTHONPATH"] = os.pathsep.join([os.path.dirname(os.path.dirname(poise.__file__)), e.get("PYTHONPATH", "")])
+    subprocess.run([sys.executable, "-m", "poise._kernel_build", str(marker)], env=e, check=True)
+    assert marker.read_text().strip() == "compiled"
+    assert not marker.with_suffix(".lock").exists()
+
+
+@needs_numba
+def test_load_kernels_loads_every_kernel(tmp_path):
+    code = (
+        "import poise\n"
+        "from poise import _dual_kernel, _hull_kernel, _margin_kernel, _newton_kernel\n"
+        "from poise.boundary import _kernels\n"
+        "ok = poise.load_kernels()\n"
+        "mods = (_dual_kernel, _hull_kernel, _margin_kernel, _newton_kernel)\n"
+        "print(ok, all(m._STATE['kernel'] is not None for m in mods), _kernels.active() is not None,\n"
+        "      _margin_kernel._HAUSDORFF['kernel'] is not None)\n"
+    )
+    assert _run_py(code, tmp_path).split() == ["True", "True", "True", "True"]
