@@ -29,6 +29,9 @@ class _InProcess:
 
         return _Done(run_chunk(items, method, tol, options))
 
+    def result(self, fut):
+        return fut.result()
+
     def first_done(self, futures):
         return set(futures)
 
@@ -56,6 +59,9 @@ class _Processes:
 
     def submit(self, items, method, tol, options):
         return self.pool.submit(self._run, items, method, tol, options)
+
+    def result(self, fut):
+        return fut.result()
 
     def first_done(self, futures):
         return self._cf.wait(futures, return_when=self._cf.FIRST_COMPLETED).done
@@ -154,7 +160,7 @@ def _drive(workers, client, chunks, method, tol, options, ordered):
             for key in keys:
                 fut = pending.pop(key)
                 try:
-                    res = fut.result()
+                    res = engine.result(fut)
                 except BrokenProcessPool:
                     raise WorkerLostError(
                         "a worker process died (killed or out of memory) while computing a chunk of stances"
