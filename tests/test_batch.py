@@ -179,6 +179,53 @@ def test_local_cluster_equal_sequential(dask_cluster):
     assert len({w for w in client.run(os.getpid).values()} - {os.getpid()}) == 2
 
 
+def test_local_client_is_set_up_for_batches():
+    """poise.batch.local_client: worker processes of one thread, Dask's stack sampler off and the
+    event loops' checks slowed (poise.batch.DASK_CONFIG, read by every worker at its start), the
+    warm-up plugin run on every worker; results equal to the sequential ones; close() ends it all."""
+    pytest.importorskip("distributed")
+    import dask
+
+    before = dask.config.get("distributed.worker.profile.enabled")
+    client = poise.batch.local_client(2, silence_logs=40)
+    try:
+        assert sorted(client.nthreads().values()) == [1, 1]
+        pids = client.run(os.getpid)
+        assert len(set(pids.values()) - {os.getpid()}) == 2
+        assert set(client.run(lambda: dask.config.get("distributed.worker.profile.enabled")).values()) == {False}
+        assert set(client.run(lambda: dask.config.get("distributed.admin.tick.interval")).values()) == {"200ms"}
+        callbacks = client.run(lambda dask_worker: sorted(dask_worker.periodic_callbacks))
+        assert all("profile" not in cbs and "tick" in cbs for cbs in callbacks.values())
+        assert set(client.run(lambda dask_worker: "poise-warm-up" in dask_worker.plugins).values()) == {True}
+        assert set(client.run(lambda: "poise.boundary._kernels" in sys.modules).values()) == {True}
+        stances = _stances(6, seed=7)
+        results = list(poise.regions(stances + ["no stance"], client=client, chunk_size=2, progress=False))
+        assert [r.index for r in results] == list(range(7))
+        for i, c in enumerate(stances):
+            _check_equal(results[i], poise.region(c), i)
+        assert results[6].status == "error" and "str" in results[6].error
+    finally:
+        client.close()
+    # this process's own configuration is left as it was
+    assert dask.config.get("distributed.worker.profile.enabled") == before
+    for pid in pids.values():  # the worker processes are gone
+        for _ in range(100):
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.1)
+        else:
+            raise AssertionError(f"worker process {pid} still runs after client.close()")
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_local_client_refuses_a_bad_n_workers(bad):
+    pytest.importorskip("distributed")
+    with pytest.raises(poise.InputError, match="n_workers must be a positive int"):
+        poise.batch.local_client(bad)
+
+
 def test_cli_on_a_dask_scheduler(dask_cluster, tmp_path):
     cluster, _ = dask_cluster
     pytest.importorskip("pyarrow")

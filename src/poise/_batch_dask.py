@@ -58,3 +58,72 @@ class _Dask:
 
     def close(self, *, cancel: bool = False):
         pass
+
+
+#: Dask settings for a cluster that computes batches of stances (read when a scheduler, nanny or
+#: worker starts: ``with dask.config.set(DASK_CONFIG): ...``, or environment variables for
+#: ``dask worker``; see ``docs/batch.md``). A task holds the GIL for its whole run, so every
+#: wake-up of a worker's event loop takes the GIL from it; the defaults wake it about 150 times a
+#: second, and the statistical profiler (a walk of the task thread's stack every 10 ms) cost 15-25 %
+#: of the workers' CPU time in ``benchmarks/bench_batch.py``.
+DASK_CONFIG = {
+    "distributed.worker.profile.enabled": False,  # no stack sampling of the task thread (the dashboard's profile)
+    "distributed.admin.tick.interval": "200ms",  # the event loop's responsiveness check (default 20 ms)
+    "distributed.admin.system-monitor.interval": "2s",  # CPU / memory / network gauges (default 500 ms)
+    "distributed.worker.memory.monitor-interval": "1s",  # the memory limits' check (default 100 ms)
+}
+
+
+def local_client(n_workers: int | None = None, **kwargs):
+    """A :class:`dask.distributed.Client` on a new ``LocalCluster`` set up for batches of stances.
+
+    ``n_workers`` worker processes of one thread each (the work holds the GIL), started under
+    :data:`DASK_CONFIG`, no dashboard, and a worker plugin that imports poise and loads its
+    compiled kernels on every worker (:func:`poise.batch.warm_up`, also on a worker that the
+    nanny restarts). ``client.close()`` closes the cluster too.
+
+    Parameters
+    ----------
+    n_workers : int, optional
+        Worker processes; default the cores this process may use (:func:`poise.batch.cpu_count`).
+    **kwargs
+        Passed to :class:`dask.distributed.LocalCluster` (through ``Client``), overriding
+        ``threads_per_worker=1``, ``processes=True``, ``dashboard_address=None``.
+
+    Returns
+    -------
+    dask.distributed.Client
+
+    Raises
+    ------
+    InputError
+        ``n_workers`` not a positive int.
+    MissingExtraError
+        dask.distributed is not installed (the ``batch`` extra).
+    """
+    import numpy as np
+
+    from .errors import InputError, MissingExtraError
+
+    if n_workers is None:
+        from .batch import cpu_count
+
+        n_workers = cpu_count()
+    if isinstance(n_workers, bool) or not isinstance(n_workers, (int, np.integer)) or n_workers < 1:
+        raise InputError(f"n_workers must be a positive int, got {n_workers!r}")
+    try:
+        import dask
+        import distributed
+    except ImportError:
+        raise MissingExtraError('local_client needs dask.distributed: pip install "poise[batch]"') from None
+    from ._batch_plugin import WarmUp
+
+    settings = {"threads_per_worker": 1, "processes": True, "dashboard_address": None, **kwargs}
+    with dask.config.set(DASK_CONFIG):
+        client = distributed.Client(n_workers=int(n_workers), **settings)
+    try:
+        client.register_plugin(WarmUp(), name="poise-warm-up")
+    except BaseException:
+        client.close()
+        raise
+    return client

@@ -29,12 +29,16 @@ from typing import Any
 
 import numpy as np
 
+from ._batch_dask import DASK_CONFIG, local_client
 from ._batch_engines import check_engine, run_chunks  # noqa: F401 (public through poise.batch)
 from ._batch_table import COLUMNS, _pyarrow, arrow_schema, to_arrow  # noqa: F401 (_pyarrow: for poise batch)
 from .contacts import Contacts
 from .errors import InputError, MissingExtraError, PoiseError
 
-__all__ = ["regions", "StanceResult", "WorkerLostError", "BATCH_STATUSES", "COLUMNS", "arrow_schema", "to_arrow"]
+__all__ = [
+    "regions", "StanceResult", "WorkerLostError", "BATCH_STATUSES", "COLUMNS", "arrow_schema", "to_arrow",
+    "local_client", "DASK_CONFIG",
+]  # fmt: skip
 
 #: Values of :attr:`StanceResult.status`: a region's status, or ``"error"``.
 BATCH_STATUSES = ("bounded", "empty", "unbounded", "degenerate", "error")
