@@ -13,15 +13,21 @@ at ``tol=1e-6``. All ratios come from the same run, one after the other, on the 
    this process's CPU time (``time.process_time``: what one core gives when the machine is shared),
    the batch's CPU overhead against the bare loop, and the per-stance time (median, 90th and 99th
    percentiles) the results report.
-2. **Local processes and Dask**, in rounds (``--rounds``, default 3), each round back to back so
+2. **Local processes and Dask**, in rounds (``--rounds``, default 5), each round back to back so
    that its ratios compare runs under the same load: first what the two cores give at that moment
    (the bare loop in one process, then in two independent processes at once: on a shared virtual
-   machine often well below 2, the ceiling of any 2-worker scaling), then ``workers=1``, ``workers=2``, and a
-   ``dask.distributed.LocalCluster`` with 2 worker processes (1 thread each, started and warmed up
-   once with ``client.run(poise.batch.warm_up)``). A local pool's start (processes, imports, the
-   numba kernel: 1-2 s on a quiet machine) is reported apart; the rates are *steady*: the stances
-   after the first chunk, over the time from the first result to the last. The ratios 2 workers /
-   1 worker and Dask / local are the medians over the rounds.
+   machine often well below 2, the ceiling of any 2-worker scaling), then ``workers=1``, and in turns
+   (reversed every other round) ``workers=2``, a ``dask.distributed.LocalCluster`` with 2 worker
+   processes (1 thread each, Dask's default settings) and ``poise.batch.local_client(2)`` (the same
+   with ``poise.batch.DASK_CONFIG``). Each cluster is started for its run and warmed up before the
+   clock (``client.run(poise.batch.warm_up)`` and a 20-stance batch), as a local pool's start
+   (processes, imports, the numba kernel: 1-2 s on a quiet machine) is reported apart; the rates are
+   *steady*: the stances after the first chunk, over the time from the first result to the last.
+   Over the same window, the CPU time of every process of the route (this one, where a
+   LocalCluster's scheduler and nannies run, and its descendants) per stance: a route's cost to the
+   machine, far less sensitive than a rate to what other users run meanwhile. The ratios 2 workers
+   / 1 worker and Dask / local (rates, and local's CPU per stance over Dask's) are the medians over
+   the rounds; the 1-minute load average before each run is recorded.
 3. **Size**: each bounded region's pickled size (the issue's limit: 30 kB at tol 1e-6), with its
    number of boundary points.
 4. **Memory**: ``poise batch`` (the CLI, in a subprocess) on a JSON-lines file of 100,000 stances
@@ -67,33 +73,68 @@ def stances(n: int, seed: int = 14) -> list:
     return [random_tame_tripod(rng, size=0.3) for _ in range(n)]
 
 
+def cpu_tree() -> dict:
+    """CPU time [s] (user + system) of this process and of each of its descendants (local worker
+    processes, the forkserver, Dask's worker processes: the LocalCluster's scheduler and nannies
+    run in this process), by pid; empty without psutil."""
+    try:
+        import psutil
+    except ImportError:
+        return {}
+    me = psutil.Process()
+    out = {}
+    for p in [me, *me.children(recursive=True)]:
+        try:
+            t = p.cpu_times()
+        except psutil.Error:
+            continue
+        out[p.pid] = t.user + t.system
+    return out
+
+
 def timed(items, **kwargs) -> dict:
-    """Run one batch; wall time, the steady rate after the first chunk, the per-stance times."""
+    """Run one batch; wall time, the steady rate after the first chunk, the per-stance times, and
+    the CPU time that every process of the route (this one and its descendants) spent per stance
+    over the same steady window (``cpu_ms_per_stance``: what the route costs the machine, much less
+    sensitive than a rate to what other users run at the same time)."""
+    load = os.getloadavg()[0]
     t0 = time.perf_counter()
     c0 = time.process_time()
     first = None
     n_first = 0
     times = []
     statuses = {}
+    total = len(items)
+    cpu_first = cpu_last = {}
     for i, r in enumerate(batch.regions(items, progress=False, **kwargs)):
         now = time.perf_counter()
         if first is None:
             first = now
+            cpu_first = cpu_tree()
         if now - first < 1e-3:  # the rest of the first chunk, delivered at once
             n_first = i + 1
+        elif i == total - 1:  # (before the local pool shuts down: its workers still count)
+            cpu_last = cpu_tree()
         times.append(r.time)
         statuses[r.status] = statuses.get(r.status, 0) + 1
     end = time.perf_counter()
     cpu = time.process_time() - c0
     n = len(times)
     steady = (n - n_first) / (end - first) if end > first else float("nan")
+    me = os.getpid()
+    spent = {p: cpu_last[p] - cpu_first[p] for p in cpu_last if p in cpu_first}
+    cpu_route = sum(spent.values()) if spent else float("nan")
     t = np.array(times) * 1e3
     return {
         "n": n,
+        "load_1min_before": load,
         "wall_s": end - t0,
         "startup_s": first - t0,
         "rate_wall": n / (end - t0),
         "rate_steady": steady,
+        "cpu_ms_per_stance": 1e3 * cpu_route / max(1, n - n_first),
+        "cpu_s_this_process": spent.get(me, float("nan")),
+        "cpu_s_others": sorted((v for p, v in spent.items() if p != me), reverse=True),
         "rate_per_cpu_s": n / cpu if cpu > 0 else float("nan"),  # this process's CPU only
         "ms_median": float(np.median(t)),
         "ms_p90": float(np.percentile(t, 90)),
@@ -266,7 +307,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small batches (a smoke run)")
     ap.add_argument("--n", type=int, default=None, help="stances per measured batch (default 2000; quick 150)")
-    ap.add_argument("--rounds", type=int, default=None, help="rounds of 1 worker, 2 workers, Dask (default 3; quick 1)")
+    ap.add_argument("--rounds", type=int, default=None, help="rounds of 1 worker, 2 workers, Dask (default 5; quick 1)")
     ap.add_argument("--skip-memory", action="store_true", help="skip the 100,000-stance Parquet run")
     ap.add_argument("--memory-n", type=int, default=None, help="stances of the memory run (default 100,000)")
     ap.add_argument("--memory-stances", choices=["tripods", "flat"], default="tripods",
@@ -275,7 +316,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(HERE / "results" / "batch.json"))
     args = ap.parse_args(argv)
     n = args.n or (150 if args.quick else 2000)
-    rounds = args.rounds or (1 if args.quick else 3)
+    rounds = args.rounds or (1 if args.quick else 5)
     n_mem = args.memory_n or (5_000 if args.quick else 100_000)
     res: dict = {
         "machine": {"cpus": batch.cpu_count(), "python": platform.python_version(), "load_1min": os.getloadavg()[0]},
@@ -302,43 +343,71 @@ def main(argv=None) -> int:
     print(f"in process  : {r['rate_wall']:7.1f} regions/s ({r['rate_per_cpu_s']:.1f} per CPU second)   per stance "
           f"median {r['ms_median']:.2f} ms, p90 {r['ms_p90']:.2f}, p99 {r['ms_p99']:.2f}, max {r['ms_max']:.1f}")
 
-    # rounds, back to back so that each ratio compares runs under the same load
+    # rounds, back to back so that each ratio compares runs under the same load; the three
+    # 2-worker routes in turns (local, Dask, Dask as poise sets it up; reversed every other round)
     try:
         from distributed import Client, LocalCluster
     except ImportError:
         LocalCluster = None
         print("dask        : not installed (skipped)")
     res["rounds_detail"] = []
-    cluster = client = None
-    try:
-        if LocalCluster is not None:
-            cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   silence_logs=40)
-            client = Client(cluster)
+
+    def on_dask(tuned: bool) -> dict:
+        """A fresh LocalCluster of 2 worker processes (1 thread each), started and warmed up before
+        the clock (as a local pool's start is not in its steady rate): Dask's defaults, or
+        ``poise.batch.local_client(2)`` (``poise.batch.DASK_CONFIG``, the warm-up plugin)."""
+        if tuned:
+            client = batch.local_client(2, silence_logs=40)
+        else:
+            client = Client(LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                         silence_logs=40))
+        try:
             client.run(batch.warm_up)
             list(batch.regions(pool[:20], client=client, progress=False))
-        for k in range(rounds):
-            hw = hardware_scaling(min(n, 1000))
-            one = timed(pool, workers=1)
-            two = timed(pool, workers=2)
-            dk = timed(pool, client=client) if client is not None else None
-            rd = {
-                "workers_1": one, "workers_2": two, "dask": dk,
-                "scaling_2_vs_1": two["rate_steady"] / one["rate_steady"],
-                "dask_vs_local": dk["rate_steady"] / two["rate_steady"] if dk else None,
-                "hardware": hw,
-                "load_1min": os.getloadavg()[0],
-            }  # fmt: skip
-            res["rounds_detail"].append(rd)
-            print(f"round {k + 1}     : 1 worker {one['rate_steady']:6.1f}/s, 2 workers {two['rate_steady']:6.1f}/s"
-                  + (f", dask 2 {dk['rate_steady']:6.1f}/s" if dk else "")
-                  + f"; two independent bare loops at once / one alone {hw['ratio']:.2f}"
-                  + f"  (starts {one['startup_s']:.1f} / {two['startup_s']:.1f} s; load {rd['load_1min']:.1f})")
-    finally:
-        if client is not None:
+            return timed(pool, client=client)
+        finally:
+            cluster = client.cluster
             client.close()
-        if cluster is not None:
-            cluster.close()
+            if cluster is not None:
+                cluster.close()
+
+    for k in range(rounds):
+        hw = hardware_scaling(min(n, 1000))
+        one = timed(pool, workers=1)
+        order = ["local", "dask", "dask_tuned"] if LocalCluster is not None else ["local"]
+        if k % 2:
+            order.reverse()
+        got = {}
+        for route in order:
+            got[route] = timed(pool, workers=2) if route == "local" else on_dask(route == "dask_tuned")
+        two, dk, dt = got["local"], got.get("dask"), got.get("dask_tuned")
+
+        def vs(a, two, key="rate_steady"):
+            if a is None:
+                return None
+            if key == "cpu_ms_per_stance":  # (cost: the local route's over the other's)
+                return two[key] / a[key]
+            return a[key] / two[key]
+
+        rd = {
+            "order": order, "workers_1": one, "workers_2": two, "dask": dk, "dask_tuned": dt,
+            "scaling_2_vs_1": two["rate_steady"] / one["rate_steady"],
+            "dask_vs_local": vs(dk, two), "dask_tuned_vs_local": vs(dt, two),
+            "dask_vs_local_cpu": vs(dk, two, "cpu_ms_per_stance"),
+            "dask_tuned_vs_local_cpu": vs(dt, two, "cpu_ms_per_stance"),
+            "hardware": hw,
+            "load_1min": os.getloadavg()[0],
+        }  # fmt: skip
+        res["rounds_detail"].append(rd)
+        print(f"round {k + 1}     : 1 worker {one['rate_steady']:6.1f}/s, 2 workers {two['rate_steady']:6.1f}/s"
+              + (f", dask {dk['rate_steady']:6.1f}/s, dask (poise's settings) {dt['rate_steady']:6.1f}/s" if dk else "")
+              + f"; two independent bare loops at once / one alone {hw['ratio']:.2f}"
+              + f"  (starts {one['startup_s']:.1f} / {two['startup_s']:.1f} s; load before each run "
+              + ", ".join(f"{r}: {got[r]['load_1min_before']:.1f}" for r in order) + ")")
+        if dk:
+            print("              CPU per stance, all processes of the route: "
+                  + ", ".join(f"{r} {got[r]['cpu_ms_per_stance']:.2f} ms (this process {got[r]['cpu_s_this_process']:.2f} s)"
+                              for r in ("local", "dask", "dask_tuned")))
 
     rds = res["rounds_detail"]
     ratios = {
@@ -352,6 +421,12 @@ def main(argv=None) -> int:
         "hardware_2_vs_1_all": [rd["hardware"]["ratio"] for rd in rds],
         "dask_vs_local": _median([rd["dask_vs_local"] for rd in rds]),
         "dask_vs_local_all": [rd["dask_vs_local"] for rd in rds],
+        "dask_tuned_vs_local": _median([rd["dask_tuned_vs_local"] for rd in rds]),
+        "dask_tuned_vs_local_all": [rd["dask_tuned_vs_local"] for rd in rds],
+        "dask_vs_local_cpu": _median([rd["dask_vs_local_cpu"] for rd in rds]),
+        "dask_vs_local_cpu_all": [rd["dask_vs_local_cpu"] for rd in rds],
+        "dask_tuned_vs_local_cpu": _median([rd["dask_tuned_vs_local_cpu"] for rd in rds]),
+        "dask_tuned_vs_local_cpu_all": [rd["dask_tuned_vs_local_cpu"] for rd in rds],
     }
     res["ratios"] = ratios
 
@@ -383,8 +458,11 @@ def main(argv=None) -> int:
           f"({', '.join(fmt(v) for v in ratios['scaling_2_vs_1_all'])}) (target >= {TARGETS['scaling_2_vs_1']})")
     print(f"hardware (2 bare loops at once / 1): {fmt(ratios['hardware_2_vs_1'])} median of {rounds} "
           f"({', '.join(fmt(v) for v in ratios['hardware_2_vs_1_all'])}): what the two cores gave, the ceiling of the above")
-    print(f"dask / local (2+2)  : {fmt(ratios['dask_vs_local'])} median of {rounds} "
-          f"({', '.join(fmt(v) for v in ratios['dask_vs_local_all'])}) (target >= {TARGETS['dask_vs_local']})")
+    for key, label in (("dask", "dask / local (2+2)  "), ("dask_tuned", "dask, poise's settings / local")):
+        print(f"{label}: {fmt(ratios[key + '_vs_local'])} median of {rounds} "
+              f"({', '.join(fmt(v) for v in ratios[key + '_vs_local_all'])}) (target >= {TARGETS['dask_vs_local']}); "
+              f"by CPU per stance {fmt(ratios[key + '_vs_local_cpu'])} "
+              f"({', '.join(fmt(v) for v in ratios[key + '_vs_local_cpu_all'])})")
     if "memory" in res:
         mm = res["memory"]
         print(f"memory (RSS)        : median {mm['rss_mb_median_first_third']:.0f} MB over the first third of the "
