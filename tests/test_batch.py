@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -152,6 +153,68 @@ def test_progress_callable_counts_every_stance():
     seen = []
     list(poise.regions(_stances(5), chunk_size=2, progress=lambda done, total: seen.append((done, total))))
     assert seen == [(2, 5), (4, 5), (5, 5)]
+
+
+class _ScriptedEngine:
+    """An engine whose chunks finish at scripted times (no processes): chunk ``k`` is 'done' at
+    ``finish[k]``; ``first_done`` advances the clock to the next finish among those asked about."""
+
+    window = 2
+
+    def __init__(self, finish, fail=()):
+        self.finish, self.fail = finish, set(fail)
+        self.now = 0.0
+        self.log = []  # ("submit", key) / ("yield", key), in the order they happened
+
+    def submit(self, items, method, tol, options):
+        key = items[0]
+        self.log.append(("submit", key))
+        return (key, self.now + self.finish[key])
+
+    def first_done(self, futures):
+        self.now = max(self.now, min(t for _, t in futures))
+        return {f for f in futures if f[1] <= self.now}
+
+    def result(self, fut):
+        if fut[0] in self.fail:
+            raise BrokenProcessPool("scripted death")
+        return [f"result {fut[0]}"]
+
+    def close(self, *, cancel=False):
+        pass
+
+
+def _run_scripted(monkeypatch, engine, n, ordered=True):
+    from poise import _batch_engines
+
+    monkeypatch.setattr(_batch_engines, "_engine", lambda workers, client: engine)
+    chunks = ((k, [k]) for k in range(n))
+    for key, res in _batch_engines.run_chunks(chunks, method="auto", tol=1e-6, options={}, ordered=ordered):
+        assert res == [f"result {key}"]
+        engine.log.append(("yield", key))
+
+
+def test_in_order_delivery_refills_the_window_when_any_chunk_finishes(monkeypatch):
+    # chunk 0 is long: chunks 1, 2, 3 finish first; each finish frees a place for the next chunk
+    # at once (not after chunk 0), up to 2 * window chunks held (running or finished and waiting);
+    # the results still come in input order
+    engine = _ScriptedEngine({0: 10.0, 1: 1.0, 2: 1.0, 3: 1.0, 4: 1.0, 5: 1.0})
+    _run_scripted(monkeypatch, engine, 6)
+    assert [k for a, k in engine.log if a == "yield"] == list(range(6))
+    submitted_before_0 = [k for a, k in engine.log[: engine.log.index(("yield", 0))] if a == "submit"]
+    assert submitted_before_0 == [0, 1, 2, 3]
+    # as they finish (poise batch): chunk 0 last
+    engine = _ScriptedEngine({0: 10.0, 1: 1.0, 2: 1.0, 3: 1.0})
+    _run_scripted(monkeypatch, engine, 4, ordered=False)
+    assert [k for a, k in engine.log if a == "yield"] == [1, 2, 3, 0]
+
+
+def test_in_order_delivery_reports_a_dead_worker_in_its_turn(monkeypatch):
+    # chunk 2's worker died before chunks 0 and 1 finished: they are delivered, then the error
+    engine = _ScriptedEngine({0: 5.0, 1: 4.0, 2: 1.0, 3: 1.0}, fail={2})
+    with pytest.raises(poise.batch.WorkerLostError, match="worker process died"):
+        _run_scripted(monkeypatch, engine, 4)
+    assert [k for a, k in engine.log if a == "yield"] == [0, 1]
 
 
 # ---------------------------------------------------------------------------------- Dask cluster

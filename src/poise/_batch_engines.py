@@ -126,18 +126,23 @@ def run_chunks(
 
 
 def _drive(workers, client, chunks, method, tol, options, ordered):
+    """The loop of :func:`run_chunks`. The window is refilled as soon as any chunk finishes, in
+    order too: a finished chunk waits for the earlier ones (at most ``2 * engine.window`` chunks
+    held, running or waiting) instead of its worker waiting for new work while an earlier, longer
+    chunk is computed."""
+    from collections import deque
     from concurrent.futures.process import BrokenProcessPool
-
-    from .batch import WorkerLostError
 
     engine = _engine(workers, client)
     pending: dict = {}
+    ready: dict = {}  # finished, waiting for an earlier chunk (ordered): key -> (result, error)
+    order: deque = deque()  # keys submitted and not yet yielded, in submission order (ordered)
     it = iter(chunks)
     exhausted = False
     finished = False
     try:
         while True:
-            while not exhausted and len(pending) < engine.window:
+            while not exhausted and len(pending) < engine.window and len(pending) + len(ready) < 2 * engine.window:
                 try:
                     key, items = next(it)
                 except StopIteration:
@@ -146,31 +151,32 @@ def _drive(workers, client, chunks, method, tol, options, ordered):
                 try:
                     pending[key] = engine.submit(items, method, tol, options)
                 except BrokenProcessPool:  # (Python 3.10 reports a dead worker at the next submit)
-                    raise WorkerLostError(
-                        "a worker process died (killed or out of memory) while computing a chunk of stances"
-                    ) from None
-            if not pending:
+                    raise _lost() from None
+                order.append(key)
+            if not pending and not ready:
                 finished = True
                 return
-            if ordered:
-                keys = [next(iter(pending))]
+            if ordered and order[0] in ready:
+                keys = []
+            elif engine.window == 1:
+                keys = list(pending)
             else:
                 done = engine.first_done(list(pending.values()))
                 keys = [k for k, f in pending.items() if f in done]
             for key in keys:
-                fut = pending.pop(key)
-                try:
-                    res = engine.result(fut)
-                except BrokenProcessPool:
-                    raise WorkerLostError(
-                        "a worker process died (killed or out of memory) while computing a chunk of stances"
-                    ) from None
-                except Exception as exc:
-                    if type(exc).__name__ != "KilledWorker":  # (run_chunk itself never raises)
-                        raise
-                    raise WorkerLostError(
-                        f"Dask gave up on a chunk of stances: the workers that ran it died ({exc})"
-                    ) from None
+                ready[key] = _outcome(engine, pending.pop(key))
+            turn = []
+            if ordered:
+                while order and order[0] in ready:
+                    turn.append(order.popleft())
+            else:
+                turn = keys
+                for key in keys:
+                    order.remove(key)
+            for key in turn:
+                res, error = ready.pop(key)
+                if error is not None:  # (raised in its turn: the chunks before it are delivered)
+                    raise error
                 yield key, res
     finally:
         if not finished:
@@ -179,3 +185,25 @@ def _drive(workers, client, chunks, method, tol, options, ordered):
                 if cancel is not None:
                     cancel()
         engine.close(cancel=not finished)
+
+
+def _lost():
+    from .batch import WorkerLostError
+
+    return WorkerLostError("a worker process died (killed or out of memory) while computing a chunk of stances")
+
+
+def _outcome(engine, fut) -> tuple:
+    """``(results, None)`` of a finished chunk, or ``(None, WorkerLostError)`` when its worker died."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    from .batch import WorkerLostError
+
+    try:
+        return engine.result(fut), None
+    except BrokenProcessPool:
+        return None, _lost()
+    except Exception as exc:
+        if type(exc).__name__ != "KilledWorker":  # (run_chunk itself never raises)
+            raise
+        return None, WorkerLostError(f"Dask gave up on a chunk of stances: the workers that ran it died ({exc})")
