@@ -10,7 +10,9 @@ The same chunked task runs in three places:
 - ``workers=None``: in this process, one stance after the other;
 - ``workers=N``: ``N`` local processes (:class:`concurrent.futures.ProcessPoolExecutor`);
 - ``client=``: a :class:`dask.distributed.Client`, so any Dask deployment (``client.submit`` per
-  chunk; Dask does the scheduling, retries tasks of a lost worker and moves the data).
+  chunk, the chunk pickled into one ``bytes`` object each way; Dask does the scheduling, retries
+  tasks of a lost worker and moves the data). :func:`local_client` starts a ``LocalCluster`` set up
+  for batches (:data:`DASK_CONFIG`).
 
 At most a few chunks per worker are in flight at any time, so a batch of any length streams in
 constant memory.
