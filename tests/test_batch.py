@@ -289,6 +289,12 @@ def test_local_client_refuses_a_bad_n_workers(bad):
         poise.batch.local_client(bad)
 
 
+def test_local_client_without_dask_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # (import distributed raises ImportError)
+    with pytest.raises(poise.errors.MissingExtraError, match=r"poise\[batch\]"):
+        poise.batch.local_client(2)
+
+
 def test_cli_on_a_dask_scheduler(dask_cluster, tmp_path):
     cluster, _ = dask_cluster
     pytest.importorskip("pyarrow")
