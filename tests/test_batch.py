@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -154,6 +155,68 @@ def test_progress_callable_counts_every_stance():
     assert seen == [(2, 5), (4, 5), (5, 5)]
 
 
+class _ScriptedEngine:
+    """An engine whose chunks finish at scripted times (no processes): chunk ``k`` is 'done' at
+    ``finish[k]``; ``first_done`` advances the clock to the next finish among those asked about."""
+
+    window = 2
+
+    def __init__(self, finish, fail=()):
+        self.finish, self.fail = finish, set(fail)
+        self.now = 0.0
+        self.log = []  # ("submit", key) / ("yield", key), in the order they happened
+
+    def submit(self, items, method, tol, options):
+        key = items[0]
+        self.log.append(("submit", key))
+        return (key, self.now + self.finish[key])
+
+    def first_done(self, futures):
+        self.now = max(self.now, min(t for _, t in futures))
+        return {f for f in futures if f[1] <= self.now}
+
+    def result(self, fut):
+        if fut[0] in self.fail:
+            raise BrokenProcessPool("scripted death")
+        return [f"result {fut[0]}"]
+
+    def close(self, *, cancel=False):
+        pass
+
+
+def _run_scripted(monkeypatch, engine, n, ordered=True):
+    from poise import _batch_engines
+
+    monkeypatch.setattr(_batch_engines, "_engine", lambda workers, client: engine)
+    chunks = ((k, [k]) for k in range(n))
+    for key, res in _batch_engines.run_chunks(chunks, method="auto", tol=1e-6, options={}, ordered=ordered):
+        assert res == [f"result {key}"]
+        engine.log.append(("yield", key))
+
+
+def test_in_order_delivery_refills_the_window_when_any_chunk_finishes(monkeypatch):
+    # chunk 0 is long: chunks 1, 2, 3 finish first; each finish frees a place for the next chunk
+    # at once (not after chunk 0), up to 2 * window chunks held (running or finished and waiting);
+    # the results still come in input order
+    engine = _ScriptedEngine({0: 10.0, 1: 1.0, 2: 1.0, 3: 1.0, 4: 1.0, 5: 1.0})
+    _run_scripted(monkeypatch, engine, 6)
+    assert [k for a, k in engine.log if a == "yield"] == list(range(6))
+    submitted_before_0 = [k for a, k in engine.log[: engine.log.index(("yield", 0))] if a == "submit"]
+    assert submitted_before_0 == [0, 1, 2, 3]
+    # as they finish (poise batch): chunk 0 last
+    engine = _ScriptedEngine({0: 10.0, 1: 1.0, 2: 1.0, 3: 1.0})
+    _run_scripted(monkeypatch, engine, 4, ordered=False)
+    assert [k for a, k in engine.log if a == "yield"] == [1, 2, 3, 0]
+
+
+def test_in_order_delivery_reports_a_dead_worker_in_its_turn(monkeypatch):
+    # chunk 2's worker died before chunks 0 and 1 finished: they are delivered, then the error
+    engine = _ScriptedEngine({0: 5.0, 1: 4.0, 2: 1.0, 3: 1.0}, fail={2})
+    with pytest.raises(poise.batch.WorkerLostError, match="worker process died"):
+        _run_scripted(monkeypatch, engine, 4)
+    assert [k for a, k in engine.log if a == "yield"] == [0, 1]
+
+
 # ---------------------------------------------------------------------------------- Dask cluster
 
 
@@ -177,6 +240,59 @@ def test_local_cluster_equal_sequential(dask_cluster):
     assert results[8].status == "error" and "NoneType" in results[8].error
     # the work ran on the cluster's two worker processes, not here
     assert len({w for w in client.run(os.getpid).values()} - {os.getpid()}) == 2
+
+
+def test_local_client_is_set_up_for_batches():
+    """poise.batch.local_client: worker processes of one thread, Dask's stack sampler off and the
+    event loops' checks slowed (poise.batch.DASK_CONFIG, read by every worker at its start), the
+    warm-up plugin run on every worker; results equal to the sequential ones; close() ends it all."""
+    pytest.importorskip("distributed")
+    import dask
+
+    before = dask.config.get("distributed.worker.profile.enabled")
+    client = poise.batch.local_client(2, silence_logs=40)
+    try:
+        assert sorted(client.nthreads().values()) == [1, 1]
+        pids = client.run(os.getpid)
+        assert len(set(pids.values()) - {os.getpid()}) == 2
+        assert set(client.run(lambda: dask.config.get("distributed.worker.profile.enabled")).values()) == {False}
+        assert set(client.run(lambda: dask.config.get("distributed.admin.tick.interval")).values()) == {"200ms"}
+        callbacks = client.run(lambda dask_worker: sorted(dask_worker.periodic_callbacks))
+        assert all("profile" not in cbs and "tick" in cbs for cbs in callbacks.values())
+        assert set(client.run(lambda dask_worker: "poise-warm-up" in dask_worker.plugins).values()) == {True}
+        assert set(client.run(lambda: "poise.boundary._kernels" in sys.modules).values()) == {True}
+        stances = _stances(6, seed=7)
+        results = list(poise.regions(stances + ["no stance"], client=client, chunk_size=2, progress=False))
+        assert [r.index for r in results] == list(range(7))
+        for i, c in enumerate(stances):
+            _check_equal(results[i], poise.region(c), i)
+        assert results[6].status == "error" and "str" in results[6].error
+    finally:
+        client.close()
+    # this process's own configuration is left as it was
+    assert dask.config.get("distributed.worker.profile.enabled") == before
+    for pid in pids.values():  # the worker processes are gone
+        for _ in range(100):
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.1)
+        else:
+            raise AssertionError(f"worker process {pid} still runs after client.close()")
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_local_client_refuses_a_bad_n_workers(bad):
+    pytest.importorskip("distributed")
+    with pytest.raises(poise.InputError, match="n_workers must be a positive int"):
+        poise.batch.local_client(bad)
+
+
+def test_local_client_without_dask_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # (import distributed raises ImportError)
+    with pytest.raises(poise.errors.MissingExtraError, match=r"poise\[batch\]"):
+        poise.batch.local_client(2)
 
 
 def test_cli_on_a_dask_scheduler(dask_cluster, tmp_path):
