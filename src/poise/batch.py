@@ -400,13 +400,14 @@ def _worker_init(parent: int) -> None:
 
 
 def warm_up() -> None:
-    """Import the analytic boundary and load (or compile) its numba kernel, so the first chunk of a
-    fresh worker is not slower than the others. Safe to call on Dask workers (``client.run(warm_up)``)."""
-    from . import _margin_kernel
+    """Load (or compile) every numba kernel (:func:`poise.load_kernels`: the analytic boundary's,
+    the numeric region's, the polygon distances of each result row), so the first chunk of a fresh
+    worker is not slower than the others. Safe to call on Dask workers (``client.run(warm_up)``)."""
+    from . import _jit
     from .boundary import _kernels
 
     _kernels.kernel()
-    _margin_kernel.hausdorff_kernel()  # (each result row's Hausdorff distance)
+    _jit.load_all()
 
 
 # ---------------------------------------------------------------------------------------------
