@@ -244,3 +244,48 @@ def test_poise_numba_0_is_respected_when_work_accumulates(tmp_path):
         "print(_kernels.active() is None, _kernels._STATE['tried'])\n"
     )
     assert _run_py(code, tmp_path, POISE_NUMBA="0").split() == ["True", "True"]
+
+
+@needs_numba
+def test_compiled_sag_bound_is_the_numpy_one():
+    """The compiled :func:`_sss_trace._sag_all` against its numpy oracle, on random support points,
+    turns of pi or more and zero-length chords (to rounding: cos, sin and tan are libm's)."""
+    from poise.boundary import _sss_trace as TR
+
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        m = int(rng.integers(2, 60))
+        t = np.sort(rng.uniform(0.0, 8.0, m))
+        xy = rng.normal(size=(m, 2))
+        xy[rng.integers(0, m)] = xy[0]  # a repeated point (a zero chord)
+        got, ref = TR._sag_all(xy, t), TR._sag_all_np(xy, t)
+        assert got.shape == ref.shape == (m - 1,)
+        assert np.array_equal(np.isinf(got), np.isinf(ref))
+        fin = np.isfinite(ref)
+        assert np.allclose(got[fin], ref[fin], rtol=1e-12, atol=1e-300)
+    # a zero turn between distinct points: no triangle, the cap (0) bounds it
+    assert TR._sag_all(np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([0.3, 0.3]))[0] == 0.0
+
+
+@needs_numba
+def test_compiled_dense_nodes_are_the_numpy_ones():
+    """The dense level's normals, Hermite guesses and slopes, compiled and in numpy: the same
+    arithmetic in the same order, so the same numbers."""
+    from poise.boundary import _sss_trace as TR
+
+    rng = np.random.default_rng(12)
+    for _ in range(60):
+        m = int(rng.integers(1, 48))
+        Tn = np.sort(rng.uniform(-1.0, 4.0, m + 1))
+        Yn, Dn = rng.normal(size=(m + 1, 4)), rng.normal(size=(m + 1, 4))
+        nsub = rng.integers(1, 30, m)
+        got, ref = TR._dense_nodes(Tn, Yn, Dn, nsub), TR._dense_nodes_np(Tn, Yn, Dn, nsub)
+        for a, b in zip(got, ref):
+            assert a.shape == b.shape
+            np.testing.assert_allclose(a, b, rtol=1e-15, atol=0, equal_nan=True)
+        tn, _, dn, rep = got
+        assert len(tn) == nsub.sum() - 1 and (np.diff(tn) > 0).all()
+        assert (Tn[rep] <= tn).all() and (tn < Tn[rep + 1]).all()
+        # the coarse nodes (fraction 0) keep their slopes, the others have none
+        at_node = np.isin(tn, Tn)
+        assert np.array_equal(~np.isnan(dn).any(axis=1), at_node)

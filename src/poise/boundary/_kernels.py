@@ -171,7 +171,7 @@ def _compile():
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
-    global _solve4, _newton_jit, _CONTINUE, _ENCODE
+    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
@@ -181,13 +181,20 @@ def _compile():
                 _newton_jit = fn
                 cont = numba.njit(cache=cache, nogil=True)(_sss_continue)
                 enc = numba.njit(cache=cache, nogil=True)(_sss_encode)
+                sag = numba.njit(cache=cache, nogil=True)(_sss_sag)
+                dense = numba.njit(cache=cache, nogil=True)(_sss_dense_nodes)
                 e = np.eye(3)
                 args = (np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3))
                 fn(*args, np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
                 cont(*args, 0.0, np.ones(4), np.zeros(4), np.full(1, 0.1), 1, 1e-13, 0)
                 enc(np.ones((1, 3, 3)), *args[1:], np.zeros((1, 3)), np.zeros(1))
+                sag(np.zeros((2, 2)), np.array([0.0, 0.1]), np.zeros(1))
+                dense(np.array([0.0, 0.1]), np.ones((2, 4)), np.ones((2, 4)), np.array([2], dtype=np.int64),
+                      np.zeros(1), np.zeros((1, 4)), np.zeros((1, 4)), np.zeros(1, dtype=np.int64))
             _CONTINUE = cont
             _ENCODE = enc
+            _SAG = sag
+            _DENSE = dense
             return fn
         except Exception:
             continue
@@ -195,6 +202,8 @@ def _compile():
     _newton_jit = _sss_newton
     _CONTINUE = None
     _ENCODE = None
+    _SAG = None
+    _DENSE = None
     return None
 
 
@@ -255,6 +264,81 @@ def _sss_encode(F, N, S, T, mu, phi, err):
                 if not d <= worst:
                     worst = d if d == d else math.inf
         err[p] = worst
+
+
+_SAG = None
+_DENSE = None
+
+
+def sag_kernel():
+    """The compiled :func:`_sss_sag`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _SAG if _STATE["kernel"] is not None else None
+
+
+def dense_kernel():
+    """The compiled :func:`_sss_dense_nodes`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _DENSE if _STATE["kernel"] is not None else None
+
+
+def _sss_sag(xy, t, out):
+    """The chord-to-curve bound of ``poise.boundary._sss_trace._sag_all_np`` in one pass (the same
+    arithmetic): for consecutive support points ``xy`` (m, 2) at normals ``t`` (m,), into ``out``
+    (m - 1,) the height over the chord of the tangent lines' intersection, capped by
+    ``chord * tan(dtheta / 2) / 2``; ``inf`` for a turn of pi or more."""
+    m = t.shape[0]
+    ca = math.cos(t[0])
+    sa = math.sin(t[0])
+    for q in range(m - 1):
+        cb = math.cos(t[q + 1])
+        sb = math.sin(t[q + 1])
+        cx = xy[q + 1, 0] - xy[q, 0]
+        cy = xy[q + 1, 1] - xy[q, 1]
+        dt = t[q + 1] - t[q]
+        cl = math.hypot(cx, cy)
+        adt = abs(dt)
+        cap = 0.5 * cl * math.tan(0.5 * adt)
+        den = cl * math.sin(dt)
+        num = (ca * cx + sa * cy) * (cb * cx + sb * cy)
+        # (a zero or nan denominator gives inf or nan in numpy, which the cap replaces)
+        if den != 0.0:
+            dist = abs(num / den)
+            out[q] = dist if dist <= cap else cap
+        else:
+            out[q] = cap
+        if adt >= math.pi:
+            out[q] = math.inf
+        ca = cb
+        sa = sb
+
+
+def _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep):
+    """The dense level's normals and Hermite guesses (``poise.boundary._sss_trace._dense_nodes_np``,
+    the same arithmetic): interval ``q`` of the coarse nodes ``Tn`` (m + 1,) with states ``Yn`` and
+    slopes ``Dn`` (m + 1, 4) gets the fractions ``0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q`` of its
+    length (the arc's start excluded). Fills ``tn`` (n,), ``guess`` (n, 4), ``dn`` (n, 4: the coarse
+    node's slope at fraction 0, else nan) and ``rep`` (n,: the interval), ``n = sum(nsub) - 1``."""
+    o = -1
+    for q in range(nsub.shape[0]):
+        t0 = Tn[q]
+        h = Tn[q + 1] - t0
+        m = nsub[q]
+        for j in range(m):
+            if o < 0:
+                o = 0
+                continue
+            s = j / m
+            tn[o] = t0 + s * h
+            rep[o] = q
+            for c in range(4):
+                y0 = Yn[q, c]
+                dy = Yn[q + 1, c] - y0
+                hd0 = h * Dn[q, c]
+                hd1 = h * Dn[q + 1, c]
+                c2 = 3 * dy - 2 * hd0 - hd1
+                c3 = hd0 + hd1 - 2 * dy
+                guess[o, c] = ((c3 * s + c2) * s + hd0) * s + y0
+                dn[o, c] = Dn[q, c] if j == 0 else math.nan
+            o += 1
 
 
 def continuation():

@@ -157,6 +157,16 @@ def _horner(coef, s):
 
 
 def _sag_all(xy, t):
+    """:func:`_sag_all_np`, in one compiled pass when the kernel is loaded."""
+    fast = _kernels.sag_kernel()
+    if fast is None or len(t) < 2:
+        return _sag_all_np(xy, t)
+    out = np.empty(len(t) - 1)
+    fast(np.ascontiguousarray(xy, dtype=float), np.ascontiguousarray(t, dtype=float), out)
+    return out
+
+
+def _sag_all_np(xy, t):
     """Distance from the tangent-line intersection to the chord, for consecutive support points
     ``xy`` (m, 2) at normals ``t`` (m,): a certified bound on the gap between the polygon through
     them and the convex curve between them, shape (m - 1,).
@@ -414,19 +424,7 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     total = int(nsub.sum())
     if total > max_points:
         raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
-    # interval q gets the fractions 0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q (the arc's start excluded)
-    rep = np.repeat(np.arange(m), nsub)
-    start = np.cumsum(nsub) - nsub
-    frac = (np.arange(total) - start[rep]) / nsub[rep]
-    rep, frac = rep[1:], frac[1:]
-    h = Tn[1:] - Tn[:-1]
-    tn = Tn[rep] + frac * h[rep]
-    coef = _hermite_coeffs(h, Yn[:-1], Yn[1:], Dn[:-1], Dn[1:])
-    # the re-solved coarse nodes keep their slopes (for any further level's Hermite guesses)
-    dn = np.full((len(tn), 4), np.nan)
-    node = frac == 0
-    dn[node] = Dn[rep[node]]
-    guess = _horner(coef[rep], frac)
+    tn, guess, dn, rep = _dense_nodes(Tn, Yn, Dn, nsub)
     out = _batch(geom, tn, guess, iters=_DENSE_ITERS, ftol=_FTOL, slopes=False)
     if not out[1].all():
         out = _rescue(geom, Tn, Yn, Dn, rep, tn, out)
@@ -438,6 +436,40 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     XY = np.concatenate([XY[:1], xn, XY[1:]])
     Y = np.concatenate([Y[:1], yn, Y[1:]])
     return T, Y, XY, np.concatenate([FF[:1], fn, FF[1:]]), np.concatenate([D[:1], dn, D[1:]]), _sag_all(XY, T)
+
+
+def _dense_nodes(Tn, Yn, Dn, nsub):
+    """:func:`_dense_nodes_np`, in one compiled pass when the kernel is loaded."""
+    fast = _kernels.dense_kernel()
+    if fast is None:
+        return _dense_nodes_np(Tn, Yn, Dn, nsub)
+    n = int(nsub.sum()) - 1
+    tn, guess, dn, rep = np.empty(n), np.empty((n, 4)), np.empty((n, 4)), np.empty(n, dtype=np.int64)
+    fast(Tn, Yn, Dn, np.ascontiguousarray(nsub, dtype=np.int64), tn, guess, dn, rep)
+    return tn, guess, dn, rep
+
+
+def _dense_nodes_np(Tn, Yn, Dn, nsub):
+    """The dense level's points: interval ``q`` of the coarse nodes ``Tn`` (m + 1,) (states ``Yn``,
+    slopes ``Dn``, (m + 1, 4)) gets the fractions ``0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q`` of its
+    length, the arc's start excluded. Returns ``(tn (n,), guess (n, 4), dn (n, 4), rep (n,))``: the
+    normals, their Hermite guesses, the coarse node's slope at fraction 0 (else nan: the re-solved
+    coarse nodes keep their slopes for any further level's Hermite guesses), and each point's
+    interval."""
+    m = len(nsub)
+    total = int(nsub.sum())
+    rep = np.repeat(np.arange(m), nsub)
+    start = np.cumsum(nsub) - nsub
+    frac = (np.arange(total) - start[rep]) / nsub[rep]
+    rep, frac = rep[1:], frac[1:]
+    h = Tn[1:] - Tn[:-1]
+    tn = Tn[rep] + frac * h[rep]
+    coef = _hermite_coeffs(h, Yn[:-1], Yn[1:], Dn[:-1], Dn[1:])
+    dn = np.full((len(tn), 4), np.nan)
+    node = frac == 0
+    dn[node] = Dn[rep[node]]
+    guess = _horner(coef[rep], frac)
+    return tn, guess, dn, rep
 
 
 def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
