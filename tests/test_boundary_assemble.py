@@ -436,3 +436,50 @@ def test_other_inputs_are_refused():
         analytic_region(c, tol=0)
     with pytest.raises(InputError):
         analytic_region("paper-experiment")
+
+
+def test_stacked_region_is_what_the_generic_constructors_build():
+    """:func:`assemble._region_of` stacks the support points and pieces itself; the generic path
+    (one :class:`SupportPoint` per piece end, :meth:`BoundaryPieces.from_pieces`) is the oracle."""
+    import math
+
+    from poise.boundary import assemble as A
+    from poise.region import BoundaryPieces, SupportPoint, SupportPoints
+    from poise.testing import random_wide_tripod
+
+    rng = np.random.default_rng(21)
+    cases = [poise.scene("paper-experiment")] + [random_wide_tripod(rng) for _ in range(12)]
+    seen = set()
+    for c in cases:
+        res = A._build(c, 1e-6)
+        if res is None or len(res) < 2:
+            continue
+        r = A._region_of(c, res, 1e-6)
+        pts = []
+        for p, th in res:
+            stick = tuple(q for q in range(3) if q not in p.motion["lift"] and q not in p.motion["slide"])
+            for end in (0, -1):
+                d = np.array([math.cos(th[end]), math.sin(th[end])])
+                pts.append(SupportPoint(p.points[end], d, float(d @ p.points[end]), p.forces[end],
+                                        tuple(p.motion["lift"]), tuple(p.motion["slide"]), stick))
+        ref_v = SupportPoints.from_points(pts)
+        np.testing.assert_array_equal(r.vertices.xy, ref_v.xy)
+        np.testing.assert_allclose(r.vertices.direction, ref_v.direction, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(r.vertices.upper, ref_v.upper, rtol=0, atol=1e-14 * c.scale)
+        np.testing.assert_array_equal(r.vertices.forces, ref_v.forces)
+        np.testing.assert_array_equal(r.vertices.state, ref_v.state)
+        inner = np.vstack([p.points[:-1] for p, _ in res])
+        np.testing.assert_array_equal(r.inner, inner)
+        assert r.pieces.body is r.inner  # stored once
+        ref_p = BoundaryPieces.from_pieces([p for p, _ in res], share=inner, stance=c)
+        assert r.pieces.types == ref_p.types
+        assert r.pieces.force_codes == ref_p.force_codes
+        seen.update(ref_p.types)
+        for name in ("contacts", "motion", "sliding", "starts", "body", "ends"):
+            np.testing.assert_array_equal(getattr(r.pieces, name), getattr(ref_p, name), err_msg=name)
+        for j in range(len(res)):
+            np.testing.assert_array_equal(r.pieces.forces_of(j), ref_p.forces_of(j))
+            np.testing.assert_array_equal(r.pieces.points_of(j), ref_p.points_of(j))
+            assert r.pieces.motion_of(j) == ref_p.motion_of(j)
+        assert r.pieces.stance is ref_p.stance or (r.pieces.stance is c and ref_p.stance is c)
+    assert seen == {"two-contact", "SSI", "SSS"}  # every kind of piece was compared

@@ -132,6 +132,13 @@ def _freeze_in_place(value):
     return value
 
 
+def _frozen_xy(arr) -> bool:
+    """Whether ``arr`` is a read-only float array of shape (n >= 1, 2) owning its memory: nobody can
+    change it, so a result may keep it instead of a copy."""
+    return (isinstance(arr, np.ndarray) and arr.dtype == np.float64 and arr.ndim == 2 and arr.shape[1] == 2
+            and len(arr) > 0 and arr.flags.owndata and not arr.flags.writeable)
+
+
 def _rebuild(cls, names, values):
     """Unpickle a stacked sequence without copying: the arrays are the unpickler's own (shared
     arrays, such as a region's ``inner`` and its pieces' ``body``, stay one array)."""
@@ -581,7 +588,10 @@ class Region:
         if self.status not in STATUSES:
             raise InputError(f"status must be one of {STATUSES}, got {self.status!r}")
         for name in ("inner", "outer", "unbounded_directions"):
-            arr = np.array(getattr(self, name), dtype=float).reshape(-1, 2) if len(getattr(self, name)) else np.zeros((0, 2))
+            arr = getattr(self, name)
+            if _frozen_xy(arr):  # read-only and its own memory: kept as it is (the analytic route)
+                continue
+            arr = np.array(arr, dtype=float).reshape(-1, 2) if len(arr) else np.zeros((0, 2))
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         if self.box is not None:

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
-from ..region import BoundaryPiece, Region, SupportPoint
+from ..region import BoundaryPiece, BoundaryPieces, Region, SupportPoints, _encode_forces
 from . import _kernels
 from . import sss as _sss
 from .planar import _two_contact_f
@@ -469,38 +469,80 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
     if len(pieces) == 1 and pieces[0].type == "two-contact" and np.allclose(pieces[0].points[0], pieces[0].points[1]):
         pt = pieces[0].points[:1].copy()
         return Region("degenerate", pt, pt.copy(), contacts, method="analytic", pieces=pieces, tol=tol)
-    # every point but each piece's last (the next piece's first) -- the boundary closes on itself
-    inner = np.vstack([p.points[:-1] for p in pieces])
-    all_pts = np.vstack([p.points for p in pieces])
-    outer = _outer_polygon(all_pts, np.concatenate([th for _, th in res]))
-    vertices = []
-    for p, th in res:
-        lift = tuple(int(c) for c in p.motion["lift"])
-        slide = tuple(int(c) for c in p.motion["slide"])
-        stick = tuple(c for c in range(3) if c not in lift and c not in slide)
-        for end in (0, -1):
-            xy = np.asarray(p.points[end], dtype=float)
-            de = np.array([math.cos(th[end]), math.sin(th[end])])
-            vertices.append(
-                SupportPoint(
-                    xy=xy,
-                    direction=de,
-                    upper=float(de[0] * xy[0] + de[1] * xy[1]),
-                    forces=np.asarray(p.forces[end], dtype=float),
-                    lift=lift,
-                    slide=slide,
-                    stick=stick,
-                )
-            )
+    return _region_of(contacts, res, tol)
+
+
+def _region_of(contacts: Contacts, res, tol: float) -> Region:
+    """The :class:`Region` of a boundary with at least two points, its support points and typed
+    pieces stacked here (what :meth:`SupportPoints.from_points` and
+    :meth:`BoundaryPieces.from_pieces` would build from one object per point and piece, the same
+    arrays) instead of through one Python object each.
+
+    Every piece's end points are support points, with the normals ``th`` of ``res`` at its ends;
+    the polygon through every point but each piece's last (the next piece's first) is ``inner``.
+    """
+    p = len(res)
+    npts = [len(q.points) for q, _ in res]
+    total = sum(npts) - p
+    inner = np.empty((total, 2))
+    ends = np.empty((p, 2))
+    all_pts = np.empty((total + p, 2))
+    theta = np.empty(total + p)
+    xy_v = np.empty((2 * p, 2))
+    th_v = np.empty(2 * p)
+    f_v = np.empty((2 * p, 3, 3))
+    state = np.empty((2 * p, 3), dtype=np.int8)
+    motion = np.empty((p, 3), dtype=np.int8)
+    members = np.zeros((p, 3), dtype=bool)
+    sliding = np.full((p, 3, 3), np.nan)
+    starts = np.empty(p + 1, dtype=np.int64)
+    a = b = 0
+    for j, (q, th) in enumerate(res):
+        n = npts[j]
+        inner[a : a + n - 1] = q.points[:-1]
+        ends[j] = q.points[-1]
+        all_pts[b : b + n] = q.points
+        theta[b : b + n] = th
+        starts[j] = a
+        a += n - 1
+        b += n
+        lift, slide = q.motion["lift"], q.motion["slide"]
+        st = [0 if c in lift else (1 if c in slide else 2) for c in range(3)]
+        state[2 * j] = state[2 * j + 1] = st
+        mo = [0 if c in lift else (2 if c in slide else 1) for c in range(3)]
+        motion[j] = mo
+        members[j, list(q.contacts)] = True
+        for c, d in q.sliding_directions.items():
+            sliding[j, int(c)] = d
+        xy_v[2 * j], xy_v[2 * j + 1] = q.points[0], q.points[-1]
+        th_v[2 * j], th_v[2 * j + 1] = th[0], th[-1]
+        f_v[2 * j], f_v[2 * j + 1] = q.forces[0], q.forces[-1]
+    starts[p] = a
+    outer = _outer_polygon(all_pts, theta)
+    direction = np.empty((2 * p, 2))
+    np.cos(th_v, out=direction[:, 0])
+    np.sin(th_v, out=direction[:, 1])
+    upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
+    vertices = SupportPoints(xy_v, direction, upper, f_v, state)
+    codes, data = [], []
+    for j, (q, _) in enumerate(res):
+        code, enc = _encode_forces(q.forces, contacts, bool((motion[j] == 2).all()))
+        codes.append(code)
+        data.append(enc)
+    inner.setflags(write=False)  # (a read-only array of its own: the Region keeps it, uncopied)
+    stacked = BoundaryPieces(
+        [q.type for q, _ in res], members, motion, sliding, starts, inner, ends, codes, data, [None] * p,
+        contacts if "sss" in codes else None,
+    )
     status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
     return Region(
         status,
         inner,
         outer,
         contacts,
-        vertices=tuple(vertices),
+        vertices=vertices,
         method="analytic",
-        pieces=pieces,
+        pieces=stacked,
         n_solves=0,
         tol=tol,
         converged=True,
