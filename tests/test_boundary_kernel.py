@@ -289,3 +289,49 @@ def test_compiled_dense_nodes_are_the_numpy_ones():
         # the coarse nodes (fraction 0) keep their slopes, the others have none
         at_node = np.isin(tn, Tn)
         assert np.array_equal(~np.isnan(dn).any(axis=1), at_node)
+
+
+@needs_numba
+def test_compiled_outer_polygon_is_the_numpy_one():
+    """The polygon of supporting lines, compiled and in numpy, on normals with repeats (shared
+    piece ends), near-repeats, a closing repeat ``theta_0 + 2 pi`` and a single line."""
+    from poise.boundary import assemble as A
+
+    rng = np.random.default_rng(13)
+    for trial in range(200):
+        n = int(rng.integers(2, 80))
+        th = np.sort(rng.uniform(0.0, 2 * np.pi, n))
+        if trial % 3 == 0:
+            th = np.sort(np.concatenate([th, th[rng.integers(0, n, n // 3 + 1)]]))
+        if trial % 5 == 0:
+            th[-1] = th[0] + 2 * np.pi
+        if trial % 7 == 0 and len(th) > 3:
+            th[2] = th[1] + 1e-13
+        if trial % 11 == 0:
+            th[:] = th[0]
+        P = rng.normal(size=(len(th), 2))
+        got, ref = A._outer_polygon(P, th), A._outer_polygon_np(P, th)
+        assert got.shape == ref.shape
+        np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-12)
+    # normals out of order take the numpy route's sort (both give the same polygon)
+    th = np.array([0.5, 0.1, 3.0, 4.0])
+    P = rng.normal(size=(4, 2))
+    np.testing.assert_array_equal(A._outer_polygon(P, th), A._outer_polygon_np(P, th))
+
+
+def test_outer_polygon_contains_a_convex_curve():
+    """The supporting lines at support points of an ellipse: every vertex lies outside it (or on
+    it) and on every line's inner side; the ellipse's support points lie inside the polygon."""
+    from poise.boundary import assemble as A
+
+    a, b = 2.0, 0.7
+    t = np.sort(np.random.default_rng(4).uniform(0, 2 * np.pi, 40))
+    c, s = np.cos(t), np.sin(t)
+    den = np.sqrt(a * a * c * c + b * b * s * s)
+    P = np.stack([a * a * c / den, b * b * s / den], axis=1)
+    V = A._outer_polygon(P, t)
+    assert len(V) == len(t)
+    d = np.stack([c, s], axis=1)
+    h = (d * P).sum(1)  # the support function at each normal
+    assert ((V @ d.T) <= h[None, :] + 1e-12).all()  # every vertex within every half-plane
+    assert ((V[:, 0] / a) ** 2 + (V[:, 1] / b) ** 2 >= 1 - 1e-12).all()  # outside the ellipse

@@ -171,7 +171,7 @@ def _compile():
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
-    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE
+    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
@@ -183,6 +183,7 @@ def _compile():
                 enc = numba.njit(cache=cache, nogil=True)(_sss_encode)
                 sag = numba.njit(cache=cache, nogil=True)(_sss_sag)
                 dense = numba.njit(cache=cache, nogil=True)(_sss_dense_nodes)
+                outer = numba.njit(cache=cache, nogil=True)(_outer_lines)
                 e = np.eye(3)
                 args = (np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3))
                 fn(*args, np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
@@ -191,10 +192,12 @@ def _compile():
                 sag(np.zeros((2, 2)), np.array([0.0, 0.1]), np.zeros(1))
                 dense(np.array([0.0, 0.1]), np.ones((2, 4)), np.ones((2, 4)), np.array([2], dtype=np.int64),
                       np.zeros(1), np.zeros((1, 4)), np.zeros((1, 4)), np.zeros(1, dtype=np.int64))
+                outer(np.zeros((2, 2)), np.array([0.0, 0.1]), np.zeros((2, 2)))
             _CONTINUE = cont
             _ENCODE = enc
             _SAG = sag
             _DENSE = dense
+            _OUTER = outer
             return fn
         except Exception:
             continue
@@ -204,6 +207,7 @@ def _compile():
     _ENCODE = None
     _SAG = None
     _DENSE = None
+    _OUTER = None
     return None
 
 
@@ -231,7 +235,7 @@ def _sss_encode(F, N, S, T, mu, phi, err):
             fs = F[p, i, 0] * S[i, 0] + F[p, i, 1] * S[i, 1] + F[p, i, 2] * S[i, 2]
             ft = F[p, i, 0] * T[i, 0] + F[p, i, 1] * T[i, 1] + F[p, i, 2] * T[i, 2]
             phi[p, i] = math.atan2(ft, fs)
-            r = math.hypot(fs, ft)  # cos and sin of that angle, without evaluating them
+            r = math.sqrt(fs * fs + ft * ft)  # cos and sin of that angle, without evaluating them
             if r > 0.0:
                 c = fs / r
                 s_ = ft / r
@@ -268,6 +272,12 @@ def _sss_encode(F, N, S, T, mu, phi, err):
 
 _SAG = None
 _DENSE = None
+_OUTER = None
+
+
+def outer_kernel():
+    """The compiled :func:`_outer_lines`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _OUTER if _STATE["kernel"] is not None else None
 
 
 def sag_kernel():
@@ -309,6 +319,46 @@ def _sss_sag(xy, t, out):
             out[q] = math.inf
         ca = cb
         sa = sb
+
+
+def _outer_lines(P, th, out):
+    """The polygon of supporting lines of ``poise.boundary.assemble._outer_polygon_np`` (the same
+    arithmetic) for normals ``th`` (n,) that never decrease: consecutive normals within ``1e-12``
+    give one line, and the line at each kept point ``p_a`` meets the next one's at
+    ``p_a + alpha (-sin, cos)(theta_a)``. Writes the kept vertices to ``out`` (n, 2) and returns
+    their number."""
+    n = th.shape[0]
+    keep = np.empty(n, dtype=np.int64)
+    m = 0
+    for a in range(n):
+        if a == 0 or th[a] - th[a - 1] > 1e-12:
+            keep[m] = a
+            m += 1
+    if n > 1 and m > 1 and (th[0] + 2 * math.pi - th[n - 1]) <= 1e-12 and keep[m - 1] == n - 1:
+        m -= 1
+    for q in range(m):
+        a = keep[q]
+        b = keep[q + 1] if q + 1 < m else keep[0]
+        ta = th[a]
+        dt = th[b] - ta if q + 1 < m else (th[b] + 2 * math.pi - ta)
+        ca = math.cos(ta)
+        sa = math.sin(ta)
+        cb = math.cos(th[b])
+        sb = math.sin(th[b])
+        sd = math.sin(dt)
+        vx = P[a, 0]
+        vy = P[a, 1]
+        if abs(sd) >= 1e-14:
+            alpha = (cb * (P[b, 0] - P[a, 0]) + sb * (P[b, 1] - P[a, 1])) / sd
+            wx = alpha * -sa + P[a, 0]
+            wy = alpha * ca + P[a, 1]
+            # (lines that are parallel to round-off meet nowhere: keep the point)
+            if math.isfinite(wx) and math.isfinite(wy):
+                vx = wx
+                vy = wy
+        out[q, 0] = vx
+        out[q, 1] = vy
+    return m
 
 
 def _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep):

@@ -384,6 +384,17 @@ def _sss_piece(pts, forces, N) -> BoundaryPiece:
 
 
 def _outer_polygon(points, theta):
+    """:func:`_outer_polygon_np`, in one compiled pass when the kernel is loaded (normals in order)."""
+    fast = _kernels.outer_kernel()
+    th = np.ascontiguousarray(theta, dtype=float)
+    if fast is None or len(th) < 2 or (th[1:] - th[:-1] < -1e-12).any():
+        return _outer_polygon_np(points, th)
+    out = np.empty((len(th), 2))
+    m = fast(np.ascontiguousarray(points, dtype=float), th, out)
+    return out[:m]
+
+
+def _outer_polygon_np(points, theta):
     """Polygon of the supporting lines ``d . x = d . p`` at the boundary points, ``d = (cos, sin)(theta)``.
 
     The points come counter-clockwise with increasing normal angles (any other order is sorted
