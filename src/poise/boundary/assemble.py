@@ -234,13 +234,17 @@ def _end_state(geom, piece: _Linear, end: int):
 
 
 def _sliding(forces, contacts_idx, N):
+    """``{contact: unit direction (3,)}``: each sliding contact starts to slide against the
+    tangential part of its force ``forces[c]`` (normals ``N``), on plain floats."""
     out = {}
+    F, Nl = forces.tolist(), N.tolist()
     for c in contacts_idx:
-        f = forces[c]
-        ft = f - (f @ N[c]) * N[c]
-        nt = np.linalg.norm(ft)
+        f, n = F[c], Nl[c]
+        fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
+        ft = [f[q] - fn * n[q] for q in range(3)]
+        nt = math.sqrt(ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2])
         if nt > 0:
-            out[int(c)] = -ft / nt
+            out[int(c)] = np.array([-v / nt for v in ft])
     return out
 
 
