@@ -2,6 +2,7 @@
 
     python benchmarks/bench_analytic.py            # 200 repeats (about 10 s)
     python benchmarks/bench_analytic.py --repeat 50
+    python benchmarks/bench_analytic.py --against /path/to/other/src --tripods 300   # A/B, see below
 
 Times, in one process and on the same scene:
 
@@ -15,6 +16,14 @@ Times, in one process and on the same scene:
 
 Prints a small table and writes ``benchmarks/results/analytic.json``. The target of issue 3 is a
 median of at most 2 ms for the analytic boundary.
+
+``--against SRC`` instead times this checkout's ``src`` against another source tree (an older
+commit's ``src``, e.g. from ``git worktree add`` or ``git archive``) on the same wide tame tripods
+(:func:`poise.testing.random_wide_tripod`): each tree in its own fresh process (so each imports its
+own poise and loads its own compiled kernel), both trees in every round and in alternating order
+(the machine's load hits both alike), the least time per stance over the rounds and ``--repeat``
+runs. It reports, per route (numba, numpy only), each tree's median / p90 / p99 / max and the
+per-stance ratios (other / this), and writes ``benchmarks/results/analytic_against.json``.
 """
 
 from __future__ import annotations
@@ -71,6 +80,93 @@ def _time(fn, repeat: int) -> np.ndarray:
     return out * 1e3
 
 
+#: The timing worker of ``--against``: run as ``python -c`` with the source tree first on the path.
+_WORKER = r"""
+import json, os, sys, time
+for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(v, "1")
+src, route, n, tol, repeat, seed = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), int(sys.argv[5]), int(sys.argv[6])
+sys.path.insert(0, src)
+import numpy as np
+import poise
+if not os.path.realpath(poise.__file__).startswith(os.path.realpath(src)):
+    sys.exit(f"poise imported from {poise.__file__}, not from {src}")
+from poise.boundary import _kernels, analytic_region
+from poise.testing import random_wide_tripod
+if route == "numba":
+    if _kernels.kernel() is None:
+        sys.exit("the compiled kernel is not available in " + src)
+else:
+    _kernels._STATE.update(tried=True, kernel=None)
+cs = [random_wide_tripod(np.random.default_rng([seed, 3, i])) for i in range(n)]
+for c in cs[:20]:
+    analytic_region(c, tol=tol)  # warm up
+out = []
+for c in cs:
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        analytic_region(c, tol=tol)
+        best = min(best, time.perf_counter() - t0)
+    out.append(best * 1e3)
+print(json.dumps(out))
+"""
+
+
+def _stats(ms) -> dict:
+    ms = np.asarray(ms)
+    return {"median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
+            "p99_ms": float(np.percentile(ms, 99)), "max_ms": float(ms.max())}
+
+
+def against(args) -> int:
+    """``--against SRC``: this checkout's src and SRC, timed in alternating fresh processes."""
+    import subprocess
+
+    trees = {"this": str(HERE.parent / "src"), "other": str(Path(args.against).resolve())}
+    if not (Path(trees["other"]) / "poise" / "__init__.py").exists():
+        print(f"--against {args.against}: no poise package there (give the tree's src directory)", file=sys.stderr)
+        return 2
+    result = {"this": trees["this"], "other": trees["other"], "tripods": args.tripods, "tol": args.tol,
+              "rounds": args.rounds, "repeat": args.against_repeat, "seed": args.seed,
+              "load_average_start": list(os.getloadavg()) if hasattr(os, "getloadavg") else None, "routes": {}}
+    for route in args.routes.split(","):
+        times = {name: [] for name in trees}
+        for rnd in range(args.rounds):
+            for name in (("this", "other") if rnd % 2 == 0 else ("other", "this")):
+                cmd = [sys.executable, "-c", _WORKER, trees[name], route, str(args.tripods), repr(args.tol),
+                       str(args.against_repeat), str(args.seed)]
+                env = dict(os.environ, POISE_NUMBA="1" if route == "numba" else "0")
+                done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+                if done.returncode:
+                    print(done.stderr, file=sys.stderr)
+                    return 1
+                times[name].append(json.loads(done.stdout))
+        best = {name: np.min(np.array(t), axis=0) for name, t in times.items()}
+        ratio = best["other"] / best["this"]
+        row = {name: _stats(best[name]) for name in trees}
+        row["ratio_other_over_this"] = {
+            "per_stance_median": float(np.median(ratio)), "per_stance_p10": float(np.percentile(ratio, 10)),
+            "per_stance_p90": float(np.percentile(ratio, 90)),
+            **{f"of_{q}": row["other"][f"{q}_ms"] / row["this"][f"{q}_ms"] for q in ("median", "p90", "p99", "max")},
+        }
+        result["routes"][route] = row
+        print(f"{route}, {args.tripods} wide tripods, tol {args.tol:g} (least of {args.rounds} rounds x {args.against_repeat} runs):")
+        for name in trees:
+            st = row[name]
+            print(f"  {name:5s} median {st['median_ms']:.3f}  p90 {st['p90_ms']:.3f}  p99 {st['p99_ms']:.3f}  "
+                  f"max {st['max_ms']:.3f} ms   ({trees[name]})")
+        rt = row["ratio_other_over_this"]
+        print(f"  other / this: per stance median {rt['per_stance_median']:.3f} (p10 {rt['per_stance_p10']:.3f}, "
+              f"p90 {rt['per_stance_p90']:.3f}); of the medians {rt['of_median']:.3f}, p90 {rt['of_p90']:.3f}, "
+              f"p99 {rt['of_p99']:.3f}, max {rt['of_max']:.3f}")
+    out = Path(args.out if args.out != str(HERE / "results" / "analytic.json") else HERE / "results" / "analytic_against.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1))
+    print(f"wrote {out}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=200, help="timed runs of the analytic boundary (default 200)")
@@ -78,7 +174,15 @@ def main(argv=None) -> int:
     ap.add_argument("--scene", default="paper-experiment")
     ap.add_argument("--tol", type=float, default=1e-7, help="SSS sampling tolerance relative to the region's size")
     ap.add_argument("--out", default=str(HERE / "results" / "analytic.json"))
+    ap.add_argument("--against", metavar="SRC", help="time this checkout's src against another source tree")
+    ap.add_argument("--tripods", type=int, default=300, help="--against: wide tame tripods (default 300)")
+    ap.add_argument("--rounds", type=int, default=2, help="--against: rounds, each tree once per round (default 2)")
+    ap.add_argument("--against-repeat", type=int, default=3, help="--against: runs per stance and round (default 3)")
+    ap.add_argument("--routes", default="numba,numpy", help="--against: comma-separated routes (numba, numpy)")
+    ap.add_argument("--seed", type=int, default=0, help="--against: seed of the tripods")
     args = ap.parse_args(argv)
+    if args.against:
+        return against(args)
 
     c = poise.scene(args.scene)
     r = analytic_region(c, tol=args.tol)  # (compiles the numba kernel on first use, if installed)

@@ -335,3 +335,35 @@ def test_outer_polygon_contains_a_convex_curve():
     h = (d * P).sum(1)  # the support function at each normal
     assert ((V @ d.T) <= h[None, :] + 1e-12).all()  # every vertex within every half-plane
     assert ((V[:, 0] / a) ** 2 + (V[:, 1] / b) ** 2 >= 1 - 1e-12).all()  # outside the ellipse
+
+
+@needs_numba
+def test_compiled_force_polish_is_the_numpy_one():
+    """The Gauss-Newton polish of eq. 4a-4b, compiled and in numpy, from SSS states whose dual
+    residual was left at 1e-7 (forces off eq. 1 by about that): the same forces to rounding, on
+    their cone boundaries, and balancing the weight to round-off."""
+    from poise.boundary import _sss_newton as SN
+
+    rng = np.random.default_rng(14)
+    done = 0
+    for c in [random_tame_tripod(rng) for _ in range(10)]:
+        for geom, theta, y in _arc_states(c):
+            if len(theta) < 8:
+                continue
+            pick = rng.choice(len(theta), 8, replace=False)
+            _, _, lam, u, _, _ = S._batch(geom, theta[pick], y[pick] + 1e-7 * rng.normal(size=(8, 4)), iters=0,
+                                          ftol=np.inf, slopes=False)
+            got = SN._polish_primal(geom, lam, u)
+            ref = SN._polish_primal_np(geom, lam, u)
+            np.testing.assert_allclose(got[0], ref[0], rtol=1e-10, atol=1e-13)
+            for a, b in zip(got[1], ref[1]):
+                np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+            assert (SN._primal_residual(geom, *got) <= 1e-12).all()
+            ux, uy, uz = got[1]
+            for k in range(3):  # u_k = n_k + mu_k (unit tangent): on the cone boundary
+                uk = np.stack([ux[k], uy[k], uz[k]], axis=1)
+                un = uk @ geom.N[k]
+                ut = np.linalg.norm(uk - un[:, None] * geom.N[k], axis=1)
+                np.testing.assert_allclose(ut, geom.mu[k] * un, rtol=1e-12)
+            done += 1
+    assert done >= 5

@@ -171,7 +171,7 @@ def _compile():
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
-    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER
+    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER, _POLISH
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
@@ -184,6 +184,7 @@ def _compile():
                 sag = numba.njit(cache=cache, nogil=True)(_sss_sag)
                 dense = numba.njit(cache=cache, nogil=True)(_sss_dense_nodes)
                 outer = numba.njit(cache=cache, nogil=True)(_outer_lines)
+                polish = numba.njit(cache=cache, nogil=True)(_sss_polish)
                 e = np.eye(3)
                 args = (np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3))
                 fn(*args, np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
@@ -193,11 +194,13 @@ def _compile():
                 dense(np.array([0.0, 0.1]), np.ones((2, 4)), np.ones((2, 4)), np.array([2], dtype=np.int64),
                       np.zeros(1), np.zeros((1, 4)), np.zeros((1, 4)), np.zeros(1, dtype=np.int64))
                 outer(np.zeros((2, 2)), np.array([0.0, 0.1]), np.zeros((2, 2)))
+                polish(*args, np.ones((3, 1)), np.ones((3, 3, 1)), 1, np.zeros((3, 1)), np.zeros((3, 3, 1)))
             _CONTINUE = cont
             _ENCODE = enc
             _SAG = sag
             _DENSE = dense
             _OUTER = outer
+            _POLISH = polish
             return fn
         except Exception:
             continue
@@ -208,6 +211,7 @@ def _compile():
     _SAG = None
     _DENSE = None
     _OUTER = None
+    _POLISH = None
     return None
 
 
@@ -273,6 +277,12 @@ def _sss_encode(F, N, S, T, mu, phi, err):
 _SAG = None
 _DENSE = None
 _OUTER = None
+_POLISH = None
+
+
+def polish_kernel():
+    """The compiled :func:`_sss_polish`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _POLISH if _STATE["kernel"] is not None else None
 
 
 def outer_kernel():
@@ -359,6 +369,73 @@ def _outer_lines(P, th, out):
         out[q, 0] = vx
         out[q, 1] = vy
     return m
+
+
+def _sss_polish(X, N, S, T, mu, lam, u, iters, lam_out, u_out):
+    """Gauss-Newton on the forces ``lambda_i u_i(phi_i)`` so that eq. 4a-4b hold to round-off,
+    point by point (``poise.boundary._sss_newton._polish_primal_np``, the same steps): ``lam``
+    (3, m) and ``u`` (3 components, 3 contacts, m) in, the polished pair into ``lam_out`` and
+    ``u_out``. Each step is the minimum-norm one, ``J^T (J J^T)^-1 r`` over ``(lambda, phi)``
+    (four residuals, six unknowns); a singular ``J J^T`` leaves nan (the caller drops the point)."""
+    m = lam.shape[1]
+    phi = np.empty(3)
+    lm = np.empty(3)
+    U = np.empty((3, 3))
+    dU = np.empty((3, 3))
+    g = np.empty(3)
+    dg = np.empty(3)
+    J = np.empty((4, 6))
+    r = np.empty(4)
+    A = np.empty((4, 5))
+    for p in range(m):
+        for i in range(3):
+            ut = u[0, i, p] * T[i, 0] + u[1, i, p] * T[i, 1] + u[2, i, p] * T[i, 2]
+            us = u[0, i, p] * S[i, 0] + u[1, i, p] * S[i, 1] + u[2, i, p] * S[i, 2]
+            phi[i] = math.atan2(ut, us)
+            lm[i] = lam[i, p]
+        for it in range(iters + 1):
+            for i in range(3):
+                c = math.cos(phi[i])
+                s_ = math.sin(phi[i])
+                for q in range(3):
+                    U[i, q] = N[i, q] + mu[i] * (c * S[i, q] + s_ * T[i, q])
+                    dU[i, q] = mu[i] * (-s_ * S[i, q] + c * T[i, q])
+                g[i] = X[i, 0] * U[i, 1] - X[i, 1] * U[i, 0]
+                dg[i] = X[i, 0] * dU[i, 1] - X[i, 1] * dU[i, 0]
+            if it == iters:
+                break
+            for q in range(3):
+                r[q] = lm[0] * U[0, q] + lm[1] * U[1, q] + lm[2] * U[2, q]
+            r[3] = lm[0] * g[0] + lm[1] * g[1] + lm[2] * g[2]
+            r[2] -= 1.0
+            for i in range(3):
+                for q in range(3):
+                    J[q, i] = U[i, q]
+                    J[q, 3 + i] = lm[i] * dU[i, q]
+                J[3, i] = g[i]
+                J[3, 3 + i] = lm[i] * dg[i]
+            for a in range(4):
+                for b in range(4):
+                    acc = 0.0
+                    for c6 in range(6):
+                        acc += J[a, c6] * J[b, c6]
+                    A[a, b] = acc
+                A[a, 4] = r[a]
+            if not _solve4(A):
+                for i in range(3):
+                    lm[i] = math.nan
+                    phi[i] = math.nan
+                continue
+            for c6 in range(6):
+                st = J[0, c6] * A[0, 4] + J[1, c6] * A[1, 4] + J[2, c6] * A[2, 4] + J[3, c6] * A[3, 4]
+                if c6 < 3:
+                    lm[c6] -= st
+                else:
+                    phi[c6 - 3] -= st
+        for i in range(3):
+            lam_out[i, p] = lm[i]
+            for q in range(3):
+                u_out[q, i, p] = U[i, q]
 
 
 def _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep):

@@ -270,6 +270,21 @@ def newton(geom: Geometry, theta, y0, *, iters: int = 30, ftol: float = 1e-13, f
 
 
 def _polish_primal(geom, lam, u, iters: int = 4):
+    """:func:`_polish_primal_np`, point by point in compiled code when the kernel is loaded."""
+    fast = _kernels.polish_kernel()
+    if fast is None:
+        return _polish_primal_np(geom, lam, u, iters)
+    m = lam.shape[1]
+    uu = np.empty((3, 3, m))
+    for a_ in range(3):
+        uu[a_] = u[a_]
+    lam_out, u_out = np.empty((3, m)), np.empty((3, 3, m))
+    with np.errstate(all="ignore"):
+        fast(geom.X, geom.N, geom.S, geom.T, geom.mu, np.ascontiguousarray(lam, dtype=float), uu, iters, lam_out, u_out)
+    return lam_out, (u_out[0], u_out[1], u_out[2])
+
+
+def _polish_primal_np(geom, lam, u, iters: int = 4):
     """Gauss-Newton on the forces ``lambda_i u_i(phi_i)`` so that eq. 4a-4b hold to round-off.
 
     Used where the dual residual is limited by conditioning (a vanishing ``c_k``): the
