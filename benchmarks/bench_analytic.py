@@ -179,7 +179,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=2, help="--against: rounds, each tree once per round (default 2)")
     ap.add_argument("--against-repeat", type=int, default=3, help="--against: runs per stance and round (default 3)")
     ap.add_argument("--routes", default="numba,numpy", help="--against: comma-separated routes (numba, numpy)")
-    ap.add_argument("--seed", type=int, default=0, help="--against: seed of the tripods")
+    ap.add_argument("--seed", type=int, default=11, help="--against: seed of the tripods (default 11, as bench_wide)")
     args = ap.parse_args(argv)
     if args.against:
         return against(args)
