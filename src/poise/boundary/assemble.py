@@ -497,42 +497,33 @@ def _region_of(contacts: Contacts, res, tol: float) -> Region:
     the polygon through every point but each piece's last (the next piece's first) is ``inner``.
     """
     p = len(res)
-    npts = [len(q.points) for q, _ in res]
-    total = sum(npts) - p
-    inner = np.empty((total, 2))
-    ends = np.empty((p, 2))
-    all_pts = np.empty((total + p, 2))
-    theta = np.empty(total + p)
-    xy_v = np.empty((2 * p, 2))
-    th_v = np.empty(2 * p)
-    f_v = np.empty((2 * p, 3, 3))
-    state = np.empty((2 * p, 3), dtype=np.int8)
-    motion = np.empty((p, 3), dtype=np.int8)
+    pts = [q.points for q, _ in res]
+    npts = [len(x) for x in pts]
+    inner = np.concatenate([x[:-1] for x in pts])
+    all_pts = np.concatenate(pts)
+    theta = np.concatenate([th for _, th in res])
+    ends = np.array([x[-1] for x in pts])
+    starts = np.zeros(p + 1, dtype=np.int64)
+    np.cumsum([n - 1 for n in npts], out=starts[1:])
+    first = starts[:-1] + np.arange(p)  # each piece's first and last point in all_pts
+    ends_at = np.empty(2 * p, dtype=np.int64)
+    ends_at[0::2] = first
+    ends_at[1::2] = first + np.array(npts) - 1
+    xy_v, th_v = all_pts[ends_at], theta[ends_at]
+    f_v = np.concatenate([q.forces[[0, -1]] for q, _ in res])
+    st_rows, mo_rows = [], []
     members = np.zeros((p, 3), dtype=bool)
     sliding = np.full((p, 3, 3), np.nan)
-    starts = np.empty(p + 1, dtype=np.int64)
-    a = b = 0
-    for j, (q, th) in enumerate(res):
-        n = npts[j]
-        inner[a : a + n - 1] = q.points[:-1]
-        ends[j] = q.points[-1]
-        all_pts[b : b + n] = q.points
-        theta[b : b + n] = th
-        starts[j] = a
-        a += n - 1
-        b += n
+    for j, (q, _) in enumerate(res):
         lift, slide = q.motion["lift"], q.motion["slide"]
         st = [0 if c in lift else (1 if c in slide else 2) for c in range(3)]
-        state[2 * j] = state[2 * j + 1] = st
-        mo = [0 if c in lift else (2 if c in slide else 1) for c in range(3)]
-        motion[j] = mo
+        st_rows += [st, st]
+        mo_rows.append([0 if c in lift else (2 if c in slide else 1) for c in range(3)])
         members[j, list(q.contacts)] = True
         for c, d in q.sliding_directions.items():
             sliding[j, int(c)] = d
-        xy_v[2 * j], xy_v[2 * j + 1] = q.points[0], q.points[-1]
-        th_v[2 * j], th_v[2 * j + 1] = th[0], th[-1]
-        f_v[2 * j], f_v[2 * j + 1] = q.forces[0], q.forces[-1]
-    starts[p] = a
+    state = np.array(st_rows, dtype=np.int8)
+    motion = np.array(mo_rows, dtype=np.int8)
     outer = _outer_polygon(all_pts, theta)
     direction = np.empty((2 * p, 2))
     np.cos(th_v, out=direction[:, 0])
@@ -541,7 +532,7 @@ def _region_of(contacts: Contacts, res, tol: float) -> Region:
     vertices = SupportPoints(xy_v, direction, upper, f_v, state)
     codes, data = [], []
     for j, (q, _) in enumerate(res):
-        code, enc = _encode_forces(q.forces, contacts, bool((motion[j] == 2).all()))
+        code, enc = _encode_forces(q.forces, contacts, all(v == 2 for v in mo_rows[j]))
         codes.append(code)
         data.append(enc)
     inner.setflags(write=False)  # (a read-only array of its own: the Region keeps it, uncopied)
