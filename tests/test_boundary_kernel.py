@@ -367,3 +367,18 @@ def test_compiled_force_polish_is_the_numpy_one():
                 np.testing.assert_allclose(ut, geom.mu[k] * un, rtol=1e-12)
             done += 1
     assert done >= 5
+
+
+@needs_numba
+def test_kernel_rejects_a_vanishing_dual_instead_of_raising():
+    """A state whose dual ``c_0`` has no tangential part (``|c_t| = 0``: its direction, and the
+    generator, undefined) is a point that did not converge, on both routes -- not a
+    ZeroDivisionError from compiled code."""
+    e = np.eye(3)
+    X = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # x_0 = 0: c_0 = a exactly
+    geom = S.Geometry(X, np.tile(e[2], (3, 1)), np.tile(e[0], (3, 1)), np.tile(e[1], (3, 1)), np.full(3, 0.5))
+    theta = np.array([0.3, 1.1])
+    y = np.array([[0.0, 0.0, 1.0, 0.2], [0.0, 0.0, 2.0, -0.4]])  # a = (0, 0, a_z): c_0 = a along n_0
+    for iters in (0, 3):
+        ref, fast = _both(geom, theta, y, iters=iters, ftol=1e-13, slopes=True)
+        assert not fast[1].any() and not ref[1].any()

@@ -165,6 +165,9 @@ def _spawn_background(marker: Path) -> bool:
 
 
 def _compile():
+    # error_model="numpy": a float division by zero gives inf or nan (which every kernel's checks
+    # reject: the point is not converged) instead of raising from compiled code, and no branch
+    # per division
     if numba_disabled():
         return None
     try:
@@ -176,15 +179,15 @@ def _compile():
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (numba's own warnings, e.g. an unwritable cache)
-                _solve4 = numba.njit(cache=cache, nogil=True)(_solve4_py)
-                fn = numba.njit(cache=cache, nogil=True)(_sss_newton)
+                _solve4 = numba.njit(cache=cache, nogil=True, error_model="numpy")(_solve4_py)
+                fn = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_newton)
                 _newton_jit = fn
-                cont = numba.njit(cache=cache, nogil=True)(_sss_continue)
-                enc = numba.njit(cache=cache, nogil=True)(_sss_encode)
-                sag = numba.njit(cache=cache, nogil=True)(_sss_sag)
-                dense = numba.njit(cache=cache, nogil=True)(_sss_dense_nodes)
-                outer = numba.njit(cache=cache, nogil=True)(_outer_lines)
-                polish = numba.njit(cache=cache, nogil=True)(_sss_polish)
+                cont = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_continue)
+                enc = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_encode)
+                sag = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_sag)
+                dense = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_dense_nodes)
+                outer = numba.njit(cache=cache, nogil=True, error_model="numpy")(_outer_lines)
+                polish = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_polish)
                 e = np.eye(3)
                 args = (np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3))
                 fn(*args, np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
