@@ -643,14 +643,21 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
                 G[k] = GN[k] - mk * (p * GS[k] + q * GT[k])
                 J[k, 0], J[k, 1], J[k, 2], J[k, 3] = U[k, 0], U[k, 1], U[k, 2], G[k]
             # eq. 9: det of the columns q_k = (u_x, u_y, g)_k; cofactor K_k = q_{k+1} x q_{k+2}
+            kx = U[1, 1] * G[2] - G[1] * U[2, 1]
+            ky = G[1] * U[2, 0] - U[1, 0] * G[2]
+            kg = U[1, 0] * U[2, 1] - U[1, 1] * U[2, 0]
+            F[3] = U[0, 0] * kx + U[0, 1] * ky + G[0] * kg
+            res = max(abs(F[0]), abs(F[1]), abs(F[2]), abs(F[3]))
+            conv = res <= max(ftol, 1e-16 / ctmin)
+            stop = conv or it == iters or not math.isfinite(res)
+            if stop and not slopes:
+                break  # (the last row of J is needed only for a step or the slopes)
             for k in range(3):
                 k1 = (k + 1) % 3
                 k2 = (k + 2) % 3
                 kx = U[k1, 1] * G[k2] - G[k1] * U[k2, 1]
                 ky = G[k1] * U[k2, 0] - U[k1, 0] * G[k2]
                 kg = U[k1, 0] * U[k2, 1] - U[k1, 1] * U[k2, 0]
-                if k == 0:
-                    F[3] = U[0, 0] * kx + U[0, 1] * ky + G[0] * kg
                 # d q_k / d p = -mu (s_x, s_y, x s_y - y s_x), the same with t for q
                 mk = mu[k]
                 dp = -mk * (kx * S[k, 0] + ky * S[k, 1] + kg * GS[k])
@@ -665,9 +672,7 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
             J[3, 3] = W[0, 1] * X[0, 0] - W[0, 0] * X[0, 1]
             J[3, 3] += W[1, 1] * X[1, 0] - W[1, 0] * X[1, 1]
             J[3, 3] += W[2, 1] * X[2, 0] - W[2, 0] * X[2, 1]
-            res = max(abs(F[0]), abs(F[1]), abs(F[2]), abs(F[3]))
-            conv = res <= max(ftol, 1e-16 / ctmin)
-            if conv or it == iters or not math.isfinite(res):
+            if stop:
                 break
             # -- Newton step: J s = F --------------------------------------------------------
             for r in range(4):
