@@ -556,19 +556,28 @@ def seed_dual(geom: Geometry, theta: float):
     import clarabel
     import scipy.sparse as sp
 
-    d1, d2 = np.cos(theta), np.sin(theta)
-    m0 = np.array([d2, -d1, 0.0])
-    A_rows, b_rows = [], []
-    for i in range(3):
-        R = np.vstack([geom.N[i] / geom.mu[i], geom.S[i], geom.T[i]])
-        Ai = np.column_stack([np.eye(3), np.array([-geom.X[i, 1], geom.X[i, 0], 0.0])])  # c = Ai y + k
-        k = np.cross(geom.X[i], m0)
-        A_rows.append(-R @ Ai)
-        b_rows.append(R @ k)
-    A = sp.csc_matrix(np.vstack(A_rows))
-    bb = np.concatenate(b_rows)
+    d1, d2 = math.cos(theta), math.sin(theta)
+    X = geom.X
+    # per contact i the rows R_i = (n_i / mu_i, s_i, t_i) of c_i = A_i y + k_i, with
+    # A_i = [I | (-y_i, x_i, 0)] and k_i = x_i x m0, m0 = (sin, -cos, 0): rows -R_i A_i, offsets R_i k_i
+    R = np.empty((3, 3, 3))  # (contact, row, component)
+    R[:, 0] = geom.N / geom.mu[:, None]
+    R[:, 1] = geom.S
+    R[:, 2] = geom.T
+    v = np.zeros((3, 3))
+    v[:, 0], v[:, 1] = -X[:, 1], X[:, 0]
+    k = np.empty((3, 3))  # x_i x (d2, -d1, 0)
+    k[:, 0], k[:, 1], k[:, 2] = X[:, 2] * d1, X[:, 2] * d2, -X[:, 0] * d1 - X[:, 1] * d2
+    dense = np.empty((9, 4))
+    dense[:, :3] = -R.reshape(9, 3)
+    dense[:, 3] = -np.einsum("irc,ic->ir", R, v).reshape(9)
+    bb = np.einsum("irc,ic->ir", R, k).reshape(9)
+    # the CSC form of ``dense`` (its nonzeros, column by column), without scipy's dense conversion
+    nz = dense.T != 0
+    cols, rows = np.nonzero(nz)
+    A = sp.csc_matrix((dense.T[nz], rows, np.concatenate([[0], np.cumsum(nz.sum(axis=1))])), shape=(9, 4))
     q = np.array([0.0, 0.0, 1.0, 0.0])
-    P = sp.csc_matrix((4, 4))
+    P = sp.csc_matrix((np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(5, dtype=np.int64)), shape=(4, 4))
     st = clarabel.DefaultSettings()
     st.verbose = False
     st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = 1e-11
