@@ -244,3 +244,141 @@ def test_poise_numba_0_is_respected_when_work_accumulates(tmp_path):
         "print(_kernels.active() is None, _kernels._STATE['tried'])\n"
     )
     assert _run_py(code, tmp_path, POISE_NUMBA="0").split() == ["True", "True"]
+
+
+@needs_numba
+def test_compiled_sag_bound_is_the_numpy_one():
+    """The compiled :func:`_sss_trace._sag_all` against its numpy oracle, on random support points,
+    turns of pi or more and zero-length chords (to rounding: cos, sin and tan are libm's)."""
+    from poise.boundary import _sss_trace as TR
+
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        m = int(rng.integers(2, 60))
+        t = np.sort(rng.uniform(0.0, 8.0, m))
+        xy = rng.normal(size=(m, 2))
+        xy[rng.integers(0, m)] = xy[0]  # a repeated point (a zero chord)
+        got, ref = TR._sag_all(xy, t), TR._sag_all_np(xy, t)
+        assert got.shape == ref.shape == (m - 1,)
+        assert np.array_equal(np.isinf(got), np.isinf(ref))
+        fin = np.isfinite(ref)
+        assert np.allclose(got[fin], ref[fin], rtol=1e-12, atol=1e-300)
+    # a zero turn between distinct points: no triangle, the cap (0) bounds it
+    assert TR._sag_all(np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([0.3, 0.3]))[0] == 0.0
+
+
+@needs_numba
+def test_compiled_dense_nodes_are_the_numpy_ones():
+    """The dense level's normals, Hermite guesses and slopes, compiled and in numpy: the same
+    arithmetic in the same order, so the same numbers."""
+    from poise.boundary import _sss_trace as TR
+
+    rng = np.random.default_rng(12)
+    for _ in range(60):
+        m = int(rng.integers(1, 48))
+        Tn = np.sort(rng.uniform(-1.0, 4.0, m + 1))
+        Yn, Dn = rng.normal(size=(m + 1, 4)), rng.normal(size=(m + 1, 4))
+        nsub = rng.integers(1, 30, m)
+        got, ref = TR._dense_nodes(Tn, Yn, Dn, nsub), TR._dense_nodes_np(Tn, Yn, Dn, nsub)
+        for a, b in zip(got, ref):
+            assert a.shape == b.shape
+            np.testing.assert_allclose(a, b, rtol=1e-15, atol=0, equal_nan=True)
+        tn, _, dn, rep = got
+        assert len(tn) == nsub.sum() - 1 and (np.diff(tn) > 0).all()
+        assert (Tn[rep] <= tn).all() and (tn < Tn[rep + 1]).all()
+        # the coarse nodes (fraction 0) keep their slopes, the others have none
+        at_node = np.isin(tn, Tn)
+        assert np.array_equal(~np.isnan(dn).any(axis=1), at_node)
+
+
+@needs_numba
+def test_compiled_outer_polygon_is_the_numpy_one():
+    """The polygon of supporting lines, compiled and in numpy, on normals with repeats (shared
+    piece ends), near-repeats, a closing repeat ``theta_0 + 2 pi`` and a single line."""
+    from poise.boundary import assemble as A
+
+    rng = np.random.default_rng(13)
+    for trial in range(200):
+        n = int(rng.integers(2, 80))
+        th = np.sort(rng.uniform(0.0, 2 * np.pi, n))
+        if trial % 3 == 0:
+            th = np.sort(np.concatenate([th, th[rng.integers(0, n, n // 3 + 1)]]))
+        if trial % 5 == 0:
+            th[-1] = th[0] + 2 * np.pi
+        if trial % 7 == 0 and len(th) > 3:
+            th[2] = th[1] + 1e-13
+        if trial % 11 == 0:
+            th[:] = th[0]
+        P = rng.normal(size=(len(th), 2))
+        got, ref = A._outer_polygon(P, th), A._outer_polygon_np(P, th)
+        assert got.shape == ref.shape
+        np.testing.assert_allclose(got, ref, rtol=1e-11, atol=1e-12)
+    # normals out of order take the numpy route's sort (both give the same polygon)
+    th = np.array([0.5, 0.1, 3.0, 4.0])
+    P = rng.normal(size=(4, 2))
+    np.testing.assert_array_equal(A._outer_polygon(P, th), A._outer_polygon_np(P, th))
+
+
+def test_outer_polygon_contains_a_convex_curve():
+    """The supporting lines at support points of an ellipse: every vertex lies outside it (or on
+    it) and on every line's inner side; the ellipse's support points lie inside the polygon."""
+    from poise.boundary import assemble as A
+
+    a, b = 2.0, 0.7
+    t = np.sort(np.random.default_rng(4).uniform(0, 2 * np.pi, 40))
+    c, s = np.cos(t), np.sin(t)
+    den = np.sqrt(a * a * c * c + b * b * s * s)
+    P = np.stack([a * a * c / den, b * b * s / den], axis=1)
+    V = A._outer_polygon(P, t)
+    assert len(V) == len(t)
+    d = np.stack([c, s], axis=1)
+    h = (d * P).sum(1)  # the support function at each normal
+    assert ((V @ d.T) <= h[None, :] + 1e-12).all()  # every vertex within every half-plane
+    assert ((V[:, 0] / a) ** 2 + (V[:, 1] / b) ** 2 >= 1 - 1e-12).all()  # outside the ellipse
+
+
+@needs_numba
+def test_compiled_force_polish_is_the_numpy_one():
+    """The Gauss-Newton polish of eq. 4a-4b, compiled and in numpy, from SSS states whose dual
+    residual was left at 1e-7 (forces off eq. 1 by about that): the same forces to rounding, on
+    their cone boundaries, and balancing the weight to round-off."""
+    from poise.boundary import _sss_newton as SN
+
+    rng = np.random.default_rng(14)
+    done = 0
+    for c in [random_tame_tripod(rng) for _ in range(10)]:
+        for geom, theta, y in _arc_states(c):
+            if len(theta) < 8:
+                continue
+            pick = rng.choice(len(theta), 8, replace=False)
+            _, _, lam, u, _, _ = S._batch(geom, theta[pick], y[pick] + 1e-7 * rng.normal(size=(8, 4)), iters=0,
+                                          ftol=np.inf, slopes=False)
+            got = SN._polish_primal(geom, lam, u)
+            ref = SN._polish_primal_np(geom, lam, u)
+            np.testing.assert_allclose(got[0], ref[0], rtol=1e-10, atol=1e-13)
+            for a, b in zip(got[1], ref[1]):
+                np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+            assert (SN._primal_residual(geom, *got) <= 1e-12).all()
+            ux, uy, uz = got[1]
+            for k in range(3):  # u_k = n_k + mu_k (unit tangent): on the cone boundary
+                uk = np.stack([ux[k], uy[k], uz[k]], axis=1)
+                un = uk @ geom.N[k]
+                ut = np.linalg.norm(uk - un[:, None] * geom.N[k], axis=1)
+                np.testing.assert_allclose(ut, geom.mu[k] * un, rtol=1e-12)
+            done += 1
+    assert done >= 5
+
+
+@needs_numba
+def test_kernel_rejects_a_vanishing_dual_instead_of_raising():
+    """A state whose dual ``c_0`` has no tangential part (``|c_t| = 0``: its direction, and the
+    generator, undefined) is a point that did not converge, on both routes -- not a
+    ZeroDivisionError from compiled code."""
+    e = np.eye(3)
+    X = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # x_0 = 0: c_0 = a exactly
+    geom = S.Geometry(X, np.tile(e[2], (3, 1)), np.tile(e[0], (3, 1)), np.tile(e[1], (3, 1)), np.full(3, 0.5))
+    theta = np.array([0.3, 1.1])
+    y = np.array([[0.0, 0.0, 1.0, 0.2], [0.0, 0.0, 2.0, -0.4]])  # a = (0, 0, a_z): c_0 = a along n_0
+    for iters in (0, 3):
+        ref, fast = _both(geom, theta, y, iters=iters, ftol=1e-13, slopes=True)
+        assert not fast[1].any() and not ref[1].any()

@@ -165,29 +165,45 @@ def _spawn_background(marker: Path) -> bool:
 
 
 def _compile():
+    # error_model="numpy": a float division by zero gives inf or nan (which every kernel's checks
+    # reject: the point is not converged) instead of raising from compiled code, and no branch
+    # per division
     if numba_disabled():
         return None
     try:
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
-    global _solve4, _newton_jit, _CONTINUE, _ENCODE
+    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER, _POLISH
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (numba's own warnings, e.g. an unwritable cache)
-                _solve4 = numba.njit(cache=cache, nogil=True)(_solve4_py)
-                fn = numba.njit(cache=cache, nogil=True)(_sss_newton)
+                _solve4 = numba.njit(cache=cache, nogil=True, error_model="numpy")(_solve4_py)
+                fn = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_newton)
                 _newton_jit = fn
-                cont = numba.njit(cache=cache, nogil=True)(_sss_continue)
-                enc = numba.njit(cache=cache, nogil=True)(_sss_encode)
+                cont = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_continue)
+                enc = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_encode)
+                sag = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_sag)
+                dense = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_dense_nodes)
+                outer = numba.njit(cache=cache, nogil=True, error_model="numpy")(_outer_lines)
+                polish = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_polish)
                 e = np.eye(3)
                 args = (np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3))
                 fn(*args, np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
                 cont(*args, 0.0, np.ones(4), np.zeros(4), np.full(1, 0.1), 1, 1e-13, 0)
                 enc(np.ones((1, 3, 3)), *args[1:], np.zeros((1, 3)), np.zeros(1))
+                sag(np.zeros((2, 2)), np.array([0.0, 0.1]), np.zeros(1))
+                dense(np.array([0.0, 0.1]), np.ones((2, 4)), np.ones((2, 4)), np.array([2], dtype=np.int64),
+                      np.zeros(1), np.zeros((1, 4)), np.zeros((1, 4)), np.zeros(1, dtype=np.int64))
+                outer(np.zeros((2, 2)), np.array([0.0, 0.1]), np.zeros((2, 2)))
+                polish(*args, np.ones((3, 1)), np.ones((3, 3, 1)), 1, np.zeros((3, 1)), np.zeros((3, 3, 1)))
             _CONTINUE = cont
             _ENCODE = enc
+            _SAG = sag
+            _DENSE = dense
+            _OUTER = outer
+            _POLISH = polish
             return fn
         except Exception:
             continue
@@ -195,6 +211,10 @@ def _compile():
     _newton_jit = _sss_newton
     _CONTINUE = None
     _ENCODE = None
+    _SAG = None
+    _DENSE = None
+    _OUTER = None
+    _POLISH = None
     return None
 
 
@@ -222,7 +242,7 @@ def _sss_encode(F, N, S, T, mu, phi, err):
             fs = F[p, i, 0] * S[i, 0] + F[p, i, 1] * S[i, 1] + F[p, i, 2] * S[i, 2]
             ft = F[p, i, 0] * T[i, 0] + F[p, i, 1] * T[i, 1] + F[p, i, 2] * T[i, 2]
             phi[p, i] = math.atan2(ft, fs)
-            r = math.hypot(fs, ft)  # cos and sin of that angle, without evaluating them
+            r = math.sqrt(fs * fs + ft * ft)  # cos and sin of that angle, without evaluating them
             if r > 0.0:
                 c = fs / r
                 s_ = ft / r
@@ -255,6 +275,200 @@ def _sss_encode(F, N, S, T, mu, phi, err):
                 if not d <= worst:
                     worst = d if d == d else math.inf
         err[p] = worst
+
+
+_SAG = None
+_DENSE = None
+_OUTER = None
+_POLISH = None
+
+
+def polish_kernel():
+    """The compiled :func:`_sss_polish`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _POLISH if _STATE["kernel"] is not None else None
+
+
+def outer_kernel():
+    """The compiled :func:`_outer_lines`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _OUTER if _STATE["kernel"] is not None else None
+
+
+def sag_kernel():
+    """The compiled :func:`_sss_sag`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _SAG if _STATE["kernel"] is not None else None
+
+
+def dense_kernel():
+    """The compiled :func:`_sss_dense_nodes`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _DENSE if _STATE["kernel"] is not None else None
+
+
+def _sss_sag(xy, t, out):
+    """The chord-to-curve bound of ``poise.boundary._sss_trace._sag_all_np`` in one pass (the same
+    arithmetic): for consecutive support points ``xy`` (m, 2) at normals ``t`` (m,), into ``out``
+    (m - 1,) the height over the chord of the tangent lines' intersection, capped by
+    ``chord * tan(dtheta / 2) / 2``; ``inf`` for a turn of pi or more."""
+    m = t.shape[0]
+    ca = math.cos(t[0])
+    sa = math.sin(t[0])
+    for q in range(m - 1):
+        cb = math.cos(t[q + 1])
+        sb = math.sin(t[q + 1])
+        cx = xy[q + 1, 0] - xy[q, 0]
+        cy = xy[q + 1, 1] - xy[q, 1]
+        dt = t[q + 1] - t[q]
+        cl = math.hypot(cx, cy)
+        adt = abs(dt)
+        cap = 0.5 * cl * math.tan(0.5 * adt)
+        den = cl * math.sin(dt)
+        num = (ca * cx + sa * cy) * (cb * cx + sb * cy)
+        # (a zero or nan denominator gives inf or nan in numpy, which the cap replaces)
+        if den != 0.0:
+            dist = abs(num / den)
+            out[q] = dist if dist <= cap else cap
+        else:
+            out[q] = cap
+        if adt >= math.pi:
+            out[q] = math.inf
+        ca = cb
+        sa = sb
+
+
+def _outer_lines(P, th, out):
+    """The polygon of supporting lines of ``poise.boundary.assemble._outer_polygon_np`` (the same
+    arithmetic) for normals ``th`` (n,) that never decrease: consecutive normals within ``1e-12``
+    give one line, and the line at each kept point ``p_a`` meets the next one's at
+    ``p_a + alpha (-sin, cos)(theta_a)``. Writes the kept vertices to ``out`` (n, 2) and returns
+    their number."""
+    n = th.shape[0]
+    keep = np.empty(n, dtype=np.int64)
+    m = 0
+    for a in range(n):
+        if a == 0 or th[a] - th[a - 1] > 1e-12:
+            keep[m] = a
+            m += 1
+    if n > 1 and m > 1 and (th[0] + 2 * math.pi - th[n - 1]) <= 1e-12 and keep[m - 1] == n - 1:
+        m -= 1
+    for q in range(m):
+        a = keep[q]
+        b = keep[q + 1] if q + 1 < m else keep[0]
+        ta = th[a]
+        dt = th[b] - ta if q + 1 < m else (th[b] + 2 * math.pi - ta)
+        ca = math.cos(ta)
+        sa = math.sin(ta)
+        cb = math.cos(th[b])
+        sb = math.sin(th[b])
+        sd = math.sin(dt)
+        vx = P[a, 0]
+        vy = P[a, 1]
+        if abs(sd) >= 1e-14:
+            alpha = (cb * (P[b, 0] - P[a, 0]) + sb * (P[b, 1] - P[a, 1])) / sd
+            wx = alpha * -sa + P[a, 0]
+            wy = alpha * ca + P[a, 1]
+            # (lines that are parallel to round-off meet nowhere: keep the point)
+            if math.isfinite(wx) and math.isfinite(wy):
+                vx = wx
+                vy = wy
+        out[q, 0] = vx
+        out[q, 1] = vy
+    return m
+
+
+def _sss_polish(X, N, S, T, mu, lam, u, iters, lam_out, u_out):
+    """Gauss-Newton on the forces ``lambda_i u_i(phi_i)`` so that eq. 4a-4b hold to round-off,
+    point by point (``poise.boundary._sss_newton._polish_primal_np``, the same steps): ``lam``
+    (3, m) and ``u`` (3 components, 3 contacts, m) in, the polished pair into ``lam_out`` and
+    ``u_out``. Each step is the minimum-norm one, ``J^T (J J^T)^-1 r`` over ``(lambda, phi)``
+    (four residuals, six unknowns); a singular ``J J^T`` leaves nan (the caller drops the point)."""
+    m = lam.shape[1]
+    phi = np.empty(3)
+    lm = np.empty(3)
+    U = np.empty((3, 3))
+    dU = np.empty((3, 3))
+    g = np.empty(3)
+    dg = np.empty(3)
+    J = np.empty((4, 6))
+    r = np.empty(4)
+    A = np.empty((4, 5))
+    for p in range(m):
+        for i in range(3):
+            ut = u[0, i, p] * T[i, 0] + u[1, i, p] * T[i, 1] + u[2, i, p] * T[i, 2]
+            us = u[0, i, p] * S[i, 0] + u[1, i, p] * S[i, 1] + u[2, i, p] * S[i, 2]
+            phi[i] = math.atan2(ut, us)
+            lm[i] = lam[i, p]
+        for it in range(iters + 1):
+            for i in range(3):
+                c = math.cos(phi[i])
+                s_ = math.sin(phi[i])
+                for q in range(3):
+                    U[i, q] = N[i, q] + mu[i] * (c * S[i, q] + s_ * T[i, q])
+                    dU[i, q] = mu[i] * (-s_ * S[i, q] + c * T[i, q])
+                g[i] = X[i, 0] * U[i, 1] - X[i, 1] * U[i, 0]
+                dg[i] = X[i, 0] * dU[i, 1] - X[i, 1] * dU[i, 0]
+            if it == iters:
+                break
+            for q in range(3):
+                r[q] = lm[0] * U[0, q] + lm[1] * U[1, q] + lm[2] * U[2, q]
+            r[3] = lm[0] * g[0] + lm[1] * g[1] + lm[2] * g[2]
+            r[2] -= 1.0
+            for i in range(3):
+                for q in range(3):
+                    J[q, i] = U[i, q]
+                    J[q, 3 + i] = lm[i] * dU[i, q]
+                J[3, i] = g[i]
+                J[3, 3 + i] = lm[i] * dg[i]
+            for a in range(4):
+                for b in range(4):
+                    acc = 0.0
+                    for c6 in range(6):
+                        acc += J[a, c6] * J[b, c6]
+                    A[a, b] = acc
+                A[a, 4] = r[a]
+            if not _solve4(A):
+                for i in range(3):
+                    lm[i] = math.nan
+                    phi[i] = math.nan
+                continue
+            for c6 in range(6):
+                st = J[0, c6] * A[0, 4] + J[1, c6] * A[1, 4] + J[2, c6] * A[2, 4] + J[3, c6] * A[3, 4]
+                if c6 < 3:
+                    lm[c6] -= st
+                else:
+                    phi[c6 - 3] -= st
+        for i in range(3):
+            lam_out[i, p] = lm[i]
+            for q in range(3):
+                u_out[q, i, p] = U[i, q]
+
+
+def _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep):
+    """The dense level's normals and Hermite guesses (``poise.boundary._sss_trace._dense_nodes_np``,
+    the same arithmetic): interval ``q`` of the coarse nodes ``Tn`` (m + 1,) with states ``Yn`` and
+    slopes ``Dn`` (m + 1, 4) gets the fractions ``0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q`` of its
+    length (the arc's start excluded). Fills ``tn`` (n,), ``guess`` (n, 4), ``dn`` (n, 4: the coarse
+    node's slope at fraction 0, else nan) and ``rep`` (n,: the interval), ``n = sum(nsub) - 1``."""
+    o = -1
+    for q in range(nsub.shape[0]):
+        t0 = Tn[q]
+        h = Tn[q + 1] - t0
+        m = nsub[q]
+        for j in range(m):
+            if o < 0:
+                o = 0
+                continue
+            s = j / m
+            tn[o] = t0 + s * h
+            rep[o] = q
+            for c in range(4):
+                y0 = Yn[q, c]
+                dy = Yn[q + 1, c] - y0
+                hd0 = h * Dn[q, c]
+                hd1 = h * Dn[q + 1, c]
+                c2 = 3 * dy - 2 * hd0 - hd1
+                c3 = hd0 + hd1 - 2 * dy
+                guess[o, c] = ((c3 * s + c2) * s + hd0) * s + y0
+                dn[o, c] = Dn[q, c] if j == 0 else math.nan
+            o += 1
 
 
 def continuation():
@@ -429,14 +643,21 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
                 G[k] = GN[k] - mk * (p * GS[k] + q * GT[k])
                 J[k, 0], J[k, 1], J[k, 2], J[k, 3] = U[k, 0], U[k, 1], U[k, 2], G[k]
             # eq. 9: det of the columns q_k = (u_x, u_y, g)_k; cofactor K_k = q_{k+1} x q_{k+2}
+            kx = U[1, 1] * G[2] - G[1] * U[2, 1]
+            ky = G[1] * U[2, 0] - U[1, 0] * G[2]
+            kg = U[1, 0] * U[2, 1] - U[1, 1] * U[2, 0]
+            F[3] = U[0, 0] * kx + U[0, 1] * ky + G[0] * kg
+            res = max(abs(F[0]), abs(F[1]), abs(F[2]), abs(F[3]))
+            conv = res <= max(ftol, 1e-16 / ctmin)
+            stop = conv or it == iters or not math.isfinite(res)
+            if stop and not slopes:
+                break  # (the last row of J is needed only for a step or the slopes)
             for k in range(3):
                 k1 = (k + 1) % 3
                 k2 = (k + 2) % 3
                 kx = U[k1, 1] * G[k2] - G[k1] * U[k2, 1]
                 ky = G[k1] * U[k2, 0] - U[k1, 0] * G[k2]
                 kg = U[k1, 0] * U[k2, 1] - U[k1, 1] * U[k2, 0]
-                if k == 0:
-                    F[3] = U[0, 0] * kx + U[0, 1] * ky + G[0] * kg
                 # d q_k / d p = -mu (s_x, s_y, x s_y - y s_x), the same with t for q
                 mk = mu[k]
                 dp = -mk * (kx * S[k, 0] + ky * S[k, 1] + kg * GS[k])
@@ -451,9 +672,7 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
             J[3, 3] = W[0, 1] * X[0, 0] - W[0, 0] * X[0, 1]
             J[3, 3] += W[1, 1] * X[1, 0] - W[1, 0] * X[1, 1]
             J[3, 3] += W[2, 1] * X[2, 0] - W[2, 0] * X[2, 1]
-            res = max(abs(F[0]), abs(F[1]), abs(F[2]), abs(F[3]))
-            conv = res <= max(ftol, 1e-16 / ctmin)
-            if conv or it == iters or not math.isfinite(res):
+            if stop:
                 break
             # -- Newton step: J s = F --------------------------------------------------------
             for r in range(4):

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
-from ..region import BoundaryPiece, Region, SupportPoint
+from ..region import BoundaryPiece, BoundaryPieces, Region, SupportPoints, _encode_forces
 from . import _kernels
 from . import sss as _sss
 from .planar import _two_contact_f
@@ -234,13 +234,17 @@ def _end_state(geom, piece: _Linear, end: int):
 
 
 def _sliding(forces, contacts_idx, N):
+    """``{contact: unit direction (3,)}``: each sliding contact starts to slide against the
+    tangential part of its force ``forces[c]`` (normals ``N``), on plain floats."""
     out = {}
+    F, Nl = forces.tolist(), N.tolist()
     for c in contacts_idx:
-        f = forces[c]
-        ft = f - (f @ N[c]) * N[c]
-        nt = np.linalg.norm(ft)
+        f, n = F[c], Nl[c]
+        fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
+        ft = [f[q] - fn * n[q] for q in range(3)]
+        nt = math.sqrt(ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2])
         if nt > 0:
-            out[int(c)] = -ft / nt
+            out[int(c)] = np.array([-v / nt for v in ft])
     return out
 
 
@@ -384,6 +388,17 @@ def _sss_piece(pts, forces, N) -> BoundaryPiece:
 
 
 def _outer_polygon(points, theta):
+    """:func:`_outer_polygon_np`, in one compiled pass when the kernel is loaded (normals in order)."""
+    fast = _kernels.outer_kernel()
+    th = np.ascontiguousarray(theta, dtype=float)
+    if fast is None or len(th) < 2 or (th[1:] - th[:-1] < -1e-12).any():
+        return _outer_polygon_np(points, th)
+    out = np.empty((len(th), 2))
+    m = fast(np.ascontiguousarray(points, dtype=float), th, out)
+    return out[:m]
+
+
+def _outer_polygon_np(points, theta):
     """Polygon of the supporting lines ``d . x = d . p`` at the boundary points, ``d = (cos, sin)(theta)``.
 
     The points come counter-clockwise with increasing normal angles (any other order is sorted
@@ -469,38 +484,71 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
     if len(pieces) == 1 and pieces[0].type == "two-contact" and np.allclose(pieces[0].points[0], pieces[0].points[1]):
         pt = pieces[0].points[:1].copy()
         return Region("degenerate", pt, pt.copy(), contacts, method="analytic", pieces=pieces, tol=tol)
-    # every point but each piece's last (the next piece's first) -- the boundary closes on itself
-    inner = np.vstack([p.points[:-1] for p in pieces])
-    all_pts = np.vstack([p.points for p in pieces])
-    outer = _outer_polygon(all_pts, np.concatenate([th for _, th in res]))
-    vertices = []
-    for p, th in res:
-        lift = tuple(int(c) for c in p.motion["lift"])
-        slide = tuple(int(c) for c in p.motion["slide"])
-        stick = tuple(c for c in range(3) if c not in lift and c not in slide)
-        for end in (0, -1):
-            xy = np.asarray(p.points[end], dtype=float)
-            de = np.array([math.cos(th[end]), math.sin(th[end])])
-            vertices.append(
-                SupportPoint(
-                    xy=xy,
-                    direction=de,
-                    upper=float(de[0] * xy[0] + de[1] * xy[1]),
-                    forces=np.asarray(p.forces[end], dtype=float),
-                    lift=lift,
-                    slide=slide,
-                    stick=stick,
-                )
-            )
+    return _region_of(contacts, res, tol)
+
+
+def _region_of(contacts: Contacts, res, tol: float) -> Region:
+    """The :class:`Region` of a boundary with at least two points, its support points and typed
+    pieces stacked here (what :meth:`SupportPoints.from_points` and
+    :meth:`BoundaryPieces.from_pieces` would build from one object per point and piece, the same
+    arrays) instead of through one Python object each.
+
+    Every piece's end points are support points, with the normals ``th`` of ``res`` at its ends;
+    the polygon through every point but each piece's last (the next piece's first) is ``inner``.
+    """
+    p = len(res)
+    pts = [q.points for q, _ in res]
+    npts = [len(x) for x in pts]
+    inner = np.concatenate([x[:-1] for x in pts])
+    all_pts = np.concatenate(pts)
+    theta = np.concatenate([th for _, th in res])
+    ends = np.array([x[-1] for x in pts])
+    starts = np.zeros(p + 1, dtype=np.int64)
+    np.cumsum([n - 1 for n in npts], out=starts[1:])
+    first = starts[:-1] + np.arange(p)  # each piece's first and last point in all_pts
+    ends_at = np.empty(2 * p, dtype=np.int64)
+    ends_at[0::2] = first
+    ends_at[1::2] = first + np.array(npts) - 1
+    xy_v, th_v = all_pts[ends_at], theta[ends_at]
+    f_v = np.concatenate([q.forces[[0, -1]] for q, _ in res])
+    st_rows, mo_rows = [], []
+    members = np.zeros((p, 3), dtype=bool)
+    sliding = np.full((p, 3, 3), np.nan)
+    for j, (q, _) in enumerate(res):
+        lift, slide = q.motion["lift"], q.motion["slide"]
+        st = [0 if c in lift else (1 if c in slide else 2) for c in range(3)]
+        st_rows += [st, st]
+        mo_rows.append([0 if c in lift else (2 if c in slide else 1) for c in range(3)])
+        members[j, list(q.contacts)] = True
+        for c, d in q.sliding_directions.items():
+            sliding[j, int(c)] = d
+    state = np.array(st_rows, dtype=np.int8)
+    motion = np.array(mo_rows, dtype=np.int8)
+    outer = _outer_polygon(all_pts, theta)
+    direction = np.empty((2 * p, 2))
+    np.cos(th_v, out=direction[:, 0])
+    np.sin(th_v, out=direction[:, 1])
+    upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
+    vertices = SupportPoints(xy_v, direction, upper, f_v, state)
+    codes, data = [], []
+    for j, (q, _) in enumerate(res):
+        code, enc = _encode_forces(q.forces, contacts, all(v == 2 for v in mo_rows[j]))
+        codes.append(code)
+        data.append(enc)
+    inner.setflags(write=False)  # (a read-only array of its own: the Region keeps it, uncopied)
+    stacked = BoundaryPieces(
+        [q.type for q, _ in res], members, motion, sliding, starts, inner, ends, codes, data, [None] * p,
+        contacts if "sss" in codes else None,
+    )
     status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
     return Region(
         status,
         inner,
         outer,
         contacts,
-        vertices=tuple(vertices),
+        vertices=vertices,
         method="analytic",
-        pieces=pieces,
+        pieces=stacked,
         n_solves=0,
         tol=tol,
         converged=True,
