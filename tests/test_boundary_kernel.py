@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from _subprocess import run_module, run_py
 from test_boundary_assemble import (
     _check_forces,
     _dist_to_polygon,
@@ -180,13 +181,6 @@ def test_sag_bound_refuses_turns_of_pi_or_more():
     assert np.isfinite(S._sag_all(xy[:2], np.array([0.0, 0.5])))[0]
 
 
-def _run_py(code, tmp_path, **env):
-    e = dict(os.environ, POISE_CACHE_DIR=str(tmp_path / "cache"))
-    e.update(env)
-    e["PYTHONPATH"] = os.pathsep.join([os.path.dirname(os.path.dirname(poise.__file__)), e.get("PYTHONPATH", "")])
-    return subprocess.run([sys.executable, "-c", code], env=e, capture_output=True, text=True, check=True).stdout
-
-
 def test_one_region_does_not_import_numba(tmp_path):
     """Start-up: a single analytic region (``poise region SCENE``) stays on the numpy route and never
     imports numba (its import alone outweighs the region), nor starts a background compile."""
@@ -196,7 +190,7 @@ def test_one_region_does_not_import_numba(tmp_path):
         "r = poise.region(poise.scene('paper-experiment'))\n"
         "print(r.method, _kernels.active() is None, 'numba' in sys.modules)\n"
     )
-    assert _run_py(code, tmp_path).split() == ["analytic", "True", "False"]
+    assert run_py(code, tmp_path).split() == ["analytic", "True", "False"]
     assert not (tmp_path / "cache").exists() or not list((tmp_path / "cache").glob("*.lock"))
 
 
@@ -210,7 +204,7 @@ def test_enough_work_loads_the_kernel_from_the_marked_cache(tmp_path):
         "_kernels.kernel()  # (compiles or loads; leaves the marker)\n"
         "print(sorted(p.suffix for p in _kernels._cache_dir().iterdir()))\n"
     )
-    assert _run_py(code, tmp_path).split() == ["['.ready']"]
+    assert run_py(code, tmp_path).split() == ["['.ready']"]
     code = (
         "import poise\n"
         "from poise.boundary import _kernels\n"
@@ -219,10 +213,10 @@ def test_enough_work_loads_the_kernel_from_the_marked_cache(tmp_path):
         "_kernels.account(_kernels.LOAD_AFTER_S)\n"
         "print(before, _kernels.active() is not None)\n"
     )
-    assert _run_py(code, tmp_path).split() == ["True", "True"]
+    assert run_py(code, tmp_path).split() == ["True", "True"]
     blocker = tmp_path / "not-a-dir"
     blocker.write_text("")
-    out = _run_py(code, tmp_path, POISE_CACHE_DIR=str(blocker / "sub"))
+    out = run_py(code, tmp_path, POISE_CACHE_DIR=str(blocker / "sub"))
     assert out.split() == ["True", "True"]
 
 
@@ -230,9 +224,7 @@ def test_enough_work_loads_the_kernel_from_the_marked_cache(tmp_path):
 def test_background_compile_entry_point_leaves_the_marker(tmp_path):
     marker = tmp_path / "kernel-test.ready"
     marker.with_suffix(".lock").write_text("1")
-    e = dict(os.environ)
-    e["PYTHONPATH"] = os.pathsep.join([os.path.dirname(os.path.dirname(poise.__file__)), e.get("PYTHONPATH", "")])
-    subprocess.run([sys.executable, "-m", "poise.boundary._kernels", str(marker)], env=e, check=True)
+    run_module("poise.boundary._kernels", marker)
     assert marker.read_text().strip() == "compiled"
     assert not marker.with_suffix(".lock").exists()
 
@@ -243,7 +235,7 @@ def test_poise_numba_0_is_respected_when_work_accumulates(tmp_path):
         "_kernels.account(10 * _kernels.LOAD_AFTER_S)\n"
         "print(_kernels.active() is None, _kernels._STATE['tried'])\n"
     )
-    assert _run_py(code, tmp_path, POISE_NUMBA="0").split() == ["True", "True"]
+    assert run_py(code, tmp_path, POISE_NUMBA="0").split() == ["True", "True"]
 
 
 @needs_numba

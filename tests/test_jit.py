@@ -3,23 +3,13 @@
 Each check runs in a fresh interpreter with its own marker directory, since the test session
 itself loads every kernel up front (conftest)."""
 
-import os
-import subprocess
-import sys
 
 import pytest
+from _subprocess import run_module, run_py
 
-import poise
 from poise import _jit
 
 needs_numba = pytest.mark.skipif(_jit.numba_disabled() or not _jit.numba_installed(), reason="numba missing or disabled")
-
-
-def _run_py(code, tmp_path, **env):
-    e = dict(os.environ, POISE_CACHE_DIR=str(tmp_path / "cache"))
-    e.update(env)
-    e["PYTHONPATH"] = os.pathsep.join([os.path.dirname(os.path.dirname(poise.__file__)), e.get("PYTHONPATH", "")])
-    return subprocess.run([sys.executable, "-c", code], env=e, capture_output=True, text=True, check=True).stdout
 
 
 _STUB_SPAWN = (
@@ -41,7 +31,7 @@ def test_short_work_stays_on_numpy_and_never_imports_numba(tmp_path):
         "r.margin(np.zeros((5, 2)))\n"
         "print(_dual_kernel._STATE['tried'], _newton_kernel._STATE['tried'], 'numba' in sys.modules)\n"
     )
-    assert _run_py(code, tmp_path).split() == ["False", "False", "False"]
+    assert run_py(code, tmp_path).split() == ["False", "False", "False"]
     assert not (tmp_path / "cache").exists() or not list((tmp_path / "cache").glob("*.lock"))
 
 
@@ -61,7 +51,7 @@ def test_enough_work_starts_one_background_compile_then_loads_from_the_marked_ca
         "b = poise.equilibrium(c, np.zeros((40, 2)))\n"
         "print(_dual_kernel._STATE['kernel'] is not None, bool((a.feasible == b.feasible).all()))\n"
     )
-    assert _run_py(code, tmp_path).split() == ["1", "poise._kernel_build", "False", "True", "True", "True"]
+    assert run_py(code, tmp_path).split() == ["1", "poise._kernel_build", "False", "True", "True", "True"]
 
 
 @needs_numba
@@ -75,7 +65,7 @@ def test_without_a_writable_marker_directory_the_kernel_is_compiled_here(tmp_pat
         "poise.equilibrium(poise.scene('paper-experiment'), np.zeros((40, 2)))\n"
         "print(len(spawned), _dual_kernel._STATE['kernel'] is not None)\n"
     )
-    assert _run_py(code, tmp_path, POISE_CACHE_DIR=str(blocker / "sub")).split() == ["0", "True"]
+    assert run_py(code, tmp_path, POISE_CACHE_DIR=str(blocker / "sub")).split() == ["0", "True"]
 
 
 def test_poise_numba_0_is_respected_when_work_accumulates(tmp_path):
@@ -86,16 +76,14 @@ def test_poise_numba_0_is_respected_when_work_accumulates(tmp_path):
         "poise.equilibrium(poise.scene('paper-experiment'), np.zeros((40, 2)))\n"
         "print(len(spawned), _dual_kernel._STATE['kernel'] is None, 'numba' in sys.modules)\n"
     )
-    assert _run_py(code, tmp_path, POISE_NUMBA="0").split() == ["0", "True", "False"]
+    assert run_py(code, tmp_path, POISE_NUMBA="0").split() == ["0", "True", "False"]
 
 
 @needs_numba
 def test_background_entry_point_compiles_every_kernel_and_leaves_the_marker(tmp_path):
     marker = tmp_path / "kernels-test.ready"
     marker.with_suffix(".lock").write_text("1")
-    e = dict(os.environ)
-    e["PYTHONPATH"] = os.pathsep.join([os.path.dirname(os.path.dirname(poise.__file__)), e.get("PYTHONPATH", "")])
-    subprocess.run([sys.executable, "-m", "poise._kernel_build", str(marker)], env=e, check=True)
+    run_module("poise._kernel_build", marker)
     assert marker.read_text().strip() == "compiled"
     assert not marker.with_suffix(".lock").exists()
 
@@ -111,4 +99,4 @@ def test_load_kernels_loads_every_kernel(tmp_path):
         "print(ok, all(m._STATE['kernel'] is not None for m in mods), _kernels.active() is not None,\n"
         "      _margin_kernel._HAUSDORFF['kernel'] is not None)\n"
     )
-    assert _run_py(code, tmp_path).split() == ["True", "True", "True", "True"]
+    assert run_py(code, tmp_path).split() == ["True", "True", "True", "True"]

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from ._jit import compile_kernel
+from ._jit import compile_kernel, load_once
 
 __all__ = ["kernel"]
 
@@ -31,10 +31,7 @@ _ARMIJO = 1e-4
 
 def kernel():
     """The compiled :func:`_decide_all`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed to compile)."""
-    if not _STATE["tried"]:
-        _STATE["tried"] = True
-        _STATE["kernel"] = _compile()
-    return _STATE["kernel"]
+    return load_once(_STATE, _compile)
 
 
 def _compile():

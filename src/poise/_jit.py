@@ -190,6 +190,15 @@ def ready() -> bool:
     return _LAZY["ready"]
 
 
+def load_once(state: dict, compile_fn, key: str = "kernel"):
+    """``state[key]``, set by ``compile_fn()`` the first time (a module's ``kernel()``: load or
+    compile now)."""
+    if not state["tried"]:
+        state["tried"] = True
+        state[key] = compile_fn()
+    return state[key]
+
+
 def lazy(state: dict, load, key: str = "kernel"):
     """For the hot paths: ``state[key]`` if ``load()`` (a module's ``kernel()``) ran already, else
     ``load()`` once :func:`ready`, else ``None`` (the numpy route)."""

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ._jit import compile_kernel
+from ._jit import compile_kernel, load_once
 
 _STATE = {"tried": False, "kernel": None, "pruned": None}
 #: Edges (and vertices) per block of the pruned kernel.
@@ -55,10 +55,7 @@ def blocks(P, a, b, size: int = BLOCK):
 
 def kernel():
     """The compiled :func:`_signed_distance`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed)."""
-    if not _STATE["tried"]:
-        _STATE["tried"] = True
-        _STATE["kernel"] = _compile()
-    return _STATE["kernel"]
+    return load_once(_STATE, _compile)
 
 
 def _compile():

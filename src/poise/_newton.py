@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._conic import LIFT, SLIDE, STICK, contact_states
 from . import _newton_kernel
+from ._conic import LIFT, SLIDE, STICK, contact_states
 from ._jit import lazy
 
 #: Newton stops when the largest residual is below this (normalized units: unit weight, unit size);

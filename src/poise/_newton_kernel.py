@@ -17,17 +17,14 @@ import math
 
 import numpy as np
 
-from ._jit import compile_kernel
+from ._jit import compile_kernel, load_once
 
 _STATE = {"tried": False, "kernel": None}
 
 
 def kernel():
     """The compiled :func:`_newton_many`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed)."""
-    if not _STATE["tried"]:
-        _STATE["tried"] = True
-        _STATE["kernel"] = _compile()
-    return _STATE["kernel"]
+    return load_once(_STATE, _compile)
 
 
 def _compile():

@@ -167,6 +167,16 @@ class _ExactOracle:
                                                   clarabel_settings())
         return self._solver
 
+    def _take_newton(self, good, ok_n, y_n, v_n, status, xs, zs) -> None:
+        """Record the verified Newton answers ``good`` (indices of the queries; ``ok_n`` selects
+        their rows of ``y_n``, ``v_n``) as optimal."""
+        for j in good:
+            status[j] = "optimal"
+        xs[good] = v_n[ok_n]
+        zs[good, : self.m] = y_n[ok_n]
+        self.n_newton += len(good)
+        self.n_solves += len(good)
+
     def query_many(self, dirs: np.ndarray, seeds=None) -> _Batch:
         """Support answers for directions (n, 2). ``seeds`` (optional: a :class:`Seeds`, a list of
         them tried in turn, or per direction ``None`` or ``(pattern, y0, local0)``) lets the Newton
@@ -191,13 +201,7 @@ class _ExactOracle:
                                               self._accept)
             if many is not None:
                 ok_n, y_n, v_n = many
-                good = np.flatnonzero(ok_n)
-                for j in good:
-                    status[j] = "optimal"
-                xs[good] = v_n[ok_n]
-                zs[good, : self.m] = y_n[ok_n]
-                self.n_newton += len(good)
-                self.n_solves += len(good)
+                self._take_newton(np.flatnonzero(ok_n), ok_n, y_n, v_n, status, xs, zs)
                 alts = []
             for alt in alts:
                 # queries still open whose seed names a pattern: one Newton batch per pattern
@@ -213,13 +217,7 @@ class _ExactOracle:
                     for attempt in range(_REPAIRS + 1):
                         ok_n, y_n, v_n = self.newton.solve(dirs[idx], pattern, y0, f0.reshape(len(idx), model.k, 3),
                                                            self.shift)
-                        good = idx[ok_n]
-                        for j in good:
-                            status[j] = "optimal"
-                        xs[good] = v_n[ok_n]
-                        zs[good, : self.m] = y_n[ok_n]
-                        self.n_newton += len(good)
-                        self.n_solves += len(good)
+                        self._take_newton(idx[ok_n], ok_n, y_n, v_n, status, xs, zs)
                         if attempt == _REPAIRS or ok_n.all():
                             break
                         # the failed queries: the active-set rule's next pattern, the most common first

@@ -30,17 +30,14 @@ loaded).
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
-import subprocess
 import sys
-import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from .. import _jit
 from .._jit import numba_disabled
 
 __all__ = ["kernel", "active", "continuation", "account"]
@@ -49,9 +46,6 @@ _STATE = {"tried": False, "kernel": None}
 
 #: Seconds of analytic work in a process after which loading the compiled kernel pays for itself.
 LOAD_AFTER_S = 0.2
-
-#: Seconds after which a background compile that left no marker is presumed dead (and retried).
-_STALE_LOCK_S = 300.0
 
 _BUDGET = {"spent": 0.0, "next": LOAD_AFTER_S}
 
@@ -85,7 +79,7 @@ def account(seconds: float) -> None:
     if _BUDGET["spent"] < _BUDGET["next"]:
         return
     _BUDGET["next"] = _BUDGET["spent"] + LOAD_AFTER_S
-    if numba_disabled() or not _numba_installed():
+    if numba_disabled() or not _jit.numba_installed():
         _STATE["tried"] = True
         return
     marker = _marker_path()
@@ -95,39 +89,15 @@ def account(seconds: float) -> None:
         kernel()  # nowhere to leave a marker (or no way to start a process): compile here
 
 
-def _numba_installed() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("numba") is not None
-
-
 def _cache_dir() -> Path:
-    env = os.environ.get("POISE_CACHE_DIR")
-    if env:
-        return Path(env)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "poise"
+    """Where the marker goes (:func:`poise._jit.cache_dir`)."""
+    return _jit.cache_dir()
 
 
 def _marker_path():
     """``<cache dir>/kernel-<key>.ready`` keyed by this file's source and the numba, numpy and
-    Python versions; ``None`` where the directory cannot be made or written."""
-    try:
-        from importlib.metadata import version
-
-        nb = version("numba")
-    except Exception:
-        nb = "?"
-    key = hashlib.sha1(Path(__file__).read_bytes())
-    key.update(f"{nb} {np.__version__} {sys.version}".encode())
-    d = _cache_dir()
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return None
-    if not os.access(d, os.W_OK):
-        return None
-    return d / f"kernel-{key.hexdigest()[:16]}.ready"
+    Python versions (:func:`poise._jit.marker_path`); ``None`` where it cannot be written."""
+    return _jit.marker_path("kernel", [__file__])
 
 
 def _write_marker() -> None:
@@ -140,28 +110,8 @@ def _write_marker() -> None:
 
 
 def _spawn_background(marker: Path) -> bool:
-    """Start ``python -m poise.boundary._kernels`` detached, unless one is already running.
-    Returns whether the compile is under way."""
-    lock = marker.with_suffix(".lock")
-    try:
-        if lock.exists() and time.time() - lock.stat().st_mtime < _STALE_LOCK_S:
-            return True
-        lock.write_text(str(os.getpid()))
-        src = str(Path(__file__).resolve().parents[2])  # the directory holding the poise package
-        env = dict(os.environ)
-        env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-        subprocess.Popen(
-            [sys.executable, "-m", "poise.boundary._kernels", str(marker)],
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            close_fds=True,
-            start_new_session=True,
-            env=env,
-        )
-        return True
-    except OSError:
-        return False
+    """Start ``python -m poise.boundary._kernels`` detached (:func:`poise._jit.spawn_background`)."""
+    return _jit.spawn_background(marker, "poise.boundary._kernels")
 
 
 def _compile():
@@ -775,18 +725,7 @@ _CONTINUE = None
 
 def _main(argv) -> int:
     """The background compile: compile (and so cache) the kernel, then leave the marker."""
-    marker = Path(argv[0]) if argv else _marker_path()
-    try:
-        fn = _compile()
-        if fn is not None and marker is not None:
-            marker.write_text("compiled\n")
-    finally:
-        if marker is not None:
-            try:
-                marker.with_suffix(".lock").unlink()
-            except OSError:
-                pass
-    return 0 if fn is not None else 1
+    return _jit.background_main(argv[0] if argv else _marker_path(), lambda: _compile() is not None)
 
 
 if __name__ == "__main__":
