@@ -439,3 +439,29 @@ def test_a_stance_collinear_up_to_rounding_is_warned_before_the_work():
     # the same stance near the origin is no sliver: no warning (they are errors in the tests)
     near = poise.Contacts(np.asarray(pts) - np.asarray(pts[0]) + [0.01, 0.02, 0.0], nrm, c.mu)
     poise.project(near, tol=1e-4)
+
+
+def _beyond_edge_lines(P, Q=None):
+    """The largest distance of a point of ``Q`` (default: the vertices of ``P``) beyond the line of
+    one of the edges of ``P`` (<= 0 for the vertices of a convex polygon, and for points inside it)."""
+    Q = P if Q is None else Q
+    e = np.roll(P, -1, axis=0) - P
+    n = np.column_stack([e[:, 1], -e[:, 0]])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return float((Q @ n.T - np.einsum("ij,ij->i", n, P)).max())
+
+
+@pytest.mark.parametrize("k", [4, 12])
+def test_outer_polygon_is_convex(k):
+    """Vertices pushed outward (against rounding) must not leave a neighbour reflex: code that
+    tests a point against each outer edge's line relies on the polygon being convex."""
+    from poise.testing import random_wide_stance
+
+    for seed in range(12):
+        c = random_wide_stance(np.random.default_rng(seed), k)
+        r = poise.region(c, method="numeric", tol=1e-6)
+        if r.status != "bounded":
+            continue
+        assert _beyond_edge_lines(r.outer) <= 1e-12 * c.scale, seed
+        # and it still contains the certified inner polygon (whose vertices may lie on its edges)
+        assert _beyond_edge_lines(r.outer, r.inner) <= 1e-12 * c.scale, seed

@@ -295,7 +295,11 @@ def _push_outward(d: np.ndarray, h: np.ndarray, verts: np.ndarray) -> np.ndarray
     u = u / np.linalg.norm(u, axis=1, keepdims=True)
     t = np.maximum(np.maximum(inside_a / np.einsum("ij,ij->i", d, u), inside_b / np.einsum("ij,ij->i", d2, u)), 0.0)
     t = np.where(bad, t * (1 + 1e-9) + 4e-16 * (1.0 + np.abs(verts).max(axis=1)), 0.0)
-    return verts + t[:, None] * u
+    verts = verts + t[:, None] * u
+    # A pushed vertex can leave a neighbour reflex (next to a short edge): the convex hull of the
+    # vertices contains the pushed polygon, so it still contains everything the half-planes do,
+    # and it is convex (the outer polygon is documented as convex; edge-line tests rely on it).
+    return verts[star_hull_indices(verts, np.zeros(2))]
 
 
 #: Consecutive lines closer than this in angle [rad] meet at an ill-conditioned point (its error is
