@@ -122,7 +122,9 @@ def local_client(n_workers: int | None = None, **kwargs):
     with dask.config.set(DASK_CONFIG):
         client = distributed.Client(n_workers=int(n_workers), **settings)
     try:
-        client.register_plugin(WarmUp(), name="poise-warm-up")
+        # (Client.register_plugin is distributed >= 2023.9; register_worker_plugin before it)
+        register = getattr(client, "register_plugin", None) or client.register_worker_plugin
+        register(WarmUp(), name="poise-warm-up")
     except BaseException:
         client.close()
         raise
