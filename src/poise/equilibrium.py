@@ -16,7 +16,10 @@ of least norm (a unique, physically tame witness), found by one of two routes:
 * the **general route** (:func:`clarabel_program`): the same program built from the shared
   :class:`poise._conic.ForceModel` and solved with Clarabel. It answers every problem the
   dedicated route does not, and every point that route cannot certify (within about 1e-9 of the
-  region's boundary). It is also the oracle the tests check the dedicated route against.
+  region's boundary). It is also the oracle the tests check the dedicated route against. At the
+  boundary its interior-point answer can balance the CoM only to its own tolerance (a few 1e-9);
+  such an answer is polished onto the balance equations with each contact kept on its active
+  part of the cone (:mod:`poise._witness`) before it is accepted or rejected.
 
 Many CoMs of one stance are screened first by the Farkas certificates found so far: each is a
 certified outer half-plane of the CoM plane (:func:`poise._dual.screened_tests`), so most
@@ -45,6 +48,7 @@ from ._conic import (
     solver_failure,
     status_name,
 )
+from ._witness import polish_witness
 from .contacts import Contacts, tangent_frames
 from .errors import InputError
 
@@ -439,6 +443,8 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
     if not len(index):
         return
     tester = _PointTester(contacts)
+    # (the polish models plain point contacts: Coulomb cones, no force limits, no torsion)
+    polish = torques is None and not contacts.has_force_limits and not contacts.has_torsion
     tol_force = FEASIBILITY_TOL
     tol_torque = FEASIBILITY_TOL * contacts.scale
     for j in index:
@@ -454,13 +460,19 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
             # friction-reserve program, at the default tolerances and, failing those, tight ones
             # (a reserve of 1e-11 is within the default tolerances' rounding: seen on steep,
             # low-friction stances with CoMs 1e-9 of the stance size inside the region)
+            candidates = [f]
             for tight in (False, True):
                 ok, f = tester.reserve_test(c, tight=tight)
                 if ok:
+                    candidates.append(f)
                     r = _residuals(contacts, f, c, 1.0, None if torques is None else tester.torques)
                     if _accept(r, f, tol_force, tol_torque):
                         break
                 ok = False
+            if not ok and polish:
+                # a CoM on the boundary, answered to the solver's tolerance only (a few 1e-9, seen on
+                # numeric regions' inner vertices): polish each answer onto its active cones
+                ok, f, r = _polished(contacts, candidates, c, tol_force, tol_torque)
             if not ok:
                 continue
         feas[j] = True
@@ -469,6 +481,18 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
             torques[j] = tester.torques
         for key in res:
             res[key][j] = r[key]
+
+
+def _polished(contacts: Contacts, candidates, com, tol_force: float, tol_torque: float):
+    """``(True, forces, residuals)`` for the first of the solver's answers (each (k, 3), unit
+    weight) that :func:`poise._witness.polish_witness` turns into an accepted witness at ``com``."""
+    for f in candidates:
+        g = polish_witness(contacts, f, com)
+        if g is not None:
+            r = _residuals(contacts, g, com, 1.0)
+            if _accept(r, g, tol_force, tol_torque):
+                return True, g, r
+    return False, None, None
 
 
 def _dedicated_tests(contacts: Contacts, data: _Plain, coms: np.ndarray, feas, forces, res, route) -> np.ndarray:

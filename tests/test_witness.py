@@ -1,0 +1,80 @@
+"""The witness polish at the region's boundary (poise._witness): boundary CoMs that the regions
+certify are feasible in poise.equilibrium too, and the polish never makes an infeasible CoM
+feasible."""
+
+import numpy as np
+import pytest
+
+import poise
+from poise._witness import polish_witness
+from poise.equilibrium import FEASIBILITY_TOL, _residuals
+from poise.testing import random_tame_tripod, random_wide_stance
+
+
+def _cone_margin(c, f):
+    fn = np.einsum("kj,kj->k", f, c.normals)
+    ft = np.hypot(np.einsum("kj,kj->k", f, c.tangent_s), np.einsum("kj,kj->k", f, c.tangent_t))
+    return c.mu * fn - ft
+
+
+# (seed, k) of random_wide_stance whose numeric region at tol 1e-2 has an inner vertex that the
+# interior-point answer balanced only to 2-6e-9 (found by a scan of seeds 0..299, k = 3..8), and two
+# ordinary ones
+@pytest.mark.parametrize("seed,k", [(184, 6), (202, 5), (7, 3), (11, 8)])
+def test_numeric_inner_vertices_pass_the_equilibrium_test(seed, k):
+    c = random_wide_stance(np.random.default_rng(seed), k)
+    r = poise.region(c, method="numeric", tol=1e-2)
+    assert len(r.inner) >= 3
+    e = poise.equilibrium(c, r.inner)
+    assert e.feasible.all(), np.flatnonzero(~e.feasible)
+    for key in ("force", "cone"):
+        assert (e.residual[key] <= FEASIBILITY_TOL * np.maximum(1.0, np.abs(e.forces).max(axis=(1, 2)))).all()
+
+
+def test_polish_puts_perturbed_boundary_forces_back_on_balance_and_cones():
+    # the analytic boundary's forces are exact support witnesses (eq. 1 to 1e-12); perturbed by 1e-9
+    # they fail the acceptance test, polished they pass it, and stay close to where they were
+    rng = np.random.default_rng(5)
+    n_done = 0
+    for _ in range(6):
+        c = random_tame_tripod(rng, size=0.4)
+        r = poise.region(c, method="analytic", tol=1e-3)
+        for piece in r.pieces:
+            for xy, f in zip(piece.points[:: max(1, len(piece.points) // 3)], piece.forces[:: max(1, len(piece.points) // 3)]):
+                noisy = f + 3e-9 * rng.standard_normal(f.shape)
+                g = polish_witness(c, noisy, xy)
+                assert g is not None
+                res = _residuals(c, g, xy, 1.0)
+                assert res["force"] <= 1e-12 and res["torque"] <= 1e-12 * c.scale
+                assert (_cone_margin(c, g) >= -1e-12).all()
+                assert np.abs(g - f).max() <= 1e-6
+                n_done += 1
+    assert n_done >= 20
+
+
+@pytest.mark.parametrize("seed,k", [(202, 5), (3, 4), (19, 6)])
+def test_polish_never_balances_a_com_outside_the_certified_outer_polygon(seed, k):
+    # each outer edge is a certified upper bound (duality): a CoM beyond it by 1e-6 of the stance's
+    # size has no balancing forces, so neither the polish (from the nearest vertex's witness, or from
+    # the solver's forces) nor the test may find any
+    c = random_wide_stance(np.random.default_rng(seed), k)
+    r = poise.region(c, method="numeric", tol=1e-2)
+    outer = r.outer
+    edge = np.roll(outer, -1, axis=0) - outer
+    normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1)
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    ccw = np.sign(np.sum(outer[:, 0] * np.roll(outer[:, 1], -1) - np.roll(outer[:, 0], -1) * outer[:, 1]))
+    normal *= ccw  # outward for a counter-clockwise polygon
+    beyond = 0.5 * (outer + np.roll(outer, -1, axis=0)) + 1e-6 * c.scale * normal
+    assert not r.contains(beyond, polygon="outer").any()
+    witness = poise.equilibrium(c, r.inner)
+    for x in beyond:
+        near = int(np.argmin(np.linalg.norm(r.inner - x, axis=1)))
+        assert polish_witness(c, witness.forces[near], x) is None
+    assert not poise.equilibrium(c, beyond).feasible.any()
+
+
+def test_polish_refuses_bad_shapes_and_nan():
+    c = random_tame_tripod(np.random.default_rng(1))
+    assert polish_witness(c, np.zeros((2, 3)), [0.0, 0.0]) is None
+    assert polish_witness(c, np.full((3, 3), np.nan), [0.0, 0.0]) is None
