@@ -204,7 +204,7 @@ def test_closed_form_ends_keep_the_numeric_order_on_a_short_segment():
     """A two-contact segment shorter than the closed-form matching tolerance: its exact ends
     (Prop. 2.2: the two feet, flat ground) come back in the order of the numeric ends given, both
     ways round (the swapped order handed each neighbouring arc the far end of the segment)."""
-    from poise.pieces import _closed_form, _Tracer
+    from poise._piece_trace import _closed_form, _Tracer
 
     c = _flat([[0, 0], [1, 0], [1, 5e-4], [0, 1]])
     tr = _Tracer(c, 1e-5, 20000)
