@@ -78,3 +78,30 @@ def test_polish_refuses_bad_shapes_and_nan():
     c = random_tame_tripod(np.random.default_rng(1))
     assert polish_witness(c, np.zeros((2, 3)), [0.0, 0.0]) is None
     assert polish_witness(c, np.full((3, 3), np.nan), [0.0, 0.0]) is None
+
+
+def _moved(c, size, offset):
+    """The stance scaled to ``size`` [m] and moved by ``offset`` (3,) [m]."""
+    p = (c.points - c.points.mean(axis=0)) * (size / c.scale) + offset
+    return poise.Contacts(p, c.normals, c.mu)
+
+
+@pytest.mark.parametrize("seed,k,size,dist", [(0, 4, 0.033, 3.8e4), (1, 8, 0.13, 2e5), (4, 3, 6.0, 8e5), (3, 6, 0.05, 8e5)])
+def test_inner_vertices_pass_far_from_the_origin(seed, k, size, dist):
+    # small stances tens to hundreds of km from the origin (the fuzz's distribution): Clarabel's
+    # least-norm program called boundary CoMs "infeasible" within its tolerance there, while the
+    # friction-reserve program and the region's witnesses balance them to 1e-11
+    rng = np.random.default_rng(seed)
+    az = rng.uniform(0, 2 * np.pi)
+    c = _moved(random_wide_stance(rng, k), size, [dist * np.cos(az), dist * np.sin(az), 10.0])
+    r = poise.region(c, method="numeric", tol=1e-4)
+    assert r.status == "bounded"
+    e = poise.equilibrium(c, r.inner)
+    assert e.feasible.all(), f"{(~e.feasible).sum()} of {len(r.inner)} rejected"
+    # and 1e-6 of the size beyond the outer polygon, nothing balances
+    outer = r.outer
+    edge = np.roll(outer, -1, axis=0) - outer
+    normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1) / np.linalg.norm(edge, axis=1)[:, None]
+    beyond = 0.5 * (outer + np.roll(outer, -1, axis=0)) + 1e-6 * c.scale * normal
+    assert not r.contains(beyond, polygon="outer").any()
+    assert not poise.equilibrium(c, beyond).feasible.any()

@@ -49,7 +49,9 @@ def polish_witness(contacts: Contacts, forces: np.ndarray, com_xy) -> np.ndarray
     in its cone, polished from the approximate ``forces`` (k, 3); ``None`` if no contact pattern
     near the given one yields such forces.
 
-    The caller checks the answer's residuals like any other witness.
+    The balance is solved to 1e-13 of the largest force, or to the rounding of the coordinates far
+    from the origin (8 eps times their distance from it, per unit of the stance's size) if that is
+    larger. The caller checks the answer's residuals like any other witness.
     """
     f0 = np.asarray(forces, dtype=float)
     if f0.shape != (contacts.k, 3) or not np.isfinite(f0).all():
@@ -60,6 +62,10 @@ def polish_witness(contacts: Contacts, forces: np.ndarray, com_xy) -> np.ndarray
     d = np.asarray(com_xy, dtype=float) - center[:2]
     length = max(float(contacts.scale), 1e-300)
     big = max(1.0, float(np.abs(f0).max()))
+    # far from the origin the CoM's and the contacts' coordinates round to eps times their
+    # distance: the torque balance (about the centroid, per unit length) holds to that floor only
+    floor = 8 * np.finfo(float).eps * (np.abs(center).max() + np.abs(d).max()) / length
+    accept = (1e-13 + floor) * big
     fn = np.einsum("kj,kj->k", f0, n)
     fs, ft = np.einsum("kj,kj->k", f0, s), np.einsum("kj,kj->k", f0, t)
     norm = np.linalg.norm(f0, axis=1)
@@ -72,13 +78,13 @@ def polish_witness(contacts: Contacts, forces: np.ndarray, com_xy) -> np.ndarray
         if key in tried:
             continue
         tried.add(key)
-        out = _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, big)
+        out = _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, accept)
         if out is not None:
             return out
     return None
 
 
-def _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, big):
+def _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, accept):
     stick = ~lift & ~slide
     i_slide, i_stick = np.flatnonzero(slide), np.flatnonzero(stick)
     # parameters: (a, phi) per sliding contact, then the world force of each sticking contact
@@ -101,7 +107,7 @@ def _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, big):
     f = assemble(a, phi, g)
     r = np.abs(_balance_residual(p, f, d, length)).max()
     for _ in range(_ITERATIONS):
-        if r <= 1e-15 * big:
+        if r <= 1e-2 * accept:
             break
         # columns d(residual)/d(parameter), in the parameter order (a's, phi's, then each sticking
         # force's components): a force direction c at contact i gives (c, (p_i x c) / length)
@@ -119,7 +125,7 @@ def _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, big):
         if not r_new < r:  # no progress: the pattern has no solution near here
             break
         a, phi, g, f, r = a_new, phi_new, g_new, f_new, r_new
-    if not r <= 1e-13 * big:
+    if not r <= accept:
         return None
     if (a < 0).any():
         return None

@@ -218,14 +218,29 @@ class _PointTester:
         full = self._full(self.model.norm.xy_from_world(com_xy))
         return self._by_reserve(self._rhs(full), tight=tight)
 
-    def _by_reserve(self, b: np.ndarray, *, tight: bool = False):
+    def reserve_answer(self, com_xy: np.ndarray, *, tight: bool = False):
+        """``(forces (k, 3) or None, r)``: the friction-reserve program's forces at ``com_xy`` and
+        its reserve ``r`` (``r < 0``: the forces leave their cones by about ``-r``; ``None, -inf``
+        when the CoM is off the balance rows' range)."""
+        full = self._full(self.model.norm.xy_from_world(com_xy))
+        if np.linalg.norm(full - self.basis @ (self.basis.T @ full)) > 1e-10:
+            return None, -np.inf
+        st, v, r = self._reserve(self._rhs(full), tight)
+        if st == "infeasible":
+            return None, -np.inf
+        self.torques = self.model.torques(v)
+        return self.model.forces(v), r
+
+    def _reserve(self, b: np.ndarray, tight: bool):
         settings = dict(tol_gap_abs=_TIGHT_TOL, tol_gap_rel=_TIGHT_TOL, tol_feas=_TIGHT_TOL, max_iter=300) if tight else {}
         st, v, r = max_reserve(self.model, self.rows, b[: self.rank], **settings)
-        if st == "infeasible":
-            return False, None
-        if st != "optimal":
+        if st not in ("infeasible", "optimal"):
             raise solver_failure("equilibrium test", st)
-        if r < -FEASIBILITY_TOL:
+        return st, v, r
+
+    def _by_reserve(self, b: np.ndarray, *, tight: bool = False):
+        st, v, r = self._reserve(b, tight)
+        if st == "infeasible" or r < -FEASIBILITY_TOL:
             return False, None
         self.torques = self.model.torques(v)
         return True, self.model.forces(v)
@@ -451,27 +466,22 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
         c = coms[j]
         route[j] = "clarabel"
         ok, f = tester.test(c)
+        candidates = []
+        if ok:
+            r = _residuals(contacts, f, c, 1.0, None if torques is None else tester.torques)
+            ok = _accept(r, f, tol_force, tol_torque)
+            candidates.append(f)
         if not ok:
-            continue
-        r = _residuals(contacts, f, c, 1.0, None if torques is None else tester.torques)
-        if not _accept(r, f, tol_force, tol_torque):
-            # an interior-point answer that is only "almost" solved (large internal forces far from
-            # the contacts, or a CoM a hair inside the boundary): decide with the always-feasible
+            # an interior-point answer that is only "almost" solved, or "infeasible" within the
+            # solver's tolerance (a CoM on the boundary, large internal forces far from the
+            # contacts, a stance far from the origin): decide with the always-feasible
             # friction-reserve program, at the default tolerances and, failing those, tight ones
             # (a reserve of 1e-11 is within the default tolerances' rounding: seen on steep,
             # low-friction stances with CoMs 1e-9 of the stance size inside the region)
-            candidates = [f]
-            for tight in (False, True):
-                ok, f = tester.reserve_test(c, tight=tight)
-                if ok:
-                    candidates.append(f)
-                    r = _residuals(contacts, f, c, 1.0, None if torques is None else tester.torques)
-                    if _accept(r, f, tol_force, tol_torque):
-                        break
-                ok = False
-            if not ok and polish:
-                # a CoM on the boundary, answered to the solver's tolerance only (a few 1e-9, seen on
-                # numeric regions' inner vertices): polish each answer onto its active cones
+            ok, f, r = _by_reserves(contacts, tester, c, candidates, tol_force, tol_torque, torques is not None)
+            if not ok and polish and candidates:
+                # answers to the solver's tolerance only (a few 1e-9, seen on numeric regions'
+                # inner vertices): polish each onto its active cones
                 ok, f, r = _polished(contacts, candidates, c, tol_force, tol_torque)
             if not ok:
                 continue
@@ -481,6 +491,27 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
             torques[j] = tester.torques
         for key in res:
             res[key][j] = r[key]
+
+
+#: A friction reserve below this (relative to the weight) decides "infeasible" without the tight
+#: re-solve and the polish: far beyond any solver tolerance.
+_RESERVE_CLEAR = 1e-6
+
+
+def _by_reserves(contacts, tester, com, candidates, tol_force, tol_torque, torsion: bool):
+    """The friction-reserve program at the default, then the tight tolerances: ``(True, forces,
+    residuals)`` for the first answer with reserve ``>= -FEASIBILITY_TOL`` whose residuals pass;
+    every answer near the cones is appended to ``candidates`` (for the polish)."""
+    for tight in (False, True):
+        f, res = tester.reserve_answer(com, tight=tight)
+        if f is None or res < -_RESERVE_CLEAR:
+            break
+        candidates.append(f)
+        if res >= -FEASIBILITY_TOL:
+            r = _residuals(contacts, f, com, 1.0, tester.torques if torsion else None)
+            if _accept(r, f, tol_force, tol_torque):
+                return True, f, r
+    return False, None, None
 
 
 def _polished(contacts: Contacts, candidates, com, tol_force: float, tol_torque: float):
