@@ -172,13 +172,18 @@ class ForceModel:
         # about the vertical vanishes identically and its row is dropped
         full = np.vstack([self.force_rows, self.torque_rows[2:3]])  # (4, nvar)
         target = np.array([0.0, 0.0, 1.0, 0.0])
-        u, sv, _ = np.linalg.svd(full, full_matrices=False)
+        u, sv, vt = np.linalg.svd(full, full_matrices=False)
         rank = int((sv > 1e-12 * sv[0]).sum())
         self.full_rank = rank == 4
         if self.full_rank:
             self.balance, self.target = full, target
+            # the pseudo-inverse of the balance rows from the same SVD (what np.linalg.pinv computes,
+            # with its cut-off 1e-15 relative; here every singular value is above 1e-12 relative)
+            self.balance_pinv = (vt.T / sv) @ u.T
         else:
             self.balance, self.target = u[:, :rank].T @ full, u[:, :rank].T @ target
+            # rows u_r^T full = diag(sv_r) vt_r: their pseudo-inverse is vt_r^T diag(1 / sv_r)
+            self.balance_pinv = vt[:rank].T / sv[:rank]
         self.n_balance = rank
 
     def forces(self, v: np.ndarray) -> np.ndarray:

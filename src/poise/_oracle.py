@@ -134,10 +134,18 @@ class _ExactOracle:
         self.n_solves = 0
         # Least-norm correction onto the balance equations (eq. 4a, 4b).
         self._bal = model.balance
-        # (SVD: rows that are nearly dependent, on a nearly collinear stance, stay well handled)
-        self._bal_pinv = np.linalg.pinv(self._bal)
+        # (SVD: rows that are nearly dependent, on a nearly collinear stance, stay well handled;
+        # the force model's own SVD, computed once)
+        self._bal_pinv = model.balance_pinv
         self._target = model.target
         self._v0 = False  # interior force set, computed when first needed
+        # the running sum and count of the answers' forces: their mean, a cheap interior point
+        self._x_sum = np.zeros(model.nvar)
+        self._x_count = 0
+        #: The largest inward move [normalized] of a polished support point that may be bought with
+        #: the mean of the answers instead of the friction-reserve solve (see :meth:`_polish`); the
+        #: projection sets it from its line budget (a hundredth of it)
+        self.polish_shift = 0.0
         self.certified = True
         self.shift = np.zeros(2)
         self._fz = model.force_rows[2]  # sum of the vertical forces (= 1 on balanced forces)
@@ -268,6 +276,8 @@ class _ExactOracle:
         if ok.any():
             if self._v0 is False and ok.sum() >= 3:
                 self._v0 = self._interior_from(xs[ok])
+            self._x_sum += xs[ok].sum(axis=0)
+            self._x_count += int(ok.sum())
             v = self._polish(xs[ok])
             local[ok] = v
             forces[ok] = (v @ model.to_force.T).reshape(-1, model.k, 3)
@@ -371,14 +381,42 @@ class _ExactOracle:
         phi = model.slack(v)  # cones (and force limits): concave margins
         bad = (phi < 0).any(axis=1)
         if bad.any():
-            v0 = self._interior()
-            if v0 is not None:
-                phi0 = model.slack(v0)
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    t = np.where(phi < 0, -phi / (phi0[None, :] - phi), 0.0).max(axis=1)
-                t = np.minimum(t * (1 + 1e-6) + 1e-16, 1.0)
-                v = np.where(bad[:, None], (1 - t[:, None]) * v + t[:, None] * v0[None, :], v)
+            mixed = None
+            if self._v0 is False:
+                # before paying for the friction-reserve program: the mean of the answers so far,
+                # if it is strictly feasible and moves no point inward by more than polish_shift
+                # (violations of rounding size, 1e-16 for Newton answers, need little reserve)
+                cheap = self._mean_interior()
+                if cheap is not None:
+                    mixed = self._mix(v, phi, bad, cheap)
+                    shift = np.abs((mixed - v) @ model.psi.T).max()
+                    if not shift <= self.polish_shift:
+                        mixed = None
+            if mixed is None:
+                v0 = self._interior()
+                if v0 is not None:
+                    mixed = self._mix(v, phi, bad, v0)
+            if mixed is not None:
+                v = mixed
         return v
+
+    def _mix(self, v, phi, bad, v0):
+        """``(1 - t) v + t v0`` per row of ``v`` with ``bad`` set: the smallest ``t`` that makes each
+        concave margin ``phi`` nonnegative, given a strictly feasible ``v0`` (see :meth:`_polish`)."""
+        phi0 = self.model.slack(v0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(phi < 0, -phi / (phi0[None, :] - phi), 0.0).max(axis=1)
+        t = np.minimum(t * (1 + 1e-6) + 1e-16, 1.0)
+        return np.where(bad[:, None], (1 - t[:, None]) * v + t[:, None] * v0[None, :], v)
+
+    def _mean_interior(self):
+        """The mean of every answer so far (this batch's included), put on the balance rows, if it
+        is strictly inside every cone (and force limit); else None."""
+        if self._x_count < 2:
+            return None
+        v0 = self._x_sum / self._x_count
+        v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
+        return v0 if self.model.slack(v0).min() > 0 else None
 
     def _interior_from(self, xs: np.ndarray):
         """The mean of several support answers, put on the balance equations, if it is strictly

@@ -77,7 +77,9 @@ class _Support:
         n_all = len(self.theta)
         reach = min(4, n_all)
         pos = np.flatnonzero(order >= n_all - n)  # where the new answers went
-        rows = np.unique((pos[:, None] + np.arange(-(reach - 1), reach)[None, :]) % n_all)
+        near = np.zeros(n_all, dtype=bool)  # (a mask, not np.unique: no sort)
+        near[(pos[:, None] + np.arange(-(reach - 1), reach)[None, :]) % n_all] = True
+        rows = np.flatnonzero(near)
         th = self.theta[rows]
         dirs = np.column_stack([np.cos(th), np.sin(th)])
         up = self.upper[rows]

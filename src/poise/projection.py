@@ -57,6 +57,9 @@ _REFINE_BELOW = 1e-8
 #: ends were found a hair either side of its normal: the triangle it leaves is about
 #: ``length^2 * angle / 8``, 3e-9 for a normalized length 0.5 at 5e-8 rad, above tol 1e-8).
 _MIN_QUERY_ANGLE = 2e-7
+#: Share of the line budget (see _set_precision) that polishing a support point with a cheap
+#: interior point (the mean of the answers) may cost it, instead of a friction-reserve solve.
+_POLISH_SHARE = 1e-2
 #: Stop when this many rounds in a row have not cut the gap 2 % below its best so far.
 _STALL_ROUNDS = 10
 
@@ -229,6 +232,10 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
     When the solve limit cuts a round short, the queries of the edges with the largest gaps go first.
     """
     newton = getattr(oracle, "newton", None)
+    if hasattr(oracle, "polish_shift"):
+        # before the region's size is known: polished points may move inward by 1e-4 tol (the
+        # line budget tol * area / perimeter is about tol / 10 for a region of normalized size 1)
+        oracle.polish_shift = _POLISH_SHARE * 1e-2 * tol
     support = _Support(oracle.contacts.k, getattr(oracle, "m", 4), newton.mu if newton is not None else None)
     start = _closed_form_start(oracle)
     if start is not None:
@@ -284,6 +291,8 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
                     return support, True, "degenerate"
                 continue
         need = _set_precision(oracle, tol, a_in, support)
+        if hasattr(oracle, "polish_shift"):
+            oracle.polish_shift = _POLISH_SHARE * need
         if _requery(oracle, support, need):
             continue
         keep = _polygon.drop_near_parallel(dirs, support.upper, np.arange(len(dirs)))
