@@ -27,6 +27,9 @@ from .contacts import Contacts
 LABEL_TOL_LIFT = 1e-4
 #: A contact whose friction reserve ``1 - |f_t| / (mu f_n)`` is below this is labelled ``slide``.
 LABEL_TOL_SLIDE = 1e-3
+#: A contact whose force is at most this (unit weight) and a hair outside its cone is set to zero
+#: before a polish mixes with the answers' mean (see :meth:`_ExactOracle._drop_tiny`).
+_TINY_FORCE = 1e-8
 #: Relaxed Clarabel tolerances for a retry when a support query stalls (near-empty regions).
 #: Label thresholds ``(tol_lift, tol_slide)`` tried in turn to read the contact states of an
 #: interior-point answer for its Newton refinement (see :meth:`_ExactOracle._refine`).
@@ -142,6 +145,7 @@ class _ExactOracle:
         # the running sum and count of the answers' forces: their mean, a cheap interior point
         self._x_sum = np.zeros(model.nvar)
         self._x_count = 0
+        self._drop_pinv: dict = {}  # pseudo-inverses of the balance rows without some contacts
         #: The largest inward move [normalized] of a polished support point that may be bought with
         #: the mean of the answers instead of the friction-reserve solve (see :meth:`_polish`); the
         #: projection sets it from its line budget (a hundredth of it)
@@ -388,7 +392,10 @@ class _ExactOracle:
                 # (violations of rounding size, 1e-16 for Newton answers, need little reserve)
                 cheap = self._mean_interior()
                 if cheap is not None:
-                    mixed = self._mix(v, phi, bad, cheap)
+                    # (a contact that carries next to nothing in every answer has next to no
+                    # reserve in their mean: its rounding-level violations are removed first)
+                    v_c, phi_c = self._drop_tiny(v, phi)
+                    mixed = self._mix(v_c, phi_c, (phi_c < 0).any(axis=1), cheap)
                     shift = np.abs((mixed - v) @ model.psi.T).max()
                     if not shift <= self.polish_shift:
                         mixed = None
@@ -399,6 +406,38 @@ class _ExactOracle:
             if mixed is not None:
                 v = mixed
         return v
+
+    def _drop_tiny(self, v, phi, every: bool = False):
+        """``(v, phi)`` where a contact that carries at most :data:`_TINY_FORCE` (unit weight) lies
+        outside its cone: every such contact of the row set to zero, and the row put back on the balance rows
+        (eq. 4a, 4b) with the other contacts' columns: Clarabel leaves a lifted contact's force of
+        1e-10 a hair outside its cone, where no mixing with the answers' mean (which has no
+        reserve there either) is cheap. Rows where this is not possible stay as they were."""
+        model = self.model
+        k = model.k
+        if not model.plain:
+            return v, phi
+        mag = np.linalg.norm(v[:, : 3 * k].reshape(len(v), k, 3), axis=2)
+        tiny = mag <= _TINY_FORCE  # (all of them: the others' correction must not load them)
+        rows = np.flatnonzero(tiny.any(axis=1) if every else (tiny & (phi[:, :k] < 0)).any(axis=1))
+        if not len(rows):
+            return v, phi
+        v = v.copy()
+        for r in rows:
+            cols = np.ones(model.nvar, dtype=bool)
+            for c in np.flatnonzero(tiny[r]):
+                cols[3 * c : 3 * c + 3] = False
+            key = tuple(np.flatnonzero(tiny[r]).tolist())
+            pinv = self._drop_pinv.get(key)
+            if pinv is None:
+                pinv = self._drop_pinv[key] = np.linalg.pinv(self._bal[:, cols])
+            w = v[r].copy()
+            w[~cols] = 0.0
+            for _ in range(3):
+                w[cols] += pinv @ (self._target - self._bal @ w)
+            if np.abs(self._bal @ w - self._target).max() <= 1e-13:
+                v[r] = w
+        return v, model.slack(v)
 
     def _mix(self, v, phi, bad, v0):
         """``(1 - t) v + t v0`` per row of ``v`` with ``bad`` set: the smallest ``t`` that makes each
@@ -416,7 +455,16 @@ class _ExactOracle:
             return None
         v0 = self._x_sum / self._x_count
         v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
-        return v0 if self.model.slack(v0).min() > 0 else None
+        phi0 = self.model.slack(v0)
+        if phi0.min() > 0:
+            return v0
+        # a contact that carries next to nothing in every answer: zero it (a lifted contact is on
+        # its cone's boundary, which the mixing tolerates where the polished row lifts it too)
+        v0, phi0 = self._drop_tiny(v0[None], phi0[None], every=True)
+        k = self.model.k
+        loaded = np.linalg.norm(v0[0, : 3 * k].reshape(k, 3), axis=1) > 0
+        ok = (phi0[0] >= 0).all() and (phi0[0, :k][loaded] > 0).all() and (phi0[0, k:] > 0).all()
+        return v0[0] if ok else None
 
     def _interior_from(self, xs: np.ndarray):
         """The mean of several support answers, put on the balance equations, if it is strictly
