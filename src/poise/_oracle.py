@@ -145,7 +145,6 @@ class _ExactOracle:
         # the running sum and count of the answers' forces: their mean, a cheap interior point
         self._x_sum = np.zeros(model.nvar)
         self._x_count = 0
-        self._drop_pinv: dict = {}  # pseudo-inverses of the balance rows without some contacts
         #: The largest inward move [normalized] of a polished support point that may be bought with
         #: the mean of the answers instead of the friction-reserve solve (see :meth:`_polish`); the
         #: projection sets it from its line budget (a hundredth of it)
@@ -422,21 +421,20 @@ class _ExactOracle:
         rows = np.flatnonzero(tiny.any(axis=1) if every else (tiny & (phi[:, :k] < 0)).any(axis=1))
         if not len(rows):
             return v, phi
+        # least-norm correction in the other contacts' columns, row by row (vectorized):
+        # delta = W B^T (B W B^T)^-1 r with W the mask of kept columns
+        keep = np.repeat(~tiny[rows], 3, axis=1).astype(float)  # (plain model: 3 per contact)
+        w = v[rows] * keep
+        bw = self._bal[None, :, :] * keep[:, None, :]  # (r, 4, nvar)
+        # (a stack of pseudo-inverses: a row whose kept contacts cannot balance the weight alone
+        # has a singular Gram matrix, and fails the residual test below)
+        gram_inv = np.linalg.pinv(bw @ self._bal.T)  # (r, 4, 4)
+        for _ in range(3):
+            res = self._target - w @ self._bal.T
+            w = w + np.einsum("rmv,rmn,rn->rv", bw, gram_inv, res)
+        good = np.isfinite(w).all(axis=1) & (np.abs(w @ self._bal.T - self._target).max(axis=1) <= 1e-13)
         v = v.copy()
-        for r in rows:
-            cols = np.ones(model.nvar, dtype=bool)
-            for c in np.flatnonzero(tiny[r]):
-                cols[3 * c : 3 * c + 3] = False
-            key = tuple(np.flatnonzero(tiny[r]).tolist())
-            pinv = self._drop_pinv.get(key)
-            if pinv is None:
-                pinv = self._drop_pinv[key] = np.linalg.pinv(self._bal[:, cols])
-            w = v[r].copy()
-            w[~cols] = 0.0
-            for _ in range(3):
-                w[cols] += pinv @ (self._target - self._bal @ w)
-            if np.abs(self._bal @ w - self._target).max() <= 1e-13:
-                v[r] = w
+        v[rows[good]] = w[good]
         return v, model.slack(v)
 
     def _mix(self, v, phi, bad, v0):
