@@ -145,6 +145,7 @@ class _ExactOracle:
         # the running sum and count of the answers' forces: their mean, a cheap interior point
         self._x_sum = np.zeros(model.nvar)
         self._x_count = 0
+        self._gram_blocks = None  # per contact B_c B_c^T of the balance rows, flattened (k, m * m)
         #: The largest inward move [normalized] of a polished support point that may be bought with
         #: the mean of the answers instead of the friction-reserve solve (see :meth:`_polish`); the
         #: projection sets it from its line budget (a hundredth of it)
@@ -422,16 +423,23 @@ class _ExactOracle:
         if not len(rows):
             return v, phi
         # least-norm correction in the other contacts' columns, row by row (vectorized):
-        # delta = W B^T (B W B^T)^-1 r with W the mask of kept columns
-        keep = np.repeat(~tiny[rows], 3, axis=1).astype(float)  # (plain model: 3 per contact)
-        w = v[rows] * keep
-        bw = self._bal[None, :, :] * keep[:, None, :]  # (r, 4, nvar)
-        # (a stack of pseudo-inverses: a row whose kept contacts cannot balance the weight alone
-        # has a singular Gram matrix, and fails the residual test below)
-        gram_inv = np.linalg.pinv(bw @ self._bal.T)  # (r, 4, 4)
+        # delta = W B^T (B W B^T)^-1 r with W the mask of kept columns; B W B^T is the sum of the
+        # kept contacts' blocks B_c B_c^T
+        if self._gram_blocks is None:
+            blocks = self._bal.reshape(self.m, k, 3).transpose(1, 0, 2)  # (k, 4, 3)
+            self._gram_blocks = np.einsum("cmi,cni->cmn", blocks, blocks).reshape(k, -1)
+        drop = tiny[rows]
+        keep = np.repeat(~drop, 3, axis=1)
+        w = np.where(keep, v[rows], 0.0)
+        gram = ((~drop).astype(float) @ self._gram_blocks).reshape(-1, self.m, self.m)
+        try:
+            gram_inv = np.linalg.inv(gram)
+        except np.linalg.LinAlgError:
+            # a row whose kept contacts cannot balance the weight alone: it fails the test below
+            gram_inv = np.linalg.pinv(gram)
         for _ in range(3):
             res = self._target - w @ self._bal.T
-            w = w + np.einsum("rmv,rmn,rn->rv", bw, gram_inv, res)
+            w = w + keep * (np.einsum("rmn,rn->rm", gram_inv, res) @ self._bal)
         good = np.isfinite(w).all(axis=1) & (np.abs(w @ self._bal.T - self._target).max(axis=1) <= 1e-13)
         v = v.copy()
         v[rows[good]] = w[good]

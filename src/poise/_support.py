@@ -115,6 +115,10 @@ def _level(oracle) -> int:
     return 2 if getattr(oracle, "tight", False) else 1 if getattr(oracle, "refine", False) else 0
 
 
+#: Junction queries also try each end's pattern from the two end answers interpolated.
+_JUNCTION_BLEND = True
+
+
 def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     """Newton seeds (a list of :class:`~poise._oracle.Seeds` alternatives) for new directions
     inside edges between consecutive answers.
@@ -149,6 +153,14 @@ def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     second = ~same & fin[far]
     if second.any():
         alts.append(Seeds(np.where(second[:, None], pat[far], -1), support.y[far], support.local[far]))
+    both = ~same & fin[a] & fin[b]
+    if _JUNCTION_BLEND and both.any():
+        # then each end's pattern from the two answers interpolated: the multipliers move with the
+        # direction, and an end's own answer can be too far for Newton's steps to come back from
+        yw = (1 - w)[:, None] * support.y[a] + w[:, None] * support.y[b]
+        fw = (1 - w)[:, None] * support.local[a] + w[:, None] * support.local[b]
+        alts.append(Seeds(np.where(both[:, None], pat[near], -1), yw, fw))
+        alts.append(Seeds(np.where(both[:, None], pat[far], -1), yw, fw))
     return alts
 
 

@@ -57,6 +57,9 @@ _REFINE_BELOW = 1e-8
 #: ends were found a hair either side of its normal: the triangle it leaves is about
 #: ``length^2 * angle / 8``, 3e-9 for a normalized length 0.5 at 5e-8 rad, above tol 1e-8).
 _MIN_QUERY_ANGLE = 2e-7
+#: Junction edges (contacts in different states at the two ends) whose gap is far above their
+#: share of the budget are also split evenly into at most this many pieces (1: Bretl's normal only).
+_JUNCTION_SPLIT = 4
 #: Share of the line budget (see _set_precision) that polishing a support point with a cheap
 #: interior point (the mean of the answers) may cost it, instead of a friction-reserve solve.
 _POLISH_SHARE = 1e-2
@@ -354,7 +357,14 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             s_cube = cube.sum()
             want = np.floor(cube * np.sqrt(s_cube / (_SMOOTH_SHARE * budget)) + 0.5)
             pieces = np.where(smooth, np.clip(want, 1, _MAX_PIECES), 1).astype(int)
-        bretl = mixed & ((g > (1 - _SMOOTH_SHARE) * budget / max(int(mixed.sum()), 1)) | ~np.isfinite(g))
+        share = (1 - _SMOOTH_SHARE) * budget / max(int(mixed.sum()), 1)
+        bretl = mixed & ((g > share) | ~np.isfinite(g))
+        if _JUNCTION_SPLIT > 1:
+            # a junction edge far above its share: split it evenly too (besides Bretl's normal),
+            # about as a smooth piece would be, so corners close in fewer rounds
+            jn = bretl & np.isfinite(g) & ~tiny & (g > 8 * share)
+            want_j = np.floor(np.cbrt(np.where(jn, g, 0.0) / share))
+            pieces = np.where(jn, np.clip(want_j, 1, _JUNCTION_SPLIT), pieces).astype(int)
         if not bretl.any() and not (pieces > 1).any():
             bretl = g >= np.max(np.where(np.isfinite(g), g, 0.0))  # always make progress
             bretl |= ~np.isfinite(g)
