@@ -315,10 +315,17 @@ def bench_against(cfg, log) -> dict:
                 times = {n_: [] for n_ in workers}
                 solves = {n_: [] for n_ in workers}
                 for i in range(cfg.stances):
-                    for name in list(workers) if i % 2 == 0 else list(workers)[::-1]:
-                        t, n = ask(name, k, i, tol)
-                        times[name].append(t)
-                        solves[name].append(n)
+                    best = {n_: np.inf for n_ in workers}
+                    count = {}
+                    for rep in range(max(1, cfg.ab_repeat)):
+                        # (--ab-repeat: each tree asked the stance that many times, in turns, the
+                        # least time kept: the noise of a shared machine mostly adds time)
+                        for name in list(workers) if (i + rep) % 2 == 0 else list(workers)[::-1]:
+                            t, count[name] = ask(name, k, i, tol)
+                            best[name] = min(best[name], t)
+                    for name in workers:
+                        times[name].append(best[name])
+                        solves[name].append(count[name])
                 for name in workers:
                     row[f"{name}_{tol:g}_ms"] = stats(times[name])
                     row[f"{name}_{tol:g}_solves_median"] = float(np.median(solves[name]))
@@ -337,7 +344,9 @@ def numeric_markdown(res) -> str:
     lines = [
         "# Numeric region: closed-form start vs fixed directions (or this tree vs --against)",
         "",
-        f"`{res['command']}` ({res['cpu_count']} cores, load {res['load_average']}); single runs, alternated per stance.",
+        f"`{res['command']}` ({res['cpu_count']} cores, load {res['load_average']}); "
+        + ("single runs" if res.get("ab_repeat", 1) <= 1 else f"least of {res['ab_repeat']} runs")
+        + ", alternated per stance.",
         "",
         "| k | tol | start | median ms | p90 | p99 | max | median solves | ratio of medians |",
         "| ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
@@ -524,6 +533,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="tripods,stances,scenes,growth", help="comma-separated parts to run")
     ap.add_argument("--start", default="both", choices=("both", "closed-form", "fixed"),
                     help="numeric part only: which start(s) of the projection to time (default both)")
+    ap.add_argument("--ab-repeat", type=int, default=1,
+                    help="with --against: runs per stance and tree, in turns (least kept; default 1)")
     ap.add_argument("--against", default=None, metavar="SRC",
                     help="numeric part only: time this checkout against another source tree (e.g. an older commit's src)")
     ap.add_argument("--out", default=None, help="JSON output (default results/wide.json, results/numeric.json for --only numeric)")
@@ -558,6 +569,7 @@ def main(argv=None) -> int:
         "load_average": [round(v, 2) for v in os.getloadavg()] if hasattr(os, "getloadavg") else None,
         "seed": cfg.seed,
         "repeat": cfg.repeat,
+        "ab_repeat": cfg.ab_repeat,
         "ks": cfg.ks,
         "targets": TARGETS,
     }

@@ -60,6 +60,8 @@ _MIN_QUERY_ANGLE = 2e-7
 #: Junction edges (contacts in different states at the two ends) whose gap is far above their
 #: share of the budget are also split evenly into at most this many pieces (1: Bretl's normal only).
 _JUNCTION_SPLIT = 4
+#: ... only in rounds aiming at a relative gap below this.
+_JUNCTION_SPLIT_BELOW = 1e-3
 #: Share of the line budget (see _set_precision) that polishing a support point with a cheap
 #: interior point (the mean of the answers) may cost it, instead of a friction-reserve solve.
 _POLISH_SHARE = 1e-2
@@ -359,9 +361,11 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             pieces = np.where(smooth, np.clip(want, 1, _MAX_PIECES), 1).astype(int)
         share = (1 - _SMOOTH_SHARE) * budget / max(int(mixed.sum()), 1)
         bretl = mixed & ((g > share) | ~np.isfinite(g))
-        if _JUNCTION_SPLIT > 1:
+        if _JUNCTION_SPLIT > 1 and budget < _JUNCTION_SPLIT_BELOW * a_in:
             # a junction edge far above its share: split it evenly too (besides Bretl's normal),
-            # about as a smooth piece would be, so corners close in fewer rounds
+            # about as a smooth piece would be, so corners close in fewer rounds (only for fine
+            # targets: a coarse one is reached in a round or two, where the extra queries, many
+            # of them interior-point solves, would cost more than the round they save)
             jn = bretl & np.isfinite(g) & ~tiny & (g > 8 * share)
             want_j = np.floor(np.cbrt(np.where(jn, g, 0.0) / share))
             pieces = np.where(jn, np.clip(want_j, 1, _JUNCTION_SPLIT), pieces).astype(int)
