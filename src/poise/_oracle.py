@@ -376,6 +376,12 @@ class _ExactOracle:
         ``v0``: the balance rows are linear, and each cone's ``mu f_n - |f_t|`` is concave, so
         ``(1 - t) v + t v0`` is feasible for the smallest ``t`` computed below. The CoM moves
         inward by ``t`` times its distance to ``v0``'s CoM.
+
+        ``v0`` is the mean of the answers so far (:meth:`_mean_interior`, after
+        :meth:`_drop_tiny`) where that moves no CoM by more than :attr:`polish_shift`
+        (normalized), else the friction-reserve program's answer (:meth:`_interior`, one more
+        conic solve, computed once). Both give exact witnesses; they differ only in how far
+        inside the polished points land.
         """
         model = self.model
         # (repeated: on a nearly collinear stance the balance rows are nearly dependent and one
@@ -408,11 +414,14 @@ class _ExactOracle:
         return v
 
     def _drop_tiny(self, v, phi, every: bool = False):
-        """``(v, phi)`` where a contact that carries at most :data:`_TINY_FORCE` (unit weight) lies
-        outside its cone: every such contact of the row set to zero, and the row put back on the balance rows
-        (eq. 4a, 4b) with the other contacts' columns: Clarabel leaves a lifted contact's force of
-        1e-10 a hair outside its cone, where no mixing with the answers' mean (which has no
-        reserve there either) is cheap. Rows where this is not possible stay as they were."""
+        """``(v, phi)`` (shapes (n, nvar), (n, k + q)) with, in every row where a contact that
+        carries at most :data:`_TINY_FORCE` (unit weight) lies outside its cone (``every``: in
+        every row with such a contact), all such contacts set to zero and the row put back on the
+        balance rows (eq. 4a, 4b) with the other contacts' columns (least norm). Clarabel leaves
+        a lifted contact's force of 1e-10 a hair outside its cone, where mixing with the answers'
+        mean (which has no reserve there either) is not cheap. Rows whose other contacts cannot
+        balance the weight stay as they were; models with soft fingers or force limits are
+        returned unchanged."""
         model = self.model
         k = model.k
         if not model.plain:
