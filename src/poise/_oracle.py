@@ -27,6 +27,9 @@ from .contacts import Contacts
 LABEL_TOL_LIFT = 1e-4
 #: A contact whose friction reserve ``1 - |f_t| / (mu f_n)`` is below this is labelled ``slide``.
 LABEL_TOL_SLIDE = 1e-3
+#: A contact whose force is at most this (unit weight) and a hair outside its cone is set to zero
+#: before a polish mixes with the answers' mean (see :meth:`_ExactOracle._drop_tiny`).
+_TINY_FORCE = 1e-8
 #: Relaxed Clarabel tolerances for a retry when a support query stalls (near-empty regions).
 #: Label thresholds ``(tol_lift, tol_slide)`` tried in turn to read the contact states of an
 #: interior-point answer for its Newton refinement (see :meth:`_ExactOracle._refine`).
@@ -134,10 +137,19 @@ class _ExactOracle:
         self.n_solves = 0
         # Least-norm correction onto the balance equations (eq. 4a, 4b).
         self._bal = model.balance
-        # (SVD: rows that are nearly dependent, on a nearly collinear stance, stay well handled)
-        self._bal_pinv = np.linalg.pinv(self._bal)
+        # (SVD: rows that are nearly dependent, on a nearly collinear stance, stay well handled;
+        # the force model's own SVD, computed once)
+        self._bal_pinv = model.balance_pinv
         self._target = model.target
         self._v0 = False  # interior force set, computed when first needed
+        # the running sum and count of the answers' forces: their mean, a cheap interior point
+        self._x_sum = np.zeros(model.nvar)
+        self._x_count = 0
+        self._gram_blocks = None  # per contact B_c B_c^T of the balance rows, flattened (k, m * m)
+        #: The largest inward move [normalized] of a polished support point that may be bought with
+        #: the mean of the answers instead of the friction-reserve solve (see :meth:`_polish`); the
+        #: projection sets it from its line budget (a hundredth of it)
+        self.polish_shift = 0.0
         self.certified = True
         self.shift = np.zeros(2)
         self._fz = model.force_rows[2]  # sum of the vertical forces (= 1 on balanced forces)
@@ -268,6 +280,8 @@ class _ExactOracle:
         if ok.any():
             if self._v0 is False and ok.sum() >= 3:
                 self._v0 = self._interior_from(xs[ok])
+            self._x_sum += xs[ok].sum(axis=0)
+            self._x_count += int(ok.sum())
             v = self._polish(xs[ok])
             local[ok] = v
             forces[ok] = (v @ model.to_force.T).reshape(-1, model.k, 3)
@@ -362,6 +376,12 @@ class _ExactOracle:
         ``v0``: the balance rows are linear, and each cone's ``mu f_n - |f_t|`` is concave, so
         ``(1 - t) v + t v0`` is feasible for the smallest ``t`` computed below. The CoM moves
         inward by ``t`` times its distance to ``v0``'s CoM.
+
+        ``v0`` is the mean of the answers so far (:meth:`_mean_interior`, after
+        :meth:`_drop_tiny`) where that moves no CoM by more than :attr:`polish_shift`
+        (normalized), else the friction-reserve program's answer (:meth:`_interior`, one more
+        conic solve, computed once). Both give exact witnesses; they differ only in how far
+        inside the polished points land.
         """
         model = self.model
         # (repeated: on a nearly collinear stance the balance rows are nearly dependent and one
@@ -371,14 +391,95 @@ class _ExactOracle:
         phi = model.slack(v)  # cones (and force limits): concave margins
         bad = (phi < 0).any(axis=1)
         if bad.any():
-            v0 = self._interior()
-            if v0 is not None:
-                phi0 = model.slack(v0)
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    t = np.where(phi < 0, -phi / (phi0[None, :] - phi), 0.0).max(axis=1)
-                t = np.minimum(t * (1 + 1e-6) + 1e-16, 1.0)
-                v = np.where(bad[:, None], (1 - t[:, None]) * v + t[:, None] * v0[None, :], v)
+            mixed = None
+            if self._v0 is False:
+                # before paying for the friction-reserve program: the mean of the answers so far,
+                # if it is strictly feasible and moves no point inward by more than polish_shift
+                # (violations of rounding size, 1e-16 for Newton answers, need little reserve)
+                cheap = self._mean_interior()
+                if cheap is not None:
+                    # (a contact that carries next to nothing in every answer has next to no
+                    # reserve in their mean: its rounding-level violations are removed first)
+                    v_c, phi_c = self._drop_tiny(v, phi)
+                    mixed = self._mix(v_c, phi_c, (phi_c < 0).any(axis=1), cheap)
+                    shift = np.abs((mixed - v) @ model.psi.T).max()
+                    if not shift <= self.polish_shift:
+                        mixed = None
+            if mixed is None:
+                v0 = self._interior()
+                if v0 is not None:
+                    mixed = self._mix(v, phi, bad, v0)
+            if mixed is not None:
+                v = mixed
         return v
+
+    def _drop_tiny(self, v, phi, every: bool = False):
+        """``(v, phi)`` (shapes (n, nvar), (n, k + q)) with, in every row where a contact that
+        carries at most :data:`_TINY_FORCE` (unit weight) lies outside its cone (``every``: in
+        every row with such a contact), all such contacts set to zero and the row put back on the
+        balance rows (eq. 4a, 4b) with the other contacts' columns (least norm). Clarabel leaves
+        a lifted contact's force of 1e-10 a hair outside its cone, where mixing with the answers'
+        mean (which has no reserve there either) is not cheap. Rows whose other contacts cannot
+        balance the weight stay as they were; models with soft fingers or force limits are
+        returned unchanged."""
+        model = self.model
+        k = model.k
+        if not model.plain:
+            return v, phi
+        mag = np.linalg.norm(v[:, : 3 * k].reshape(len(v), k, 3), axis=2)
+        tiny = mag <= _TINY_FORCE  # (all of them: the others' correction must not load them)
+        rows = np.flatnonzero(tiny.any(axis=1) if every else (tiny & (phi[:, :k] < 0)).any(axis=1))
+        if not len(rows):
+            return v, phi
+        # least-norm correction in the other contacts' columns, row by row (vectorized):
+        # delta = W B^T (B W B^T)^-1 r with W the mask of kept columns; B W B^T is the sum of the
+        # kept contacts' blocks B_c B_c^T
+        if self._gram_blocks is None:
+            blocks = self._bal.reshape(self.m, k, 3).transpose(1, 0, 2)  # (k, 4, 3)
+            self._gram_blocks = np.einsum("cmi,cni->cmn", blocks, blocks).reshape(k, -1)
+        drop = tiny[rows]
+        keep = np.repeat(~drop, 3, axis=1)
+        w = np.where(keep, v[rows], 0.0)
+        gram = ((~drop).astype(float) @ self._gram_blocks).reshape(-1, self.m, self.m)
+        try:
+            gram_inv = np.linalg.inv(gram)
+        except np.linalg.LinAlgError:
+            # a row whose kept contacts cannot balance the weight alone: it fails the test below
+            gram_inv = np.linalg.pinv(gram)
+        for _ in range(3):
+            res = self._target - w @ self._bal.T
+            w = w + keep * (np.einsum("rmn,rn->rm", gram_inv, res) @ self._bal)
+        good = np.isfinite(w).all(axis=1) & (np.abs(w @ self._bal.T - self._target).max(axis=1) <= 1e-13)
+        v = v.copy()
+        v[rows[good]] = w[good]
+        return v, model.slack(v)
+
+    def _mix(self, v, phi, bad, v0):
+        """``(1 - t) v + t v0`` per row of ``v`` with ``bad`` set: the smallest ``t`` that makes each
+        concave margin ``phi`` nonnegative, given a strictly feasible ``v0`` (see :meth:`_polish`)."""
+        phi0 = self.model.slack(v0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(phi < 0, -phi / (phi0[None, :] - phi), 0.0).max(axis=1)
+        t = np.minimum(t * (1 + 1e-6) + 1e-16, 1.0)
+        return np.where(bad[:, None], (1 - t[:, None]) * v + t[:, None] * v0[None, :], v)
+
+    def _mean_interior(self):
+        """The mean of every answer so far (this batch's included), put on the balance rows, if it
+        is strictly inside every cone (and force limit); else None."""
+        if self._x_count < 2:
+            return None
+        v0 = self._x_sum / self._x_count
+        v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
+        phi0 = self.model.slack(v0)
+        if phi0.min() > 0:
+            return v0
+        # a contact that carries next to nothing in every answer: zero it (a lifted contact is on
+        # its cone's boundary, which the mixing tolerates where the polished row lifts it too)
+        v0, phi0 = self._drop_tiny(v0[None], phi0[None], every=True)
+        k = self.model.k
+        loaded = np.linalg.norm(v0[0, : 3 * k].reshape(k, 3), axis=1) > 0
+        ok = (phi0[0] >= 0).all() and (phi0[0, :k][loaded] > 0).all() and (phi0[0, k:] > 0).all()
+        return v0[0] if ok else None
 
     def _interior_from(self, xs: np.ndarray):
         """The mean of several support answers, put on the balance equations, if it is strictly

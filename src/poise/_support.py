@@ -77,7 +77,9 @@ class _Support:
         n_all = len(self.theta)
         reach = min(4, n_all)
         pos = np.flatnonzero(order >= n_all - n)  # where the new answers went
-        rows = np.unique((pos[:, None] + np.arange(-(reach - 1), reach)[None, :]) % n_all)
+        near = np.zeros(n_all, dtype=bool)  # (a mask, not np.unique: no sort)
+        near[(pos[:, None] + np.arange(-(reach - 1), reach)[None, :]) % n_all] = True
+        rows = np.flatnonzero(near)
         th = self.theta[rows]
         dirs = np.column_stack([np.cos(th), np.sin(th)])
         up = self.upper[rows]
@@ -111,6 +113,10 @@ def _ask(oracle, support: _Support, thetas, seeds=None) -> str:
 def _level(oracle) -> int:
     """The oracle's precision level: 0 default, 1 Newton-refined, 2 tight and refined."""
     return 2 if getattr(oracle, "tight", False) else 1 if getattr(oracle, "refine", False) else 0
+
+
+#: Junction queries also try each end's pattern from the two end answers interpolated.
+_JUNCTION_BLEND = True
 
 
 def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
@@ -147,6 +153,14 @@ def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     second = ~same & fin[far]
     if second.any():
         alts.append(Seeds(np.where(second[:, None], pat[far], -1), support.y[far], support.local[far]))
+    both = ~same & fin[a] & fin[b]
+    if _JUNCTION_BLEND and both.any():
+        # then each end's pattern from the two answers interpolated: the multipliers move with the
+        # direction, and an end's own answer can be too far for Newton's steps to come back from
+        yw = (1 - w)[:, None] * support.y[a] + w[:, None] * support.y[b]
+        fw = (1 - w)[:, None] * support.local[a] + w[:, None] * support.local[b]
+        alts.append(Seeds(np.where(both[:, None], pat[near], -1), yw, fw))
+        alts.append(Seeds(np.where(both[:, None], pat[far], -1), yw, fw))
     return alts
 
 

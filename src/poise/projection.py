@@ -57,6 +57,14 @@ _REFINE_BELOW = 1e-8
 #: ends were found a hair either side of its normal: the triangle it leaves is about
 #: ``length^2 * angle / 8``, 3e-9 for a normalized length 0.5 at 5e-8 rad, above tol 1e-8).
 _MIN_QUERY_ANGLE = 2e-7
+#: Junction edges (contacts in different states at the two ends) whose gap is far above their
+#: share of the budget are also split evenly into at most this many pieces (1: Bretl's normal only).
+_JUNCTION_SPLIT = 4
+#: ... only in rounds aiming at a relative gap below this.
+_JUNCTION_SPLIT_BELOW = 1e-3
+#: Share of the line budget (see _set_precision) that polishing a support point with a cheap
+#: interior point (the mean of the answers) may cost it, instead of a friction-reserve solve.
+_POLISH_SHARE = 1e-2
 #: Stop when this many rounds in a row have not cut the gap 2 % below its best so far.
 _STALL_ROUNDS = 10
 
@@ -229,6 +237,10 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
     When the solve limit cuts a round short, the queries of the edges with the largest gaps go first.
     """
     newton = getattr(oracle, "newton", None)
+    if hasattr(oracle, "polish_shift"):
+        # before the region's size is known: polished points may move inward by 1e-4 tol (the
+        # line budget tol * area / perimeter is about tol / 10 for a region of normalized size 1)
+        oracle.polish_shift = _POLISH_SHARE * 1e-2 * tol
     support = _Support(oracle.contacts.k, getattr(oracle, "m", 4), newton.mu if newton is not None else None)
     start = _closed_form_start(oracle)
     if start is not None:
@@ -284,6 +296,8 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
                     return support, True, "degenerate"
                 continue
         need = _set_precision(oracle, tol, a_in, support)
+        if hasattr(oracle, "polish_shift"):
+            oracle.polish_shift = _POLISH_SHARE * need
         if _requery(oracle, support, need):
             continue
         keep = _polygon.drop_near_parallel(dirs, support.upper, np.arange(len(dirs)))
@@ -345,7 +359,16 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             s_cube = cube.sum()
             want = np.floor(cube * np.sqrt(s_cube / (_SMOOTH_SHARE * budget)) + 0.5)
             pieces = np.where(smooth, np.clip(want, 1, _MAX_PIECES), 1).astype(int)
-        bretl = mixed & ((g > (1 - _SMOOTH_SHARE) * budget / max(int(mixed.sum()), 1)) | ~np.isfinite(g))
+        share = (1 - _SMOOTH_SHARE) * budget / max(int(mixed.sum()), 1)
+        bretl = mixed & ((g > share) | ~np.isfinite(g))
+        if _JUNCTION_SPLIT > 1 and budget < _JUNCTION_SPLIT_BELOW * a_in:
+            # a junction edge far above its share: split it evenly too (besides Bretl's normal),
+            # about as a smooth piece would be, so corners close in fewer rounds (only for fine
+            # targets: a coarse one is reached in a round or two, where the extra queries, many
+            # of them interior-point solves, would cost more than the round they save)
+            jn = bretl & np.isfinite(g) & ~tiny & (g > 8 * share)
+            want_j = np.floor(np.cbrt(np.where(jn, g, 0.0) / share))
+            pieces = np.where(jn, np.clip(want_j, 1, _JUNCTION_SPLIT), pieces).astype(int)
         if not bretl.any() and not (pieces > 1).any():
             bretl = g >= np.max(np.where(np.isfinite(g), g, 0.0))  # always make progress
             bretl |= ~np.isfinite(g)
