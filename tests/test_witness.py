@@ -105,3 +105,24 @@ def test_inner_vertices_pass_far_from_the_origin(seed, k, size, dist):
     beyond = 0.5 * (outer + np.roll(outer, -1, axis=0)) + 1e-6 * c.scale * normal
     assert not r.contains(beyond, polygon="outer").any()
     assert not poise.equilibrium(c, beyond).feasible.any()
+
+
+@pytest.mark.parametrize("seed,k,size,dist", [(0, 4, 0.06, 1.1e5), (1, 6, 2.0, 6.7e4), (2, 6, 0.05, 4.4e5)])
+def test_collinear_stance_far_from_the_origin(seed, k, size, dist):
+    # contacts on one line, far away: their coordinates' rounding leaves them off the line by about
+    # 1e-10 of their size, which made the point test keep the torque about the line as a sixth
+    # independent balance row and reject the region's own (degenerate) vertices
+    rng = np.random.default_rng(seed)
+    u = np.array([rng.normal(), rng.normal(), 0.2])
+    u /= np.linalg.norm(u)
+    tilt, az = rng.uniform(0, 0.5, k), rng.uniform(0, 2 * np.pi, k)
+    normals = np.column_stack([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)])
+    off = rng.uniform(0, 2 * np.pi)
+    points = np.outer(np.linspace(-0.5, 0.5, k), u) * size + [dist * np.cos(off), dist * np.sin(off), 0.0]
+    c = poise.Contacts(points, normals, rng.uniform(0.3, 1.0, k))
+    r = poise.region(c, method="numeric", tol=1e-4)
+    assert r.status == "degenerate" and len(r.inner) >= 1
+    assert poise.equilibrium(c, r.inner).feasible.all()
+    # off the contacts' line by 1e-6 of the size, nothing balances (no torque about the line)
+    side = np.array([-u[1], u[0]]) / np.hypot(u[0], u[1])
+    assert not poise.equilibrium(c, r.inner + 1e-6 * size * side).feasible.any()

@@ -152,7 +152,9 @@ def clarabel_program(model: ForceModel):
 
     rows = np.vstack([model.force_rows, model.torque_rows])  # (6, nvar)
     u, sv, _ = np.linalg.svd(rows, full_matrices=False)
-    rank = int((sv > 1e-12 * sv[0]).sum())
+    # (contacts collinear to the rounding of their coordinates, far from the origin, are collinear)
+    floor = 8 * np.finfo(float).eps * np.abs(model.norm.center).max() / model.norm.length
+    rank = int((sv > max(1e-12, floor) * sv[0]).sum())
     basis = u[:, :rank]
     reduced = basis.T @ rows
     g, h = cone_rows(model)
@@ -189,10 +191,18 @@ class _PointTester:
     def _rhs(self, full: np.ndarray) -> np.ndarray:
         return np.concatenate([self.basis.T @ full, self._h])
 
+    def _off_range(self, full: np.ndarray, com_xy) -> bool:
+        """Whether the balance rows' right-hand side leaves their range (collinear contacts and a
+        CoM off their line) by more than 1e-10 or the rounding of the coordinates (normalized:
+        8 eps times their distance from the origin over the stance size)."""
+        norm = self.model.norm
+        floor = 8 * np.finfo(float).eps * (np.abs(norm.center).max() + np.abs(np.asarray(com_xy, dtype=float)).max()) / norm.length
+        return bool(np.linalg.norm(full - self.basis @ (self.basis.T @ full)) > 1e-10 + floor)
+
     def test(self, com_xy: np.ndarray):
         model = self.model
         full = self._full(model.norm.xy_from_world(com_xy))
-        if np.linalg.norm(full - self.basis @ (self.basis.T @ full)) > 1e-10:
+        if self._off_range(full, com_xy):
             return False, None  # off the range of the balance rows: no forces at all balance it
         b = self._rhs(full)
         self.solver.update(b=b)
@@ -223,7 +233,7 @@ class _PointTester:
         its reserve ``r`` (``r < 0``: the forces leave their cones by about ``-r``; ``None, -inf``
         when the CoM is off the balance rows' range)."""
         full = self._full(self.model.norm.xy_from_world(com_xy))
-        if np.linalg.norm(full - self.basis @ (self.basis.T @ full)) > 1e-10:
+        if self._off_range(full, com_xy):
             return None, -np.inf
         st, v, r = self._reserve(self._rhs(full), tight)
         if st == "infeasible":
