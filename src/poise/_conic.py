@@ -224,8 +224,22 @@ class ForceModel:
         return out
 
 
+def cone_distance(tan: np.ndarray, fn: np.ndarray, mu) -> np.ndarray:
+    """Euclidean distance of forces with tangential norm ``tan`` and normal part ``fn`` to the cone
+    ``{|f_t| <= mu f_n}`` [N]: ``0`` inside, ``|f|`` in its polar cone (``fn <= -mu tan``, a
+    pulling force nearly along the normal), else ``(tan - mu fn) / sqrt(1 + mu^2)``.
+
+    Unlike ``tan - mu fn``, a normal force of ``-x`` counts as ``x`` however small ``mu`` is.
+    """
+    mu = np.asarray(mu, dtype=float)
+    out = np.maximum(0.0, tan - mu * fn) / np.sqrt(1.0 + mu * mu)
+    polar = fn <= -mu * tan
+    return np.where(polar, np.hypot(tan, fn), out)
+
+
 def cone_residual(contacts: Contacts, forces: np.ndarray, torques: np.ndarray | None = None) -> np.ndarray:
-    """Per contact, how far a force is outside its Coulomb cone: ``max(0, |f_t| - mu f_n)`` [N].
+    """Per contact, how far a force is outside its Coulomb cone [N]: the Euclidean distance to it
+    (:func:`cone_distance`).
 
     With ``torques`` (..., k) [N m] about the normals and soft fingers, ``|(f_t, tau / e)|`` for
     them; with force limits, the excess ``max(0, f_n - fmax)`` counts too (forces for unit weight).
@@ -239,7 +253,7 @@ def cone_residual(contacts: Contacts, forces: np.ndarray, torques: np.ndarray | 
         with np.errstate(divide="ignore", invalid="ignore"):
             tn = np.where(e > 0, np.asarray(torques) / np.where(e > 0, e, 1.0), 0.0)
         tan = np.hypot(tan, tn)
-    out = np.maximum(0.0, tan - contacts.mu * fn)
+    out = cone_distance(tan, fn, contacts.mu)
     if contacts.has_force_limits:
         out = np.maximum(out, fn - contacts.max_normal_force)
     return out

@@ -33,7 +33,8 @@ _ITERATIONS = 8
 
 
 def _balance_residual(p: np.ndarray, forces: np.ndarray, d: np.ndarray, length: float) -> np.ndarray:
-    """Eq. 1 for unit weight, torques about the contacts' centroid divided by ``length``."""
+    """Eq. 1 for unit weight, torques about the contacts' centroid divided by ``length`` (the
+    torque rows are further weighted by the caller)."""
     r = np.empty(6)
     r[:3] = forces.sum(axis=0)
     r[2] -= 1.0
@@ -64,8 +65,12 @@ def polish_witness(contacts: Contacts, forces: np.ndarray, com_xy) -> np.ndarray
     big = max(1.0, float(np.abs(f0).max()))
     # far from the origin the CoM's and the contacts' coordinates round to eps times their
     # distance: the torque balance (about the centroid, per unit length) holds to that floor only
+    # (relative to the largest force): the torque rows are weighted by 1e-13 / (1e-13 + floor),
+    # so that what the coordinates cannot resolve lands on them and not on the force rows
     floor = 8 * np.finfo(float).eps * (np.abs(center).max() + np.abs(d).max()) / length
-    accept = (1e-13 + floor) * big
+    weight = np.ones(6)
+    weight[3:] = 1e-13 / (1e-13 + floor)
+    accept = 1e-13 * big
     fn = np.einsum("kj,kj->k", f0, n)
     fs, ft = np.einsum("kj,kj->k", f0, s), np.einsum("kj,kj->k", f0, t)
     norm = np.linalg.norm(f0, axis=1)
@@ -78,13 +83,13 @@ def polish_witness(contacts: Contacts, forces: np.ndarray, com_xy) -> np.ndarray
         if key in tried:
             continue
         tried.add(key)
-        out = _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, accept)
+        out = _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, accept, weight)
         if out is not None:
             return out
     return None
 
 
-def _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, accept):
+def _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, accept, weight):
     stick = ~lift & ~slide
     i_slide, i_stick = np.flatnonzero(slide), np.flatnonzero(stick)
     # parameters: (a, phi) per sliding contact, then the world force of each sticking contact
@@ -105,7 +110,7 @@ def _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, accept):
         return f
 
     f = assemble(a, phi, g)
-    r = np.abs(_balance_residual(p, f, d, length)).max()
+    r = np.abs(weight * _balance_residual(p, f, d, length)).max()
     for _ in range(_ITERATIONS):
         if r <= 1e-2 * accept:
             break
@@ -116,12 +121,12 @@ def _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, accept):
         dirs = np.concatenate([n[i_slide] + mu[i_slide, None] * u, (a * mu[i_slide])[:, None] * du,
                                np.tile(np.eye(3), (len(i_stick), 1))])
         at = np.concatenate([i_slide, i_slide, np.repeat(i_stick, 3)])
-        cols = np.concatenate([dirs.T, (np.cross(p[at], dirs) / length).T])
-        step = np.linalg.lstsq(cols, -_balance_residual(p, f, d, length), rcond=1e-13)[0]
+        cols = weight[:, None] * np.concatenate([dirs.T, (np.cross(p[at], dirs) / length).T])
+        step = np.linalg.lstsq(cols, -weight * _balance_residual(p, f, d, length), rcond=1e-13)[0]
         a_new, phi_new = a + step[:ns], phi + step[ns : 2 * ns]
         g_new = g + step[2 * ns :].reshape(-1, 3)
         f_new = assemble(a_new, phi_new, g_new)
-        r_new = np.abs(_balance_residual(p, f_new, d, length)).max()
+        r_new = np.abs(weight * _balance_residual(p, f_new, d, length)).max()
         if not r_new < r:  # no progress: the pattern has no solution near here
             break
         a, phi, g, f, r = a_new, phi_new, g_new, f_new, r_new

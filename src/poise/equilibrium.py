@@ -41,6 +41,7 @@ from . import _dual
 from ._conic import (
     ForceModel,
     clarabel_settings,
+    cone_distance,
     cone_residual,
     cone_rows,
     csc,
@@ -55,8 +56,10 @@ from .errors import InputError
 __all__ = ["EquilibriumResult", "ManyResult", "equilibrium", "equilibrium_many", "dedicated_applies", "FEASIBILITY_TOL"]
 
 #: A witness is accepted when its balance and cone residuals are below this, relative to the
-#: weight (forces) or weight times stance size (torques). A CoM accepted this way may lie outside
-#: a region's certified outer polygon by about this much times the stance size.
+#: weight (forces) or weight times stance size (torques; plus 4 eps times the stance's distance
+#: from the origin, the rounding of its coordinates, which far from the origin is the larger).
+#: A CoM accepted this way may lie outside a region's certified outer polygon by about this much
+#: times the stance size (or that rounding).
 FEASIBILITY_TOL = 1e-9
 
 
@@ -74,7 +77,8 @@ class EquilibriumResult:
     residual : dict
         ``"force"`` [N] and ``"torque"`` [N m]: largest violation of eq. 1's force and torque rows
         (torques about the contacts' centroid);
-        ``"cone"`` [N]: largest ``max(0, |f_t| - mu f_n)``. Floats, or arrays of shape (n,). NaN
+        ``"cone"`` [N]: largest distance of a force to its cone (:func:`poise._conic.cone_distance`;
+        a pulling force counts in full, whatever mu). Floats, or arrays of shape (n,). NaN
         where infeasible.
     com_xy : ndarray, shape (2,) or (n, 2)
         The CoM positions tested [m].
@@ -308,7 +312,7 @@ def _residuals_stack(points, normals, tan_s, tan_t, mu, forces, com_xy, weight) 
     fn = (forces * normals).sum(axis=-1)
     fs = (forces * tan_s).sum(axis=-1)
     ft = (forces * tan_t).sum(axis=-1)
-    cone = np.maximum(0.0, np.hypot(fs, ft) - mu * fn)
+    cone = cone_distance(np.hypot(fs, ft), fn, mu)
     return {"force": np.abs(fsum).max(axis=-1), "torque": np.abs(tau).max(axis=-1), "cone": cone.max(axis=-1)}
 
 
@@ -400,7 +404,7 @@ def _single_dedicated(contacts: Contacts, data: _Plain, com: np.ndarray, weight:
     local = np.einsum("ki,kij->kj", f, data.frames)
     r_force = float(np.abs(fsum).max())
     r_torque = float(np.abs(tau).max())
-    r_cone = max(0.0, float((np.hypot(local[:, 0], local[:, 1]) - contacts.mu * local[:, 2]).max()))
+    r_cone = float(cone_distance(np.hypot(local[:, 0], local[:, 1]), local[:, 2], contacts.mu).max())
     big = max(1.0, float(np.abs(f).max()))
     if r_force > _DUAL_TOL * big or r_torque > _DUAL_TOL * data.scale * big or r_cone > _DUAL_TOL * big:
         return None
@@ -471,7 +475,7 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
     # (the polish models plain point contacts: Coulomb cones, no force limits, no torsion)
     polish = torques is None and not contacts.has_force_limits and not contacts.has_torsion
     tol_force = FEASIBILITY_TOL
-    tol_torque = FEASIBILITY_TOL * contacts.scale
+    tol_torque = FEASIBILITY_TOL * contacts.scale + 4 * np.finfo(float).eps * float(np.abs(contacts.points.mean(axis=0)).max())
     for j in index:
         c = coms[j]
         route[j] = "clarabel"
