@@ -36,7 +36,12 @@ def fallback_counts(reset: bool = False) -> dict[str, int]:
     on points the plain steps did not converge, and their number), ``march`` (sequential
     continuation through an interval), ``march_conic_seed`` (a conic program re-seeding a stalled
     continuation), ``polish_forces`` (forces polished onto eq. 4a-4b), ``loop_conic_seed`` (the single
-    SSS loop of a boundary without linear pieces, seeded by a conic program: expected there).
+    SSS loop of a boundary without linear pieces, seeded by a conic program: expected there),
+    ``coarse_continuation`` (an arc's coarse nodes did not all converge from the cubic of its end
+    states), with ``coarse_refill`` (rounds that guessed the missing nodes again from their converged
+    neighbours) and ``coarse_walk`` (arcs where some were still walked node by node),
+    ``dense_continuation`` (dense points reached by continuation from their coarse node),
+    ``more_plain_steps`` (points given more compiled Newton steps).
 
     Parameters
     ----------

@@ -410,12 +410,15 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     if not (ok.all() and np.isfinite(dc).all()):
         # The cubic through the end states is a poor guess far from both ends of a long arc (one
         # turning by most of pi or more): Newton from it lands on the other, non-physical
-        # solutions of the four equations (a force magnitude < 0) or diverges. Walk the nodes in
-        # order instead, each guessed from the last by its tangent (issue 11's slow stances).
-        _count("coarse_continuation")
-        yc, ok, lam, uc, dc, _ = _continue(geom, t0, Y[0], D[0], tc, iters=8, ftol=_PROVISIONAL)
-        if not (ok.all() and np.isfinite(dc).all()):
+        # solutions of the four equations (a force magnitude < 0) or diverges. The nodes that did
+        # converge are support points all the same (each accepted state is a KKT point of the
+        # convex dual): guess the others again from the cubics between their nearest converged
+        # neighbours, and walk only what is still missing, each node from the last by its
+        # tangent (issue 11's slow stances; the numpy route's walk costs a batch per node).
+        filled = _coarse_fill(geom, T, Y, D, tc, yc, ok, lam, uc, dc)
+        if filled is None:
             return None
+        yc, lam, uc, dc = filled
     xc, _ = _forces_xy(geom, lam, uc)
     Tn = np.concatenate([T[:1], tc, T[1:]])
     Yn = np.concatenate([Y[:1], yc, Y[1:]])
@@ -436,6 +439,72 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     XY = np.concatenate([XY[:1], xn, XY[1:]])
     Y = np.concatenate([Y[:1], yn, Y[1:]])
     return T, Y, XY, np.concatenate([FF[:1], fn, FF[1:]]), np.concatenate([D[:1], dn, D[1:]]), _sag_all(XY, T)
+
+
+#: Rounds of :func:`_coarse_fill` that guess the coarse nodes left over from their converged
+#: neighbours' cubics before the gaps are walked.
+_FILL_ROUNDS = 2
+
+
+def _coarse_fill(geom: Geometry, T, Y, D, tc, yc, ok, lam, uc, dc):
+    """The coarse nodes ``tc`` (m,) of :func:`_two_levels` that did not converge from the cubic of
+    the arc's end states (``T, Y, D``: the arc's two ends), solved from better guesses.
+
+    Up to :data:`_FILL_ROUNDS` rounds re-guess every missing node from the Hermite cubic between
+    its nearest converged neighbours (or the arc's ends) and solve them in one batch; the nodes
+    still missing are reached by continuation (:func:`_continue`) from the converged node before
+    each run of them. Returns ``(yc, lam, uc, dc)`` with every node converged, or ``None``.
+    """
+    # (the coarse level's fallback: "coarse_continuation" counts the arcs that needed it, whichever
+    # way it then got there; "coarse_refill" its rounds from better guesses, "coarse_walk" the
+    # arcs where some nodes still had to be walked)
+    _count("coarse_continuation")
+    good = ok & np.isfinite(dc).all(axis=1)
+    yc, dc, lam = yc.copy(), dc.copy(), lam.copy()
+    uc = tuple(a_.copy() for a_ in uc)
+
+    def put(idx, y_, l_, u_, d_):
+        yc[idx], lam[:, idx], dc[idx] = y_, l_, d_
+        for a_, b_ in zip(uc, u_):
+            a_[:, idx] = b_
+
+    # the nodes with the arc's ends: index 0 is the start, m + 1 the end
+    At = np.concatenate([T[:1], tc, T[1:]])
+    for _round in range(_FILL_ROUNDS):
+        if good.all():
+            break
+        _count("coarse_refill")
+        known = np.concatenate([[True], good, [True]])
+        kidx = np.flatnonzero(known)
+        miss = np.flatnonzero(~good) + 1  # (in the numbering with the ends)
+        q = np.searchsorted(kidx, miss)  # right neighbour kidx[q], left kidx[q - 1]
+        left, right = kidx[q - 1], kidx[q]
+        Ay = np.concatenate([Y[:1], yc, Y[1:]])
+        Ad = np.concatenate([D[:1], dc, D[1:]])
+        guess = _hermite(At[left], At[right], Ay[left], Ay[right], Ad[left], Ad[right], At[miss])
+        yb, okb, lb, ub, db, _ = _batch(geom, At[miss], guess, iters=8, ftol=_PROVISIONAL, slopes=True)
+        okb = okb & np.isfinite(db).all(axis=1)
+        if not okb.any():
+            break
+        sel = miss[okb] - 1
+        put(sel, yb[okb], lb[:, okb], tuple(a_[:, okb] for a_ in ub), db[okb])
+        good[sel] = True
+    if not good.all():
+        _count("coarse_walk")
+        bad = np.flatnonzero(~good)
+        # runs of consecutive missing nodes, each walked from the converged node (or arc start) before it
+        cut = np.flatnonzero(np.diff(bad) > 1) + 1
+        for run in np.split(bad, cut):
+            a = int(run[0]) - 1
+            if a < 0:
+                ta, ya, da = float(T[0]), Y[0], D[0]
+            else:
+                ta, ya, da = float(tc[a]), yc[a], dc[a]
+            yr, okr, lr, ur, dr, _ = _continue(geom, ta, ya, da, tc[run], iters=8, ftol=_PROVISIONAL)
+            if not (okr.all() and np.isfinite(dr).all()):
+                return None
+            put(run, yr, lr, ur, dr)
+    return yc, lam, uc, dc
 
 
 def _dense_nodes(Tn, Yn, Dn, nsub):
