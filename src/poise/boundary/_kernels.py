@@ -299,15 +299,24 @@ def _outer_lines(P, th, out):
             m += 1
     if n > 1 and m > 1 and (th[0] + 2 * math.pi - th[n - 1]) <= 1e-12 and keep[m - 1] == n - 1:
         m -= 1
+    # (each normal's cosine and sine are taken once: the next line's are this one's)
+    c0 = math.cos(th[keep[0]]) if m > 0 else 0.0
+    s0 = math.sin(th[keep[0]]) if m > 0 else 0.0
+    cb = c0
+    sb = s0
     for q in range(m):
         a = keep[q]
         b = keep[q + 1] if q + 1 < m else keep[0]
         ta = th[a]
         dt = th[b] - ta if q + 1 < m else (th[b] + 2 * math.pi - ta)
-        ca = math.cos(ta)
-        sa = math.sin(ta)
-        cb = math.cos(th[b])
-        sb = math.sin(th[b])
+        ca = cb
+        sa = sb
+        if q + 1 < m:
+            cb = math.cos(th[b])
+            sb = math.sin(th[b])
+        else:
+            cb = c0
+            sb = s0
         sd = math.sin(dt)
         vx = P[a, 0]
         vy = P[a, 1]
