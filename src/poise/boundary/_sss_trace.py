@@ -541,47 +541,6 @@ def _dense_nodes_np(Tn, Yn, Dn, nsub):
     return tn, guess, dn, rep
 
 
-def _insert_points(T, Y, XY, FF, D, SAG, touched, at, tn, yn, xn, fn, dn, tol_abs):
-    """One level of :func:`_refine_levels` merged in: the new points ``tn, yn, xn, fn, dn`` go
-    before the indices ``at`` of the old arrays (``at`` nondecreasing within each interval, the
-    points of one interval in increasing ``tn``), and the sag is recomputed only on the intervals
-    that received points (``touched``, old interval indices); the others keep theirs.
-
-    The same arrays as concatenating and sorting by ``T`` (the new normals lie strictly inside
-    their intervals), in time linear in the arrays instead of a sort and a gather of each.
-
-    Returns ``(T, Y, XY, FF, D, SAG, need)``.
-    """
-    if len(at) == 0:
-        return T, Y, XY, FF, D, SAG, SAG > tol_abs
-    order = np.argsort(at, kind="stable")  # (march points come last; their intervals got no others)
-    at, tn, yn, xn, fn, dn = at[order], tn[order], yn[order], xn[order], fn[order], dn[order]
-    n, k = len(T), len(at)
-    # new positions: the old point j moves to j + (new points before it)
-    old_pos = np.arange(n) + np.searchsorted(at, np.arange(n), side="right")
-    new_pos = at + np.arange(k)
-    Tm = np.empty(n + k)
-    Tm[old_pos], Tm[new_pos] = T, tn
-
-    def merge(old, new):
-        out = np.empty((n + k,) + old.shape[1:], dtype=old.dtype)
-        out[old_pos] = old
-        out[new_pos] = new
-        return out
-
-    Y, XY, FF, D = merge(Y, yn), merge(XY, xn), merge(FF, fn), merge(D, dn)
-    # intervals: old interval q (points q, q + 1) starts at old_pos[q] and now ends at old_pos[q + 1]
-    SAGm = np.empty(n + k - 1)
-    SAGm[old_pos[:-1]] = SAG  # (untouched intervals keep theirs; touched ones are overwritten)
-    lo, hi = old_pos[touched], old_pos[touched + 1]
-    cnt = hi - lo
-    starts = np.repeat(lo, cnt) + (np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt))
-    pair = np.empty(2 * len(starts), dtype=np.int64)
-    pair[0::2], pair[1::2] = starts, starts + 1
-    SAGm[starts] = _sag_all(XY[pair], Tm[pair])[0::2]
-    return Tm, Y, XY, FF, D, SAGm, SAGm > tol_abs
-
-
 def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
     """Refine a sampled arc level by level until every interval's sag is within ``tol_abs``.
 
@@ -625,9 +584,6 @@ def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
         if not ok.all():
             tn, yn, lam, uu, dn = tn[ok], yn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu), dn[ok]
         xn, fn = _forces_xy(geom, lam, uu)
-        # where the new points go: after the left end of their interval, in order (the fractions
-        # increase within an interval, and ``rep`` is sorted)
-        at = ia[rep[ok]] + 1
         # intervals none of whose new points converged are marched through sequentially
         hit = np.zeros(len(ia), dtype=bool)
         hit[rep[ok]] = True
@@ -640,9 +596,15 @@ def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
                 xn = np.concatenate([xn, mx_])
                 fn = np.concatenate([fn, mf_])
                 dn = np.concatenate([dn, np.full((len(mt), 4), np.nan)])
-                at = np.concatenate([at, np.full(len(mt), ia[q] + 1)])
-                hit[q] = True
-        T, Y, XY, FF, D, SAG, need = _insert_points(T, Y, XY, FF, D, SAG, ia[hit], at, tn, yn, xn, fn, dn, tol_abs)
+        T = np.concatenate([T, tn])
+        order = np.argsort(T, kind="stable")
+        T = T[order]
+        Y = np.concatenate([Y, yn])[order]
+        XY = np.concatenate([XY, xn])[order]
+        FF = np.concatenate([FF, fn])[order]
+        D = np.concatenate([D, dn])[order]
+        SAG = _sag_all(XY, T)
+        need = SAG > tol_abs
     if need.any():
         raise SolverError("SSS continuation did not reach the requested tolerance")
     return T, Y, XY, FF
