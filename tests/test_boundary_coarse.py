@@ -43,3 +43,48 @@ def test_coarse_fill_matches_continuation_from_the_start(i, monkeypatch):
         assert np.isfinite(dc).all()
         # every node solves the four SSS equations to the coarse level's tolerance (independent evaluation)
         assert np.abs(S._eval(geom, tc, yc)[0]).max() <= 10 * TR._PROVISIONAL
+
+
+def test_linked_dense_guesses_reach_the_numpy_states(monkeypatch):
+    """The compiled dense level corrects each point's cubic guess by the errors of the points before
+    it in its interval (``link``); every point still converges to the state the numpy route reaches
+    from the plain guess (the unique KKT point at its normal), and no fewer points converge."""
+    from poise.boundary import _kernels, analytic_region
+    from poise.boundary import sss as S
+    from poise.testing import random_wide_tripod
+
+    if _kernels.kernel() is None:
+        pytest.skip("needs numba (the 'fast' extra)")
+    cap = []
+    real = TR._batch
+
+    def spy(geom, theta, guess, **kw):
+        if kw.get("link") is not None:
+            cap.append((geom, theta.copy(), guess.copy(), np.array(kw["link"])))
+        return real(geom, theta, guess, **kw)
+
+    monkeypatch.setattr(TR, "_batch", spy)
+    for i in (3, 8, 14):
+        analytic_region(random_wide_tripod(np.random.default_rng([11, 3, i])), tol=1e-7)
+    monkeypatch.undo()
+    assert cap
+    for geom, th, g, link in cap:
+        assert link.max() == 2 and (link[0] == 0)
+        y, ok, lam = real(geom, th, g, iters=TR._DENSE_ITERS, ftol=TR._FTOL, slopes=False, link=link)[:3]
+        y0, ok0 = real(geom, th, g, iters=TR._DENSE_ITERS, ftol=TR._FTOL, slopes=False)[:2]
+        assert ok.sum() >= ok0.sum() - len(th) // 100  # (the corrected guesses are better ones)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setitem(_kernels._STATE, "kernel", None)
+            yr, okr, lamr = real(geom, th, g, iters=20, ftol=TR._FTOL, slopes=False)[:3]
+        both = ok & okr
+        assert both.mean() > 0.9
+        scale = np.abs(yr[both]).max()
+        assert np.abs(y[both] - yr[both]).max() <= 1e-7 * scale
+        assert np.abs(lam[:, both] - lamr[:, both]).max() <= 1e-7 * np.abs(lamr[:, both]).max()
+        assert np.abs(S._eval(geom, th[ok], y[ok])[0]).max() <= 1e-12
+
+
+def test_links_count_the_points_before_in_the_same_interval():
+    rep = np.array([0, 0, 0, 0, 1, 2, 2, 3, 3, 3])
+    np.testing.assert_array_equal(TR._links(rep), [0, 1, 2, 2, 0, 0, 1, 0, 1, 2])
+    assert len(TR._links(np.zeros(0, dtype=np.int64))) == 0

@@ -140,7 +140,7 @@ def _compile():
                 polish = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_polish)
                 e = np.eye(3)
                 args = (np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3))
-                fn(*args, np.zeros(1), np.ones((1, 4)), 1, 1e-13, True)
+                fn(*args, np.zeros(1), np.ones((1, 4)), 1, 1e-13, True, np.zeros(0, dtype=np.int64))
                 cont(*args, 0.0, np.ones(4), np.zeros(4), np.full(1, 0.1), 1, 1e-13, 0)
                 enc(np.ones((1, 3, 3)), *args[1:], np.zeros((1, 3)), np.zeros(1))
                 sag(np.zeros((2, 2)), np.array([0.0, 0.1]), np.zeros(1))
@@ -460,6 +460,7 @@ def _sss_continue(X, N, S, T, mu, t0, y0, d0, theta, iters, ftol, max_halvings):
     t = t0
     th1 = np.empty(1)
     g1 = np.empty((1, 4))
+    nolink = np.zeros(0, dtype=np.int64)
     for j in range(m):
         tj = theta[j]
         h = tj - t
@@ -472,7 +473,7 @@ def _sss_continue(X, N, S, T, mu, t0, y0, d0, theta, iters, ftol, max_halvings):
             th1[0] = tt
             for r in range(4):
                 g1[0, r] = y[r] + (tt - t) * d[r]
-            yy, ok, lam, u, dy, pr = _newton_jit(X, N, S, T, mu, th1, g1, iters, ftol, True)
+            yy, ok, lam, u, dy, pr = _newton_jit(X, N, S, T, mu, th1, g1, iters, ftol, True, nolink)
             good = ok[0]
             for r in range(4):
                 good = good and math.isfinite(dy[0, r])
@@ -505,7 +506,7 @@ def _sss_continue(X, N, S, T, mu, t0, y0, d0, theta, iters, ftol, max_halvings):
     return y_out, ok_out, lam_out, u_out, dy_out, pres
 
 
-def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
+def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes, link):
     """Newton on the SSS dual system at fixed normals, one point at a time.
 
     Parameters
@@ -523,6 +524,14 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
         A point has converged when ``max |F| <= max(ftol, 1e-16 / min_k |c_k,t|)``.
     slopes : bool
         Also return ``dy/dtheta`` at the final states.
+    link : ndarray of int64, shape (n,) or (0,)
+        Where ``link[i] >= 1`` (and point ``i - 1`` converged), point ``i``'s guess is corrected by
+        the error point ``i - 1``'s guess turned out to have (its converged state minus its
+        guess); with ``link[i] >= 2`` (and ``i - 2`` converged) by the linear extrapolation of the
+        last two errors, ``2 e_{i-1} - e_{i-2}``. For consecutive points of one interval of the
+        dense level, whose cubic guesses err smoothly along the interval: most then converge in
+        one Newton step instead of two. With a link a point stops at ``ftol / 100`` (or the
+        relaxed level), and is accepted at ``ftol`` as always. Empty: the guesses as given.
 
     Returns
     -------
@@ -568,6 +577,10 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
     WN = np.empty(3)
     WS = np.empty(3)
     WT = np.empty(3)
+    # with linked guesses a point stops only at 1 % of ftol (accepted at ftol as ever): one step
+    # from a corrected guess often lands just under ftol, where the second step of an unlinked
+    # point would have gone on to round-off; the answers stay as accurate as before
+    stop_tol = ftol * 0.01 if link.shape[0] > 0 else ftol
     for i in range(n):
         st = math.sin(theta[i])
         ct = math.cos(theta[i])
@@ -579,6 +592,20 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
             WS[k] = w0 * S[k, 0] + w1 * S[k, 1] + w2 * S[k, 2]
             WT[k] = w0 * T[k, 0] + w1 * T[k, 1] + w2 * T[k, 2]
         a0, a1, a2, b = y0[i, 0], y0[i, 1], y0[i, 2], y0[i, 3]
+        if link.shape[0] > 0 and link[i] >= 1 and ok_out[i - 1]:
+            e0 = y_out[i - 1, 0] - y0[i - 1, 0]
+            e1 = y_out[i - 1, 1] - y0[i - 1, 1]
+            e2 = y_out[i - 1, 2] - y0[i - 1, 2]
+            e3 = y_out[i - 1, 3] - y0[i - 1, 3]
+            if link[i] >= 2 and ok_out[i - 2]:
+                e0 += e0 - (y_out[i - 2, 0] - y0[i - 2, 0])
+                e1 += e1 - (y_out[i - 2, 1] - y0[i - 2, 1])
+                e2 += e2 - (y_out[i - 2, 2] - y0[i - 2, 2])
+                e3 += e3 - (y_out[i - 2, 3] - y0[i - 2, 3])
+            a0 += e0
+            a1 += e1
+            a2 += e2
+            b += e3
         conv = False
         ctmin = 0.0
         res = np.inf
@@ -607,7 +634,7 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes):
             kg = U[1, 0] * U[2, 1] - U[1, 1] * U[2, 0]
             F[3] = U[0, 0] * kx + U[0, 1] * ky + G[0] * kg
             res = max(abs(F[0]), abs(F[1]), abs(F[2]), abs(F[3]))
-            conv = res <= max(ftol, 1e-16 / ctmin)
+            conv = res <= max(stop_tol, 1e-16 / ctmin)
             stop = conv or it == iters or not math.isfinite(res)
             if stop and not slopes:
                 break  # (the last row of J is needed only for a step or the slopes)

@@ -321,12 +321,19 @@ def _polish_primal_np(geom, lam, u, iters: int = 4):
     return lam, (U[..., 0], U[..., 1], U[..., 2])
 
 
-def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: bool):
+_NOLINK = np.zeros(0, dtype=np.int64)
+
+
+def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: bool, link=None):
     """Plain Newton on the SSS dual system from accurate guesses, no damping (see :func:`solve_batch`).
 
     With numba (:mod:`._kernels`) each point iterates on its own in compiled code; otherwise the
     whole batch takes the same full steps in numpy (no per-point bookkeeping: at a few dozen
     points numpy's per-call cost dominates) until every point has converged or diverged.
+
+    ``link`` (n,) (compiled route only; the numpy route solves every point from its guess) lets
+    each point correct its guess by the errors of the one or two before it (see
+    :func:`._kernels._sss_newton`).
 
     Returns ``(y (n, 4), ok (n,), lam (3, n), u (three (3, n) arrays), dy (n, 4) or None, pres (n,))``,
     ``pres`` the largest residual of eq. 4a-4b at the forces ``lam u`` (:func:`_primal_residual`).
@@ -335,7 +342,8 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
     kern = _kernels.active()
     if kern is not None:
         y, ok, lam, u, dy, pres = kern(
-            geom.X, geom.N, geom.S, geom.T, geom.mu, theta, np.ascontiguousarray(guess, dtype=float), iters, ftol, slopes
+            geom.X, geom.N, geom.S, geom.T, geom.mu, theta, np.ascontiguousarray(guess, dtype=float), iters, ftol, slopes,
+            _NOLINK if link is None else np.ascontiguousarray(link, dtype=np.int64),
         )
         return y, ok, lam, (u[0], u[1], u[2]), (dy if slopes else None), pres
     y = np.array(guess, dtype=float, copy=True)

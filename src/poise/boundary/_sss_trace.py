@@ -428,7 +428,7 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     if total > max_points:
         raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
     tn, guess, dn, rep = _dense_nodes(Tn, Yn, Dn, nsub)
-    out = _batch(geom, tn, guess, iters=_DENSE_ITERS, ftol=_FTOL, slopes=False)
+    out = _batch(geom, tn, guess, iters=_DENSE_ITERS, ftol=_FTOL, slopes=False, link=_links(rep))
     if not out[1].all():
         out = _rescue(geom, Tn, Yn, Dn, rep, tn, out)
     yn, ok, lam, uu, _ = repair(geom, tn, guess, *out, ftol=_FTOL, slopes=False)
@@ -505,6 +505,18 @@ def _coarse_fill(geom: Geometry, T, Y, D, tc, yc, ok, lam, uc, dc):
                 return None
             put(run, yr, lr, ur, dr)
     return yc, lam, uc, dc
+
+
+def _links(rep):
+    """Per dense point, how many points right before it lie in the same coarse interval (0, 1 or
+    2): the compiled Newton corrects its cubic guess by their guesses' errors (``link`` of
+    :func:`._kernels._sss_newton`)."""
+    link = np.zeros(len(rep), dtype=np.int64)
+    if len(rep) > 1:
+        same = rep[1:] == rep[:-1]
+        link[1:] = same
+        link[2:] += same[1:] & same[:-1]
+    return link
 
 
 def _dense_nodes(Tn, Yn, Dn, nsub):
