@@ -28,7 +28,9 @@ needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba 
 
 #: bench_wide.py's tripod i is random_wide_tripod(default_rng([11, 3, i])); these hit the causes
 LONG_ARC = (8, 16, 21)
-SHARP_BEND = (8, 39, 49)
+SHARP_BEND = (8, 54, 58)
+#: were SHARP_BEND: the dense level's linked guesses reach every point there without the rescue now
+FORMER_SHARP_BEND = (39, 49)
 ARC_ENDS = (3, 14, 17)
 LOOP = (7,)
 EMPTY = (4, 9)  # no linear piece and no loop: the seed's conic program proves it
@@ -56,7 +58,7 @@ def _check(c, r):
     compare_to_numeric(c, r, rn, tol=1e-7)
 
 
-@pytest.mark.parametrize("i", sorted(set(LONG_ARC + SHARP_BEND + ARC_ENDS + LOOP + EMPTY)))
+@pytest.mark.parametrize("i", sorted(set(LONG_ARC + SHARP_BEND + FORMER_SHARP_BEND + ARC_ENDS + LOOP + EMPTY)))
 def test_slow_stances_are_right(i):
     c = _stance(i)
     r, counts = _run(c)
@@ -99,7 +101,7 @@ def test_compiled_continuation_matches_numpy_loop(monkeypatch):
     """:func:`_kernels._sss_continue` against the same loop on numpy batches of one point."""
     from poise.boundary import sss as S
 
-    c = _stance(16)
+    c = _stance(21)  # (a stance whose dense level still needs the rescue, which continues)
     got = []
     real = ST._continue
 
