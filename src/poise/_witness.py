@@ -11,7 +11,7 @@ fixed, each sliding force is parametrized on its cone surface,
     f_i = a_i (n_i + mu_i (cos phi_i s_i + sin phi_i t_i)),      a_i >= 0,
 
 each sticking force by its three components, and the six balance equations are solved by
-Gauss-Newton with least-norm steps from the solver's forces (the system is square or
+Gauss-Newton with least-norm steps from the solver's forces, halved where they overshoot (the system is square or
 under-determined; a consistent one converges quadratically to a nearby solution). The answer is
 a witness only if it passes the same residual checks as any other (the caller's), with every
 sliding ``a_i >= 0`` and every sticking force inside its cone: a CoM outside the region has no
@@ -29,7 +29,7 @@ from .contacts import Contacts
 #: Relative thresholds (of the largest force) for "lifted" (|f_i|) and "sliding"
 #: (mu_i f_n - |f_t|), tried in turn: the solver's active set is blurred by its tolerance.
 _PATTERN_THRESHOLDS = (1e-7, 1e-9, 1e-5, 1e-3)
-_ITERATIONS = 8
+_ITERATIONS = 40
 
 
 def _balance_residual(p: np.ndarray, forces: np.ndarray, d: np.ndarray, length: float) -> np.ndarray:
@@ -70,7 +70,7 @@ def polish_witness(contacts: Contacts, forces: np.ndarray, com_xy) -> np.ndarray
     floor = 8 * np.finfo(float).eps * (np.abs(center).max() + np.abs(d).max()) / length
     weight = np.ones(6)
     weight[3:] = 1e-13 / (1e-13 + floor)
-    accept = 1e-13 * big
+    accept = 1e-11 * big  # (as the dedicated route's witnesses; the caller checks the residuals too)
     fn = np.einsum("kj,kj->k", f0, n)
     fs, ft = np.einsum("kj,kj->k", f0, s), np.einsum("kj,kj->k", f0, t)
     norm = np.linalg.norm(f0, axis=1)
@@ -123,10 +123,15 @@ def _solve_pattern(n, s, t, mu, p, d, length, f0, lift, slide, accept, weight):
         at = np.concatenate([i_slide, i_slide, np.repeat(i_stick, 3)])
         cols = weight[:, None] * np.concatenate([dirs.T, (np.cross(p[at], dirs) / length).T])
         step = np.linalg.lstsq(cols, -weight * _balance_residual(p, f, d, length), rcond=1e-13)[0]
-        a_new, phi_new = a + step[:ns], phi + step[ns : 2 * ns]
-        g_new = g + step[2 * ns :].reshape(-1, 3)
-        f_new = assemble(a_new, phi_new, g_new)
-        r_new = np.abs(weight * _balance_residual(p, f_new, d, length)).max()
+        # (at a boundary CoM the Jacobian is nearly singular, a fold: halve a step that overshoots)
+        for _half in range(8):
+            a_new, phi_new = a + step[:ns], phi + step[ns : 2 * ns]
+            g_new = g + step[2 * ns :].reshape(-1, 3)
+            f_new = assemble(a_new, phi_new, g_new)
+            r_new = np.abs(weight * _balance_residual(p, f_new, d, length)).max()
+            if r_new < r:
+                break
+            step = 0.5 * step
         if not r_new < r:  # no progress: the pattern has no solution near here
             break
         a, phi, g, f, r = a_new, phi_new, g_new, f_new, r_new
