@@ -134,6 +134,9 @@ def _nearest_from_vertices(region, p, m, inside) -> Nearest:
         keep = _keep(region, poly)
         nxt = np.roll(poly, -1, axis=0)
         a_all, b_all = (poly, nxt) if keep is None else (poly[keep], nxt[keep])
+        if len(a_all) == 0:  # every edge is a side of the clipping box: the region is the whole plane
+            raise InputError("the region is unbounded in every direction (the whole plane): it has no boundary, "
+                             "so no nearest point (Region.margin is +inf)")
         ab = b_all - a_all
         ab2 = (ab * ab).sum(axis=1)
         t = np.clip(np.where(ab2 > 0, ((p - a_all) * ab).sum(axis=1) / np.maximum(ab2, 1e-300), 0.0), 0.0, 1.0)
