@@ -51,6 +51,8 @@ S_LP = 1e3
 #: dedicated route proves ``s* = 0`` exactly with a frictionless witness).
 S_MIN = 1e-13
 _MAX_ROUNDS = 200
+#: The upper end of a bracket that has no witness yet but must be finite (an undecided linear program).
+_NO_WITNESS = 2 * S_MAX
 
 
 def required_friction(contacts: Contacts, com, *, rtol: float = 1e-10, bounds: bool = False):
@@ -114,7 +116,9 @@ def _witness_bound(v: np.ndarray, mu: np.ndarray) -> np.ndarray:
     t = np.hypot(v[..., 0], v[..., 1])
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(t > 0, t / (mu * v[..., 2]), 0.0)
-    ratio = np.where(np.isnan(ratio), np.inf, ratio)
+    # no witness (NaN forces, e.g. an undecided linear program) bounds nothing: inf, not the 0 that
+    # ``t > 0`` being False for NaN would give
+    ratio = np.where(np.isnan(ratio) | ~np.isfinite(v).all(axis=-1), np.inf, ratio)
     return ratio.max(axis=-1)
 
 
@@ -194,11 +198,14 @@ def _bracket(contacts: Contacts, a: np.ndarray, b: np.ndarray, coms: np.ndarray,
                 lo[i] = hi[i] = np.inf
                 continue
             bound = _witness_bound(v[None], mu)[0]
-            hi[i] = bound if np.isfinite(bound) else S_MAX
+            # no usable witness: a placeholder beyond S_MAX, so that certified lower bounds can reach
+            # S_MAX (-> inf) and the placeholder is never reported as a witness's bound
+            hi[i] = bound if np.isfinite(bound) else _NO_WITNESS
         h_, l_ = hi[active], lo[active]
         with np.errstate(invalid="ignore"):
             done = (np.isfinite(h_) & (h_ - l_ <= rtol * h_)) | (l_ >= S_MAX) | (h_ <= S_MIN) | np.isinf(l_) | stuck[active]
         active = active[~done]
+    hi[hi == _NO_WITNESS] = np.inf
     lo = np.minimum(lo, hi)
     big = lo >= S_MAX
     lo[big] = hi[big] = np.inf
