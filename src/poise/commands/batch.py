@@ -22,6 +22,8 @@ import sys
 import time
 from pathlib import Path
 
+from ._common import check_tol
+
 NAME = "batch"
 HELP = "compute the regions of many stances (a JSON-lines file or a folder of scenes) into Parquet or JSON lines"
 
@@ -56,8 +58,7 @@ def run(args) -> int:
     from .._io import check_output_path
     from ..errors import InputError
 
-    if not (math.isfinite(args.tol) and args.tol > 0):
-        raise InputError(f"--tol must be a positive number, got {args.tol!r}")
+    check_tol(args.tol)
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be at least 1, got {args.workers}")
     if args.chunk_size is not None and args.chunk_size < 1:

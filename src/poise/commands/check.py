@@ -8,7 +8,7 @@ import json
 import math
 import sys
 
-from ._common import add_scene_arguments, load, scene_path
+from ._common import add_scene_arguments, check_tol, load, scene_path
 from .region import add_load_arguments, load_options, with_contact_options
 
 NAME = "check"
@@ -33,8 +33,7 @@ def run(args) -> int:
 
     if not all(math.isfinite(v) for v in args.com):
         raise InputError(f"--com must be two finite numbers, got {args.com}")
-    if not (math.isfinite(args.tol) and args.tol > 0):
-        raise InputError(f"--tol must be a positive number, got {args.tol!r}")
+    check_tol(args.tol)
     inputs = [scene_path(args)]
     check_outputs({"--json": args.json}, force=args.force, inputs=inputs)
     contacts = with_contact_options(load(args), args)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ._common import check_tol
+
 NAME = "figure"
 HELP = "draw the paper's Fig. 2, 3 or 5, or a friction map, from the built-in scenes (PNG, SVG or PDF)"
 
@@ -57,15 +59,12 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import math
     from pathlib import Path
 
     from .._io import check_output_path
-    from ..errors import InputError
     from ..plot import figure, format_for
 
-    if not (math.isfinite(args.tol) and args.tol > 0):
-        raise InputError(f"--tol must be a positive number, got {args.tol!r}")
+    check_tol(args.tol)
     out = args.out if args.out is not None else f"{args.name}.png"
     format_for(out)  # a bad suffix is an error before any work
     inputs = [Path(p) for p in (args.scene, args.csv) if p is not None and Path(p).exists()]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from ._common import add_scene_arguments, fmt_xy, load, scene_path
+from ._common import add_scene_arguments, check_tol, fmt_xy, load, scene_path
 
 NAME = "region"
 HELP = "compute the feasible CoM region of a stance (certified inner/outer polygons, typed boundary)"
@@ -31,8 +31,7 @@ def run(args) -> int:
     from .._io import Progress, check_outputs, emit_json
     from ..errors import InputError, NotTameError
 
-    if not (math.isfinite(args.tol) and args.tol > 0):
-        raise InputError(f"--tol must be a positive number, got {args.tol!r}")
+    check_tol(args.tol)
     inputs = [scene_path(args)]
     if args.plot == "-":
         raise InputError("--plot needs a file name (.png, .svg or .pdf)")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ._common import check_tol
+
 NAME = "view"
 HELP = "write an interactive 3D view of a scene and its region to one self-contained HTML file"
 
@@ -37,10 +39,11 @@ def run(args) -> int:
     from ..scenes import scene
     from ..view import view_html
 
-    if not (math.isfinite(args.tol) and args.tol > 0):
-        raise InputError(f"--tol must be a positive number, got {args.tol!r}")
+    check_tol(args.tol)
     if args.mu is not None and not (math.isfinite(args.mu) and args.mu > 0):
         raise InputError(f"--mu must be a positive number, got {args.mu!r}")
+    if args.com is not None and not all(math.isfinite(v) for v in args.com):
+        raise InputError(f"--com must be two finite numbers [m], got {list(args.com)}")
     if Path(args.html).suffix.lower() not in (".html", ".htm"):
         raise InputError(f"--html needs a file name ending in .html, got {args.html!r}")
     inputs = [Path(args.scene)] if Path(args.scene).exists() else []
