@@ -42,6 +42,17 @@ def _keep(region, poly: np.ndarray):
     return _polygon.edge_keep_mask(poly, region.box, _eps(region))
 
 
+#: An edge shorter than this times the polygon's largest coordinate has a normal whose direction
+#: the vertices' rounding (2.2e-16 of that coordinate each) sets to worse than 1e-9 rad.
+SHORT_EDGE = 1e-6
+
+
+def _short_edges(poly: np.ndarray) -> bool:
+    """Whether some edge of ``poly`` is nonzero but too short for its line's normal to be trusted."""
+    length = np.linalg.norm(_polygon.roll1(poly, -1) - poly, axis=1)
+    return bool(((length > 0) & (length < SHORT_EDGE * float(np.abs(poly).max()))).any())
+
+
 def _signed(region, poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
     if region.status == "empty" or len(poly) == 0:
         return np.full(len(pts), -np.inf)
@@ -49,7 +60,17 @@ def _signed(region, poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
         return -_polygon.segment_distance(poly, pts)
     if region.status == "degenerate":  # zero area: no inside
         return -_polygon.boundary_distance(poly, pts)
-    return _polygon.signed_distance(poly, pts, keep=_keep(region, poly))
+    keep = _keep(region, poly)
+    out = _polygon.signed_distance(poly, pts, keep=keep)
+    if keep is None and _short_edges(poly):  # (with box sides dropped, outside is by segments already)
+        # The fast route measures through the edges' lines (inside) and the largest line violation
+        # (outside): a rounding-level edge (a vertex repeated a hair apart, far from the origin) has
+        # a normal off by up to a few degrees, and its line then decides wrongly (0.34 % of the
+        # region's size seen). Distances to the edge segments need no normals: the same value
+        # where the polygon is well conditioned, the exact one where it is not.
+        d = _polygon._segments_distance(poly, _polygon.roll1(poly, -1), pts)
+        out = np.where(out > 0, d, -d)
+    return out
 
 
 def margin(region, points) -> np.ndarray:
