@@ -1,5 +1,7 @@
 """Audit: the command line on bad input (a clear one-line error, exit code 2, nothing written)."""
 
+import warnings
+
 import pytest
 
 from poise.cli import main
@@ -38,5 +40,6 @@ def test_region_api_refuses_tolerance_finer_than_double_precision():
 
     c = poise.scene("quadruped-rough")
     # max_solves only keeps this test short on the current code; the refusal must come first
-    with pytest.raises(poise.InputError, match="tol"):
+    with warnings.catch_warnings(), pytest.raises(poise.InputError, match="tol"):
+        warnings.simplefilter("ignore", poise.PoiseWarning)  # "below the double-precision floor, refining to ..."
         poise.region(c, tol=1e-15, method="numeric", max_solves=500)
