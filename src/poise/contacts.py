@@ -35,6 +35,14 @@ E_Z = np.array([0.0, 0.0, 1.0])
 COINCIDENT_TOL = 1e-9
 
 
+#: Friction coefficients outside ``[MIN_MU, MAX_MU]`` are refused: below 1e-9 the cones are
+#: rounding-thin (the conic solvers fail or the regions come out wrong: a "degenerate" region whose
+#: vertices the point test rejects was seen at 1e-12), above 1e9 they square to beyond double range
+#: in places (1e155 overflowed) and the solvers fail from 1e12 on. 1e3 already means "never slides".
+MIN_MU = 1e-9
+MAX_MU = 1e9
+
+
 #: Coordinates beyond this [m] are refused: far beyond any stance, and squared lengths would overflow.
 MAX_COORDINATE = 1e9
 
@@ -92,7 +100,8 @@ class Contacts:
     normals : array_like, shape (k, 3)
         Contact normals ``n_i``, out of the terrain into the body. Normalized on input.
     mu : float or array_like of shape (k,)
-        Coulomb coefficients ``mu_i > 0`` [-], one for all contacts or one per contact.
+        Coulomb coefficients ``1e-9 <= mu_i <= 1e9`` [-] (:data:`MIN_MU`, :data:`MAX_MU`), one for all
+        contacts or one per contact.
     name : str, optional
         A label carried into results and pictures.
     max_normal_force : float or array_like of shape (k,), optional
@@ -118,7 +127,7 @@ class Contacts:
     Raises
     ------
     InputError
-        Empty input, wrong shapes, NaN or inf, a zero normal, ``mu <= 0``, or two coincident
+        Empty input, wrong shapes, NaN or inf, a zero normal, ``mu`` outside ``[1e-9, 1e9]``, or two coincident
         contacts. The message says what was received and what is expected.
 
     Examples
@@ -179,6 +188,12 @@ class Contacts:
         if not np.isfinite(mu).all() or (mu <= 0).any():
             i = int(np.flatnonzero(~np.isfinite(mu) | (mu <= 0))[0])
             raise InputError(f"mu[{i}] = {float(mu[i])}: every friction coefficient must be a finite number > 0")
+        if ((mu < MIN_MU) | (mu > MAX_MU)).any():
+            i = int(np.flatnonzero((mu < MIN_MU) | (mu > MAX_MU))[0])
+            raise InputError(
+                f"mu[{i}] = {float(mu[i])} is outside [{MIN_MU:g}, {MAX_MU:g}], where poise's solvers are accurate: "
+                "give a friction coefficient in that range (e.g. 1e-3 for nearly frictionless, 1e3 for never sliding)"
+            )
         scale = max(1.0, float(np.ptp(points, axis=0).max()))
         if k > 1:
             pair = _coincident_pair(points, COINCIDENT_TOL * scale)

@@ -141,6 +141,11 @@ def _general_feasible(contacts: Contacts, com: np.ndarray, s: float) -> bool:
 
     if s <= 0 or not np.isfinite(s):
         raise AssertionError("general tests are for finite positive scales")
+    from .contacts import MAX_MU, MIN_MU
+
+    scaled = contacts.mu * s
+    if (scaled < MIN_MU).any() or (scaled > MAX_MU).any():
+        return None  # beyond the coefficients Contacts accepts (and the solvers decide): undecided
     try:
         return bool(equilibrium(contacts.with_mu(contacts.mu * s), com).feasible)
     except SolverError:
