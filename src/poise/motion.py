@@ -184,6 +184,8 @@ def _resolve(contacts, at, xy, forces, active, direction):
         f = np.asarray(at.forces, dtype=float)
         act = {"lift": list(at.lift), "roll": list(at.stick), "slide": list(at.slide)}
         d = np.asarray(at.direction, dtype=float)
+        if d.shape == (2,) and np.isfinite(d).all() and not d.any():
+            d = None  # a degenerate region's point (one contact): no outward normal, the sense stays open
     elif isinstance(at, BoundaryPiece):
         if xy is None:
             raise InputError("a BoundaryPiece needs xy=: the boundary point (2,) [m] at which to take its forces")
@@ -227,7 +229,8 @@ def _resolve(contacts, at, xy, forces, active, direction):
         d = np.asarray(direction, dtype=float)
     if d is not None:
         if d.shape != (2,) or not np.isfinite(d).all() or np.linalg.norm(d) == 0:
-            raise InputError(f"direction must be a nonzero outward normal of shape (2,), got {direction!r}")
+            given = direction if direction is not None else f"{d.tolist()} (the support point's direction)"
+            raise InputError(f"direction must be a nonzero outward normal of shape (2,), got {given!r}")
         d = d / np.linalg.norm(d)
     return f, {key: sorted(int(i) for i in v) for key, v in act.items()}, d
 
