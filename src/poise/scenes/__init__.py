@@ -8,7 +8,9 @@ A scene is a JSON (or YAML, same structure) file, lengths in metres::
      "contacts": [{"position": [x, y, z], "normal": [nx, ny, nz], "mu": 0.26}, ...]}
 
 ``mu`` at the top is the default friction coefficient; a contact's own ``mu`` overrides it (one of
-the two must be given for each contact).
+the two must be given for each contact). A contact may also give ``max_normal_force`` (its force
+limit in units of the weight; omitted: unlimited) and ``torsional`` (a soft finger's length [m];
+omitted: 0, a point contact), as :class:`~poise.Contacts` takes them.
 
 Instead of ``contacts``, a scene may give a terrain and the feet's horizontal positions; each foot
 then stands on the terrain, with its normal (see :mod:`poise.terrain`)::
@@ -39,7 +41,9 @@ from ..errors import InputError
 __all__ = ["scene", "load_scene", "list_scenes", "parse_scene", "scene_to_dict", "describe_scene"]
 
 _TOP_KEYS = {"name", "description", "mu", "contacts", "terrain", "feet"}
-_CONTACT_KEYS = {"position", "normal", "mu"}
+_CONTACT_KEYS = {"position", "normal", "mu", "max_normal_force", "torsional"}
+#: Optional per-contact physics of a scene's contact: key -> value for a contact that omits it.
+_EXTRA_DEFAULTS = {"max_normal_force": float("inf"), "torsional": 0.0}
 
 
 def _builtin_files() -> dict[str, object]:
@@ -78,6 +82,7 @@ def parse_scene(data, *, source: str = "scene", base_dir=None) -> Contacts:
         raise InputError(f"{source}: 'contacts' must be a non-empty list of {{'position', 'normal'[, 'mu']}} entries")
     default_mu = data.get("mu")
     points, normals, mus = [], [], []
+    extras = {key: [] for key in _EXTRA_DEFAULTS}
     for i, c in enumerate(contacts):
         if not isinstance(c, dict):
             raise InputError(f"{source}: contacts[{i}] must be a mapping with 'position' and 'normal', got {c!r}")
@@ -95,6 +100,11 @@ def parse_scene(data, *, source: str = "scene", base_dir=None) -> Contacts:
             raise InputError(f"{source}: contacts[{i}] has no 'mu' and the scene has no top-level 'mu'")
         if not isinstance(mu, (int, float)) or isinstance(mu, bool):
             raise InputError(f"{source}: contacts[{i}].mu must be a number, got {mu!r}")
+        for key, default in _EXTRA_DEFAULTS.items():
+            v = c.get(key, default)
+            if not isinstance(v, (int, float)) or isinstance(v, bool):
+                raise InputError(f"{source}: contacts[{i}].{key} must be a number, got {v!r}")
+            extras[key].append(v)
         points.append(c["position"])
         normals.append(c["normal"])
         mus.append(mu)
@@ -103,8 +113,9 @@ def parse_scene(data, *, source: str = "scene", base_dir=None) -> Contacts:
     name = data.get("name", "")
     if not isinstance(name, str):
         raise InputError(f"{source}: 'name' must be a string, got {name!r}")
+    given = {key: vals for key, vals in extras.items() if any(key in c for c in contacts)}
     try:
-        return Contacts(points, normals, mus, name=name)
+        return Contacts(points, normals, mus, name=name, **given)
     except InputError as exc:
         raise InputError(f"{source}: {exc}") from None
 
@@ -244,6 +255,14 @@ def scene_to_dict(contacts: Contacts, *, description: str = "") -> dict:
         {"position": [float(v) for v in p], "normal": [float(v) for v in n], "mu": float(m)}
         for p, n, m in zip(contacts.points, contacts.normals, contacts.mu)
     ]
+    # force limits and soft fingers: per contact, omitted where they are the default (JSON has no inf)
+    for key, default in _EXTRA_DEFAULTS.items():
+        values = getattr(contacts, key)
+        if values is None:
+            continue
+        for entry, v in zip(out["contacts"], values):
+            if float(v) != default:
+                entry[key] = float(v)
     return out
 
 
