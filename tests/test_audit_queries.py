@@ -85,3 +85,19 @@ def test_margin_matches_segment_distances_on_a_far_near_collinear_stance():
     rng = np.random.default_rng(1)
     q = r.inner.mean(axis=0) + rng.normal(size=(200, 2)) * np.ptp(r.inner, axis=0).max()
     assert np.abs(r.margin(q) - _segment_signed(r.inner, q)).max() <= 1e-9 * c.scale
+
+
+@pytest.mark.parametrize("minor", [3e-7, 1e-9])
+def test_center_of_a_sliver_is_the_deepest_point(minor):
+    # a region can be a sliver (nearly collinear contacts): here a 200-gon inscribed in an ellipse
+    # with semi-axes 0.2 m and `minor`. Its largest disc is centred on the ellipse's centre with a
+    # radius between minor * cos(pi / 200) (the polygon's edge at the minor axis) and minor.
+    # HiGHS's absolute tolerances (1e-7) used to leave the centre at 73 % of that for 3e-7.
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False) + np.pi / 200
+    poly = np.column_stack([0.2 * np.cos(t), minor * np.sin(t)]) + [0.03, -0.1]
+    c = poise.Contacts([[-0.2, -0.1, 0], [0.3, -0.1, 0], [0.03, 0.2, 0]], [[0, 0, 1]] * 3, 0.5)
+    r = poise.Region("bounded", poly, poly, c)
+    xy, radius = r.center()
+    assert minor * np.cos(np.pi / 200) * (1 - 1e-6) <= radius <= minor
+    assert r.center().radius_upper >= radius
+    assert abs(radius - float(r.margin(xy))) <= 1e-15

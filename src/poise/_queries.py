@@ -201,10 +201,16 @@ def center(region) -> Center:
             d = np.linalg.norm(inner[:, None] - inner[None], axis=-1)
             i, j = np.unravel_index(int(np.argmax(d)), d.shape)
             xy = 0.5 * (inner[i] + inner[j])
-        up = 0.0 if len(outer) < 3 or abs(_polygon.area(outer)) == 0 else _polygon.chebyshev_center(outer)[2]
+        up = 0.0 if len(outer) < 3 or abs(_polygon.area(outer)) == 0 else _chebyshev(outer)[2]
         return Center(np.array(xy, dtype=float), 0.0, float(up))
     box = region.box if region.status == "unbounded" else None
-    xy, _r, _up, status = _polygon.chebyshev_center(inner, keep=_keep(region, inner), box=box)
+    keep_inner = _keep(region, inner)
+    if keep_inner is None and _short_edges(inner):
+        # rounding-level edges have rounding-set normals whose lines cut into the polygon (see
+        # _signed): the LP runs on the polygon without those vertices, a subset of it, so the
+        # centre stays inside; its radius is then measured on the polygon itself
+        inner = _polygon.drop_repeats(inner, SHORT_EDGE * float(np.abs(inner).max()))
+    xy, _r, _up, status = _chebyshev(inner, keep=keep_inner, box=box)
     if status != "ok":
         return Center(xy, float("inf") if status == "unbounded" else -np.inf, float("inf"))
     if box is not None and _cone_has_interior(region.unbounded_directions):
@@ -212,11 +218,80 @@ def center(region) -> Center:
         return Center(np.full(2, np.nan), float("inf"), float("inf"))
     r = float(margin(region, xy))  # the centre's own margin: what it really has
     if len(outer) >= 3:
-        _xo, _ro, up, st = _polygon.chebyshev_center(outer, keep=_keep(region, outer), box=box)
+        keep_outer = _keep(region, outer)
+        if keep_outer is None and _short_edges(outer):  # drop those lines: a superset, the bound holds
+            length = np.linalg.norm(_polygon.roll1(outer, -1) - outer, axis=1)
+            keep_outer = length >= SHORT_EDGE * float(np.abs(outer).max())
+        _xo, _ro, up, st = _chebyshev(outer, keep=keep_outer, box=box)
         up = float(up) if st == "ok" else float("inf")
     else:
         up = r
     return Center(np.asarray(xy, dtype=float), r, max(up, r))
+
+
+def _chebyshev(poly: np.ndarray, *, keep=None, box=None):
+    """:func:`poise._polygon.chebyshev_center` on the polygon scaled to unit width about its mean.
+
+    HiGHS decides the LP to absolute tolerances (1e-7 on each row): on a sliver 6e-7 wide of a
+    0.36 m region that left the centre at 73 % of the largest radius. Scaled so that the polygon's
+    width (twice its area over its perimeter, about the inradius) is 1, the rows' tolerance is
+    1e-7 of the width; centre and radii are scaled back.
+    """
+    o = poly.mean(axis=0)
+    perimeter = float(np.linalg.norm(_polygon.roll1(poly, -1) - poly, axis=1).sum())
+    width = 2.0 * abs(_polygon.area(poly)) / perimeter if perimeter > 0 else 0.0
+    extent = float(np.abs(poly - o).max())
+    if not (width > 0 and np.isfinite(width)) or width >= extent:
+        return _polygon.chebyshev_center(poly, keep=keep, box=box)
+    k = 1.0 / width
+    sbox = None if box is None else (np.asarray(box, dtype=float) - o) * k
+    xy, r, up, status = _polygon.chebyshev_center((poly - o) * k, keep=keep, box=sbox)
+    if status == "ok" and box is None:
+        xy, r = _polish_center((poly - o) * k, keep, xy, r)
+    return xy / k + o, r / k, max(up, r) / k, status
+
+
+def _polish_center(P: np.ndarray, keep, xy: np.ndarray, r: float):
+    """The LP's centre walked to an exact vertex of the Chebyshev program.
+
+    An optimal ``(p, r)`` of ``max r, a_j . p + r <= b_j`` is a vertex where three rows are
+    active; HiGHS stops within its tolerances of one, which on a sliver can be far along it (its
+    matrix entries below 1e-9 count as zero, and a sliver's long edges have normals that small
+    along its length). From the current point, each triple among the eight rows with the least
+    slack is solved exactly (3 x 3) and the one with the largest radius that satisfies every row
+    (to 1e-12 of the polygon's extent) is taken, until none improves (at most 200 steps).
+    Returns ``(xy, r)``, ``r`` the evaluated distance to the nearest line.
+    """
+    from itertools import combinations
+
+    edges = _polygon.roll1(P, -1) - P
+    n = np.column_stack([edges[:, 1], -edges[:, 0]])
+    norm = np.linalg.norm(n, axis=1)
+    sel = norm > 0 if keep is None else (norm > 0) & np.asarray(keep, dtype=bool)
+    a = n[sel] / norm[sel, None]
+    b = np.einsum("ij,ij->i", a, P[sel])
+    if len(a) < 3:
+        return xy, r
+    tol = 1e-12 * float(np.abs(P).max())
+    best_xy, best_r = np.asarray(xy, dtype=float), float(np.min(b - a @ xy))
+    trips = np.array(list(combinations(range(min(8, len(a))), 3)))
+    for _ in range(200):
+        cand = np.argsort(b - a @ best_xy)[:8]
+        rows = cand[trips]  # (t, 3)
+        m = np.concatenate([a[rows], np.ones(rows.shape + (1,))], axis=2)
+        ok = np.abs(np.linalg.det(m)) > 1e-12
+        if not ok.any():
+            break
+        sol = np.linalg.solve(m[ok], b[rows[ok]][..., None])[..., 0]  # (t', 3): p, r
+        rr = (b[None, :] - sol[:, :2] @ a.T).min(axis=1)
+        good = rr >= sol[:, 2] - tol
+        if not good.any():
+            break
+        j = int(np.argmax(np.where(good, rr, -np.inf)))
+        if rr[j] <= best_r * (1 + 1e-15):
+            break
+        best_xy, best_r = sol[j, :2], float(rr[j])
+    return best_xy, best_r
 
 
 def _cone_has_interior(rays: np.ndarray) -> bool:
