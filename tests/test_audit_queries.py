@@ -101,3 +101,23 @@ def test_center_of_a_sliver_is_the_deepest_point(minor):
     assert minor * np.cos(np.pi / 200) * (1 - 1e-6) <= radius <= minor
     assert r.center().radius_upper >= radius
     assert abs(radius - float(r.margin(xy))) <= 1e-15
+
+
+def test_unbounded_region_margin_and_nearest_beyond_the_clipping_box():
+    # The chimney's region is a half-plane. Its polygons are clipped to a box of 10 stance sizes;
+    # beyond it Region.margin measured points outside the region to the clipped edges (-47 m for a
+    # point 4.7 m from the boundary) and Region.nearest returned a box corner. Checked against the
+    # physics: the nearest point's neighbours just inside / outside along its normal balance / do
+    # not, and the query itself balances exactly where its margin is positive.
+    c = poise.scene("chimney")
+    r = poise.region(c)
+    assert r.status == "unbounded"
+    eps = 1e-3 * c.scale
+    rng = np.random.default_rng(0)
+    queries = rng.uniform(-1, 1, (30, 2)) * [60.0, 8.0]  # the box spans about 6 m
+    for p in queries:
+        n = r.nearest(p)
+        assert abs(abs(n.margin) - np.linalg.norm(n.point - p)) <= 1e-9 * c.scale
+        assert abs(float(r.margin(n.point))) <= 1e-9 * c.scale
+        feasible = poise.equilibrium(c, np.array([p, n.point - eps * n.normal, n.point + eps * n.normal])).feasible
+        assert bool(feasible[0]) == (n.margin > 0) and feasible[1] and not feasible[2]

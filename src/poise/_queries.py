@@ -62,6 +62,10 @@ def _signed(region, poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
         return -_polygon.boundary_distance(poly, pts)
     keep = _keep(region, poly)
     out = _polygon.signed_distance(poly, pts, keep=keep)
+    if keep is not None and keep.any():
+        outside = out < 0  # beyond the kept edges' half-planes: the distance to the real boundary,
+        if outside.any():  # whose end edges go on as rays beyond the clipping box
+            out[outside] = -_edges_distance(poly, keep, pts[outside])
     if keep is None and _short_edges(poly):  # (with box sides dropped, outside is by segments already)
         # The fast route measures through the edges' lines (inside) and the largest line violation
         # (outside): a rounding-level edge (a vertex repeated a hair apart, far from the origin) has
@@ -70,6 +74,32 @@ def _signed(region, poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
         # where the polygon is well conditioned, the exact one where it is not.
         d = _polygon._segments_distance(poly, _polygon.roll1(poly, -1), pts)
         out = np.where(out > 0, d, -d)
+    return out
+
+
+def _edge_params(poly: np.ndarray, keep):
+    """The kept edges ``a -> b`` and their parameter ranges: ``[0, 1]``, opened to a ray at an end
+    where the neighbouring edge is a side of the clipping box (not kept)."""
+    nxt = _polygon.roll1(poly, -1)
+    if keep is None:
+        return poly, nxt, np.zeros(len(poly)), np.ones(len(poly))
+    idx = np.flatnonzero(keep)
+    lo = np.where(keep[(idx - 1) % len(poly)], 0.0, -np.inf)
+    hi = np.where(keep[(idx + 1) % len(poly)], 1.0, np.inf)
+    return poly[idx], nxt[idx], lo, hi
+
+
+def _edges_distance(poly: np.ndarray, keep, pts: np.ndarray) -> np.ndarray:
+    """Distance from each point to the kept edges (rays at the box ends), shape (n,)."""
+    a, b, lo, hi = _edge_params(poly, keep)
+    ab = b - a
+    ab2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    out = np.empty(len(pts))
+    for s in range(0, len(pts), 512):
+        ap = pts[s : s + 512, None, :] - a[None]
+        t = np.clip((ap * ab).sum(axis=-1) / ab2, lo, hi)
+        d = ap - t[..., None] * ab
+        out[s : s + 512] = np.sqrt((d * d).sum(axis=-1)).min(axis=1)
     return out
 
 
@@ -153,17 +183,19 @@ def _nearest_from_vertices(region, p, m, inside) -> Nearest:
     poly = region.inner
     if len(poly) >= 3:
         keep = _keep(region, poly)
-        nxt = np.roll(poly, -1, axis=0)
-        a_all, b_all = (poly, nxt) if keep is None else (poly[keep], nxt[keep])
+        a_all, b_all, lo_t, hi_t = _edge_params(poly, keep)
         if len(a_all) == 0:  # every edge is a side of the clipping box: the region is the whole plane
             raise InputError("the region is unbounded in every direction (the whole plane): it has no boundary, "
                              "so no nearest point (Region.margin is +inf)")
         ab = b_all - a_all
         ab2 = (ab * ab).sum(axis=1)
-        t = np.clip(np.where(ab2 > 0, ((p - a_all) * ab).sum(axis=1) / np.maximum(ab2, 1e-300), 0.0), 0.0, 1.0)
+        t_raw = np.where(ab2 > 0, ((p - a_all) * ab).sum(axis=1) / np.maximum(ab2, 1e-300), 0.0)
+        # an unbounded region's boundary goes on beyond the clipping box: a real edge whose
+        # neighbour is a box side is a ray there (as Region.margin measures it)
+        t = np.clip(t_raw, lo_t, hi_t)
         qs = a_all + t[:, None] * ab
         j = int(np.argmin(np.linalg.norm(qs - p, axis=1)))
-        q, a, b, tj = qs[j], a_all[j], b_all[j], float(t[j])
+        q, a, b, tj = qs[j], a_all[j], b_all[j], float(np.clip(t[j], 0.0, 1.0)) if np.isfinite(t[j]) else 0.5
     else:
         q, seg, tj, _d = _polygon.nearest_on_polyline(poly, p)
         a, b = (poly[seg], poly[seg + 1]) if len(poly) > 1 else (poly[0], poly[0])
