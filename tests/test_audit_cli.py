@@ -43,3 +43,12 @@ def test_region_api_refuses_tolerance_finer_than_double_precision():
     with warnings.catch_warnings(), pytest.raises(poise.InputError, match="tol"):
         warnings.simplefilter("ignore", poise.PoiseWarning)  # "below the double-precision floor, refining to ..."
         poise.region(c, tol=1e-15, method="numeric", max_solves=500)
+
+
+@pytest.mark.xfail(strict=True, raises=TypeError, reason="api.py (not the audit's files): an unknown keyword of "
+                   "poise.region reaches project() and raises its TypeError instead of an InputError naming it")
+def test_region_unknown_keyword_is_an_input_error():
+    import poise
+
+    with pytest.raises(poise.InputError, match="colour"):
+        poise.region(poise.scene("quadruped-rough"), colour="red")

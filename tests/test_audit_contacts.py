@@ -27,3 +27,17 @@ def test_friction_at_the_ends_of_the_range_gives_consistent_regions(mu):
     assert r.status == "bounded"
     assert abs(r.area - 0.5) <= 1e-6 * 0.5
     assert np.asarray(poise.equilibrium(c, r.inner).feasible).all()
+
+
+@pytest.mark.parametrize("order", [[0, 1, 2, 9], [0, 1], [0, 0, 1, 2], [0.0, 1.0, 2.0, 3.0], [-1, 0, 1, 2]])
+def test_permuted_needs_a_permutation(order):
+    # [0, 1, 2, 9] raised numpy's IndexError; [0, 1] silently dropped two contacts; -1 wrapped around
+    c = poise.scene("quadruped-rough")
+    with pytest.raises(poise.InputError, match="permutation of 0..3"):
+        c.permuted(order)
+
+
+def test_permuted_relabels_every_contact():
+    c = poise.scene("quadruped-rough")
+    p = c.permuted([2, 0, 3, 1])
+    assert np.array_equal(p.points, c.points[[2, 0, 3, 1]]) and np.array_equal(p.mu, c.mu[[2, 0, 3, 1]])

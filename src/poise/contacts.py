@@ -256,8 +256,14 @@ class Contacts:
         )
 
     def permuted(self, order) -> Contacts:
-        """The same contacts relabelled: new contact ``j`` is old contact ``order[j]``."""
-        order = np.asarray(order, dtype=int)
+        """The same contacts relabelled: new contact ``j`` is old contact ``order[j]``.
+
+        ``order`` must be a permutation of ``0 .. k-1`` (InputError otherwise).
+        """
+        raw = np.asarray(order)
+        if raw.dtype.kind not in "iu" or raw.shape != (self.k,) or sorted(raw.tolist()) != list(range(self.k)):
+            raise InputError(f"order must be a permutation of 0..{self.k - 1} (each contact index once), got {order!r}")
+        order = raw.astype(int)
         extras = {key: None if v is None else v[order] for key, v in self._extras().items()}
         return Contacts(self.points[order], self.normals[order], self.mu[order], name=self.name, **extras)
 
