@@ -42,6 +42,17 @@ def _keep(region, poly: np.ndarray):
     return _polygon.edge_keep_mask(poly, region.box, _eps(region))
 
 
+#: An edge shorter than this times the polygon's largest coordinate has a normal whose direction
+#: the vertices' rounding (2.2e-16 of that coordinate each) sets to worse than 1e-9 rad.
+SHORT_EDGE = 1e-6
+
+
+def _short_edges(poly: np.ndarray) -> bool:
+    """Whether some edge of ``poly`` is nonzero but too short for its line's normal to be trusted."""
+    length = np.linalg.norm(_polygon.roll1(poly, -1) - poly, axis=1)
+    return bool(((length > 0) & (length < SHORT_EDGE * float(np.abs(poly).max()))).any())
+
+
 def _signed(region, poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
     if region.status == "empty" or len(poly) == 0:
         return np.full(len(pts), -np.inf)
@@ -49,7 +60,47 @@ def _signed(region, poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
         return -_polygon.segment_distance(poly, pts)
     if region.status == "degenerate":  # zero area: no inside
         return -_polygon.boundary_distance(poly, pts)
-    return _polygon.signed_distance(poly, pts, keep=_keep(region, poly))
+    keep = _keep(region, poly)
+    out = _polygon.signed_distance(poly, pts, keep=keep)
+    if keep is not None and keep.any():
+        outside = out < 0  # beyond the kept edges' half-planes: the distance to the real boundary,
+        if outside.any():  # whose end edges go on as rays beyond the clipping box
+            out[outside] = -_edges_distance(poly, keep, pts[outside])
+    if keep is None and _short_edges(poly):  # (with box sides dropped, outside is by segments already)
+        # The fast route measures through the edges' lines (inside) and the largest line violation
+        # (outside): a rounding-level edge (a vertex repeated a hair apart, far from the origin) has
+        # a normal off by up to a few degrees, and its line then decides wrongly (0.34 % of the
+        # region's size seen). Distances to the edge segments need no normals: the same value
+        # where the polygon is well conditioned, the exact one where it is not.
+        d = _polygon._segments_distance(poly, _polygon.roll1(poly, -1), pts)
+        out = np.where(out > 0, d, -d)
+    return out
+
+
+def _edge_params(poly: np.ndarray, keep):
+    """The kept edges ``a -> b`` and their parameter ranges: ``[0, 1]``, opened to a ray at an end
+    where the neighbouring edge is a side of the clipping box (not kept)."""
+    nxt = _polygon.roll1(poly, -1)
+    if keep is None:
+        return poly, nxt, np.zeros(len(poly)), np.ones(len(poly))
+    idx = np.flatnonzero(keep)
+    lo = np.where(keep[(idx - 1) % len(poly)], 0.0, -np.inf)
+    hi = np.where(keep[(idx + 1) % len(poly)], 1.0, np.inf)
+    return poly[idx], nxt[idx], lo, hi
+
+
+def _edges_distance(poly: np.ndarray, keep, pts: np.ndarray) -> np.ndarray:
+    """Distance from each point to the kept edges (rays at the box ends), shape (n,)."""
+    a, b, lo, hi = _edge_params(poly, keep)
+    ab = b - a
+    ab2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    out = np.empty(len(pts))
+    for s in range(0, len(pts), 512):
+        ap = pts[s : s + 512, None, :] - a[None]
+        t = np.clip((ap * ab).sum(axis=-1) / ab2, lo, hi)
+        d = ap - t[..., None] * ab
+        out[s : s + 512] = np.sqrt((d * d).sum(axis=-1)).min(axis=1)
+    return out
 
 
 def margin(region, points) -> np.ndarray:
@@ -132,14 +183,19 @@ def _nearest_from_vertices(region, p, m, inside) -> Nearest:
     poly = region.inner
     if len(poly) >= 3:
         keep = _keep(region, poly)
-        nxt = np.roll(poly, -1, axis=0)
-        a_all, b_all = (poly, nxt) if keep is None else (poly[keep], nxt[keep])
+        a_all, b_all, lo_t, hi_t = _edge_params(poly, keep)
+        if len(a_all) == 0:  # every edge is a side of the clipping box: the region is the whole plane
+            raise InputError("the region is unbounded in every direction (the whole plane): it has no boundary, "
+                             "so no nearest point (Region.margin is +inf)")
         ab = b_all - a_all
         ab2 = (ab * ab).sum(axis=1)
-        t = np.clip(np.where(ab2 > 0, ((p - a_all) * ab).sum(axis=1) / np.maximum(ab2, 1e-300), 0.0), 0.0, 1.0)
+        t_raw = np.where(ab2 > 0, ((p - a_all) * ab).sum(axis=1) / np.maximum(ab2, 1e-300), 0.0)
+        # an unbounded region's boundary goes on beyond the clipping box: a real edge whose
+        # neighbour is a box side is a ray there (as Region.margin measures it)
+        t = np.clip(t_raw, lo_t, hi_t)
         qs = a_all + t[:, None] * ab
         j = int(np.argmin(np.linalg.norm(qs - p, axis=1)))
-        q, a, b, tj = qs[j], a_all[j], b_all[j], float(t[j])
+        q, a, b, tj = qs[j], a_all[j], b_all[j], float(np.clip(t[j], 0.0, 1.0)) if np.isfinite(t[j]) else 0.5
     else:
         q, seg, tj, _d = _polygon.nearest_on_polyline(poly, p)
         a, b = (poly[seg], poly[seg + 1]) if len(poly) > 1 else (poly[0], poly[0])
@@ -177,10 +233,16 @@ def center(region) -> Center:
             d = np.linalg.norm(inner[:, None] - inner[None], axis=-1)
             i, j = np.unravel_index(int(np.argmax(d)), d.shape)
             xy = 0.5 * (inner[i] + inner[j])
-        up = 0.0 if len(outer) < 3 or abs(_polygon.area(outer)) == 0 else _polygon.chebyshev_center(outer)[2]
+        up = 0.0 if len(outer) < 3 or abs(_polygon.area(outer)) == 0 else _chebyshev(outer)[2]
         return Center(np.array(xy, dtype=float), 0.0, float(up))
     box = region.box if region.status == "unbounded" else None
-    xy, _r, _up, status = _polygon.chebyshev_center(inner, keep=_keep(region, inner), box=box)
+    keep_inner = _keep(region, inner)
+    if keep_inner is None and _short_edges(inner):
+        # rounding-level edges have rounding-set normals whose lines cut into the polygon (see
+        # _signed): the LP runs on the polygon without those vertices, a subset of it, so the
+        # centre stays inside; its radius is then measured on the polygon itself
+        inner = _polygon.drop_repeats(inner, SHORT_EDGE * float(np.abs(inner).max()))
+    xy, _r, _up, status = _chebyshev(inner, keep=keep_inner, box=box)
     if status != "ok":
         return Center(xy, float("inf") if status == "unbounded" else -np.inf, float("inf"))
     if box is not None and _cone_has_interior(region.unbounded_directions):
@@ -188,11 +250,80 @@ def center(region) -> Center:
         return Center(np.full(2, np.nan), float("inf"), float("inf"))
     r = float(margin(region, xy))  # the centre's own margin: what it really has
     if len(outer) >= 3:
-        _xo, _ro, up, st = _polygon.chebyshev_center(outer, keep=_keep(region, outer), box=box)
+        keep_outer = _keep(region, outer)
+        if keep_outer is None and _short_edges(outer):  # drop those lines: a superset, the bound holds
+            length = np.linalg.norm(_polygon.roll1(outer, -1) - outer, axis=1)
+            keep_outer = length >= SHORT_EDGE * float(np.abs(outer).max())
+        _xo, _ro, up, st = _chebyshev(outer, keep=keep_outer, box=box)
         up = float(up) if st == "ok" else float("inf")
     else:
         up = r
     return Center(np.asarray(xy, dtype=float), r, max(up, r))
+
+
+def _chebyshev(poly: np.ndarray, *, keep=None, box=None):
+    """:func:`poise._polygon.chebyshev_center` on the polygon scaled to unit width about its mean.
+
+    HiGHS decides the LP to absolute tolerances (1e-7 on each row): on a sliver 6e-7 wide of a
+    0.36 m region that left the centre at 73 % of the largest radius. Scaled so that the polygon's
+    width (twice its area over its perimeter, about the inradius) is 1, the rows' tolerance is
+    1e-7 of the width; centre and radii are scaled back.
+    """
+    o = poly.mean(axis=0)
+    perimeter = float(np.linalg.norm(_polygon.roll1(poly, -1) - poly, axis=1).sum())
+    width = 2.0 * abs(_polygon.area(poly)) / perimeter if perimeter > 0 else 0.0
+    extent = float(np.abs(poly - o).max())
+    if not (width > 0 and np.isfinite(width)) or width >= extent:
+        return _polygon.chebyshev_center(poly, keep=keep, box=box)
+    k = 1.0 / width
+    sbox = None if box is None else (np.asarray(box, dtype=float) - o) * k
+    xy, r, up, status = _polygon.chebyshev_center((poly - o) * k, keep=keep, box=sbox)
+    if status == "ok" and box is None:
+        xy, r = _polish_center((poly - o) * k, keep, xy, r)
+    return xy / k + o, r / k, max(up, r) / k, status
+
+
+def _polish_center(P: np.ndarray, keep, xy: np.ndarray, r: float):
+    """The LP's centre walked to an exact vertex of the Chebyshev program.
+
+    An optimal ``(p, r)`` of ``max r, a_j . p + r <= b_j`` is a vertex where three rows are
+    active; HiGHS stops within its tolerances of one, which on a sliver can be far along it (its
+    matrix entries below 1e-9 count as zero, and a sliver's long edges have normals that small
+    along its length). From the current point, each triple among the eight rows with the least
+    slack is solved exactly (3 x 3) and the one with the largest radius that satisfies every row
+    (to 1e-12 of the polygon's extent) is taken, until none improves (at most 200 steps).
+    Returns ``(xy, r)``, ``r`` the evaluated distance to the nearest line.
+    """
+    from itertools import combinations
+
+    edges = _polygon.roll1(P, -1) - P
+    n = np.column_stack([edges[:, 1], -edges[:, 0]])
+    norm = np.linalg.norm(n, axis=1)
+    sel = norm > 0 if keep is None else (norm > 0) & np.asarray(keep, dtype=bool)
+    a = n[sel] / norm[sel, None]
+    b = np.einsum("ij,ij->i", a, P[sel])
+    if len(a) < 3:
+        return xy, r
+    tol = 1e-12 * float(np.abs(P).max())
+    best_xy, best_r = np.asarray(xy, dtype=float), float(np.min(b - a @ xy))
+    trips = np.array(list(combinations(range(min(8, len(a))), 3)))
+    for _ in range(200):
+        cand = np.argsort(b - a @ best_xy)[:8]
+        rows = cand[trips]  # (t, 3)
+        m = np.concatenate([a[rows], np.ones(rows.shape + (1,))], axis=2)
+        ok = np.abs(np.linalg.det(m)) > 1e-12
+        if not ok.any():
+            break
+        sol = np.linalg.solve(m[ok], b[rows[ok]][..., None])[..., 0]  # (t', 3): p, r
+        rr = (b[None, :] - sol[:, :2] @ a.T).min(axis=1)
+        good = rr >= sol[:, 2] - tol
+        if not good.any():
+            break
+        j = int(np.argmax(np.where(good, rr, -np.inf)))
+        if rr[j] <= best_r * (1 + 1e-15):
+            break
+        best_xy, best_r = sol[j, :2], float(rr[j])
+    return best_xy, best_r
 
 
 def _cone_has_interior(rays: np.ndarray) -> bool:
