@@ -32,10 +32,9 @@ def test_view_com_not_finite_says_which_option(tmp_path, capsys):
     assert not out.exists()
 
 
-@pytest.mark.xfail(strict=True, reason="projection/api (not the audit's files): poise.region(tol=1e-15) on a numeric "
-                   "stance runs for minutes (default_max_solves(1e-15) = 2.5e8, the stall rule does not fire); "
-                   "it should refuse a tolerance below what double precision certifies, as the CLI now does")
 def test_region_api_refuses_tolerance_finer_than_double_precision():
+    # poise.region(tol=1e-15) on a numeric stance ran for minutes (default_max_solves(1e-15) = 2.5e8,
+    # the stall rule does not fire): it refuses a tolerance below what double precision certifies
     import poise
 
     c = poise.scene("quadruped-rough")
@@ -45,9 +44,8 @@ def test_region_api_refuses_tolerance_finer_than_double_precision():
         poise.region(c, tol=1e-15, method="numeric", max_solves=500)
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError, reason="api.py (not the audit's files): an unknown keyword of "
-                   "poise.region reaches project() and raises its TypeError instead of an InputError naming it")
 def test_region_unknown_keyword_is_an_input_error():
+    # an unknown keyword reached project() and raised its TypeError
     import poise
 
     with pytest.raises(poise.InputError, match="colour"):

@@ -8,7 +8,12 @@ from .errors import InputError
 from .projection import project
 from .region import Region
 
-__all__ = ["region"]
+__all__ = ["region", "MIN_TOL"]
+
+#: The smallest ``tol`` accepted: below it double precision cannot certify the gap, and the numeric
+#: region would keep asking support queries without end (a relative area gap of 1e-15 ran for
+#: minutes on quadruped-rough, where 1e-12 takes about a second).
+MIN_TOL = 1e-12
 
 
 def region(contacts: Contacts, *, tol: float = 1e-6, method: str = "auto", acceleration=None, com_height=None,
@@ -59,6 +64,11 @@ def region(contacts: Contacts, *, tol: float = 1e-6, method: str = "auto", accel
     """
     if method not in ("auto", "numeric", "analytic"):
         raise InputError(f"method must be 'auto', 'numeric' or 'analytic', got {method!r}")
+    check_tol(tol)
+    unknown = sorted(set(kwargs) - _OPTIONS)
+    if unknown:
+        raise InputError(f"unknown option(s) {unknown} of poise.region; it takes tol, method, acceleration, com_height, "
+                         f"disturbances, gravity and the numeric method's {sorted(_OPTIONS)}")
     if not isinstance(contacts, Contacts):
         raise InputError(f"contacts must be a poise.Contacts, got {type(contacts).__name__}")
     if acceleration is None and disturbances is None and com_height is None and gravity is None:
@@ -90,6 +100,20 @@ def _static_region(contacts: Contacts, *, tol: float, method: str, **kwargs) -> 
 
 #: Options of :func:`project` that the analytic method does not take (they select numeric).
 _NUMERIC_ONLY = {"cone", "sides", "box", "max_solves", "solver", "tol_lift", "tol_slide"}
+#: Every keyword option :func:`region` passes on.
+_OPTIONS = _NUMERIC_ONLY | {"on_progress"}
+
+
+def check_tol(tol, name: str = "tol") -> None:
+    """Refuse a ``tol`` that is not a finite number of at least :data:`MIN_TOL` (InputError)."""
+    import math
+    import numbers
+
+    if isinstance(tol, bool) or not isinstance(tol, numbers.Real) or not (math.isfinite(tol) and tol > 0):
+        raise InputError(f"{name} must be a positive number, got {tol!r}")
+    if tol < MIN_TOL:
+        raise InputError(f"{name} {tol!r} is below {MIN_TOL:g}, finer than double precision can certify; "
+                         f"give a tolerance of at least {MIN_TOL:g} (the default is 1e-6)")
 
 _NOT_ANALYTIC = (
     "the analytic boundary (Theorem 1) does not apply to contacts with force limits (max_normal_force) or "

@@ -51,7 +51,7 @@ from ._conic import (
 )
 from ._witness import polish_witness
 from .contacts import Contacts, tangent_frames
-from .errors import InputError
+from .errors import InputError, SolverError
 
 __all__ = ["EquilibriumResult", "ManyResult", "equilibrium", "equilibrium_many", "dedicated_applies", "FEASIBILITY_TOL"]
 
@@ -517,7 +517,12 @@ def _by_reserves(contacts, tester, com, candidates, tol_force, tol_torque, torsi
     residuals)`` for the first answer with reserve ``>= -FEASIBILITY_TOL`` whose residuals pass;
     every answer near the cones is appended to ``candidates`` (for the polish)."""
     for tight in (False, True):
-        f, res = tester.reserve_answer(com, tight=tight)
+        try:
+            f, res = tester.reserve_answer(com, tight=tight)
+        except SolverError:
+            # (a second opinion that failed decides nothing: the least-norm answer stands, and
+            # the polish may still certify what the solvers found)
+            continue
         if f is None or res < -_RESERVE_CLEAR:
             break
         candidates.append(f)

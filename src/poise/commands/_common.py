@@ -4,21 +4,13 @@ from __future__ import annotations
 
 import math
 
-#: The smallest ``--tol`` accepted: below it double precision cannot certify the gap, and the numeric
-#: region would keep asking support queries without end (a relative area gap of 1e-15 ran for
-#: minutes on quadruped-rough, where 1e-12 takes about a second).
-MIN_TOL = 1e-12
+from ..api import MIN_TOL  # noqa: F401  (re-exported)
+from ..api import check_tol as _check_tol
 
 
 def check_tol(tol) -> None:
     """Refuse a ``--tol`` that is not a finite number of at least :data:`MIN_TOL`."""
-    from ..errors import InputError
-
-    if not (math.isfinite(tol) and tol > 0):
-        raise InputError(f"--tol must be a positive number, got {tol!r}")
-    if tol < MIN_TOL:
-        raise InputError(f"--tol {tol!r} is below {MIN_TOL:g}, finer than double precision can certify; "
-                         f"give a tolerance of at least {MIN_TOL:g} (the default is 1e-6)")
+    _check_tol(tol, "--tol")
 
 
 def add_scene_arguments(parser) -> None:
