@@ -56,7 +56,7 @@ from .errors import InputError, SolverError
 __all__ = ["EquilibriumResult", "ManyResult", "equilibrium", "equilibrium_many", "dedicated_applies", "FEASIBILITY_TOL"]
 
 #: A witness is accepted when its balance and cone residuals are below this, relative to the
-#: weight (forces) or weight times stance size (torques; plus 4 eps times the stance's distance
+#: weight (forces) or weight times stance size (torques; plus eps times the stance's distance
 #: from the origin, the rounding of its coordinates, which far from the origin is the larger).
 #: A CoM accepted this way may lie outside a region's certified outer polygon by about this much
 #: times the stance size (or that rounding).
@@ -475,7 +475,7 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
     # (the polish models plain point contacts: Coulomb cones, no force limits, no torsion)
     polish = torques is None and not contacts.has_force_limits and not contacts.has_torsion
     tol_force = FEASIBILITY_TOL
-    tol_torque = FEASIBILITY_TOL * contacts.scale + 4 * np.finfo(float).eps * float(np.abs(contacts.points.mean(axis=0)).max())
+    tol_torque = FEASIBILITY_TOL * contacts.scale + np.finfo(float).eps * float(np.abs(contacts.points.mean(axis=0)).max())
     for j in index:
         c = coms[j]
         route[j] = "clarabel"
@@ -507,8 +507,9 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
             res[key][j] = r[key]
 
 
-#: A friction reserve below this (relative to the weight) decides "infeasible" without the tight
-#: re-solve and the polish: far beyond any solver tolerance.
+#: A friction reserve below this (relative to the weight or the largest force) decides "infeasible"
+#: without the tight re-solve and the polish (uncertified regions of huge internal forces have
+#: polishable answers with reserves down to -1e-7).
 _RESERVE_CLEAR = 1e-6
 
 
@@ -523,7 +524,7 @@ def _by_reserves(contacts, tester, com, candidates, tol_force, tol_torque, torsi
             # (a second opinion that failed decides nothing: the least-norm answer stands, and
             # the polish may still certify what the solvers found)
             continue
-        if f is None or res < -_RESERVE_CLEAR:
+        if f is None or res < -_RESERVE_CLEAR * max(1.0, float(np.abs(f).max())):
             break
         candidates.append(f)
         if res >= -FEASIBILITY_TOL:
