@@ -38,29 +38,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _dual
-from ._conic import (
-    ForceModel,
-    clarabel_settings,
-    cone_distance,
-    cone_residual,
-    cone_rows,
-    csc,
-    max_reserve,
-    solver_failure,
-    status_name,
+from ._conic import cone_distance
+from ._general import (  # noqa: F401  (clarabel_program, _PointTester, _accept, _residuals: re-exported)
+    FEASIBILITY_TOL,
+    _accept,
+    _general_tests,
+    _PointTester,
+    _residuals,
+    _residuals_stack,
+    clarabel_program,
 )
-from ._witness import polish_witness
 from .contacts import Contacts, tangent_frames
-from .errors import InputError, SolverError
+from .errors import InputError
 
 __all__ = ["EquilibriumResult", "ManyResult", "equilibrium", "equilibrium_many", "dedicated_applies", "FEASIBILITY_TOL"]
-
-#: A witness is accepted when its balance and cone residuals are below this, relative to the
-#: weight (forces) or weight times stance size (torques; plus eps times the stance's distance
-#: from the origin, the rounding of its coordinates, which far from the origin is the larger).
-#: A CoM accepted this way may lie outside a region's certified outer polygon by about this much
-#: times the stance size (or that rounding).
-FEASIBILITY_TOL = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,195 +116,6 @@ def _nan_to_none(a: np.ndarray):
     if a.ndim == 0:
         return float(a) if np.isfinite(a) else None
     return [_nan_to_none(x) for x in a]
-
-
-def clarabel_program(model: ForceModel):
-    """The general route's least-norm program for one stance, built from the shared force model.
-
-    ``minimize |v|^2 / 2`` subject to the balance rows of eq. 1 (``model.force_rows``,
-    ``model.torque_rows``, reduced to an independent set) ``= b(com)`` and every force in its
-    cone, soft fingers' 4-d cones and force limits (:func:`poise._conic.cone_rows`). Whatever the force model adds (new variables, new
-    rows, new cones) is picked up here and nowhere else.
-
-    Parameters
-    ----------
-    model : ForceModel
-        With ``cone="exact"``.
-
-    Returns
-    -------
-    solver : clarabel.DefaultSolver
-        Set up for the CoM at the contacts' centroid; re-solve for another CoM with
-        ``update(b=...)``.
-    basis : ndarray, shape (6, r)
-        Orthonormal basis of the range of the six balance rows (``r < 6`` for collinear contacts).
-    rows : ndarray, shape (r, nvar)
-        The reduced balance rows ``basis.T @ [force_rows; torque_rows]``.
-    h : ndarray
-        The constant part of the cone rows' right-hand side (the force limits; zero otherwise).
-    """
-    import clarabel
-
-    rows = np.vstack([model.force_rows, model.torque_rows])  # (6, nvar)
-    u, sv, _ = np.linalg.svd(rows, full_matrices=False)
-    # (contacts collinear to the rounding of their coordinates, far from the origin, are collinear)
-    floor = 8 * np.finfo(float).eps * np.abs(model.norm.center).max() / model.norm.length
-    rank = int((sv > max(1e-12, floor) * sv[0]).sum())
-    basis = u[:, :rank]
-    reduced = basis.T @ rows
-    g, h = cone_rows(model)
-    a = np.vstack([reduced, g])
-    cones = [clarabel.ZeroConeT(rank)] + model.clarabel_cones()
-    # least-norm witness: minimize |f|^2 / 2 (local frames are orthonormal; soft fingers' torques,
-    # normalized by the weight and the stance size, count too)
-    p = csc(np.eye(model.nvar))
-    b = np.concatenate([basis.T @ np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), h])
-    solver = clarabel.DefaultSolver(p, np.zeros(model.nvar), csc(a), b, cones, clarabel_settings())
-    return solver, basis, reduced, h
-
-
-class _PointTester:
-    """The general route for one stance: one Clarabel program (:func:`clarabel_program`); each CoM
-    changes only the right-hand side (``update(b=)``).
-
-    The six balance rows are rank deficient when the contacts are collinear (the torque about
-    their line vanishes): the rows are reduced to an independent set once, and a CoM whose
-    right-hand side leaves their range (off the contacts' line) is infeasible at once.
-    """
-
-    def __init__(self, contacts: Contacts):
-        self.contacts = contacts
-        self.model = ForceModel(contacts, "exact")
-        self.solver, self.basis, self.rows, self._h = clarabel_program(self.model)
-        self.rank = self.rows.shape[0]
-        self.torques = None  # the last witness's torsional torques (k,), unit weight [m]
-
-    def _full(self, com_n: np.ndarray) -> np.ndarray:
-        # normalized: force = e; torque = p' x e = (y', -x', 0)
-        return np.array([0.0, 0.0, 1.0, com_n[1], -com_n[0], 0.0])
-
-    def _rhs(self, full: np.ndarray) -> np.ndarray:
-        return np.concatenate([self.basis.T @ full, self._h])
-
-    def _off_range(self, full: np.ndarray, com_xy) -> bool:
-        """Whether the balance rows' right-hand side leaves their range (collinear contacts and a
-        CoM off their line) by more than 1e-10 or the rounding of the coordinates (normalized:
-        8 eps times their distance from the origin over the stance size)."""
-        norm = self.model.norm
-        floor = 8 * np.finfo(float).eps * (np.abs(norm.center).max() + np.abs(np.asarray(com_xy, dtype=float)).max()) / norm.length
-        return bool(np.linalg.norm(full - self.basis @ (self.basis.T @ full)) > 1e-10 + floor)
-
-    def test(self, com_xy: np.ndarray):
-        model = self.model
-        full = self._full(model.norm.xy_from_world(com_xy))
-        if self._off_range(full, com_xy):
-            return False, None  # off the range of the balance rows: no forces at all balance it
-        b = self._rhs(full)
-        self.solver.update(b=b)
-        sol = self.solver.solve()
-        st = status_name(sol.status)
-        if st == "failed":
-            # At the very edge of the region (or just outside it) interior-point steps can stall on
-            # the least-norm program. Decide with the friction-reserve program instead, which is
-            # always strictly feasible: maximize r with |f_t| <= mu f_n - r (r <= 1).
-            return self._by_reserve(b)
-        if st == "infeasible":
-            return False, None
-        if st != "optimal":
-            raise solver_failure(f"equilibrium test at CoM {np.asarray(com_xy).tolist()}", sol.status)
-        v = np.asarray(sol.x)
-        self.torques = model.torques(v)
-        return True, model.forces(v)
-
-    def reserve_test(self, com_xy: np.ndarray, *, tight: bool = False):
-        """The friction-reserve program at ``com_xy``; ``tight``: at Clarabel tolerances of
-        :data:`_TIGHT_TOL` (for CoMs within about 1e-8 of the stance size of the boundary, where the
-        default tolerances leave the reserve's sign to rounding)."""
-        full = self._full(self.model.norm.xy_from_world(com_xy))
-        return self._by_reserve(self._rhs(full), tight=tight)
-
-    def reserve_answer(self, com_xy: np.ndarray, *, tight: bool = False):
-        """``(forces (k, 3) or None, r)``: the friction-reserve program's forces at ``com_xy`` and
-        its reserve ``r`` (``r < 0``: the forces leave their cones by about ``-r``; ``None, -inf``
-        when the CoM is off the balance rows' range)."""
-        full = self._full(self.model.norm.xy_from_world(com_xy))
-        if self._off_range(full, com_xy):
-            return None, -np.inf
-        st, v, r = self._reserve(self._rhs(full), tight)
-        if st == "infeasible":
-            return None, -np.inf
-        self.torques = self.model.torques(v)
-        return self.model.forces(v), r
-
-    def _reserve(self, b: np.ndarray, tight: bool):
-        settings = dict(tol_gap_abs=_TIGHT_TOL, tol_gap_rel=_TIGHT_TOL, tol_feas=_TIGHT_TOL, max_iter=300) if tight else {}
-        st, v, r = max_reserve(self.model, self.rows, b[: self.rank], **settings)
-        if st not in ("infeasible", "optimal"):
-            raise solver_failure("equilibrium test", st)
-        return st, v, r
-
-    def _by_reserve(self, b: np.ndarray, *, tight: bool = False):
-        st, v, r = self._reserve(b, tight)
-        if st == "infeasible" or r < -FEASIBILITY_TOL:
-            return False, None
-        self.torques = self.model.torques(v)
-        return True, self.model.forces(v)
-
-
-#: Clarabel's tolerances for the last word on a CoM at the boundary (see ``_PointTester.reserve_test``).
-_TIGHT_TOL = 1e-12
-
-
-def _accept(r: dict, forces: np.ndarray, tol_force: float, tol_torque: float) -> bool:
-    """Residuals small relative to the weight or to the largest force, whichever is larger."""
-    big = max(1.0, float(np.abs(forces).max()))
-    return r["force"] <= tol_force * big and r["torque"] <= tol_torque * big and r["cone"] <= tol_force * big
-
-
-def _residuals(contacts: Contacts, forces: np.ndarray, com_xy: np.ndarray, weight: float, torques=None) -> dict:
-    """Largest violations of eq. 1 (forces; torques about the contacts' centroid, so that far from
-    the world origin the lever arms do not magnify rounding) and of the cones (and force limits).
-    ``torques`` (k,): soft fingers' torques about their normals, part of the torque balance."""
-    if torques is not None or contacts.has_force_limits:
-        c = contacts.points.mean(axis=0)
-        p = contacts.points - c
-        fsum = forces.sum(axis=0) - np.array([0.0, 0.0, weight])
-        com3 = np.array([com_xy[0] - c[0], com_xy[1] - c[1], 0.0])
-        # torque balance: sum (x_i - c) x f_i (+ tau_i n_i) = (x - c) x (W e)
-        tau = np.cross(p, forces).sum(axis=0) - weight * np.cross(com3, np.array([0.0, 0.0, 1.0]))
-        if torques is not None:
-            tau = tau + np.asarray(torques) @ contacts.normals
-        return {
-            "force": float(np.abs(fsum).max()),
-            "torque": float(np.abs(tau).max()),
-            "cone": float(cone_residual(contacts, forces, torques).max()),
-        }
-    r = _residuals_stack(contacts.points, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu,
-                         forces[None], np.asarray(com_xy, dtype=float)[None], weight)
-    return {key: float(v[0]) for key, v in r.items()}
-
-
-def _residuals_stack(points, normals, tan_s, tan_t, mu, forces, com_xy, weight) -> dict:
-    """:func:`_residuals` vectorized: forces (n, k, 3), com_xy (n, 2); contacts (k, ...) or (n, k, ...).
-
-    Returns arrays of shape (n,) (NaN where the forces are NaN).
-    """
-    c = points.mean(axis=-2)  # (3,) or (n, 3)
-    p = points - c[..., None, :]
-    fsum = forces.sum(axis=-2)
-    fsum[..., 2] -= weight
-    d = com_xy - c[..., :2]  # (n, 2)
-    # torque balance: sum (x_i - c) x f_i = (x - c) x (W e) = W (d_y, -d_x, 0)
-    px, py, pz = p[..., 0], p[..., 1], p[..., 2]
-    fx, fy, fz = forces[..., 0], forces[..., 1], forces[..., 2]
-    tau = np.stack([(py * fz - pz * fy).sum(axis=-1) - weight * d[..., 1],
-                    (pz * fx - px * fz).sum(axis=-1) + weight * d[..., 0],
-                    (px * fy - py * fx).sum(axis=-1)], axis=-1)
-    fn = (forces * normals).sum(axis=-1)
-    fs = (forces * tan_s).sum(axis=-1)
-    ft = (forces * tan_t).sum(axis=-1)
-    cone = cone_distance(np.hypot(fs, ft), fn, mu)
-    return {"force": np.abs(fsum).max(axis=-1), "torque": np.abs(tau).max(axis=-1), "cone": cone.max(axis=-1)}
 
 
 #: The Contacts fields the dedicated route models: plain point contacts with Coulomb cones.
@@ -464,86 +266,6 @@ def _check_coms(com_xy, name: str = "com_xy", allow_single: bool = True) -> np.n
     if not np.isfinite(com).all():
         raise InputError(f"{name} must be finite numbers")
     return com
-
-
-def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, route, index, torques=None) -> None:
-    """The general route (Clarabel) for the CoMs ``coms[index]``, writing unit-weight answers in place
-    (and soft fingers' torques into ``torques`` (n, k), if given)."""
-    if not len(index):
-        return
-    tester = _PointTester(contacts)
-    # (the polish models plain point contacts: Coulomb cones, no force limits, no torsion)
-    polish = torques is None and not contacts.has_force_limits and not contacts.has_torsion
-    tol_force = FEASIBILITY_TOL
-    tol_torque = FEASIBILITY_TOL * contacts.scale + np.finfo(float).eps * float(np.abs(contacts.points.mean(axis=0)).max())
-    for j in index:
-        c = coms[j]
-        route[j] = "clarabel"
-        ok, f = tester.test(c)
-        candidates = []
-        if ok:
-            r = _residuals(contacts, f, c, 1.0, None if torques is None else tester.torques)
-            ok = _accept(r, f, tol_force, tol_torque)
-            candidates.append(f)
-        if not ok:
-            # an interior-point answer that is only "almost" solved, or "infeasible" within the
-            # solver's tolerance (a CoM on the boundary, large internal forces far from the
-            # contacts, a stance far from the origin): decide with the always-feasible
-            # friction-reserve program, at the default tolerances and, failing those, tight ones
-            # (a reserve of 1e-11 is within the default tolerances' rounding: seen on steep,
-            # low-friction stances with CoMs 1e-9 of the stance size inside the region)
-            ok, f, r = _by_reserves(contacts, tester, c, candidates, tol_force, tol_torque, torques is not None)
-            if not ok and polish and candidates:
-                # answers to the solver's tolerance only (a few 1e-9, seen on numeric regions'
-                # inner vertices): polish each onto its active cones
-                ok, f, r = _polished(contacts, candidates, c, tol_force, tol_torque)
-            if not ok:
-                continue
-        feas[j] = True
-        forces[j] = f
-        if torques is not None:
-            torques[j] = tester.torques
-        for key in res:
-            res[key][j] = r[key]
-
-
-#: A friction reserve below this (relative to the weight or the largest force) decides "infeasible"
-#: without the tight re-solve and the polish (uncertified regions of huge internal forces have
-#: polishable answers with reserves down to -1e-7).
-_RESERVE_CLEAR = 1e-6
-
-
-def _by_reserves(contacts, tester, com, candidates, tol_force, tol_torque, torsion: bool):
-    """The friction-reserve program at the default, then the tight tolerances: ``(True, forces,
-    residuals)`` for the first answer with reserve ``>= -FEASIBILITY_TOL`` whose residuals pass;
-    every answer near the cones is appended to ``candidates`` (for the polish)."""
-    for tight in (False, True):
-        try:
-            f, res = tester.reserve_answer(com, tight=tight)
-        except SolverError:
-            # (a second opinion that failed decides nothing: the least-norm answer stands, and
-            # the polish may still certify what the solvers found)
-            continue
-        if f is None or res < -_RESERVE_CLEAR * max(1.0, float(np.abs(f).max())):
-            break
-        candidates.append(f)
-        if res >= -FEASIBILITY_TOL:
-            r = _residuals(contacts, f, com, 1.0, tester.torques if torsion else None)
-            if _accept(r, f, tol_force, tol_torque):
-                return True, f, r
-    return False, None, None
-
-
-def _polished(contacts: Contacts, candidates, com, tol_force: float, tol_torque: float):
-    """``(True, forces, residuals)`` for the first of the solver's answers (each (k, 3), unit
-    weight) that :func:`poise._witness.polish_witness` turns into an accepted witness at ``com``."""
-    for f in candidates:
-        g = polish_witness(contacts, f, com)
-        if g is not None:
-            r = _residuals(contacts, g, com, 1.0)
-            if _accept(r, g, tol_force, tol_torque):
-                return True, g, r
-    return False, None, None
 
 
 def _dedicated_tests(contacts: Contacts, data: _Plain, coms: np.ndarray, feas, forces, res, route) -> np.ndarray:
