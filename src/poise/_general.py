@@ -63,8 +63,7 @@ def clarabel_program(model: ForceModel):
     rows = np.vstack([model.force_rows, model.torque_rows])  # (6, nvar)
     u, sv, _ = np.linalg.svd(rows, full_matrices=False)
     # (contacts collinear to the rounding of their coordinates, far from the origin, are collinear)
-    floor = 8 * np.finfo(float).eps * np.abs(model.norm.center).max() / model.norm.length
-    rank = int((sv > max(1e-12, floor) * sv[0]).sum())
+    rank = int((sv > max(1e-12, _rounding(model.norm)) * sv[0]).sum())
     basis = u[:, :rank]
     reduced = basis.T @ rows
     g, h = cone_rows(model)
@@ -76,6 +75,13 @@ def clarabel_program(model: ForceModel):
     b = np.concatenate([basis.T @ np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), h])
     solver = clarabel.DefaultSolver(p, np.zeros(model.nvar), csc(a), b, cones, clarabel_settings())
     return solver, basis, reduced, h
+
+
+def _rounding(norm, *xy) -> float:
+    """The rounding of world coordinates in normalized units: 8 eps times the largest of the
+    contacts' centroid and ``xy`` (absolute values) over the stance size."""
+    far = max([float(np.abs(norm.center).max())] + [float(np.abs(np.asarray(v, dtype=float)).max()) for v in xy])
+    return 8 * np.finfo(float).eps * far / norm.length
 
 
 class _PointTester:
@@ -103,70 +109,51 @@ class _PointTester:
 
     def _off_range(self, full: np.ndarray, com_xy) -> bool:
         """Whether the balance rows' right-hand side leaves their range (collinear contacts and a
-        CoM off their line) by more than 1e-10 or the rounding of the coordinates (normalized:
-        8 eps times their distance from the origin over the stance size)."""
-        norm = self.model.norm
-        floor = 8 * np.finfo(float).eps * (np.abs(norm.center).max() + np.abs(np.asarray(com_xy, dtype=float)).max()) / norm.length
-        return bool(np.linalg.norm(full - self.basis @ (self.basis.T @ full)) > 1e-10 + floor)
+        CoM off their line) by more than 1e-10 plus the rounding of the coordinates (:func:`_rounding`)."""
+        return bool(np.linalg.norm(full - self.basis @ (self.basis.T @ full)) > 1e-10 + _rounding(self.model.norm, com_xy))
 
     def test(self, com_xy: np.ndarray):
+        """``(feasible, forces or None, decided)`` from the least-norm program; ``decided`` is False
+        where interior-point steps stalled (at the very edge of the region, or just outside it):
+        the caller decides with the always-feasible friction-reserve program instead."""
         model = self.model
         full = self._full(model.norm.xy_from_world(com_xy))
         if self._off_range(full, com_xy):
-            return False, None  # off the range of the balance rows: no forces at all balance it
+            return False, None, True  # off the range of the balance rows: no forces at all balance it
         b = self._rhs(full)
         self.solver.update(b=b)
         sol = self.solver.solve()
         st = status_name(sol.status)
         if st == "failed":
-            # At the very edge of the region (or just outside it) interior-point steps can stall on
-            # the least-norm program. Decide with the friction-reserve program instead, which is
-            # always strictly feasible: maximize r with |f_t| <= mu f_n - r (r <= 1).
-            return self._by_reserve(b)
+            return False, None, False
         if st == "infeasible":
-            return False, None
+            return False, None, True
         if st != "optimal":
             raise solver_failure(f"equilibrium test at CoM {np.asarray(com_xy).tolist()}", sol.status)
         v = np.asarray(sol.x)
         self.torques = model.torques(v)
-        return True, model.forces(v)
-
-    def reserve_test(self, com_xy: np.ndarray, *, tight: bool = False):
-        """The friction-reserve program at ``com_xy``; ``tight``: at Clarabel tolerances of
-        :data:`_TIGHT_TOL` (for CoMs within about 1e-8 of the stance size of the boundary, where the
-        default tolerances leave the reserve's sign to rounding)."""
-        full = self._full(self.model.norm.xy_from_world(com_xy))
-        return self._by_reserve(self._rhs(full), tight=tight)
+        return True, model.forces(v), True
 
     def reserve_answer(self, com_xy: np.ndarray, *, tight: bool = False):
         """``(forces (k, 3) or None, r)``: the friction-reserve program's forces at ``com_xy`` and
         its reserve ``r`` (``r < 0``: the forces leave their cones by about ``-r``; ``None, -inf``
-        when the CoM is off the balance rows' range)."""
+        when the CoM is off the balance rows' range). ``tight``: at Clarabel tolerances of
+        :data:`_TIGHT_TOL` (for CoMs within about 1e-8 of the stance size of the boundary, where the
+        default tolerances leave the reserve's sign to rounding)."""
         full = self._full(self.model.norm.xy_from_world(com_xy))
         if self._off_range(full, com_xy):
             return None, -np.inf
-        st, v, r = self._reserve(self._rhs(full), tight)
+        settings = dict(tol_gap_abs=_TIGHT_TOL, tol_gap_rel=_TIGHT_TOL, tol_feas=_TIGHT_TOL, max_iter=300) if tight else {}
+        st, v, r = max_reserve(self.model, self.rows, self._rhs(full)[: self.rank], **settings)
         if st == "infeasible":
             return None, -np.inf
+        if st != "optimal":
+            raise solver_failure("equilibrium test", st)
         self.torques = self.model.torques(v)
         return self.model.forces(v), r
 
-    def _reserve(self, b: np.ndarray, tight: bool):
-        settings = dict(tol_gap_abs=_TIGHT_TOL, tol_gap_rel=_TIGHT_TOL, tol_feas=_TIGHT_TOL, max_iter=300) if tight else {}
-        st, v, r = max_reserve(self.model, self.rows, b[: self.rank], **settings)
-        if st not in ("infeasible", "optimal"):
-            raise solver_failure("equilibrium test", st)
-        return st, v, r
 
-    def _by_reserve(self, b: np.ndarray, *, tight: bool = False):
-        st, v, r = self._reserve(b, tight)
-        if st == "infeasible" or r < -FEASIBILITY_TOL:
-            return False, None
-        self.torques = self.model.torques(v)
-        return True, self.model.forces(v)
-
-
-#: Clarabel's tolerances for the last word on a CoM at the boundary (see ``_PointTester.reserve_test``).
+#: Clarabel's tolerances for the last word on a CoM at the boundary (see ``_PointTester.reserve_answer``).
 _TIGHT_TOL = 1e-12
 
 
@@ -222,7 +209,6 @@ def _residuals_stack(points, normals, tan_s, tan_t, mu, forces, com_xy, weight) 
     return {"force": np.abs(fsum).max(axis=-1), "torque": np.abs(tau).max(axis=-1), "cone": cone.max(axis=-1)}
 
 
-
 def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, route, index, torques=None) -> None:
     """The general route (Clarabel) for the CoMs ``coms[index]``, writing unit-weight answers in place
     (and soft fingers' torques into ``torques`` (n, k), if given)."""
@@ -236,7 +222,7 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
     for j in index:
         c = coms[j]
         route[j] = "clarabel"
-        ok, f = tester.test(c)
+        ok, f, decided = tester.test(c)
         candidates = []
         if ok:
             r = _residuals(contacts, f, c, 1.0, None if torques is None else tester.torques)
@@ -249,7 +235,7 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
             # friction-reserve program, at the default tolerances and, failing those, tight ones
             # (a reserve of 1e-11 is within the default tolerances' rounding: seen on steep,
             # low-friction stances with CoMs 1e-9 of the stance size inside the region)
-            ok, f, r = _by_reserves(contacts, tester, c, candidates, tol_force, tol_torque, torques is not None)
+            ok, f, r = _by_reserves(contacts, tester, c, candidates, tol_force, tol_torque, torques is not None, decided)
             if not ok and polish and candidates:
                 # answers to the solver's tolerance only (a few 1e-9, seen on numeric regions'
                 # inner vertices): polish each onto its active cones
@@ -270,17 +256,22 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
 _RESERVE_CLEAR = 1e-6
 
 
-def _by_reserves(contacts, tester, com, candidates, tol_force, tol_torque, torsion: bool):
+def _by_reserves(contacts, tester, com, candidates, tol_force, tol_torque, torsion: bool, decided: bool = True):
     """The friction-reserve program at the default, then the tight tolerances: ``(True, forces,
     residuals)`` for the first answer with reserve ``>= -FEASIBILITY_TOL`` whose residuals pass;
-    every answer near the cones is appended to ``candidates`` (for the polish)."""
+    every answer near the cones is appended to ``candidates`` (for the polish). ``decided``: whether
+    the least-norm program gave an answer; if it did not, and neither reserve program does, the
+    solver's failure is raised (nothing decided the CoM)."""
+    failure = None
     for tight in (False, True):
         try:
             f, res = tester.reserve_answer(com, tight=tight)
-        except SolverError:
+        except SolverError as exc:
             # (a second opinion that failed decides nothing: the least-norm answer stands, and
             # the polish may still certify what the solvers found)
+            failure = exc
             continue
+        decided = True
         if f is None or res < -_RESERVE_CLEAR * max(1.0, float(np.abs(f).max())):
             break
         candidates.append(f)
@@ -288,6 +279,8 @@ def _by_reserves(contacts, tester, com, candidates, tol_force, tol_torque, torsi
             r = _residuals(contacts, f, com, 1.0, tester.torques if torsion else None)
             if _accept(r, f, tol_force, tol_torque):
                 return True, f, r
+    if not decided:
+        raise failure
     return False, None, None
 
 
