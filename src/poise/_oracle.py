@@ -468,8 +468,7 @@ class _ExactOracle:
         is strictly inside every cone (and force limit); else None."""
         if self._x_count < 2:
             return None
-        v0 = self._x_sum / self._x_count
-        v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
+        v0 = self._on_balance(self._x_sum / self._x_count)
         phi0 = self.model.slack(v0)
         if phi0.min() > 0:
             return v0
@@ -481,12 +480,15 @@ class _ExactOracle:
         ok = (phi0[0] >= 0).all() and (phi0[0, :k][loaded] > 0).all() and (phi0[0, k:] > 0).all()
         return v0[0] if ok else None
 
+    def _on_balance(self, v0: np.ndarray) -> np.ndarray:
+        """Forces (nvar,) moved onto the balance rows (eq. 4a, 4b) by their least-norm correction."""
+        return v0 + self._bal_pinv @ (self._target - self._bal @ v0)
+
     def _interior_from(self, xs: np.ndarray):
         """The mean of several support answers, put on the balance equations, if it is strictly
         inside every cone (answers in different directions usually straddle each cone's inside);
         otherwise False, and :meth:`_interior` solves for one when needed."""
-        v0 = xs.mean(axis=0)
-        v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
+        v0 = self._on_balance(xs.mean(axis=0))
         # a small reserve would make the mixing weight t (violation / reserve) and so the inward
         # shift of polished points large: demand a reserve of at least 1% of the weight
         return v0 if self.model.slack(v0).min() > 1e-2 else False

@@ -50,9 +50,9 @@ def polish_witness(contacts: Contacts, forces: np.ndarray, com_xy) -> np.ndarray
     in its cone, polished from the approximate ``forces`` (k, 3); ``None`` if no contact pattern
     near the given one yields such forces.
 
-    The balance is solved to 1e-13 of the largest force, or to the rounding of the coordinates far
-    from the origin (8 eps times their distance from it, per unit of the stance's size) if that is
-    larger. The caller checks the answer's residuals like any other witness.
+    The balance is solved to 1e-11 of the largest force, the torque rows weighted down by the
+    rounding of the coordinates far from the origin (8 eps times their distance from it, per unit
+    of the stance's size). The caller checks the answer's residuals like any other witness.
     """
     f0 = np.asarray(forces, dtype=float)
     if f0.shape != (contacts.k, 3) or not np.isfinite(f0).all():

@@ -115,6 +115,7 @@ def check_tol(tol, name: str = "tol") -> None:
         raise InputError(f"{name} {tol!r} is below {MIN_TOL:g}, finer than double precision can certify; "
                          f"give a tolerance of at least {MIN_TOL:g} (the default is 1e-6)")
 
+
 _NOT_ANALYTIC = (
     "the analytic boundary (Theorem 1) does not apply to contacts with force limits (max_normal_force) or "
     "soft fingers (torsional > 0): it is the paper's point-contact model; use method='numeric' (or 'auto'), "

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import math
 
-from ..api import MIN_TOL  # noqa: F401  (re-exported)
 from ..api import check_tol as _check_tol
 
 
 def check_tol(tol) -> None:
-    """Refuse a ``--tol`` that is not a finite number of at least :data:`MIN_TOL`."""
+    """Refuse a ``--tol`` that is not a finite number of at least :data:`poise.api.MIN_TOL`."""
     _check_tol(tol, "--tol")
 
 
