@@ -192,9 +192,10 @@ def segment_distance(seg: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return np.linalg.norm(pts - (a + t[:, None] * ab), axis=1)
 
 
-def _segments_distance(a: np.ndarray, b: np.ndarray, pts: np.ndarray, chunk: int = 512) -> np.ndarray:
+def _segments_distance(a: np.ndarray, b: np.ndarray, pts: np.ndarray, chunk: int = 512, lo=0.0, hi=1.0) -> np.ndarray:
     """Distance from each point to the nearest of the segments ``a[j] -> b[j]``, vectorized in
-    chunks of points (memory ``chunk x len(a)``)."""
+    chunks of points (memory ``chunk x len(a)``); ``lo``, ``hi`` (scalars or (m,)) the parameter
+    range of each, ``a + t (b - a)`` (``-inf`` / ``inf`` for rays and lines)."""
     ab = b - a
     ab2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
     out = np.empty(len(pts))
@@ -204,7 +205,7 @@ def _segments_distance(a: np.ndarray, b: np.ndarray, pts: np.ndarray, chunk: int
     for s in range(0, len(pts), chunk):
         p = pts[s : s + chunk]
         ap = p[:, None, :] - a[None]
-        t = np.clip((ap * ab).sum(axis=-1) / ab2, 0.0, 1.0)
+        t = np.clip((ap * ab).sum(axis=-1) / ab2, lo, hi)
         d = ap - t[..., None] * ab
         out[s : s + chunk] = np.sqrt((d * d).sum(axis=-1)).min(axis=1)
     return out

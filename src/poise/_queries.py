@@ -92,15 +92,7 @@ def _edge_params(poly: np.ndarray, keep):
 def _edges_distance(poly: np.ndarray, keep, pts: np.ndarray) -> np.ndarray:
     """Distance from each point to the kept edges (rays at the box ends), shape (n,)."""
     a, b, lo, hi = _edge_params(poly, keep)
-    ab = b - a
-    ab2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
-    out = np.empty(len(pts))
-    for s in range(0, len(pts), 512):
-        ap = pts[s : s + 512, None, :] - a[None]
-        t = np.clip((ap * ab).sum(axis=-1) / ab2, lo, hi)
-        d = ap - t[..., None] * ab
-        out[s : s + 512] = np.sqrt((d * d).sum(axis=-1)).min(axis=1)
-    return out
+    return _polygon._segments_distance(a, b, pts, lo=lo, hi=hi)
 
 
 def margin(region, points) -> np.ndarray:
