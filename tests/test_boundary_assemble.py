@@ -18,6 +18,7 @@ from poise._conic import label_forces
 from poise.boundary import analytic_region, boundary_pieces
 from poise.errors import InputError, NotTameError, SolverError
 from poise.projection import LABEL_TOL_LIFT, LABEL_TOL_SLIDE
+from poise.region import FORCE_TOL
 from poise.testing import random_tame_tripod
 
 #: Numerical regions of the sweep are computed to this relative area gap (fast, still certified).
@@ -456,7 +457,7 @@ def test_stacked_region_is_what_the_generic_constructors_build():
             continue
         r = A._region_of(c, res, 1e-6)
         pts = []
-        for p, th in res:
+        for p, th, _ in res:
             stick = tuple(q for q in range(3) if q not in p.motion["lift"] and q not in p.motion["slide"])
             for end in (0, -1):
                 d = np.array([math.cos(th[end]), math.sin(th[end])])
@@ -468,18 +469,26 @@ def test_stacked_region_is_what_the_generic_constructors_build():
         np.testing.assert_allclose(r.vertices.upper, ref_v.upper, rtol=0, atol=1e-14 * c.scale)
         np.testing.assert_array_equal(r.vertices.forces, ref_v.forces)
         np.testing.assert_array_equal(r.vertices.state, ref_v.state)
-        inner = np.vstack([p.points[:-1] for p, _ in res])
+        inner = np.vstack([p.points[:-1] for p, *_ in res])
         np.testing.assert_array_equal(r.inner, inner)
         assert r.pieces.body is r.inner  # stored once
-        ref_p = BoundaryPieces.from_pieces([p for p, _ in res], share=inner, stance=c)
+        ref_p = BoundaryPieces.from_pieces([p for p, *_ in res], share=inner, stance=c)
         assert r.pieces.types == ref_p.types
-        assert r.pieces.force_codes == ref_p.force_codes
+        # a long traced SSS arc is kept compact ("arc": rebuilt from its states, issue 14), the
+        # generic path encodes its forces by cone angles ("sss"); everything else is the same
+        arc = [code == "arc" for code in r.pieces.force_codes]
+        assert [("sss" if a else code) for a, code in zip(arc, r.pieces.force_codes)] == list(ref_p.force_codes)
+        assert all(len(res[j][1]) > 32 and res[j][2] is not None for j in range(len(res)) if arc[j])
         seen.update(ref_p.types)
         for name in ("contacts", "motion", "sliding", "starts", "body", "ends"):
             np.testing.assert_array_equal(getattr(r.pieces, name), getattr(ref_p, name), err_msg=name)
         for j in range(len(res)):
-            np.testing.assert_array_equal(r.pieces.forces_of(j), ref_p.forces_of(j))
+            if arc[j]:  # the traced forces themselves (a fresh region's are cached as computed)
+                np.testing.assert_array_equal(r.pieces.forces_of(j), res[j][0].forces)
+                np.testing.assert_allclose(r.pieces.forces_of(j), ref_p.forces_of(j), rtol=0, atol=FORCE_TOL)
+            else:
+                np.testing.assert_array_equal(r.pieces.forces_of(j), ref_p.forces_of(j))
             np.testing.assert_array_equal(r.pieces.points_of(j), ref_p.points_of(j))
             assert r.pieces.motion_of(j) == ref_p.motion_of(j)
-        assert r.pieces.stance is ref_p.stance or (r.pieces.stance is c and ref_p.stance is c)
+        assert r.pieces.stance is ref_p.stance or ref_p.stance is c
     assert seen == {"two-contact", "SSI", "SSS"}  # every kind of piece was compared

@@ -80,9 +80,16 @@ def test_support_points_rebuild_what_was_given(stances):
 
 
 def test_pickle_round_trip_and_read_only(paper):
+    from poise import _stacked
+
     for c in (paper, poise.scene("quadruped-rough"), poise.scene("chimney")):
         r = poise.region(c, tol=1e-6)
         back = pickle.loads(pickle.dumps(r))
+        if isinstance(r.__dict__["_inner"], _stacked.LazyBoundary):
+            # a compact analytic boundary (issue 14) ships its normals and nodes; both copies
+            # rebuild the same arrays from them (the traced ones to the solver's tolerance:
+            # tests/test_compact.py)
+            _stacked._CACHE.clear()
         for name in ("inner", "outer", "unbounded_directions"):
             np.testing.assert_array_equal(getattr(back, name), getattr(r, name))
             assert not getattr(back, name).flags.writeable
@@ -149,7 +156,7 @@ def test_compiled_sss_encoder_matches_numpy(paper, tame_tripods, monkeypatch):
     for c in [paper] + tame_tripods[:8]:
         r = poise.region(c, tol=1e-6)
         for j, p in enumerate(r.pieces):
-            if r.pieces.force_codes[j] != "sss":
+            if p.type != "SSS" or not (p.motion["slide"] == [0, 1, 2]):
                 continue
             f = np.array(p.forces)
             code, (phi, rows, kept) = region_module._encode_forces(f, c, True)

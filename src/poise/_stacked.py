@@ -5,6 +5,9 @@ re-exported by :mod:`poise.region`).
 
 from __future__ import annotations
 
+import threading
+import weakref
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -297,13 +300,126 @@ def _decode_forces(code: str, data, contacts: Contacts | None) -> np.ndarray:
     return np.array(data)
 
 
+class LazyBoundary:
+    """An analytic region's boundary kept compactly (issue 14), its points rebuilt on demand.
+
+    The points of the region's pieces (each piece's first to last point, counter-clockwise) are
+    kept as they are, except the interior points of SSS arcs: of those only the normal angles and
+    the dual states of a few nodes are kept (:mod:`poise.boundary._compact`), and
+    :meth:`decoded` solves for them again. What it rebuilds (the polygons and the arcs' forces)
+    is kept in a small cache shared by every region of the process (:data:`CACHE_SIZE` of them,
+    the most recently used), not in the region: a region holds about 10 bytes per SSS point
+    instead of 56.
+
+    Attributes
+    ----------
+    stance : Contacts
+    theta : ndarray, shape (N,)
+        The outward normal angle at every point of every piece [rad] (a shared end counted in both
+        pieces).
+    npts : ndarray of int, shape (p,)
+        Points per piece (both ends included).
+    kept : ndarray, shape (N - e, 2)
+        The points that are not interior points of an SSS arc [m], in order.
+    arcs : tuple of (int, ndarray, ndarray, ndarray)
+        Per SSS arc ``(piece, nodes (m,), states (m, 4), end forces (2, 3, 3))``.
+    """
+
+    __slots__ = ("stance", "theta", "npts", "kept", "arcs", "__weakref__")
+
+    def __init__(self, stance, theta, npts, kept, arcs):
+        self.stance = stance
+        self.theta = _readonly(theta)
+        self.npts = _readonly(npts, np.int64)
+        self.kept = _readonly(kept).reshape(-1, 2)
+        self.arcs = tuple((int(j), _readonly(nodes, np.int32), _readonly(y), _readonly(f)) for j, nodes, y, f in arcs)
+
+    def decoded(self) -> _Decoded:
+        """The rebuilt boundary (from the cache when it is there)."""
+        key = id(self)
+        with _CACHE_LOCK:
+            hit = _CACHE.get(key)
+            if hit is not None and hit[0]() is self:
+                _CACHE.move_to_end(key)
+                return hit[1]
+        out = self._decode()
+        self.seed(out)
+        return out
+
+    def seed(self, out: _Decoded) -> None:
+        """Put the boundary ``out`` in the cache (the analytic route: the arrays it has just
+        computed, so that reading a fresh region's polygons costs nothing)."""
+        key = id(self)
+        with _CACHE_LOCK:
+            if key not in _CACHE:
+                weakref.finalize(self, _evict, key)
+            _CACHE[key] = (weakref.ref(self), out)
+            _CACHE.move_to_end(key)
+            while len(_CACHE) > CACHE_SIZE:
+                _CACHE.popitem(last=False)
+
+    def _decode(self) -> _Decoded:
+        from .boundary import _compact
+        from .boundary.assemble import _outer_polygon
+
+        starts = np.concatenate([[0], np.cumsum(self.npts)])
+        interior = np.zeros(int(starts[-1]), dtype=bool)
+        for j, *_ in self.arcs:
+            interior[starts[j] + 1 : starts[j + 1] - 1] = True
+        pts = np.empty((len(interior), 2))
+        pts[~interior] = self.kept
+        forces = {}
+        if self.arcs:
+            geom, x0, L = _compact.scaled_geometry(self.stance)
+            for j, nodes, y, ends in self.arcs:
+                T = self.theta[starts[j] : starts[j + 1]]
+                xy, f = _compact.decode(geom, T, nodes, y)
+                pts[starts[j] + 1 : starts[j + 1] - 1] = x0[:2] + L * xy
+                forces[j] = np.concatenate([ends[:1], f, ends[1:]])
+        keep = np.ones(len(pts), dtype=bool)
+        keep[starts[1:] - 1] = False  # each piece's last point (the next one's first)
+        inner = pts[keep]
+        outer = _outer_polygon(pts, self.theta)
+        for a in (inner, outer, *forces.values()):
+            a.setflags(write=False)
+        return _Decoded(inner, outer, forces)
+
+    def __reduce__(self):
+        return (_rebuild, (LazyBoundary, ("stance", "theta", "npts", "kept", "arcs"),
+                           (self.stance, self.theta, self.npts, self.kept, self.arcs)))
+
+    def __repr__(self) -> str:
+        return f"<LazyBoundary points={int(self.npts.sum())} kept={len(self.kept)} arcs={len(self.arcs)}>"
+
+
+@dataclass(frozen=True)
+class _Decoded:
+    inner: np.ndarray
+    outer: np.ndarray
+    forces: dict
+
+
+#: How many regions' rebuilt boundaries :class:`LazyBoundary` keeps (the most recently used).
+CACHE_SIZE = 64
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_LOCK = threading.Lock()
+
+
+def _evict(key) -> None:
+    with _CACHE_LOCK:
+        hit = _CACHE.get(key)
+        if hit is not None and hit[0]() is None:
+            del _CACHE[key]
+
+
 class BoundaryPieces(_Stacked):
     """A region's typed boundary as stacked arrays; item ``j`` is a :class:`BoundaryPiece`, built
     on demand.
 
     Piece ``j``'s points are ``body[starts[j]:starts[j + 1]]`` followed by ``ends[j]`` (its last
     point, usually the next piece's first). When the bodies stacked equal the region's ``inner``
-    polygon (the analytic regions) ``body`` *is* that array, so the boundary is stored once.
+    polygon (the analytic regions) ``body`` *is* that array, so the boundary is stored once; an
+    analytic region keeps it as a :class:`LazyBoundary` (compact SSS arcs) and ``body`` rebuilds it.
 
     Attributes
     ----------
@@ -321,13 +437,14 @@ class BoundaryPieces(_Stacked):
     force_data : tuple
         Each piece's encoded forces: an array with one row per point, or for ``"sss"`` the
         tuple ``(phi (n, 3), rows (e,), forces (e, 3, 3))`` with the few rows (an ill-conditioned
-        cone matrix) that are kept as they are.
+        cone matrix) that are kept as they are; ``None`` for ``"arc"`` (an SSS arc of a
+        :class:`LazyBoundary`, whose forces are rebuilt with its points).
     normals : tuple of (ndarray or None)
     stance : Contacts or None
         The contacts (the ``"sss"`` encoding needs their cones).
     """
 
-    __slots__ = ("types", "contacts", "motion", "sliding", "starts", "body", "ends", "force_codes", "force_data",
+    __slots__ = ("types", "contacts", "motion", "sliding", "starts", "_body", "ends", "force_codes", "force_data",
                  "normals", "stance")
     _ITEM = "piece"
 
@@ -338,10 +455,14 @@ class BoundaryPieces(_Stacked):
         self.motion = _readonly(motion, np.int8)
         self.sliding = _readonly(sliding)
         self.starts = _readonly(starts, np.int64)
-        self.body = body if isinstance(body, np.ndarray) and not body.flags.writeable else _readonly(body)
+        if isinstance(body, LazyBoundary) or (isinstance(body, np.ndarray) and not body.flags.writeable):
+            self._body = body
+        else:
+            self._body = _readonly(body)
         self.ends = _readonly(ends)
         self.force_codes = tuple(force_codes)
-        self.force_data = tuple(tuple(_readonly(y, np.asarray(y).dtype) for y in x) if isinstance(x, tuple) else _readonly(x)
+        self.force_data = tuple(None if x is None else
+                                tuple(_readonly(y, np.asarray(y).dtype) for y in x) if isinstance(x, tuple) else _readonly(x)
                                 for x in force_data)
         self.normals = tuple(None if x is None else _readonly(x) for x in normals)
         self.stance = stance
@@ -387,12 +508,20 @@ class BoundaryPieces(_Stacked):
     def __len__(self) -> int:
         return len(self.types)
 
+    @property
+    def body(self) -> np.ndarray:
+        """Every piece's points but its last, stacked, shape (n, 2) [m]: the region's ``inner``."""
+        b = self._body
+        return b.decoded().inner if isinstance(b, LazyBoundary) else b
+
     def points_of(self, j: int) -> np.ndarray:
         """Points of piece ``j``, shape (n_j, 2) [m] (without building the piece)."""
         return np.concatenate([self.body[self.starts[j] : self.starts[j + 1]], self.ends[j : j + 1]])
 
     def forces_of(self, j: int) -> np.ndarray:
         """Forces along piece ``j`` for unit weight, shape (n_j, k, 3)."""
+        if self.force_codes[j] == "arc":  # an SSS arc of a LazyBoundary: rebuilt with its points
+            return self._body.decoded().forces[j].copy()
         return _decode_forces(self.force_codes[j], self.force_data[j], self.stance)
 
     def motion_of(self, j: int) -> dict:

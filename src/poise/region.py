@@ -20,6 +20,7 @@ from . import _polygon
 from ._stacked import (  # noqa: F401  (re-exported: the public names of the results live here)
     _EZ,
     FORCE_TOL,
+    LazyBoundary,
     MOTIONS,
     PIECE_TYPES,
     BoundaryPiece,
@@ -203,20 +204,26 @@ class Region:
         if self.status not in STATUSES:
             raise InputError(f"status must be one of {STATUSES}, got {self.status!r}")
         for name in ("inner", "outer", "unbounded_directions"):
-            arr = getattr(self, name)
+            arr = self.__dict__["_" + name] if name != "unbounded_directions" else self.unbounded_directions
+            if isinstance(arr, LazyBoundary):  # an analytic region's compact boundary: rebuilt on access
+                continue
             if _frozen_xy(arr):  # read-only and its own memory: kept as it is (the analytic route)
                 continue
             arr = np.array(arr, dtype=float).reshape(-1, 2) if len(arr) else np.zeros((0, 2))
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+        if isinstance(self.__dict__["_inner"], LazyBoundary) is not isinstance(self.__dict__["_outer"], LazyBoundary):
+            raise InputError("inner and outer must both be arrays, or both the same LazyBoundary")
         if self.box is not None:
             box = np.array(self.box, dtype=float)
             box.setflags(write=False)
             object.__setattr__(self, "box", box)
         # stacked arrays instead of one object per vertex (issue 14); items are built on demand
         object.__setattr__(self, "vertices", SupportPoints.from_points(self.vertices))
-        if self.__dict__.get("_pieces") is not None:  # None: a numeric region's pieces, traced on first use
-            object.__setattr__(self, "pieces", BoundaryPieces.from_pieces(self.__dict__["_pieces"], share=self.inner,
+        pieces = self.__dict__.get("_pieces")
+        if pieces is not None and not isinstance(pieces, BoundaryPieces):  # (None: a numeric region's pieces,
+            # traced on first use)
+            object.__setattr__(self, "pieces", BoundaryPieces.from_pieces(pieces, share=self.inner,
                                                                           stance=self.contacts))
 
     def known_pieces(self) -> BoundaryPieces | tuple:
@@ -228,6 +235,9 @@ class Region:
         # unpickling: the arrays are the unpickler's own, so freeze them in place (no copies)
         for value in state.values():
             _freeze_in_place(value)
+        for name in ("inner", "outer"):  # (pickled before the polygons became properties)
+            if name in state:
+                state["_" + name] = state.pop(name)
         self.__dict__.update(state)
 
     # -- queries (issue 12); the algorithms are in poise._queries -------------------------------
@@ -464,6 +474,27 @@ def _get_pieces(self) -> BoundaryPieces:
 def _set_pieces(self, value) -> None:
     self.__dict__["_pieces"] = value
 
+
+def _polygon_property(name: str, doc: str):
+    key = "_" + name
+
+    def get(self) -> np.ndarray:
+        value = self.__dict__[key]
+        if isinstance(value, LazyBoundary):  # issue 14: rebuilt on access, kept in a shared cache
+            return getattr(value.decoded(), name)
+        return value
+
+    def put(self, value) -> None:
+        self.__dict__[key] = value
+
+    return property(get, put, doc=doc)
+
+
+# ``inner`` and ``outer`` are dataclass fields (the constructor takes them) read through these
+# properties, so that an analytic region can keep its boundary as a LazyBoundary (about 10 bytes
+# per SSS point, issue 14) and rebuild the polygons when they are asked for.
+Region.inner = _polygon_property("inner", "The inner polygon, shape (n, 2) [m] (see :class:`Region`).")
+Region.outer = _polygon_property("outer", "The outer polygon, shape (m, 2) [m] (see :class:`Region`).")
 
 # ``pieces`` is a dataclass field (the constructor takes it) read through this property, so that a
 # numeric region's typed pieces (issue 15) are traced only when asked for: they cost 8-10 times the

@@ -21,8 +21,9 @@ import numpy as np
 
 from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
+from .._stacked import LazyBoundary, _Decoded
 from ..region import BoundaryPiece, BoundaryPieces, Region, SupportPoints, _encode_forces
-from . import _kernels
+from . import _compact, _kernels
 from . import sss as _sss
 from .planar import _two_contact_f
 from .ssi import _ssi_segments_f
@@ -268,20 +269,17 @@ def boundary_pieces(contacts: Contacts, *, tol: float = 1e-7):
     NotTameError, SolverError
     """
     res = _build(contacts, tol)
-    return None if res is None else [p for p, _ in res]
+    return None if res is None else [p for p, *_ in res]
 
 
 def _build(contacts: Contacts, tol: float):
-    """``[(piece, angles of the outward normals at its points (n,))]`` counter-clockwise, or None when
-    empty. The angles increase along the boundary (by ``2 pi`` in all)."""
+    """``[(piece, angles of the outward normals at its points (n,), states)]`` counter-clockwise, or
+    None when empty. The angles increase along the boundary (by ``2 pi`` in all); ``states`` (n, 4)
+    are a traced SSS arc's dual states (for :mod:`._compact`), None for other pieces."""
     _check_input(contacts)
     if not (np.isfinite(tol) and tol > 0):
         raise InputError(f"tol must be a positive number, got {tol!r}")
-    x0 = contacts.points.mean(axis=0)
-    L = contacts.scale
-    geom = _sss.Geometry(
-        (contacts.points - x0) / L, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu
-    )
+    geom, x0, L = _compact.scaled_geometry(contacts)
     P = contacts.points
     turn = (P[1, 0] - P[0, 0]) * (P[2, 1] - P[0, 1]) - (P[1, 1] - P[0, 1]) * (P[2, 0] - P[0, 0])
     if abs(turn) <= 1e-12 * L**2:
@@ -305,7 +303,7 @@ def _build(contacts: Contacts, tol: float):
                 unscale(np.array([pt, pt])),
                 np.array([f, f]),
             )
-            out.append((piece, np.full(2, np.nan)))
+            out.append((piece, np.full(2, np.nan), None))
         return out
     if not lin:
         # Corollary 4.1: one SSS loop; its size is not known before tracing, so bound the chord
@@ -322,7 +320,7 @@ def _build(contacts: Contacts, tol: float):
         XY = np.vstack([XY, XY[:1]])
         FF = np.concatenate([FF, FF[:1]])
         T = np.concatenate([T, T[:1] + 2 * np.pi])
-        out.append((_sss_piece(unscale(XY), FF, geom.N), T))
+        out.append((_sss_piece(unscale(XY), FF, geom.N), T, np.vstack([Y, Y[:1]])))
         return out
     ends = np.vstack([p.points for p in lin])
     size = max(float(np.ptp(ends, axis=0).max()), 1e-9)
@@ -344,7 +342,7 @@ def _build(contacts: Contacts, tol: float):
     tol_abs = tol * size
     for a in range(n):
         A, B = lin[a], lin[(a + 1) % n]
-        out.append((_linear_piece(A, unscale(A.points), geom.N), np.array([A.theta, A.theta])))
+        out.append((_linear_piece(A, unscale(A.points), geom.N), np.array([A.theta, A.theta]), None))
         gap = math.hypot(*(A.points[1] - B.points[0]).tolist())
         if gap <= _JOIN_TOL:
             continue
@@ -365,10 +363,10 @@ def _build(contacts: Contacts, tol: float):
             chord = np.array([A.points[1], B.points[0]])
             normals = np.array([t0, t1])
             if y0 is None or _sss._sag_all(chord, normals)[0] <= tol_abs:
-                out.append((_sss_piece(unscale(chord), np.array([A.forces[1], B.forces[0]]), geom.N), normals))
+                out.append((_sss_piece(unscale(chord), np.array([A.forces[1], B.forces[0]]), geom.N), normals, None))
                 continue
         T, Y, XY, FF = _sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, tol_abs, d0=da, d1=db)
-        out.append((_sss_piece(unscale(XY), FF, geom.N), T))
+        out.append((_sss_piece(unscale(XY), FF, geom.N), T, Y))
     return out
 
 
@@ -480,7 +478,7 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
         _kernels.account(time.perf_counter() - t_start)
     if res is None:
         return Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), contacts, method="analytic", tol=tol)
-    pieces = tuple(p for p, _ in res)
+    pieces = tuple(p for p, *_ in res)
     if len(pieces) == 1 and pieces[0].type == "two-contact" and np.allclose(pieces[0].points[0], pieces[0].points[1]):
         pt = pieces[0].points[:1].copy()
         return Region("degenerate", pt, pt.copy(), contacts, method="analytic", pieces=pieces, tol=tol)
@@ -495,13 +493,16 @@ def _region_of(contacts: Contacts, res, tol: float) -> Region:
 
     Every piece's end points are support points, with the normals ``th`` of ``res`` at its ends;
     the polygon through every point but each piece's last (the next piece's first) is ``inner``.
+    When a traced SSS arc has more than ``2 STRIDE`` points the boundary is kept as a
+    :class:`LazyBoundary` (issue 14): the arcs' interior points as their normal angles and a few
+    nodes' states (:mod:`._compact`), the polygons and the arcs' forces rebuilt on access.
     """
     p = len(res)
-    pts = [q.points for q, _ in res]
+    pts = [q.points for q, *_ in res]
     npts = [len(x) for x in pts]
     inner = np.concatenate([x[:-1] for x in pts])
     all_pts = np.concatenate(pts)
-    theta = np.concatenate([th for _, th in res])
+    theta = np.concatenate([th for _, th, _ in res])
     ends = np.array([x[-1] for x in pts])
     starts = np.zeros(p + 1, dtype=np.int64)
     np.cumsum([n - 1 for n in npts], out=starts[1:])
@@ -510,11 +511,11 @@ def _region_of(contacts: Contacts, res, tol: float) -> Region:
     ends_at[0::2] = first
     ends_at[1::2] = first + np.array(npts) - 1
     xy_v, th_v = all_pts[ends_at], theta[ends_at]
-    f_v = np.concatenate([q.forces[[0, -1]] for q, _ in res])
+    f_v = np.concatenate([q.forces[[0, -1]] for q, *_ in res])
     st_rows, mo_rows = [], []
     members = np.zeros((p, 3), dtype=bool)
     sliding = np.full((p, 3, 3), np.nan)
-    for j, (q, _) in enumerate(res):
+    for j, (q, *_) in enumerate(res):
         lift, slide = q.motion["lift"], q.motion["slide"]
         st = [0 if c in lift else (1 if c in slide else 2) for c in range(3)]
         st_rows += [st, st]
@@ -524,23 +525,38 @@ def _region_of(contacts: Contacts, res, tol: float) -> Region:
             sliding[j, int(c)] = d
     state = np.array(st_rows, dtype=np.int8)
     motion = np.array(mo_rows, dtype=np.int8)
-    outer = _outer_polygon(all_pts, theta)
     direction = np.empty((2 * p, 2))
     np.cos(th_v, out=direction[:, 0])
     np.sin(th_v, out=direction[:, 1])
     upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
     vertices = SupportPoints(xy_v, direction, upper, f_v, state)
-    codes, data = [], []
-    for j, (q, _) in enumerate(res):
-        code, enc = _encode_forces(q.forces, contacts, all(v == 2 for v in mo_rows[j]))
+    status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
+    codes, data, arcs = [], [], []
+    interior = np.zeros(len(all_pts), dtype=bool)
+    for j, (q, th, Y) in enumerate(res):
+        if Y is not None and len(th) > 2 * _compact.STRIDE:  # a long traced SSS arc: compact
+            nodes = _compact.encode(th, Y)
+            arcs.append((j, nodes, Y[nodes], q.forces[[0, -1]]))
+            interior[first[j] + 1 : first[j] + npts[j] - 1] = True
+            code, enc = "arc", None
+        else:
+            code, enc = _encode_forces(q.forces, contacts, all(v == 2 for v in mo_rows[j]))
         codes.append(code)
         data.append(enc)
+    outer = _outer_polygon(all_pts, theta)
     inner.setflags(write=False)  # (a read-only array of its own: the Region keeps it, uncopied)
+    if arcs:
+        lazy = LazyBoundary(contacts, theta, npts, all_pts[~interior], arcs)
+        outer.setflags(write=False)
+        forces = {j: res[j][0].forces for j, *_ in arcs}
+        for f in forces.values():
+            f.setflags(write=False)
+        lazy.seed(_Decoded(inner, outer, forces))  # (what was just computed: rebuilt only when evicted)
+        inner = outer = lazy
     stacked = BoundaryPieces(
-        [q.type for q, _ in res], members, motion, sliding, starts, inner, ends, codes, data, [None] * p,
+        [q.type for q, *_ in res], members, motion, sliding, starts, inner, ends, codes, data, [None] * p,
         contacts if "sss" in codes else None,
     )
-    status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
     return Region(
         status,
         inner,
