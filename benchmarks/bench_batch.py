@@ -62,7 +62,7 @@ import numpy as np  # noqa: E402
 
 import poise  # noqa: E402
 from poise import batch  # noqa: E402
-from poise.testing import random_tame_tripod  # noqa: E402
+from poise.testing import random_tame_tripod, random_wide_stance  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 TARGETS = {"per_core": 400.0, "scaling_2_vs_1": 1.7, "dask_vs_local": 0.8}
@@ -242,24 +242,46 @@ def bare(items) -> dict:
 
 def sizes(items, limit: int = 30_000) -> dict:
     """Pickled size of each bounded region (the issue's limit: 30 kB at tol 1e-6), with the
-    boundary points it holds: the inner polygon alone takes 16 bytes a point."""
+    boundary points it holds, and the time a compact analytic region takes to rebuild its
+    polygons and forces once they have left the shared cache (``poise._stacked``)."""
     import pickle
 
-    nbytes, points = [], []
+    from poise import _stacked
+
+    nbytes, points, rebuild = [], [], []
     for c in items:
         r = poise.region(c, tol=1e-6)
         if r.status == "bounded":
             nbytes.append(len(pickle.dumps(r)))
             points.append(len(r.inner))
+            if isinstance(r.__dict__.get("_inner"), _stacked.LazyBoundary):
+                _stacked._CACHE.clear()
+                t0 = time.perf_counter()
+                r.inner, [p.forces for p in r.pieces]
+                rebuild.append((time.perf_counter() - t0) / len(r.inner))
     b, p = np.array(nbytes, dtype=float), np.array(points, dtype=float)
     over = b > limit
+    q = np.array(rebuild) * 1e6
     return {
         "n_bounded": len(b), "bytes_median": float(np.median(b)), "bytes_p90": float(np.percentile(b, 90)),
+        "bytes_p99": float(np.percentile(b, 99)),
         "bytes_max": float(b.max()), "share_within_limit": float(1 - over.mean()), "limit": limit,
         "points_median": float(np.median(p)), "points_max": float(p.max()),
         "bytes_per_point_median": float(np.median(b / p)),
         "points_min_over_limit": float(p[over].min()) if over.any() else None,
+        "n_compact": len(q),
+        "rebuild_us_per_point_median": float(np.median(q)) if len(q) else None,
+        "rebuild_us_per_point_p90": float(np.percentile(q, 90)) if len(q) else None,
     }  # fmt: skip
+
+
+def _print_sizes(label: str, sz: dict) -> None:
+    print(f"{label}: pickled median {sz['bytes_median'] / 1e3:.1f} kB, p90 {sz['bytes_p90'] / 1e3:.1f}, p99 "
+          f"{sz['bytes_p99'] / 1e3:.1f}, max {sz['bytes_max'] / 1e3:.1f}; {sz['share_within_limit'] * 100:.1f} % of "
+          f"{sz['n_bounded']} bounded regions within {sz['limit'] / 1e3:.0f} kB; {sz['bytes_per_point_median']:.1f} "
+          f"bytes per boundary point (median), points median {sz['points_median']:.0f}, max {sz['points_max']:.0f}; "
+          f"rebuilt out of the cache in {sz['rebuild_us_per_point_median']} us per point (median, p90 "
+          f"{sz['rebuild_us_per_point_p90']})")
 
 
 _BARE_CHILD = """
@@ -333,11 +355,11 @@ def main(argv=None) -> int:
     list(batch.regions(pool[:50], progress=False))
     res["bare"] = bare(pool)
     res["in_process"] = timed(pool)
-    res["sizes"] = sz = sizes(pool)
-    print(f"region size : pickled median {sz['bytes_median'] / 1e3:.1f} kB, p90 {sz['bytes_p90'] / 1e3:.1f}, max "
-          f"{sz['bytes_max'] / 1e3:.1f}; {sz['share_within_limit'] * 100:.0f} % of {sz['n_bounded']} bounded regions within "
-          f"{sz['limit'] / 1e3:.0f} kB; {sz['bytes_per_point_median']:.0f} bytes per boundary point (median), "
-          f"points median {sz['points_median']:.0f}, max {sz['points_max']:.0f}")
+    res["sizes"] = sizes(pool)
+    _print_sizes("region size (these tame tripods)", res["sizes"])
+    wide_rng = np.random.default_rng(20261217)
+    res["sizes_wide"] = sizes([random_wide_stance(wide_rng, k=3, tame=True) for _ in range(n // 2)])
+    _print_sizes("region size (issue 11's wide tame tripods)", res["sizes_wide"])
     r = res["in_process"]
     print(f"bare loop   : {res['bare']['rate_wall']:7.1f} regions/s ({res['bare']['rate_per_cpu_s']:.1f} per CPU second)")
     print(f"in process  : {r['rate_wall']:7.1f} regions/s ({r['rate_per_cpu_s']:.1f} per CPU second)   per stance "

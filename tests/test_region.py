@@ -155,7 +155,7 @@ def test_compiled_sss_encoder_matches_numpy(paper, tame_tripods, monkeypatch):
     checked = 0
     for c in [paper] + tame_tripods[:8]:
         r = poise.region(c, tol=1e-6)
-        for j, p in enumerate(r.pieces):
+        for p in r.pieces:
             if p.type != "SSS" or not (p.motion["slide"] == [0, 1, 2]):
                 continue
             f = np.array(p.forces)

@@ -20,11 +20,11 @@ from . import _polygon
 from ._stacked import (  # noqa: F401  (re-exported: the public names of the results live here)
     _EZ,
     FORCE_TOL,
-    LazyBoundary,
     MOTIONS,
     PIECE_TYPES,
     BoundaryPiece,
     BoundaryPieces,
+    LazyBoundary,
     SupportPoint,
     SupportPoints,
     _decode_forces,
@@ -147,6 +147,9 @@ class Region:
     outer : ndarray, shape (m, 2)
         Counter-clockwise polygon that contains ``R~`` (intersection of certified supporting
         half-planes) [m]. For an unbounded region both polygons are clipped to :attr:`box`.
+        An analytic region keeps both compactly (its SSS arcs as normal angles and a few dual
+        states, issue 14) and rebuilds them on access; the constructor also takes the
+        :class:`~poise._stacked.LazyBoundary` it keeps in place of both arrays.
     area : float
         Area of ``inner`` [m^2] (a certified lower bound; ``area_outer`` is the upper one).
     area_outer : float

@@ -19,9 +19,9 @@ import time
 
 import numpy as np
 
+from .._stacked import LazyBoundary, _Decoded
 from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
-from .._stacked import LazyBoundary, _Decoded
 from ..region import BoundaryPiece, BoundaryPieces, Region, SupportPoints, _encode_forces
 from . import _compact, _kernels
 from . import sss as _sss
