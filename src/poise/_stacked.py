@@ -102,6 +102,10 @@ class BoundaryPiece:
 
 
 def _readonly(arr, dtype=float) -> np.ndarray:
+    """A read-only array of ``arr``: ``arr`` itself when it already is one that owns its memory
+    (nobody can change it, as :func:`_frozen_xy` says), else a read-only copy."""
+    if (isinstance(arr, np.ndarray) and arr.dtype == dtype and not arr.flags.writeable and arr.flags.owndata):
+        return arr
     out = np.array(arr, dtype=dtype)
     out.setflags(write=False)
     return out
@@ -230,6 +234,8 @@ _MOTION_CODE = {name: code for code, name in enumerate(MOTIONS)}
 #: ``f_i = lambda_i u_i(phi_i)``, with ``lambda`` from the force balance, eq. 14), ``"balance"``
 #: drops the last contact (``f_k = e_z - sum`` of the others, eq. 4a), ``"full"`` keeps all.
 FORCE_TOL = 1e-12
+#: Pieces of at most this many points keep their forces as they are.
+_SHORT = 8
 _EZ = np.array([0.0, 0.0, 1.0])
 
 
@@ -261,8 +267,12 @@ def _sss_decode(phi: np.ndarray, contacts: Contacts) -> np.ndarray:
 
 
 def _encode_forces(f: np.ndarray, contacts: Contacts | None, all_slide: bool):
-    """The most compact encoding of a piece's forces (n, k, 3) that rebuilds them to FORCE_TOL."""
+    """The most compact encoding of a piece's forces (n, k, 3) that rebuilds them to FORCE_TOL
+    (``"full"`` for pieces of at most :data:`_SHORT` points: a two-contact segment's two points
+    would save 48 bytes for the cost of the check)."""
     k = f.shape[1]
+    if len(f) <= _SHORT:
+        return "full", f
     if all_slide and k == 3 and contacts is not None and contacts.k == 3 and len(f):
         from .boundary._kernels import encoder
 

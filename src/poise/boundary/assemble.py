@@ -529,6 +529,8 @@ def _region_of(contacts: Contacts, res, tol: float) -> Region:
     np.cos(th_v, out=direction[:, 0])
     np.sin(th_v, out=direction[:, 1])
     upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
+    for a in (xy_v, direction, upper, f_v, state, members, motion, sliding, starts, ends):
+        a.setflags(write=False)  # (arrays of their own: the results keep them, uncopied)
     vertices = SupportPoints(xy_v, direction, upper, f_v, state)
     status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
     codes, data, arcs = [], [], []
