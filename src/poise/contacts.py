@@ -9,6 +9,7 @@ of poise depends on its choice.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -440,8 +441,18 @@ def _coincident_pair(points: np.ndarray, tol: float):
 
 
 def _collinear(points: np.ndarray) -> bool:
+    """Whether the second singular value of the edges from the first point is at most ``1e-9``
+    times the first (or k <= 2)."""
     if points.shape[0] <= 2:
         return True
+    if points.shape[0] == 3:  # (in closed form: the analytic route asks this of every tripod)
+        (ax, ay, az), (bx, by, bz), (cx, cy, cz) = points.tolist()
+        ux, uy, uz, vx, vy, vz = bx - ax, by - ay, bz - az, cx - ax, cy - ay, cz - az
+        # of the 2 x 3 matrix [u; v]: s0 s1 = |u x v| and s0^2 + s1^2 = |u|^2 + |v|^2
+        a2 = (uy * vz - uz * vy) ** 2 + (uz * vx - ux * vz) ** 2 + (ux * vy - uy * vx) ** 2
+        s = ux * ux + uy * uy + uz * uz + vx * vx + vy * vy + vz * vz
+        s1sq = 2.0 * a2 / (s + math.sqrt(max(s * s - 4.0 * a2, 0.0))) if s > 0 else 0.0
+        return bool(math.sqrt(s1sq) <= 1e-9 * max(math.sqrt(max(s - s1sq, 0.0)), 1e-300))
     d = points[1:] - points[0]
     sv = np.linalg.svd(d, compute_uv=False)
     return bool(sv[1] <= 1e-9 * max(sv[0], 1e-300))
@@ -470,11 +481,12 @@ def base_plane(contacts: Contacts):
 
 
 def _plane_normal(p3: np.ndarray) -> np.ndarray:
-    nu = np.cross(p3[1] - p3[0], p3[2] - p3[0])
-    nu /= np.linalg.norm(nu)
-    if nu[2] < 0:
-        nu = -nu
-    return nu
+    (ax, ay, az), (bx, by, bz), (cx, cy, cz) = p3.tolist()
+    ux, uy, uz, vx, vy, vz = bx - ax, by - ay, bz - az, cx - ax, cy - ay, cz - az
+    nu = [uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx]  # u x v
+    norm = math.sqrt(nu[0] * nu[0] + nu[1] * nu[1] + nu[2] * nu[2])
+    sign = -1.0 if nu[2] < 0 else 1.0
+    return np.array([sign * v / norm for v in nu])
 
 
 def _triplet_margins(points: np.ndarray, normals: np.ndarray, mu: np.ndarray) -> np.ndarray:
