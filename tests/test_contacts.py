@@ -121,3 +121,28 @@ def test_tameness_of_more_contacts_uses_the_hull_triplets():
 def test_collinear_contacts_have_no_base_plane():
     c = poise.Contacts([[0, 0, 0], [1, 0, 0], [2, 0, 0]], N3, 0.5)
     assert c.is_collinear and c.base_plane is None and c.is_tame is None
+
+
+def test_closed_form_tripod_geometry_matches_numpy():
+    """The tripod's collinearity test and base-plane normal (closed forms) against numpy's SVD and
+    cross product, on random and nearly collinear triples of every scale."""
+    from poise.contacts import _collinear, _plane_normal
+
+    rng = np.random.default_rng(12)
+    seen = {True: 0, False: 0}
+    for i in range(3000):
+        p = rng.normal(size=(3, 3)) * 10 ** rng.uniform(-3, 3) + rng.normal(size=3) * 10 ** rng.uniform(0, 4)
+        if i % 2:
+            off = rng.normal(size=3) * 10 ** rng.uniform(-13, -5) * np.abs(p[1] - p[0]).max()
+            p[2] = p[0] + (p[1] - p[0]) * rng.uniform(-2, 2) + off
+        sv = np.linalg.svd(p[1:] - p[0], compute_uv=False)
+        ratio = sv[1] / sv[0]
+        if abs(ratio / 1e-9 - 1) < 1e-6:
+            continue  # (at the threshold itself rounding decides)
+        assert _collinear(p) == bool(ratio <= 1e-9), ratio
+        seen[_collinear(p)] += 1
+        if ratio > 1e-6:
+            nu = np.cross(p[1] - p[0], p[2] - p[0])
+            nu = nu / np.linalg.norm(nu) * (1 if nu[2] >= 0 else -1)
+            np.testing.assert_allclose(_plane_normal(p), nu, rtol=0, atol=1e-14 / ratio)
+    assert min(seen.values()) > 300
