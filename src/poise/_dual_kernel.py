@@ -35,12 +35,13 @@ def kernel():
 
 
 def _compile():
-    global _project_all, _gauss, _farkas1, _newton_d, _certify1
+    global _project_all, _gauss, _gram, _farkas1, _newton_d, _certify1
 
     def build(numba, cache):
-        global _project_all, _gauss, _farkas1, _newton_d, _certify1
+        global _project_all, _gauss, _gram, _farkas1, _newton_d, _certify1
         _project_all = numba.njit(cache=cache, nogil=True)(_project_all_py)
         _gauss = numba.njit(cache=cache, nogil=True)(_gauss_py)
+        _gram = numba.njit(cache=cache, nogil=True)(_gram_py)
         _farkas1 = numba.njit(cache=cache, nogil=True)(_farkas1_py)
         _newton_d = numba.njit(cache=cache, nogil=True)(_newton_d_py)
         _certify1 = numba.njit(cache=cache, nogil=True)(_certify1_py)
@@ -54,8 +55,8 @@ def _compile():
 
     fn = compile_kernel(build)
     if fn is None:  # the helpers stay (or go back to) plain Python for the numpy route
-        _project_all, _gauss, _farkas1, _newton_d, _certify1 = (
-            _project_all_py, _gauss_py, _farkas1_py, _newton_d_py, _certify1_py)
+        _project_all, _gauss, _gram, _farkas1, _newton_d, _certify1 = (
+            _project_all_py, _gauss_py, _gram_py, _farkas1_py, _newton_d_py, _certify1_py)
     return fn
 
 
@@ -149,6 +150,33 @@ def _gauss_py(mat, rhs, n):
     return True
 
 
+def _gram_py(a, jac, k, hess):
+    """``sum_i A_i J_i A_i^T`` into ``hess[:6, :6]`` (symmetric): the dual's Gauss-Newton matrix, with
+    ``A_i`` contact ``i``'s three columns of ``a`` (6, 3k) and ``J_i = jac[i]`` (3, 3) the Jacobian
+    of its cone projection. Returns the trace."""
+    for r in range(6):
+        for c in range(6):
+            hess[r, c] = 0.0
+    for i in range(k):
+        for r in range(6):
+            m0 = 0.0
+            m1 = 0.0
+            m2 = 0.0
+            for q in range(3):
+                arq = a[r, 3 * i + q]
+                m0 += arq * jac[i, q, 0]
+                m1 += arq * jac[i, q, 1]
+                m2 += arq * jac[i, q, 2]
+            for c in range(r, 6):
+                hess[r, c] += m0 * a[c, 3 * i] + m1 * a[c, 3 * i + 1] + m2 * a[c, 3 * i + 2]
+    tr = 0.0
+    for r in range(6):
+        for c in range(r):
+            hess[r, c] = hess[c, r]
+        tr += hess[r, r]
+    return tr
+
+
 def _farkas1_py(a, b, y, m, k, amax, g):
     """Whether ``y`` is a strict Farkas certificate (as :func:`poise._dual._farkas`)."""
     nv = 3 * k
@@ -206,26 +234,7 @@ def _newton_d_py(a, b, m, k, amax, y, iters, halvings, p, jac, w, hess, rhs, yt,
         if _farkas1(a, b, y, m, k, amax, g):
             return 0
         grad0 = rhs[:6].copy()
-        for r in range(6):
-            for c in range(6):
-                hess[r, c] = 0.0
-        for i in range(k):
-            for r in range(6):
-                m0 = 0.0
-                m1 = 0.0
-                m2 = 0.0
-                for q in range(3):
-                    arq = a[r, 3 * i + q]
-                    m0 += arq * jac[i, q, 0]
-                    m1 += arq * jac[i, q, 1]
-                    m2 += arq * jac[i, q, 2]
-                for c in range(r, 6):
-                    hess[r, c] += m0 * a[c, 3 * i] + m1 * a[c, 3 * i + 1] + m2 * a[c, 3 * i + 2]
-        tr = 0.0
-        for r in range(6):
-            for c in range(r):
-                hess[r, c] = hess[c, r]
-            tr += hess[r, r]
+        tr = _gram(a, jac, k, hess)
         for r in range(6):
             hess[r, r] += 1e-13 * (1.0 + tr)
         if not _gauss(hess, rhs, 6):
@@ -302,26 +311,8 @@ def _certify1_py(a, b, m, k, amax, y, iters, halvings, p, jac, w, hess, rhs, yt,
         psi0 = 0.0
         for j in range(nv):
             psi0 += 0.5 * p[j] * p[j]
-        for r in range(7):
-            for c in range(7):
-                hess[r, c] = 0.0
-        for i in range(k):
-            for r in range(6):
-                m0 = 0.0
-                m1 = 0.0
-                m2 = 0.0
-                for q in range(3):
-                    arq = a[r, 3 * i + q]
-                    m0 += arq * jac[i, q, 0]
-                    m1 += arq * jac[i, q, 1]
-                    m2 += arq * jac[i, q, 2]
-                for c in range(r, 6):
-                    hess[r, c] += m0 * a[c, 3 * i] + m1 * a[c, 3 * i + 1] + m2 * a[c, 3 * i + 2]
-        tr = 0.0
-        for r in range(6):
-            for c in range(r):
-                hess[r, c] = hess[c, r]
-            tr += hess[r, r]
+        hess[6, 6] = 0.0  # (its other entries of row and column 6 are set below)
+        tr = _gram(a, jac, k, hess)
         by = 0.0
         for r in range(6):
             hess[r, r] += 1e-12 * (1.0 + tr)
