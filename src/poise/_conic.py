@@ -277,12 +277,17 @@ def contact_states(local: np.ndarray, mu: np.ndarray, *, tol_lift: float, tol_sl
         ``LIFT`` where ``|f_i| <= tol_lift``; ``SLIDE`` where the friction reserve
         ``1 - |f_t| / (mu f_n)`` is at most ``tol_slide``; ``STICK`` otherwise; -1 where not finite.
     """
-    mag = np.linalg.norm(local, axis=-1)
-    tan = np.hypot(local[..., 0], local[..., 1])
+    local = np.asarray(local, dtype=float)
+    a, b, c = local[..., 0], local[..., 1], local[..., 2]
+    mag = np.sqrt(a * a + b * b + c * c)  # (the Euclidean norm, as np.linalg.norm sums it)
+    tan = np.hypot(a, b)
     with np.errstate(divide="ignore", invalid="ignore"):
-        reserve = 1.0 - tan / np.maximum(mu * local[..., 2], 1e-300)
-    out = np.where(mag <= tol_lift, LIFT, np.where(reserve <= tol_slide, SLIDE, STICK))
-    out[~np.isfinite(local).all(axis=-1)] = -1
+        reserve = 1.0 - tan / np.maximum(mu * c, 1e-300)
+    # (masked assignments in reverse priority: a refinement round labels thousands of answers)
+    out = np.full(mag.shape, STICK)
+    out[reserve <= tol_slide] = SLIDE
+    out[mag <= tol_lift] = LIFT
+    out[~(np.isfinite(a) & np.isfinite(b) & np.isfinite(c))] = -1
     return out
 
 

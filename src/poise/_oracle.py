@@ -182,8 +182,7 @@ class _ExactOracle:
     def _take_newton(self, good, ok_n, y_n, v_n, status, xs, zs) -> None:
         """Record the verified Newton answers ``good`` (indices of the queries; ``ok_n`` selects
         their rows of ``y_n``, ``v_n``) as optimal."""
-        for j in good:
-            status[j] = "optimal"
+        status[good] = "optimal"
         xs[good] = v_n[ok_n]
         zs[good, : self.m] = y_n[ok_n]
         self.n_newton += len(good)
@@ -201,7 +200,8 @@ class _ExactOracle:
         q_all = -(dirs @ model.psi) + (dirs @ self.shift)[:, None] * self._fz[None, :]
         xs = np.full((n, model.nvar), np.nan)
         zs = np.full((n, len(self.b)), np.nan)
-        status = [""] * n
+        # (an object array: the per-query bookkeeping stays vectorized for rounds of thousands)
+        status = np.full(n, "", dtype=object)
         if self.newton is not None and seeds is not None:
             alts = _alternatives(seeds, n, model.k, self.m)
             many = None
@@ -217,7 +217,7 @@ class _ExactOracle:
                 alts = []
             for alt in alts:
                 # queries still open whose seed names a pattern: one Newton batch per pattern
-                todo = np.flatnonzero(np.array([not s_ for s_ in status]) & (alt.pattern >= 0).all(axis=1))
+                todo = np.flatnonzero((status == "") & (alt.pattern >= 0).all(axis=1))
                 if not len(todo):
                     continue
                 pats, inv = np.unique(alt.pattern[todo], axis=0, return_inverse=True)
@@ -245,9 +245,7 @@ class _ExactOracle:
                         idx, y0, f0, pattern = idx[keep], y0[keep], f0[keep], tuple(best.tolist())
         solver = self._tight_solver() if self.tight else self.solver
         clar: list[int] = []
-        for j in range(n):
-            if status[j]:
-                continue
+        for j in np.flatnonzero(status == "").tolist():
             solver.update(q=q_all[j])
             sol = solver.solve()
             self.n_solves += 1
@@ -272,7 +270,8 @@ class _ExactOracle:
                 clar.append(j)
         if self.newton is not None and clar and self.refine:
             self._refine(dirs, np.asarray(clar), xs, zs)
-        ok = np.array([s == "optimal" for s in status])
+        ok = status == "optimal"
+        status = status.tolist()
         xy = np.full((n, 2), np.nan)
         upper = np.full(n, np.inf)
         forces = np.full((n, model.k, 3), np.nan)

@@ -22,7 +22,9 @@ class _Unbounded(Exception):
     pass
 
 
-_FIELDS = ("theta", "xy", "upper", "forces", "y", "local", "level", "pattern")
+_FIELDS = ("theta", "dirs", "xy", "upper", "forces", "y", "local", "level", "pattern")
+#: Each line is raised over the support points up to this many places either side of it.
+_RAISE_REACH = 3
 
 
 class _Support:
@@ -32,6 +34,8 @@ class _Support:
         self.mu = None if mu is None else np.asarray(mu, dtype=float)
         self.pattern = np.zeros((0, k), dtype=int)  # the answers' contact states (with mu), else -1
         self.theta = np.zeros(0)
+        #: the unit directions ``(cos theta, sin theta)``, shape (n, 2), kept with the answers
+        self.dirs = np.zeros((0, 2))
         self.xy = np.zeros((0, 2))
         self.upper = np.zeros(0)
         self.forces = np.zeros((0, k, 3))
@@ -54,44 +58,52 @@ class _Support:
         theta = np.mod(np.asarray(theta, dtype=float), 2 * np.pi)
         y = batch.y if batch.y is not None else np.full((n, self.y.shape[1]), np.nan)
         local = batch.local if batch.local is not None else np.full((n, self.local.shape[1]), np.nan)
-        self.theta = np.concatenate([self.theta, theta])
-        self.xy = np.concatenate([self.xy, batch.xy])
-        self.upper = np.concatenate([self.upper, batch.upper])
-        self.forces = np.concatenate([self.forces, batch.forces])
-        self.y = np.concatenate([self.y, y])
-        self.local = np.concatenate([self.local, local])
-        self.level = np.concatenate([self.level, np.full(n, level, dtype=int)])
         if self.mu is not None:
             # the contact states at the refinement's label thresholds, read once per answer
             pat = contact_states(local.reshape(n, -1, 3), self.mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
         else:
             pat = np.full((n, self.pattern.shape[1]), -1, dtype=int)
-        self.pattern = np.concatenate([self.pattern, pat])
-        order = np.argsort(self.theta, kind="stable")
+        new = {"theta": theta, "dirs": np.column_stack([np.cos(theta), np.sin(theta)]), "xy": batch.xy,
+               "upper": batch.upper, "forces": batch.forces, "y": y, "local": local,
+               "level": np.full(n, level, dtype=int), "pattern": pat}
+        # Merge the new answers into the sorted ones (the order a stable sort of the old answers
+        # followed by the new would give): new answer j (sorted) goes after every old answer with
+        # theta <= its own, and the old answers move up by the new ones placed before them.
+        n_old = len(self.theta)
+        order = np.argsort(theta, kind="stable")
+        pos = np.searchsorted(self.theta, theta[order], side="right")
+        at_new = pos + np.arange(n)
+        at_old = np.arange(n_old) + np.searchsorted(pos, np.arange(n_old), side="right")
+        n_all = n_old + n
         for name in _FIELDS:
-            setattr(self, name, getattr(self, name)[order])
-        # Every support point is feasible, so each line may be raised to the largest d . p of the
-        # points near it in angle: this keeps rounding in a dual bound from cutting a feasible point.
-        # (Only the lines within three places of a new answer see new neighbours; the others were
-        # raised over the same neighbours before.)
-        n_all = len(self.theta)
-        reach = min(4, n_all)
-        pos = np.flatnonzero(order >= n_all - n)  # where the new answers went
-        near = np.zeros(n_all, dtype=bool)  # (a mask, not np.unique: no sort)
-        near[(pos[:, None] + np.arange(-(reach - 1), reach)[None, :]) % n_all] = True
-        rows = np.flatnonzero(near)
-        th = self.theta[rows]
-        dirs = np.column_stack([np.cos(th), np.sin(th)])
-        up = self.upper[rows]
-        for shift in range(1, reach):
-            for sgn in (1, -1):
-                nb = self.xy[(rows - sgn * shift) % n_all]
-                up = np.maximum(up, dirs[:, 0] * nb[:, 0] + dirs[:, 1] * nb[:, 1])
-        self.upper[rows] = up
+            old, add = getattr(self, name), new[name]
+            out = np.empty((n_all,) + old.shape[1:], dtype=np.result_type(old, add))
+            out[at_old] = old
+            out[at_new] = add[order]
+            setattr(self, name, out)
+        self._raise(at_new)
 
-    @property
-    def dirs(self):
-        return np.column_stack([np.cos(self.theta), np.sin(self.theta)])
+    def _raise(self, at_new):
+        """Every support point is feasible, so each line may be raised to the largest d . p of the
+        points near it in angle: this keeps rounding in a dual bound from cutting a feasible point.
+        (Only the lines within :data:`_RAISE_REACH` places of a new answer see new neighbours; the
+        others were raised over the same neighbours before, which leaves them as they are.)"""
+        n_all = len(self.theta)
+        reach = min(_RAISE_REACH, n_all - 1)
+        if reach <= 0:
+            return
+        xy, dirs = self.xy, self.dirs
+        # the points padded cyclically by reach on both sides: neighbour s places away is a slice
+        xp = np.concatenate([xy[n_all - reach :], xy, xy[:reach]])
+        best = np.full(n_all, -np.inf)
+        for s_ in range(1, reach + 1):
+            for nb in (xp[reach - s_ : reach - s_ + n_all], xp[reach + s_ : reach + s_ + n_all]):
+                best = np.maximum(best, dirs[:, 0] * nb[:, 0] + dirs[:, 1] * nb[:, 1])
+        if len(at_new) * (2 * reach + 1) < n_all:
+            near = np.zeros(n_all, dtype=bool)
+            near[(at_new[:, None] + np.arange(-reach, reach + 1)[None, :]) % n_all] = True
+            best = np.where(near, best, -np.inf)
+        self.upper = np.maximum(self.upper, best)
 
 
 def _ask(oracle, support: _Support, thetas, seeds=None) -> str:

@@ -50,6 +50,7 @@ _OFFSET = 0.1234
 _SMOOTH_SHARE = 0.5
 _MAX_PIECES = 256
 _STAGE = 100.0
+_AIM = 1.0
 #: Below this tol, interior-point answers are refined by Newton steps (see _ExactOracle._refine).
 _REFINE_BELOW = 1e-8
 #: Edges between directions closer than this [rad] are not split evenly again; they get only the
@@ -342,7 +343,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         n_ans = len(th)
         # Aim each round at most _STAGE times below the current gap: a capped run then ends at a
         # well-balanced intermediate tolerance instead of half of the boundary over-refined.
-        budget = max(tol, gap / _STAGE) * a_in
+        budget = max(_AIM * tol, gap / _STAGE) * a_in
         live = g > 0
         if newton is not None:
             pat = support.pattern
