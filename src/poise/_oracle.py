@@ -272,23 +272,33 @@ class _ExactOracle:
             self._refine(dirs, np.asarray(clar), xs, zs)
         ok = status == "optimal"
         status = status.tolist()
+        n_ok = int(ok.sum())
+        if n_ok == n:
+            # (the common case: every query answered; no masked copies)
+            v = self._post(dirs, q_all, xs, zs)
+            return _Batch(status, v[1], v[2], v[3], zs[:, : self.m].copy(), v[0][:, : 3 * model.k])
         xy = np.full((n, 2), np.nan)
         upper = np.full(n, np.inf)
         forces = np.full((n, model.k, 3), np.nan)
         local = np.full((n, model.nvar), np.nan)
-        if ok.any():
-            if self._v0 is False and ok.sum() >= 3:
-                self._v0 = self._interior_from(xs[ok])
-            self._x_sum += xs[ok].sum(axis=0)
-            self._x_count += int(ok.sum())
-            v = self._polish(xs[ok])
-            local[ok] = v
-            forces[ok] = (v @ model.to_force.T).reshape(-1, model.k, 3)
-            xy[ok] = v @ model.psi.T
-            d = dirs[ok]
-            bound = self._upper_bound(q_all[ok], zs[ok], d) + d @ self.shift
-            upper[ok] = np.maximum(bound, np.einsum("ij,ij->i", d, xy[ok]))
+        if n_ok:
+            local[ok], xy[ok], upper[ok], forces[ok] = self._post(dirs[ok], q_all[ok], xs[ok], zs[ok])
         return _Batch(status, xy, upper, forces, zs[:, : self.m].copy(), local[:, : 3 * model.k].copy())
+
+    def _post(self, d, q, x, z):
+        """The answered queries' witnesses and bounds: ``(local, xy, upper, forces)`` from the solver
+        answers ``x`` (n, nvar) and duals ``z`` for directions ``d`` (n, 2) with objectives ``q``."""
+        model = self.model
+        if self._v0 is False and len(x) >= 3:
+            self._v0 = self._interior_from(x)
+        self._x_sum += x.sum(axis=0)
+        self._x_count += len(x)
+        v = self._polish(x)
+        forces = (v @ model.to_force.T).reshape(-1, model.k, 3)
+        xy = v @ model.psi.T
+        bound = self._upper_bound(q, z, d) + d @ self.shift
+        upper = np.maximum(bound, d[:, 0] * xy[:, 0] + d[:, 1] * xy[:, 1])
+        return v, xy, upper, forces
 
     @property
     def _accept(self) -> float:
@@ -456,11 +466,17 @@ class _ExactOracle:
     def _mix(self, v, phi, bad, v0):
         """``(1 - t) v + t v0`` per row of ``v`` with ``bad`` set: the smallest ``t`` that makes each
         concave margin ``phi`` nonnegative, given a strictly feasible ``v0`` (see :meth:`_polish`)."""
+        rows = np.flatnonzero(bad)
+        out = v.copy()
+        if not len(rows):
+            return out
         phi0 = self.model.slack(v0)
+        pr = phi[rows]
         with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(phi < 0, -phi / (phi0[None, :] - phi), 0.0).max(axis=1)
+            t = np.where(pr < 0, -pr / (phi0[None, :] - pr), 0.0).max(axis=1)
         t = np.minimum(t * (1 + 1e-6) + 1e-16, 1.0)
-        return np.where(bad[:, None], (1 - t[:, None]) * v + t[:, None] * v0[None, :], v)
+        out[rows] = (1 - t[:, None]) * v[rows] + t[:, None] * v0[None, :]
+        return out
 
     def _mean_interior(self):
         """The mean of every answer so far (this batch's included), put on the balance rows, if it

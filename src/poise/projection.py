@@ -50,7 +50,10 @@ _OFFSET = 0.1234
 _SMOOTH_SHARE = 0.5
 _MAX_PIECES = 256
 _STAGE = 100.0
-_AIM = 1.0
+#: Rounds aiming at a relative gap of at least _COARSE aim at this share of it (the allocation of a
+#: round is an estimate: aiming at tol itself often leaves a last round of two or three queries).
+_AIM_COARSE = 0.5
+_COARSE = 1e-3
 #: Below this tol, interior-point answers are refined by Newton steps (see _ExactOracle._refine).
 _REFINE_BELOW = 1e-8
 #: Edges between directions closer than this [rad] are not split evenly again; they get only the
@@ -343,7 +346,8 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         n_ans = len(th)
         # Aim each round at most _STAGE times below the current gap: a capped run then ends at a
         # well-balanced intermediate tolerance instead of half of the boundary over-refined.
-        budget = max(_AIM * tol, gap / _STAGE) * a_in
+        # (coarse targets aim below tol: a round fewer costs more than the extra queries)
+        budget = max((_AIM_COARSE if tol >= _COARSE else 1.0) * tol, gap / _STAGE) * a_in
         live = g > 0
         if newton is not None:
             pat = support.pattern
