@@ -304,8 +304,13 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             oracle.polish_shift = _POLISH_SHARE * need
         if _requery(oracle, support, need):
             continue
-        keep = _polygon.drop_near_parallel(dirs, support.upper, np.arange(len(dirs)))
-        a_out = _polygon.area(_polygon.consecutive_intersections(dirs[keep], support.upper[keep]))
+        th = support.theta
+        if len(th) > 3 and min(float(np.diff(th).min()), th[0] + 2 * np.pi - th[-1]) >= 2 * _polygon.MIN_LINE_ANGLE:
+            # (the answers' angles are sorted: no two lines nearly parallel, nothing to drop)
+            a_out = _polygon.area(_polygon.consecutive_intersections(dirs, support.upper))
+        else:
+            keep = _polygon.drop_near_parallel(dirs, support.upper, np.arange(len(dirs)))
+            a_out = _polygon.area(_polygon.consecutive_intersections(dirs[keep], support.upper[keep]))
         gap = (a_out - a_in) / a_in
         if support.floor is None and gap < 1.0:
             # the region's size is now known to a factor of two: say now if tol is out of reach
@@ -447,9 +452,12 @@ def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> S
         keep[0] = True
     idx = np.flatnonzero(keep)
     f = support.forces[idx]
-    from ._conic import to_local
+    local = support.local[idx]
+    if not np.isfinite(local).all():  # (pyramids: no local forces; read them off the world ones)
+        from ._conic import to_local
 
-    state = contact_states(to_local(contacts, f), contacts.mu, tol_lift=tol_lift, tol_slide=tol_slide)
+        local = to_local(contacts, f)
+    state = contact_states(local.reshape(len(idx), contacts.k, 3), contacts.mu, tol_lift=tol_lift, tol_slide=tol_slide)
     dirs_k = support.dirs[idx]
     upper_k = dirs_k @ norm.center[:2] + norm.length * support.upper[idx]
     return SupportPoints(norm.xy_to_world(xy[idx]), dirs_k, upper_k, f.copy(), state)
