@@ -69,6 +69,12 @@ _JUNCTION_SPLIT_BELOW = 1e-3
 #: Share of the line budget (see _set_precision) that polishing a support point with a cheap
 #: interior point (the mean of the answers) may cost it, instead of a friction-reserve solve.
 _POLISH_SHARE = 1e-2
+#: The exact polygons are computed when the cheap gap is at most this many times the target. On
+#: 425 confirmations (40 wide stances each of k = 4, 6, 8 at tol 1e-2 and 1e-6) the cheap gap was
+#: 0.78 to 1.002 times the exact one, and no confirmation with a cheap gap above 1.5 times the
+#: target passed; a cheap gap that overstates the exact one by more than this costs one round, never
+#: a wrong answer (what is reported is always the exact polygons' gap).
+_CONFIRM_BELOW = 1.25
 #: Stop when this many rounds in a row have not cut the gap 2 % below its best so far.
 _STALL_ROUNDS = 10
 
@@ -325,10 +331,11 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
                     PoiseWarning,
                     stacklevel=4,
                 )
-        if gap <= 4 * target:
+        if gap <= _CONFIRM_BELOW * target:
             # confirm with the exact polygons (hull of the points, intersection of the half-planes):
             # the cheap measure counts outer vertices that lines further away cut off, so near the
-            # target it can stay above it while the certified gap is below
+            # target it can stay above it while the certified gap is below (and the other way:
+            # an outer polygon pushed out by rounding, an inner one from a point a hair inside)
             inner = _polygon.convex_hull_sorted(support.xy)
             a_in = abs(_polygon.area(inner))
             outer = _polygon.intersect_halfplanes(dirs, support.upper, inner.mean(axis=0))
