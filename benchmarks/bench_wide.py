@@ -273,6 +273,8 @@ import numpy as np
 import poise
 from poise.testing import random_wide_stance, random_wide_tripod
 warnings.simplefilter("ignore")
+if "load-kernels" in sys.argv[1:]:
+    poise.load_kernels()  # (--load-kernels: compiled from the first stance, as a long-running process)
 for line in sys.stdin:
     seed, k, i, tol = line.split()
     seed, k, i, tol = int(seed), int(k), int(i), float(tol)
@@ -295,7 +297,8 @@ def bench_against(cfg, log) -> dict:
     workers = {}
     for name, src in trees.items():
         env = dict(os.environ, PYTHONPATH=src)
-        workers[name] = subprocess.Popen([sys.executable, "-c", _WORKER], stdin=subprocess.PIPE,
+        warm = ["load-kernels"] if getattr(cfg, "load_kernels", False) else []
+        workers[name] = subprocess.Popen([sys.executable, "-c", _WORKER, *warm], stdin=subprocess.PIPE,
                                          stdout=subprocess.PIPE, text=True, env=env)
 
     def ask(name, k, i, tol):
@@ -537,6 +540,9 @@ def main(argv=None) -> int:
                     help="with --against: runs per stance and tree, in turns (least kept; default 1)")
     ap.add_argument("--against", default=None, metavar="SRC",
                     help="numeric part only: time this checkout against another source tree (e.g. an older commit's src)")
+    ap.add_argument("--load-kernels", action="store_true",
+                    help="with --against: the workers load the compiled kernels before the first stance "
+                         "(without it they follow poise's lazy policy, numpy for their first 0.2 s of CPU)")
     ap.add_argument("--out", default=None, help="JSON output (default results/wide.json, results/numeric.json for --only numeric)")
     cfg = ap.parse_args(argv)
     cfg.tripods = cfg.tripods or (60 if cfg.quick else 1000)
