@@ -28,10 +28,19 @@ _RAISE_REACH = 3
 
 
 class _Support:
-    """The support answers gathered so far (normalized coordinates), sorted by direction angle."""
+    """The support answers gathered so far (normalized coordinates), sorted by direction angle.
 
-    def __init__(self, k: int, m: int = 4, mu=None):
+    With ``to_force`` (shape (3k, 3k): local forces to world forces, an exact-cone oracle's
+    :attr:`ForceModel.to_force` restricted to the force columns), the world witness forces are not
+    stored but computed from the local ones where asked for (:meth:`forces_at`): a refinement round
+    then merges a third fewer numbers.
+    """
+
+    def __init__(self, k: int, m: int = 4, mu=None, to_force=None):
         self.mu = None if mu is None else np.asarray(mu, dtype=float)
+        self.k = k
+        self.to_force = None if to_force is None else np.asarray(to_force, dtype=float)
+        self.fields = _FIELDS if to_force is None else tuple(f for f in _FIELDS if f != "forces")
         self.pattern = np.zeros((0, k), dtype=int)  # the answers' contact states (with mu), else -1
         self.theta = np.zeros(0)
         #: the unit directions ``(cos theta, sin theta)``, shape (n, 2), kept with the answers
@@ -49,7 +58,7 @@ class _Support:
         self.polygons = None
         keep = np.ones(len(self.theta), dtype=bool)
         keep[idx] = False
-        for name in _FIELDS:
+        for name in self.fields:
             setattr(self, name, getattr(self, name)[keep])
 
     def add(self, theta, batch: _Batch, level: int = 0):
@@ -75,13 +84,19 @@ class _Support:
         at_new = pos + np.arange(n)
         at_old = np.arange(n_old) + np.searchsorted(pos, np.arange(n_old), side="right")
         n_all = n_old + n
-        for name in _FIELDS:
+        for name in self.fields:
             old, add = getattr(self, name), new[name]
             out = np.empty((n_all,) + old.shape[1:], dtype=np.result_type(old, add))
             out[at_old] = old
             out[at_new] = add[order]
             setattr(self, name, out)
         self._raise(at_new)
+
+    def forces_at(self, idx) -> np.ndarray:
+        """World witness forces (len(idx), k, 3) of the answers ``idx``."""
+        if self.to_force is None:
+            return self.forces[idx]
+        return (self.local[idx] @ self.to_force.T).reshape(-1, self.k, 3)
 
     def _raise(self, at_new):
         """Every support point is feasible, so each line may be raised to the largest d . p of the

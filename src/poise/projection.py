@@ -251,7 +251,11 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         # before the region's size is known: polished points may move inward by 1e-4 tol (the
         # line budget tol * area / perimeter is about tol / 10 for a region of normalized size 1)
         oracle.polish_shift = _POLISH_SHARE * 1e-2 * tol
-    support = _Support(oracle.contacts.k, getattr(oracle, "m", 4), newton.mu if newton is not None else None)
+    model = getattr(oracle, "model", None)
+    k = oracle.contacts.k
+    # (exact cones: the world forces follow from the local ones, not stored per answer)
+    to_force = model.to_force[:, : 3 * k] if hasattr(oracle, "newton") else None
+    support = _Support(k, getattr(oracle, "m", 4), newton.mu if newton is not None else None, to_force)
     start = _closed_form_start(oracle)
     if start is not None:
         if len(start.theta):
@@ -458,7 +462,7 @@ def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> S
     if not keep.any():
         keep[0] = True
     idx = np.flatnonzero(keep)
-    f = support.forces[idx]
+    f = support.forces_at(idx)
     local = support.local[idx]
     if not np.isfinite(local).all():  # (pyramids: no local forces; read them off the world ones)
         from ._conic import to_local
