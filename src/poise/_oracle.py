@@ -46,6 +46,9 @@ _RELAXED = dict(tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8, tol_infeas_ab
 class Seeds:
     """Newton seeds for a batch of ``n`` support queries (see :meth:`_ExactOracle.query_many`).
 
+    The arrays may also carry a third axis of ``A`` alternatives tried in turn (shapes (n, A, k),
+    (n, A, 4), (n, A, 3k)), as :func:`poise._support._seeds` builds them.
+
     Attributes
     ----------
     pattern : ndarray of int, shape (n, k)
@@ -203,9 +206,14 @@ class _ExactOracle:
         # (an object array: the per-query bookkeeping stays vectorized for rounds of thousands)
         status = np.full(n, "", dtype=object)
         if self.newton is not None and seeds is not None:
-            alts = _alternatives(seeds, n, model.k, self.m)
+            # (a Seeds of 3-D arrays stacks its alternatives already: (n, A, k), (n, A, 4), (n, A, 3k))
+            stacked = isinstance(seeds, Seeds) and np.ndim(seeds.pattern) == 3
+            alts = [] if stacked else _alternatives(seeds, n, model.k, self.m)
             many = None
-            if len(alts):
+            if stacked:
+                many = self.newton.solve_many(dirs, seeds.pattern, seeds.y0, seeds.f0, self.shift, _REPAIRS,
+                                              self._accept)
+            elif len(alts):
                 # the compiled kernel: every pattern and alternative in one call
                 many = self.newton.solve_many(dirs, np.stack([a_.pattern for a_ in alts], axis=1),
                                               np.stack([a_.y0 for a_ in alts], axis=1),
@@ -215,6 +223,8 @@ class _ExactOracle:
                 ok_n, y_n, v_n = many
                 self._take_newton(np.flatnonzero(ok_n), ok_n, y_n, v_n, status, xs, zs)
                 alts = []
+            elif stacked:  # (no compiled kernel: one Newton batch per alternative and pattern)
+                alts = [Seeds(seeds.pattern[:, j], seeds.y0[:, j], seeds.f0[:, j]) for j in range(seeds.pattern.shape[1])]
             for alt in alts:
                 # queries still open whose seed names a pattern: one Newton batch per pattern
                 todo = np.flatnonzero((status == "") & (alt.pattern >= 0).all(axis=1))

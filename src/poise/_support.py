@@ -147,8 +147,10 @@ _JUNCTION_BLEND = True
 
 
 def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
-    """Newton seeds (a list of :class:`~poise._oracle.Seeds` alternatives) for new directions
-    inside edges between consecutive answers.
+    """Newton seeds for new directions inside edges between consecutive answers: one
+    :class:`~poise._oracle.Seeds` whose arrays stack the alternatives tried in turn (shapes
+    (n, A, k), (n, A, 4), (n, A, 3k); a row of an alternative with a negative pattern entry is
+    skipped, and its seed is left at zero).
 
     An edge whose two ends have their contacts in the same states lies on one smooth piece: the
     two end answers are interpolated, with that pattern. An edge across a junction (different
@@ -172,23 +174,37 @@ def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     # smooth edges: interpolate; junctions: the nearer end first, then the other
     near = np.where(w <= 0.5, a, b)
     far = np.where(w <= 0.5, b, a)
-    w1 = np.where(same, w, (near == b).astype(float))
-    y0 = (1 - w1)[:, None] * support.y[a] + w1[:, None] * support.y[b]
-    f0 = (1 - w1)[:, None] * support.local[a] + w1[:, None] * support.local[b]
-    p1 = np.where((same | fin[near])[:, None], pat[near], -1)
-    alts = [Seeds(p1, y0, f0)]
     second = ~same & fin[far]
-    if second.any():
-        alts.append(Seeds(np.where(second[:, None], pat[far], -1), support.y[far], support.local[far]))
     both = ~same & fin[a] & fin[b]
-    if _JUNCTION_BLEND and both.any():
+    blend = _JUNCTION_BLEND and bool(both.any())
+    n_alt = 1 + int(second.any()) + 2 * int(blend)
+    n, k = len(edges), pat.shape[1]
+    ys, locs = support.y, support.local
+    patterns = np.full((n, n_alt, k), -1, dtype=np.int64)
+    y0 = np.zeros((n, n_alt, ys.shape[1]))
+    f0 = np.zeros((n, n_alt, locs.shape[1]))
+    w1 = np.where(same, w, (near == b).astype(float))[:, None]
+    y0[:, 0] = (1 - w1) * ys[a] + w1 * ys[b]
+    f0[:, 0] = (1 - w1) * locs[a] + w1 * locs[b]
+    patterns[:, 0] = np.where((same | fin[near])[:, None], pat[near], -1)
+    col = 1
+    if second.any():
+        r = np.flatnonzero(second)
+        patterns[r, col] = pat[far[r]]
+        y0[r, col] = ys[far[r]]
+        f0[r, col] = locs[far[r]]
+        col += 1
+    if blend:
         # then each end's pattern from the two answers interpolated: the multipliers move with the
         # direction, and an end's own answer can be too far for Newton's steps to come back from
-        yw = (1 - w)[:, None] * support.y[a] + w[:, None] * support.y[b]
-        fw = (1 - w)[:, None] * support.local[a] + w[:, None] * support.local[b]
-        alts.append(Seeds(np.where(both[:, None], pat[near], -1), yw, fw))
-        alts.append(Seeds(np.where(both[:, None], pat[far], -1), yw, fw))
-    return alts
+        r = np.flatnonzero(both)
+        wr = w[r][:, None]
+        ar, br = a[r], b[r]
+        yw = (1 - wr) * ys[ar] + wr * ys[br]
+        fw = (1 - wr) * locs[ar] + wr * locs[br]
+        patterns[r, col], y0[r, col], f0[r, col] = pat[near[r]], yw, fw
+        patterns[r, col + 1], y0[r, col + 1], f0[r, col + 1] = pat[far[r]], yw, fw
+    return Seeds(patterns, y0, f0)
 
 
 def _edge_gaps(support: _Support):
