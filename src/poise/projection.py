@@ -191,6 +191,26 @@ def _requery(oracle, support: _Support, need: float) -> bool:
 _EXACT_LEVEL = 3
 
 
+def _cheap_outer_area(support: _Support) -> float:
+    """The area of the polygon where consecutive supporting lines meet (the refinement's cheap
+    outer measure), the tighter of two nearly parallel lines kept (:func:`_polygon.drop_near_parallel`).
+
+    The answers' angles are sorted: lines at one angle (the closed-form start's three answers per
+    edge) keep their tightest bound, and where the remaining angles are all apart by more than the
+    merge threshold nothing else is dropped (no angles recomputed, no scan)."""
+    th, dirs, up = support.theta, support.dirs, support.upper
+    if len(th) > 3:
+        first = np.ones(len(th), dtype=bool)
+        first[1:] = np.diff(th) > 0
+        if not first.all():
+            starts = np.flatnonzero(first)
+            th, dirs, up = th[starts], dirs[starts], np.minimum.reduceat(up, starts)
+        if len(th) > 3 and min(float(np.diff(th).min()), th[0] + 2 * np.pi - th[-1]) >= 2 * _polygon.MIN_LINE_ANGLE:
+            return _polygon.area(_polygon.consecutive_intersections(dirs, up))
+    keep = _polygon.drop_near_parallel(dirs, up, np.arange(len(dirs)))
+    return _polygon.area(_polygon.consecutive_intersections(dirs[keep], up[keep]))
+
+
 def _closed_form_start(oracle):
     """The closed-form start (:mod:`poise._start`) where it applies (exact cones, the paper's
     contact model, no box), else None: the fixed directions then start the refinement."""
@@ -314,13 +334,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             oracle.polish_shift = _POLISH_SHARE * need
         if _requery(oracle, support, need):
             continue
-        th = support.theta
-        if len(th) > 3 and min(float(np.diff(th).min()), th[0] + 2 * np.pi - th[-1]) >= 2 * _polygon.MIN_LINE_ANGLE:
-            # (the answers' angles are sorted: no two lines nearly parallel, nothing to drop)
-            a_out = _polygon.area(_polygon.consecutive_intersections(dirs, support.upper))
-        else:
-            keep = _polygon.drop_near_parallel(dirs, support.upper, np.arange(len(dirs)))
-            a_out = _polygon.area(_polygon.consecutive_intersections(dirs[keep], support.upper[keep]))
+        a_out = _cheap_outer_area(support)
         gap = (a_out - a_in) / a_in
         if support.floor is None and gap < 1.0:
             # the region's size is now known to a factor of two: say now if tol is out of reach
