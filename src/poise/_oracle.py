@@ -186,8 +186,12 @@ class _ExactOracle:
         """Record the verified Newton answers ``good`` (indices of the queries; ``ok_n`` selects
         their rows of ``y_n``, ``v_n``) as optimal."""
         status[good] = "optimal"
-        xs[good] = v_n[ok_n]
-        zs[good, : self.m] = y_n[ok_n]
+        if len(good) == len(xs) == len(v_n):  # (every query of the batch: no fancy indexing)
+            xs[:, : v_n.shape[1]] = v_n
+            zs[:, : self.m] = y_n
+        else:
+            xs[good] = v_n[ok_n]
+            zs[good, : self.m] = y_n[ok_n]
         self.n_newton += len(good)
         self.n_solves += len(good)
 
