@@ -162,3 +162,36 @@ def test_coarse_regions_keep_their_certificates(k):
         assert poise._polygon.distance_to_polygon(r.outer, r.inner).max() <= 1e-9 * c.scale
         assert model.k == k
     assert checked >= 3
+
+
+def test_drop_tiny_zeroes_the_tiny_contacts_and_rebalances():
+    """Rows where a contact carries next to nothing a hair outside its cone: that contact is set to
+    zero and the row put back on the balance rows with the others; one dropped pattern for the whole
+    batch (one 4 x 4 system) and mixed patterns (one per row) give the same rows."""
+    c = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0.2], [1, 1, 0.1]],
+                       [[0, 0, 1], [0.1, 0, 1], [0, -0.1, 1], [0, 0, 1]], mu=0.5)
+    oracle = _oracle._oracle(c, "exact", 16)
+    model = oracle.model
+    v0 = oracle._interior()
+    rng = np.random.default_rng(1)
+
+    def rows_with_tiny(contact, n):
+        v = v0[None, :] + 0.02 * rng.normal(size=(n, model.nvar))
+        v[:, 3 * contact : 3 * contact + 3] = [1e-9, 0.0, 1e-12]  # tiny, outside its cone
+        return v
+
+    single = rows_with_tiny(0, 5)
+    mixed = np.vstack([single, rows_with_tiny(2, 4)])
+    out_s, phi_s = oracle._drop_tiny(single, model.slack(single))
+    out_m, phi_m = oracle._drop_tiny(mixed, model.slack(mixed))
+    for out, phi, v in ((out_s, phi_s, single), (out_m, phi_m, mixed)):
+        np.testing.assert_allclose(out @ model.balance.T, np.broadcast_to(model.target, (len(v), 4)), atol=1e-13)
+        np.testing.assert_array_equal(phi, model.slack(out))
+    assert (out_s[:, 0:3] == 0).all() and (out_m[:5, 0:3] == 0).all() and (out_m[5:, 6:9] == 0).all()
+    np.testing.assert_allclose(out_m[:5], out_s, rtol=0, atol=1e-14)
+    # the least-norm correction: what changed in the kept columns is in the row space of their
+    # balance rows (B_keep^T x for some x)
+    b_keep = model.balance[:, 3:]
+    delta = (out_s - single)[:, 3:]
+    x, *_ = np.linalg.lstsq(b_keep.T, delta.T, rcond=None)
+    np.testing.assert_allclose(b_keep.T @ x, delta.T, atol=1e-12)

@@ -463,19 +463,32 @@ class _ExactOracle:
         drop = tiny[rows]
         keep = np.repeat(~drop, 3, axis=1)
         w = np.where(keep, v[rows], 0.0)
-        gram = ((~drop).astype(float) @ self._gram_blocks).reshape(-1, self.m, self.m)
-        try:
-            gram_inv = np.linalg.inv(gram)
-        except np.linalg.LinAlgError:
-            # a row whose kept contacts cannot balance the weight alone: it fails the test below
-            gram_inv = np.linalg.pinv(gram)
-        for _ in range(3):
-            res = self._target - w @ self._bal.T
-            w = w + keep * (np.einsum("rmn,rn->rm", gram_inv, res) @ self._bal)
+        if (drop == drop[0]).all():
+            # (the common case: the same contacts carry nothing in every such row, one system)
+            gram1 = ((~drop[0]).astype(float) @ self._gram_blocks).reshape(self.m, self.m)
+            try:
+                inv1 = np.linalg.inv(gram1)
+            except np.linalg.LinAlgError:
+                inv1 = np.linalg.pinv(gram1)  # (kept contacts that cannot balance: fails below)
+            step = inv1.T @ (self._bal * keep[0][None, :])  # res -> the correction in kept columns
+            for _ in range(3):
+                w = w + (self._target - w @ self._bal.T) @ step
+        else:
+            gram = ((~drop).astype(float) @ self._gram_blocks).reshape(-1, self.m, self.m)
+            try:
+                gram_inv = np.linalg.inv(gram)
+            except np.linalg.LinAlgError:
+                # a row whose kept contacts cannot balance the weight alone: it fails the test below
+                gram_inv = np.linalg.pinv(gram)
+            for _ in range(3):
+                res = self._target - w @ self._bal.T
+                w = w + keep * (np.einsum("rmn,rn->rm", gram_inv, res) @ self._bal)
         good = np.isfinite(w).all(axis=1) & (np.abs(w @ self._bal.T - self._target).max(axis=1) <= 1e-13)
         v = v.copy()
+        phi = phi.copy()
         v[rows[good]] = w[good]
-        return v, model.slack(v)
+        phi[rows[good]] = model.slack(w[good])  # (the margins of the rows that changed)
+        return v, phi
 
     def _mix(self, v, phi, bad, v0):
         """``(1 - t) v + t v0`` per row of ``v`` with ``bad`` set: the smallest ``t`` that makes each
