@@ -275,14 +275,15 @@ from poise.testing import random_wide_stance, random_wide_tripod
 warnings.simplefilter("ignore")
 if "load-kernels" in sys.argv[1:]:
     poise.load_kernels()  # (--load-kernels: compiled from the first stance, as a long-running process)
+clock = time.process_time if "cpu-time" in sys.argv[1:] else time.perf_counter
 for line in sys.stdin:
     seed, k, i, tol = line.split()
     seed, k, i, tol = int(seed), int(k), int(i), float(tol)
     rng = np.random.default_rng([seed, k, i])
     c = random_wide_tripod(rng) if k == 3 else random_wide_stance(rng, k)
-    t0 = time.perf_counter()
+    t0 = clock()
     r = poise.region(c, method="numeric", tol=tol)
-    print((time.perf_counter() - t0) * 1e3, r.n_solves, flush=True)
+    print((clock() - t0) * 1e3, r.n_solves, flush=True)
 """
 
 
@@ -297,7 +298,8 @@ def bench_against(cfg, log) -> dict:
     workers = {}
     for name, src in trees.items():
         env = dict(os.environ, PYTHONPATH=src)
-        warm = ["load-kernels"] if getattr(cfg, "load_kernels", False) else []
+        warm = (["load-kernels"] if getattr(cfg, "load_kernels", False) else []) + (
+            ["cpu-time"] if getattr(cfg, "cpu_time", False) else [])
         workers[name] = subprocess.Popen([sys.executable, "-c", _WORKER, *warm], stdin=subprocess.PIPE,
                                          stdout=subprocess.PIPE, text=True, env=env)
 
@@ -543,6 +545,9 @@ def main(argv=None) -> int:
     ap.add_argument("--load-kernels", action="store_true",
                     help="with --against: the workers load the compiled kernels before the first stance "
                          "(without it they follow poise's lazy policy, numpy for their first 0.2 s of CPU)")
+    ap.add_argument("--cpu-time", action="store_true",
+                    help="with --against: time each region by the worker's CPU time (time.process_time) "
+                         "instead of wall time: on a shared, loaded machine it leaves out the waits for a core")
     ap.add_argument("--out", default=None, help="JSON output (default results/wide.json, results/numeric.json for --only numeric)")
     cfg = ap.parse_args(argv)
     cfg.tripods = cfg.tripods or (60 if cfg.quick else 1000)
