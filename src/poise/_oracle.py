@@ -46,6 +46,9 @@ _RELAXED = dict(tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8, tol_infeas_ab
 class Seeds:
     """Newton seeds for a batch of ``n`` support queries (see :meth:`_ExactOracle.query_many`).
 
+    The arrays may also carry a third axis of ``A`` alternatives tried in turn (shapes (n, A, k),
+    (n, A, 4), (n, A, 3k)), as :func:`poise._support._seeds` builds them.
+
     Attributes
     ----------
     pattern : ndarray of int, shape (n, k)
@@ -182,10 +185,13 @@ class _ExactOracle:
     def _take_newton(self, good, ok_n, y_n, v_n, status, xs, zs) -> None:
         """Record the verified Newton answers ``good`` (indices of the queries; ``ok_n`` selects
         their rows of ``y_n``, ``v_n``) as optimal."""
-        for j in good:
-            status[j] = "optimal"
-        xs[good] = v_n[ok_n]
-        zs[good, : self.m] = y_n[ok_n]
+        status[good] = "optimal"
+        if len(good) == len(xs) == len(v_n):  # (every query of the batch: no fancy indexing)
+            xs[:, : v_n.shape[1]] = v_n
+            zs[:, : self.m] = y_n
+        else:
+            xs[good] = v_n[ok_n]
+            zs[good, : self.m] = y_n[ok_n]
         self.n_newton += len(good)
         self.n_solves += len(good)
 
@@ -201,11 +207,17 @@ class _ExactOracle:
         q_all = -(dirs @ model.psi) + (dirs @ self.shift)[:, None] * self._fz[None, :]
         xs = np.full((n, model.nvar), np.nan)
         zs = np.full((n, len(self.b)), np.nan)
-        status = [""] * n
+        # (an object array: the per-query bookkeeping stays vectorized for rounds of thousands)
+        status = np.full(n, "", dtype=object)
         if self.newton is not None and seeds is not None:
-            alts = _alternatives(seeds, n, model.k, self.m)
+            # (a Seeds of 3-D arrays stacks its alternatives already: (n, A, k), (n, A, 4), (n, A, 3k))
+            stacked = isinstance(seeds, Seeds) and np.ndim(seeds.pattern) == 3
+            alts = [] if stacked else _alternatives(seeds, n, model.k, self.m)
             many = None
-            if len(alts):
+            if stacked:
+                many = self.newton.solve_many(dirs, seeds.pattern, seeds.y0, seeds.f0, self.shift, _REPAIRS,
+                                              self._accept)
+            elif len(alts):
                 # the compiled kernel: every pattern and alternative in one call
                 many = self.newton.solve_many(dirs, np.stack([a_.pattern for a_ in alts], axis=1),
                                               np.stack([a_.y0 for a_ in alts], axis=1),
@@ -215,9 +227,11 @@ class _ExactOracle:
                 ok_n, y_n, v_n = many
                 self._take_newton(np.flatnonzero(ok_n), ok_n, y_n, v_n, status, xs, zs)
                 alts = []
+            elif stacked:  # (no compiled kernel: one Newton batch per alternative and pattern)
+                alts = [Seeds(seeds.pattern[:, j], seeds.y0[:, j], seeds.f0[:, j]) for j in range(seeds.pattern.shape[1])]
             for alt in alts:
                 # queries still open whose seed names a pattern: one Newton batch per pattern
-                todo = np.flatnonzero(np.array([not s_ for s_ in status]) & (alt.pattern >= 0).all(axis=1))
+                todo = np.flatnonzero((status == "") & (alt.pattern >= 0).all(axis=1))
                 if not len(todo):
                     continue
                 pats, inv = np.unique(alt.pattern[todo], axis=0, return_inverse=True)
@@ -245,9 +259,7 @@ class _ExactOracle:
                         idx, y0, f0, pattern = idx[keep], y0[keep], f0[keep], tuple(best.tolist())
         solver = self._tight_solver() if self.tight else self.solver
         clar: list[int] = []
-        for j in range(n):
-            if status[j]:
-                continue
+        for j in np.flatnonzero(status == "").tolist():
             solver.update(q=q_all[j])
             sol = solver.solve()
             self.n_solves += 1
@@ -272,24 +284,35 @@ class _ExactOracle:
                 clar.append(j)
         if self.newton is not None and clar and self.refine:
             self._refine(dirs, np.asarray(clar), xs, zs)
-        ok = np.array([s == "optimal" for s in status])
+        ok = status == "optimal"
+        status = status.tolist()
+        n_ok = int(ok.sum())
+        if n_ok == n:
+            # (the common case: every query answered; no masked copies)
+            v = self._post(dirs, q_all, xs, zs)
+            return _Batch(status, v[1], v[2], v[3], zs[:, : self.m].copy(), v[0][:, : 3 * model.k])
         xy = np.full((n, 2), np.nan)
         upper = np.full(n, np.inf)
         forces = np.full((n, model.k, 3), np.nan)
         local = np.full((n, model.nvar), np.nan)
-        if ok.any():
-            if self._v0 is False and ok.sum() >= 3:
-                self._v0 = self._interior_from(xs[ok])
-            self._x_sum += xs[ok].sum(axis=0)
-            self._x_count += int(ok.sum())
-            v = self._polish(xs[ok])
-            local[ok] = v
-            forces[ok] = (v @ model.to_force.T).reshape(-1, model.k, 3)
-            xy[ok] = v @ model.psi.T
-            d = dirs[ok]
-            bound = self._upper_bound(q_all[ok], zs[ok], d) + d @ self.shift
-            upper[ok] = np.maximum(bound, np.einsum("ij,ij->i", d, xy[ok]))
+        if n_ok:
+            local[ok], xy[ok], upper[ok], forces[ok] = self._post(dirs[ok], q_all[ok], xs[ok], zs[ok])
         return _Batch(status, xy, upper, forces, zs[:, : self.m].copy(), local[:, : 3 * model.k].copy())
+
+    def _post(self, d, q, x, z):
+        """The answered queries' witnesses and bounds: ``(local, xy, upper, forces)`` from the solver
+        answers ``x`` (n, nvar) and duals ``z`` for directions ``d`` (n, 2) with objectives ``q``."""
+        model = self.model
+        if self._v0 is False and len(x) >= 3:
+            self._v0 = self._interior_from(x)
+        self._x_sum += x.sum(axis=0)
+        self._x_count += len(x)
+        v = self._polish(x)
+        forces = (v @ model.to_force.T).reshape(-1, model.k, 3)
+        xy = v @ model.psi.T
+        bound = self._upper_bound(q, z, d) + d @ self.shift
+        upper = np.maximum(bound, d[:, 0] * xy[:, 0] + d[:, 1] * xy[:, 1])
+        return v, xy, upper, forces
 
     @property
     def _accept(self) -> float:
@@ -440,28 +463,47 @@ class _ExactOracle:
         drop = tiny[rows]
         keep = np.repeat(~drop, 3, axis=1)
         w = np.where(keep, v[rows], 0.0)
-        gram = ((~drop).astype(float) @ self._gram_blocks).reshape(-1, self.m, self.m)
-        try:
-            gram_inv = np.linalg.inv(gram)
-        except np.linalg.LinAlgError:
-            # a row whose kept contacts cannot balance the weight alone: it fails the test below
-            gram_inv = np.linalg.pinv(gram)
-        for _ in range(3):
-            res = self._target - w @ self._bal.T
-            w = w + keep * (np.einsum("rmn,rn->rm", gram_inv, res) @ self._bal)
+        if (drop == drop[0]).all():
+            # (the common case: the same contacts carry nothing in every such row, one system)
+            gram1 = ((~drop[0]).astype(float) @ self._gram_blocks).reshape(self.m, self.m)
+            try:
+                inv1 = np.linalg.inv(gram1)
+            except np.linalg.LinAlgError:
+                inv1 = np.linalg.pinv(gram1)  # (kept contacts that cannot balance: fails below)
+            step = inv1.T @ (self._bal * keep[0][None, :])  # res -> the correction in kept columns
+            for _ in range(3):
+                w = w + (self._target - w @ self._bal.T) @ step
+        else:
+            gram = ((~drop).astype(float) @ self._gram_blocks).reshape(-1, self.m, self.m)
+            try:
+                gram_inv = np.linalg.inv(gram)
+            except np.linalg.LinAlgError:
+                # a row whose kept contacts cannot balance the weight alone: it fails the test below
+                gram_inv = np.linalg.pinv(gram)
+            for _ in range(3):
+                res = self._target - w @ self._bal.T
+                w = w + keep * (np.einsum("rmn,rn->rm", gram_inv, res) @ self._bal)
         good = np.isfinite(w).all(axis=1) & (np.abs(w @ self._bal.T - self._target).max(axis=1) <= 1e-13)
         v = v.copy()
+        phi = phi.copy()
         v[rows[good]] = w[good]
-        return v, model.slack(v)
+        phi[rows[good]] = model.slack(w[good])  # (the margins of the rows that changed)
+        return v, phi
 
     def _mix(self, v, phi, bad, v0):
         """``(1 - t) v + t v0`` per row of ``v`` with ``bad`` set: the smallest ``t`` that makes each
         concave margin ``phi`` nonnegative, given a strictly feasible ``v0`` (see :meth:`_polish`)."""
+        rows = np.flatnonzero(bad)
+        out = v.copy()
+        if not len(rows):
+            return out
         phi0 = self.model.slack(v0)
+        pr = phi[rows]
         with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(phi < 0, -phi / (phi0[None, :] - phi), 0.0).max(axis=1)
+            t = np.where(pr < 0, -pr / (phi0[None, :] - pr), 0.0).max(axis=1)
         t = np.minimum(t * (1 + 1e-6) + 1e-16, 1.0)
-        return np.where(bad[:, None], (1 - t[:, None]) * v + t[:, None] * v0[None, :], v)
+        out[rows] = (1 - t[:, None]) * v[rows] + t[:, None] * v0[None, :]
+        return out
 
     def _mean_interior(self):
         """The mean of every answer so far (this batch's included), put on the balance rows, if it

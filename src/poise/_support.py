@@ -22,16 +22,29 @@ class _Unbounded(Exception):
     pass
 
 
-_FIELDS = ("theta", "xy", "upper", "forces", "y", "local", "level", "pattern")
+_FIELDS = ("theta", "dirs", "xy", "upper", "forces", "y", "local", "level", "pattern")
+#: Each line is raised over the support points up to this many places either side of it.
+_RAISE_REACH = 3
 
 
 class _Support:
-    """The support answers gathered so far (normalized coordinates), sorted by direction angle."""
+    """The support answers gathered so far (normalized coordinates), sorted by direction angle.
 
-    def __init__(self, k: int, m: int = 4, mu=None):
+    With ``to_force`` (shape (3k, 3k): local forces to world forces, an exact-cone oracle's
+    :attr:`ForceModel.to_force` restricted to the force columns), the world witness forces are not
+    stored but computed from the local ones where asked for (:meth:`forces_at`): a refinement round
+    then merges a third fewer numbers.
+    """
+
+    def __init__(self, k: int, m: int = 4, mu=None, to_force=None):
         self.mu = None if mu is None else np.asarray(mu, dtype=float)
+        self.k = k
+        self.to_force = None if to_force is None else np.asarray(to_force, dtype=float)
+        self.fields = _FIELDS if to_force is None else tuple(f for f in _FIELDS if f != "forces")
         self.pattern = np.zeros((0, k), dtype=int)  # the answers' contact states (with mu), else -1
         self.theta = np.zeros(0)
+        #: the unit directions ``(cos theta, sin theta)``, shape (n, 2), kept with the answers
+        self.dirs = np.zeros((0, 2))
         self.xy = np.zeros((0, 2))
         self.upper = np.zeros(0)
         self.forces = np.zeros((0, k, 3))
@@ -45,7 +58,7 @@ class _Support:
         self.polygons = None
         keep = np.ones(len(self.theta), dtype=bool)
         keep[idx] = False
-        for name in _FIELDS:
+        for name in self.fields:
             setattr(self, name, getattr(self, name)[keep])
 
     def add(self, theta, batch: _Batch, level: int = 0):
@@ -54,44 +67,58 @@ class _Support:
         theta = np.mod(np.asarray(theta, dtype=float), 2 * np.pi)
         y = batch.y if batch.y is not None else np.full((n, self.y.shape[1]), np.nan)
         local = batch.local if batch.local is not None else np.full((n, self.local.shape[1]), np.nan)
-        self.theta = np.concatenate([self.theta, theta])
-        self.xy = np.concatenate([self.xy, batch.xy])
-        self.upper = np.concatenate([self.upper, batch.upper])
-        self.forces = np.concatenate([self.forces, batch.forces])
-        self.y = np.concatenate([self.y, y])
-        self.local = np.concatenate([self.local, local])
-        self.level = np.concatenate([self.level, np.full(n, level, dtype=int)])
         if self.mu is not None:
             # the contact states at the refinement's label thresholds, read once per answer
             pat = contact_states(local.reshape(n, -1, 3), self.mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
         else:
             pat = np.full((n, self.pattern.shape[1]), -1, dtype=int)
-        self.pattern = np.concatenate([self.pattern, pat])
-        order = np.argsort(self.theta, kind="stable")
-        for name in _FIELDS:
-            setattr(self, name, getattr(self, name)[order])
-        # Every support point is feasible, so each line may be raised to the largest d . p of the
-        # points near it in angle: this keeps rounding in a dual bound from cutting a feasible point.
-        # (Only the lines within three places of a new answer see new neighbours; the others were
-        # raised over the same neighbours before.)
-        n_all = len(self.theta)
-        reach = min(4, n_all)
-        pos = np.flatnonzero(order >= n_all - n)  # where the new answers went
-        near = np.zeros(n_all, dtype=bool)  # (a mask, not np.unique: no sort)
-        near[(pos[:, None] + np.arange(-(reach - 1), reach)[None, :]) % n_all] = True
-        rows = np.flatnonzero(near)
-        th = self.theta[rows]
-        dirs = np.column_stack([np.cos(th), np.sin(th)])
-        up = self.upper[rows]
-        for shift in range(1, reach):
-            for sgn in (1, -1):
-                nb = self.xy[(rows - sgn * shift) % n_all]
-                up = np.maximum(up, dirs[:, 0] * nb[:, 0] + dirs[:, 1] * nb[:, 1])
-        self.upper[rows] = up
+        new = {"theta": theta, "dirs": np.column_stack([np.cos(theta), np.sin(theta)]), "xy": batch.xy,
+               "upper": batch.upper, "forces": batch.forces, "y": y, "local": local,
+               "level": np.full(n, level, dtype=int), "pattern": pat}
+        # Merge the new answers into the sorted ones (the order a stable sort of the old answers
+        # followed by the new would give): new answer j (sorted) goes after every old answer with
+        # theta <= its own, and the old answers move up by the new ones placed before them.
+        n_old = len(self.theta)
+        order = np.argsort(theta, kind="stable")
+        pos = np.searchsorted(self.theta, theta[order], side="right")
+        at_new = pos + np.arange(n)
+        at_old = np.arange(n_old) + np.searchsorted(pos, np.arange(n_old), side="right")
+        n_all = n_old + n
+        for name in self.fields:
+            old, add = getattr(self, name), new[name]
+            out = np.empty((n_all,) + old.shape[1:], dtype=np.result_type(old, add))
+            out[at_old] = old
+            out[at_new] = add[order]
+            setattr(self, name, out)
+        self._raise(at_new)
 
-    @property
-    def dirs(self):
-        return np.column_stack([np.cos(self.theta), np.sin(self.theta)])
+    def forces_at(self, idx) -> np.ndarray:
+        """World witness forces (len(idx), k, 3) of the answers ``idx``."""
+        if self.to_force is None:
+            return self.forces[idx]
+        return (self.local[idx] @ self.to_force.T).reshape(-1, self.k, 3)
+
+    def _raise(self, at_new):
+        """Every support point is feasible, so each line may be raised to the largest d . p of the
+        points near it in angle: this keeps rounding in a dual bound from cutting a feasible point.
+        (Only the lines within :data:`_RAISE_REACH` places of a new answer see new neighbours; the
+        others were raised over the same neighbours before, which leaves them as they are.)"""
+        n_all = len(self.theta)
+        reach = min(_RAISE_REACH, n_all - 1)
+        if reach <= 0:
+            return
+        xy, dirs = self.xy, self.dirs
+        # the points padded cyclically by reach on both sides: neighbour s places away is a slice
+        xp = np.concatenate([xy[n_all - reach :], xy, xy[:reach]])
+        best = np.full(n_all, -np.inf)
+        for s_ in range(1, reach + 1):
+            for nb in (xp[reach - s_ : reach - s_ + n_all], xp[reach + s_ : reach + s_ + n_all]):
+                best = np.maximum(best, dirs[:, 0] * nb[:, 0] + dirs[:, 1] * nb[:, 1])
+        if len(at_new) * (2 * reach + 1) < n_all:
+            near = np.zeros(n_all, dtype=bool)
+            near[(at_new[:, None] + np.arange(-reach, reach + 1)[None, :]) % n_all] = True
+            best = np.where(near, best, -np.inf)
+        self.upper = np.maximum(self.upper, best)
 
 
 def _ask(oracle, support: _Support, thetas, seeds=None) -> str:
@@ -120,8 +147,10 @@ _JUNCTION_BLEND = True
 
 
 def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
-    """Newton seeds (a list of :class:`~poise._oracle.Seeds` alternatives) for new directions
-    inside edges between consecutive answers.
+    """Newton seeds for new directions inside edges between consecutive answers: one
+    :class:`~poise._oracle.Seeds` whose arrays stack the alternatives tried in turn (shapes
+    (n, A, k), (n, A, 4), (n, A, 3k); a row of an alternative with a negative pattern entry is
+    skipped, and its seed is left at zero).
 
     An edge whose two ends have their contacts in the same states lies on one smooth piece: the
     two end answers are interpolated, with that pattern. An edge across a junction (different
@@ -145,23 +174,37 @@ def _seeds(oracle, support: _Support, edges, new_thetas, pat=None):
     # smooth edges: interpolate; junctions: the nearer end first, then the other
     near = np.where(w <= 0.5, a, b)
     far = np.where(w <= 0.5, b, a)
-    w1 = np.where(same, w, (near == b).astype(float))
-    y0 = (1 - w1)[:, None] * support.y[a] + w1[:, None] * support.y[b]
-    f0 = (1 - w1)[:, None] * support.local[a] + w1[:, None] * support.local[b]
-    p1 = np.where((same | fin[near])[:, None], pat[near], -1)
-    alts = [Seeds(p1, y0, f0)]
     second = ~same & fin[far]
-    if second.any():
-        alts.append(Seeds(np.where(second[:, None], pat[far], -1), support.y[far], support.local[far]))
     both = ~same & fin[a] & fin[b]
-    if _JUNCTION_BLEND and both.any():
+    blend = _JUNCTION_BLEND and bool(both.any())
+    n_alt = 1 + int(second.any()) + 2 * int(blend)
+    n, k = len(edges), pat.shape[1]
+    ys, locs = support.y, support.local
+    patterns = np.full((n, n_alt, k), -1, dtype=np.int64)
+    y0 = np.zeros((n, n_alt, ys.shape[1]))
+    f0 = np.zeros((n, n_alt, locs.shape[1]))
+    w1 = np.where(same, w, (near == b).astype(float))[:, None]
+    y0[:, 0] = (1 - w1) * ys[a] + w1 * ys[b]
+    f0[:, 0] = (1 - w1) * locs[a] + w1 * locs[b]
+    patterns[:, 0] = np.where((same | fin[near])[:, None], pat[near], -1)
+    col = 1
+    if second.any():
+        r = np.flatnonzero(second)
+        patterns[r, col] = pat[far[r]]
+        y0[r, col] = ys[far[r]]
+        f0[r, col] = locs[far[r]]
+        col += 1
+    if blend:
         # then each end's pattern from the two answers interpolated: the multipliers move with the
         # direction, and an end's own answer can be too far for Newton's steps to come back from
-        yw = (1 - w)[:, None] * support.y[a] + w[:, None] * support.y[b]
-        fw = (1 - w)[:, None] * support.local[a] + w[:, None] * support.local[b]
-        alts.append(Seeds(np.where(both[:, None], pat[near], -1), yw, fw))
-        alts.append(Seeds(np.where(both[:, None], pat[far], -1), yw, fw))
-    return alts
+        r = np.flatnonzero(both)
+        wr = w[r][:, None]
+        ar, br = a[r], b[r]
+        yw = (1 - wr) * ys[ar] + wr * ys[br]
+        fw = (1 - wr) * locs[ar] + wr * locs[br]
+        patterns[r, col], y0[r, col], f0[r, col] = pat[near[r]], yw, fw
+        patterns[r, col + 1], y0[r, col + 1], f0[r, col + 1] = pat[far[r]], yw, fw
+    return Seeds(patterns, y0, f0)
 
 
 def _edge_gaps(support: _Support):

@@ -50,6 +50,10 @@ _OFFSET = 0.1234
 _SMOOTH_SHARE = 0.5
 _MAX_PIECES = 256
 _STAGE = 100.0
+#: Rounds aiming at a relative gap of at least _COARSE aim at this share of it (the allocation of a
+#: round is an estimate: aiming at tol itself often leaves a last round of two or three queries).
+_AIM_COARSE = 0.5
+_COARSE = 1e-3
 #: Below this tol, interior-point answers are refined by Newton steps (see _ExactOracle._refine).
 _REFINE_BELOW = 1e-8
 #: Edges between directions closer than this [rad] are not split evenly again; they get only the
@@ -65,6 +69,12 @@ _JUNCTION_SPLIT_BELOW = 1e-3
 #: Share of the line budget (see _set_precision) that polishing a support point with a cheap
 #: interior point (the mean of the answers) may cost it, instead of a friction-reserve solve.
 _POLISH_SHARE = 1e-2
+#: The exact polygons are computed when the cheap gap is at most this many times the target. On
+#: 425 confirmations (40 wide stances each of k = 4, 6, 8 at tol 1e-2 and 1e-6) the cheap gap was
+#: 0.78 to 1.002 times the exact one, and no confirmation with a cheap gap above 1.5 times the
+#: target passed; a cheap gap that overstates the exact one by more than this costs one round, never
+#: a wrong answer (what is reported is always the exact polygons' gap).
+_CONFIRM_BELOW = 1.25
 #: Stop when this many rounds in a row have not cut the gap 2 % below its best so far.
 _STALL_ROUNDS = 10
 
@@ -181,6 +191,26 @@ def _requery(oracle, support: _Support, need: float) -> bool:
 _EXACT_LEVEL = 3
 
 
+def _cheap_outer_area(support: _Support) -> float:
+    """The area of the polygon where consecutive supporting lines meet (the refinement's cheap
+    outer measure), the tighter of two nearly parallel lines kept (:func:`_polygon.drop_near_parallel`).
+
+    The answers' angles are sorted: lines at one angle (the closed-form start's three answers per
+    edge) keep their tightest bound, and where the remaining angles are all apart by more than the
+    merge threshold nothing else is dropped (no angles recomputed, no scan)."""
+    th, dirs, up = support.theta, support.dirs, support.upper
+    if len(th) > 3:
+        first = np.ones(len(th), dtype=bool)
+        first[1:] = np.diff(th) > 0
+        if not first.all():
+            starts = np.flatnonzero(first)
+            th, dirs, up = th[starts], dirs[starts], np.minimum.reduceat(up, starts)
+        if len(th) > 3 and min(float(np.diff(th).min()), th[0] + 2 * np.pi - th[-1]) >= 2 * _polygon.MIN_LINE_ANGLE:
+            return _polygon.area(_polygon.consecutive_intersections(dirs, up))
+    keep = _polygon.drop_near_parallel(dirs, up, np.arange(len(dirs)))
+    return _polygon.area(_polygon.consecutive_intersections(dirs[keep], up[keep]))
+
+
 def _closed_form_start(oracle):
     """The closed-form start (:mod:`poise._start`) where it applies (exact cones, the paper's
     contact model, no box), else None: the fixed directions then start the refinement."""
@@ -241,7 +271,11 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         # before the region's size is known: polished points may move inward by 1e-4 tol (the
         # line budget tol * area / perimeter is about tol / 10 for a region of normalized size 1)
         oracle.polish_shift = _POLISH_SHARE * 1e-2 * tol
-    support = _Support(oracle.contacts.k, getattr(oracle, "m", 4), newton.mu if newton is not None else None)
+    model = getattr(oracle, "model", None)
+    k = oracle.contacts.k
+    # (exact cones: the world forces follow from the local ones, not stored per answer)
+    to_force = model.to_force[:, : 3 * k] if hasattr(oracle, "newton") else None
+    support = _Support(k, getattr(oracle, "m", 4), newton.mu if newton is not None else None, to_force)
     start = _closed_form_start(oracle)
     if start is not None:
         if len(start.theta):
@@ -300,8 +334,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
             oracle.polish_shift = _POLISH_SHARE * need
         if _requery(oracle, support, need):
             continue
-        keep = _polygon.drop_near_parallel(dirs, support.upper, np.arange(len(dirs)))
-        a_out = _polygon.area(_polygon.consecutive_intersections(dirs[keep], support.upper[keep]))
+        a_out = _cheap_outer_area(support)
         gap = (a_out - a_in) / a_in
         if support.floor is None and gap < 1.0:
             # the region's size is now known to a factor of two: say now if tol is out of reach
@@ -316,10 +349,11 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
                     PoiseWarning,
                     stacklevel=4,
                 )
-        if gap <= 4 * target:
+        if gap <= _CONFIRM_BELOW * target:
             # confirm with the exact polygons (hull of the points, intersection of the half-planes):
             # the cheap measure counts outer vertices that lines further away cut off, so near the
-            # target it can stay above it while the certified gap is below
+            # target it can stay above it while the certified gap is below (and the other way:
+            # an outer polygon pushed out by rounding, an inner one from a point a hair inside)
             inner = _polygon.convex_hull_sorted(support.xy)
             a_in = abs(_polygon.area(inner))
             outer = _polygon.intersect_halfplanes(dirs, support.upper, inner.mean(axis=0))
@@ -342,7 +376,8 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         n_ans = len(th)
         # Aim each round at most _STAGE times below the current gap: a capped run then ends at a
         # well-balanced intermediate tolerance instead of half of the boundary over-refined.
-        budget = max(tol, gap / _STAGE) * a_in
+        # (coarse targets aim below tol: a round fewer costs more than the extra queries)
+        budget = max((_AIM_COARSE if tol >= _COARSE else 1.0) * tol, gap / _STAGE) * a_in
         live = g > 0
         if newton is not None:
             pat = support.pattern
@@ -441,10 +476,13 @@ def _support_points(contacts, support: _Support, norm, tol_lift, tol_slide) -> S
     if not keep.any():
         keep[0] = True
     idx = np.flatnonzero(keep)
-    f = support.forces[idx]
-    from ._conic import to_local
+    f = support.forces_at(idx)
+    local = support.local[idx]
+    if not np.isfinite(local).all():  # (pyramids: no local forces; read them off the world ones)
+        from ._conic import to_local
 
-    state = contact_states(to_local(contacts, f), contacts.mu, tol_lift=tol_lift, tol_slide=tol_slide)
+        local = to_local(contacts, f)
+    state = contact_states(local.reshape(len(idx), contacts.k, 3), contacts.mu, tol_lift=tol_lift, tol_slide=tol_slide)
     dirs_k = support.dirs[idx]
     upper_k = dirs_k @ norm.center[:2] + norm.length * support.upper[idx]
     return SupportPoints(norm.xy_to_world(xy[idx]), dirs_k, upper_k, f.copy(), state)
