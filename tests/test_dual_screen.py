@@ -94,7 +94,13 @@ def test_screened_batch_equals_one_by_one_and_clarabel(seed):
             if one.route == "clarabel" and res.route[j] == "dual" and loose_ok(one, res, j, near[j] and not want[j]):
                 continue  # the screen certified a CoM the single call left to the general route's tolerance
             assert one.feasible == res.feasible[j]
-            if one.feasible:
+            if one.feasible and near[j] and one.route != res.route[j] and "dual" in (one.route, res.route[j]):
+                # 1e-8 of the size from the boundary (the numpy route's single calls go to Clarabel):
+                # the balancing forces are a sliver there, where Clarabel's polished witness is a valid
+                # one but not the least-norm one; the dual route's certified least norm is no larger
+                dual_f, other_f = (one.forces, res.forces[j]) if one.route == "dual" else (res.forces[j], one.forces)
+                assert np.linalg.norm(dual_f) <= np.linalg.norm(other_f) * (1 + 1e-6)  # (Clarabel: to 1e-8)
+            elif one.feasible:
                 tol = 1e-12 if (one.route == res.route[j] == "dual") else 1e-4
                 assert np.allclose(one.forces, res.forces[j], atol=tol, rtol=0)
             else:
