@@ -39,6 +39,8 @@ import numpy as np
 
 from .. import _jit
 from .._jit import numba_disabled
+from . import _kernels_levels
+from ._kernels_levels import _sss_dense_nodes, _sss_sag  # noqa: F401 (compiled here, importable here)
 
 __all__ = ["kernel", "active", "continuation", "account"]
 
@@ -97,7 +99,7 @@ def _cache_dir() -> Path:
 def _marker_path():
     """``<cache dir>/kernel-<key>.ready`` keyed by this file's source and the numba, numpy and
     Python versions (:func:`poise._jit.marker_path`); ``None`` where it cannot be written."""
-    return _jit.marker_path("kernel", [__file__])
+    return _jit.marker_path("kernel", [__file__, _kernels_levels.__file__])
 
 
 def _write_marker() -> None:
@@ -124,7 +126,7 @@ def _compile():
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
-    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER, _POLISH
+    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER, _POLISH, _LEVELS
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
@@ -134,8 +136,8 @@ def _compile():
                 _newton_jit = fn
                 cont = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_continue)
                 enc = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_encode)
-                sag = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_sag)
-                dense = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_dense_nodes)
+                levels = _compile_levels(numba.njit(cache=cache, nogil=True, error_model="numpy"))
+                sag, dense = _kernels_levels._sss_sag, _kernels_levels._sss_dense_nodes
                 outer = numba.njit(cache=cache, nogil=True, error_model="numpy")(_outer_lines)
                 polish = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_polish)
                 e = np.eye(3)
@@ -148,12 +150,14 @@ def _compile():
                       np.zeros(1), np.zeros((1, 4)), np.zeros((1, 4)), np.zeros(1, dtype=np.int64))
                 outer(np.zeros((2, 2)), np.array([0.0, 0.1]), np.zeros((2, 2)))
                 polish(*args, np.ones((3, 1)), np.ones((3, 3, 1)), 1, np.zeros((3, 1)), np.zeros((3, 3, 1)))
+                _warm_levels(levels)
             _CONTINUE = cont
             _ENCODE = enc
             _SAG = sag
             _DENSE = dense
             _OUTER = outer
             _POLISH = polish
+            _LEVELS = levels
             return fn
         except Exception:
             continue
@@ -165,7 +169,33 @@ def _compile():
     _DENSE = None
     _OUTER = None
     _POLISH = None
+    _LEVELS = None
+    for name, fn in _kernels_levels.PY_HELPERS.items():  # (the plain functions again)
+        setattr(_kernels_levels, name, fn)
     return None
+
+
+def _compile_levels(jit):
+    """The functions of :mod:`._kernels_levels` compiled by ``jit``: its helpers first, rebound in
+    that module (so that the functions calling them are typed against the compiled ones), then
+    ``(coarse_guess, to_dense, assemble_arc)``."""
+    lv = _kernels_levels
+    for name, fn in lv.PY_HELPERS.items():
+        setattr(lv, name, jit(fn))
+    return jit(lv._coarse_guess), jit(lv._to_dense), jit(lv._assemble_arc)
+
+
+def _warm_levels(levels):
+    """Compile :func:`_compile_levels`' functions for the argument types the arc tracer passes."""
+    coarse_guess, to_dense, assemble_arc = levels
+    T, Y, D = np.array([0.0, 0.5]), np.ones((2, 4)), np.ones((2, 4))
+    XY, F = np.array([[0.0, 0.0], [0.1, 0.0]]), np.ones((2, 3, 3))
+    tc, yc = np.empty(2), np.empty((2, 4))
+    coarse_guess(T, Y, D, 3, tc, yc)
+    u = np.ones((3, 3, 2))
+    X = np.eye(3)
+    to_dense(X, T, Y, XY, D, tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2], 1e-3, 100)
+    assemble_arc(X, T, Y, XY, F, D, tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2])
 
 
 _ENCODE = None
@@ -231,6 +261,13 @@ _SAG = None
 _DENSE = None
 _OUTER = None
 _POLISH = None
+_LEVELS = None
+
+
+def levels_kernel():
+    """The compiled ``(coarse_guess, to_dense, assemble_arc)`` of :mod:`._kernels_levels`, or
+    ``None`` (whenever :func:`active` is ``None``)."""
+    return _LEVELS if _STATE["kernel"] is not None else None
 
 
 def polish_kernel():
@@ -251,37 +288,6 @@ def sag_kernel():
 def dense_kernel():
     """The compiled :func:`_sss_dense_nodes`, or ``None`` (whenever :func:`active` is ``None``)."""
     return _DENSE if _STATE["kernel"] is not None else None
-
-
-def _sss_sag(xy, t, out):
-    """The chord-to-curve bound of ``poise.boundary._sss_trace._sag_all_np`` in one pass (the same
-    arithmetic): for consecutive support points ``xy`` (m, 2) at normals ``t`` (m,), into ``out``
-    (m - 1,) the height over the chord of the tangent lines' intersection, capped by
-    ``chord * tan(dtheta / 2) / 2``; ``inf`` for a turn of pi or more."""
-    m = t.shape[0]
-    ca = math.cos(t[0])
-    sa = math.sin(t[0])
-    for q in range(m - 1):
-        cb = math.cos(t[q + 1])
-        sb = math.sin(t[q + 1])
-        cx = xy[q + 1, 0] - xy[q, 0]
-        cy = xy[q + 1, 1] - xy[q, 1]
-        dt = t[q + 1] - t[q]
-        cl = math.hypot(cx, cy)
-        adt = abs(dt)
-        cap = 0.5 * cl * math.tan(0.5 * adt)
-        den = cl * math.sin(dt)
-        num = (ca * cx + sa * cy) * (cb * cx + sb * cy)
-        # (a zero or nan denominator gives inf or nan in numpy, which the cap replaces)
-        if den != 0.0:
-            dist = abs(num / den)
-            out[q] = dist if dist <= cap else cap
-        else:
-            out[q] = cap
-        if adt >= math.pi:
-            out[q] = math.inf
-        ca = cb
-        sa = sb
 
 
 def _outer_lines(P, th, out):
@@ -398,36 +404,6 @@ def _sss_polish(X, N, S, T, mu, lam, u, iters, lam_out, u_out):
             lam_out[i, p] = lm[i]
             for q in range(3):
                 u_out[q, i, p] = U[i, q]
-
-
-def _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep):
-    """The dense level's normals and Hermite guesses (``poise.boundary._sss_trace._dense_nodes_np``,
-    the same arithmetic): interval ``q`` of the coarse nodes ``Tn`` (m + 1,) with states ``Yn`` and
-    slopes ``Dn`` (m + 1, 4) gets the fractions ``0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q`` of its
-    length (the arc's start excluded). Fills ``tn`` (n,), ``guess`` (n, 4), ``dn`` (n, 4: the coarse
-    node's slope at fraction 0, else nan) and ``rep`` (n,: the interval), ``n = sum(nsub) - 1``."""
-    o = -1
-    for q in range(nsub.shape[0]):
-        t0 = Tn[q]
-        h = Tn[q + 1] - t0
-        m = nsub[q]
-        for j in range(m):
-            if o < 0:
-                o = 0
-                continue
-            s = j / m
-            tn[o] = t0 + s * h
-            rep[o] = q
-            for c in range(4):
-                y0 = Yn[q, c]
-                dy = Yn[q + 1, c] - y0
-                hd0 = h * Dn[q, c]
-                hd1 = h * Dn[q + 1, c]
-                c2 = 3 * dy - 2 * hd0 - hd1
-                c3 = hd0 + hd1 - 2 * dy
-                guess[o, c] = ((c3 * s + c2) * s + hd0) * s + y0
-                dn[o, c] = Dn[q, c] if j == 0 else math.nan
-            o += 1
 
 
 def continuation():

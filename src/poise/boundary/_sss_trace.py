@@ -14,7 +14,17 @@ import numpy as np
 
 from ..errors import SolverError
 from . import _kernels
-from ._sss_newton import _batch, _count, _derivative, _forces_xy, newton, primal, repair, solve_batch
+from ._sss_newton import (
+    _PRIMAL_TOL,
+    _batch,
+    _count,
+    _derivative,
+    _forces_xy,
+    newton,
+    primal,
+    repair,
+    solve_batch,
+)
 
 if TYPE_CHECKING:
     from .sss import Geometry
@@ -400,7 +410,10 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     Returns ``(T, Y, XY, FF, D, SAG)`` of the sampled arc, or ``None`` where the coarse level
     does not converge (the caller then refines from the end states alone).
     """
-    m = int(_counts(np.array([sag]), tol_abs, 2, 48)[0])
+    m = _count_one(sag, tol_abs, 2, 48)
+    lv = _kernels.levels_kernel()
+    if lv is not None:
+        return _two_levels_compiled(geom, lv, m, T, Y, XY, FF, D, tol_abs, max_points)
     t0, t1 = float(T[0]), float(T[1])
     span = t1 - t0
     s = np.arange(1, m) / m
@@ -429,6 +442,12 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
         raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
     tn, guess, dn, rep = _dense_nodes(Tn, Yn, Dn, nsub)
     out = _batch(geom, tn, guess, iters=_DENSE_ITERS, ftol=_FTOL, slopes=False, link=_links(rep))
+    return _dense_done(geom, T, Y, XY, FF, D, Tn, Yn, Dn, tn, guess, dn, rep, out)
+
+
+def _dense_done(geom: Geometry, T, Y, XY, FF, D, Tn, Yn, Dn, tn, guess, dn, rep, out):
+    """The end of :func:`_two_levels`: the dense level's fallbacks on :func:`_batch`'s ``out``, then
+    the arc's arrays with both ends."""
     if not out[1].all():
         out = _rescue(geom, Tn, Yn, Dn, rep, tn, out)
     yn, ok, lam, uu, _ = repair(geom, tn, guess, *out, ftol=_FTOL, slopes=False)
@@ -439,6 +458,47 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     XY = np.concatenate([XY[:1], xn, XY[1:]])
     Y = np.concatenate([Y[:1], yn, Y[1:]])
     return T, Y, XY, np.concatenate([FF[:1], fn, FF[1:]]), np.concatenate([D[:1], dn, D[1:]]), _sag_all(XY, T)
+
+
+def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_points):
+    """:func:`_two_levels` with the compiled kernel: the same steps, the bookkeeping between the two
+    Newton batches in three compiled passes (:mod:`._kernels_levels`) instead of numpy calls; the
+    fallbacks (coarse nodes that do not converge, dense points that need more than the plain
+    steps, forces to polish) are the numpy route's."""
+    coarse_guess, to_dense, assemble_arc = lv
+    X = geom.X
+    T = np.ascontiguousarray(T, dtype=float)
+    Y = np.ascontiguousarray(Y, dtype=float)
+    D = np.ascontiguousarray(D, dtype=float)
+    XY = np.ascontiguousarray(XY, dtype=float)
+    tc, yc = np.empty(m - 1), np.empty((m - 1, 4))
+    coarse_guess(T, Y, D, m, tc, yc)
+    yc, ok, lam, uc, dc, _ = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
+    if not (ok.all() and np.isfinite(dc).all()):
+        # (see :func:`_two_levels`)
+        filled = _coarse_fill(geom, T, Y, D, tc, yc, ok, lam, uc, dc)
+        if filled is None:
+            return None
+        yc, lam, uc, dc = filled
+        yc, dc, lam = np.ascontiguousarray(yc), np.ascontiguousarray(dc), np.ascontiguousarray(lam)
+        uc = tuple(np.ascontiguousarray(a_) for a_ in uc)
+    Tn, Yn, Dn, nsub, tn, guess, dn, rep, link = to_dense(X, T, Y, XY, D, tc, yc, dc, lam, *uc, tol_abs, max_points)
+    if len(tn) == 0 and int(nsub.sum()) > max_points:
+        raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
+    out = _batch(geom, tn, guess, iters=_DENSE_ITERS, ftol=_FTOL, slopes=False, link=link)
+    yn, ok, lam, u, _, pres = out
+    if not (ok.all() and (pres <= _PRIMAL_TOL).all()):
+        return _dense_done(geom, T, Y, XY, np.asarray(FF, dtype=float), D, Tn, Yn, Dn, tn, guess, dn, rep, out)
+    T, Y, XY, FF, D = assemble_arc(X, T, Y, XY, np.ascontiguousarray(FF, dtype=float), D, tn, yn, dn, lam, u[0], u[1], u[2])
+    return T, Y, XY, FF, D, _sag_all(XY, T)
+
+
+def _count_one(sag, tol_abs, lo, hi):
+    """:func:`_counts` of one interval, on plain floats."""
+    want = math.sqrt(max(sag, 0.0) / tol_abs) * 1.25 if sag == sag else math.inf
+    if not math.isfinite(want):
+        return int(hi)
+    return int(min(max(math.ceil(want), lo), hi))
 
 
 #: Rounds of :func:`_coarse_fill` that guess the coarse nodes left over from their converged

@@ -426,8 +426,10 @@ def tangent_plane_angles(x, n, s, t, mu, point):
 def dual_from_phi(geom: Geometry, phi):
     """Dual ``(a, b)`` and normal angle ``theta`` of an SSS state (eq. 10 must hold).
 
-    Solves ``a + x_i x m = kappa_i eta_i(phi_i)`` (nine homogeneous equations) by its null space;
-    the scale makes ``|m_xy| = 1`` and ``kappa >= 0``.
+    Solves ``a + x_i x m = kappa_i eta_i(phi_i)`` (nine homogeneous equations) in closed form
+    (:func:`_dual_from_phi_closed`), or by the null space of the 9 x 9 system
+    (:func:`_dual_from_phi_svd`) where the closed form's residual is not at round-off; the scale
+    makes ``|m_xy| = 1`` and ``kappa >= 0``.
 
     Returns
     -------
@@ -435,6 +437,95 @@ def dual_from_phi(geom: Geometry, phi):
     theta : float
     kappa : ndarray, shape (3,)
     """
+    out = _dual_from_phi_closed(geom, phi)
+    return out if out is not None else _dual_from_phi_svd(geom, phi)
+
+
+#: Largest residual of ``a + x_i x m - kappa_i eta_i`` (the stance has unit size, ``|m_xy| = 1``),
+#: relative to the largest of ``|a|, |m|, kappa_i |eta_i|``, at which the closed form is accepted.
+_DUAL_RES = 1e-10
+
+
+def _dual_from_phi_closed(geom: Geometry, phi):
+    """:func:`dual_from_phi` in closed form on plain floats, or None where it is ill-conditioned.
+
+    With ``c_i = kappa_i eta_i``: ``c_i - c_j = (x_i - x_j) x m`` holds for some ``m`` iff
+    ``(x_i - x_j) . (c_i - c_j) = 0`` for the three pairs (three homogeneous equations in
+    ``kappa``, singular exactly where eq. 10 holds): ``kappa`` is their null vector (the cross
+    product of two rows). Then ``m = (v_1 x d_1) / |d_1|^2 + t d_1`` (``d_1 = x_1 - x_0``,
+    ``v_1 = c_1 - c_0``) with ``t`` from the second pair, and ``a = c_0 - x_0 x m``.
+    """
+    X, N, S, T, mu = geom.lists
+    E = []
+    for i in range(3):
+        m_ = mu[i]
+        c, s_ = math.cos(float(phi[i])), math.sin(float(phi[i]))
+        Si, Ti, Ni = S[i], T[i], N[i]
+        E.append([-m_ * (c * Si[q] + s_ * Ti[q]) + m_ * m_ * Ni[q] for q in range(3)])
+    x0, x1, x2 = X
+    d1 = [x1[q] - x0[q] for q in range(3)]
+    d2 = [x2[q] - x0[q] for q in range(3)]
+    d12 = [x2[q] - x1[q] for q in range(3)]
+    e0, e1, e2 = E
+    rows = (
+        (-_dot3(d1, e0), _dot3(d1, e1), 0.0),
+        (-_dot3(d2, e0), 0.0, _dot3(d2, e2)),
+        (0.0, -_dot3(d12, e1), _dot3(d12, e2)),
+    )
+    best, bn = None, 0.0
+    for ra, rb in ((0, 1), (0, 2), (1, 2)):
+        k = _cross3(rows[ra], rows[rb])
+        kn = _dot3(k, k)
+        if kn > bn:
+            best, bn = k, kn
+    if best is None or not math.isfinite(bn):
+        return None
+    kap = best
+    C = [[kap[i] * E[i][q] for q in range(3)] for i in range(3)]
+    v1 = [C[1][q] - C[0][q] for q in range(3)]
+    v2 = [C[2][q] - C[0][q] for q in range(3)]
+    dd1 = _dot3(d1, d1)
+    mp = [w / dd1 for w in _cross3(v1, d1)]
+    n12 = _cross3(d2, d1)
+    nn = _dot3(n12, n12)
+    if not nn > 0:
+        return None
+    r = _cross3(d2, mp)
+    t = _dot3([v2[q] - r[q] for q in range(3)], n12) / nn
+    m = [mp[q] + t * d1[q] for q in range(3)]
+    mxy = math.hypot(m[0], m[1])
+    if not (mxy > 0 and math.isfinite(mxy)):
+        return None
+    sc = (1.0 if kap[0] + kap[1] + kap[2] >= 0 else -1.0) / mxy  # kappa >= 0, |m_xy| = 1
+    m = [q * sc for q in m]
+    kap = [q * sc for q in kap]
+    C = [[q * sc for q in ci] for ci in C]
+    xm0 = _cross3(x0, m)
+    a = [C[0][q] - xm0[q] for q in range(3)]
+    # the residual of all nine equations: the closed form is accepted only at round-off
+    scale = max(abs(v) for v in a + m + C[0] + C[1] + C[2])
+    res = 0.0
+    for i in range(3):
+        xm = _cross3(X[i], m)
+        for q in range(3):
+            res = max(res, abs(a[q] + xm[q] - C[i][q]))
+    if not res <= _DUAL_RES * scale:
+        return None
+    theta = math.atan2(m[0], -m[1])  # d = (-m_y, m_x)
+    return np.array([a[0], a[1], a[2], -m[2]]), theta, np.array(kap)
+
+
+def _dot3(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross3(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _dual_from_phi_svd(geom: Geometry, phi):
+    """:func:`dual_from_phi` by the null space of the 9 x 9 system (SVD): the closed form's oracle
+    and fallback."""
     # (plain floats to build the 9 x 9 matrix: numpy's per-call cost would dominate)
     X, N, S, T, mu = geom.lists
     rows = []

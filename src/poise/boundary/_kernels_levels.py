@@ -1,0 +1,214 @@
+"""Compiled bookkeeping of an SSS arc's two batched levels (numba, the ``fast`` extra).
+
+The two levels of :func:`poise.boundary._sss_trace._two_levels` are two Newton batches (compiled in
+:mod:`._kernels`) glued together by a few dozen small numpy calls: the coarse nodes' Hermite
+guesses, their CoMs (eq. 5), the chord-to-curve bounds, the dense level's counts, normals, guesses
+and links, and the arc's arrays stacked at the end. On a wide tripod those calls cost about as
+much as the Newton steps themselves. The functions here do the same arithmetic in one pass each:
+
+- :func:`_coarse_guess`: the coarse nodes' normals and Hermite guesses;
+- :func:`_to_dense`: from the converged coarse nodes to the dense level's normals, guesses, slopes,
+  intervals and links (:func:`_sss_sag`, the counts of ``_sss_trace._counts``,
+  :func:`_sss_dense_nodes`);
+- :func:`_assemble_arc`: the arc's normals, states, CoMs, forces and slopes, both ends included.
+
+The numpy code in :mod:`._sss_trace` stays the route without numba and the oracle of the tests.
+This module imports nothing compiled: :func:`poise.boundary._kernels._compile` compiles these
+functions (``cache=True``) with the rest of the analytic kernels, under the same loading policy.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _sss_sag(xy, t, out):
+    """The chord-to-curve bound of ``poise.boundary._sss_trace._sag_all_np`` in one pass (the same
+    arithmetic): for consecutive support points ``xy`` (m, 2) at normals ``t`` (m,), into ``out``
+    (m - 1,) the height over the chord of the tangent lines' intersection, capped by
+    ``chord * tan(dtheta / 2) / 2``; ``inf`` for a turn of pi or more."""
+    m = t.shape[0]
+    ca = math.cos(t[0])
+    sa = math.sin(t[0])
+    for q in range(m - 1):
+        cb = math.cos(t[q + 1])
+        sb = math.sin(t[q + 1])
+        cx = xy[q + 1, 0] - xy[q, 0]
+        cy = xy[q + 1, 1] - xy[q, 1]
+        dt = t[q + 1] - t[q]
+        cl = math.hypot(cx, cy)
+        adt = abs(dt)
+        cap = 0.5 * cl * math.tan(0.5 * adt)
+        den = cl * math.sin(dt)
+        num = (ca * cx + sa * cy) * (cb * cx + sb * cy)
+        # (a zero or nan denominator gives inf or nan in numpy, which the cap replaces)
+        if den != 0.0:
+            dist = abs(num / den)
+            out[q] = dist if dist <= cap else cap
+        else:
+            out[q] = cap
+        if adt >= math.pi:
+            out[q] = math.inf
+        ca = cb
+        sa = sb
+
+
+def _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep):
+    """The dense level's normals and Hermite guesses (``poise.boundary._sss_trace._dense_nodes_np``,
+    the same arithmetic): interval ``q`` of the coarse nodes ``Tn`` (m + 1,) with states ``Yn`` and
+    slopes ``Dn`` (m + 1, 4) gets the fractions ``0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q`` of its
+    length (the arc's start excluded). Fills ``tn`` (n,), ``guess`` (n, 4), ``dn`` (n, 4: the coarse
+    node's slope at fraction 0, else nan) and ``rep`` (n,: the interval), ``n = sum(nsub) - 1``."""
+    o = -1
+    for q in range(nsub.shape[0]):
+        t0 = Tn[q]
+        h = Tn[q + 1] - t0
+        m = nsub[q]
+        for j in range(m):
+            if o < 0:
+                o = 0
+                continue
+            s = j / m
+            tn[o] = t0 + s * h
+            rep[o] = q
+            for c in range(4):
+                y0 = Yn[q, c]
+                dy = Yn[q + 1, c] - y0
+                hd0 = h * Dn[q, c]
+                hd1 = h * Dn[q + 1, c]
+                c2 = 3 * dy - 2 * hd0 - hd1
+                c3 = hd0 + hd1 - 2 * dy
+                guess[o, c] = ((c3 * s + c2) * s + hd0) * s + y0
+                dn[o, c] = Dn[q, c] if j == 0 else math.nan
+            o += 1
+
+
+def _coarse_guess(T, Y, D, m, tc, yc):
+    """The coarse level's nodes: the fractions ``1/m, ..., (m - 1)/m`` of the arc ``T`` (2,) into
+    ``tc`` (m - 1,), and into ``yc`` (m - 1, 4) the cubic Hermite interpolant of the end states
+    ``Y`` (2, 4) with slopes ``D`` (2, 4) there (``_sss_trace._hermite_coeffs`` and ``_horner``,
+    the same arithmetic)."""
+    span = T[1] - T[0]
+    for j in range(m - 1):
+        s = (j + 1) / m
+        tc[j] = T[0] + s * span
+        for c in range(4):
+            y0 = Y[0, c]
+            dy = Y[1, c] - y0
+            hd0 = span * D[0, c]
+            hd1 = span * D[1, c]
+            c2 = 3 * dy - 2 * hd0 - hd1
+            c3 = hd0 + hd1 - 2 * dy
+            yc[j, c] = ((c3 * s + c2) * s + hd0) * s + y0
+
+
+def _com(X, lam, ux, uy, uz, p):
+    """Eq. 5 for the forces ``lam_k u_k`` of point ``p``: CoM ``(x, y) = (-tau_y, tau_x)``."""
+    cx = 0.0
+    cy = 0.0
+    for k in range(3):
+        fx = lam[k, p] * ux[k, p]
+        fy = lam[k, p] * uy[k, p]
+        fz = lam[k, p] * uz[k, p]
+        cx += X[k, 0] * fz - X[k, 2] * fx
+        cy += X[k, 1] * fz - X[k, 2] * fy
+    return cx, cy
+
+
+def _to_dense(X, T, Y, XY, D, tc, yc, dc, lam, ux, uy, uz, tol_abs, max_points):
+    """From the converged coarse nodes ``tc, yc, dc`` (forces ``lam`` (3, m - 1) along ``u``) of the
+    arc ``T, Y, XY, D`` (its two ends) to the dense level of ``_sss_trace._two_levels``: the nodes
+    with the ends ``Tn, Yn, Dn``, the counts ``nsub`` from the sags' quadratic decay (25 % margin,
+    at least 1 each), and :func:`_sss_dense_nodes`' ``tn, guess, dn, rep`` with the ``link`` of
+    ``_sss_trace._links``. Returns ``(Tn, Yn, Dn, nsub, tn, guess, dn, rep, link)``; ``tn`` is empty
+    when the counts add up to more than ``max_points`` (the caller raises)."""
+    mc = tc.shape[0]
+    Tn = np.empty(mc + 2)
+    Yn = np.empty((mc + 2, 4))
+    Dn = np.empty((mc + 2, 4))
+    XYn = np.empty((mc + 2, 2))
+    Tn[0] = T[0]
+    Tn[mc + 1] = T[1]
+    for c in range(4):
+        Yn[0, c] = Y[0, c]
+        Yn[mc + 1, c] = Y[1, c]
+        Dn[0, c] = D[0, c]
+        Dn[mc + 1, c] = D[1, c]
+    XYn[0, 0], XYn[0, 1] = XY[0, 0], XY[0, 1]
+    XYn[mc + 1, 0], XYn[mc + 1, 1] = XY[1, 0], XY[1, 1]
+    for p in range(mc):
+        Tn[p + 1] = tc[p]
+        for c in range(4):
+            Yn[p + 1, c] = yc[p, c]
+            Dn[p + 1, c] = dc[p, c]
+        XYn[p + 1, 0], XYn[p + 1, 1] = _com(X, lam, ux, uy, uz, p)
+    sag = np.empty(mc + 1)
+    _sss_sag(XYn, Tn, sag)
+    nsub = np.empty(mc + 1, dtype=np.int64)
+    total = 0
+    hi = float(max_points)
+    for q in range(mc + 1):
+        s = sag[q]
+        if s < 0.0:
+            s = 0.0
+        want = math.sqrt(s / tol_abs) * 1.25  # (nan and inf: as many as allowed)
+        w = math.ceil(want) if math.isfinite(want) else hi
+        w = min(max(w, 1.0), hi)
+        nsub[q] = int(w)
+        total += nsub[q]
+    if total > max_points:
+        e4 = np.empty((0, 4))
+        ei = np.empty(0, dtype=np.int64)
+        return Tn, Yn, Dn, nsub, np.empty(0), e4, e4, ei, ei
+    n = total - 1
+    tn = np.empty(n)
+    guess = np.empty((n, 4))
+    dn = np.empty((n, 4))
+    rep = np.empty(n, dtype=np.int64)
+    _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep)
+    link = np.zeros(n, dtype=np.int64)
+    for i in range(1, n):
+        if rep[i] == rep[i - 1]:
+            link[i] = 2 if (i >= 2 and rep[i - 1] == rep[i - 2]) else 1
+    return Tn, Yn, Dn, nsub, tn, guess, dn, rep, link
+
+
+def _assemble_arc(X, T, Y, XY, FF, D, tn, yn, dn, lam, ux, uy, uz):
+    """The arc of ``_sss_trace._two_levels`` with its dense points ``tn, yn, dn`` (forces ``lam`` (3,
+    n) along ``u``) between its two ends ``T, Y, XY, FF, D``: ``(T, Y, XY, FF, D)`` of the n + 2
+    points, CoMs by eq. 5, forces ``FF[p, k] = lam_k u_k``."""
+    n = tn.shape[0]
+    To = np.empty(n + 2)
+    Yo = np.empty((n + 2, 4))
+    Do = np.empty((n + 2, 4))
+    XYo = np.empty((n + 2, 2))
+    Fo = np.empty((n + 2, 3, 3))
+    for e in range(2):
+        r = 0 if e == 0 else n + 1
+        To[r] = T[e]
+        for c in range(4):
+            Yo[r, c] = Y[e, c]
+            Do[r, c] = D[e, c]
+        XYo[r, 0], XYo[r, 1] = XY[e, 0], XY[e, 1]
+        for k in range(3):
+            for c in range(3):
+                Fo[r, k, c] = FF[e, k, c]
+    for p in range(n):
+        r = p + 1
+        To[r] = tn[p]
+        for c in range(4):
+            Yo[r, c] = yn[p, c]
+            Do[r, c] = dn[p, c]
+        XYo[r, 0], XYo[r, 1] = _com(X, lam, ux, uy, uz, p)
+        for k in range(3):
+            Fo[r, k, 0] = lam[k, p] * ux[k, p]
+            Fo[r, k, 1] = lam[k, p] * uy[k, p]
+            Fo[r, k, 2] = lam[k, p] * uz[k, p]
+    return To, Yo, XYo, Fo, Do
+
+
+#: The helpers the functions above call, as plain Python (``_kernels._compile`` rebinds their names
+#: in this module to their compiled versions before it compiles the callers).
+PY_HELPERS = {"_sss_sag": _sss_sag, "_sss_dense_nodes": _sss_dense_nodes, "_com": _com}
