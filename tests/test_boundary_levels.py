@@ -182,3 +182,126 @@ def test_closed_form_dual_declines_where_eq_10_fails():
     y, theta, kappa = S.dual_from_phi(geom, phi)
     ref = S._dual_from_phi_svd(geom, phi)
     assert np.array_equal(y, ref[0]) and theta == ref[1]
+
+
+def _order(c):
+    P = c.points
+    turn = (P[1, 0] - P[0, 0]) * (P[2, 1] - P[0, 1]) - (P[1, 1] - P[0, 1]) * (P[2, 0] - P[0, 0])
+    return [0, 1, 2] if turn > 0 else [0, 2, 1]
+
+
+@needs_numba
+def test_compiled_linear_pieces_match_the_plain_float_closed_forms():
+    """``_kernels_linear`` (compiled) and ``assemble._linear_pieces_py`` (plain floats: Prop. 2.2's
+    two-contact segments, eq. 7-8's SSI segments) give the same pieces, in the same order, with the
+    same end points, forces, duals and angles, on tame and wide tripods and on the quasi-flat
+    thresholds where segments shrink to points or SSI candidates appear and vanish."""
+    from test_boundary_assemble import _nearly_collinear, _quasi_flat_threshold
+
+    assert _kernels.linear_kernel() is not None
+    rng = np.random.default_rng(31)
+    cs = [random_tame_tripod(rng) for _ in range(60)] + [random_wide_tripod(rng) for _ in range(60)]
+    cs += [poise.scene("paper-experiment"), poise.scene("motivational"), poise.scene("flat-tripod")]
+    # a contact's mu a hair either side of its quasi-flat threshold (segments shrink to points, SSI
+    # candidates appear and vanish), and nearly collinear contacts
+    cs += [_quasi_flat_threshold(rng) for _ in range(30)]
+    cs += [c for c in (_nearly_collinear(rng) for _ in range(10)) if c.is_tame]
+    kinds = set()
+    for c in cs:
+        geom = _geometry(c)
+        a, da = A._linear_pieces(geom, _order(c))
+        b, db = A._linear_pieces_py(geom, _order(c))
+        assert [(p.kind, p.i, p.j, p.k) for p in a] == [(p.kind, p.i, p.j, p.k) for p in b]
+        assert [d[2:] for d in da] == [d[2:] for d in db]
+        for p, q in zip(a, b):
+            kinds.add(p.kind)
+            assert p.theta == pytest.approx(q.theta, abs=1e-13)
+            for x, y in ((p.points, q.points), (p.forces, q.forces), (p.dual, q.dual)):
+                x, y = np.asarray(x), np.asarray(y)
+                assert np.array_equal(np.isnan(x), np.isnan(y))
+                assert np.allclose(x[~np.isnan(x)], y[~np.isnan(y)], rtol=1e-12, atol=1e-13)
+            if p.kind == "SSI":
+                assert np.allclose(p.phi, q.phi, rtol=0, atol=1e-12)
+        for d, e in zip(da, db):
+            assert np.allclose(d[0], e[0], atol=1e-13) and np.allclose(d[1], e[1], atol=1e-13)
+    assert kinds == {"two-contact", "SSI"}
+
+
+@needs_numba
+def test_compiled_end_states_match_the_plain_float_ones():
+    """The SSS end states of two-contact corners (``_kernels_linear._corner``: eq. 10-11's tangent
+    planes through ``z``, the closed-form dual) and the one-sided slopes at SSI ends
+    (``_ssi_end_derivative``) against ``assemble._corner_state_py`` and
+    ``_sss_trace.ssi_end_derivative_py``, and the corner states against the four SSS equations."""
+    assert _kernels.corner_kernel() is not None and _kernels.ssi_end_kernel() is not None
+    rng = np.random.default_rng(41)
+    cs = [random_tame_tripod(rng) for _ in range(60)] + [random_wide_tripod(rng) for _ in range(60)]
+    n_corner = n_ssi = 0
+    for c in cs:
+        geom = _geometry(c)
+        lin, _ = A._linear_pieces_py(geom, _order(c))
+        for p in lin:
+            for end in (0, 1):
+                if p.kind == "two-contact":
+                    a, b = A._corner_state(geom, p, end), A._corner_state_py(geom, p, end)
+                    assert (a is None) == (b is None)
+                    if a is None:
+                        continue
+                    n_corner += 1
+                    assert np.allclose(a[0], b[0], rtol=0, atol=1e-12)
+                    assert np.allclose(a[1], b[1], rtol=1e-10, atol=1e-10)
+                    assert a[2] == pytest.approx(b[2], abs=1e-12)
+                    # independently: the dual state solves the SSS equations at that normal
+                    assert np.abs(S._eval(geom, np.array([a[2]]), a[1][None, :])[0]).max() <= 1e-8
+                else:
+                    f = p.forces[end]
+                    phi = p.phi.copy()
+                    phi[p.k] = np.arctan2(f[p.k] @ geom.T[p.k], f[p.k] @ geom.S[p.k])
+                    a = TR.ssi_end_derivative(geom, p.theta, p.dual, p.i, p.j, p.k, phi)
+                    b = TR.ssi_end_derivative_py(geom, p.theta, p.dual, p.i, p.j, p.k, phi)
+                    assert (a is None) == (b is None)
+                    if a is not None:
+                        n_ssi += 1
+                        assert np.allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
+    assert n_corner > 30 and n_ssi > 30
+
+
+@needs_numba
+def test_emptiness_certificates_are_farkas_certificates():
+    """``_kernels_linear._empty_proof`` on wide tripods without linear pieces (Corollary 4.1: one
+    SSS loop, or nothing): each certificate it returns puts every ``c_i = a + b (-y_i, x_i, 0)`` in
+    its dual cone with ``a_z < 0`` (checked here), the conic program of the loop's seed agrees that
+    the region is empty, and it finds most of them. On stances with a region it finds none."""
+    fast = _kernels.empty_kernel()
+    assert fast is not None
+    found = missed = 0
+    for i in range(400):
+        c = random_wide_tripod(np.random.default_rng([11, 3, i]))
+        geom = _geometry(c)
+        lin, dots = A._linear_pieces_py(geom, _order(c))
+        if lin or dots:
+            continue
+        cert = np.empty(4)
+        empty = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, cert)
+        conic_empty = TR.seed_dual(geom, 0.0) is None
+        if empty:
+            a, b = cert[:3], cert[3]
+            assert a[2] < 0
+            for k in range(3):
+                ck = a + b * np.array([-geom.X[k, 1], geom.X[k, 0], 0.0])
+                assert ck @ geom.N[k] > geom.mu[k] * np.hypot(ck @ geom.S[k], ck @ geom.T[k])
+            assert conic_empty
+            found += 1
+        elif conic_empty:
+            missed += 1
+    assert found > 30 and missed <= 0.2 * found
+    # on any stance (linear pieces or not) a certificate means no CoM at all: the numeric route agrees
+    rng = np.random.default_rng(8)
+    n_region = 0
+    for c in [random_tame_tripod(rng) for _ in range(100)] + [poise.scene("paper-experiment")]:
+        geom = _geometry(c)
+        empty = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, np.empty(4))
+        numeric = poise.region(c, method="numeric", tol=1e-3).status
+        assert numeric == "empty" or not empty
+        n_region += numeric != "empty"
+    assert n_region > 50

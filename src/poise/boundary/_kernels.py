@@ -39,7 +39,7 @@ import numpy as np
 
 from .. import _jit
 from .._jit import numba_disabled
-from . import _kernels_levels
+from . import _kernels_levels, _kernels_linear
 from ._kernels_levels import _sss_dense_nodes, _sss_sag  # noqa: F401 (compiled here, importable here)
 
 __all__ = ["kernel", "active", "continuation", "account"]
@@ -99,7 +99,7 @@ def _cache_dir() -> Path:
 def _marker_path():
     """``<cache dir>/kernel-<key>.ready`` keyed by this file's source and the numba, numpy and
     Python versions (:func:`poise._jit.marker_path`); ``None`` where it cannot be written."""
-    return _jit.marker_path("kernel", [__file__, _kernels_levels.__file__])
+    return _jit.marker_path("kernel", [__file__, _kernels_levels.__file__, _kernels_linear.__file__])
 
 
 def _write_marker() -> None:
@@ -126,7 +126,7 @@ def _compile():
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
-    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER, _POLISH, _LEVELS
+    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER, _POLISH, _LEVELS, _LINEAR
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
@@ -137,6 +137,7 @@ def _compile():
                 cont = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_continue)
                 enc = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_encode)
                 levels = _compile_levels(numba.njit(cache=cache, nogil=True, error_model="numpy"))
+                linear = _compile_linear(numba.njit(cache=cache, nogil=True, error_model="numpy"))
                 sag, dense = _kernels_levels._sss_sag, _kernels_levels._sss_dense_nodes
                 outer = numba.njit(cache=cache, nogil=True, error_model="numpy")(_outer_lines)
                 polish = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_polish)
@@ -151,6 +152,7 @@ def _compile():
                 outer(np.zeros((2, 2)), np.array([0.0, 0.1]), np.zeros((2, 2)))
                 polish(*args, np.ones((3, 1)), np.ones((3, 3, 1)), 1, np.zeros((3, 1)), np.zeros((3, 3, 1)))
                 _warm_levels(levels)
+                _warm_linear(linear)
             _CONTINUE = cont
             _ENCODE = enc
             _SAG = sag
@@ -158,6 +160,7 @@ def _compile():
             _OUTER = outer
             _POLISH = polish
             _LEVELS = levels
+            _LINEAR = linear
             return fn
         except Exception:
             continue
@@ -170,9 +173,42 @@ def _compile():
     _OUTER = None
     _POLISH = None
     _LEVELS = None
-    for name, fn in _kernels_levels.PY_HELPERS.items():  # (the plain functions again)
-        setattr(_kernels_levels, name, fn)
+    _LINEAR = None
+    for mod in (_kernels_levels, _kernels_linear):  # (the plain functions again)
+        for name, fn in mod.PY_HELPERS.items():
+            setattr(mod, name, fn)
     return None
+
+
+def _compile_linear(jit):
+    """``(linear_closed, corner, ssi_end_derivative, empty_proof)`` of :mod:`._kernels_linear` compiled by ``jit``
+    (its helpers rebound first, as in :func:`_compile_levels`)."""
+    lv = _kernels_linear
+    for name, fn in lv.PY_HELPERS.items():
+        setattr(lv, name, jit(fn))
+    return jit(lv._linear_closed), jit(lv._corner), jit(lv._ssi_end_derivative), jit(lv._empty_proof)
+
+
+def linear_outputs():
+    """Fresh output arrays of :func:`._kernels_linear._linear_closed`:
+    ``(kind, ijk, theta, pts, frc, dual, phi)``."""
+    n = _kernels_linear.MAX_PIECES
+    return (np.empty(n, dtype=np.int64), np.empty((n, 3), dtype=np.int64), np.empty(n), np.empty((n, 2, 2)),
+            np.empty((n, 2, 3, 3)), np.empty((n, 4)), np.empty((n, 3)))
+
+
+def _warm_linear(linear):
+    """Compile :func:`_compile_linear`'s kernels for the argument types ``assemble`` passes."""
+    closed, corner, ssi_end, empty = linear
+    X = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    N = np.array([[0.0, 0.0, 1.0]] * 3)
+    S = np.array([[1.0, 0.0, 0.0]] * 3)
+    T = np.array([[0.0, 1.0, 0.0]] * 3)
+    mu = np.full(3, 0.5)
+    closed(X, N, S, T, mu, np.array([0, 1, 2], dtype=np.int64), *linear_outputs())
+    corner(X, N, S, T, mu, N[0].copy(), np.ones((2, 3, 3))[0], 0, 1, 2, np.zeros(3), np.zeros(4), np.zeros(3))
+    ssi_end(X, N, S, T, mu, 0.1, 0, 1, 2, np.zeros(3), np.zeros(4))
+    empty(X, N, S, T, mu, np.zeros(4))
 
 
 def _compile_levels(jit):
@@ -262,6 +298,32 @@ _DENSE = None
 _OUTER = None
 _POLISH = None
 _LEVELS = None
+
+
+_LINEAR = None
+
+
+def linear_kernel():
+    """The compiled :func:`._kernels_linear._linear_closed`, or ``None`` (whenever :func:`active` is
+    ``None``)."""
+    return _LINEAR[0] if _LINEAR is not None and _STATE["kernel"] is not None else None
+
+
+def corner_kernel():
+    """The compiled :func:`._kernels_linear._corner`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _LINEAR[1] if _LINEAR is not None and _STATE["kernel"] is not None else None
+
+
+def ssi_end_kernel():
+    """The compiled :func:`._kernels_linear._ssi_end_derivative`, or ``None`` (whenever :func:`active`
+    is ``None``)."""
+    return _LINEAR[2] if _LINEAR is not None and _STATE["kernel"] is not None else None
+
+
+def empty_kernel():
+    """The compiled :func:`._kernels_linear._empty_proof`, or ``None`` (whenever :func:`active` is
+    ``None``)."""
+    return _LINEAR[3] if _LINEAR is not None and _STATE["kernel"] is not None else None
 
 
 def levels_kernel():

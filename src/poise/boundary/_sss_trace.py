@@ -96,6 +96,17 @@ def _march(geom, ta, ya, da, tb, yb, *, max_steps: int = 400):
 
 
 def ssi_end_derivative(geom: Geometry, theta: float, y, i: int, j: int, k: int, phi):
+    """:func:`ssi_end_derivative_py`, compiled when the kernel is loaded."""
+    fast = _kernels.ssi_end_kernel()
+    if fast is None:
+        return ssi_end_derivative_py(geom, theta, y, i, j, k, phi)
+    out = np.empty(4)
+    ok = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, float(theta), int(i), int(j), int(k),
+              np.ascontiguousarray(phi, dtype=float), out)
+    return out if ok else None
+
+
+def ssi_end_derivative_py(geom: Geometry, theta: float, y, i: int, j: int, k: int, phi):
     """``dy/dtheta`` where an SSS arc leaves an SSI segment's end (``c_k = 0`` there).
 
     The SSS Jacobian is singular at that end (``c_k`` vanishes, so its direction is undefined);

@@ -22,7 +22,7 @@ import numpy as np
 from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
 from ..region import BoundaryPiece, BoundaryPieces, Region, SupportPoints, _encode_forces
-from . import _kernels
+from . import _kernels, _kernels_linear
 from . import sss as _sss
 from .planar import _two_contact_f
 from .ssi import _ssi_segments_f
@@ -62,8 +62,9 @@ def _check_input(contacts) -> None:
             "the three contacts are collinear: the base plane, and tameness, are undefined; "
             'use poise.region(contacts, method="numeric")'
         )
-    if margins.min() <= 0:
-        margins = contacts.tame_margins  # the library's own definition names the contact
+    if min(margins) > 0:
+        return
+    margins = contacts.tame_margins  # the library's own definition names the contact
     worst = int(np.argmin(margins))
     if margins[worst] <= 0:
         raise NotTameError(
@@ -78,7 +79,8 @@ def _check_input(contacts) -> None:
 
 def _tame_margins3(P, N, mu):
     """Definition 2 margins ``90 deg - angle(n_i, nu) - atan(mu_i)`` (as ``Contacts.tame_margins``,
-    without its general k > 3 machinery), or None for collinear contacts."""
+    without its general k > 3 machinery; a list of three, on plain floats), or None for collinear
+    contacts."""
     (p0, p1, p2) = P.tolist()
     e1 = [p1[q] - p0[q] for q in range(3)]
     e2 = [p2[q] - p0[q] for q in range(3)]
@@ -88,16 +90,15 @@ def _tame_margins3(P, N, mu):
     if nn <= 1e-9 * d * d:
         return None
     sc = 1.0 / nn if nu[2] >= 0 else -1.0 / nn
-    nu = np.array([v * sc for v in nu])
-    return np.pi / 2 - np.arccos(np.clip(N @ nu, -1.0, 1.0)) - np.arctan(mu)
+    nu = [v * sc for v in nu]
+    return [
+        math.pi / 2 - math.acos(min(max(_f_dot(n, nu), -1.0), 1.0)) - math.atan(m)
+        for n, m in zip(N.tolist(), mu.tolist())
+    ]
 
 
 def _angle(v) -> float:
     return float(np.arctan2(v[1], v[0]))
-
-
-def _phi_of(force, s, t) -> float:
-    return float(np.arctan2(force @ t, force @ s))
 
 
 def _on_cone_boundary(f, n, mu) -> bool:
@@ -126,6 +127,20 @@ def _f_sign(v):
 
 
 def _corner_state(geom, seg: _Linear, end: int):
+    """:func:`_corner_state_py`, in one compiled pass when the kernel is loaded (the plain-float
+    route where the compiled closed-form dual declines: it then takes the SVD)."""
+    fast = _kernels.corner_kernel()
+    if fast is None:
+        return _corner_state_py(geom, seg, end)
+    phi, y, kappa = np.empty(3), np.empty(4), np.empty(3)
+    status, theta = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, geom.nu, seg.forces[end], seg.i, seg.j, seg.k,
+                         phi, y, kappa)
+    if status == 2:
+        return _corner_state_py(geom, seg, end)
+    return (phi, y, theta) if status == 1 else None
+
+
+def _corner_state_py(geom, seg: _Linear, end: int):
     """SSS end state at the end ``end`` (0 start, 1 end) of a two-contact segment.
 
     The forces of ``i`` and ``j`` there lie on their cone boundaries (``phi_i, phi_j``); the lifted
@@ -179,6 +194,31 @@ def _corner_state(geom, seg: _Linear, end: int):
 
 
 def _linear_pieces(geom, order):
+    """The linear pieces ``(pieces sorted by normal angle, zero-length two-contact segments)``:
+    :func:`_linear_pieces_py`, in one compiled pass when the kernel is loaded."""
+    fast = _kernels.linear_kernel()
+    if fast is None:
+        return _linear_pieces_py(geom, order)
+    out = _kernels.linear_outputs()
+    kind, ijk, theta, pts, frc, dual, phi = out
+    n = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, np.array(order, dtype=np.int64), *out)
+    pieces, dots = [], []
+    kinds, IJK, TH = kind[:n].tolist(), ijk[:n].tolist(), theta[:n].tolist()
+    for r in range(n):
+        i, j, k = IJK[r]
+        if kinds[r] == _kernels_linear.DOT:
+            dots.append((pts[r, 0], frc[r, 0], i, j, k))
+        elif kinds[r] == _kernels_linear.TWO_CONTACT:
+            pieces.append(_Linear("two-contact", i, j, k, TH[r], pts[r], frc[r], dual[r]))
+        else:
+            pieces.append(_Linear("SSI", i, j, k, TH[r], pts[r], frc[r], dual[r], phi[r]))
+    pieces.sort(key=lambda p: p.theta)
+    return pieces, dots
+
+
+def _linear_pieces_py(geom, order):
+    """The closed forms of :func:`_linear_pieces` on plain floats (the route without numba, and
+    the compiled kernel's oracle)."""
     pieces, dots = [], []
     X, N, S, T, MU = geom.lists
     # two-contact segments on the support-polygon edges, counter-clockwise
@@ -219,7 +259,9 @@ def _end_state(geom, piece: _Linear, end: int):
     f = piece.forces[end]
     if piece.kind == "SSI":
         phi = piece.phi.copy()
-        phi[piece.k] = _phi_of(f[piece.k], geom.S[piece.k], geom.T[piece.k])
+        k = piece.k
+        fk, sk, tk = f[k].tolist(), geom.lists[2][k], geom.lists[3][k]
+        phi[k] = math.atan2(_f_dot(fk, tk), _f_dot(fk, sk))
         d = _sss.ssi_end_derivative(geom, piece.theta, piece.dual, piece.i, piece.j, piece.k, phi)
         return piece.theta, piece.dual, x, f, d
     st = _corner_state(geom, piece, end)
@@ -308,6 +350,12 @@ def _build(contacts: Contacts, tol: float):
             out.append((piece, np.full(2, np.nan)))
         return out
     if not lin:
+        # Corollary 4.1: one SSS loop, or nothing. Most such stances have no feasible CoM at all:
+        # a Farkas certificate proves it in compiled code (no conic program); failing one, the conic
+        # program of the loop's seed decides.
+        fast = _kernels.empty_kernel()
+        if fast is not None and fast(geom.X, geom.N, geom.S, geom.T, geom.mu, np.empty(4)):
+            return None
         # Corollary 4.1: one SSS loop; its size is not known before tracing, so bound the chord
         # error relative to the stance (a region far smaller than the stance is refined further).
         # A first pass at a coarse tolerance measures the region; the second, from the same seed
