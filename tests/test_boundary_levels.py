@@ -305,3 +305,37 @@ def test_emptiness_certificates_are_farkas_certificates():
         assert numeric == "empty" or not empty
         n_region += numeric != "empty"
     assert n_region > 50
+
+
+@needs_numba
+def test_merge_arc_is_the_stable_sort_of_the_concatenation(tame_tripods):
+    """``_kernels_levels._merge_arc`` (a refinement level merged into its arc in one pass) against
+    ``_refine_levels``' numpy route: concatenate, stable argsort, gather; it declines (empty) where
+    a new normal is not strictly inside its interval."""
+    merge = _levels()[3]
+    rng = np.random.default_rng(13)
+    geom = _geometry(tame_tripods[1])
+    n = 40
+    T = np.cumsum(rng.uniform(0.01, 0.1, size=n))
+    Y, D, XY = rng.normal(size=(n, 4)), rng.normal(size=(n, 4)), rng.normal(size=(n, 2))
+    FF = rng.normal(size=(n, 3, 3))
+    ia = np.sort(rng.choice(n - 1, size=12, replace=False))
+    k = rng.integers(1, 5, size=12)
+    at = np.repeat(ia, k)
+    frac = np.concatenate([np.arange(1, q + 1) / (q + 1) for q in k])
+    tn = T[at] + frac * (T[at + 1] - T[at])
+    m = len(tn)
+    yn, dn = rng.normal(size=(m, 4)), rng.normal(size=(m, 4))
+    lam = rng.uniform(0.1, 1, size=(3, m))
+    u = [np.ascontiguousarray(rng.normal(size=(3, m))) for _ in range(3)]
+    To, Yo, XYo, Fo, Do = merge(geom.X, T, Y, XY, FF, D, at, tn, yn, dn, lam, *u)
+    xn, fn = TR._forces_xy(geom, lam, tuple(u))
+    order = np.argsort(np.concatenate([T, tn]), kind="stable")
+    assert np.array_equal(To, np.concatenate([T, tn])[order])
+    assert np.array_equal(Yo, np.concatenate([Y, yn])[order])
+    assert np.array_equal(Do, np.concatenate([D, dn])[order])
+    assert np.allclose(XYo, np.concatenate([XY, xn])[order], rtol=1e-13, atol=1e-15)
+    assert np.allclose(Fo, np.concatenate([FF, fn])[order], rtol=0, atol=1e-15)
+    bad = tn.copy()
+    bad[3] = T[at[3] + 1]  # on the interval's end: left to the sort
+    assert len(merge(geom.X, T, Y, XY, FF, D, at, bad, yn, dn, lam, *u)[0]) == 0

@@ -10,7 +10,9 @@ much as the Newton steps themselves. The functions here do the same arithmetic i
 - :func:`_to_dense`: from the converged coarse nodes to the dense level's normals, guesses, slopes,
   intervals and links (:func:`_sss_sag`, the counts of ``_sss_trace._counts``,
   :func:`_sss_dense_nodes`);
-- :func:`_assemble_arc`: the arc's normals, states, CoMs, forces and slopes, both ends included.
+- :func:`_assemble_arc`: the arc's normals, states, CoMs, forces and slopes, both ends included;
+- :func:`_merge_arc`: a further refinement level (``_sss_trace._refine_levels``) merged into the arc
+  in one pass instead of concatenating, sorting and gathering every array.
 
 The numpy code in :mod:`._sss_trace` stays the route without numba and the oracle of the tests.
 This module imports nothing compiled: :func:`poise.boundary._kernels._compile` compiles these
@@ -206,6 +208,53 @@ def _assemble_arc(X, T, Y, XY, FF, D, tn, yn, dn, lam, ux, uy, uz):
             Fo[r, k, 0] = lam[k, p] * ux[k, p]
             Fo[r, k, 1] = lam[k, p] * uy[k, p]
             Fo[r, k, 2] = lam[k, p] * uz[k, p]
+    return To, Yo, XYo, Fo, Do
+
+
+def _merge_arc(X, T, Y, XY, FF, D, at, tn, yn, dn, lam, ux, uy, uz):
+    """A refinement level of ``_sss_trace._refine_levels`` merged into its arc: new point ``p``
+    (normal ``tn[p]``, state ``yn[p]``, slope ``dn[p]``, forces ``lam_k u_k`` and their CoM by eq. 5)
+    goes right after the arc's point ``at[p]`` (``at`` non-decreasing, ``tn`` increasing within an
+    interval): the stable sort of the concatenation, in one pass. Returns the merged
+    ``(T, Y, XY, FF, D)``, or an empty ``T`` where a new normal is not strictly inside its interval
+    or out of order (the caller then sorts)."""
+    n = T.shape[0]
+    m = tn.shape[0]
+    for p in range(m):
+        q = at[p]
+        if not (T[q] < tn[p] < T[q + 1]):
+            return np.empty(0), np.empty((0, 4)), np.empty((0, 2)), np.empty((0, 3, 3)), np.empty((0, 4))
+        if p > 0 and (q < at[p - 1] or (q == at[p - 1] and tn[p] <= tn[p - 1])):
+            return np.empty(0), np.empty((0, 4)), np.empty((0, 2)), np.empty((0, 3, 3)), np.empty((0, 4))
+    To = np.empty(n + m)
+    Yo = np.empty((n + m, 4))
+    XYo = np.empty((n + m, 2))
+    Fo = np.empty((n + m, 3, 3))
+    Do = np.empty((n + m, 4))
+    o = 0
+    p = 0
+    for i in range(n):
+        To[o] = T[i]
+        for c in range(4):
+            Yo[o, c] = Y[i, c]
+            Do[o, c] = D[i, c]
+        XYo[o, 0], XYo[o, 1] = XY[i, 0], XY[i, 1]
+        for k in range(3):
+            for c in range(3):
+                Fo[o, k, c] = FF[i, k, c]
+        o += 1
+        while p < m and at[p] == i:
+            To[o] = tn[p]
+            for c in range(4):
+                Yo[o, c] = yn[p, c]
+                Do[o, c] = dn[p, c]
+            XYo[o, 0], XYo[o, 1] = _com(X, lam, ux, uy, uz, p)
+            for k in range(3):
+                Fo[o, k, 0] = lam[k, p] * ux[k, p]
+                Fo[o, k, 1] = lam[k, p] * uy[k, p]
+                Fo[o, k, 2] = lam[k, p] * uz[k, p]
+            o += 1
+            p += 1
     return To, Yo, XYo, Fo, Do
 
 

@@ -458,12 +458,19 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
 
 def _dense_done(geom: Geometry, T, Y, XY, FF, D, Tn, Yn, Dn, tn, guess, dn, rep, out):
     """The end of :func:`_two_levels`: the dense level's fallbacks on :func:`_batch`'s ``out``, then
-    the arc's arrays with both ends."""
+    the arc's arrays with both ends (stacked in compiled code when the kernel is loaded)."""
     if not out[1].all():
         out = _rescue(geom, Tn, Yn, Dn, rep, tn, out)
     yn, ok, lam, uu, _ = repair(geom, tn, guess, *out, ftol=_FTOL, slopes=False)
     if not ok.all():
         tn, yn, dn, lam, uu = tn[ok], yn[ok], dn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu)
+    lv = _kernels.levels_kernel()
+    if lv is not None:
+        c_ = np.ascontiguousarray
+        T, Y, XY, FF, D = lv[2](geom.X, c_(T, dtype=float), c_(Y, dtype=float), c_(XY, dtype=float),
+                                c_(FF, dtype=float), c_(D, dtype=float), c_(tn), c_(yn), c_(dn), c_(lam),
+                                *(c_(a_) for a_ in uu))
+        return T, Y, XY, FF, D, _sag_all(XY, T)
     xn, fn = _forces_xy(geom, lam, uu)
     T = np.concatenate([T[:1], tn, T[1:]])
     XY = np.concatenate([XY[:1], xn, XY[1:]])
@@ -476,7 +483,7 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
     Newton batches in three compiled passes (:mod:`._kernels_levels`) instead of numpy calls; the
     fallbacks (coarse nodes that do not converge, dense points that need more than the plain
     steps, forces to polish) are the numpy route's."""
-    coarse_guess, to_dense, assemble_arc = lv
+    coarse_guess, to_dense, assemble_arc = lv[:3]
     X = geom.X
     T = np.ascontiguousarray(T, dtype=float)
     Y = np.ascontiguousarray(Y, dtype=float)
@@ -666,10 +673,20 @@ def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
         yn, ok, lam, uu, dn = solve_batch(geom, tn, guess, iters=8, slopes=True)
         if not ok.all():
             tn, yn, lam, uu, dn = tn[ok], yn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu), dn[ok]
-        xn, fn = _forces_xy(geom, lam, uu)
         # intervals none of whose new points converged are marched through sequentially
         hit = np.zeros(len(ia), dtype=bool)
         hit[rep[ok]] = True
+        lv = _kernels.levels_kernel()
+        if lv is not None and hit.all():
+            c_ = np.ascontiguousarray
+            merged = lv[3](geom.X, c_(T), c_(Y), c_(XY), c_(FF), c_(D), ia[rep[ok]], c_(tn), c_(yn), c_(dn), c_(lam),
+                           *(c_(a_) for a_ in uu))
+            if len(merged[0]):
+                T, Y, XY, FF, D = merged
+                SAG = _sag_all(XY, T)
+                need = SAG > tol_abs
+                continue
+        xn, fn = _forces_xy(geom, lam, uu)
         for q in np.flatnonzero(~hit):
             mt, my = _march(geom, ta[q], ya[q], da[q], tb[q], yb[q])
             if len(mt):
