@@ -3,6 +3,7 @@
     python benchmarks/bench_analytic.py            # 200 repeats (about 10 s)
     python benchmarks/bench_analytic.py --repeat 50
     python benchmarks/bench_analytic.py --against /path/to/other/src --tripods 300   # A/B, see below
+    python benchmarks/bench_analytic.py --stages --tripods 300 [--routes numpy]      # per-stage times
 
 Times, in one process and on the same scene:
 
@@ -167,6 +168,61 @@ def against(args) -> int:
     return 0
 
 
+def stages(args) -> int:
+    """``--stages``: per-stage times of this checkout's analytic route on the wide tripods, from timers
+    wrapped round the stages of ``assemble._build`` (each stance's least of three runs)."""
+    import collections
+
+    from poise.boundary import _sss_trace, assemble
+    from poise.boundary import sss as _sss
+    from poise.testing import random_wide_tripod
+
+    if args.routes.split(",")[0] == "numba":
+        poise.load_kernels()
+    else:
+        _kernels._STATE.update(tried=True, kernel=None)
+    acc = collections.defaultdict(float)
+
+    def wrap(mod, name):
+        fn = getattr(mod, name)
+
+        def timed(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                acc[name] += time.perf_counter() - t0
+
+        setattr(mod, name, timed)
+
+    for name in ("_check_input", "_linear_pieces", "_end_state", "_region_of"):
+        wrap(assemble, name)
+    for name in ("trace_arc", "trace_loop"):
+        wrap(_sss, name)
+    wrap(_sss_trace, "seed_dual")
+    cs = [random_wide_tripod(np.random.default_rng([args.seed, 3, i])) for i in range(args.tripods)]
+    for c in cs[:20]:
+        analytic_region(c, tol=args.tol)
+    rows = []
+    for c in cs:
+        best = None
+        for _ in range(3):
+            acc.clear()
+            t0 = time.perf_counter()
+            analytic_region(c, tol=args.tol)
+            t = time.perf_counter() - t0
+            if best is None or t < best[0]:
+                best = (t, dict(acc))
+        rows.append(best)
+    total = np.array([r[0] for r in rows]) * 1e3
+    names = sorted({k for _, a in rows for k in a})
+    print(f"{args.routes.split(',')[0]}, {args.tripods} wide tripods, tol {args.tol:g}: total median {np.median(total):.3f} ms")
+    for k in names:
+        v = np.array([a.get(k, 0.0) for _, a in rows]) * 1e3
+        print(f"  {k:16s} median {np.median(v):.3f}  mean {v.mean():.3f}  p99 {np.percentile(v, 99):.3f} ms  (on {int((v > 0).sum())} stances)")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=200, help="timed runs of the analytic boundary (default 200)")
@@ -180,7 +236,10 @@ def main(argv=None) -> int:
     ap.add_argument("--against-repeat", type=int, default=3, help="--against: runs per stance and round (default 3)")
     ap.add_argument("--routes", default="numba,numpy", help="--against: comma-separated routes (numba, numpy)")
     ap.add_argument("--seed", type=int, default=11, help="--against: seed of the tripods (default 11, as bench_wide)")
+    ap.add_argument("--stages", action="store_true", help="per-stage times on --tripods wide tripods (first of --routes)")
     args = ap.parse_args(argv)
+    if args.stages:
+        return stages(args)
     if args.against:
         return against(args)
 
