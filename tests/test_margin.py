@@ -227,8 +227,10 @@ def test_bad_input():
 
 
 def test_compiled_margin_kernel_matches_numpy(paper):
-    pytest.importorskip("numba")
     from poise import _margin_kernel
+
+    if _margin_kernel.kernel() is None:
+        pytest.skip("needs numba (the 'fast' extra), and POISE_NUMBA not 0")
 
     r = poise.region(paper, tol=1e-6)
     rng = np.random.default_rng(4)
