@@ -348,6 +348,7 @@ class LazyBoundary:
         """The rebuilt boundary (from the cache when it is there)."""
         key = id(self)
         with _CACHE_LOCK:
+            _purge()
             hit = _CACHE.get(key)
             if hit is not None and hit[0]() is self:
                 _CACHE.move_to_end(key)
@@ -361,9 +362,13 @@ class LazyBoundary:
         computed, so that reading a fresh region's polygons costs nothing)."""
         key = id(self)
         with _CACHE_LOCK:
-            if key not in _CACHE:
-                weakref.finalize(self, _evict, key)
-            _CACHE[key] = (weakref.ref(self), out)
+            _purge()
+            hit = _CACHE.get(key)
+            if hit is not None and hit[0]() is self:
+                ref = hit[0]
+            else:  # (a dead region's entry under the same id is replaced, never served: ``ref() is self``)
+                ref = weakref.ref(self, lambda _ref, key=key: _forget(key))
+            _CACHE[key] = (ref, out)
             _CACHE.move_to_end(key)
             while len(_CACHE) > CACHE_SIZE:
                 _CACHE.popitem(last=False)
@@ -415,8 +420,26 @@ _CACHE: OrderedDict = OrderedDict()
 _CACHE_LOCK = threading.Lock()
 
 
-def _evict(key) -> None:
-    with _CACHE_LOCK:
+_DEAD: list = []  # ids of collected LazyBoundaries whose entries are still to go
+
+
+def _forget(key) -> None:
+    """A cached region was collected (its weak reference's callback). The garbage collector may
+    run this at any allocation, also inside the locked section of this or another thread, so it
+    never waits for the lock: the entry goes now if the lock is free, else at the cache's next use.
+    (An entry dropped from the cache takes its weak reference, and so this callback, with it.)"""
+    _DEAD.append(key)
+    if _CACHE_LOCK.acquire(blocking=False):
+        try:
+            _purge()
+        finally:
+            _CACHE_LOCK.release()
+
+
+def _purge() -> None:
+    """Drop the entries of collected regions (with :data:`_CACHE_LOCK` held)."""
+    while _DEAD:
+        key = _DEAD.pop()
         hit = _CACHE.get(key)
         if hit is not None and hit[0]() is None:
             del _CACHE[key]

@@ -1,0 +1,69 @@
+"""Review of the compact analytic regions (issue 14): the shared cache of rebuilt boundaries
+(_stacked.LazyBoundary) against garbage collection and threads, and the Region constructor's
+checks of what it is given."""
+
+import gc
+import threading
+import weakref
+
+import pytest
+
+import poise
+from poise import _stacked
+from poise.boundary import analytic_region
+
+
+def _lazy(r):
+    value = r.__dict__.get("_inner")
+    return value if isinstance(value, _stacked.LazyBoundary) else None
+
+
+@pytest.fixture(scope="module")
+def compact():
+    r = analytic_region(poise.scene("paper-experiment"), tol=1e-7)
+    assert _lazy(r) is not None
+    return r
+
+
+def _finalizers():
+    return len(weakref.finalize._registry)
+
+
+def test_rereading_evicted_regions_registers_nothing_new(compact, monkeypatch):
+    """A region read again after leaving the cache must not leave one more callback behind each
+    time (they accumulated: one ``weakref.finalize`` per rebuild, for the region's lifetime)."""
+    other = analytic_region(poise.scene("paper-experiment"), tol=1e-6)
+    assert _lazy(other) is not None
+    monkeypatch.setattr(_stacked, "CACHE_SIZE", 1)
+    _stacked._CACHE.clear()
+    before = _finalizers()
+    for _ in range(10):
+        _ = compact.inner, other.inner  # each read evicts the other region
+    assert _finalizers() - before <= 2
+    assert len(_stacked._CACHE) == 1
+
+
+def test_a_region_collected_while_the_cache_is_locked_does_not_deadlock():
+    """The cache's clean-up runs from the garbage collector, which may run at any allocation,
+    also inside the cache's own locked section: it must not wait for the lock there."""
+    r = analytic_region(poise.scene("paper-experiment"), tol=1e-6)
+    key = id(_lazy(r))
+    _ = r.inner
+    assert key in _stacked._CACHE
+    cycle = {"region": r}
+    cycle["self"] = cycle  # only the cycle collector frees it
+    del r, cycle
+
+    def collect_while_locked():
+        with _stacked._CACHE_LOCK:
+            gc.collect()
+
+    t = threading.Thread(target=collect_while_locked, daemon=True)
+    t.start()
+    t.join(timeout=20)
+    assert not t.is_alive(), "gc.collect() inside the cache lock deadlocked"
+    _stacked._CACHE_LOCK.acquire(timeout=5)
+    _stacked._CACHE_LOCK.release()
+    # the dead region's entry goes at the next use of the cache at the latest
+    _ = analytic_region(poise.scene("paper-experiment"), tol=1e-5).inner
+    assert key not in _stacked._CACHE or _stacked._CACHE[key][0]() is not None
