@@ -67,3 +67,16 @@ def test_a_region_collected_while_the_cache_is_locked_does_not_deadlock():
     # the dead region's entry goes at the next use of the cache at the latest
     _ = analytic_region(poise.scene("paper-experiment"), tol=1e-5).inner
     assert key not in _stacked._CACHE or _stacked._CACHE[key][0]() is not None
+
+
+def test_the_constructor_refuses_two_different_compact_boundaries(compact):
+    """``inner`` and ``outer`` are one boundary's two polygons: a Region given the compact
+    boundaries of two different regions would pair one's inner with the other's outer."""
+    other = analytic_region(poise.scene("paper-experiment"), tol=1e-6)
+    a, b = _lazy(compact), _lazy(other)
+    with pytest.raises(poise.InputError, match="same LazyBoundary"):
+        poise.Region("bounded", a, b, compact.contacts, method="analytic")
+    with pytest.raises(poise.InputError, match="same LazyBoundary"):
+        poise.Region("bounded", a, compact.outer.copy(), compact.contacts, method="analytic")
+    same = poise.Region("bounded", a, a, compact.contacts, method="analytic")
+    assert same.inner is compact.inner and same.outer is compact.outer

@@ -215,7 +215,8 @@ class Region:
             arr = np.array(arr, dtype=float).reshape(-1, 2) if len(arr) else np.zeros((0, 2))
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
-        if isinstance(self.__dict__["_inner"], LazyBoundary) is not isinstance(self.__dict__["_outer"], LazyBoundary):
+        lazy = [isinstance(self.__dict__[key], LazyBoundary) for key in ("_inner", "_outer")]
+        if any(lazy) and not (all(lazy) and self.__dict__["_inner"] is self.__dict__["_outer"]):
             raise InputError("inner and outer must both be arrays, or both the same LazyBoundary")
         if self.box is not None:
             box = np.array(self.box, dtype=float)
