@@ -2,10 +2,14 @@
 (_stacked.LazyBoundary) against garbage collection and threads, and the Region constructor's
 checks of what it is given."""
 
+import copyreg
 import gc
+import io
+import pickle
 import threading
 import weakref
 
+import numpy as np
 import pytest
 
 import poise
@@ -80,3 +84,34 @@ def test_the_constructor_refuses_two_different_compact_boundaries(compact):
         poise.Region("bounded", a, compact.outer.copy(), compact.contacts, method="analytic")
     same = poise.Region("bounded", a, a, compact.contacts, method="analytic")
     assert same.inner is compact.inner and same.outer is compact.outer
+
+
+class _OldPickler(pickle.Pickler):
+    """Pickles regions as the previous release did: ``inner`` / ``outer`` in the Region's state
+    and ``body`` among BoundaryPieces' attributes (both are properties now)."""
+
+    def reducer_override(self, obj):
+        if isinstance(obj, _stacked.BoundaryPieces):
+            names = tuple("body" if a == "_body" else a for a in obj.__slots__)
+            return (_stacked._rebuild, (_stacked.BoundaryPieces, names, tuple(getattr(obj, a) for a in names)))
+        if isinstance(obj, poise.Region):
+            state = {("inner" if k == "_inner" else "outer" if k == "_outer" else k): v for k, v in obj.__dict__.items()}
+            state["inner"], state["outer"] = obj.inner, obj.outer
+            return (copyreg.__newobj__, (poise.Region,), state)
+        return NotImplemented
+
+
+def test_regions_pickled_by_the_previous_release_load():
+    c = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0.2]], [[0, 0, 1], [0, 0, 1], [0, 0.3, 1]], mu=0.5)
+    r = analytic_region(c, tol=1e-4)
+    buf = io.BytesIO()
+    _OldPickler(buf).dump(r)
+    assert b"_body" not in buf.getvalue() and b"_inner" not in buf.getvalue()
+    back = pickle.loads(buf.getvalue())
+    np.testing.assert_array_equal(back.inner, r.inner)
+    np.testing.assert_array_equal(back.outer, r.outer)
+    assert back.pieces.body is back.inner  # still stored once
+    assert [p.type for p in back.pieces] == [p.type for p in r.pieces]
+    for a, b in zip(back.pieces, r.pieces):
+        np.testing.assert_array_equal(a.points, b.points)
+        np.testing.assert_array_equal(a.forces, b.forces)

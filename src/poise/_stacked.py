@@ -128,7 +128,10 @@ def _rebuild(cls, names, values):
     """Unpickle a stacked sequence without copying: the arrays are the unpickler's own (shared
     arrays, such as a region's ``inner`` and its pieces' ``body``, stay one array)."""
     obj = object.__new__(cls)
+    slots = cls.__slots__
     for name, value in zip(names, values):
+        if name not in slots and "_" + name in slots:  # (pickled before it became a property: ``body``)
+            name = "_" + name
         if isinstance(value, tuple):
             for v in value:
                 for w in v if isinstance(v, tuple) else (v,):
