@@ -115,3 +115,27 @@ def test_regions_pickled_by_the_previous_release_load():
     for a, b in zip(back.pieces, r.pieces):
         np.testing.assert_array_equal(a.points, b.points)
         np.testing.assert_array_equal(a.forces, b.forces)
+
+
+@pytest.mark.parametrize("bad", [np.zeros((4, 3)), np.zeros((3, 3)), [[0, 0], [1, 0], [0, np.nan]], [[0, 0], [1]],
+                                 [["a", "b"]], np.zeros((2, 2, 2))])
+@pytest.mark.parametrize("name", ["inner", "outer", "unbounded_directions"])
+def test_the_constructor_refuses_polygons_that_are_not_points(name, bad):
+    """A polygon of the wrong shape was reshaped into one silently ((4, 3) -> (6, 2)) or failed
+    deep inside numpy; NaN vertices gave NaN areas."""
+    c = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, mu=0.5)
+    tri = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+    kw = {"inner": tri, "outer": tri, "unbounded_directions": np.zeros((0, 2))}
+    kw[name] = bad
+    with pytest.raises(poise.InputError, match=name):
+        poise.Region("bounded", kw["inner"], kw["outer"], c, unbounded_directions=kw["unbounded_directions"])
+
+
+def test_the_constructor_keeps_the_polygons_it_accepts():
+    c = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, mu=0.5)
+    tri = [[0, 0], [1, 0], [0, 1]]
+    r = poise.Region("bounded", tri, np.array(tri, dtype=float), c, unbounded_directions=[])
+    assert r.inner.shape == r.outer.shape == (3, 2) and r.unbounded_directions.shape == (0, 2)
+    assert r.area == pytest.approx(0.5, rel=1e-15)
+    point = poise.Region("degenerate", [0.2, 0.3], [0.2, 0.3], c)  # one point as a flat pair
+    np.testing.assert_array_equal(point.inner, [[0.2, 0.3]])

@@ -210,11 +210,9 @@ class Region:
             arr = self.__dict__["_" + name] if name != "unbounded_directions" else self.unbounded_directions
             if isinstance(arr, LazyBoundary):  # an analytic region's compact boundary: rebuilt on access
                 continue
-            if _frozen_xy(arr):  # read-only and its own memory: kept as it is (the analytic route)
+            if _frozen_xy(arr) and np.isfinite(arr).all():  # read-only, its own memory: kept (the analytic route)
                 continue
-            arr = np.array(arr, dtype=float).reshape(-1, 2) if len(arr) else np.zeros((0, 2))
-            arr.setflags(write=False)
-            object.__setattr__(self, name, arr)
+            object.__setattr__(self, name, _xy_array(name, arr))
         lazy = [isinstance(self.__dict__[key], LazyBoundary) for key in ("_inner", "_outer")]
         if any(lazy) and not (all(lazy) and self.__dict__["_inner"] is self.__dict__["_outer"]):
             raise InputError("inner and outer must both be arrays, or both the same LazyBoundary")
@@ -477,6 +475,28 @@ def _get_pieces(self) -> BoundaryPieces:
 
 def _set_pieces(self, value) -> None:
     self.__dict__["_pieces"] = value
+
+
+def _xy_array(name: str, value) -> np.ndarray:
+    """``value`` as a read-only float array of shape (n, 2) (a flat pair is one point), or an
+    InputError naming the field."""
+    from .errors import InputError
+
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be finite numbers of shape (n, 2), got {value!r}") from None
+    if arr.size == 0:
+        arr = np.zeros((0, 2))
+    elif arr.shape == (2,):
+        arr = arr.reshape(1, 2)
+    elif arr.ndim != 2 or arr.shape[1] != 2:
+        raise InputError(f"{name} must have shape (n, 2) (x, y per row), got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise InputError(f"{name} must be finite numbers, got non-finite values in rows "
+                         f"{np.flatnonzero(~np.isfinite(arr).all(axis=1)).tolist()[:5]}")
+    arr.setflags(write=False)
+    return arr
 
 
 def _polygon_property(name: str, doc: str):
