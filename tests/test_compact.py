@@ -194,8 +194,15 @@ def test_interpolation_is_exact_on_cubics():
         return np.stack([np.polyval(coef[:, j], t) for j in range(2)], axis=1)
     t = np.linspace(tn[0], tn[-1], 101)
     np.testing.assert_allclose(_compact.interpolate(tn, f(tn), t), f(t), rtol=0, atol=1e-11)
-    # two nodes: the chord
-    np.testing.assert_allclose(_compact.interpolate(tn[[0, -1]], f(tn[[0, -1]]), tn[[0, -1]]), f(tn[[0, -1]]))
+    # two nodes: the chord, between them too (at the nodes alone any weights summing to 1 pass)
+    ends = tn[[0, -1]]
+    w = (t - ends[0]) / (ends[1] - ends[0])
+    chord = (1 - w)[:, None] * f(ends[:1]) + w[:, None] * f(ends[1:])
+    np.testing.assert_allclose(_compact.interpolate(ends, f(ends), t), chord, rtol=0, atol=1e-12)
+    # three nodes: the parabola through them
+    three = tn[[0, 4, -1]]
+    par = np.stack([np.polyval(np.polyfit(three, f(three)[:, j], 2), t) for j in range(2)], axis=1)
+    np.testing.assert_allclose(_compact.interpolate(three, f(three), t), par, rtol=0, atol=1e-10)
 
 
 def test_wide_tripods_rebuild():
