@@ -7,7 +7,10 @@ on the arc's branch. The trace (:func:`._sss_trace.trace_arc`) chose the angles 
 ``y``; :func:`encode` keeps the angles, which the outer polygon needs anyway, and ``y`` at every
 :data:`STRIDE`-th point; :func:`decode` solves the same equations at the same angles from the
 cubic through those nodes, so the rebuilt points and forces are the traced ones to the solver's
-tolerance (``1e-13`` of the stance's size), not an approximation of them.
+tolerance, not an approximation of them: on 43 compact regions of random tame and wide tripods at
+tol 1e-7 the support values ``d . x`` agreed to ``3e-13`` of the stance's size in the median and
+``3e-12`` at worst, the points to ``8e-13`` and ``4e-11`` (along the boundary a support point is
+ill-conditioned where the curvature is small; tests/test_compact.py allows 1e-11 and 1e-8).
 
 Per point this keeps 8 bytes (the angle) plus a node's 32 bytes every 16 points or so, against 56
 bytes for the point, the outer polygon's vertex and the three cone angles of its forces.
