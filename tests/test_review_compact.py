@@ -139,3 +139,39 @@ def test_the_constructor_keeps_the_polygons_it_accepts():
     assert r.area == pytest.approx(0.5, rel=1e-15)
     point = poise.Region("degenerate", [0.2, 0.3], [0.2, 0.3], c)  # one point as a flat pair
     np.testing.assert_array_equal(point.inner, [[0.2, 0.3]])
+
+
+def test_threads_reading_compact_regions_get_their_own_boundaries(monkeypatch):
+    """Dask runs tasks in threads: with a cache of two and four regions read by four threads,
+    every read rebuilds or finds the region's own boundary (never another region's)."""
+    from poise.testing import random_tame_tripod
+
+    rng = np.random.default_rng(3)
+    regions = []
+    while len(regions) < 4:
+        r = analytic_region(random_tame_tripod(rng, size=0.3), tol=1e-5)
+        if _lazy(r) is not None:
+            regions.append((r, r.inner.copy(), len(r.outer)))
+    monkeypatch.setattr(_stacked, "CACHE_SIZE", 2)
+    _stacked._CACHE.clear()
+    wrong, errors = [], []
+
+    def read(i):
+        try:
+            for step in range(12):
+                r, inner, n_outer = regions[(i + step) % len(regions)]
+                got = r.inner
+                if got.shape != inner.shape or np.abs(got - inner).max() > 1e-8 * r.contacts.scale:
+                    wrong.append((i, step))
+                if len(r.outer) != n_outer or r.pieces.body.shape != inner.shape:
+                    wrong.append((i, step, "outer/body"))
+        except Exception as e:  # noqa: BLE001 (reported below)
+            errors.append(repr(e))
+
+    threads = [threading.Thread(target=read, args=(i,)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=120)
+    assert not errors and not wrong
+    assert len(_stacked._CACHE) <= 2
