@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import poise
+from poise import _stacked
 from poise.region import FORCE_TOL, BoundaryPiece, BoundaryPieces, Region, SupportPoint, SupportPoints
 
 #: The size the issue asks for a tame tripod's region at tol 1e-6 [bytes].
@@ -80,8 +81,6 @@ def test_support_points_rebuild_what_was_given(stances):
 
 
 def test_pickle_round_trip_and_read_only(paper):
-    from poise import _stacked
-
     for c in (paper, poise.scene("quadruped-rough"), poise.scene("chimney")):
         r = poise.region(c, tol=1e-6)
         back = pickle.loads(pickle.dumps(r))
@@ -156,8 +155,8 @@ def test_compiled_sss_encoder_matches_numpy(paper, tame_tripods, monkeypatch):
     for c in [paper] + tame_tripods[:8]:
         r = poise.region(c, tol=1e-6)
         for p in r.pieces:
-            if p.type != "SSS" or not (p.motion["slide"] == [0, 1, 2]):
-                continue
+            if p.type != "SSS" or not (p.motion["slide"] == [0, 1, 2]) or len(p.points) <= _stacked._SHORT:
+                continue  # (pieces of at most _SHORT points keep their forces as they are: "full")
             f = np.array(p.forces)
             code, (phi, rows, kept) = region_module._encode_forces(f, c, True)
             with monkeypatch.context() as mp:
