@@ -175,3 +175,28 @@ def test_threads_reading_compact_regions_get_their_own_boundaries(monkeypatch):
         t.join(timeout=120)
     assert not errors and not wrong
     assert len(_stacked._CACHE) <= 2
+
+
+def test_copies_of_a_compact_region_keep_one_boundary(compact):
+    """dataclasses.replace gives plain arrays (the traced ones, from the cache); copy.copy shares the
+    compact boundary; copy.deepcopy gets its own, rebuilt to the trace's tolerance. In each, inner,
+    outer and the pieces' points stay one boundary."""
+    import copy
+    import dataclasses
+
+    inner, outer = compact.inner.copy(), compact.outer.copy()
+    scale = compact.contacts.scale
+    plain = dataclasses.replace(compact)
+    assert _lazy(plain) is None
+    np.testing.assert_array_equal(plain.inner, inner)
+    np.testing.assert_array_equal(plain.outer, outer)
+    shallow = copy.copy(compact)
+    assert _lazy(shallow) is _lazy(compact) and shallow.pieces.body is shallow.inner
+    deep = copy.deepcopy(compact)
+    assert _lazy(deep) is not None and _lazy(deep) is not _lazy(compact)
+    assert deep.__dict__["_outer"] is _lazy(deep) and deep.pieces.body is deep.inner
+    np.testing.assert_allclose(deep.inner, inner, rtol=0, atol=1e-8 * scale)
+    assert deep.outer.shape == outer.shape
+    for r in (plain, shallow, deep):
+        pts = np.vstack([p.points[:-1] for p in r.pieces])
+        np.testing.assert_array_equal(pts, r.inner)
