@@ -200,3 +200,27 @@ def test_copies_of_a_compact_region_keep_one_boundary(compact):
     for r in (plain, shallow, deep):
         pts = np.vstack([p.points[:-1] for p in r.pieces])
         np.testing.assert_array_equal(pts, r.inner)
+
+
+def test_rebuilt_regions_keep_their_certificates():
+    """After a rebuild (cache emptied, and after pickling) every inner vertex passes the exact
+    point test, and points 1e-7 of the stance's size beyond the outer polygon's vertices fail it (100 times the point
+    test's feasibility tolerance, FEASIBILITY_TOL = 1e-9: closer, it cannot tell)."""
+    from poise.testing import random_tame_tripod
+
+    rng = np.random.default_rng(41)
+    stances = [poise.scene("paper-experiment")] + [random_tame_tripod(rng, size=0.3) for _ in range(6)]
+    checked = 0
+    for c in stances:
+        r = analytic_region(c, tol=1e-6)
+        if _lazy(r) is None:
+            continue
+        for region in (r, pickle.loads(pickle.dumps(r))):
+            _stacked._CACHE.clear()
+            inner, outer = region.inner, region.outer
+            assert np.asarray(poise.equilibrium(c, inner).feasible).all()
+            centre = inner.mean(axis=0)
+            push = (outer - centre) / np.linalg.norm(outer - centre, axis=1, keepdims=True)
+            assert not np.asarray(poise.equilibrium(c, outer + 1e-7 * c.scale * push).feasible).any()
+        checked += 1
+    assert checked >= 3
