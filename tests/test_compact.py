@@ -185,6 +185,13 @@ def test_a_point_newton_misses_is_found_from_its_neighbour(compact_regions, monk
         _ = r.inner
 
 
+def test_nodes_are_every_stride_th_point_and_the_last():
+    for n in range(2, 120):
+        nodes = _compact.encode(n)
+        want = sorted(set(range(0, n, _compact.STRIDE)) | {n - 1})
+        assert nodes.tolist() == want, n
+
+
 def test_interpolation_is_exact_on_cubics():
     rng = np.random.default_rng(8)
     tn = np.sort(rng.uniform(0, 3, 9))

@@ -4,8 +4,8 @@ their outward-normal angles only, with the dual states of a few nodes, and rebui
 Every point of an SSS arc is the support point of the region in the direction ``theta`` of its
 outward normal: the solution ``y(theta)`` of the four SSS dual equations (:mod:`.sss`, eq. 9-14)
 on the arc's branch. The trace (:func:`._sss_trace.trace_arc`) chose the angles and solved for
-``y``; :func:`encode` keeps the angles, which the outer polygon needs anyway, and ``y`` at every
-:data:`STRIDE`-th point; :func:`decode` solves the same equations at the same angles from the
+``y``; the arc keeps the angles, which the outer polygon needs anyway, and ``y`` at the nodes
+:func:`encode` picks (every :data:`STRIDE`-th point); :func:`decode` solves the same equations at the same angles from the
 cubic through those nodes, so the rebuilt points and forces are the traced ones to the solver's
 tolerance, not an approximation of them: on 43 compact regions of random tame and wide tripods at
 tol 1e-7 the support values ``d . x`` agreed to ``3e-13`` of the stance's size in the median and
@@ -59,8 +59,9 @@ def interpolate(tn: np.ndarray, yn: np.ndarray, t: np.ndarray) -> np.ndarray:
     return out
 
 
-def encode(T: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """The nodes kept of an arc's states: every :data:`STRIDE`-th point and the last.
+def encode(n: int) -> np.ndarray:
+    """The nodes kept of an arc of ``n`` points: every :data:`STRIDE`-th point and the last (their
+    states are what the arc keeps, with every point's angle).
 
     Their cubic guesses every other point's state to about ``1e-6`` in the median and ``1e-2`` at
     worst (measured on 244 arcs of 400 random tame and wide tripods at tol 1e-7, 275,000 points),
@@ -70,16 +71,14 @@ def encode(T: np.ndarray, Y: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    T : ndarray, shape (n,)
-        The arc's outward-normal angles, increasing [rad].
-    Y : ndarray, shape (n, 4)
-        Their SSS dual states.
+    n : int
+        The arc's number of points (both ends included), at least 2.
 
     Returns
     -------
     ndarray of int32, shape (m,)
+        Increasing indices ``0, STRIDE, 2 STRIDE, ..., n - 1``.
     """
-    n = len(T)
     nodes = np.arange(0, n + STRIDE - 1, STRIDE, dtype=np.int32)
     nodes[-1] = n - 1
     return nodes

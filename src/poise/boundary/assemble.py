@@ -537,7 +537,7 @@ def _region_of(contacts: Contacts, res, tol: float) -> Region:
     interior = np.zeros(len(all_pts), dtype=bool)
     for j, (q, th, Y) in enumerate(res):
         if Y is not None and len(th) > 2 * _compact.STRIDE:  # a long traced SSS arc: compact
-            nodes = _compact.encode(th, Y)
+            nodes = _compact.encode(len(th))
             arcs.append((j, nodes, Y[nodes], q.forces[[0, -1]]))
             interior[first[j] + 1 : first[j] + npts[j] - 1] = True
             code, enc = "arc", None
