@@ -155,6 +155,9 @@ def contains(poly: np.ndarray, points: np.ndarray, tol: float = 0.0) -> np.ndarr
     if m < 3:
         # a point or a segment: distance test
         return (segment_distance(poly, pts) <= tol).reshape(out_shape)
+    idx = convex_order(poly)  # a rounding-level reflex vertex would turn the fan's wedges
+    if len(idx) < m:
+        poly, m = poly[idx], len(idx)
     if tol > 0:
         a, b = halfplanes(poly)
         # A widened polygon: exact for the halfplane form; only used with small m in practice.
@@ -375,6 +378,50 @@ def edge_keep_mask(poly: np.ndarray, box, eps: float) -> np.ndarray:
     return keep
 
 
+def convex_order(poly: np.ndarray) -> np.ndarray:
+    """Indices of the vertices of a counter-clockwise polygon that is convex up to rounding,
+    without the vertices that turn the wrong way (reflex in floating point) or repeat their
+    predecessor exactly, shape (m',), increasing.
+
+    Far from the origin a numeric polygon can repeat a vertex a hair apart and a few ulps inside
+    its neighbours' line: that edge is picometres long and turns degrees the wrong way, and its
+    line cuts the polygon (margins wrong by a fraction of the region's size). Without those
+    vertices the polygon is convex, a superset of the given one by the dents' depth (rounding),
+    and every edge's line supports it. Turns are computed relative to the vertices' mean, where
+    the differences of neighbouring vertices are exact. Nothing is dropped below 3 vertices.
+    """
+    m = len(poly)
+    idx = np.arange(m)
+    if m < 4:
+        return idx
+    P = poly - poly.mean(axis=0)
+    for _ in range(m):
+        Q = P[idx]
+        e = roll1(Q, -1) - Q  # edge leaving each vertex
+        ep = roll1(e, 1)  # edge arriving at it
+        turn = ep[:, 0] * e[:, 1] - ep[:, 1] * e[:, 0]
+        bad = (turn < 0) | ~ep.any(axis=1)
+        if not bad.any():
+            break
+        drop = bad & ~roll1(bad, 1)  # never two neighbours at once: each removal changes the next turn
+        if not drop.any():
+            drop = bad & (np.arange(len(bad)) == int(np.argmax(bad)))
+        if len(idx) - int(drop.sum()) < 3:
+            break
+        idx = idx[~drop]
+    return idx
+
+
+def _merge_keep(keep: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Per-edge flags of the polygon on the vertices ``idx`` (increasing): an edge
+    ``idx[i] -> idx[i + 1]`` replaces the original edges between them and is kept if one is."""
+    keep = np.asarray(keep, dtype=bool)
+    if len(idx) == len(keep):
+        return keep
+    rolled = np.roll(keep, -int(idx[0]))
+    return np.logical_or.reduceat(rolled, idx - idx[0])
+
+
 def signed_distance(poly: np.ndarray, pts: np.ndarray, *, keep=None, chunk: int = 2048) -> np.ndarray:
     """Signed distance from each point to the boundary of a convex polygon, positive inside [m].
 
@@ -391,6 +438,11 @@ def signed_distance(poly: np.ndarray, pts: np.ndarray, *, keep=None, chunk: int 
         return np.full(len(pts), -np.inf)
     if m < 3:
         return -segment_distance(poly, pts)
+    idx = convex_order(poly)  # rounding-level reflex vertices dropped: every edge's line supports
+    if len(idx) < m:
+        poly = poly[idx]
+        if keep is not None:
+            keep = _merge_keep(keep, idx)
     o = poly.mean(axis=0)  # work relative to the polygon: far from the origin a . p - b cancels
     P = poly - o
     Q = pts - o

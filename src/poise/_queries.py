@@ -228,6 +228,8 @@ def center(region) -> Center:
         up = 0.0 if len(outer) < 3 or abs(_polygon.area(outer)) == 0 else _chebyshev(outer)[2]
         return Center(np.array(xy, dtype=float), 0.0, float(up))
     box = region.box if region.status == "unbounded" else None
+    # rounding-level reflex vertices dropped (see _polygon.convex_order): their lines cut the polygon
+    inner, outer = inner[_polygon.convex_order(inner)], outer[_polygon.convex_order(outer)]
     keep_inner = _keep(region, inner)
     if keep_inner is None and _short_edges(inner):
         # rounding-level edges have rounding-set normals whose lines cut into the polygon (see
