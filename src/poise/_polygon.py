@@ -144,11 +144,20 @@ def halfplanes(poly: np.ndarray):
 def contains(poly: np.ndarray, points: np.ndarray, tol: float = 0.0) -> np.ndarray:
     """Which points lie in a convex polygon (boundary included, widened by ``tol`` [m]).
 
+    Raises :class:`poise.InputError` for points with NaN or inf coordinates.
+
     Vectorized with a binary search on the fan around the first vertex: ``O(n log m)``.
     """
     pts = np.asarray(points, dtype=float)
     out_shape = pts.shape[:-1]
     pts = pts.reshape(-1, 2)
+    bad = ~np.isfinite(pts).all(axis=1)
+    if bad.any():  # NaN compares False everywhere: it would read as "outside", silently
+        from .errors import InputError
+
+        j = int(np.flatnonzero(bad)[0])
+        raise InputError(f"points must be finite numbers [m]: point {j} is {pts[j].tolist()} "
+                         f"({int(bad.sum())} of {len(pts)} have NaN or inf)")
     m = len(poly)
     if m == 0:
         return np.zeros(out_shape, dtype=bool)

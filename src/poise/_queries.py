@@ -28,7 +28,13 @@ def _points(points) -> tuple[np.ndarray, tuple]:
         raise InputError(f"points must be numbers with shape (..., 2), got {points!r}") from None
     if pts.shape[-1:] != (2,):
         raise InputError(f"points must have shape (..., 2), got {pts.shape}")
-    return pts.reshape(-1, 2), pts.shape[:-1]
+    flat = pts.reshape(-1, 2)
+    bad = ~np.isfinite(flat).all(axis=1)
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        raise InputError(f"points must be finite numbers [m]: point {j} is {flat[j].tolist()} "
+                         f"({int(bad.sum())} of {len(flat)} have NaN or inf)")
+    return flat, pts.shape[:-1]
 
 
 def _eps(region) -> float:

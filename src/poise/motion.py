@@ -176,6 +176,33 @@ def _active_from(contacts: Contacts, forces: np.ndarray):
             "slide": sorted(int(i) for i in slide)}
 
 
+def _floats(name: str, value, text: str) -> np.ndarray:
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be numbers of shape {text}, got {value!r}") from None
+
+
+def _indices(active, k: int) -> dict:
+    """An active set ``{"lift": [...], ...}`` with each entry a list of contact indices."""
+    from collections.abc import Mapping
+
+    if not isinstance(active, Mapping):
+        raise InputError(f'active must be a dict {{"lift": [...], "roll": [...], "slide": [...]}} of contact '
+                         f"indices, got {type(active).__name__}")
+    out = {}
+    for key, val in active.items():
+        try:
+            vals = list(np.atleast_1d(np.asarray(val)).ravel()) if not isinstance(val, (str, bytes)) else None
+        except (TypeError, ValueError):
+            vals = None
+        if vals is None or not all(isinstance(i, (int, np.integer)) or (isinstance(i, (float, np.floating))
+                                                                        and float(i).is_integer()) for i in vals):
+            raise InputError(f"active[{key!r}] must be a list of contact indices 0..{k - 1}, got {val!r}")
+        out[key] = [int(i) for i in vals]
+    return out
+
+
 def _resolve(contacts, at, xy, forces, active, direction):
     """(forces (k, 3), active set, outward normal (2,) or None) from the ``at`` argument."""
     from .region import BoundaryPiece, SupportPoint
@@ -189,7 +216,7 @@ def _resolve(contacts, at, xy, forces, active, direction):
     elif isinstance(at, BoundaryPiece):
         if xy is None:
             raise InputError("a BoundaryPiece needs xy=: the boundary point (2,) [m] at which to take its forces")
-        p = np.asarray(xy, dtype=float)
+        p = _floats("xy", xy, "(2,) [m]")
         if p.shape != (2,) or not np.isfinite(p).all():
             raise InputError(f"xy must be a finite point of shape (2,), got {xy!r}")
         pts = np.asarray(at.points, dtype=float)
@@ -209,12 +236,14 @@ def _resolve(contacts, at, xy, forces, active, direction):
     else:
         if forces is None and at is None:
             raise InputError("give a SupportPoint, a BoundaryPiece with xy=, or forces= (k, 3)")
-        f = np.asarray(at if forces is None else forces, dtype=float)
+        f = _floats("forces" if forces is not None else "at (witness forces)", at if forces is None else forces,
+                    f"({contacts.k}, 3)")
         act = None
         d = None
     if f.shape != (contacts.k, 3) or not np.isfinite(f).all():
         raise InputError(f"forces must be finite with shape ({contacts.k}, 3), got shape {np.shape(f)}")
     if active is not None:
+        active = _indices(active, contacts.k)
         act = {key: sorted(int(i) for i in active.get(key, [])) for key in ("lift", "roll", "slide")}
         # a "stay"/"stick" key (the simulator's or SupportPoint's name) counts as rolling
         act["roll"] = sorted(set(act["roll"]) | {int(i) for key in ("stay", "stick") for i in active.get(key, [])})
@@ -226,7 +255,7 @@ def _resolve(contacts, at, xy, forces, active, direction):
             f"the active set must name each of the {contacts.k} contacts exactly once (lift, roll, slide), got {act!r}"
         )
     if direction is not None:
-        d = np.asarray(direction, dtype=float)
+        d = _floats("direction", direction, "(2,)")
     if d is not None:
         if d.shape != (2,) or not np.isfinite(d).all() or np.linalg.norm(d) == 0:
             given = direction if direction is not None else f"{d.tolist()} (the support point's direction)"
