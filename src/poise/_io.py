@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import stat
 import sys
 import tempfile
 from pathlib import Path
@@ -25,7 +26,7 @@ def check_output_path(path, *, force: bool = False, inputs=()) -> Path:
             pass
     if out.is_dir():
         raise InputError(f"{str(out)!r} is a folder; give a file name")
-    if out.exists() and not force:
+    if out.exists() and not force and not _is_stream(out):
         raise InputError(f"{str(out)!r} already exists; choose another name or pass --force to replace it")
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
@@ -53,10 +54,39 @@ def check_outputs(outputs: dict, *, force: bool, inputs=()) -> None:
         check_output_path(path, force=force, inputs=inputs)
 
 
+def _is_stream(path: Path) -> bool:
+    """Whether ``path`` exists and is not a regular file or a folder: a FIFO, a device
+    (``/dev/stdout``, ``/dev/null``) or a socket. Writing goes into it; nothing stored is replaced."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
+def _cannot_write(path, exc: OSError) -> InputError:
+    return InputError(f"cannot write {str(path)!r}: {exc.strerror or exc}; choose another place")
+
+
 def write_text_atomic(path, text: str) -> None:
-    """Write a whole file or nothing: a temporary file in the same folder, then a rename."""
+    """Write a whole file or nothing: a temporary file in the same folder, then a rename.
+
+    A FIFO or a device that exists (``/dev/stdout``, a named pipe) is written into directly: a
+    rename would replace it by a regular file. A place where nothing can be written raises
+    :class:`poise.InputError` naming the path.
+    """
     out = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent if str(out.parent) else ".")
+    if _is_stream(out):
+        try:
+            with open(out, "w") as fh:
+                fh.write(text)
+        except OSError as exc:
+            raise _cannot_write(out, exc) from None
+        return
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent if str(out.parent) else ".")
+    except OSError as exc:
+        raise _cannot_write(out, exc) from None
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
@@ -65,11 +95,13 @@ def write_text_atomic(path, text: str) -> None:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, out)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except OSError:
             pass
+        if isinstance(exc, OSError):
+            raise _cannot_write(out, exc) from None
         raise
 
 

@@ -46,6 +46,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _stdout_failed() -> bool:
+    """Whether stdout cannot take more output; if so, it is pointed at the null device so that the
+    interpreter's final flush does not fail again."""
+    import os
+
+    try:
+        sys.stdout.flush()
+        return False
+    except OSError:
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, AttributeError):
+            pass
+        return True
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -72,6 +90,10 @@ def main(argv=None) -> int:
         print(f"poise {args.command}: interrupted", file=sys.stderr)
         return 1
     except BrokenPipeError:
+        return 1
+    except OSError as exc:  # the environment, not a bug: a full disk or stdout, a place that cannot be written
+        where = f"{str(exc.filename)!r}: " if exc.filename else ("stdout: " if _stdout_failed() else "")
+        print(f"poise {args.command}: failed: {where}{exc.strerror or exc}", file=sys.stderr)
         return 1
     except Exception as exc:  # a bug: say so in one line, keep the details for a report
         print(
