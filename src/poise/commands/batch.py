@@ -202,7 +202,7 @@ class _Source:
         if self.files is not None:
             for index, p in enumerate(self.files):
                 try:
-                    text = p.read_text(encoding="utf-8")
+                    text = p.read_text(encoding="utf-8-sig")  # a byte order mark is dropped
                     yield index, _SCENE_SUFFIXES[p.suffix.lower()], text, str(p)
                 except (OSError, UnicodeDecodeError) as exc:
                     yield index, "bad", f"an unreadable file {str(p)!r} ({exc})", str(p)
@@ -214,7 +214,7 @@ class _Source:
                     continue
                 where = f"{self.path}:{lineno}"
                 try:
-                    yield index, "json", raw.decode("utf-8"), where
+                    yield index, "json", raw.decode("utf-8-sig" if lineno == 1 else "utf-8"), where
                 except UnicodeDecodeError as exc:
                     yield index, "bad", f"a line that is not UTF-8 (byte {exc.start})", where
                 index += 1

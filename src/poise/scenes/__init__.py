@@ -159,7 +159,7 @@ def load_scene(path) -> Contacts:
     if suffix not in (".json", ".yaml", ".yml"):
         raise InputError(f"{path}: a scene file must end in .json, .yaml or .yml, got {suffix!r}")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a byte order mark (Windows editors) is dropped
     except UnicodeDecodeError as exc:
         raise InputError(f"{path}: not UTF-8 text (byte {exc.start}); save the scene as UTF-8") from None
     except OSError as exc:
@@ -169,6 +169,9 @@ def load_scene(path) -> Contacts:
             data = json.loads(text, object_pairs_hook=_no_duplicates(path))
         except json.JSONDecodeError as exc:
             raise InputError(f"{path}: not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
+        except RecursionError:
+            raise InputError(f"{path}: nested too deep to read (lists or objects inside each other beyond the "
+                             "parser's recursion limit); a scene is a few levels deep") from None
     else:
         import yaml
 
@@ -179,6 +182,9 @@ def load_scene(path) -> Contacts:
             raise InputError(f"{path}: not valid YAML: {exc.problem or exc.context}{where}") from None
         except yaml.YAMLError as exc:
             raise InputError(f"{path}: not valid YAML: {str(exc).splitlines()[0]}") from None
+        except RecursionError:
+            raise InputError(f"{path}: nested too deep to read (lists or mappings inside each other beyond the "
+                             "parser's recursion limit); a scene is a few levels deep") from None
     return parse_scene(data, source=str(path), base_dir=path.parent)
 
 
