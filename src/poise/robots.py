@@ -277,6 +277,13 @@ def stance(robot, q, feet, terrain=None, *, mu, normals=None, soles=None, max_of
         Pinocchio or example-robot-data missing (``pip install poise[robots]``).
     """
     pin = _pinocchio()
+    if max_offset is not None:
+        try:
+            max_offset = float(max_offset)
+        except (TypeError, ValueError):
+            raise InputError(f"max_offset must be a length >= 0 [m] or None, got {max_offset!r}") from None
+        if not max_offset >= 0:  # NaN too: it would compare False with every offset
+            raise InputError(f"max_offset must be a length >= 0 [m] or None, got {max_offset!r}")
     rob = load_robot(robot)
     qv = rob.configuration(q)
     if isinstance(feet, str):
@@ -302,6 +309,9 @@ def stance(robot, q, feet, terrain=None, *, mu, normals=None, soles=None, max_of
     data = model.createData()
     pin.framesForwardKinematics(model, data, qv)
     com = np.array(pin.centerOfMass(model, data, qv), dtype=float)
+    if not np.isfinite(com).all() or not rob.mass > 0:
+        raise InputError(f"robot {rob.name!r} has no mass (total {rob.mass:g} kg): its centre of mass is undefined; "
+                         "give its links <inertial> elements")
     positions = np.array([data.oMf[i].translation for i in ids], dtype=float)
     frames = np.array([data.oMf[i].rotation for i in ids], dtype=float)
 
