@@ -102,3 +102,35 @@ def test_margin_bounds_of_a_far_stance_bracket_the_same_stance_at_the_origin(see
     assert (lo1 <= up1).all()
     assert (up1 - lo1 <= r1.hausdorff + rnd).all()
     assert (lo1 <= up0 + rnd).all() and (lo0 <= up1 + rnd).all()
+
+
+def _ellipse_with_dense_arcs(a, b, centre):
+    """A polygon on the ellipse with semi-axes a, b [m]: vertices 1 cm apart on the arcs about the
+    minor axis's ends (|angle - 90 deg| < 45 deg) and 50 cm apart elsewhere."""
+    ts, t = [], 0.0
+    while t < 2 * np.pi:
+        ts.append(t)
+        step = 0.01 if np.pi / 4 < t % np.pi < 3 * np.pi / 4 else 0.5
+        t += step / np.hypot(a * np.sin(t), b * np.cos(t))
+    t = np.array(ts)
+    return np.column_stack([a * np.cos(t), b * np.sin(t)]) + centre
+
+
+@pytest.mark.parametrize("centre", [(0.0, 0.0), (-19717.7, -77172.3)])
+def test_center_far_from_the_origin_is_the_deepest_point(centre):
+    # Far out every edge is "short" next to the coordinates (1e-6 of 7.7e4 m is 7.7 cm), and the
+    # centre's LP used to run on the polygon without the vertices after short edges: the 1 cm arcs
+    # about the minor axis became chords, and the radius came out 5.64 m where the ellipse's centre
+    # has a margin of 8 m (seen as 6.27 m against 7.36 m on a numeric region 7.7e4 m out).
+    a, b = 23.0, 8.0
+    poly = _ellipse_with_dense_arcs(a, b, np.array(centre))
+    r = _region(poly, centre)
+    xy, radius = r.center()
+    # the deepest point is the ellipse's centre (symmetry), where the margin is the polygon's distance
+    # to the minor axis's ends: b less the sagitta of a 1 cm chord (< 1e-6 m)
+    m_centre = float(_segment_signed(poly, np.array([centre]))[0])
+    assert b - 1e-6 <= m_centre <= b
+    tol = 1e-9 * a + 1e3 * np.finfo(float).eps * float(np.abs(poly).max())
+    assert radius >= m_centre - tol
+    assert abs(radius - float(_segment_signed(poly, xy[None])[0])) <= tol
+    assert r.center().radius_upper <= b + tol  # the outer polygon is the same: its bound is as tight

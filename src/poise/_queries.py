@@ -237,11 +237,9 @@ def center(region) -> Center:
     # rounding-level reflex vertices dropped (see _polygon.convex_order): their lines cut the polygon
     inner, outer = inner[_polygon.convex_order(inner)], outer[_polygon.convex_order(outer)]
     keep_inner = _keep(region, inner)
-    if keep_inner is None and _short_edges(inner):
-        # rounding-level edges have rounding-set normals whose lines cut into the polygon (see
-        # _signed): the LP runs on the polygon without those vertices, a subset of it, so the
-        # centre stays inside; its radius is then measured on the polygon itself
-        inner = _polygon.drop_repeats(inner, SHORT_EDGE * float(np.abs(inner).max()))
+    # (the polygons are convex in floating point now: every edge's line supports them, short or
+    # not. Dropping the vertices after short edges instead, as before, made far-out polygons,
+    # whose edges are all short next to their coordinates, lose whole arcs: radius 5.6 m of 8 m.)
     xy, _r, _up, status = _chebyshev(inner, keep=keep_inner, box=box)
     if status != "ok":
         return Center(xy, float("inf") if status == "unbounded" else -np.inf, float("inf"))
@@ -251,9 +249,6 @@ def center(region) -> Center:
     r = float(margin(region, xy))  # the centre's own margin: what it really has
     if len(outer) >= 3:
         keep_outer = _keep(region, outer)
-        if keep_outer is None and _short_edges(outer):  # drop those lines: a superset, the bound holds
-            length = np.linalg.norm(_polygon.roll1(outer, -1) - outer, axis=1)
-            keep_outer = length >= SHORT_EDGE * float(np.abs(outer).max())
         _xo, _ro, up, st = _chebyshev(outer, keep=keep_outer, box=box)
         up = float(up) if st == "ok" else float("inf")
     else:
