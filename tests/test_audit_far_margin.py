@@ -134,3 +134,13 @@ def test_center_far_from_the_origin_is_the_deepest_point(centre):
     assert radius >= m_centre - tol
     assert abs(radius - float(_segment_signed(poly, xy[None])[0])) <= tol
     assert r.center().radius_upper <= b + tol  # the outer polygon is the same: its bound is as tight
+
+
+def test_convex_order_keeps_clockwise_and_flat_polygons_whole():
+    from poise import _polygon
+
+    _clean, dented = _dented(np.array([5798.0, -12.0]))
+    assert len(_polygon.convex_order(dented)) == len(dented) - 1  # the reflex vertex goes
+    assert len(_polygon.convex_order(dented[::-1])) == len(dented)  # clockwise: untouched
+    flat = np.column_stack([np.linspace(0, 1, 6), np.zeros(6)])
+    assert len(_polygon.convex_order(flat)) == 6

@@ -397,11 +397,12 @@ def convex_order(poly: np.ndarray) -> np.ndarray:
     line cuts the polygon (margins wrong by a fraction of the region's size). Without those
     vertices the polygon is convex, a superset of the given one by the dents' depth (rounding),
     and every edge's line supports it. Turns are computed relative to the vertices' mean, where
-    the differences of neighbouring vertices are exact. Nothing is dropped below 3 vertices.
+    the differences of neighbouring vertices are exact. Nothing is dropped below 3 vertices, nor
+    from a polygon whose signed area is not positive (clockwise, or without area).
     """
     m = len(poly)
     idx = np.arange(m)
-    if m < 4:
+    if m < 4 or not area(poly) > 0:  # clockwise or without area: not a polygon this applies to
         return idx
     P = poly - poly.mean(axis=0)
     for _ in range(m):
