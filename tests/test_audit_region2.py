@@ -36,3 +36,32 @@ def test_region_of_a_vertically_stacked_pair_is_computed_and_certified():
     outer = r.outer + 1e-3 * (r.outer - centre)
     assert np.asarray(poise.equilibrium(c, inner).feasible).all()
     assert not np.asarray(poise.equilibrium(c, outer).feasible).any()
+
+
+def _square_with_half_its_pieces():
+    """The unit square's region with typed pieces along its bottom and right sides only (a traced
+    boundary can leave a stretch without a piece: 1.4 cm of a 5 cm numeric region was seen)."""
+    from poise.region import BoundaryPiece
+
+    c = poise.Contacts([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 0, 1]] * 4, 0.5)
+    poly = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    t = np.linspace(0, 1, 11)[:, None]
+    pieces = []
+    for a, b, lift in (([0, 0], [1, 0], [2, 3]), ([1, 0], [1, 1], [0, 3])):
+        pts = np.array(a) + t * (np.array(b) - np.array(a))
+        roll = [i for i in range(4) if i not in lift]
+        pieces.append(BoundaryPiece("two-contact", tuple(roll), {"lift": lift, "roll": roll, "slide": []}, {},
+                                    pts, np.zeros((len(pts), 4, 3))))
+    return poise.Region("bounded", poly, poly, c, pieces=tuple(pieces))
+
+
+def test_nearest_is_on_the_boundary_where_the_pieces_do_not_reach():
+    r = _square_with_half_its_pieces()
+    for p, q in (([0.3, 0.6], [0.0, 0.6]), ([-0.5, 0.5], [0.0, 0.5]), ([0.5, 1.2], [0.5, 1.0]), ([0.5, 0.1], [0.5, 0.0])):
+        n = r.nearest(p)
+        # the nearest boundary point, at the distance the margin says
+        assert np.allclose(n.point, q, atol=1e-12), (p, n.point)
+        assert abs(abs(n.margin) - np.linalg.norm(n.point - np.array(p))) <= 1e-12
+    # where a piece is nearest, its type and motion are reported as before
+    n = r.nearest([0.5, 0.1])
+    assert n.type == "two-contact" and n.piece == 0 and n.motion["lift"] == [2, 3]

@@ -159,6 +159,12 @@ def nearest(region, point) -> Nearest:
             q, seg, _t, d = _polygon.nearest_on_polyline(pts, p)
             if best is None or d < best[3]:
                 best = (q, j, seg, d, pts)
+        # the pieces lie within the polygons' Hausdorff distance of the inner boundary; a nearest
+        # piece point farther than that beyond |margin| means the pieces leave the nearest stretch
+        # of the boundary uncovered (a traced boundary can have a gap): then the polygon answers
+        slack = (region.hausdorff if np.isfinite(region.hausdorff) else 0.0) + 1e-9 * float(region.contacts.scale)
+        if best is not None and np.isfinite(m) and best[3] > abs(m) + slack:
+            best = None
         if best is not None:
             q, j, seg, _d, pts = best
             a, b = (pts[seg], pts[seg + 1]) if len(pts) > 1 else (pts[0], pts[0])
