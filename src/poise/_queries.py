@@ -28,7 +28,13 @@ def _points(points) -> tuple[np.ndarray, tuple]:
         raise InputError(f"points must be numbers with shape (..., 2), got {points!r}") from None
     if pts.shape[-1:] != (2,):
         raise InputError(f"points must have shape (..., 2), got {pts.shape}")
-    return pts.reshape(-1, 2), pts.shape[:-1]
+    flat = pts.reshape(-1, 2)
+    bad = ~np.isfinite(flat).all(axis=1)
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        raise InputError(f"points must be finite numbers [m]: point {j} is {flat[j].tolist()} "
+                         f"({int(bad.sum())} of {len(flat)} have NaN or inf)")
+    return flat, pts.shape[:-1]
 
 
 def _eps(region) -> float:
@@ -153,6 +159,12 @@ def nearest(region, point) -> Nearest:
             q, seg, _t, d = _polygon.nearest_on_polyline(pts, p)
             if best is None or d < best[3]:
                 best = (q, j, seg, d, pts)
+        # the pieces lie within the polygons' Hausdorff distance of the inner boundary; a nearest
+        # piece point farther than that beyond |margin| means the pieces leave the nearest stretch
+        # of the boundary uncovered (a traced boundary can have a gap): then the polygon answers
+        slack = (region.hausdorff if np.isfinite(region.hausdorff) else 0.0) + 1e-9 * float(region.contacts.scale)
+        if best is not None and np.isfinite(m) and best[3] > abs(m) + slack:
+            best = None
         if best is not None:
             q, j, seg, _d, pts = best
             a, b = (pts[seg], pts[seg + 1]) if len(pts) > 1 else (pts[0], pts[0])
@@ -228,12 +240,12 @@ def center(region) -> Center:
         up = 0.0 if len(outer) < 3 or abs(_polygon.area(outer)) == 0 else _chebyshev(outer)[2]
         return Center(np.array(xy, dtype=float), 0.0, float(up))
     box = region.box if region.status == "unbounded" else None
+    # rounding-level reflex vertices dropped (see _polygon.convex_order): their lines cut the polygon
+    inner, outer = inner[_polygon.convex_order(inner)], outer[_polygon.convex_order(outer)]
     keep_inner = _keep(region, inner)
-    if keep_inner is None and _short_edges(inner):
-        # rounding-level edges have rounding-set normals whose lines cut into the polygon (see
-        # _signed): the LP runs on the polygon without those vertices, a subset of it, so the
-        # centre stays inside; its radius is then measured on the polygon itself
-        inner = _polygon.drop_repeats(inner, SHORT_EDGE * float(np.abs(inner).max()))
+    # (the polygons are convex in floating point now: every edge's line supports them, short or
+    # not. Dropping the vertices after short edges instead, as before, made far-out polygons,
+    # whose edges are all short next to their coordinates, lose whole arcs: radius 5.6 m of 8 m.)
     xy, _r, _up, status = _chebyshev(inner, keep=keep_inner, box=box)
     if status != "ok":
         return Center(xy, float("inf") if status == "unbounded" else -np.inf, float("inf"))
@@ -243,9 +255,6 @@ def center(region) -> Center:
     r = float(margin(region, xy))  # the centre's own margin: what it really has
     if len(outer) >= 3:
         keep_outer = _keep(region, outer)
-        if keep_outer is None and _short_edges(outer):  # drop those lines: a superset, the bound holds
-            length = np.linalg.norm(_polygon.roll1(outer, -1) - outer, axis=1)
-            keep_outer = length >= SHORT_EDGE * float(np.abs(outer).max())
         _xo, _ro, up, st = _chebyshev(outer, keep=keep_outer, box=box)
         up = float(up) if st == "ok" else float("inf")
     else:
