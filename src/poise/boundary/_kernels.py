@@ -41,6 +41,7 @@ from .. import _jit
 from .._jit import numba_disabled
 from . import _kernels_levels, _kernels_linear
 from ._kernels_levels import _sss_dense_nodes, _sss_sag  # noqa: F401 (compiled here, importable here)
+from ._kernels_linear import _solve4 as _solve4_py  # (plain Python; compiled by _compile)
 
 __all__ = ["kernel", "active", "continuation", "account"]
 
@@ -763,35 +764,6 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes, link):
                 for r in range(4):
                     dy_out[i, r] = -A[r, 4]
     return y_out, ok_out, lam_out, u_out, dy_out, pres
-
-
-def _solve4_py(A):
-    """Solve the 4x4 system in the augmented ``A`` (4, 5) in place (partial pivoting); the
-    solution ends in ``A[:, 4]``. Returns False where it is singular or not finite."""
-    for col in range(4):
-        piv = col
-        best = abs(A[col, col])
-        for r in range(col + 1, 4):
-            v = abs(A[r, col])
-            if v > best:
-                best, piv = v, r
-        if not (best > 0.0) or not math.isfinite(best):
-            return False
-        if piv != col:
-            for c in range(5):
-                A[col, c], A[piv, c] = A[piv, c], A[col, c]
-        inv = 1.0 / A[col, col]
-        for r in range(col + 1, 4):
-            f = A[r, col] * inv
-            if f != 0.0:
-                for c in range(col, 5):
-                    A[r, c] -= f * A[col, c]
-    for r in range(3, -1, -1):
-        s = A[r, 4]
-        for c in range(r + 1, 4):
-            s -= A[r, c] * A[c, 4]
-        A[r, 4] = s / A[r, r]
-    return math.isfinite(A[0, 4]) and math.isfinite(A[1, 4]) and math.isfinite(A[2, 4]) and math.isfinite(A[3, 4])
 
 
 _solve4 = _solve4_py

@@ -753,7 +753,8 @@ def _empty_proof(X, N, S, T, MU, cert):
 
 def _solve4(A):
     """Gaussian elimination with partial pivoting on the augmented ``A`` (4, 5) in place (the
-    solution in ``A[:, 4]``); False where singular or not finite (``_kernels._solve4_py``)."""
+    solution in ``A[:, 4]``); False where singular or not finite. (``_kernels`` compiles it too, for
+    its own kernels.)"""
     for col in range(4):
         piv = col
         best = abs(A[col, col])
