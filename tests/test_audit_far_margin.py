@@ -5,22 +5,9 @@ import warnings
 
 import numpy as np
 import pytest
+from test_audit_queries import _segment_signed  # the independent oracle
 
 import poise
-
-
-def _segment_signed(poly, pts):
-    """Independent signed distance to a counter-clockwise convex polygon: the distance to the
-    nearest edge segment (no edge normals), positive where every edge turns left of the point."""
-    a, b = poly, np.roll(poly, -1, axis=0)
-    ab = b - a
-    out = []
-    for p in pts:
-        t = np.clip(((p - a) * ab).sum(1) / (ab * ab).sum(1), 0.0, 1.0)
-        dist = np.linalg.norm(a + t[:, None] * ab - p, axis=1).min()
-        cross = ab[:, 0] * (p - a)[:, 1] - ab[:, 1] * (p - a)[:, 0]
-        out.append(dist if (cross >= 0).all() else -dist)
-    return np.array(out)
 
 
 def _dented(centre, radius=0.02, m=400, along=4e-12, inward=2e-12):
