@@ -46,3 +46,23 @@ def test_a_json_lines_file_with_a_byte_order_mark_gives_the_same_first_row(tmp_p
         rows.append([json.loads(r) for r in out.read_text().splitlines()])
     assert [r["status"] for r in rows[1]] == ["bounded", "bounded"]
     assert rows[0][0]["inner"] == rows[1][0]["inner"]
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml"])
+def test_a_batch_row_of_a_scene_nested_too_deep_is_an_input_error_naming_the_file(tmp_path, suffix):
+    # batch read scene files with its own copy of the parsing, which let the parser's RecursionError
+    # through as the row's error; a batch row now says what load_scene says
+    folder = tmp_path / "scenes"
+    folder.mkdir()
+    (folder / "a.json").write_text(json.dumps(SCENE), encoding="utf-8")
+    (folder / f"deep{suffix}").write_text("[" * 100_000 + "]" * 100_000)
+    out = tmp_path / "out.jsonl"
+    assert main(["batch", str(folder), "--out", str(out)]) == 0
+    rows = {r["source"].rsplit("/", 1)[-1]: r for r in map(json.loads, out.read_text().splitlines())}
+    assert rows["a.json"]["status"] == "bounded"
+    bad = rows[f"deep{suffix}"]
+    assert bad["status"] == "error" and bad["error"].startswith("InputError") and "nested too deep" in bad["error"]
+    assert f"deep{suffix}" in bad["error"]
+    with pytest.raises(poise.InputError) as direct:
+        poise.load_scene(folder / f"deep{suffix}")
+    assert bad["error"] == f"InputError: {direct.value}"

@@ -317,22 +317,9 @@ def _stance_of(kind: str, payload, source: str) -> Contacts:
         raise InputError(f"a stance must be a poise.Contacts, got {payload}")
     from . import scenes
 
-    if kind == "json":
-        import json
-
-        try:
-            data = json.loads(payload, object_pairs_hook=scenes._no_duplicates(source))
-        except json.JSONDecodeError as exc:
-            raise InputError(f"{source}: not valid JSON: {exc.msg} at column {exc.colno}") from None
-    elif kind == "yaml":
-        import yaml
-
-        try:
-            data = yaml.load(payload, Loader=scenes._strict_yaml_loader(source))  # noqa: S506 (a SafeLoader subclass)
-        except yaml.YAMLError as exc:
-            raise InputError(f"{source}: not valid YAML: {str(exc).splitlines()[0]}") from None
-    else:  # pragma: no cover (the batch module builds the items)
+    if kind not in ("json", "yaml"):  # pragma: no cover (the batch module builds the items)
         raise InputError(f"unknown stance kind {kind!r}")
+    data = scenes.read_text(payload, kind, source=source)
     return scenes.parse_scene(data, source=source)
 
 

@@ -164,28 +164,39 @@ def load_scene(path) -> Contacts:
         raise InputError(f"{path}: not UTF-8 text (byte {exc.start}); save the scene as UTF-8") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot be read: {exc.strerror}") from None
-    if suffix == ".json":
-        try:
-            data = json.loads(text, object_pairs_hook=_no_duplicates(path))
-        except json.JSONDecodeError as exc:
-            raise InputError(f"{path}: not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
-        except RecursionError:
-            raise InputError(f"{path}: nested too deep to read (lists or objects inside each other beyond the "
-                             "parser's recursion limit); a scene is a few levels deep") from None
-    else:
-        import yaml
-
-        try:
-            data = yaml.load(text, Loader=_strict_yaml_loader(path))  # noqa: S506 (a SafeLoader subclass)
-        except yaml.MarkedYAMLError as exc:
-            where = f" at line {exc.problem_mark.line + 1}, column {exc.problem_mark.column + 1}" if exc.problem_mark else ""
-            raise InputError(f"{path}: not valid YAML: {exc.problem or exc.context}{where}") from None
-        except yaml.YAMLError as exc:
-            raise InputError(f"{path}: not valid YAML: {str(exc).splitlines()[0]}") from None
-        except RecursionError:
-            raise InputError(f"{path}: nested too deep to read (lists or mappings inside each other beyond the "
-                             "parser's recursion limit); a scene is a few levels deep") from None
+    data = read_text(text, "json" if suffix == ".json" else "yaml", source=path)
     return parse_scene(data, source=str(path), base_dir=path.parent)
+
+
+def read_text(text: str, fmt: str, *, source) -> object:
+    """Parse a scene's text (``fmt`` ``"json"`` or ``"yaml"``) into plain data, every failure an
+    :class:`~poise.InputError` naming ``source`` and where the text is wrong.
+
+    Keys given twice in one object are refused (the last one would win silently), and so is
+    nesting beyond the parser's recursion limit.
+    """
+    if fmt == "json":
+        try:
+            return json.loads(text, object_pairs_hook=_no_duplicates(source))
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
+        except RecursionError:
+            raise InputError(f"{source}: nested too deep to read (lists or objects inside each other beyond the "
+                             "parser's recursion limit); a scene is a few levels deep") from None
+    if fmt != "yaml":
+        raise InputError(f"{source}: unknown scene format {fmt!r}; use 'json' or 'yaml'")
+    import yaml
+
+    try:
+        return yaml.load(text, Loader=_strict_yaml_loader(source))  # noqa: S506 (a SafeLoader subclass)
+    except yaml.MarkedYAMLError as exc:
+        where = f" at line {exc.problem_mark.line + 1}, column {exc.problem_mark.column + 1}" if exc.problem_mark else ""
+        raise InputError(f"{source}: not valid YAML: {exc.problem or exc.context}{where}") from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"{source}: not valid YAML: {str(exc).splitlines()[0]}") from None
+    except RecursionError:
+        raise InputError(f"{source}: nested too deep to read (lists or mappings inside each other beyond the "
+                         "parser's recursion limit); a scene is a few levels deep") from None
 
 
 def _no_duplicates(path):
