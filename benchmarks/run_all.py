@@ -1,7 +1,9 @@
 """Run every benchmark of poise against its peers, in one process, and write the results.
 
-    python benchmarks/run_all.py            # full run (about 10 min on 2 shared cores)
+    python benchmarks/run_all.py            # full run (about 32 min on 2 quiet cores)
     python benchmarks/run_all.py --quick    # smoke test: a few scenes, few repeats (about 1 min)
+    python benchmarks/run_all.py --references refs.pkl   # keep the tol 1e-8 references in refs.pkl,
+                                                         # reuse them next time (then about 12 min)
 
 Writes ``benchmarks/results/results.md`` (tables), ``results.json`` (every number) and
 ``accuracy_vs_time.png``. Peers come from the ``bench`` extra (``bash benchmarks/setup.sh``);
@@ -164,9 +166,62 @@ def compare(P, ref, t, n_solves, reps, extra=None):
     return row
 
 
+#: ``--references FILE``: reference regions kept from an earlier run (see :func:`reference_region`).
+REFERENCES: dict = {}
+
+
+def _reference_key(c) -> str:
+    """What a reference depends on: the stance's arrays, bit for bit, and ``REF_TOL``."""
+    import hashlib
+
+    h = hashlib.sha256(repr(REF_TOL).encode())
+    for a in (c.points, c.normals, c.mu):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    return h.hexdigest()
+
+
+def load_references(path: Path) -> None:
+    """Read the references an earlier run kept in ``path`` (nothing if it does not exist yet)."""
+    import pickle
+
+    if path.is_file():
+        with path.open("rb") as fh:
+            REFERENCES.update(pickle.load(fh))
+        log(f"{len(REFERENCES)} reference regions read from {path}")
+
+
+def save_references(path: Path) -> None:
+    """Keep every reference of this run in ``path`` (written to a temporary file, then renamed)."""
+    import pickle
+
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("wb") as fh:
+        pickle.dump(REFERENCES, fh, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(tmp, path)
+
+
 def reference_region(c):
     """poise's certified exact region at ``REF_TOL``; if that run does not converge (solve limit), the
-    tightest converged of 1e-7, 1e-6 (reported per scene: a finding for the core, not hidden)."""
+    tightest converged of 1e-7, 1e-6 (reported per scene: a finding for the core, not hidden).
+
+    With ``--references FILE`` a stance whose reference an earlier run kept (same arrays, same
+    ``REF_TOL``) reuses it, with that run's time: a certified region at 1e-8 is the same region to
+    1e-8 whatever version of poise computed it, and the references are most of a full run's time.
+    Returns ``(region, tol, notes, seconds or None)``; ``None`` when computed here."""
+    key = _reference_key(c)
+    if key in REFERENCES:
+        r, tol, notes, seconds = REFERENCES[key]
+        if not (np.array_equal(r.contacts.points, c.points) and np.array_equal(r.contacts.normals, c.normals)
+                and np.array_equal(r.contacts.mu, c.mu)):  # pragma: no cover (a hash collision)
+            raise RuntimeError("a kept reference belongs to another stance")
+        return r, tol, notes + ["reference reused from --references"], seconds
+    t0 = time.perf_counter()
+    r, tol, notes = _compute_reference(c)
+    REFERENCES[key] = (r, tol, notes, time.perf_counter() - t0)
+    return r, tol, notes, None
+
+
+def _compute_reference(c):
     import warnings
 
     notes = []
@@ -198,7 +253,7 @@ def run_scene(sc, cfg, av):
         "errors": {},
     }
     t0 = time.perf_counter()
-    ref, ref_tol, ref_notes = reference_region(c)
+    ref, ref_tol, ref_notes, kept_seconds = reference_region(c)
     out["ref"] = {
         "status": ref.status,
         "area": ref.area,
@@ -206,7 +261,8 @@ def run_scene(sc, cfg, av):
         "hausdorff": ref.hausdorff,
         "n_solves": ref.n_solves,
         "converged": bool(ref.converged),
-        "time": time.perf_counter() - t0,
+        "time": time.perf_counter() - t0 if kept_seconds is None else kept_seconds,
+        "reused": kept_seconds is not None,
         "tol": ref_tol,
         "notes": ref_notes,
         "support_polygon_area": peers.polygon_area(c.support_polygon),
@@ -768,7 +824,10 @@ def write_markdown(res, path):
         f"Command: `{meta['command']}` ({'quick' if meta['quick'] else 'full'} run), {meta['date']}, "
         f"{meta['machine']}, Python {meta['python']}, numpy {meta['numpy']}, poise {meta['poise']}; "
         f"peers: pypoman {meta['av'].get('pypoman')}, hpp-centroidal-dynamics {meta['av'].get('hpp')}, "
-        f"cvxpy {meta['av'].get('cvxpy')}. Total wall time {meta['wall_time_s']:.0f} s.\n"
+        f"cvxpy {meta['av'].get('cvxpy')}. Total wall time {meta['wall_time_s']:.0f} s"
+        + (f"; {meta['references_reused']} reference regions reused from an earlier run with `--references` "
+           "(their tol 1e-08 times are that run's)" if meta.get("references_reused") else "")
+        + ".\n"
     )
     L.append(
         "All times are medians of repeated runs in this one process on a shared 2-core machine, so compare "
@@ -1048,6 +1107,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a few scenes and repeats (1-2 min smoke test)")
     ap.add_argument("--out", default=str(HERE / "results"), help="output folder (default benchmarks/results)")
+    ap.add_argument("--references", metavar="FILE", type=Path, default=None,
+                    help="keep the tol 1e-8 reference regions in FILE and reuse those it already holds (the "
+                         "references are most of a full run's time; a reused one keeps its first run's time)")
     args = ap.parse_args(argv)
     cfg = Config(args.quick)
     import warnings
@@ -1087,6 +1149,8 @@ def main(argv=None) -> int:
     if cfg.quick:
         cfg.exact_peer_scenes = {f"paper mu={S.PAPER_MU:.4g}"}
 
+    if args.references is not None:
+        load_references(args.references)
     rows = []
     for i, sc in enumerate(scene_list):
         t0 = time.perf_counter()
@@ -1104,6 +1168,8 @@ def main(argv=None) -> int:
                 }
             )
             traceback.print_exc()
+        if args.references is not None and not rows[-1]["ref"].get("reused", True):
+            save_references(args.references)  # after each new one: an interrupted run keeps its work
         slow = sorted(WALL.items(), key=lambda kv: -kv[1])[:3]
         WALL.clear()
         log(
@@ -1166,7 +1232,9 @@ def main(argv=None) -> int:
     import numpy
 
     res["meta"] = {
-        "command": "python benchmarks/run_all.py" + (" --quick" if cfg.quick else ""),
+        "command": "python benchmarks/run_all.py" + (" --quick" if cfg.quick else "")
+        + (" --references FILE" if args.references is not None else ""),
+        "references_reused": sum(1 for r in rows if r["ref"].get("reused")),
         "quick": cfg.quick,
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "machine": f"{platform.machine()} {os.cpu_count()} cpu ({platform.processor() or platform.platform()})",
