@@ -15,9 +15,9 @@ from poise.errors import InputError, MissingExtraError
 
 pytest.importorskip("mujoco")
 
+from poise._polygon import centroid as _polygon_centroid  # noqa: E402
 from poise.sim import experiment, simulate, write_csv  # noqa: E402
 from poise.sim.experiment import (  # noqa: E402
-    _polygon_centroid,
     predict_along_ray,
     sliding_onset,
     sliding_onset_distance,

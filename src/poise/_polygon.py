@@ -130,6 +130,21 @@ def area(poly: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, roll1(y, -1)) - np.dot(y, roll1(x, -1)))
 
 
+def centroid(poly: np.ndarray) -> np.ndarray:
+    """Area centroid (2,) [m] of a simple polygon (n, 2); the vertices' mean when it has no area."""
+    if len(poly) < 3:
+        return poly.mean(axis=0)
+    # relative to the first vertex, like :func:`area`
+    o = poly[0]
+    x, y = poly[:, 0] - o[0], poly[:, 1] - o[1]
+    x1, y1 = roll1(x, -1), roll1(y, -1)
+    cross = x * y1 - x1 * y
+    a3 = 3.0 * cross.sum()
+    if a3 == 0:
+        return poly.mean(axis=0)
+    return o + np.array([((x + x1) * cross).sum(), ((y + y1) * cross).sum()]) / a3
+
+
 def halfplanes(poly: np.ndarray):
     """Outward unit normals ``a`` and offsets ``b`` of the edges: inside is ``a @ p <= b``."""
     edges = roll1(poly, -1) - poly

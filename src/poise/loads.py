@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _polygon
 from .contacts import Contacts, _as_float_array
 from .errors import InputError
 from .region import BoundaryPiece, Region, SupportPoint
@@ -317,13 +318,6 @@ def _clip_segment(seg: np.ndarray, poly: np.ndarray) -> np.ndarray:
     return pts
 
 
-def _area(poly: np.ndarray) -> float:
-    if len(poly) < 3:
-        return 0.0
-    x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
-
-
 def _ray_in_cone(r: np.ndarray, rays: np.ndarray) -> bool:
     """Whether direction ``r`` lies in the recession cone given by ``Region.unbounded_directions``."""
     tol = 1e-9
@@ -360,7 +354,7 @@ def intersect_regions(regions, contacts: Contacts) -> Region:
         rays = np.array([d for d in regions[0].unbounded_directions
                          if all(_ray_in_cone(d, r.unbounded_directions) for r in regions[1:])]).reshape(-1, 2)
         return Region("unbounded", inner, outer, contacts, unbounded_directions=rays, box=regions[0].box, **common)
-    status = "bounded" if _area(outer) > 0 and _area(inner) > 0 else ("degenerate" if len(inner) else "bounded")
+    status = "bounded" if _polygon.area(outer) > 0 and _polygon.area(inner) > 0 else ("degenerate" if len(inner) else "bounded")
     return Region(status, inner, outer, contacts, **common)
 
 

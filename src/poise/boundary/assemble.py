@@ -624,6 +624,8 @@ def _region_of(contacts: Contacts, res, tol: float) -> Region:
 def _polygon_area(poly):
     if len(poly) < 3:
         return 0.0
-    x, y = poly[:, 0], poly[:, 1]
-    # shoelace, sum of x_i y_{i+1} - y_i x_{i+1} (cyclic)
-    return 0.5 * float(np.dot(x[:-1], y[1:]) + x[-1] * y[0] - np.dot(y[:-1], x[1:]) - y[-1] * x[0])
+    # shoelace, sum of x_i y_{i+1} - y_i x_{i+1} (cyclic), relative to the first vertex: in world
+    # coordinates far from the origin the plain sum cancels to the wrong sign (a 1 cm tripod 2e5 m
+    # out was called degenerate)
+    x, y = poly[:, 0] - poly[0, 0], poly[:, 1] - poly[0, 1]
+    return 0.5 * float(np.dot(x[:-1], y[1:]) - np.dot(y[:-1], x[1:]))

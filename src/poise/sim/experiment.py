@@ -139,16 +139,6 @@ from .results import (  # noqa: F401
 )
 
 
-def _polygon_centroid(poly: np.ndarray) -> np.ndarray:
-    if len(poly) < 3:
-        return poly.mean(axis=0)
-    x, y = poly[:, 0], poly[:, 1]
-    x1, y1 = np.roll(x, -1), np.roll(y, -1)
-    cross = x * y1 - x1 * y
-    a = cross.sum() / 2
-    return np.array([((x + x1) * cross).sum(), ((y + y1) * cross).sum()]) / (6 * a)
-
-
 def _signed_boundary_distance(poly: np.ndarray, p: np.ndarray) -> float:
     """Distance from ``p`` to the polygon's boundary, positive outside, negative inside [m]."""
     inside = bool(_polygon.contains(poly, p[None])[0])
@@ -242,7 +232,7 @@ def experiment(
         region = replace(region, pieces=typed_pieces(region))
     if region.status == "empty" or len(region.inner) < 3:
         raise InputError(f"the predicted region is {region.status}: no experiment can start inside it")
-    start = _polygon_centroid(region.inner) if start is None else np.asarray(start, dtype=float)
+    start = _polygon.centroid(region.inner) if start is None else np.asarray(start, dtype=float)
     if start.shape != (2,) or not bool(region.contains(start[None])[0]):
         raise InputError(f"start must be a point inside the predicted region, got {start!r}")
     if max_distance is None:

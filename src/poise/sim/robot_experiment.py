@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _polygon
 from ..errors import InputError
 from .predict import _edge_normal, _polyline_distance, _ray_polygon_distance, _twist_prediction
 from .robot_model import (
@@ -329,13 +330,6 @@ class RobotExperiment:
         }
 
 
-def _centroid(poly: np.ndarray) -> np.ndarray:
-    x, y = poly[:, 0], poly[:, 1]
-    x1, y1 = np.roll(x, -1), np.roll(y, -1)
-    cr = x * y1 - x1 * y
-    return np.array([((x + x1) * cr).sum(), ((y + y1) * cr).sum()]) / (3 * cr.sum())
-
-
 def robot_experiment(
     stance: RobotStance,
     *,
@@ -388,7 +382,7 @@ def robot_experiment(
         region = poise.region(stance.contacts)
     if region.status != "bounded":
         raise InputError(f"the predicted region is {region.status}: the experiment needs a bounded region")
-    start = _centroid(region.inner)
+    start = _polygon.centroid(region.inner)
     opts = dict(sim_options or {})
     out = []
     for index in range(int(rays)):
