@@ -28,9 +28,10 @@ needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba 
 
 #: bench_wide.py's tripod i is random_wide_tripod(default_rng([11, 3, i])); these hit the causes
 LONG_ARC = (8, 16, 21)
-SHARP_BEND = (8, 54, 58)
+SHARP_BEND = (8, 33, 35)
 #: were SHARP_BEND: the dense level's linked guesses reach every point there without the rescue now
-FORMER_SHARP_BEND = (39, 49)
+#: (54 and 58 since the dense points are spread by the curvature, _sss_trace._node_density_np)
+FORMER_SHARP_BEND = (39, 49, 54, 58)
 ARC_ENDS = (3, 14, 17)
 LOOP = (7,)
 EMPTY = (4, 9)  # no linear piece and no loop: the seed's conic program proves it

@@ -215,16 +215,17 @@ def _warm_linear(linear):
 def _compile_levels(jit):
     """The functions of :mod:`._kernels_levels` compiled by ``jit``: its helpers first, rebound in
     that module (so that the functions calling them are typed against the compiled ones), then
-    ``(coarse_guess, to_dense, assemble_arc, merge_arc)``."""
+    ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded)``."""
     lv = _kernels_levels
     for name, fn in lv.PY_HELPERS.items():
         setattr(lv, name, jit(fn))
-    return jit(lv._coarse_guess), jit(lv._to_dense), jit(lv._assemble_arc), jit(lv._merge_arc)
+    return (jit(lv._coarse_guess), jit(lv._to_dense), jit(lv._assemble_arc), jit(lv._merge_arc),
+            lv._to_dense_graded)  # (a helper of _to_dense: compiled above)
 
 
 def _warm_levels(levels):
     """Compile :func:`_compile_levels`' functions for the argument types the arc tracer passes."""
-    coarse_guess, to_dense, assemble_arc, merge_arc = levels
+    coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded = levels
     T, Y, D = np.array([0.0, 0.5]), np.ones((2, 4)), np.ones((2, 4))
     XY, F = np.array([[0.0, 0.0], [0.1, 0.0]]), np.ones((2, 3, 3))
     tc, yc = np.empty(2), np.empty((2, 4))
@@ -232,6 +233,7 @@ def _warm_levels(levels):
     u = np.ones((3, 3, 2))
     X = np.eye(3)
     to_dense(X, T, Y, XY, D, tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2], 1e-3, 100)
+    to_dense_graded(X, T, Y, XY, D, tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2], 1e-3, 100, 1.05, True)
     assemble_arc(X, T, Y, XY, F, D, tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2])
     merge_arc(X, T, Y, XY, F, D, np.zeros(2, dtype=np.int64), np.array([0.1, 0.2]), yc, np.ones((2, 4)),
               np.ones((3, 2)), u[0], u[1], u[2])
@@ -330,7 +332,7 @@ def empty_kernel():
 
 
 def levels_kernel():
-    """The compiled ``(coarse_guess, to_dense, assemble_arc, merge_arc)`` of :mod:`._kernels_levels`, or
+    """The compiled ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded)`` of :mod:`._kernels_levels`, or
     ``None`` (whenever :func:`active` is ``None``)."""
     return _LEVELS if _STATE["kernel"] is not None else None
 

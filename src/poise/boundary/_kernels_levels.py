@@ -7,9 +7,9 @@ and links, and the arc's arrays stacked at the end. On a wide tripod those calls
 much as the Newton steps themselves. The functions here do the same arithmetic in one pass each:
 
 - :func:`_coarse_guess`: the coarse nodes' normals and Hermite guesses;
-- :func:`_to_dense`: from the converged coarse nodes to the dense level's normals, guesses, slopes,
-  intervals and links (:func:`_sss_sag`, the counts of ``_sss_trace._counts``,
-  :func:`_sss_dense_nodes`);
+- :func:`_to_dense_graded`: from the converged coarse nodes to the dense level's normals, guesses,
+  slopes, intervals and links (:func:`_sss_sag`, the counts of ``_sss_trace._counts``, the densities
+  of :func:`_node_density`, :func:`_sss_dense_graded`; :func:`_to_dense` evenly spaced);
 - :func:`_assemble_arc`: the arc's normals, states, CoMs, forces and slopes, both ends included;
 - :func:`_merge_arc`: a further refinement level (``_sss_trace._refine_levels``) merged into the arc
   in one pass instead of concatenating, sorting and gathering every array.
@@ -63,16 +63,35 @@ def _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep):
     slopes ``Dn`` (m + 1, 4) gets the fractions ``0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q`` of its
     length (the arc's start excluded). Fills ``tn`` (n,), ``guess`` (n, 4), ``dn`` (n, 4: the coarse
     node's slope at fraction 0, else nan) and ``rep`` (n,: the interval), ``n = sum(nsub) - 1``."""
+    _sss_dense_graded(Tn, Yn, Dn, nsub, np.ones(Tn.shape[0]), tn, guess, dn, rep)
+
+
+def _graded_frac(f, a, b):
+    """Fraction ``s`` of an interval at which the share ``f`` of the points of density ``a (1 - s) + b s``
+    (linear in ``s``, ``a, b > 0``) lies: the root in [0, 1] of ``a s + (b - a) s^2 / 2 = f (a + b) / 2``,
+    in the form without cancellation; ``f`` itself where ``a == b``."""
+    if a == b:
+        return f
+    return f * (a + b) / (a + math.sqrt(a * a + (b - a) * (a + b) * f))
+
+
+def _sss_dense_graded(Tn, Yn, Dn, nsub, wn, tn, guess, dn, rep):
+    """:func:`_sss_dense_nodes` with the points of interval ``q`` spread by the density that runs
+    linearly from ``wn[q]`` to ``wn[q + 1]`` (``wn`` (m + 1,) > 0, :func:`_node_density`): fraction
+    :func:`_graded_frac` of ``j / nsub_q`` for its ``j``-th point (``poise.boundary._sss_trace.
+    _dense_nodes_np`` with ``wn``, the same arithmetic)."""
     o = -1
     for q in range(nsub.shape[0]):
         t0 = Tn[q]
         h = Tn[q + 1] - t0
         m = nsub[q]
+        a = wn[q]
+        b = wn[q + 1]
         for j in range(m):
             if o < 0:
                 o = 0
                 continue
-            s = j / m
+            s = _graded_frac(j / m, a, b)
             tn[o] = t0 + s * h
             rep[o] = q
             for c in range(4):
@@ -85,6 +104,38 @@ def _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep):
                 guess[o, c] = ((c3 * s + c2) * s + hd0) * s + y0
                 dn[o, c] = Dn[q, c] if j == 0 else math.nan
             o += 1
+
+
+#: Largest ratio between the density at an arc's end node and that of its end interval (the
+#: extrapolation there has only one side to go by).
+END_RATIO = 3.0
+
+
+def _node_density(Tn, sag, wn):
+    """Point densities at the coarse nodes ``Tn`` (m + 1,) from the sags ``sag`` (m,) of their
+    intervals, into ``wn`` (m + 1,) (``poise.boundary._sss_trace._node_density_np``, the same
+    arithmetic). A sag is ``rho h^2 / 4`` for a radius of curvature ``rho`` over a turn ``h``, so
+    ``sqrt(sag) / h`` is proportional to ``sqrt(rho)``, the density of points that gives every
+    interval the same sag; at an inner node the geometric mean of its two intervals', at the arc's
+    ends the geometric extrapolation from the two end intervals (within a factor :data:`END_RATIO`
+    of the end interval's). All ones (even spacing) with a single interval, or where a sag is zero,
+    infinite or nan."""
+    m = sag.shape[0]
+    for q in range(m + 1):
+        wn[q] = 1.0
+    if m < 2:
+        return
+    w = np.empty(m)
+    for q in range(m):
+        w[q] = math.sqrt(sag[q]) / (Tn[q + 1] - Tn[q]) if sag[q] > 0.0 else 0.0
+        if not (w[q] > 0.0 and math.isfinite(w[q])):
+            return
+    for q in range(1, m):
+        wn[q] = math.sqrt(w[q - 1] * w[q])
+    e0 = w[0] * w[0] / wn[1]
+    e1 = w[m - 1] * w[m - 1] / wn[m - 1]
+    wn[0] = min(max(e0, w[0] / END_RATIO), w[0] * END_RATIO)
+    wn[m] = min(max(e1, w[m - 1] / END_RATIO), w[m - 1] * END_RATIO)
 
 
 def _coarse_guess(T, Y, D, m, tc, yc):
@@ -125,7 +176,15 @@ def _to_dense(X, T, Y, XY, D, tc, yc, dc, lam, ux, uy, uz, tol_abs, max_points):
     with the ends ``Tn, Yn, Dn``, the counts ``nsub`` from the sags' quadratic decay (25 % margin,
     at least 1 each), and :func:`_sss_dense_nodes`' ``tn, guess, dn, rep`` with the ``link`` of
     ``_sss_trace._links``. Returns ``(Tn, Yn, Dn, nsub, tn, guess, dn, rep, link)``; ``tn`` is empty
-    when the counts add up to more than ``max_points`` (the caller raises)."""
+    when the counts add up to more than ``max_points`` (the caller raises). Evenly spaced points:
+    :func:`_to_dense_graded` with a margin of 1.25 and no grading."""
+    return _to_dense_graded(X, T, Y, XY, D, tc, yc, dc, lam, ux, uy, uz, tol_abs, max_points, 1.25, False)
+
+
+def _to_dense_graded(X, T, Y, XY, D, tc, yc, dc, lam, ux, uy, uz, tol_abs, max_points, margin, graded):
+    """:func:`_to_dense` with the counts' ``margin`` (``ceil(margin sqrt(sag / tol_abs))`` points per
+    interval) and, with ``graded``, the points spread within each interval by the density of
+    :func:`_node_density` (:func:`_sss_dense_graded`) instead of evenly."""
     mc = tc.shape[0]
     Tn = np.empty(mc + 2)
     Yn = np.empty((mc + 2, 4))
@@ -155,7 +214,7 @@ def _to_dense(X, T, Y, XY, D, tc, yc, dc, lam, ux, uy, uz, tol_abs, max_points):
         s = sag[q]
         if s < 0.0:
             s = 0.0
-        want = math.sqrt(s / tol_abs) * 1.25  # (nan and inf: as many as allowed)
+        want = math.sqrt(s / tol_abs) * margin  # (nan and inf: as many as allowed)
         w = math.ceil(want) if math.isfinite(want) else hi
         w = min(max(w, 1.0), hi)
         nsub[q] = int(w)
@@ -169,7 +228,10 @@ def _to_dense(X, T, Y, XY, D, tc, yc, dc, lam, ux, uy, uz, tol_abs, max_points):
     guess = np.empty((n, 4))
     dn = np.empty((n, 4))
     rep = np.empty(n, dtype=np.int64)
-    _sss_dense_nodes(Tn, Yn, Dn, nsub, tn, guess, dn, rep)
+    wn = np.ones(mc + 2)
+    if graded:
+        _node_density(Tn, sag, wn)
+    _sss_dense_graded(Tn, Yn, Dn, nsub, wn, tn, guess, dn, rep)
     link = np.zeros(n, dtype=np.int64)
     for i in range(1, n):
         if rep[i] == rep[i - 1]:
@@ -260,4 +322,6 @@ def _merge_arc(X, T, Y, XY, FF, D, at, tn, yn, dn, lam, ux, uy, uz):
 
 #: The helpers the functions above call, as plain Python (``_kernels._compile`` rebinds their names
 #: in this module to their compiled versions before it compiles the callers).
-PY_HELPERS = {"_sss_sag": _sss_sag, "_sss_dense_nodes": _sss_dense_nodes, "_com": _com}
+PY_HELPERS = {"_sss_sag": _sss_sag, "_graded_frac": _graded_frac, "_sss_dense_graded": _sss_dense_graded,
+              "_sss_dense_nodes": _sss_dense_nodes, "_node_density": _node_density, "_com": _com,
+              "_to_dense_graded": _to_dense_graded}

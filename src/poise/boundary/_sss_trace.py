@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import SolverError
-from . import _kernels
+from . import _kernels, _kernels_levels
 from ._sss_newton import (
     _PRIMAL_TOL,
     _batch,
@@ -394,14 +394,16 @@ def _rescue(geom: Geometry, Tn, Yn, Dn, rep, tn, out):
 _FTOL = 1e-13
 
 
-def _counts(sag, tol_abs, lo, hi):
+def _counts(sag, tol_abs, lo, hi, margin=1.25):
     """New intervals per interval from the sag's quadratic decay, clipped to ``[lo, hi]``.
 
-    With a margin of 25 %: near an arc's end the curvature changes within an interval and the
-    decay is slower than quadratic; a margin of 5 % left intervals above the tolerance on most
-    wide stances (another refinement level each, which costs more than the 10 % more points)."""
+    With a margin of 25 % by default: near an arc's end the curvature changes within an interval
+    and the decay is slower than quadratic; a margin of 5 % on evenly spaced points left intervals
+    above the tolerance on most wide stances (another refinement level each, which costs more than
+    the 10 % more points). The dense level spreads its points by the curvature instead
+    (:func:`_node_density_np`) and so gets by with :data:`_DENSE_MARGIN`."""
     with np.errstate(all="ignore"):
-        want = np.ceil(np.sqrt(np.maximum(sag, 0) / tol_abs) * 1.25)
+        want = np.ceil(np.sqrt(np.maximum(sag, 0) / tol_abs) * margin)
     return np.clip(np.where(np.isfinite(want), want, hi), lo, hi).astype(int)
 
 
@@ -447,11 +449,12 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     Tn = np.concatenate([T[:1], tc, T[1:]])
     Yn = np.concatenate([Y[:1], yc, Y[1:]])
     Dn = np.concatenate([D[:1], dc, D[1:]])
-    nsub = _counts(_sag_all(np.concatenate([XY[:1], xc, XY[1:]]), Tn), tol_abs, 1, max_points)
+    sagq = _sag_all(np.concatenate([XY[:1], xc, XY[1:]]), Tn)
+    nsub = _counts(sagq, tol_abs, 1, max_points, _DENSE_MARGIN)
     total = int(nsub.sum())
     if total > max_points:
         raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
-    tn, guess, dn, rep = _dense_nodes(Tn, Yn, Dn, nsub)
+    tn, guess, dn, rep = _dense_nodes_np(Tn, Yn, Dn, nsub, _node_density_np(Tn, sagq))
     out = _batch(geom, tn, guess, iters=_DENSE_ITERS, ftol=_FTOL, slopes=False, link=_links(rep))
     return _dense_done(geom, T, Y, XY, FF, D, Tn, Yn, Dn, tn, guess, dn, rep, out)
 
@@ -483,7 +486,7 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
     Newton batches in three compiled passes (:mod:`._kernels_levels`) instead of numpy calls; the
     fallbacks (coarse nodes that do not converge, dense points that need more than the plain
     steps, forces to polish) are the numpy route's."""
-    coarse_guess, to_dense, assemble_arc = lv[:3]
+    coarse_guess, _, assemble_arc, _, to_dense = lv
     X = geom.X
     T = np.ascontiguousarray(T, dtype=float)
     Y = np.ascontiguousarray(Y, dtype=float)
@@ -500,7 +503,8 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
         yc, lam, uc, dc = filled
         yc, dc, lam = np.ascontiguousarray(yc), np.ascontiguousarray(dc), np.ascontiguousarray(lam)
         uc = tuple(np.ascontiguousarray(a_) for a_ in uc)
-    Tn, Yn, Dn, nsub, tn, guess, dn, rep, link = to_dense(X, T, Y, XY, D, tc, yc, dc, lam, *uc, tol_abs, max_points)
+    Tn, Yn, Dn, nsub, tn, guess, dn, rep, link = to_dense(X, T, Y, XY, D, tc, yc, dc, lam, *uc, tol_abs, max_points,
+                                                          _DENSE_MARGIN, True)
     if len(tn) == 0 and int(nsub.sum()) > max_points:
         raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
     out = _batch(geom, tn, guess, iters=_DENSE_ITERS, ftol=_FTOL, slopes=False, link=link)
@@ -608,10 +612,54 @@ def _dense_nodes(Tn, Yn, Dn, nsub):
     return tn, guess, dn, rep
 
 
-def _dense_nodes_np(Tn, Yn, Dn, nsub):
+#: Margin of the dense level's counts (:func:`_counts`): with its points spread by the curvature
+#: (:func:`_node_density_np`) 5 % is enough on the wide tripods of issue 11 (no more refinement
+#: levels than evenly spaced points with 25 %, and about 15 % fewer points for the same ``tol``).
+_DENSE_MARGIN = 1.05
+
+#: (see :data:`._kernels_levels.END_RATIO`)
+_END_RATIO = _kernels_levels.END_RATIO
+
+
+def _node_density_np(Tn, sag):
+    """Point densities (m + 1,) at the coarse nodes ``Tn`` (m + 1,) from their intervals' sags
+    ``sag`` (m,): see :func:`._kernels_levels._node_density` (the same arithmetic, compiled there).
+
+    The sag of an interval turning by ``h`` on a curve of radius of curvature ``rho`` is about
+    ``rho h^2 / 4``; points ``h ~ 1 / sqrt(rho)`` apart give every interval the same sag, so the
+    density wanted is ``sqrt(sag) / h`` (per radian, up to a constant): the geometric mean of the
+    two intervals' at an inner node, the geometric extrapolation at the arc's ends (within a
+    factor :data:`_END_RATIO` of the end interval's), all ones where that is undefined."""
+    m = len(sag)
+    wn = np.ones(m + 1)
+    if m < 2:
+        return wn
+    with np.errstate(all="ignore"):
+        w = np.sqrt(sag) / (Tn[1:] - Tn[:-1])
+    if not ((sag > 0).all() and (w > 0).all() and np.isfinite(w).all()):
+        return wn
+    wn[1:-1] = np.sqrt(w[:-1] * w[1:])
+    e0 = w[0] * w[0] / wn[1]
+    e1 = w[-1] * w[-1] / wn[-2]
+    wn[0] = min(max(e0, w[0] / _END_RATIO), w[0] * _END_RATIO)
+    wn[-1] = min(max(e1, w[-1] / _END_RATIO), w[-1] * _END_RATIO)
+    return wn
+
+
+def _graded_fracs(f, a, b):
+    """:func:`._kernels_levels._graded_frac` on arrays: the fraction ``s`` of an interval below
+    which the share ``f`` of its points lies, for a density ``a (1 - s) + b s``."""
+    with np.errstate(all="ignore"):
+        s = f * (a + b) / (a + np.sqrt(a * a + (b - a) * (a + b) * f))
+    return np.where(a == b, f, s)
+
+
+def _dense_nodes_np(Tn, Yn, Dn, nsub, wn=None):
     """The dense level's points: interval ``q`` of the coarse nodes ``Tn`` (m + 1,) (states ``Yn``,
     slopes ``Dn``, (m + 1, 4)) gets the fractions ``0, 1/nsub_q, ..., (nsub_q - 1)/nsub_q`` of its
-    length, the arc's start excluded. Returns ``(tn (n,), guess (n, 4), dn (n, 4), rep (n,))``: the
+    length, the arc's start excluded; with node densities ``wn`` (m + 1,) (:func:`_node_density_np`)
+    those fractions are spread by the density running linearly from ``wn[q]`` to ``wn[q + 1]``
+    (:func:`_graded_fracs`). Returns ``(tn (n,), guess (n, 4), dn (n, 4), rep (n,))``: the
     normals, their Hermite guesses, the coarse node's slope at fraction 0 (else nan: the re-solved
     coarse nodes keep their slopes for any further level's Hermite guesses), and each point's
     interval."""
@@ -620,6 +668,8 @@ def _dense_nodes_np(Tn, Yn, Dn, nsub):
     rep = np.repeat(np.arange(m), nsub)
     start = np.cumsum(nsub) - nsub
     frac = (np.arange(total) - start[rep]) / nsub[rep]
+    if wn is not None:
+        frac = _graded_fracs(frac, wn[:-1][rep], wn[1:][rep])
     rep, frac = rep[1:], frac[1:]
     h = Tn[1:] - Tn[:-1]
     tn = Tn[rep] + frac * h[rep]
