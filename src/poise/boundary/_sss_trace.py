@@ -414,7 +414,10 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
        end states; plain Newton steps on the whole batch to a residual of :data:`_PROVISIONAL`,
        then their slopes (implicit function theorem) and support points.
     2. *Dense*: each coarse interval gets as many points as its sag's quadratic decay asks for
-       (its left node included), all solved in one batch from their Hermite guesses, by up to
+       (its left node included; :data:`_DENSE_MARGIN`), spread by the curvature the coarse sags
+       show (:func:`_node_density_np`: about equal sags instead of equal turns, so about 15 %
+       fewer points for the same ``tol`` on the wide tripods), all solved in one batch from their
+       Hermite guesses, by up to
        :data:`_DENSE_ITERS` plain Newton steps (most points need one; those near an arc's end,
        where a dual ``c_k`` vanishes and ``y(theta)`` bends fast, need two or three) and verified
        to ``ftol`` (:func:`solve_batch`; failures fall back to :func:`newton` and, failing that,
