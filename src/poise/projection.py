@@ -245,6 +245,9 @@ def _fill_gaps(start) -> np.ndarray:
 
 #: Start from the closed-form answers (False: the fixed directions, as before; for comparisons).
 _USE_CLOSED_FORM_START = True
+#: Try the compiled fast path (:mod:`poise._coarse`) first (False: the existing route only; for
+#: comparisons and tests).
+_USE_FAST_PATH = True
 
 
 def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
@@ -591,6 +594,12 @@ def project(
     if contacts.is_collinear and not _on_vertical_line(contacts):
         return _degenerate_region(contacts, cone, sides, method, tol, labels, box)
     _warn_rounding_collinear(contacts, tol)
+    if cone == "exact" and solver == "auto" and _USE_FAST_PATH:
+        from ._coarse import fast_region
+
+        fast = fast_region(contacts, tol, labels, max_solves, on_progress)
+        if fast is not None:
+            return fast
     oracle = _oracle(contacts, cone, sides, solver=solver)
     # Clarabel's answers leave lines about 1e-10 (normalized) loose: below tol 1e-8 refine them
     oracle.refine = tol < _REFINE_BELOW

@@ -1,0 +1,236 @@
+"""The fast path of the iterative projection (private): the whole refinement in one compiled call.
+
+:func:`fast_region` runs :func:`poise._coarse_kernel.coarse_refine` from the closed-form start
+(:mod:`poise._start`: the support polygon's edges, the Prop. 2.2 segments with their witness forces,
+the edge-torque dual lines) and then certifies what it returns exactly as the existing route does:
+
+* every kernel answer goes through the oracle's own post-processing
+  (:meth:`poise._oracle._ExactOracle._post`): the witness forces are put on the balance rows
+  (eq. 4a, 4b) and into their cones, and each line's bound is the certified dual bound of
+  :meth:`~poise._oracle._ExactOracle._upper_bound`;
+* the answers are gathered in the same :class:`poise._support._Support` (lines raised over their
+  neighbours), and the gap is the exact polygons' (hull of the points, intersection of the
+  half-planes), as :func:`poise.projection._iterate` confirms it.
+
+Where anything is out of reach -- no compiled kernel (``POISE_NUMBA=0``, no numba, or before the
+lazy policy of :mod:`poise._jit` loads kernels), no closed-form answer, force limits or soft fingers,
+a query Newton cannot verify, a thin region near the precision floor, or a certified gap above
+``tol`` -- it returns ``None`` and the caller takes the existing route, from scratch: the fast path
+gives the same kind of answer, with the same certificates, sooner; never a different one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _coarse_kernel, _newton, _polygon
+from ._conic import contact_states
+from ._jit import lazy
+from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
+from ._support import _Support
+
+#: The fast path is tried for ``tol`` at least this (coarse regions: a few rounds of queries).
+FAST_TOL_MIN = 1e-3
+#: The kernel aims its cheap gap at this share of ``tol`` (as the existing route's coarse rounds:
+#: ``projection._AIM_COARSE``), so that the certified gap, confirmed afterwards, is below ``tol``.
+AIM = 0.5
+#: At most this many queries in the kernel (beyond it: the existing route).
+MAX_QUERIES = 400
+#: Refinement rounds in the kernel before it gives up.
+MAX_ROUNDS = 30
+
+#: Kernel calls (each after the interior-point solver answered what Newton could not).
+MAX_CALLS = 6
+
+#: Counts of the fast path's outcomes in this process (for benchmarks and tests): ``"fast"`` and
+#: per reason for falling back.
+COUNTS: dict = {}
+
+
+def _count(key: str) -> None:
+    COUNTS[key] = COUNTS.get(key, 0) + 1
+
+
+def _kernel():
+    return lazy(_coarse_kernel._STATE, _coarse_kernel.kernel)
+
+
+def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None):
+    """The certified numeric region by the compiled fast path, or ``None`` (see the module text).
+
+    Parameters
+    ----------
+    contacts : Contacts
+    tol : float
+        Relative area gap to reach.
+    labels : (float, float)
+        ``(tol_lift, tol_slide)`` of the result's labels.
+    max_solves : int
+        The caller's cap on support queries (the kernel stays below it).
+    on_progress : callable, optional
+        Called once, as ``on_progress(n_solves, gap)``.
+
+    Returns
+    -------
+    Region or None
+    """
+    from ._start import closed_form_start
+    from .projection import _EXACT_LEVEL, _INITIAL_DIRECTIONS, _OFFSET, _assemble, _fill_gaps, _precision_floor
+
+    if tol < FAST_TOL_MIN or not contacts.point_contact_model:
+        return None
+    kern = _kernel()
+    if kern is None or _newton._kernel() is None:
+        return None
+    oracle = _ExactOracle(contacts)
+    newton = oracle.newton
+    if newton is None:
+        _count("no-newton")
+        return None
+    start = closed_form_start(oracle)
+    model = oracle.model
+    k = contacts.k
+    max_q = int(min(MAX_QUERIES, max_solves))
+    cap = (1 + _coarse_kernel.WALK_STEPS) * max_q + 8 * (k + 8)
+    arr = _Arrays(cap, k)
+    support = _Support(k, 4, newton.mu, model.to_force[:, : 3 * k])
+    if start is not None and len(start.theta) >= 2:
+        center = start.xy.mean(axis=0)
+        oracle.recenter(center)
+        known = _Batch(["optimal"] * len(start.theta), start.xy, start.upper, start.forces, start.y, start.local)
+        support.add(start.theta, known, _EXACT_LEVEL)
+        support.y[:, 2] -= support.dirs @ center
+        new_th = np.concatenate([start.open_theta, _fill_gaps(start)])
+    else:
+        # no closed-form answers: the fixed start's directions, by the interior-point solver
+        first = _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
+        if not _ask_clarabel(oracle, support, first):
+            _count("no-start")
+            return None
+        center = support.xy.mean(axis=0)
+        oracle.recenter(center)
+        support.y[:, 2] -= support.dirs @ center
+        new_th = np.zeros(0)
+    arr.put(support, newton.mu, src=0)
+    new_th = np.mod(new_th, 2 * np.pi)
+    _set_polish_shift(oracle, support, tol)
+    fpar = np.array([LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _newton._MARGIN, _newton.ACCEPT_RESIDUAL, _newton.STEP_CAP,
+                     _newton.RESIDUAL_TOL, 2e-7, 0.5])
+    ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS], dtype=np.int64)
+    fail = np.zeros(cap)
+    n = arr.n
+    n_q_all = 0
+    for _call in range(MAX_CALLS):
+        n, status, n_q, _gap, n_fail = kern(arr.th, arr.xy, arr.up, arr.ys, arr.loc, arr.pat, arr.src, n, new_th,
+                                            newton.bal_blocks, newton.psi_blocks, newton.fz_blocks, oracle.shift,
+                                            newton.mu, newton.target, float(tol), AIM, max_q - n_q_all, fpar, ipar, fail)
+        n_q_all += int(n_q)
+        if status != _coarse_kernel.NEED_SOLVES:
+            break
+        COUNTS[f"clarabel-dirs-{min(_call, 1)}"] = COUNTS.get(f"clarabel-dirs-{min(_call, 1)}", 0) + int(n_fail)
+        # the directions Newton could not answer: by the interior-point solver (certified by the
+        # oracle), then back to the kernel
+        extra = _Support(k, 4, newton.mu, model.to_force[:, : 3 * k])
+        if n + n_fail > cap or not _ask_clarabel(oracle, extra, fail[:n_fail].copy()):
+            _count("clarabel")
+            return None
+        arr.n = n
+        arr.put(extra, newton.mu, src=2)
+        support.add(extra.theta, _Batch(["optimal"] * len(extra.theta), extra.xy, extra.upper, extra.forces_at(
+            np.arange(len(extra.theta))), extra.y, extra.local), 0)
+        n = arr.n
+        new_th = np.zeros(0)
+    else:
+        status = -1
+    if status != _coarse_kernel.OK:
+        _count(f"status-{int(status)}")
+        return None
+    th, ys, loc, src = arr.th, arr.ys, arr.loc, arr.src
+    _set_polish_shift(oracle, support, tol, arr.xy[:n][np.argsort(th[:n], kind="stable")])
+    # certify the kernel's answers exactly as the oracle certifies its own (polish, dual bound)
+    mine = np.flatnonzero(src[:n] == 1)
+    d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
+    q_all = -(d @ model.psi) + (d @ oracle.shift)[:, None] * model.force_rows[2][None, :]
+    x = loc[mine].reshape(len(mine), 3 * k)
+    z = np.full((len(mine), len(oracle.b)), np.nan)
+    z[:, :4] = ys[mine]
+    oracle.n_solves += n_q_all
+    oracle.n_newton += n_q_all
+    if len(mine):
+        v, p_xy, p_up, p_f = oracle._post(d, q_all, x, z)
+        support.add(th[mine], _Batch(["optimal"] * len(mine), p_xy, p_up, p_f, ys[mine].copy(), v[:, : 3 * k]), 0)
+    inner = _polygon.convex_hull_sorted(support.xy)
+    a_in = abs(_polygon.area(inner))
+    if not a_in > 0:
+        _count("no-area")
+        return None
+    floor = _precision_floor(a_in, support.xy)
+    if floor > 0.1 * tol:
+        _count("floor")
+        return None
+    outer = _polygon.intersect_halfplanes(support.dirs, support.upper, inner.mean(axis=0))
+    gap = (abs(_polygon.area(outer)) - a_in) / a_in
+    if not gap <= tol:
+        _count("gap")
+        return None
+    support.polygons = (len(support.theta), inner, outer)
+    support.floor = floor
+    if on_progress is not None:
+        on_progress(oracle.n_solves, gap)
+    _count("fast")
+    return _assemble(contacts, support, oracle.norm, "bounded", True, "numeric", oracle.n_solves, tol, labels,
+                     certified=oracle.certified, max_solves=max_solves)
+
+
+def _set_polish_shift(oracle, support, tol, xy=None) -> None:
+    """The oracle's polish budget as the existing route sets it (``projection._POLISH_SHARE`` of
+    the line budget ``tol * area / perimeter``, from the answers ``xy`` in angular order, or the
+    support's), so that polishing an interior-point answer mixes with the answers' mean instead of
+    paying for the friction-reserve program."""
+    from .projection import _POLISH_SHARE, _perimeter
+
+    xy = support.xy if xy is None else xy
+    a_in = _polygon.area(xy) if len(xy) >= 3 else 0.0
+    perim = _perimeter(xy) if len(xy) >= 2 else 0.0
+    oracle.polish_shift = _POLISH_SHARE * (tol * a_in / perim if a_in > 0 and perim > 0 else 1e-2 * tol)
+
+
+class _Arrays:
+    """The kernel's answer arrays (capacity ``cap``; the first ``n`` rows in use)."""
+
+    def __init__(self, cap: int, k: int):
+        self.n = 0
+        self.th = np.zeros(cap)
+        self.xy = np.zeros((cap, 2))
+        self.up = np.zeros(cap)
+        self.ys = np.zeros((cap, 4))
+        self.loc = np.zeros((cap, k, 3))
+        self.pat = np.zeros((cap, k), dtype=np.int64)
+        self.src = np.zeros(cap, dtype=np.int64)
+
+    def put(self, support: _Support, mu, src: int) -> None:
+        """Append every answer of ``support`` (the kernel sorts them by angle)."""
+        m = len(support.theta)
+        a, b = self.n, self.n + m
+        if b > len(self.th):
+            raise IndexError("fast path: answer arrays full")
+        self.th[a:b] = support.theta
+        self.xy[a:b] = support.xy
+        self.up[a:b] = support.upper
+        self.ys[a:b] = support.y[:, :4]
+        loc = support.local.reshape(m, -1, 3)
+        self.loc[a:b] = loc
+        self.pat[a:b] = contact_states(loc, mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
+        self.src[a:b] = src
+        self.n = b
+
+
+def _ask_clarabel(oracle, support: _Support, thetas) -> bool:
+    """Support answers for ``thetas`` by the oracle's interior-point solver, added to ``support``
+    (the existing route's query, unseeded); False where any is not optimal."""
+    thetas = np.asarray(thetas, dtype=float)
+    batch = oracle.query_many(np.column_stack([np.cos(thetas), np.sin(thetas)]))
+    if any(st != "optimal" for st in batch.status) or not np.isfinite(batch.y).all():
+        return False
+    support.add(thetas, batch, 0)
+    return True

@@ -1,0 +1,433 @@
+"""Compiled kernel of the coarse fast path of the iterative projection (optional: needs numba,
+``pip install "poise[fast]"``; see :mod:`poise._coarse`).
+
+One call runs the whole Bretl-Lall refinement of a stance from its closed-form start
+(:mod:`poise._start`): the open directions of the start and every refinement round are answered
+by the batched Newton support solver (:func:`poise._newton_kernel._newton_many`, the same compiled
+iteration and verification), the gap of each edge between consecutive answers is the triangle
+between the inner edge and the two supporting lines (:func:`poise._support._edge_gaps`), and new
+directions go where the gap is largest (Bretl's normal on junction edges, evenly spaced directions
+on smooth pieces, as :func:`poise.projection._iterate`). A query no seed solves is walked to from
+its nearer answer in a few steps, each seeded by the last; if that fails too, or anything else is
+out of the kernel's reach (no area, too many queries or rounds), it returns a status and the caller
+takes the existing route. The kernel's bounds are Newton's dual values, not yet certified: the
+caller certifies every answer with the oracle's own post-processing (:meth:`_ExactOracle._post`)
+and confirms the gap with the exact polygons.
+
+``POISE_NUMBA=0`` (see :mod:`poise._jit`) keeps the existing route.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _newton_kernel
+from ._jit import compile_kernel, load_once
+
+_STATE = {"tried": False, "kernel": None}
+
+#: Status codes of :func:`coarse_refine`.
+OK, NEED_SOLVES, TOO_MANY, NO_AREA, TOO_MANY_ROUNDS = 0, 1, 2, 3, 4
+#: Steps of the walk to a query that no seed solves (see :func:`_walk`).
+WALK_STEPS = 4
+#: Alternatives per query (near end, far end, and both patterns from the blended answers).
+N_ALT = 4
+
+# the compiled helpers the kernel calls (set by _compile before the kernel is compiled)
+_nm = None
+_st = None
+_xyj = None
+
+
+def kernel():
+    """The compiled :func:`coarse_refine`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed)."""
+    return load_once(_STATE, _compile)
+
+
+def _compile():
+    def build(numba, cache):
+        global _nm, _st, _xyj
+        _nm = numba.njit(cache=cache, nogil=True)(_newton_kernel._newton_many)
+        _st = numba.njit(cache=cache, nogil=True)(_states)
+        _xyj = numba.njit(cache=cache, nogil=True)(_xy_of)
+        fn = numba.njit(cache=cache, nogil=True)(coarse_refine)
+        _warm(fn)
+        return fn
+
+    return compile_kernel(build)
+
+
+def _warm(fn):
+    """Compile the one signature on a flat unit tripod's arrays (any answer will do)."""
+    k = 3
+    bal = np.zeros((k, 4, 3))
+    bal[:, 2, 2] = 1.0
+    cap = 8
+    th = np.zeros(cap)
+    fn(th, np.zeros((cap, 2)), np.zeros(cap), np.zeros((cap, 4)), np.zeros((cap, k, 3)),
+       np.zeros((cap, k), dtype=np.int64), np.zeros(cap, dtype=np.int64), 1, np.array([1.0]), bal, np.zeros((k, 2, 3)),
+       np.zeros((k, 3)), np.zeros(2), np.full(k, 0.5), np.array([0.0, 0.0, 1.0, 0.0]), 1e-2, 0.5, 2,
+       np.array([1e-4, 1e-3, 1e-9, 1e-12, 0.1, 1e-13, 2e-7, 0.5]), np.array([40, 3, 30], dtype=np.int64), np.zeros(cap))
+
+
+def _states(loc, mu, lift_tol, slide_tol, out):
+    """:func:`poise._conic.contact_states` of one answer's local forces (k, 3) into ``out`` (k,)."""
+    for i in range(loc.shape[0]):
+        a = loc[i, 0]
+        b = loc[i, 1]
+        c = loc[i, 2]
+        mag = math.sqrt(a * a + b * b + c * c)
+        tan = math.hypot(a, b)
+        reserve = 1.0 - tan / max(mu[i] * c, 1e-300)
+        st = 2
+        if reserve <= slide_tol:
+            st = 1
+        if mag <= lift_tol:
+            st = 0
+        if not (abs(a) < math.inf and abs(b) < math.inf and abs(c) < math.inf):
+            st = -1
+        out[i] = st
+
+
+def _xy_of(loc, psi, out):
+    """The CoM (eq. 5) of local forces (k, 3): ``out`` (2,)."""
+    for r in range(2):
+        acc = 0.0
+        for i in range(loc.shape[0]):
+            for j in range(3):
+                acc += psi[i, r, j] * loc[i, j]
+        out[r] = acc
+
+
+def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, mu, target, tol, aim, max_q,
+                  fpar, ipar, fail_out):
+    """Refine from ``n0`` start answers until the cheap relative gap is at most ``aim * tol``.
+
+    Parameters (normalized coordinates, unit weight; the arrays ``th`` .. ``src`` have a capacity
+    ``N`` of at least ``n0 + max_q`` rows and are filled in place)
+    ----------
+    th : (N,) direction angles [rad] in [0, 2 pi); the first ``n0`` sorted (the start answers).
+    xy : (N, 2) support points; up : (N,) their lines' bounds (raised over every answer).
+    ys : (N, 4) multipliers (objective shifted by ``shift``); loc : (N, k, 3) local forces.
+    pat : (N, k) contact states; src : (N,) 0 for a start answer, 1 for a kernel answer.
+    new_th : (m,) the first round's directions (the start's open ones) [rad].
+    B, psi, fz : the Newton solver's per-contact blocks (k, 4, 3), (k, 2, 3), (k, 3).
+    shift : (2,) the objective's origin; mu : (k,); target : (4,) the balance right-hand side.
+    tol, aim : stop at a cheap gap of ``aim * tol``; max_q : the most queries allowed.
+    fpar : (lift_tol, slide_tol, newton margin, accept, step_cap, residual tol, min query angle,
+        smooth share); ipar : (Newton iterations, repairs, rounds).
+
+    Returns
+    -------
+    (n, status, n_queries, gap, n_fail)
+        Answers kept (sorted by ``th``), a status code (:data:`OK` ...), the queries asked, the
+        last cheap relative gap, and with :data:`NEED_SOLVES` the number of directions written to
+        ``fail_out`` that Newton could not answer (the caller answers them by the interior-point
+        solver, adds them to the arrays and calls again).
+    """
+    k = mu.shape[0]
+    lift_tol = fpar[0]
+    slide_tol = fpar[1]
+    margin = fpar[2]
+    accept = fpar[3]
+    step_cap = fpar[4]
+    res_tol = fpar[5]
+    min_angle = fpar[6]
+    smooth_share = fpar[7]
+    max_iter = ipar[0]
+    repairs = ipar[1]
+    max_rounds = ipar[2]
+    cap = th.shape[0]
+    two_pi = 2.0 * math.pi
+    n = n0
+    n_q = 0
+    gap = math.inf
+    # the current round's queries: angle and the edge (its lower answer) it lies in
+    q_th = np.empty(cap)
+    q_edge = np.empty(cap, dtype=np.int64)
+    n_new = 0
+    for j in range(new_th.shape[0]):
+        q_th[n_new] = new_th[j] % two_pi
+        q_edge[n_new] = -1
+        n_new += 1
+    # per-round work arrays
+    g = np.empty(cap)
+    dth = np.empty(cap)
+    one_dir = np.empty((1, 2))
+    one_pat = np.empty((1, 2, k), dtype=np.int64)
+    one_y = np.empty((1, 2, 4))
+    one_f = np.empty((1, 2, k, 3))
+    one_yo = np.empty((1, 4))
+    one_vo = np.empty((1, k, 3))
+    one_ok = np.empty(1, dtype=np.bool_)
+    pat_tmp = np.empty(k, dtype=np.int64)
+    xy_tmp = np.empty(2)
+    n_fail = 0
+    # (answers added by the caller since the last call: sorted here)
+    order = np.argsort(th[:n], kind="mergesort")
+    th[:n] = th[:n][order].copy()
+    xy[:n] = xy[:n][order].copy()
+    up[:n] = up[:n][order].copy()
+    ys[:n] = ys[:n][order].copy()
+    loc[:n] = loc[:n][order].copy()
+    pat[:n] = pat[:n][order].copy()
+    src[:n] = src[:n][order].copy()
+    for rnd in range(max_rounds + 1):
+        if n_new:
+            if n_q + n_new > max_q or n + n_new + WALK_STEPS * n_new > cap:
+                return n, TOO_MANY, n_q, gap, 0
+            # each query's edge (a, b) and its place w in it
+            dirs = np.empty((n_new, 2))
+            pats = np.full((n_new, N_ALT, k), -1, dtype=np.int64)
+            y0 = np.zeros((n_new, N_ALT, 4))
+            f0 = np.zeros((n_new, N_ALT, k, 3))
+            ea = np.empty(n_new, dtype=np.int64)
+            eb = np.empty(n_new, dtype=np.int64)
+            ww = np.empty(n_new)
+            for q in range(n_new):
+                t = q_th[q]
+                dirs[q, 0] = math.cos(t)
+                dirs[q, 1] = math.sin(t)
+                a = q_edge[q]
+                if a < 0:  # the last answer at or below t (cyclically)
+                    a = n - 1
+                    for i in range(n):
+                        if th[i] <= t:
+                            a = i
+                b = (a + 1) % n
+                span = (th[b] - th[a]) % two_pi
+                if n == 1:
+                    span = two_pi
+                w = 0.5
+                if span > 0:
+                    w = ((t - th[a]) % two_pi) / span
+                ea[q] = a
+                eb[q] = b
+                ww[q] = w
+                same = True
+                for i in range(k):
+                    if pat[a, i] != pat[b, i] or pat[a, i] < 0:
+                        same = False
+                near = a if w <= 0.5 else b
+                far = b if w <= 0.5 else a
+                if same:
+                    for i in range(k):
+                        pats[q, 0, i] = pat[a, i]
+                        for j in range(3):
+                            f0[q, 0, i, j] = (1 - w) * loc[a, i, j] + w * loc[b, i, j]
+                    for r in range(4):
+                        y0[q, 0, r] = (1 - w) * ys[a, r] + w * ys[b, r]
+                else:
+                    for i in range(k):
+                        pats[q, 0, i] = pat[near, i]
+                        pats[q, 1, i] = pat[far, i]
+                        pats[q, 2, i] = pat[near, i]
+                        pats[q, 3, i] = pat[far, i]
+                        for j in range(3):
+                            f0[q, 0, i, j] = loc[near, i, j]
+                            f0[q, 1, i, j] = loc[far, i, j]
+                            bl = (1 - w) * loc[a, i, j] + w * loc[b, i, j]
+                            f0[q, 2, i, j] = bl
+                            f0[q, 3, i, j] = bl
+                    for r in range(4):
+                        y0[q, 0, r] = ys[near, r]
+                        y0[q, 1, r] = ys[far, r]
+                        bl = (1 - w) * ys[a, r] + w * ys[b, r]
+                        y0[q, 2, r] = bl
+                        y0[q, 3, r] = bl
+            y_out = np.empty((n_new, 4))
+            v_out = np.empty((n_new, k, 3))
+            ok_out = np.empty(n_new, dtype=np.bool_)
+            _nm(dirs, pats, y0, f0, B, psi, fz, shift, mu, target, max_iter, res_tol, accept, margin, repairs,
+                step_cap, y_out, v_out, ok_out)
+            n_q += n_new
+            n_old = n
+            for q in range(n_new):
+                if ok_out[q]:
+                    m_ = n
+                    th[m_] = q_th[q]
+                    for r in range(4):
+                        ys[m_, r] = y_out[q, r]
+                    for i in range(k):
+                        for j in range(3):
+                            loc[m_, i, j] = v_out[q, i, j]
+                    src[m_] = 1
+                    n += 1
+                    continue
+                # the walk: from the nearer answer in WALK_STEPS steps, each seeded by the last
+                a = ea[q]
+                b = eb[q]
+                w = ww[q]
+                e = a if w <= 0.5 else b
+                other = b if w <= 0.5 else a
+                t0 = th[e]
+                dt = ((q_th[q] - t0 + math.pi) % two_pi) - math.pi
+                for i in range(k):
+                    pat_tmp[i] = pat[e, i]
+                cur_y = ys[e].copy()
+                cur_f = loc[e].copy()
+                done = False
+                for s in range(1, WALK_STEPS + 1):
+                    t = (t0 + dt * s / WALK_STEPS) % two_pi
+                    one_dir[0, 0] = math.cos(t)
+                    one_dir[0, 1] = math.sin(t)
+                    for i in range(k):
+                        one_pat[0, 0, i] = pat_tmp[i]
+                        one_pat[0, 1, i] = pat[other, i]
+                        for j in range(3):
+                            one_f[0, 0, i, j] = cur_f[i, j]
+                            one_f[0, 1, i, j] = cur_f[i, j]
+                    for r in range(4):
+                        one_y[0, 0, r] = cur_y[r]
+                        one_y[0, 1, r] = cur_y[r]
+                    _nm(one_dir, one_pat, one_y, one_f, B, psi, fz, shift, mu, target, max_iter, res_tol, accept,
+                        margin, repairs, step_cap, one_yo, one_vo, one_ok)
+                    n_q += 1
+                    if not one_ok[0]:
+                        break
+                    m_ = n
+                    th[m_] = t
+                    for r in range(4):
+                        ys[m_, r] = one_yo[0, r]
+                        cur_y[r] = one_yo[0, r]
+                    for i in range(k):
+                        for j in range(3):
+                            loc[m_, i, j] = one_vo[0, i, j]
+                            cur_f[i, j] = one_vo[0, i, j]
+                    src[m_] = 1
+                    n += 1
+                    _st(cur_f, mu, lift_tol, slide_tol, pat_tmp)
+                    if s == WALK_STEPS:
+                        done = True
+                if not done:
+                    fail_out[n_fail] = q_th[q]
+                    n_fail += 1
+            # the new answers' points, bounds (Newton's dual value) and states
+            for m_ in range(n_old, n):
+                _xyj(loc[m_], psi, xy_tmp)
+                xy[m_, 0] = xy_tmp[0]
+                xy[m_, 1] = xy_tmp[1]
+                c_ = math.cos(th[m_])
+                s_ = math.sin(th[m_])
+                up[m_] = ys[m_, 2] + c_ * shift[0] + s_ * shift[1]
+                _st(loc[m_], mu, lift_tol, slide_tol, pat_tmp)
+                for i in range(k):
+                    pat[m_, i] = pat_tmp[i]
+            # sort every answer by angle (stable: the new ones after equal old ones)
+            order = np.argsort(th[:n], kind="mergesort")
+            th[:n] = th[:n][order].copy()
+            xy[:n] = xy[:n][order].copy()
+            up[:n] = up[:n][order].copy()
+            ys[:n] = ys[:n][order].copy()
+            loc[:n] = loc[:n][order].copy()
+            pat[:n] = pat[:n][order].copy()
+            src[:n] = src[:n][order].copy()
+            if n_fail:
+                return n, NEED_SOLVES, n_q, gap, n_fail
+        n_new = 0
+        if n < 3:
+            return n, NO_AREA, n_q, gap, 0
+        # every line raised over every answer (each is feasible)
+        for i in range(n):
+            c_ = math.cos(th[i])
+            s_ = math.sin(th[i])
+            for j in range(n):
+                v = c_ * xy[j, 0] + s_ * xy[j, 1]
+                if v > up[i]:
+                    up[i] = v
+        # the inner area and the edge gaps (poise._support._edge_gaps)
+        a_in = 0.0
+        total = 0.0
+        for i in range(n):
+            nx = (i + 1) % n
+            a_in += 0.5 * (xy[i, 0] * xy[nx, 1] - xy[nx, 0] * xy[i, 1])
+            c0 = math.cos(th[i])
+            s0 = math.sin(th[i])
+            c1 = math.cos(th[nx])
+            s1 = math.sin(th[nx])
+            det = c0 * s1 - s0 * c1
+            dth[i] = (th[nx] - th[i]) % two_pi
+            if n == 1:
+                dth[i] = two_pi
+            gi = math.inf
+            if det > 0:
+                ox = (up[i] * s1 - up[nx] * s0) / det
+                oy = (c0 * up[nx] - c1 * up[i]) / det
+                ex = xy[nx, 0] - xy[i, 0]
+                ey = xy[nx, 1] - xy[i, 1]
+                gi = 0.5 * abs(ex * (oy - xy[i, 1]) - ey * (ox - xy[i, 0]))
+                if not (gi < math.inf):
+                    gi = math.inf
+            if dth[i] < 1e-9:
+                gi = 0.0
+            g[i] = gi
+            total += gi
+        if not (a_in > 1e-14):
+            return n, NO_AREA, n_q, gap, 0
+        gap = total / a_in
+        if gap <= aim * tol:
+            return n, OK, n_q, gap, 0
+        if rnd == max_rounds:
+            break
+        # the round's queries (poise.projection._iterate, coarse: no junction splits)
+        budget = aim * tol * a_in
+        s_cube = 0.0
+        n_mixed = 0
+        for i in range(n):
+            if g[i] > 0:
+                nx = (i + 1) % n
+                same = True
+                for c in range(k):
+                    if pat[i, c] != pat[nx, c] or pat[i, c] < 0:
+                        same = False
+                if same and g[i] < math.inf and dth[i] >= min_angle:
+                    s_cube += g[i] ** (1.0 / 3.0)
+                else:
+                    n_mixed += 1
+        share = (1 - smooth_share) * budget / max(n_mixed, 1)
+        for i in range(n):
+            if not (g[i] > 0):
+                continue
+            nx = (i + 1) % n
+            same = True
+            for c in range(k):
+                if pat[i, c] != pat[nx, c] or pat[i, c] < 0:
+                    same = False
+            if same and g[i] < math.inf and dth[i] >= min_angle:
+                want = math.floor(g[i] ** (1.0 / 3.0) * math.sqrt(s_cube / (smooth_share * budget)) + 0.5)
+                pieces = int(min(max(want, 1.0), 256.0))
+                for j in range(1, pieces):
+                    if n_new < cap:
+                        q_th[n_new] = (th[i] + dth[i] * j / pieces) % two_pi
+                        q_edge[n_new] = i
+                        n_new += 1
+            elif g[i] > share:
+                # Bretl: the normal of the inner edge, if it falls inside the edge's span
+                ex = xy[nx, 0] - xy[i, 0]
+                ey = xy[nx, 1] - xy[i, 1]
+                tn = th[i] + (math.atan2(-ex, ey) - th[i]) % two_pi
+                mg = 0.25 * min(min_angle, dth[i])
+                if math.hypot(ex, ey) <= 1e-12 or not (tn > th[i] and tn < th[i] + dth[i]):
+                    if dth[i] < min_angle:
+                        continue
+                    tn = th[i] + 0.5 * dth[i]
+                else:
+                    tn = min(max(tn, th[i] + mg), th[i] + dth[i] - mg)
+                if n_new < cap:
+                    q_th[n_new] = tn % two_pi
+                    q_edge[n_new] = i
+                    n_new += 1
+        if n_new == 0:
+            # always make progress: the largest gap's middle
+            best = -1
+            for i in range(n):
+                if g[i] > 0 and dth[i] >= min_angle and (best < 0 or g[i] > g[best]):
+                    best = i
+            if best < 0:
+                break
+            q_th[0] = (th[best] + 0.5 * dth[best]) % two_pi
+            q_edge[0] = best
+            n_new = 1
+    return n, TOO_MANY_ROUNDS, n_q, gap, 0
