@@ -39,6 +39,9 @@ MAX_QUERIES = 400
 #: Refinement rounds in the kernel before it gives up.
 MAX_ROUNDS = 30
 
+#: The barrier method's duality gap (normalized, unit weight) for queries Newton's seeds miss: the
+#: accuracy of an interior-point answer (``_conic.CLARABEL_TOL``).
+BARRIER_GAP = 1e-10
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
 MAX_CALLS = 6
 
@@ -115,7 +118,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     new_th = np.mod(new_th, 2 * np.pi)
     _set_polish_shift(oracle, support, tol)
     fpar = np.array([LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _newton._MARGIN, _newton.ACCEPT_RESIDUAL, _newton.STEP_CAP,
-                     _newton.RESIDUAL_TOL, 2e-7, 0.5])
+                     _newton.RESIDUAL_TOL, 2e-7, 0.5, BARRIER_GAP])
     ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS], dtype=np.int64)
     fail = np.zeros(cap)
     n = arr.n
