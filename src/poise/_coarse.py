@@ -21,6 +21,8 @@ gives the same kind of answer, with the same certificates, sooner; never a diffe
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from . import _coarse_kernel, _newton, _polygon
@@ -39,8 +41,10 @@ MAX_QUERIES = 400
 #: Refinement rounds in the kernel before it gives up.
 MAX_ROUNDS = 30
 
-#: The barrier method's duality gap (normalized, unit weight) for queries Newton's seeds miss: the
-#: accuracy of an interior-point answer (``_conic.CLARABEL_TOL``).
+#: The barrier method's duality gap (normalized, unit weight) for queries Newton's seeds miss, before
+#: Newton refines its answer to the exact optimum (the contact states read off it need no more)...
+BARRIER_SEED_GAP = 1e-7
+#: ... and where Newton fails: the accuracy of an interior-point answer (``_conic.CLARABEL_TOL``).
 BARRIER_GAP = 1e-10
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
 MAX_CALLS = 6
@@ -118,16 +122,18 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     new_th = np.mod(new_th, 2 * np.pi)
     _set_polish_shift(oracle, support, tol)
     fpar = np.array([LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _newton._MARGIN, _newton.ACCEPT_RESIDUAL, _newton.STEP_CAP,
-                     _newton.RESIDUAL_TOL, 2e-7, 0.5, BARRIER_GAP])
+                     _newton.RESIDUAL_TOL, 2e-7, 0.5, BARRIER_SEED_GAP, BARRIER_GAP])
     ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS], dtype=np.int64)
     fail = np.zeros(cap)
     n = arr.n
     n_q_all = 0
     for _call in range(MAX_CALLS):
+        t_k = time.process_time()
         n, status, n_q, _gap, n_fail = kern(arr.th, arr.xy, arr.up, arr.ys, arr.loc, arr.pat, arr.src, n, new_th,
                                             newton.bal_blocks, newton.psi_blocks, newton.fz_blocks, oracle.shift,
                                             newton.mu, newton.target, float(tol), AIM, max_q - n_q_all, fpar, ipar, fail)
         n_q_all += int(n_q)
+        COUNTS["kernel-s"] = COUNTS.get("kernel-s", 0.0) + time.process_time() - t_k
         if status != _coarse_kernel.NEED_SOLVES:
             break
         COUNTS[f"clarabel-dirs-{min(_call, 1)}"] = COUNTS.get(f"clarabel-dirs-{min(_call, 1)}", 0) + int(n_fail)

@@ -39,6 +39,10 @@ GAP_FALLBACK_FACTOR = 1e4
 #: the next step would change the barrier by ``lambda^2 / 2``, far below what the primal recovery
 #: and the Newton refinement need (the bound is valid at any strictly feasible point).
 CENTRED = 1e-7
+#: ... and on the way to the last weight.
+CENTRED_ON_THE_WAY = 1e-2
+#: The barrier's weight grows by this factor between centrings.
+T_FACTOR = 30.0
 #: Alternatives per query (near end, far end, and both patterns from the blended answers).
 N_ALT = 4
 
@@ -90,7 +94,7 @@ def _warm(fn):
     fn(th, np.zeros((cap, 2)), np.zeros(cap), np.zeros((cap, 4)), np.zeros((cap, k, 3)),
        np.zeros((cap, k), dtype=np.int64), np.zeros(cap, dtype=np.int64), 1, np.array([1.0]), bal, np.zeros((k, 2, 3)),
        np.zeros((k, 3)), np.zeros(2), np.full(k, 0.5), np.array([0.0, 0.0, 1.0, 0.0]), 1e-2, 0.5, 2,
-       np.array([1e-4, 1e-3, 1e-9, 1e-12, 0.1, 1e-13, 2e-7, 0.5, 1e-10]), np.array([40, 3, 30], dtype=np.int64), np.zeros(cap))
+       np.array([1e-4, 1e-3, 1e-9, 1e-12, 0.1, 1e-13, 2e-7, 0.5, 1e-7, 1e-10]), np.array([40, 3, 30], dtype=np.int64), np.zeros(cap))
 
 
 def _states(loc, mu, lift_tol, slide_tol, out):
@@ -291,7 +295,8 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
             if not (dec >= 0.0):
                 failed = True
                 break
-            if dec < CENTRED:
+            # (loose centring on the way, tight at the last weight: only its point is used)
+            if dec < (CENTRED if 2.0 * k / t <= gap_tol else CENTRED_ON_THE_WAY):
                 break
             # damped Newton (the barrier is self-concordant: a step of 1 / (1 + lambda) stays
             # strictly feasible), full steps once lambda < 1/4; no comparisons of barrier values,
@@ -326,7 +331,22 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
             if phase1:
                 return False  # the best shift is not positive: no strictly feasible dual
             return _recj(y, c, B, mu, target, t, f_out)
-        t *= 10.0
+        # predictor: the central path is about y* + a / t, so step along its tangent in 1 / t,
+        # dy = (1 / t' - 1 / t) t^2 H^-1 target (cut back to stay strictly feasible)
+        _sysj(y, c, B, mu, target, t, grad, hess)
+        for r in range(m):
+            trial[r] = target[r]
+        if _solve_nj(hess, trial, step, m):
+            scale = -(1.0 - 1.0 / T_FACTOR) * t
+            for _ls in range(30):
+                for r in range(m):
+                    trial[r] = y[r] + scale * step[r]
+                if _bvj(trial, c, B, mu, target, 0.0) < math.inf:
+                    for r in range(m):
+                        y[r] = trial[r]
+                    break
+                scale *= 0.5
+        t *= T_FACTOR
     return False
 
 
@@ -428,7 +448,8 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
     shift : (2,) the objective's origin; mu : (k,); target : (4,) the balance right-hand side.
     tol, aim : stop at a cheap gap of ``aim * tol``; max_q : the most queries allowed.
     fpar : (lift_tol, slide_tol, newton margin, accept, step_cap, residual tol, min query angle,
-        smooth share); ipar : (Newton iterations, repairs, rounds).
+        smooth share, the barrier's duality gap before Newton refines its answer, and where Newton
+        fails); ipar : (Newton iterations, repairs, rounds).
 
     Returns
     -------
@@ -476,7 +497,8 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
     pat_tmp = np.empty(k, dtype=np.int64)
     xy_tmp = np.empty(2)
     n_fail = 0
-    gap_tol = fpar[8]
+    seed_gap = fpar[8]
+    gap_tol = fpar[9]
     cq = np.empty((k, 3))
     yb = np.empty(4)
     fb = np.empty((k, 3))
@@ -521,6 +543,10 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                 ea[q] = a
                 eb[q] = b
                 ww[q] = w
+                if q_edge[q] < 0:
+                    # the start's open directions: the nearest answers are far (the closed-form
+                    # ones carry one or two contacts), where Newton's seeds miss; the barrier answers
+                    continue
                 same = True
                 for i in range(k):
                     if pat[a, i] != pat[b, i] or pat[a, i] < 0:
@@ -576,7 +602,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                 w = ww[q]
                 # the barrier method, from a strictly dual-feasible combination of known answers
                 if _dsj(q_th[q], a, b, n, th, ys, B, psi, fz, shift, mu, cq, yb) or _p1j(cq, B, mu, yb):
-                    if _bj(yb, cq, B, mu, target, gap_tol, fb, False):
+                    if _bj(yb, cq, B, mu, target, seed_gap, fb, False):
                         n_q += 1
                         # Newton from the barrier's answer, for the exact optimum (else the barrier's own)
                         one_dir[0, 0] = math.cos(q_th[q])
@@ -595,16 +621,18 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                             one_y[0, 1, r] = yb[r]
                         _nm(one_dir, one_pat, one_y, one_f, B, psi, fz, shift, mu, target, max_iter, res_tol, accept,
                             margin, repairs, step_cap, one_yo, one_vo, one_ok)
-                        m_ = n
-                        th[m_] = q_th[q]
-                        for r in range(4):
-                            ys[m_, r] = one_yo[0, r] if one_ok[0] else yb[r]
-                        for i in range(k):
-                            for j in range(3):
-                                loc[m_, i, j] = one_vo[0, i, j] if one_ok[0] else fb[i, j]
-                        src[m_] = 1
-                        n += 1
-                        continue
+                        # (Newton missed: the barrier's own answer, at an interior-point answer's accuracy)
+                        if one_ok[0] or _bj(yb, cq, B, mu, target, gap_tol, fb, False):
+                            m_ = n
+                            th[m_] = q_th[q]
+                            for r in range(4):
+                                ys[m_, r] = one_yo[0, r] if one_ok[0] else yb[r]
+                            for i in range(k):
+                                for j in range(3):
+                                    loc[m_, i, j] = one_vo[0, i, j] if one_ok[0] else fb[i, j]
+                            src[m_] = 1
+                            n += 1
+                            continue
                 # the walk: from the nearer answer in WALK_STEPS steps, each seeded by the last
                 e = a if w <= 0.5 else b
                 other = b if w <= 0.5 else a
