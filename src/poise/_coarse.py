@@ -109,15 +109,9 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
         support.y[:, 2] -= support.dirs @ center
         new_th = np.concatenate([start.open_theta, _fill_gaps(start)])
     else:
-        # no closed-form answers: the fixed start's directions, by the interior-point solver
-        first = _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
-        if not _ask_clarabel(oracle, support, first):
-            _count("no-start")
-            return None
-        center = support.xy.mean(axis=0)
-        oracle.recenter(center)
-        support.y[:, 2] -= support.dirs @ center
-        new_th = np.zeros(0)
+        # no closed-form answers: the fixed start's directions, by the kernel's barrier method
+        # (objectives unshifted, as the existing route's first answers)
+        new_th = _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
     arr.put(support, newton.mu, src=0)
     new_th = np.mod(new_th, 2 * np.pi)
     _set_polish_shift(oracle, support, tol)
@@ -125,13 +119,16 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
                      _newton.RESIDUAL_TOL, 2e-7, 0.5, BARRIER_SEED_GAP, BARRIER_GAP])
     ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS], dtype=np.int64)
     fail = np.zeros(cap)
+    v0 = np.zeros((k, 3))
+    v0_flag = np.zeros(1, dtype=np.int64)
     n = arr.n
     n_q_all = 0
     for _call in range(MAX_CALLS):
         t_k = time.process_time()
         n, status, n_q, _gap, n_fail = kern(arr.th, arr.xy, arr.up, arr.ys, arr.loc, arr.pat, arr.src, n, new_th,
                                             newton.bal_blocks, newton.psi_blocks, newton.fz_blocks, oracle.shift,
-                                            newton.mu, newton.target, float(tol), AIM, max_q - n_q_all, fpar, ipar, fail)
+                                            newton.mu, newton.target, float(tol), AIM, max_q - n_q_all, fpar, ipar, fail,
+                                            v0, v0_flag)
         n_q_all += int(n_q)
         COUNTS["kernel-s"] = COUNTS.get("kernel-s", 0.0) + time.process_time() - t_k
         if status != _coarse_kernel.NEED_SOLVES:
@@ -165,6 +162,12 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     z[:, :4] = ys[mine]
     oracle.n_solves += n_q_all
     oracle.n_newton += n_q_all
+    if v0_flag[0] and oracle._v0 is False:
+        # the barrier's first centred point: strictly inside every cone, on the balance rows (the
+        # polish's interior point, instead of the friction-reserve program)
+        cand = oracle._on_balance(v0.reshape(-1))
+        if model.slack(cand).min() > 0:
+            oracle._v0 = cand
     if len(mine):
         v, p_xy, p_up, p_f = oracle._post(d, q_all, x, z)
         support.add(th[mine], _Batch(["optimal"] * len(mine), p_xy, p_up, p_f, ys[mine].copy(), v[:, : 3 * k]), 0)
@@ -220,6 +223,8 @@ class _Arrays:
     def put(self, support: _Support, mu, src: int) -> None:
         """Append every answer of ``support`` (the kernel sorts them by angle)."""
         m = len(support.theta)
+        if not m:
+            return
         a, b = self.n, self.n + m
         if b > len(self.th):
             raise IndexError("fast path: answer arrays full")

@@ -55,6 +55,7 @@ _solve_nj = None
 _p1j = None
 _sysj = None
 _recj = None
+_intj = None
 _bvj = None
 _dsj = None
 
@@ -66,7 +67,7 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _nm, _st, _xyj, _bj, _solve_nj, _bvj, _dsj, _p1j, _sysj, _recj
+        global _nm, _st, _xyj, _bj, _solve_nj, _bvj, _dsj, _p1j, _sysj, _recj, _intj
         _nm = numba.njit(cache=cache, nogil=True)(_newton_kernel._newton_many)
         _solve_nj = numba.njit(cache=cache, nogil=True)(_solve_n)
         _bvj = numba.njit(cache=cache, nogil=True)(_barrier_value)
@@ -75,6 +76,7 @@ def _compile():
         _p1j = numba.njit(cache=cache, nogil=True)(_phase1)
         _sysj = numba.njit(cache=cache, nogil=True)(_system)
         _recj = numba.njit(cache=cache, nogil=True)(_recover)
+        _intj = numba.njit(cache=cache, nogil=True)(_interior)
         _st = numba.njit(cache=cache, nogil=True)(_states)
         _xyj = numba.njit(cache=cache, nogil=True)(_xy_of)
         fn = numba.njit(cache=cache, nogil=True)(coarse_refine)
@@ -94,7 +96,8 @@ def _warm(fn):
     fn(th, np.zeros((cap, 2)), np.zeros(cap), np.zeros((cap, 4)), np.zeros((cap, k, 3)),
        np.zeros((cap, k), dtype=np.int64), np.zeros(cap, dtype=np.int64), 1, np.array([1.0]), bal, np.zeros((k, 2, 3)),
        np.zeros((k, 3)), np.zeros(2), np.full(k, 0.5), np.array([0.0, 0.0, 1.0, 0.0]), 1e-2, 0.5, 2,
-       np.array([1e-4, 1e-3, 1e-9, 1e-12, 0.1, 1e-13, 2e-7, 0.5, 1e-7, 1e-10]), np.array([40, 3, 30], dtype=np.int64), np.zeros(cap))
+       np.array([1e-4, 1e-3, 1e-9, 1e-12, 0.1, 1e-13, 2e-7, 0.5, 1e-7, 1e-10]), np.array([40, 3, 30], dtype=np.int64), np.zeros(cap), np.zeros((k, 3)),
+       np.zeros(1, dtype=np.int64))
 
 
 def _states(loc, mu, lift_tol, slide_tol, out):
@@ -394,6 +397,8 @@ def _dual_start(t, a, b, n, th, ys, B, psi, fz, shift, mu, c_out, y_out):
     for i in range(k):
         for j in range(3):
             c_out[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
+    if n < 2 or a < 0 or b < 0:
+        return False
     ca = math.cos(th[a])
     sa = math.sin(th[a])
     cb = math.cos(th[b])
@@ -432,8 +437,29 @@ def _dual_start(t, a, b, n, th, ys, B, psi, fz, shift, mu, c_out, y_out):
     return False
 
 
+def _interior(t, B, psi, fz, shift, mu, target, c_out, y_tmp, v0_out, v0_flag):
+    """A strictly feasible force set (local, (k, 3)) that balances the weight, into ``v0_out``: the
+    primal of the barrier's first centred point for direction ``t`` [rad] (weight 1: far inside
+    every cone), from phase I; ``v0_flag[0]`` set to 1 if found."""
+    k = mu.shape[0]
+    dx = math.cos(t)
+    dy = math.sin(t)
+    ds = dx * shift[0] + dy * shift[1]
+    for i in range(k):
+        for j in range(3):
+            c_out[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
+    if not _p1j(c_out, B, mu, y_tmp):
+        return
+    if not _bj(y_tmp, c_out, B, mu, target, 2.0 * k, v0_out, False):
+        return
+    for i in range(k):
+        if not (mu[i] * v0_out[i, 2] - math.hypot(v0_out[i, 0], v0_out[i, 1]) > 0.0):
+            return
+    v0_flag[0] = 1
+
+
 def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, mu, target, tol, aim, max_q,
-                  fpar, ipar, fail_out):
+                  fpar, ipar, fail_out, v0_out, v0_flag):
     """Refine from ``n0`` start answers until the cheap relative gap is at most ``aim * tol``.
 
     Parameters (normalized coordinates, unit weight; the arrays ``th`` .. ``src`` have a capacity
@@ -449,7 +475,10 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
     tol, aim : stop at a cheap gap of ``aim * tol``; max_q : the most queries allowed.
     fpar : (lift_tol, slide_tol, newton margin, accept, step_cap, residual tol, min query angle,
         smooth share, the barrier's duality gap before Newton refines its answer, and where Newton
-        fails); ipar : (Newton iterations, repairs, rounds).
+        fails)
+    v0_out, v0_flag : (k, 3), (1,) int: where ``v0_flag[0]`` is 0 and a barrier runs, the primal
+        forces of its first centred point (weight 1: far inside every cone, balancing the weight)
+        are written to ``v0_out`` and the flag set to 1 (the caller's interior point for polishing).; ipar : (Newton iterations, repairs, rounds).
 
     Returns
     -------
@@ -501,6 +530,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
     gap_tol = fpar[9]
     cq = np.empty((k, 3))
     yb = np.empty(4)
+    y_v0 = np.empty(4)
     fb = np.empty((k, 3))
     # (answers added by the caller since the last call: sorted here)
     order = np.argsort(th[:n], kind="mergesort")
@@ -528,6 +558,11 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                 dirs[q, 0] = math.cos(t)
                 dirs[q, 1] = math.sin(t)
                 a = q_edge[q]
+                if n == 0:  # (no answers yet: every query to the barrier, from phase I)
+                    ea[q] = -1
+                    eb[q] = -1
+                    ww[q] = 0.5
+                    continue
                 if a < 0:  # the last answer at or below t (cyclically)
                     a = n - 1
                     for i in range(n):
@@ -602,6 +637,16 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                 w = ww[q]
                 # the barrier method, from a strictly dual-feasible combination of known answers
                 if _dsj(q_th[q], a, b, n, th, ys, B, psi, fz, shift, mu, cq, yb) or _p1j(cq, B, mu, yb):
+                    if v0_flag[0] == 0:
+                        for r in range(4):
+                            y_v0[r] = yb[r]
+                        if _bj(y_v0, cq, B, mu, target, 2.0 * k, v0_out, False):
+                            inside = True
+                            for i in range(k):
+                                if not (mu[i] * v0_out[i, 2] - math.hypot(v0_out[i, 0], v0_out[i, 1]) > 0.0):
+                                    inside = False
+                            if inside:
+                                v0_flag[0] = 1
                     if _bj(yb, cq, B, mu, target, seed_gap, fb, False):
                         n_q += 1
                         # Newton from the barrier's answer, for the exact optimum (else the barrier's own)
@@ -634,6 +679,10 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                             n += 1
                             continue
                 # the walk: from the nearer answer in WALK_STEPS steps, each seeded by the last
+                if a < 0:
+                    fail_out[n_fail] = q_th[q]
+                    n_fail += 1
+                    continue
                 e = a if w <= 0.5 else b
                 other = b if w <= 0.5 else a
                 t0 = th[e]
@@ -742,6 +791,8 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
             return n, NO_AREA, n_q, gap, 0
         gap = total / a_in
         if gap <= aim * tol:
+            if v0_flag[0] == 0:
+                _intj(th[0], B, psi, fz, shift, mu, target, cq, y_v0, v0_out, v0_flag)
             return n, OK, n_q, gap, 0
         if rnd == max_rounds:
             break
