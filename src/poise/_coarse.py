@@ -46,6 +46,8 @@ MAX_ROUNDS = 30
 BARRIER_SEED_GAP = 1e-7
 #: ... and where Newton fails: the accuracy of an interior-point answer (``_conic.CLARABEL_TOL``).
 BARRIER_GAP = 1e-10
+#: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`).
+START_TOL = 1e-3
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
 MAX_CALLS = 6
 
@@ -69,7 +71,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     ----------
     contacts : Contacts
     tol : float
-        Relative area gap to reach.
+        Relative area gap to reach (at least :data:`FAST_TOL_MIN`, else ``None``).
     labels : (float, float)
         ``(tol_lift, tol_slide)`` of the result's labels.
     max_solves : int
@@ -81,10 +83,57 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     -------
     Region or None
     """
-    from ._start import closed_form_start
-    from .projection import _EXACT_LEVEL, _INITIAL_DIRECTIONS, _OFFSET, _assemble, _fill_gaps, _precision_floor
+    from .projection import _assemble, _precision_floor
 
-    if tol < FAST_TOL_MIN or not contacts.point_contact_model:
+    if tol < FAST_TOL_MIN:
+        return None
+    got = _refine(contacts, tol, max_solves)
+    if got is None:
+        return None
+    oracle, support = got
+    inner = _polygon.convex_hull_sorted(support.xy)
+    a_in = abs(_polygon.area(inner))
+    if not a_in > 0:
+        _count("no-area")
+        return None
+    floor = _precision_floor(a_in, support.xy)
+    if floor > 0.1 * tol:
+        _count("floor")
+        return None
+    outer = _polygon.intersect_halfplanes(support.dirs, support.upper, inner.mean(axis=0))
+    gap = (abs(_polygon.area(outer)) - a_in) / a_in
+    if not gap <= tol:
+        _count("gap")
+        return None
+    support.polygons = (len(support.theta), inner, outer)
+    support.floor = floor
+    if on_progress is not None:
+        on_progress(oracle.n_solves, gap)
+    _count("fast")
+    return _assemble(contacts, support, oracle.norm, "bounded", True, "numeric", oracle.n_solves, tol, labels,
+                     certified=oracle.certified, max_solves=max_solves)
+
+
+def fast_start(contacts, tol: float, max_solves: int):
+    """The first rounds of a fine refinement (``tol`` below :data:`FAST_TOL_MIN`) by the kernel, to
+    a cheap gap of about :data:`START_TOL`: ``(oracle, support)`` for
+    :func:`poise.projection._iterate` to go on from (the oracle recentred, the answers certified as
+    its own), or ``None``."""
+    if not START_TOL > tol:
+        return None
+    got = _refine(contacts, START_TOL, max_solves)
+    if got is not None:
+        _count("start")
+    return got
+
+
+def _refine(contacts, tol: float, max_solves: int):
+    """The kernel's refinement to a cheap gap of ``AIM * tol``, its answers certified by a fresh
+    exact-cone oracle: ``(oracle, support)``, or ``None`` where it is out of reach."""
+    from ._start import closed_form_start
+    from .projection import _EXACT_LEVEL, _INITIAL_DIRECTIONS, _OFFSET, _fill_gaps
+
+    if not contacts.point_contact_model:
         return None
     kern = _kernel()
     if kern is None or _newton._kernel() is None:
@@ -162,36 +211,16 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     z[:, :4] = ys[mine]
     oracle.n_solves += n_q_all
     oracle.n_newton += n_q_all
-    if v0_flag[0] and oracle._v0 is False:
+    if v0_flag[0]:
         # the barrier's first centred point: strictly inside every cone, on the balance rows (the
-        # polish's interior point, instead of the friction-reserve program)
+        # polish's cheap interior point, under its budget, before the friction-reserve program)
         cand = oracle._on_balance(v0.reshape(-1))
         if model.slack(cand).min() > 0:
-            oracle._v0 = cand
+            oracle.interior_hint = cand
     if len(mine):
         v, p_xy, p_up, p_f = oracle._post(d, q_all, x, z)
         support.add(th[mine], _Batch(["optimal"] * len(mine), p_xy, p_up, p_f, ys[mine].copy(), v[:, : 3 * k]), 0)
-    inner = _polygon.convex_hull_sorted(support.xy)
-    a_in = abs(_polygon.area(inner))
-    if not a_in > 0:
-        _count("no-area")
-        return None
-    floor = _precision_floor(a_in, support.xy)
-    if floor > 0.1 * tol:
-        _count("floor")
-        return None
-    outer = _polygon.intersect_halfplanes(support.dirs, support.upper, inner.mean(axis=0))
-    gap = (abs(_polygon.area(outer)) - a_in) / a_in
-    if not gap <= tol:
-        _count("gap")
-        return None
-    support.polygons = (len(support.theta), inner, outer)
-    support.floor = floor
-    if on_progress is not None:
-        on_progress(oracle.n_solves, gap)
-    _count("fast")
-    return _assemble(contacts, support, oracle.norm, "bounded", True, "numeric", oracle.n_solves, tol, labels,
-                     certified=oracle.certified, max_solves=max_solves)
+    return oracle, support
 
 
 def _set_polish_shift(oracle, support, tol, xy=None) -> None:

@@ -153,6 +153,10 @@ class _ExactOracle:
         #: the mean of the answers instead of the friction-reserve solve (see :meth:`_polish`); the
         #: projection sets it from its line budget (a hundredth of it)
         self.polish_shift = 0.0
+        #: A strictly feasible force set (nvar,) on the balance rows that a caller had at hand (the
+        #: fast path's barrier point, :mod:`poise._coarse`): tried by :meth:`_polish` after the
+        #: answers' mean, under the same budget
+        self.interior_hint = None
         self.certified = True
         self.shift = np.zeros(2)
         self._fz = model.force_rows[2]  # sum of the vertical forces (= 1 on balanced forces)
@@ -419,15 +423,18 @@ class _ExactOracle:
                 # before paying for the friction-reserve program: the mean of the answers so far,
                 # if it is strictly feasible and moves no point inward by more than polish_shift
                 # (violations of rounding size, 1e-16 for Newton answers, need little reserve)
-                cheap = self._mean_interior()
-                if cheap is not None:
+                # (then the caller's hint, a strictly feasible force set it had at hand)
+                for cheap in (self._mean_interior(), self.interior_hint):
+                    if cheap is None:
+                        continue
                     # (a contact that carries next to nothing in every answer has next to no
                     # reserve in their mean: its rounding-level violations are removed first)
                     v_c, phi_c = self._drop_tiny(v, phi)
                     mixed = self._mix(v_c, phi_c, (phi_c < 0).any(axis=1), cheap)
                     shift = np.abs((mixed - v) @ model.psi.T).max()
-                    if not shift <= self.polish_shift:
-                        mixed = None
+                    if shift <= self.polish_shift:
+                        break
+                    mixed = None
             if mixed is None:
                 v0 = self._interior()
                 if v0 is not None:

@@ -250,7 +250,7 @@ _USE_CLOSED_FORM_START = True
 _USE_FAST_PATH = True
 
 
-def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
+def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None):
     """Bretl-Lall refinement with certified polygons, in normalized coordinates.
 
     Returns ``(support, converged, status)`` with status ``bounded``, ``empty`` or ``degenerate``.
@@ -268,6 +268,9 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
       answers and solved by the batched Newton solver where it is available.
 
     When the solve limit cuts a round short, the queries of the edges with the largest gaps go first.
+
+    With ``support`` (the answers of :func:`poise._coarse.fast_start`, the oracle recentred on them)
+    the refinement goes on from those instead of starting.
     """
     newton = getattr(oracle, "newton", None)
     if hasattr(oracle, "polish_shift"):
@@ -278,9 +281,13 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
     k = oracle.contacts.k
     # (exact cones: the world forces follow from the local ones, not stored per answer)
     to_force = model.to_force[:, : 3 * k] if hasattr(oracle, "newton") else None
-    support = _Support(k, getattr(oracle, "m", 4), newton.mu if newton is not None else None, to_force)
-    start = _closed_form_start(oracle)
-    if start is not None:
+    resumed = support is not None
+    if not resumed:
+        support = _Support(k, getattr(oracle, "m", 4), newton.mu if newton is not None else None, to_force)
+    start = None if resumed else _closed_form_start(oracle)
+    if resumed:
+        pass
+    elif start is not None:
         if len(start.theta):
             n = len(start.theta)
             known = _Batch(["optimal"] * n, start.xy, start.upper, start.forces, start.y, start.local)
@@ -296,7 +303,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None):
         first = _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
         if _ask(oracle, support, first) == "infeasible":
             return support, True, "empty"
-    if hasattr(oracle, "recenter"):
+    if hasattr(oracle, "recenter") and not resumed:
         center = support.xy.mean(axis=0)
         oracle.recenter(center)
         # the multipliers of the answers so far, to the shifted objective d . (xy - center): on
@@ -600,11 +607,16 @@ def project(
         fast = fast_region(contacts, tol, labels, max_solves, on_progress)
         if fast is not None:
             return fast
-    oracle = _oracle(contacts, cone, sides, solver=solver)
+    resumed = None
+    if cone == "exact" and solver == "auto" and _USE_FAST_PATH:
+        from ._coarse import fast_start
+
+        resumed = fast_start(contacts, tol, max_solves)
+    oracle, support0 = resumed if resumed is not None else (_oracle(contacts, cone, sides, solver=solver), None)
     # Clarabel's answers leave lines about 1e-10 (normalized) loose: below tol 1e-8 refine them
     oracle.refine = tol < _REFINE_BELOW
     try:
-        support, converged, status = _iterate(oracle, tol, max_solves, on_progress)
+        support, converged, status = _iterate(oracle, tol, max_solves, on_progress, support=support0)
     except _Unbounded:
         return _unbounded_region(contacts, cone, sides, box, tol, max_solves, labels, oracle, method)
     except SolverError as err:
