@@ -159,12 +159,15 @@ def test_stances_out_of_the_fast_paths_reach_take_the_existing_route(monkeypatch
 
 @needs_kernel
 def test_unbounded_and_empty_stances_fall_back(monkeypatch):
-    """A stance with no feasible CoM and an unbounded one: the fast path cannot certify them (its
-    Newton and barrier answers need a bounded, nonempty region) and the existing route answers."""
+    """A stance with no feasible CoM and an unbounded one: the fast path cannot certify a region
+    (its Newton and barrier answers need a bounded, nonempty one); the empty stance is reported
+    empty, by the interior-point solver's verdict on the existing route's first queries, at both
+    tolerances, and the unbounded one by the existing route."""
     flat = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]
     down = poise.Contacts(flat, [[0.0, 0.6, -0.8]] * 4, mu=0.1)  # normals pointing down: nothing holds
-    fast, got, old = _both(down, 1e-2, monkeypatch)
-    assert fast is None and got.status == old.status == "empty"
+    for tol in (1e-2, 1e-6):
+        fast, got, old = _both(down, tol, monkeypatch)
+        assert fast is None and got.status == old.status == "empty"
     walls = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0.5], [1, 1, 0.5]],
                            [[0, 0, 1], [0, 0, 1], [0, -1, 0.2], [0, -1, 0.2]], mu=0.9)
     fast, got, old = _both(walls, 1e-2, monkeypatch)

@@ -83,7 +83,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     -------
     Region or None
     """
-    from .projection import _assemble, _precision_floor
+    from .projection import _assemble, _empty, _precision_floor
 
     if tol < FAST_TOL_MIN:
         return None
@@ -91,6 +91,8 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     if got is None:
         return None
     oracle, support = got
+    if support is None:
+        return _empty(contacts, "numeric", oracle.n_solves, tol)
     inner = _polygon.convex_hull_sorted(support.xy)
     a_in = abs(_polygon.area(inner))
     if not a_in > 0:
@@ -118,7 +120,7 @@ def fast_start(contacts, tol: float, max_solves: int):
     """The first rounds of a fine refinement (``tol`` below :data:`FAST_TOL_MIN`) by the kernel, to
     a cheap gap of about :data:`START_TOL`: ``(oracle, support)`` for
     :func:`poise.projection._iterate` to go on from (the oracle recentred, the answers certified as
-    its own), or ``None``."""
+    its own; ``support`` None: the region is empty), or ``None``."""
     if not START_TOL > tol:
         return None
     got = _refine(contacts, START_TOL, max_solves)
@@ -129,7 +131,8 @@ def fast_start(contacts, tol: float, max_solves: int):
 
 def _refine(contacts, tol: float, max_solves: int):
     """The kernel's refinement to a cheap gap of ``AIM * tol``, its answers certified by a fresh
-    exact-cone oracle: ``(oracle, support)``, or ``None`` where it is out of reach."""
+    exact-cone oracle: ``(oracle, support)`` (``support`` None where the interior-point solver found
+    every first query infeasible: the region is empty), or ``None`` where it is out of reach."""
     from ._start import closed_form_start
     from .projection import _EXACT_LEVEL, _INITIAL_DIRECTIONS, _OFFSET, _fill_gaps
 
@@ -186,7 +189,16 @@ def _refine(contacts, tol: float, max_solves: int):
         # the directions Newton could not answer: by the interior-point solver (certified by the
         # oracle), then back to the kernel
         extra = _Support(k, 4, newton.mu, model.to_force[:, : 3 * k])
-        if n + n_fail > cap or not _ask_clarabel(oracle, extra, fail[:n_fail].copy()):
+        if n + n_fail > cap:
+            _count("full")
+            return None
+        got = _ask_clarabel(oracle, extra, fail[:n_fail].copy())
+        if got == "infeasible" and n == 0:
+            # no answer yet and the interior-point solver finds no balancing forces in any of the
+            # directions: the existing route's verdict on the same queries (an empty region)
+            _count("empty")
+            return oracle, None
+        if got != "ok":
             _count("clarabel")
             return None
         arr.n = n
@@ -268,12 +280,15 @@ class _Arrays:
         self.n = b
 
 
-def _ask_clarabel(oracle, support: _Support, thetas) -> bool:
+def _ask_clarabel(oracle, support: _Support, thetas) -> str:
     """Support answers for ``thetas`` by the oracle's interior-point solver, added to ``support``
-    (the existing route's query, unseeded); False where any is not optimal."""
+    (the existing route's query, unseeded): ``"ok"``, ``"infeasible"`` where every query is
+    infeasible, else ``"other"``."""
     thetas = np.asarray(thetas, dtype=float)
     batch = oracle.query_many(np.column_stack([np.cos(thetas), np.sin(thetas)]))
+    if all(st == "infeasible" for st in batch.status):
+        return "infeasible"
     if any(st != "optimal" for st in batch.status) or not np.isfinite(batch.y).all():
-        return False
+        return "other"
     support.add(thetas, batch, 0)
-    return True
+    return "ok"

@@ -612,6 +612,8 @@ def project(
         from ._coarse import fast_start
 
         resumed = fast_start(contacts, tol, max_solves)
+        if resumed is not None and resumed[1] is None:
+            return _empty(contacts, method, resumed[0].n_solves, tol)
     oracle, support0 = resumed if resumed is not None else (_oracle(contacts, cone, sides, solver=solver), None)
     # Clarabel's answers leave lines about 1e-10 (normalized) loose: below tol 1e-8 refine them
     oracle.refine = tol < _REFINE_BELOW
