@@ -68,7 +68,10 @@ def kernel():
 def _compile():
     def build(numba, cache):
         global _nm, _st, _xyj, _bj, _solve_nj, _bvj, _dsj, _p1j, _sysj, _recj, _intj
-        _nm = numba.njit(cache=cache, nogil=True)(_newton_kernel._newton_many)
+        # (the Newton kernel's own compiled dispatcher: one compile of it, shared)
+        _nm = _newton_kernel.kernel()
+        if _nm is None:
+            raise RuntimeError("the Newton kernel did not compile")
         _solve_nj = numba.njit(cache=cache, nogil=True)(_solve_n)
         _bvj = numba.njit(cache=cache, nogil=True)(_barrier_value)
         _bj = numba.njit(cache=cache, nogil=True)(_barrier)
