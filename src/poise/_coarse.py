@@ -150,7 +150,7 @@ def _refine(contacts, tol: float, max_solves: int):
     model = oracle.model
     k = contacts.k
     max_q = int(min(MAX_QUERIES, max_solves))
-    cap = (1 + _coarse_kernel.WALK_STEPS) * max_q + 8 * (k + 8)
+    cap = 2 * max_q + 64  # (a walk stops where the arrays are full; its query then goes to Clarabel)
     arr = _Arrays(cap, k)
     support = _Support(k, 4, newton.mu, model.to_force[:, : 3 * k])
     if start is not None and len(start.theta) >= 2:

@@ -546,7 +546,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
     src[:n] = src[:n][order].copy()
     for rnd in range(max_rounds + 1):
         if n_new:
-            if n_q + n_new > max_q or n + n_new + WALK_STEPS * n_new > cap:
+            if n_q + n_new > max_q or n + n_new > cap:
                 return n, TOO_MANY, n_q, gap, 0
             # each query's edge (a, b) and its place w in it
             dirs = np.empty((n_new, 2))
@@ -711,7 +711,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                     _nm(one_dir, one_pat, one_y, one_f, B, psi, fz, shift, mu, target, max_iter, res_tol, accept,
                         margin, repairs, step_cap, one_yo, one_vo, one_ok)
                     n_q += 1
-                    if not one_ok[0]:
+                    if not one_ok[0] or n >= cap:
                         break
                     m_ = n
                     th[m_] = t
