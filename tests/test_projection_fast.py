@@ -65,7 +65,7 @@ def _check_witnesses(c, region):
 
 
 @needs_kernel
-@pytest.mark.parametrize("tol", [1e-2, 1e-3])
+@pytest.mark.parametrize("tol", [1e-2, 1e-3, 1e-4])
 def test_fast_path_gives_the_existing_routes_certified_answer(tol, monkeypatch):
     """On wide stances (k = 3..12) the fast path answers most, with the same status, a certified gap
     within tol, inner inside outer, and certified area brackets that overlap the existing route's
@@ -142,8 +142,8 @@ def test_barrier_matches_clarabels_support_value():
 
 @needs_kernel
 def test_stances_out_of_the_fast_paths_reach_take_the_existing_route(monkeypatch):
-    """Force limits, soft fingers, pyramids, fine tolerances and the Clarabel-only solver never take
-    the fast path, and give the existing route's answer."""
+    """Force limits, soft fingers, pyramids and the Clarabel-only solver never take the fast path,
+    and give the existing route's answer; a fine tolerance takes only its start."""
     c = STANCES[5]
     limited = poise.Contacts(c.points, c.normals, c.mu, max_normal_force=np.full(c.k, 0.8))
     soft = poise.Contacts(c.points, c.normals, c.mu, torsional=np.full(c.k, 0.01))
@@ -153,8 +153,12 @@ def test_stances_out_of_the_fast_paths_reach_take_the_existing_route(monkeypatch
         assert fast is None
         assert got.status == old.status
         np.testing.assert_allclose(got.area, old.area, rtol=1e-12)
-    fast, _, _ = _both(c, 1e-4, monkeypatch)
-    assert fast is None
+    # (below FAST_TOL_MIN the kernel only starts the refinement: the answer is the existing rounds')
+    starts = _coarse.COUNTS.get("start", 0)
+    fast, got, old = _both(c, 1e-6, monkeypatch)
+    assert fast is None and _coarse.COUNTS.get("start", 0) == starts + 1
+    assert got.status == old.status and got.gap <= 1e-6
+    assert got.area <= old.area_outer * (1 + 1e-9) and old.area <= got.area_outer * (1 + 1e-9)
 
 
 @needs_kernel

@@ -32,12 +32,12 @@ from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
 from ._support import _Support
 
 #: The fast path is tried for ``tol`` at least this (coarse regions: a few rounds of queries).
-FAST_TOL_MIN = 1e-3
+FAST_TOL_MIN = 1e-4
 #: The kernel aims its cheap gap at this share of ``tol`` (as the existing route's coarse rounds:
 #: ``projection._AIM_COARSE``), so that the certified gap, confirmed afterwards, is below ``tol``.
 AIM = 0.5
 #: At most this many queries in the kernel (beyond it: the existing route).
-MAX_QUERIES = 400
+MAX_QUERIES = 800
 #: Refinement rounds in the kernel before it gives up.
 MAX_ROUNDS = 30
 
@@ -47,7 +47,7 @@ BARRIER_SEED_GAP = 1e-7
 #: ... and where Newton fails: the accuracy of an interior-point answer (``_conic.CLARABEL_TOL``).
 BARRIER_GAP = 1e-10
 #: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`).
-START_TOL = 1e-3
+START_TOL = 1e-4
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
 MAX_CALLS = 6
 
