@@ -47,7 +47,7 @@ BARRIER_SEED_GAP = 1e-7
 #: ... and where Newton fails: the accuracy of an interior-point answer (``_conic.CLARABEL_TOL``).
 BARRIER_GAP = 1e-10
 #: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`).
-START_TOL = 1e-4
+START_TOL = 1e-3
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
 MAX_CALLS = 6
 
@@ -121,7 +121,7 @@ def fast_start(contacts, tol: float, max_solves: int):
     a cheap gap of about :data:`START_TOL`: ``(oracle, support)`` for
     :func:`poise.projection._iterate` to go on from (the oracle recentred, the answers certified as
     its own; ``support`` None: the region is empty), or ``None``."""
-    if not START_TOL > tol:
+    if not START_TOL > tol or tol >= FAST_TOL_MIN:  # (at FAST_TOL_MIN and above: fast_region's)
         return None
     got = _refine(contacts, START_TOL, max_solves)
     if got is not None:
