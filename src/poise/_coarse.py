@@ -51,8 +51,10 @@ START_TOL = 1e-3
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
 MAX_CALLS = 6
 
-#: Counts of the fast path's outcomes in this process (for benchmarks and tests): ``"fast"`` and
-#: per reason for falling back.
+#: Counts of the fast path's outcomes in this process (for benchmarks and tests): ``"fast"``,
+#: ``"start"`` (a fine refinement's first rounds), ``"empty"``, per reason for falling back, the
+#: directions sent to Clarabel (``"clarabel-dirs-*"``), and the CPU seconds spent in the kernel
+#: (``"kernel-s"``).
 COUNTS: dict = {}
 
 
