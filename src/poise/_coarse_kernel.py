@@ -23,7 +23,8 @@ import math
 
 import numpy as np
 
-from . import _newton_kernel
+from . import _barrier_kernel, _newton_kernel
+from ._barrier_kernel import GAP_FALLBACK_FACTOR  # noqa: F401 (re-exported)
 from ._jit import compile_kernel, load_once
 
 _STATE = {"tried": False, "kernel": None}
@@ -32,17 +33,6 @@ _STATE = {"tried": False, "kernel": None}
 OK, NEED_SOLVES, TOO_MANY, NO_AREA, TOO_MANY_ROUNDS = 0, 1, 2, 3, 4
 #: Steps of the walk to a query that no seed solves (see :func:`_walk`).
 WALK_STEPS = 4
-#: The barrier method may stop at this many times its duality-gap target where its Newton
-#: systems become too ill-conditioned to go on (see :func:`_barrier`).
-GAP_FALLBACK_FACTOR = 1e4
-#: The barrier's centring stops at a Newton decrement (squared) below this: ``lambda ~ 3e-4``, where
-#: the next step would change the barrier by ``lambda^2 / 2``, far below what the primal recovery
-#: and the Newton refinement need (the bound is valid at any strictly feasible point).
-CENTRED = 1e-7
-#: ... and on the way to the last weight.
-CENTRED_ON_THE_WAY = 1e-2
-#: The barrier's weight grows by this factor between centrings.
-T_FACTOR = 30.0
 #: Alternatives per query (near end, far end, and both patterns from the blended answers).
 N_ALT = 4
 
@@ -51,12 +41,8 @@ _nm = None
 _st = None
 _xyj = None
 _bj = None
-_solve_nj = None
 _p1j = None
-_sysj = None
-_recj = None
 _intj = None
-_bvj = None
 _dsj = None
 
 
@@ -67,19 +53,12 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _nm, _st, _xyj, _bj, _solve_nj, _bvj, _dsj, _p1j, _sysj, _recj, _intj
+        global _nm, _st, _xyj, _bj, _dsj, _p1j, _intj
         # (the Newton kernel's own compiled dispatcher: one compile of it, shared)
         _nm = _newton_kernel.kernel()
         if _nm is None:
             raise RuntimeError("the Newton kernel did not compile")
-        _solve_nj = numba.njit(cache=cache, nogil=True)(_solve_n)
-        _bvj = numba.njit(cache=cache, nogil=True)(_barrier_value)
-        _bj = numba.njit(cache=cache, nogil=True)(_barrier)
-        _dsj = numba.njit(cache=cache, nogil=True)(_dual_start)
-        _p1j = numba.njit(cache=cache, nogil=True)(_phase1)
-        _sysj = numba.njit(cache=cache, nogil=True)(_system)
-        _recj = numba.njit(cache=cache, nogil=True)(_recover)
-        _intj = numba.njit(cache=cache, nogil=True)(_interior)
+        _bj, _dsj, _p1j, _intj = _barrier_kernel.jit_all(numba, cache)
         _st = numba.njit(cache=cache, nogil=True)(_states)
         _xyj = numba.njit(cache=cache, nogil=True)(_xy_of)
         fn = numba.njit(cache=cache, nogil=True)(coarse_refine)
@@ -130,335 +109,6 @@ def _xy_of(loc, psi, out):
             for j in range(3):
                 acc += psi[i, r, j] * loc[i, j]
         out[r] = acc
-
-
-def _solve_n(h, rhs, out, n):
-    """``out = h^-1 rhs`` for the leading ``n x n`` system (Gaussian elimination with partial
-    pivoting; ``h`` and ``rhs`` are overwritten). Returns False if it is singular."""
-    for col in range(n):
-        piv = col
-        best = abs(h[col, col])
-        for r in range(col + 1, n):
-            if abs(h[r, col]) > best:
-                best = abs(h[r, col])
-                piv = r
-        if not (best > 0.0):
-            return False
-        if piv != col:
-            for j in range(n):
-                tmp = h[col, j]
-                h[col, j] = h[piv, j]
-                h[piv, j] = tmp
-            tmp = rhs[col]
-            rhs[col] = rhs[piv]
-            rhs[piv] = tmp
-        for r in range(col + 1, n):
-            fct = h[r, col] / h[col, col]
-            for j in range(col, n):
-                h[r, j] -= fct * h[col, j]
-            rhs[r] -= fct * rhs[col]
-    for r in range(n - 1, -1, -1):
-        acc = rhs[r]
-        for j in range(r + 1, n):
-            acc -= h[r, j] * out[j]
-        out[r] = acc / h[r, r]
-    return True
-
-
-def _barrier_value(y, c, B, mu, target, t):
-    """The dual barrier ``t target . y - sum_i log(g_n^2 - mu^2 |g_t|^2)``, ``g_i = B_i^T y - c_i``
-    (``y`` (m,), ``B`` (k, m, 3)); ``inf`` outside the dual cones' interior."""
-    m = y.shape[0]
-    val = 0.0
-    for r in range(m):
-        val += t * target[r] * y[r]
-    for i in range(c.shape[0]):
-        g0 = -c[i, 0]
-        g1 = -c[i, 1]
-        g2 = -c[i, 2]
-        for r in range(m):
-            g0 += B[i, r, 0] * y[r]
-            g1 += B[i, r, 1] * y[r]
-            g2 += B[i, r, 2] * y[r]
-        sc = g2 * g2 - mu[i] * mu[i] * (g0 * g0 + g1 * g1)
-        if not (g2 > 0.0 and sc > 0.0):
-            return math.inf
-        val -= math.log(sc)
-    return val
-
-
-def _system(y, c, B, mu, target, t, grad, hess):
-    """The barrier's gradient (m,) and Hessian (m, m) at ``y`` (see :func:`_barrier`): per contact
-    ``-grad(s)/s`` and ``-hess(s)/s + grad(s) grad(s)^T / s^2``, mapped by ``B_i``."""
-    m = y.shape[0]
-    u = np.empty(m)
-    for r in range(m):
-        grad[r] = t * target[r]
-        for q in range(m):
-            hess[r, q] = 0.0
-    for i in range(c.shape[0]):
-        m2 = mu[i] * mu[i]
-        g0 = -c[i, 0]
-        g1 = -c[i, 1]
-        g2 = -c[i, 2]
-        for r in range(m):
-            g0 += B[i, r, 0] * y[r]
-            g1 += B[i, r, 1] * y[r]
-            g2 += B[i, r, 2] * y[r]
-        sc = g2 * g2 - m2 * (g0 * g0 + g1 * g1)
-        d0 = -2.0 * m2 * g0
-        d1 = -2.0 * m2 * g1
-        d2 = 2.0 * g2
-        for r in range(m):
-            u[r] = (B[i, r, 0] * d0 + B[i, r, 1] * d1 + B[i, r, 2] * d2) / sc
-            grad[r] -= u[r]
-        for r in range(m):
-            for q in range(m):
-                hess[r, q] += (2.0 * m2 * (B[i, r, 0] * B[i, q, 0] + B[i, r, 1] * B[i, q, 1])
-                               - 2.0 * B[i, r, 2] * B[i, q, 2]) / sc + u[r] * u[q]
-
-
-def _recover(y, c, B, mu, target, t, f_out):
-    """The primal forces (local, (k, 3)) of the barrier's Newton step at ``y`` and ``t`` (see
-    :func:`_barrier`) into ``f_out``; False if the Newton system is singular."""
-    k = c.shape[0]
-    m = y.shape[0]
-    grad = np.empty(m)
-    hess = np.empty((m, m))
-    step = np.empty(m)
-    rhs = np.empty(m)
-    _sysj(y, c, B, mu, target, t, grad, hess)
-    for r in range(m):
-        rhs[r] = -grad[r]
-    if not _solve_nj(hess, rhs, step, m):
-        return False
-    for i in range(k):
-        m2 = mu[i] * mu[i]
-        g0 = -c[i, 0]
-        g1 = -c[i, 1]
-        g2 = -c[i, 2]
-        b0 = 0.0
-        b1 = 0.0
-        b2 = 0.0
-        for r in range(m):
-            g0 += B[i, r, 0] * y[r]
-            g1 += B[i, r, 1] * y[r]
-            g2 += B[i, r, 2] * y[r]
-            b0 += B[i, r, 0] * step[r]
-            b1 += B[i, r, 1] * step[r]
-            b2 += B[i, r, 2] * step[r]
-        sc = g2 * g2 - m2 * (g0 * g0 + g1 * g1)
-        d0 = -2.0 * m2 * g0
-        d1 = -2.0 * m2 * g1
-        d2 = 2.0 * g2
-        dd = (d0 * b0 + d1 * b1 + d2 * b2) / (sc * sc)
-        f_out[i, 0] = (d0 / sc - (2.0 * m2 * b0 / sc + d0 * dd)) / t
-        f_out[i, 1] = (d1 / sc - (2.0 * m2 * b1 / sc + d1 * dd)) / t
-        f_out[i, 2] = (d2 / sc - (-2.0 * b2 / sc + d2 * dd)) / t
-        if not (abs(f_out[i, 0]) < math.inf and abs(f_out[i, 1]) < math.inf and abs(f_out[i, 2]) < math.inf):
-            return False
-    return True
-
-
-def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
-    """``min target . y`` s.t. ``B_i^T y - c_i`` in ``C_i^*`` by a log-barrier path-following method
-    from a strictly feasible ``y`` (m,), updated in place; ``B`` (k, m, 3).
-
-    For a support query (``m = 4``; eq. 4a, 4b, 5) this is its dual: every iterate stays strictly
-    feasible, so ``target . y`` bounds the support value from above. Stops at a duality gap
-    ``2 k / t`` below ``gap_tol`` (or, where the Newton systems become too ill-conditioned to go
-    on -- a contact sticking alone at a corner makes them so like ``t^2`` -- at the last centred
-    point if its gap is below ``GAP_FALLBACK_FACTOR * gap_tol``), with the primal forces of the
-    Newton step there (local, into ``f_out`` (k, 3)): ``f_i = (grad s_i / s_i - H_i B_i^T dy) / t``
-    (``s_i = g_n^2 - mu^2 |g_t|^2``, ``H_i`` the Hessian of ``-log s_i``), which balance the weight
-    exactly (up to rounding: the Newton equations are the balance rows) and lie in their cones
-    near the central path. With ``phase1`` (``m = 5``, the last variable a shift ``s`` of every
-    dual's normal part, ``target = -e_5``) it stops as soon as ``s > 0``: the first four entries
-    are then strictly feasible for the query. Returns False if it stalls."""
-    k = c.shape[0]
-    m = y.shape[0]
-    grad = np.empty(m)
-    hess = np.empty((m, m))
-    step = np.empty(m)
-    trial = np.empty(m)
-    y_good = y.copy()
-    t_good = 0.0
-    t = 1.0
-    if not (_bvj(y, c, B, mu, target, t) < math.inf):
-        return False
-    for _outer in range(40):
-        failed = False
-        for _it in range(60):
-            _sysj(y, c, B, mu, target, t, grad, hess)
-            for r in range(m):
-                trial[r] = -grad[r]
-            if not _solve_nj(hess, trial, step, m):
-                failed = True
-                break
-            dec = 0.0
-            for r in range(m):
-                dec -= grad[r] * step[r]
-            if not (dec >= 0.0):
-                failed = True
-                break
-            # (loose centring on the way, tight at the last weight: only its point is used)
-            if dec < (CENTRED if 2.0 * k / t <= gap_tol else CENTRED_ON_THE_WAY):
-                break
-            # damped Newton (the barrier is self-concordant: a step of 1 / (1 + lambda) stays
-            # strictly feasible), full steps once lambda < 1/4; no comparisons of barrier values,
-            # whose rounding (t target . y is large) hides the decrease near the end
-            lam = math.sqrt(dec)
-            alpha = 1.0 if lam < 0.25 else 1.0 / (1.0 + lam)
-            moved = False
-            for _ls in range(30):
-                for r in range(m):
-                    trial[r] = y[r] + alpha * step[r]
-                if _bvj(trial, c, B, mu, target, 0.0) < math.inf:
-                    moved = True
-                    break
-                alpha *= 0.5
-            if not moved:
-                failed = True
-                break
-            for r in range(m):
-                y[r] = trial[r]
-            if phase1 and y[m - 1] > 0.0:
-                return True
-        if failed:
-            if phase1 or t_good == 0.0 or 2.0 * k / t_good > GAP_FALLBACK_FACTOR * gap_tol:
-                return False
-            for r in range(m):
-                y[r] = y_good[r]
-            return _recj(y, c, B, mu, target, t_good, f_out)
-        for r in range(m):
-            y_good[r] = y[r]
-        t_good = t
-        if 2.0 * k / t <= gap_tol:
-            if phase1:
-                return False  # the best shift is not positive: no strictly feasible dual
-            return _recj(y, c, B, mu, target, t, f_out)
-        # predictor: the central path is about y* + a / t, so step along its tangent in 1 / t,
-        # dy = (1 / t' - 1 / t) t^2 H^-1 target (cut back to stay strictly feasible)
-        _sysj(y, c, B, mu, target, t, grad, hess)
-        for r in range(m):
-            trial[r] = target[r]
-        if _solve_nj(hess, trial, step, m):
-            scale = -(1.0 - 1.0 / T_FACTOR) * t
-            for _ls in range(30):
-                for r in range(m):
-                    trial[r] = y[r] + scale * step[r]
-                if _bvj(trial, c, B, mu, target, 0.0) < math.inf:
-                    for r in range(m):
-                        y[r] = trial[r]
-                    break
-                scale *= 0.5
-        t *= T_FACTOR
-    return False
-
-
-def _phase1(c, B, mu, y_out):
-    """A strictly dual-feasible ``y`` (4,) for the objective rows ``c`` (k, 3) into ``y_out``, by
-    :func:`_barrier`'s phase I from ``y = 0`` with every dual's normal part raised by ``-s``
-    (feasible for ``s`` low enough). False if there is none (the support is unbounded, or the
-    dual has no interior)."""
-    k = c.shape[0]
-    B5 = np.zeros((k, 5, 3))
-    for i in range(k):
-        for r in range(4):
-            for j in range(3):
-                B5[i, r, j] = B[i, r, j]
-        B5[i, 4, 2] = -1.0
-    lo = math.inf
-    for i in range(k):
-        v = -c[i, 2] - mu[i] * math.hypot(c[i, 0], c[i, 1])
-        if v < lo:
-            lo = v
-    y5 = np.zeros(5)
-    y5[4] = lo - 1.0
-    tgt = np.zeros(5)
-    tgt[4] = -1.0
-    if not _bj(y5, c, B5, mu, tgt, 1e-9, np.empty((k, 3)), True):
-        return False
-    for r in range(4):
-        y_out[r] = y5[r]
-    return True
-
-
-def _dual_start(t, a, b, n, th, ys, B, psi, fz, shift, mu, c_out, y_out):
-    """A strictly dual-feasible ``y`` (4,) for direction ``t`` [rad] into ``y_out``, and the
-    objective's per-contact rows ``c_i`` into ``c_out`` (k, 3); False if none is found.
-
-    ``c_i`` is linear in the direction, and every known answer's multipliers are dual feasible for
-    its own direction, so ``y = alpha y_a + beta y_b + eps sum_c y_c`` is dual feasible for
-    ``d = alpha d_a + beta d_b + eps sum_c d_c`` with every weight positive; and strictly so where
-    each contact is strictly inside its dual cone in one of the answers (a closed-form answer's
-    edge torque leaves only the edge's two contacts on the boundary)."""
-    k = mu.shape[0]
-    dx = math.cos(t)
-    dy = math.sin(t)
-    ds = dx * shift[0] + dy * shift[1]
-    for i in range(k):
-        for j in range(3):
-            c_out[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
-    if n < 2 or a < 0 or b < 0:
-        return False
-    ca = math.cos(th[a])
-    sa = math.sin(th[a])
-    cb = math.cos(th[b])
-    sb = math.sin(th[b])
-    det = ca * sb - sa * cb
-    if not (det > 1e-9):
-        return False
-    sx = 0.0
-    sy = 0.0
-    ysum = np.zeros(4)
-    for c in range(n):
-        if c == a or c == b:
-            continue
-        fin = True
-        for r in range(4):
-            if not (abs(ys[c, r]) < math.inf):
-                fin = False
-        if not fin:
-            continue
-        sx += math.cos(th[c])
-        sy += math.sin(th[c])
-        for r in range(4):
-            ysum[r] += ys[c, r]
-    eps = 1.0 / max(n, 1)
-    for _h in range(40):
-        rx = dx - eps * sx
-        ry = dy - eps * sy
-        al = (rx * sb - ry * cb) / det
-        be = (ca * ry - sa * rx) / det
-        if al > 0.0 and be > 0.0:
-            for r in range(4):
-                y_out[r] = al * ys[a, r] + be * ys[b, r] + eps * ysum[r]
-            if _bvj(y_out, c_out, B, mu, np.zeros(4), 0.0) < math.inf:
-                return True
-        eps *= 0.5
-    return False
-
-
-def _interior(t, B, psi, fz, shift, mu, target, c_out, y_tmp, v0_out, v0_flag):
-    """A strictly feasible force set (local, (k, 3)) that balances the weight, into ``v0_out``: the
-    primal of the barrier's first centred point for direction ``t`` [rad] (weight 1: far inside
-    every cone), from phase I; ``v0_flag[0]`` set to 1 if found."""
-    k = mu.shape[0]
-    dx = math.cos(t)
-    dy = math.sin(t)
-    ds = dx * shift[0] + dy * shift[1]
-    for i in range(k):
-        for j in range(3):
-            c_out[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
-    if not _p1j(c_out, B, mu, y_tmp):
-        return
-    if not _bj(y_tmp, c_out, B, mu, target, 2.0 * k, v0_out, False):
-        return
-    for i in range(k):
-        if not (mu[i] * v0_out[i, 2] - math.hypot(v0_out[i, 0], v0_out[i, 1]) > 0.0):
-            return
-    v0_flag[0] = 1
 
 
 def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, mu, target, tol, aim, max_q,
