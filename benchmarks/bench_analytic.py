@@ -4,6 +4,7 @@
     python benchmarks/bench_analytic.py --repeat 50
     python benchmarks/bench_analytic.py --against /path/to/other/src --tripods 300   # A/B, see below
     python benchmarks/bench_analytic.py --stages --tripods 300 [--routes numpy]      # per-stage times
+    python benchmarks/bench_analytic.py --against /path/to/other/src --peer-hpp 4 --tol 1e-1  # both vs hpp
 
 Times, in one process and on the same scene:
 
@@ -112,6 +113,91 @@ for c in cs:
     out.append(best * 1e3)
 print(json.dumps(out))
 """
+
+
+#: The worker of ``--against ... --peer-hpp``: the 50 tame tripods of run_all (benchmarks/scenes.py),
+#: poise's analytic region (``poise.region(c, method="analytic", tol=...)``) and hpp-centroidal-dynamics'
+#: own time (``peers.HppPolytope(m).t_project``, as run_all reports it) on each, interleaved.
+_WORKER_HPP = r"""
+import json, os, sys, time
+for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(v, "1")
+src, route, n, tol, repeat, bench, m = (sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4]),
+                                        int(sys.argv[5]), sys.argv[6], int(sys.argv[7]))
+sys.path.insert(0, src)
+sys.path.insert(1, bench)
+import numpy as np
+import poise
+if not os.path.realpath(poise.__file__).startswith(os.path.realpath(src)):
+    sys.exit(f"poise imported from {poise.__file__}, not from {src}")
+from poise.boundary import _kernels
+import peers, scenes
+if route == "numba":
+    poise.load_kernels()
+else:
+    _kernels._STATE.update(tried=True, kernel=None)
+cs = [s.contacts for s in scenes.tame_tripods(n)]
+hp = peers.HppPolytope(m)
+for c in cs[:10]:
+    poise.region(c, method="analytic", tol=tol)
+    hp.region(c)
+out, ref = [], []
+for c in cs:
+    best, best_h = float("inf"), float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        poise.region(c, method="analytic", tol=tol)
+        best = min(best, time.perf_counter() - t0)
+        hp.region(c)
+        best_h = min(best_h, hp.t_project)
+    out.append(best * 1e3)
+    ref.append(best_h * 1e3)
+print(json.dumps([out, ref]))
+"""
+
+
+def peer_hpp(args) -> int:
+    """``--against SRC --peer-hpp M``: both trees against hpp-centroidal-dynamics (M generators) on
+    the 50 tame tripods of run_all, in alternating fresh processes; per-scene ratios hpp / poise."""
+    import subprocess
+
+    trees = {"this": str(HERE.parent / "src"), "other": str(Path(args.against).resolve())}
+    route = args.routes.split(",")[0]
+    times = {name: [] for name in trees}
+    hpp = {name: [] for name in trees}
+    for rnd in range(args.rounds):
+        for name in (("this", "other") if rnd % 2 == 0 else ("other", "this")):
+            cmd = [sys.executable, "-c", _WORKER_HPP, trees[name], route, "50", repr(args.tol),
+                   str(args.against_repeat), str(HERE), str(args.peer_hpp)]
+            env = dict(os.environ, POISE_NUMBA="1" if route == "numba" else "0")
+            done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+            if done.returncode:
+                print(done.stderr, file=sys.stderr)
+                return 1
+            t, h = json.loads(done.stdout)
+            times[name].append(t)
+            hpp[name].append(h)
+    h_all = np.min(np.array(hpp["this"] + hpp["other"]), axis=0)  # hpp's least over every process
+    result = {"tol": args.tol, "route": route, "hpp_generators": args.peer_hpp, "rounds": args.rounds,
+              "repeat": args.against_repeat, "hpp": _stats(h_all)}
+    print(f"{route}, the 50 tame tripods of run_all, poise analytic tol {args.tol:g} against hpp PP m={args.peer_hpp} "
+          f"(least of {args.rounds} rounds x {args.against_repeat} runs):")
+    st = result["hpp"]
+    print(f"  hpp   median {st['median_ms']:.3f}  p90 {st['p90_ms']:.3f}  max {st['max_ms']:.3f} ms")
+    for name in trees:
+        best = np.min(np.array(times[name]), axis=0)
+        ratio = h_all / best
+        st = _stats(best)
+        result[name] = {**st, "hpp_over_poise_median": float(np.median(ratio)),
+                        "hpp_over_poise_min": float(ratio.min()), "hpp_over_poise_p10": float(np.percentile(ratio, 10))}
+        print(f"  {name:5s} median {st['median_ms']:.3f}  p90 {st['p90_ms']:.3f}  max {st['max_ms']:.3f} ms;  "
+              f"hpp / poise per scene: median {np.median(ratio):.3f}, p10 {np.percentile(ratio, 10):.3f}, "
+              f"min {ratio.min():.3f}   ({trees[name]})")
+    out = HERE / "results" / "analytic_vs_hpp.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1))
+    print(f"wrote {out}")
+    return 0
 
 
 def _stats(ms) -> dict:
@@ -237,7 +323,11 @@ def main(argv=None) -> int:
     ap.add_argument("--routes", default="numba,numpy", help="--against: comma-separated routes (numba, numpy)")
     ap.add_argument("--seed", type=int, default=11, help="--against: seed of the tripods (default 11, as bench_wide)")
     ap.add_argument("--stages", action="store_true", help="per-stage times on --tripods wide tripods (first of --routes)")
+    ap.add_argument("--peer-hpp", type=int, metavar="M", help="--against: both trees against hpp-centroidal-dynamics "
+                    "with M generators on the 50 tame tripods of run_all (first of --routes)")
     args = ap.parse_args(argv)
+    if args.against and args.peer_hpp:
+        return peer_hpp(args)
     if args.stages:
         return stages(args)
     if args.against:

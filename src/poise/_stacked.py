@@ -193,6 +193,15 @@ class SupportPoints(_Stacked):
         self.state = _readonly(state, np.int8).reshape(n, -1) if n else _readonly(np.zeros((0, 0)), np.int8)
 
     @classmethod
+    def _trusted(cls, xy, direction, upper, forces, state) -> SupportPoints:
+        """The constructor without its checks and copies, for producers whose arrays already are
+        what it would make of them: read-only, of the right dtypes and shapes ((n, 2), (n, 2),
+        (n,), (n, k, 3), int8 (n, k)) and nobody else's (the analytic route)."""
+        obj = object.__new__(cls)
+        obj.xy, obj.direction, obj.upper, obj.forces, obj.state = xy, direction, upper, forces, state
+        return obj
+
+    @classmethod
     def from_points(cls, points) -> SupportPoints:
         """Stack a sequence of :class:`SupportPoint` (all with the same number of contacts)."""
         if isinstance(points, SupportPoints):
@@ -502,6 +511,18 @@ class BoundaryPieces(_Stacked):
                                 for x in force_data)
         self.normals = tuple(None if x is None else _readonly(x) for x in normals)
         self.stance = stance
+
+    @classmethod
+    def _trusted(cls, types, contacts, motion, sliding, starts, body, ends, force_codes, force_data, normals,
+                 stance=None) -> BoundaryPieces:
+        """The constructor without its checks and copies, for producers whose arguments already
+        are what it would make of them (tuples; read-only arrays of the right dtypes that are
+        nobody else's; the analytic route)."""
+        obj = object.__new__(cls)
+        obj.types, obj.contacts, obj.motion, obj.sliding, obj.starts = types, contacts, motion, sliding, starts
+        obj._body, obj.ends, obj.force_codes, obj.force_data = body, ends, force_codes, force_data
+        obj.normals, obj.stance = normals, stance
+        return obj
 
     @classmethod
     def from_pieces(cls, pieces, share: np.ndarray | None = None, stance: Contacts | None = None) -> BoundaryPieces:

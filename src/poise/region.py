@@ -52,6 +52,9 @@ __all__ = [
 
 #: Possible values of :attr:`Region.status`.
 STATUSES = ("bounded", "empty", "unbounded", "degenerate")
+#: The ``unbounded_directions`` of the regions :meth:`Region._trusted` builds (read-only, shared).
+_NO_DIRECTIONS = np.zeros((0, 2))
+_NO_DIRECTIONS.setflags(write=False)
 @dataclass(frozen=True)
 class Nearest:
     """The boundary point nearest to a CoM, and how the posture would fail there
@@ -227,6 +230,21 @@ class Region:
             # traced on first use)
             object.__setattr__(self, "pieces", BoundaryPieces.from_pieces(pieces, share=self.inner,
                                                                           stance=self.contacts))
+
+    @classmethod
+    def _trusted(cls, status: str, inner, outer, contacts: Contacts, *, vertices: SupportPoints,
+                 pieces: BoundaryPieces, method: str, tol: float, n_solves: int = 0, converged: bool = True,
+                 certified: bool = True) -> Region:
+        """The constructor without :meth:`__post_init__`'s checks and copies, for producers whose
+        fields already are what it would make of them (the analytic route): ``inner`` and
+        ``outer`` read-only finite float arrays (n, 2) of their own (or the same
+        :class:`LazyBoundary`), stacked ``vertices`` and ``pieces``, no box, bounded. The instance
+        has the same ``__dict__`` as the constructor's (tests/test_boundary_fast.py)."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(status=status, _inner=inner, _outer=outer, contacts=contacts, vertices=vertices,
+                            unbounded_directions=_NO_DIRECTIONS, box=None, method=method, _pieces=pieces,
+                            n_solves=n_solves, tol=tol, converged=converged, certified=certified)
+        return obj
 
     def known_pieces(self) -> BoundaryPieces | tuple:
         """:attr:`pieces` if they are at hand, without tracing a numeric region's pieces (then ``()``)."""

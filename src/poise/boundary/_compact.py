@@ -32,11 +32,20 @@ def scaled_geometry(contacts):
     trace's, so that a rebuilt arc is solved on bit-for-bit the same equations."""
     from . import sss as _sss
 
-    x0 = contacts.points.mean(axis=0)
-    L = contacts.scale
-    geom = _sss.Geometry((contacts.points - x0) / L, contacts.normals, contacts.tangent_s, contacts.tangent_t,
-                         contacts.mu)
-    return geom, x0, L
+    P = contacts.points
+    if len(P) != 3:
+        x0 = P.mean(axis=0)
+        L = contacts.scale
+        return _sss.Geometry((P - x0) / L, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu), x0, L
+    # on plain floats (numpy's per-call cost would dominate), bit for bit the numpy expressions
+    # ``P.mean(axis=0)`` (the rows summed in order, then divided by 3), ``Contacts.scale`` and
+    # ``(P - x0) / L`` (tests/test_boundary_fast.py)
+    a, b, c = P.tolist()
+    m = [(a[q] + b[q] + c[q]) / 3 for q in range(3)]
+    ext = max(max(a[0], b[0], c[0]) - min(a[0], b[0], c[0]), max(a[1], b[1], c[1]) - min(a[1], b[1], c[1]))
+    L = ext if ext > 0 else 1.0
+    X = [[(r[q] - m[q]) / L for q in range(3)] for r in (a, b, c)]
+    return _sss.Geometry(X, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu), np.array(m), L
 
 
 def interpolate(tn: np.ndarray, yn: np.ndarray, t: np.ndarray) -> np.ndarray:

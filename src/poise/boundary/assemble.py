@@ -317,36 +317,61 @@ def boundary_pieces(contacts: Contacts, *, tol: float = 1e-7):
 def _build(contacts: Contacts, tol: float):
     """``[(piece, angles of the outward normals at its points (n,), states)]`` counter-clockwise, or
     None when empty. The angles increase along the boundary (by ``2 pi`` in all); ``states`` (n, 4)
-    are a traced SSS arc's dual states (for :mod:`._compact`), None for other pieces."""
+    are a traced SSS arc's dual states (for :mod:`._compact`), None for other pieces.
+
+    The :class:`BoundaryPiece` form of :func:`_build_raw` (for :func:`boundary_pieces`, and the
+    oracle of :func:`_region_raw` in the tests)."""
+    raw = _build_raw(contacts, tol)
+    if raw is None:
+        return None
+    x0, L, recs = raw
+    N = contacts.normals
+    return [(_piece_of(rec, x0[:2] + L * rec[4], N), rec[6], rec[7]) for rec in recs]
+
+
+def _piece_of(rec, pts, N) -> BoundaryPiece:
+    """The :class:`BoundaryPiece` of a record of :func:`_build_raw` (its points ``pts`` in metres)."""
+    kind, i, j, k, _, forces = rec[:6]
+    if kind == "two-contact":
+        motion = {"lift": [k], "roll": sorted([i, j]), "slide": []}
+        return BoundaryPiece("two-contact", tuple(sorted((i, j))), motion, {}, pts, forces.copy())
+    if kind == "SSI":
+        motion = {"lift": [], "roll": [k], "slide": sorted([i, j])}
+        mid = 0.5 * (forces[0] + forces[1])
+        return BoundaryPiece("SSI", (0, 1, 2), motion, _sliding(mid, (i, j), N), pts, forces.copy())
+    motion = {"lift": [], "roll": [], "slide": [0, 1, 2]}
+    return BoundaryPiece("SSS", (0, 1, 2), motion, _sliding(forces[len(forces) // 2], (0, 1, 2), N), pts, forces)
+
+
+def _build_raw(contacts: Contacts, tol: float):
+    """The boundary as plain records: ``(x0 (3,), L, records)`` or None when empty, with points
+    ``x0[:2] + L * p`` in metres of the scaled points ``p``.
+
+    Each record is ``(type, i, j, k, points (n, 2) scaled, forces (n, 3, 3), normal angles (n,),
+    states (n, 4) or None)``, counter-clockwise: ``i, j`` the two contacts of a two-contact segment
+    (``k`` lifts) or the two sliding contacts of an SSI segment (``k`` rolls); ``-1`` for an SSS
+    arc. Its forces are arrays of its own (the result keeps them). A single zero-length two-contact
+    segment (the region is a point) has NaN angles.
+    """
     _check_input(contacts)
-    if not (np.isfinite(tol) and tol > 0):
+    try:
+        ok = math.isfinite(tol) and tol > 0
+    except TypeError:
+        ok = False
+    if not ok:
         raise InputError(f"tol must be a positive number, got {tol!r}")
     geom, x0, L = _compact.scaled_geometry(contacts)
-    P = contacts.points
-    turn = (P[1, 0] - P[0, 0]) * (P[2, 1] - P[0, 1]) - (P[1, 1] - P[0, 1]) * (P[2, 0] - P[0, 0])
-    if abs(turn) <= 1e-12 * L**2:
+    (p0x, p0y, _), (p1x, p1y, _), (p2x, p2y, _) = geom.lists[0]
+    turn = (p1x - p0x) * (p2y - p0y) - (p1y - p0y) * (p2x - p0x)
+    if abs(turn) <= 1e-12:  # (the scaled stance has unit size)
         raise NotTameError("the contacts' horizontal projections are collinear", contact=None, margin=None)
     order = [0, 1, 2] if turn > 0 else [0, 2, 1]  # counter-clockwise around the support polygon
     lin, dots = _linear_pieces(geom, order)
-
-    def unscale(p):
-        return x0[:2] + L * p
-
-    out = []
     if not lin and dots:
         # only zero-length two-contact segments: the region is that single point (a quasi-flat
         # contact whose neighbours cannot take any load)
-        for pt, f, i, j, k in dots[:1]:
-            piece = BoundaryPiece(
-                "two-contact",
-                tuple(sorted((i, j))),
-                {"lift": [k], "roll": sorted([i, j]), "slide": []},
-                {},
-                unscale(np.array([pt, pt])),
-                np.array([f, f]),
-            )
-            out.append((piece, np.full(2, np.nan), None))
-        return out
+        pt, f, i, j, k = dots[0]
+        return x0, L, [("two-contact", i, j, k, np.array([pt, pt]), np.array([f, f]), np.full(2, np.nan), None)]
     if not lin:
         # Corollary 4.1: one SSS loop, or nothing. Most such stances have no feasible CoM at all:
         # a Farkas certificate proves it in compiled code (no conic program); failing one, the conic
@@ -368,18 +393,21 @@ def _build(contacts: Contacts, tol: float):
         XY = np.vstack([XY, XY[:1]])
         FF = np.concatenate([FF, FF[:1]])
         T = np.concatenate([T, T[:1] + 2 * np.pi])
-        out.append((_sss_piece(unscale(XY), FF, geom.N), T, np.vstack([Y, Y[:1]])))
-        return out
-    ends = np.vstack([p.points for p in lin])
-    size = max(float(np.ptp(ends, axis=0).max()), 1e-9)
+        return x0, L, [("SSS", -1, -1, -1, XY, FF, T, np.vstack([Y, Y[:1]]))]
     n = len(lin)
+    # the pieces' end points, as plain floats
+    E = [p.points.tolist() for p in lin]
+    xs = [e[q][0] for e in E for q in (0, 1)]
+    ys = [e[q][1] for e in E for q in (0, 1)]
+    size = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
+    gaps = [math.hypot(E[(a + 1) % n][0][0] - E[a][1][0], E[(a + 1) % n][0][1] - E[a][1][1]) for a in range(n)]
     if size < 0.25:
         # the linear pieces may cover a small part of the region (the stance has unit size here):
         # measure the region on a coarse pass first, so that the tolerance is relative to it
-        pts = [ends]
+        pts = [np.array([xs, ys]).T]
         for a in range(n):
             A, B = lin[a], lin[(a + 1) % n]
-            if np.linalg.norm(A.points[1] - B.points[0]) <= max(_JOIN_TOL, 1e-3 * size):
+            if gaps[a] <= max(_JOIN_TOL, 1e-3 * size):
                 continue
             t0, y0, xa, fa, da = _end_state(geom, A, 1)
             t1, y1, xb, fb, db = _end_state(geom, B, 0)
@@ -388,10 +416,11 @@ def _build(contacts: Contacts, tol: float):
             pts.append(_sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, 1e-3 * size, d0=da, d1=db)[2])
         size = max(size, float(np.ptp(np.vstack(pts), axis=0).max()))
     tol_abs = tol * size
+    out = []
     for a in range(n):
         A, B = lin[a], lin[(a + 1) % n]
-        out.append((_linear_piece(A, unscale(A.points), geom.N), np.array([A.theta, A.theta]), None))
-        gap = math.hypot(*(A.points[1] - B.points[0]).tolist())
+        out.append((A.kind, A.i, A.j, A.k, A.points, A.forces, np.array([A.theta, A.theta]), None))
+        gap = gaps[a]
         if gap <= _JOIN_TOL:
             continue
         try:
@@ -411,26 +440,11 @@ def _build(contacts: Contacts, tol: float):
             chord = np.array([A.points[1], B.points[0]])
             normals = np.array([t0, t1])
             if y0 is None or _sss._sag_all(chord, normals)[0] <= tol_abs:
-                out.append((_sss_piece(unscale(chord), np.array([A.forces[1], B.forces[0]]), geom.N), normals, None))
+                out.append(("SSS", -1, -1, -1, chord, np.array([A.forces[1], B.forces[0]]), normals, None))
                 continue
         T, Y, XY, FF = _sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, tol_abs, d0=da, d1=db)
-        out.append((_sss_piece(unscale(XY), FF, geom.N), T, Y))
-    return out
-
-
-def _linear_piece(p: _Linear, pts, N) -> BoundaryPiece:
-    mid = 0.5 * (p.forces[0] + p.forces[1])
-    if p.kind == "two-contact":
-        motion = {"lift": [p.k], "roll": sorted([p.i, p.j]), "slide": []}
-        return BoundaryPiece("two-contact", tuple(sorted((p.i, p.j))), motion, {}, pts, p.forces.copy())
-    motion = {"lift": [], "roll": [p.k], "slide": sorted([p.i, p.j])}
-    return BoundaryPiece("SSI", (0, 1, 2), motion, _sliding(mid, (p.i, p.j), N), pts, p.forces.copy())
-
-
-def _sss_piece(pts, forces, N) -> BoundaryPiece:
-    mid = forces[len(forces) // 2]
-    motion = {"lift": [], "roll": [], "slide": [0, 1, 2]}
-    return BoundaryPiece("SSS", (0, 1, 2), motion, _sliding(mid, (0, 1, 2), N), pts, forces)
+        out.append(("SSS", -1, -1, -1, XY, FF, T, Y))
+    return x0, L, out
 
 
 def _outer_polygon(points, theta):
@@ -520,17 +534,147 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
     """
     t_start = time.perf_counter()
     try:
-        res = _build(contacts, tol)
+        raw = _build_raw(contacts, tol)
     finally:
         # start-up: the compiled kernel is loaded once this process has done enough analytic work
         _kernels.account(time.perf_counter() - t_start)
-    if res is None:
-        return Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), contacts, method="analytic", tol=tol)
-    pieces = tuple(p for p, *_ in res)
-    if len(pieces) == 1 and pieces[0].type == "two-contact" and np.allclose(pieces[0].points[0], pieces[0].points[1]):
-        pt = pieces[0].points[:1].copy()
-        return Region("degenerate", pt, pt.copy(), contacts, method="analytic", pieces=pieces, tol=tol)
-    return _region_of(contacts, res, tol)
+    if raw is None:
+        return _empty_region(contacts, tol)
+    x0, L, recs = raw
+    if len(recs) == 1 and recs[0][0] == "two-contact":
+        pts = x0[:2] + L * recs[0][4]
+        if np.allclose(pts[0], pts[1]):
+            pieces = (_piece_of(recs[0], pts, contacts.normals),)
+            pt = pts[:1].copy()
+            return Region("degenerate", pt, pt.copy(), contacts, method="analytic", pieces=pieces, tol=tol)
+    return _region_raw(contacts, x0, L, recs, tol)
+
+
+#: ``(inner, outer, vertices, pieces)`` of an empty analytic region (read-only, shared by all).
+_EMPTY = []
+
+
+def _empty_region(contacts: Contacts, tol: float) -> Region:
+    """``Region("empty", ...)`` of the analytic route, from shared read-only parts (no checks)."""
+    if not _EMPTY:
+        r = Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), contacts, method="analytic", tol=tol)
+        _EMPTY.append((r.inner, r.outer, r.vertices, r.pieces))
+    inner, outer, vertices, pieces = _EMPTY[0]
+    return Region._trusted("empty", inner, outer, contacts, vertices=vertices, pieces=pieces, method="analytic",
+                           tol=tol)
+
+
+#: Per record type and contact ``k`` (index ``3 type + k``): each contact's state at a support
+#: point (0 lift, 1 slide, 2 stick: :attr:`SupportPoints.state`), its motion at the onset (the
+#: index into ``MOTIONS``: lift, roll, slide) and whether it carries force, as in :func:`_piece_of`.
+_TYPE_CODE = {"two-contact": 0, "SSI": 1}  # (SSS: index 6)
+_STATE_TAB = np.array([[2, 2, 2]] * 9, dtype=np.int8)
+_MOTION_TAB = np.ones((9, 3), dtype=np.int8)
+_MEMBER_TAB = np.ones((9, 3), dtype=bool)
+for _k in range(3):
+    _STATE_TAB[_k, _k], _MOTION_TAB[_k, _k], _MEMBER_TAB[_k, _k] = 0, 0, False  # two-contact: k lifts
+    _STATE_TAB[3 + _k] = 1  # SSI: i, j slide, k rolls
+    _STATE_TAB[3 + _k, _k] = 2
+    _MOTION_TAB[3 + _k] = 2
+    _MOTION_TAB[3 + _k, _k] = 1
+_STATE_TAB[6:], _MOTION_TAB[6:] = 1, 2  # SSS: every contact slides
+del _k
+
+
+def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
+    """:func:`_region_of` of the records of :func:`_build_raw` (at least two points), without a
+    :class:`BoundaryPiece` per piece and without the constructors' checks and copies
+    (:meth:`Region._trusted`): the same arrays, built once (tests/test_boundary_fast.py compares the
+    two)."""
+    p = len(recs)
+    npts = [len(r[4]) for r in recs]
+    starts_l = [0] * (p + 1)
+    ends_at = [0] * (2 * p)
+    at = 0
+    for j, m in enumerate(npts):
+        starts_l[j + 1] = starts_l[j] + m - 1
+        ends_at[2 * j], ends_at[2 * j + 1] = at, at + m - 1
+        at += m
+    scaled = np.concatenate([r[4] for r in recs])
+    all_pts = scaled * L
+    all_pts += x0[:2]  # (x0[:2] + L * p, as _build's)
+    theta = np.concatenate([r[6] for r in recs])
+    keep = np.ones(len(all_pts), dtype=bool)
+    keep[np.array(ends_at[1::2])] = False
+    inner = all_pts[keep]
+    xy_v, th_v = all_pts[ends_at], theta[ends_at]
+    f_v = np.stack([f for r in recs for f in (r[5][0], r[5][-1])])
+    code = [6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs]
+    state = _STATE_TAB[np.repeat(code, 2)]
+    motion = _MOTION_TAB[code]
+    members = _MEMBER_TAB[code]
+    sliding = np.full((p, 3, 3), np.nan)
+    N = contacts.normals
+    for j, r in enumerate(recs):
+        if r[0] == "SSI":
+            dirs = _sliding(0.5 * (r[5][0] + r[5][1]), (r[1], r[2]), N)
+        elif r[0] == "SSS":
+            dirs = _sliding(r[5][len(r[5]) // 2], (0, 1, 2), N)
+        else:
+            continue
+        for c, d in dirs.items():
+            sliding[j, c] = d
+    direction = np.empty((2 * p, 2))
+    np.cos(th_v, out=direction[:, 0])
+    np.sin(th_v, out=direction[:, 1])
+    upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
+    starts = np.array(starts_l, dtype=np.int64)
+    ends = all_pts[ends_at[1::2]]
+    for a in (xy_v, direction, upper, f_v, state, members, motion, sliding, starts, ends, inner):
+        a.setflags(write=False)  # (arrays of their own: the results keep them, uncopied)
+    vertices = SupportPoints._trusted(xy_v, direction, upper, f_v, state)
+    status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
+    codes, data, arcs = [], [], []
+    interior = None
+    for j, r in enumerate(recs):
+        F, Y = r[5], r[7]
+        if Y is not None and npts[j] > 2 * _compact.STRIDE:  # a long traced SSS arc: compact
+            nodes = _compact.encode(npts[j])
+            arcs.append((j, nodes, Y[nodes], F[[0, -1]]))
+            if interior is None:
+                interior = np.zeros(len(all_pts), dtype=bool)
+            a0 = ends_at[2 * j]
+            interior[a0 + 1 : a0 + npts[j] - 1] = True
+            codes.append("arc")
+            data.append(None)
+            continue
+        if r[0] != "SSS":
+            F = F.copy()  # (the linear pieces' forces are views of the closed forms' output)
+        c_, enc = _encode_forces(F, contacts, r[0] == "SSS")
+        codes.append(c_)
+        data.append(_frozen(enc))
+    outer = _outer_polygon(all_pts, theta)
+    outer.setflags(write=False)
+    if arcs:
+        lazy = LazyBoundary(contacts, theta, npts, all_pts[~interior], arcs)
+        forces = {j: recs[j][5] for j, *_ in arcs}
+        for f in forces.values():
+            f.setflags(write=False)
+        lazy.seed(_Decoded(inner, outer, forces))  # (what was just computed: rebuilt only when evicted)
+        inner = outer = lazy
+    codes = tuple(codes)
+    stacked = BoundaryPieces._trusted(
+        tuple(r[0] for r in recs), members, motion, sliding, starts, inner, ends, codes, tuple(data), (None,) * p,
+        contacts if "sss" in codes else None,
+    )
+    return Region._trusted(status, inner, outer, contacts, vertices=vertices, pieces=stacked, method="analytic",
+                           tol=tol)
+
+
+def _frozen(enc):
+    """A piece's encoded forces (:func:`_encode_forces`: an array, or a tuple of arrays) made
+    read-only (in place: the arrays are the route's own)."""
+    if isinstance(enc, tuple):
+        return tuple(_frozen(a) for a in enc)
+    if not enc.flags.owndata:
+        enc = enc.copy()  # (a view: keep only what it shows, as BoundaryPieces' own constructor does)
+    enc.setflags(write=False)
+    return enc
 
 
 def _region_of(contacts: Contacts, res, tol: float) -> Region:

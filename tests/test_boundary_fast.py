@@ -1,0 +1,158 @@
+"""The analytic route's fixed per-stance cost (issue 11): the region it builds from plain records
+without checks (:func:`assemble._region_raw`, :meth:`Region._trusted`) is, array for array, the one
+the generic path builds (:func:`assemble._region_of` of :func:`assemble._build`'s
+:class:`BoundaryPiece` objects, through the checking constructors)."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import poise
+from poise.boundary import analytic_region
+from poise.boundary import assemble as A
+from poise.region import FORCE_TOL, BoundaryPieces, LazyBoundary, Region, SupportPoints
+from poise.testing import random_tame_tripod, random_wide_tripod
+
+
+def _stances():
+    rng = np.random.default_rng(1107)
+    out = [poise.scene("paper-experiment")]
+    out += [random_wide_tripod(rng) for _ in range(40)]
+    out += [random_tame_tripod(rng, size=0.3, max_tilt=np.deg2rad(40)) for _ in range(30)]
+    return out
+
+
+def _same_array(a, b, what):
+    assert type(a) is type(b), what
+    if isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape, what
+        np.testing.assert_array_equal(a, b, err_msg=what)
+        assert not a.flags.writeable, what  # (the result's arrays are read-only)
+
+
+def _same_encoding(a, b, what):
+    if isinstance(a, tuple):
+        assert isinstance(b, tuple) and len(a) == len(b), what
+        for x, y in zip(a, b):
+            _same_array(x, y, what)
+    else:
+        _same_array(a, b, what)
+
+
+def _compare(c, tol):
+    fast = analytic_region(c, tol=tol)
+    res = A._build(c, tol)
+    if res is None:
+        assert fast.status == "empty"
+        return "empty"
+    pieces = [q for q, *_ in res]
+    if len(pieces) == 1 and pieces[0].type == "two-contact" and np.allclose(pieces[0].points[0], pieces[0].points[1]):
+        # a single point: the checking constructor, as before
+        pt = pieces[0].points[:1]
+        ref = Region("degenerate", pt, pt.copy(), c, method="analytic", pieces=tuple(pieces), tol=tol)
+    else:
+        ref = A._region_of(c, res, tol)
+    assert type(fast) is Region
+    assert list(fast.__dict__) == list(ref.__dict__)  # the same fields, in the same order
+    for key in ("status", "method", "n_solves", "tol", "converged", "certified", "box"):
+        assert getattr(fast, key) == getattr(ref, key), key
+    assert fast.contacts is c
+    assert isinstance(fast.__dict__["_inner"], LazyBoundary) == isinstance(ref.__dict__["_inner"], LazyBoundary)
+    for name in ("inner", "outer", "unbounded_directions"):
+        _same_array(getattr(fast, name), getattr(ref, name), name)
+    assert isinstance(fast.vertices, SupportPoints)
+    for name in SupportPoints.__slots__:
+        _same_array(getattr(fast.vertices, name), getattr(ref.vertices, name), name)
+    fp, rp = fast.pieces, ref.pieces
+    assert isinstance(fp, BoundaryPieces)
+    assert fp.types == rp.types and fp.force_codes == rp.force_codes and fp.normals == rp.normals
+    assert fp.stance is rp.stance
+    for name in ("contacts", "motion", "sliding", "starts", "ends", "body"):
+        _same_array(getattr(fp, name), getattr(rp, name), name)
+    for j in range(len(fp)):
+        if fp.force_codes[j] != "arc":
+            _same_encoding(fp.force_data[j], rp.force_data[j], f"force data {j}")
+        np.testing.assert_array_equal(fp.forces_of(j), rp.forces_of(j))
+        assert fp.motion_of(j) == rp.motion_of(j)
+    # the pieces the public accessors build are the generic ones
+    for a, b in zip(fp, A.boundary_pieces(c, tol=tol)):
+        assert a.type == b.type and a.contacts == b.contacts and a.motion == b.motion
+        np.testing.assert_array_equal(a.points, b.points)
+        np.testing.assert_allclose(a.forces, b.forces, rtol=0, atol=FORCE_TOL)  # (SSS forces: encoded)
+        assert a.sliding_directions.keys() == b.sliding_directions.keys()
+        for key in a.sliding_directions:
+            np.testing.assert_array_equal(a.sliding_directions[key], b.sliding_directions[key])
+    return fast.status
+
+
+@pytest.mark.parametrize("tol", [1e-1, 1e-3, 1e-7])
+def test_fast_region_is_the_generic_one(tol):
+    seen = {_compare(c, tol) for c in _stances()}
+    assert "bounded" in seen
+
+
+def test_fast_region_pickles_and_survives_the_checking_constructor():
+    """A region of the fast route pickles to an equal one, and the checking constructor accepts its
+    fields unchanged (what ``dataclasses.replace`` does)."""
+    import dataclasses
+
+    c = poise.scene("paper-experiment")
+    r = analytic_region(c, tol=1e-3)
+    back = pickle.loads(pickle.dumps(r))
+    np.testing.assert_array_equal(back.inner, r.inner)
+    np.testing.assert_array_equal(back.outer, r.outer)
+    assert back.pieces.types == r.pieces.types
+    again = dataclasses.replace(r, tol=r.tol)
+    np.testing.assert_array_equal(again.inner, r.inner)
+    np.testing.assert_array_equal(again.vertices.xy, r.vertices.xy)
+    assert again.area == r.area and again.status == r.status
+
+
+def test_empty_region_is_the_constructors():
+    """An empty analytic region (shared read-only parts) equals ``Region("empty", ...)``."""
+    c = poise.Contacts([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, mu=0.5)
+    ref = Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), c, method="analytic", tol=0.5)
+    got = A._empty_region(c, 0.5)
+    assert list(got.__dict__) == list(ref.__dict__)
+    assert got.status == "empty" and got.is_empty and np.isnan(got.gap) and got.area == 0
+    for name in ("inner", "outer", "unbounded_directions"):
+        _same_array(getattr(got, name), getattr(ref, name), name)
+    assert len(got.vertices) == 0 and len(got.pieces) == 0 and got.tol == 0.5
+    assert got.to_dict() == ref.to_dict()
+
+
+def test_empty_stances_take_the_fast_exit():
+    """Empty stances of the wide sweep come back empty, as the generic path says."""
+    rng = np.random.default_rng(5)
+    empty = 0
+    for _ in range(300):
+        c = random_wide_tripod(rng)
+        if A._build(c, 1e-3) is None:
+            r = analytic_region(c, tol=1e-3)
+            assert r.status == "empty" and r.inner.shape == (0, 2) and not r.contains([[0.0, 0.0]]).any()
+            empty += 1
+    assert empty > 0
+
+
+def test_scaled_geometry_on_plain_floats_is_numpys():
+    """``_compact.scaled_geometry`` computes the centroid, the scale and the scaled points of a
+    tripod on plain floats: bit for bit numpy's ``mean``, ``Contacts.scale`` and ``(P - x0) / L``
+    (a rebuilt compact arc solves the same equations as its trace)."""
+    from poise.boundary import _compact
+
+    rng = np.random.default_rng(77)
+    cases = [random_wide_tripod(rng) for _ in range(200)]
+    cases += [poise.Contacts(rng.normal(size=(3, 3)) * 10.0 ** rng.uniform(-3, 3), [[0, 0, 1]] * 3, mu=0.5)
+              for _ in range(200)]
+    cases.append(poise.Contacts([[0, 0, 0], [0, 0, 1], [0, 0, 2]], [[1, 0, 0]] * 3, mu=0.5))  # (scale 1)
+    for c in cases:
+        geom, x0, L = _compact.scaled_geometry(c)
+        ref_x0 = c.points.mean(axis=0)
+        assert L == c.scale
+        np.testing.assert_array_equal(x0, ref_x0)
+        np.testing.assert_array_equal(geom.X, (c.points - ref_x0) / c.scale)
+        for got, want in ((geom.N, c.normals), (geom.S, c.tangent_s), (geom.T, c.tangent_t), (geom.mu, c.mu)):
+            np.testing.assert_array_equal(got, want)
