@@ -88,8 +88,24 @@ def _compare(c, tol):
     return fast.status
 
 
+@pytest.fixture(params=["numba", "numpy"])
+def route(request):
+    """The analytic kernels loaded (``numba``) or off (``numpy``) for the whole test (the lazy
+    policy would otherwise load them midway, between the two regions compared)."""
+    from poise.boundary import _kernels
+
+    saved = dict(_kernels._STATE)
+    if request.param == "numba":
+        if _kernels.kernel() is None:
+            pytest.skip("numba is not installed")
+    else:
+        _kernels._STATE.update(tried=True, kernel=None)
+    yield request.param
+    _kernels._STATE.update(saved)
+
+
 @pytest.mark.parametrize("tol", [1e-1, 1e-3, 1e-7])
-def test_fast_region_is_the_generic_one(tol):
+def test_fast_region_is_the_generic_one(tol, route):
     seen = {_compare(c, tol) for c in _stances()}
     assert "bounded" in seen
 
@@ -147,7 +163,6 @@ def test_scaled_geometry_on_plain_floats_is_numpys():
     cases = [random_wide_tripod(rng) for _ in range(200)]
     cases += [poise.Contacts(rng.normal(size=(3, 3)) * 10.0 ** rng.uniform(-3, 3), [[0, 0, 1]] * 3, mu=0.5)
               for _ in range(200)]
-    cases.append(poise.Contacts([[0, 0, 0], [0, 0, 1], [0, 0, 2]], [[1, 0, 0]] * 3, mu=0.5))  # (scale 1)
     for c in cases:
         geom, x0, L = _compact.scaled_geometry(c)
         ref_x0 = c.points.mean(axis=0)

@@ -585,47 +585,49 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     """:func:`_region_of` of the records of :func:`_build_raw` (at least two points), without a
     :class:`BoundaryPiece` per piece and without the constructors' checks and copies
     (:meth:`Region._trusted`): the same arrays, built once (tests/test_boundary_fast.py compares the
-    two)."""
+    two). At a few points per piece numpy's cost is per call, so the per-piece bookkeeping is on
+    plain Python values and each array is made in one call."""
     p = len(recs)
     npts = [len(r[4]) for r in recs]
     starts_l = [0] * (p + 1)
     ends_at = [0] * (2 * p)
     at = 0
-    for j, m in enumerate(npts):
+    monotone = True  # whether the normal angles increase (as _outer_polygon checks)
+    prev = -math.inf
+    for j, r in enumerate(recs):
+        m = npts[j]
         starts_l[j + 1] = starts_l[j] + m - 1
         ends_at[2 * j], ends_at[2 * j + 1] = at, at + m - 1
         at += m
-    scaled = np.concatenate([r[4] for r in recs])
-    all_pts = scaled * L
+        th = r[6]
+        t_first, t_last = float(th[0]), float(th[-1])
+        if t_first - prev < -1e-12 or (m > 2 and (th[1:] - th[:-1] < -1e-12).any()) or (m == 2 and t_last - t_first < -1e-12):
+            monotone = False
+        prev = t_last
+    ea = np.array(ends_at)
+    all_pts = np.concatenate([r[4] for r in recs])
+    all_pts *= L
     all_pts += x0[:2]  # (x0[:2] + L * p, as _build's)
     theta = np.concatenate([r[6] for r in recs])
-    keep = np.ones(len(all_pts), dtype=bool)
-    keep[np.array(ends_at[1::2])] = False
+    keep = np.ones(at, dtype=bool)
+    last = ea[1::2]
+    keep[last] = False
     inner = all_pts[keep]
-    xy_v, th_v = all_pts[ends_at], theta[ends_at]
-    f_v = np.stack([f for r in recs for f in (r[5][0], r[5][-1])])
-    code = [6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs]
-    state = _STATE_TAB[np.repeat(code, 2)]
-    motion = _MOTION_TAB[code]
-    members = _MEMBER_TAB[code]
-    sliding = np.full((p, 3, 3), np.nan)
-    N = contacts.normals
-    for j, r in enumerate(recs):
-        if r[0] == "SSI":
-            dirs = _sliding(0.5 * (r[5][0] + r[5][1]), (r[1], r[2]), N)
-        elif r[0] == "SSS":
-            dirs = _sliding(r[5][len(r[5]) // 2], (0, 1, 2), N)
-        else:
-            continue
-        for c, d in dirs.items():
-            sliding[j, c] = d
+    xy_v, th_v = all_pts[ea], theta[ea]
+    f_v = np.concatenate([r[5] for r in recs])[ea]
+    key = tuple(6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs)
+    tabs = _TABLES.get(key)
+    if tabs is None:
+        tabs = _tables(key)
+    state, motion, members = tabs
+    sliding = np.array([_sliding_rows(r, contacts) for r in recs])
     direction = np.empty((2 * p, 2))
     np.cos(th_v, out=direction[:, 0])
     np.sin(th_v, out=direction[:, 1])
     upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
     starts = np.array(starts_l, dtype=np.int64)
-    ends = all_pts[ends_at[1::2]]
-    for a in (xy_v, direction, upper, f_v, state, members, motion, sliding, starts, ends, inner):
+    ends = all_pts[last]
+    for a in (xy_v, direction, upper, f_v, sliding, starts, ends, inner):
         a.setflags(write=False)  # (arrays of their own: the results keep them, uncopied)
     vertices = SupportPoints._trusted(xy_v, direction, upper, f_v, state)
     status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
@@ -637,18 +639,22 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
             nodes = _compact.encode(npts[j])
             arcs.append((j, nodes, Y[nodes], F[[0, -1]]))
             if interior is None:
-                interior = np.zeros(len(all_pts), dtype=bool)
+                interior = np.zeros(at, dtype=bool)
             a0 = ends_at[2 * j]
             interior[a0 + 1 : a0 + npts[j] - 1] = True
             codes.append("arc")
             data.append(None)
             continue
-        if r[0] != "SSS":
-            F = F.copy()  # (the linear pieces' forces are views of the closed forms' output)
         c_, enc = _encode_forces(F, contacts, r[0] == "SSS")
         codes.append(c_)
         data.append(_frozen(enc))
-    outer = _outer_polygon(all_pts, theta)
+    if monotone and _kernels.outer_kernel() is not None:
+        out = np.empty((at, 2))
+        outer = out[: _kernels.outer_kernel()(all_pts, theta, out)]
+        if len(outer) != at:
+            outer = outer.copy()
+    else:
+        outer = _outer_polygon(all_pts, theta)
     outer.setflags(write=False)
     if arcs:
         lazy = LazyBoundary(contacts, theta, npts, all_pts[~interior], arcs)
@@ -664,6 +670,49 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     )
     return Region._trusted(status, inner, outer, contacts, vertices=vertices, pieces=stacked, method="analytic",
                            tol=tol)
+
+
+#: ``(state (2p, 3), motion (p, 3), members (p, 3))`` per sequence of piece codes (read-only
+#: arrays shared by the regions of the same layout; a few dozen layouts occur).
+_TABLES: dict = {}
+
+
+def _tables(key):
+    idx = list(key)
+    out = (_STATE_TAB[[c for c in idx for _ in (0, 1)]], _MOTION_TAB[idx], _MEMBER_TAB[idx])
+    for a in out:
+        a.setflags(write=False)
+    if len(_TABLES) < 512:
+        _TABLES[key] = out
+    return out
+
+
+_NAN3 = [math.nan] * 3
+
+
+def _sliding_rows(rec, contacts):
+    """The rows (3 x 3 nested lists, NaN for a contact that does not slide) of a record's sliding
+    directions, :func:`_piece_of`'s ``sliding_directions``: the same arithmetic as :func:`_sliding`."""
+    kind = rec[0]
+    if kind == "two-contact":
+        return [_NAN3, _NAN3, _NAN3]
+    F = rec[5]
+    if kind == "SSI":
+        mid = (0.5 * (F[0] + F[1])).tolist()
+        which = (rec[1], rec[2])
+    else:
+        mid = F[len(F) // 2].tolist()
+        which = (0, 1, 2)
+    rows = [_NAN3, _NAN3, _NAN3]
+    Nl = contacts.normals.tolist()
+    for c in which:
+        f, n = mid[c], Nl[c]
+        fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
+        ft = [f[q] - fn * n[q] for q in range(3)]
+        nt = math.sqrt(ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2])
+        if nt > 0:
+            rows[c] = [-v / nt for v in ft]
+    return rows
 
 
 def _frozen(enc):
