@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from .._stacked import LazyBoundary, _Decoded
+from .._stacked import _SHORT, LazyBoundary, _Decoded
 from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
 from ..region import BoundaryPiece, BoundaryPieces, Region, SupportPoints, _encode_forces
@@ -194,6 +194,11 @@ def _corner_state_py(geom, seg: _Linear, end: int):
     return best, y, theta
 
 
+#: The two orders of the contacts around the support polygon (writable arrays: the kernel's
+#: compiled argument types; it does not write them).
+_ORDERS = {(0, 1, 2): np.array([0, 1, 2], dtype=np.int64), (0, 2, 1): np.array([0, 2, 1], dtype=np.int64)}
+
+
 def _linear_pieces(geom, order):
     """The linear pieces ``(pieces sorted by normal angle, zero-length two-contact segments)``:
     :func:`_linear_pieces_py`, in one compiled pass when the kernel is loaded."""
@@ -202,7 +207,10 @@ def _linear_pieces(geom, order):
         return _linear_pieces_py(geom, order)
     out = _kernels.linear_outputs()
     kind, ijk, theta, pts, frc, dual, phi = out
-    n = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, np.array(order, dtype=np.int64), *out)
+    ords = _ORDERS.get(tuple(order))
+    if ords is None:
+        ords = np.array(order, dtype=np.int64)
+    n = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, ords, *out)
     pieces, dots = [], []
     kinds, IJK, TH = kind[:n].tolist(), ijk[:n].tolist(), theta[:n].tolist()
     for r in range(n):
@@ -620,7 +628,11 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     if tabs is None:
         tabs = _tables(key)
     state, motion, members = tabs
-    sliding = np.array([_sliding_rows(r, contacts) for r in recs])
+    flat = []
+    Nl = contacts.normals.tolist()
+    for r in recs:
+        _sliding_rows(r, Nl, flat)
+    sliding = np.array(flat).reshape(p, 3, 3)
     direction = np.empty((2 * p, 2))
     np.cos(th_v, out=direction[:, 0])
     np.sin(th_v, out=direction[:, 1])
@@ -644,6 +656,13 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
             interior[a0 + 1 : a0 + npts[j] - 1] = True
             codes.append("arc")
             data.append(None)
+            continue
+        if npts[j] <= _SHORT:  # (what _encode_forces keeps: the forces as they are)
+            if not F.flags.owndata:
+                F = F.copy()  # (a view of the closed forms' output: keep only the piece's rows)
+            F.setflags(write=False)
+            codes.append("full")
+            data.append(F)
             continue
         c_, enc = _encode_forces(F, contacts, r[0] == "SSS")
         codes.append(c_)
@@ -687,15 +706,17 @@ def _tables(key):
     return out
 
 
-_NAN3 = [math.nan] * 3
+_NAN9 = [math.nan] * 9
 
 
-def _sliding_rows(rec, contacts):
-    """The rows (3 x 3 nested lists, NaN for a contact that does not slide) of a record's sliding
-    directions, :func:`_piece_of`'s ``sliding_directions``: the same arithmetic as :func:`_sliding`."""
+def _sliding_rows(rec, Nl, out):
+    """Append to ``out`` the nine values (3 x 3, row by row; NaN rows for contacts that do not
+    slide) of a record's sliding directions, :func:`_piece_of`'s ``sliding_directions``: the same
+    arithmetic as :func:`_sliding` (normals ``Nl`` as nested lists)."""
     kind = rec[0]
     if kind == "two-contact":
-        return [_NAN3, _NAN3, _NAN3]
+        out += _NAN9
+        return
     F = rec[5]
     if kind == "SSI":
         mid = (0.5 * (F[0] + F[1])).tolist()
@@ -703,16 +724,15 @@ def _sliding_rows(rec, contacts):
     else:
         mid = F[len(F) // 2].tolist()
         which = (0, 1, 2)
-    rows = [_NAN3, _NAN3, _NAN3]
-    Nl = contacts.normals.tolist()
+    at = len(out)
+    out += _NAN9
     for c in which:
         f, n = mid[c], Nl[c]
         fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
         ft = [f[q] - fn * n[q] for q in range(3)]
         nt = math.sqrt(ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2])
         if nt > 0:
-            rows[c] = [-v / nt for v in ft]
-    return rows
+            out[at + 3 * c : at + 3 * c + 3] = [-v / nt for v in ft]
 
 
 def _frozen(enc):
