@@ -262,8 +262,37 @@ def _linear_pieces_py(geom, order):
     return pieces, dots
 
 
-def _end_state(geom, piece: _Linear, end: int):
-    """``(theta, y, x, forces, d)`` where an SSS arc leaves (``end = 1``) or reaches (``end = 0``) a piece."""
+#: :func:`_end_state`'s slope when it is left to the caller (:func:`_end_states` batches them).
+_PENDING = object()
+
+
+def _end_states(geom, lin, junctions):
+    """``{a: [state at the end of lin[a], state at the start of lin[a + 1]]}`` (:func:`_end_state`'s
+    tuples, lists) for the junctions ``a``, or the :class:`SolverError` one of them raised; the
+    slopes at the two-contact segments' corners solved in one batch (the compiled kernel's cost is
+    per call)."""
+    n = len(lin)
+    out = {}
+    pend = []
+    for a in junctions:
+        try:
+            pair = [list(_end_state(geom, lin[a], 1, slope=False)), list(_end_state(geom, lin[(a + 1) % n], 0, slope=False))]
+        except SolverError as exc:
+            out[a] = exc
+            continue
+        out[a] = pair
+        pend += [st for st in pair if st[4] is _PENDING]
+    if pend:
+        D = _sss._derivative(geom, np.array([st[0] for st in pend]), np.array([st[1] for st in pend]))
+        ok = np.isfinite(D).all(axis=1).tolist()
+        for q, st in enumerate(pend):
+            st[4] = D[q] if ok[q] else None
+    return out
+
+
+def _end_state(geom, piece: _Linear, end: int, slope: bool = True):
+    """``(theta, y, x, forces, d)`` where an SSS arc leaves (``end = 1``) or reaches (``end = 0``) a
+    piece (``d`` :data:`_PENDING` at a two-contact segment's corner without ``slope``)."""
     x = piece.points[end]
     f = piece.forces[end]
     if piece.kind == "SSI":
@@ -280,6 +309,8 @@ def _end_state(geom, piece: _Linear, end: int):
             'the arrangement may be degenerate: use method="numeric"'
         )
     _, y, theta = st
+    if not slope:
+        return theta, y, x, f, _PENDING
     d = _sss._derivative(geom, np.array([theta]), y[None, :])[0]
     return theta, y, x, f, (d if np.isfinite(d).all() else None)
 
@@ -409,16 +440,18 @@ def _build_raw(contacts: Contacts, tol: float):
     ys = [e[q][1] for e in E for q in (0, 1)]
     size = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
     gaps = [math.hypot(E[(a + 1) % n][0][0] - E[a][1][0], E[(a + 1) % n][0][1] - E[a][1][1]) for a in range(n)]
+    states = _end_states(geom, lin, [a for a in range(n) if gaps[a] > _JOIN_TOL])
     if size < 0.25:
         # the linear pieces may cover a small part of the region (the stance has unit size here):
         # measure the region on a coarse pass first, so that the tolerance is relative to it
         pts = [np.array([xs, ys]).T]
         for a in range(n):
-            A, B = lin[a], lin[(a + 1) % n]
             if gaps[a] <= max(_JOIN_TOL, 1e-3 * size):
                 continue
-            t0, y0, xa, fa, da = _end_state(geom, A, 1)
-            t1, y1, xb, fb, db = _end_state(geom, B, 0)
+            st = states[a]
+            if isinstance(st, SolverError):
+                raise st
+            (t0, y0, xa, fa, da), (t1, y1, xb, fb, db) = st
             while t1 <= t0:
                 t1 += 2 * np.pi
             pts.append(_sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, 1e-3 * size, d0=da, d1=db)[2])
@@ -431,12 +464,12 @@ def _build_raw(contacts: Contacts, tol: float):
         gap = gaps[a]
         if gap <= _JOIN_TOL:
             continue
-        try:
-            t0, y0, xa, fa, da = _end_state(geom, A, 1)
-            t1, y1, xb, fb, db = _end_state(geom, B, 0)
-        except SolverError:
+        st = states[a]
+        if not isinstance(st, SolverError):
+            (t0, y0, xa, fa, da), (t1, y1, xb, fb, db) = st
+        else:
             if gap > tol_abs:
-                raise
+                raise st
             t0, t1 = A.theta, B.theta  # (the neighbours' own normals: supporting lines there too)
             y0 = None
         while t1 <= t0:
