@@ -117,7 +117,7 @@ print(json.dumps(out))
 
 #: The worker of ``--against ... --peer-hpp``: the 50 tame tripods of run_all (benchmarks/scenes.py),
 #: poise's analytic region (``poise.region(c, method="analytic", tol=...)``) and hpp-centroidal-dynamics'
-#: own time (``peers.HppPolytope(m).t_project``, as run_all reports it) on each, interleaved.
+#: own time (``peers.HppPolytope(m).t_project``, as run_all reports it) on each, one after the other.
 _WORKER_HPP = r"""
 import json, os, sys, time
 for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -144,10 +144,12 @@ for c in cs[:10]:
 out, ref = [], []
 for c in cs:
     best, best_h = float("inf"), float("inf")
-    for _ in range(repeat):
+    for _ in range(repeat):  # (each method's runs back to back, as run_all's: a call of the other
+        # in between evicts the caches, which costs either side about 0.3 ms)
         t0 = time.perf_counter()
         poise.region(c, method="analytic", tol=tol)
         best = min(best, time.perf_counter() - t0)
+    for _ in range(repeat):
         hp.region(c)
         best_h = min(best_h, hp.t_project)
     out.append(best * 1e3)
