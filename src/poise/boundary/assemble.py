@@ -262,37 +262,23 @@ def _linear_pieces_py(geom, order):
     return pieces, dots
 
 
-#: :func:`_end_state`'s slope when it is left to the caller (:func:`_end_states` batches them).
-_PENDING = object()
-
-
 def _end_states(geom, lin, junctions):
-    """``{a: [state at the end of lin[a], state at the start of lin[a + 1]]}`` (:func:`_end_state`'s
-    tuples, lists) for the junctions ``a``, or the :class:`SolverError` one of them raised; the
-    slopes at the two-contact segments' corners solved in one batch (the compiled kernel's cost is
-    per call)."""
+    """``{a: (state at the end of lin[a], state at the start of lin[a + 1])}`` (:func:`_end_state`'s
+    tuples) for the junctions ``a``, or the :class:`SolverError` one of them raised: computed once,
+    for the coarse pass of a small region and the trace. (One batched solve of the corners' slopes
+    instead of one each saved nothing measurable, on either route.)"""
     n = len(lin)
     out = {}
-    pend = []
     for a in junctions:
         try:
-            pair = [list(_end_state(geom, lin[a], 1, slope=False)), list(_end_state(geom, lin[(a + 1) % n], 0, slope=False))]
+            out[a] = (_end_state(geom, lin[a], 1), _end_state(geom, lin[(a + 1) % n], 0))
         except SolverError as exc:
             out[a] = exc
-            continue
-        out[a] = pair
-        pend += [st for st in pair if st[4] is _PENDING]
-    if pend:
-        D = _sss._derivative(geom, np.array([st[0] for st in pend]), np.array([st[1] for st in pend]))
-        ok = np.isfinite(D).all(axis=1).tolist()
-        for q, st in enumerate(pend):
-            st[4] = D[q] if ok[q] else None
     return out
 
 
-def _end_state(geom, piece: _Linear, end: int, slope: bool = True):
-    """``(theta, y, x, forces, d)`` where an SSS arc leaves (``end = 1``) or reaches (``end = 0``) a
-    piece (``d`` :data:`_PENDING` at a two-contact segment's corner without ``slope``)."""
+def _end_state(geom, piece: _Linear, end: int):
+    """``(theta, y, x, forces, d)`` where an SSS arc leaves (``end = 1``) or reaches (``end = 0``) a piece."""
     x = piece.points[end]
     f = piece.forces[end]
     if piece.kind == "SSI":
@@ -309,8 +295,6 @@ def _end_state(geom, piece: _Linear, end: int, slope: bool = True):
             'the arrangement may be degenerate: use method="numeric"'
         )
     _, y, theta = st
-    if not slope:
-        return theta, y, x, f, _PENDING
     d = _sss._derivative(geom, np.array([theta]), y[None, :])[0]
     return theta, y, x, f, (d if np.isfinite(d).all() else None)
 
