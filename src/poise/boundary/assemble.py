@@ -296,7 +296,7 @@ def _end_state(geom, piece: _Linear, end: int):
         )
     _, y, theta = st
     d = _sss._derivative(geom, np.array([theta]), y[None, :])[0]
-    return theta, y, x, f, (d if np.isfinite(d).all() else None)
+    return theta, y, x, f, (d if all(map(math.isfinite, d.tolist())) else None)
 
 
 def _sliding(forces, contacts_idx, N):
@@ -736,7 +736,8 @@ def _sliding_rows(rec, Nl, out):
         return
     F = rec[5]
     if kind == "SSI":
-        mid = (0.5 * (F[0] + F[1])).tolist()
+        f0, f1 = F[:2].tolist()  # (the mean of the two ends, 0.5 * (F[0] + F[1]), on floats)
+        mid = [[0.5 * (a + b) for a, b in zip(r0, r1)] for r0, r1 in zip(f0, f1)]
         which = (rec[1], rec[2])
     else:
         mid = F[len(F) // 2].tolist()
