@@ -263,40 +263,75 @@ def _linear_pieces_py(geom, order):
 
 
 def _end_states(geom, lin, junctions):
-    """``{a: (state at the end of lin[a], state at the start of lin[a + 1])}`` (:func:`_end_state`'s
-    tuples) for the junctions ``a``, or the :class:`SolverError` one of them raised: computed once,
-    for the coarse pass of a small region and the trace. (One batched solve of the corners' slopes
-    instead of one each saved nothing measurable, on either route.)"""
+    """``{a: [state at the end of lin[a], state at the start of lin[a + 1]]}`` (:func:`_end_state`'s
+    states, lists, their slopes left for :func:`_arc`) for the junctions ``a``, or the
+    :class:`SolverError` one of them raised: computed once, for the coarse pass of a small region
+    and the trace."""
     n = len(lin)
     out = {}
     for a in junctions:
         try:
-            out[a] = (_end_state(geom, lin[a], 1), _end_state(geom, lin[(a + 1) % n], 0))
+            out[a] = [list(_end_state(geom, lin[a], 1, slope=False)), list(_end_state(geom, lin[(a + 1) % n], 0, slope=False))]
         except SolverError as exc:
             out[a] = exc
     return out
 
 
-def _end_state(geom, piece: _Linear, end: int):
-    """``(theta, y, x, forces, d)`` where an SSS arc leaves (``end = 1``) or reaches (``end = 0``) a piece."""
+def _arc(geom, lin, a, st, tol_abs):
+    """``(theta, y, xy, forces)`` of the SSS arc at junction ``a`` (end states ``st`` of
+    :func:`_end_states`): :func:`.sss.trace_arc`, which returns the two end states as they are when
+    the chord between them is within ``tol_abs`` (the sag of the supporting lines at its ends); that
+    case is answered here, before the slopes the trace would need are computed (most arcs of a
+    coarse tolerance)."""
+    (t0, y0, xa, fa, _), (t1, y1, xb, fb, _) = st
+    while t1 <= t0:
+        t1 += 2 * np.pi
+    T = np.array([t0, t1])
+    XY = np.array([xa, xb], dtype=float)
+    if _sss._sag_all(XY, T)[0] <= tol_abs:
+        return T, np.array([y0, y1], dtype=float), XY, np.array([fa, fb], dtype=float)
+    n = len(lin)
+    for q, (piece, end) in enumerate(((lin[a], 1), (lin[(a + 1) % n], 0))):
+        if st[q][4] is _PENDING:
+            st[q][4] = _slope(geom, piece, end, st[q])
+    return _sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, tol_abs, d0=st[0][4], d1=st[1][4])
+
+
+#: :func:`_end_state`'s slope when it is left for later (:func:`_slope`).
+_PENDING = object()
+
+
+def _end_state(geom, piece: _Linear, end: int, slope: bool = True):
+    """``(theta, y, x, forces, d)`` where an SSS arc leaves (``end = 1``) or reaches (``end = 0``) a
+    piece; without ``slope``, ``d`` is :data:`_PENDING` (:func:`_slope` computes it)."""
     x = piece.points[end]
     f = piece.forces[end]
     if piece.kind == "SSI":
+        state = (piece.theta, piece.dual, x, f, _PENDING)
+    else:
+        st = _corner_state(geom, piece, end)
+        if st is None:
+            raise SolverError(
+                f"no SSS arc can start at the end of the two-contact segment on edge {piece.i}-{piece.j}; "
+                'the arrangement may be degenerate: use method="numeric"'
+            )
+        _, y, theta = st
+        state = (theta, y, x, f, _PENDING)
+    if not slope:
+        return state
+    return state[:4] + (_slope(geom, piece, end, state),)
+
+
+def _slope(geom, piece: _Linear, end: int, state):
+    """``dy/dtheta`` at an end state of :func:`_end_state` (None where it is not finite)."""
+    if piece.kind == "SSI":
         phi = piece.phi.copy()
         k = piece.k
-        fk, sk, tk = f[k].tolist(), geom.lists[2][k], geom.lists[3][k]
+        fk, sk, tk = state[3][k].tolist(), geom.lists[2][k], geom.lists[3][k]
         phi[k] = math.atan2(_f_dot(fk, tk), _f_dot(fk, sk))
-        d = _sss.ssi_end_derivative(geom, piece.theta, piece.dual, piece.i, piece.j, piece.k, phi)
-        return piece.theta, piece.dual, x, f, d
-    st = _corner_state(geom, piece, end)
-    if st is None:
-        raise SolverError(
-            f"no SSS arc can start at the end of the two-contact segment on edge {piece.i}-{piece.j}; "
-            'the arrangement may be degenerate: use method="numeric"'
-        )
-    _, y, theta = st
-    d = _sss._derivative(geom, np.array([theta]), y[None, :])[0]
-    return theta, y, x, f, (d if all(map(math.isfinite, d.tolist())) else None)
+        return _sss.ssi_end_derivative(geom, piece.theta, piece.dual, piece.i, piece.j, piece.k, phi)
+    d = _sss._derivative(geom, np.array([state[0]]), state[1][None, :])[0]
+    return d if all(map(math.isfinite, d.tolist())) else None
 
 
 def _sliding(forces, contacts_idx, N):
@@ -435,10 +470,7 @@ def _build_raw(contacts: Contacts, tol: float):
             st = states[a]
             if isinstance(st, SolverError):
                 raise st
-            (t0, y0, xa, fa, da), (t1, y1, xb, fb, db) = st
-            while t1 <= t0:
-                t1 += 2 * np.pi
-            pts.append(_sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, 1e-3 * size, d0=da, d1=db)[2])
+            pts.append(_arc(geom, lin, a, st, 1e-3 * size)[2])
         size = max(size, float(np.ptp(np.vstack(pts), axis=0).max()))
     tol_abs = tol * size
     out = []
@@ -450,7 +482,7 @@ def _build_raw(contacts: Contacts, tol: float):
             continue
         st = states[a]
         if not isinstance(st, SolverError):
-            (t0, y0, xa, fa, da), (t1, y1, xb, fb, db) = st
+            (t0, y0, *_), (t1, *_) = st
         else:
             if gap > tol_abs:
                 raise st
@@ -467,7 +499,7 @@ def _build_raw(contacts: Contacts, tol: float):
             if y0 is None or _sss._sag_all(chord, normals)[0] <= tol_abs:
                 out.append(("SSS", -1, -1, -1, chord, np.array([A.forces[1], B.forces[0]]), normals, None))
                 continue
-        T, Y, XY, FF = _sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, tol_abs, d0=da, d1=db)
+        T, Y, XY, FF = _arc(geom, lin, a, st, tol_abs)
         out.append(("SSS", -1, -1, -1, XY, FF, T, Y))
     return x0, L, out
 
