@@ -258,10 +258,11 @@ def against(args) -> int:
 
 def stages(args) -> int:
     """``--stages``: per-stage times of this checkout's analytic route on the wide tripods, from timers
-    wrapped round the stages of ``assemble._build`` (each stance's least of three runs)."""
+    wrapped round the stages of ``assemble._build_raw`` and ``assemble._region_raw`` (each stance's least
+    of three runs)."""
     import collections
 
-    from poise.boundary import _sss_trace, assemble
+    from poise.boundary import _compact, _sss_trace, assemble
     from poise.boundary import sss as _sss
     from poise.testing import random_wide_tripod
 
@@ -283,8 +284,10 @@ def stages(args) -> int:
 
         setattr(mod, name, timed)
 
-    for name in ("_check_input", "_linear_pieces", "_end_state", "_region_of"):
-        wrap(assemble, name)
+    for name in ("_check_input", "_linear_pieces", "_end_state", "_end_states", "_slope", "_region_of", "_region_raw"):
+        if hasattr(assemble, name):  # (the stages of this checkout: older ones lack some)
+            wrap(assemble, name)
+    wrap(_compact, "scaled_geometry")
     for name in ("trace_arc", "trace_loop"):
         wrap(_sss, name)
     wrap(_sss_trace, "seed_dual")
