@@ -171,3 +171,28 @@ def test_scaled_geometry_on_plain_floats_is_numpys():
         np.testing.assert_array_equal(geom.X, (c.points - ref_x0) / c.scale)
         for got, want in ((geom.N, c.normals), (geom.S, c.tangent_s), (geom.T, c.tangent_t), (geom.mu, c.mu)):
             np.testing.assert_array_equal(got, want)
+
+
+def test_outer_polygon_of_wrapped_normals_is_the_numpy_one(route):
+    """Normals that wrap round (an SSS arc from a two-contact corner past +-pi) are sorted as the
+    numpy route sorts them, then the compiled kernel takes them: the same polygon as
+    ``_outer_polygon_np`` (the oracle), on the stances where it happens."""
+    from poise.boundary import _kernels
+
+    seen = 0
+    for c in _stances():
+        raw = A._build_raw(c, 1e-1)
+        if raw is None or len(raw[2]) < 2:
+            continue
+        x0, L, recs = raw
+        pts = np.concatenate([r[4] for r in recs]) * L + x0[:2]
+        th = np.concatenate([r[6] for r in recs])
+        if not (th[1:] - th[:-1] < -1e-12).any():
+            continue
+        seen += 1
+        got, ref = A._outer_polygon(pts, th), A._outer_polygon_np(pts, th)
+        assert got.shape == ref.shape
+        if route == "numba":
+            assert _kernels.outer_kernel() is not None
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-14 * c.scale)
+    assert seen > 0

@@ -508,10 +508,17 @@ def _outer_polygon(points, theta):
     """:func:`_outer_polygon_np`, in one compiled pass when the kernel is loaded (normals in order)."""
     fast = _kernels.outer_kernel()
     th = np.ascontiguousarray(theta, dtype=float)
-    if fast is None or len(th) < 2 or (th[1:] - th[:-1] < -1e-12).any():
+    if fast is None or len(th) < 2:
         return _outer_polygon_np(points, th)
+    points = np.ascontiguousarray(points, dtype=float)
+    if (th[1:] - th[:-1] < -1e-12).any():
+        # normals that wrap round (an SSS arc from a two-contact corner past +-pi): sorted as the
+        # numpy route sorts them, then the same arithmetic compiled
+        th = np.mod(th, 2 * np.pi)
+        order = np.argsort(th, kind="stable")
+        th, points = th[order], points[order]
     out = np.empty((len(th), 2))
-    m = fast(np.ascontiguousarray(points, dtype=float), th, out)
+    m = fast(points, th, out)
     return out[:m]
 
 
