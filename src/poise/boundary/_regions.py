@@ -1,0 +1,374 @@
+"""Building the :class:`~poise.region.Region` of an analytic boundary (private; split from
+:mod:`.assemble`): the stacked support points and typed pieces, the outer polygon of the supporting
+lines, the compact SSS arcs. :func:`_region_raw` builds it from :func:`.assemble._build_raw`'s plain
+records without the constructors' checks and copies (issue 11: the analytic route's fixed cost);
+:func:`_region_of` from :class:`BoundaryPiece` objects is its oracle in the tests.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._stacked import _SHORT, LazyBoundary, _Decoded
+from ..contacts import Contacts
+from ..region import BoundaryPieces, Region, SupportPoints, _encode_forces
+from . import _compact, _kernels
+
+
+def _sliding(forces, contacts_idx, N):
+    """``{contact: unit direction (3,)}``: each sliding contact starts to slide against the
+    tangential part of its force ``forces[c]`` (normals ``N``), on plain floats."""
+    out = {}
+    F, Nl = forces.tolist(), N.tolist()
+    for c in contacts_idx:
+        f, n = F[c], Nl[c]
+        fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
+        ft = [f[q] - fn * n[q] for q in range(3)]
+        nt = math.sqrt(ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2])
+        if nt > 0:
+            out[int(c)] = np.array([-v / nt for v in ft])
+    return out
+
+
+
+
+def _outer_polygon(points, theta):
+    """:func:`_outer_polygon_np`, in one compiled pass when the kernel is loaded (normals in order)."""
+    fast = _kernels.outer_kernel()
+    th = np.ascontiguousarray(theta, dtype=float)
+    if fast is None or len(th) < 2:
+        return _outer_polygon_np(points, th)
+    points = np.ascontiguousarray(points, dtype=float)
+    if (th[1:] - th[:-1] < -1e-12).any():
+        # normals that wrap round (an SSS arc from a two-contact corner past +-pi): sorted as the
+        # numpy route sorts them, then the same arithmetic compiled
+        th = np.mod(th, 2 * np.pi)
+        order = np.argsort(th, kind="stable")
+        th, points = th[order], points[order]
+    out = np.empty((len(th), 2))
+    m = fast(points, th, out)
+    return out[:m]
+
+
+def _outer_polygon_np(points, theta):
+    """Polygon of the supporting lines ``d . x = d . p`` at the boundary points, ``d = (cos, sin)(theta)``.
+
+    The points come counter-clockwise with increasing normal angles (any other order is sorted
+    first); a repeated normal (two pieces' shared end) gives one line.
+    """
+    th = np.asarray(theta, dtype=float)
+    if (th[1:] - th[:-1] < -1e-12).any():
+        th = np.mod(th, 2 * np.pi)
+        order = np.argsort(th, kind="stable")
+        th, points = th[order], points[order]
+    keep = np.empty(len(th), dtype=bool)
+    keep[0] = True
+    np.greater(th[1:] - th[:-1], 1e-12, out=keep[1:])
+    if len(th) > 1 and (th[0] + 2 * np.pi - th[-1]) <= 1e-12:
+        keep[-1] = False
+    th, p = th[keep], points[keep]
+    # the line at b meets the line at a at p_a + alpha t_a, t_a = (-sin, cos)(theta_a) and
+    # alpha = d_b . (p_b - p_a) / sin(theta_b - theta_a): accurate where consecutive normals are
+    # close (dense sampling), unlike Cramer's rule on the two lines' offsets
+    c, s_ = np.cos(th), np.sin(th)
+    pb = np.concatenate([p[1:], p[:1]])
+    ch = pb - p
+    dt = np.concatenate([th[1:] - th[:-1], th[:1] + 2 * np.pi - th[-1:]])
+    cb, sb = np.concatenate([c[1:], c[:1]]), np.concatenate([s_[1:], s_[:1]])
+    with np.errstate(all="ignore"):
+        alpha = (cb * ch[:, 0] + sb * ch[:, 1]) / np.sin(dt)
+    v = np.empty((len(th), 2))
+    np.multiply(alpha, -s_, out=v[:, 0])
+    np.multiply(alpha, c, out=v[:, 1])
+    v += p
+    # (lines that are parallel to round-off, or a single line, meet nowhere: keep the point)
+    bad = ~np.isfinite(v).all(axis=1) | (np.abs(np.sin(dt)) < 1e-14)
+    v[bad] = p[bad]
+    return v
+
+
+#: ``(inner, outer, vertices, pieces)`` of an empty analytic region (read-only, shared by all).
+_EMPTY = []
+
+
+def _empty_region(contacts: Contacts, tol: float) -> Region:
+    """``Region("empty", ...)`` of the analytic route, from shared read-only parts (no checks)."""
+    if not _EMPTY:
+        r = Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), contacts, method="analytic", tol=tol)
+        _EMPTY.append((r.inner, r.outer, r.vertices, r.pieces))
+    inner, outer, vertices, pieces = _EMPTY[0]
+    return Region._trusted("empty", inner, outer, contacts, vertices=vertices, pieces=pieces, method="analytic",
+                           tol=tol)
+
+
+#: Per record type and contact ``k`` (index ``3 type + k``): each contact's state at a support
+#: point (0 lift, 1 slide, 2 stick: :attr:`SupportPoints.state`), its motion at the onset (the
+#: index into ``MOTIONS``: lift, roll, slide) and whether it carries force, as in :func:`.assemble._piece_of`.
+_TYPE_CODE = {"two-contact": 0, "SSI": 1}  # (SSS: index 6)
+_STATE_TAB = np.array([[2, 2, 2]] * 9, dtype=np.int8)
+_MOTION_TAB = np.ones((9, 3), dtype=np.int8)
+_MEMBER_TAB = np.ones((9, 3), dtype=bool)
+for _k in range(3):
+    _STATE_TAB[_k, _k], _MOTION_TAB[_k, _k], _MEMBER_TAB[_k, _k] = 0, 0, False  # two-contact: k lifts
+    _STATE_TAB[3 + _k] = 1  # SSI: i, j slide, k rolls
+    _STATE_TAB[3 + _k, _k] = 2
+    _MOTION_TAB[3 + _k] = 2
+    _MOTION_TAB[3 + _k, _k] = 1
+_STATE_TAB[6:], _MOTION_TAB[6:] = 1, 2  # SSS: every contact slides
+del _k
+
+
+def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
+    """:func:`_region_of` of the records of :func:`_build_raw` (at least two points), without a
+    :class:`BoundaryPiece` per piece and without the constructors' checks and copies
+    (:meth:`Region._trusted`): the same arrays, built once (tests/test_boundary_fast.py compares the
+    two). At a few points per piece numpy's cost is per call, so the per-piece bookkeeping is on
+    plain Python values and each array is made in one call."""
+    p = len(recs)
+    npts = [len(r[4]) for r in recs]
+    starts_l = [0] * (p + 1)
+    ends_at = [0] * (2 * p)
+    at = 0
+    monotone = True  # whether the normal angles increase (as _outer_polygon checks)
+    prev = -math.inf
+    for j, r in enumerate(recs):
+        m = npts[j]
+        starts_l[j + 1] = starts_l[j] + m - 1
+        ends_at[2 * j], ends_at[2 * j + 1] = at, at + m - 1
+        at += m
+        th = r[6]
+        t_first, t_last = float(th[0]), float(th[-1])
+        if t_first - prev < -1e-12 or (m > 2 and (th[1:] - th[:-1] < -1e-12).any()) or (m == 2 and t_last - t_first < -1e-12):
+            monotone = False
+        prev = t_last
+    ea = np.array(ends_at)
+    all_pts = np.concatenate([r[4] for r in recs])
+    all_pts *= L
+    all_pts += x0[:2]  # (x0[:2] + L * p, as _build's)
+    theta = np.concatenate([r[6] for r in recs])
+    keep = np.ones(at, dtype=bool)
+    last = ea[1::2]
+    keep[last] = False
+    inner = all_pts[keep]
+    xy_v, th_v = all_pts[ea], theta[ea]
+    f_v = np.concatenate([r[5] for r in recs])[ea]
+    key = tuple(6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs)
+    tabs = _TABLES.get(key)
+    if tabs is None:
+        tabs = _tables(key)
+    state, motion, members = tabs
+    flat = []
+    Nl = contacts.normals.tolist()
+    for r in recs:
+        _sliding_rows(r, Nl, flat)
+    sliding = np.array(flat).reshape(p, 3, 3)
+    direction = np.empty((2 * p, 2))
+    np.cos(th_v, out=direction[:, 0])
+    np.sin(th_v, out=direction[:, 1])
+    upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
+    starts = np.array(starts_l, dtype=np.int64)
+    ends = all_pts[last]
+    for a in (xy_v, direction, upper, f_v, sliding, starts, ends, inner):
+        a.setflags(write=False)  # (arrays of their own: the results keep them, uncopied)
+    vertices = SupportPoints._trusted(xy_v, direction, upper, f_v, state)
+    status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
+    codes, data, arcs = [], [], []
+    interior = None
+    for j, r in enumerate(recs):
+        F, Y = r[5], r[7]
+        if Y is not None and npts[j] > 2 * _compact.STRIDE:  # a long traced SSS arc: compact
+            nodes = _compact.encode(npts[j])
+            arcs.append((j, nodes, Y[nodes], F[[0, -1]]))
+            if interior is None:
+                interior = np.zeros(at, dtype=bool)
+            a0 = ends_at[2 * j]
+            interior[a0 + 1 : a0 + npts[j] - 1] = True
+            codes.append("arc")
+            data.append(None)
+            continue
+        if npts[j] <= _SHORT:  # (what _encode_forces keeps: the forces as they are)
+            if not F.flags.owndata:
+                F = F.copy()  # (a view of the closed forms' output: keep only the piece's rows)
+            F.setflags(write=False)
+            codes.append("full")
+            data.append(F)
+            continue
+        c_, enc = _encode_forces(F, contacts, r[0] == "SSS")
+        codes.append(c_)
+        data.append(_frozen(enc))
+    if monotone and _kernels.outer_kernel() is not None:
+        out = np.empty((at, 2))
+        outer = out[: _kernels.outer_kernel()(all_pts, theta, out)]
+        if len(outer) != at:
+            outer = outer.copy()
+    else:
+        outer = _outer_polygon(all_pts, theta)
+    outer.setflags(write=False)
+    if arcs:
+        lazy = LazyBoundary(contacts, theta, npts, all_pts[~interior], arcs)
+        forces = {j: recs[j][5] for j, *_ in arcs}
+        for f in forces.values():
+            f.setflags(write=False)
+        lazy.seed(_Decoded(inner, outer, forces))  # (what was just computed: rebuilt only when evicted)
+        inner = outer = lazy
+    codes = tuple(codes)
+    stacked = BoundaryPieces._trusted(
+        tuple(r[0] for r in recs), members, motion, sliding, starts, inner, ends, codes, tuple(data), (None,) * p,
+        contacts if "sss" in codes else None,
+    )
+    return Region._trusted(status, inner, outer, contacts, vertices=vertices, pieces=stacked, method="analytic",
+                           tol=tol)
+
+
+#: ``(state (2p, 3), motion (p, 3), members (p, 3))`` per sequence of piece codes (read-only
+#: arrays shared by the regions of the same layout; a few dozen layouts occur).
+_TABLES: dict = {}
+
+
+def _tables(key):
+    idx = list(key)
+    out = (_STATE_TAB[[c for c in idx for _ in (0, 1)]], _MOTION_TAB[idx], _MEMBER_TAB[idx])
+    for a in out:
+        a.setflags(write=False)
+    if len(_TABLES) < 512:
+        _TABLES[key] = out
+    return out
+
+
+_NAN9 = [math.nan] * 9
+
+
+def _sliding_rows(rec, Nl, out):
+    """Append to ``out`` the nine values (3 x 3, row by row; NaN rows for contacts that do not
+    slide) of a record's sliding directions, :func:`.assemble._piece_of`'s ``sliding_directions``: the same
+    arithmetic as :func:`_sliding` (normals ``Nl`` as nested lists)."""
+    kind = rec[0]
+    if kind == "two-contact":
+        out += _NAN9
+        return
+    F = rec[5]
+    if kind == "SSI":
+        f0, f1 = F[:2].tolist()  # (the mean of the two ends, 0.5 * (F[0] + F[1]), on floats)
+        mid = [[0.5 * (a + b) for a, b in zip(r0, r1)] for r0, r1 in zip(f0, f1)]
+        which = (rec[1], rec[2])
+    else:
+        mid = F[len(F) // 2].tolist()
+        which = (0, 1, 2)
+    at = len(out)
+    out += _NAN9
+    for c in which:
+        f, n = mid[c], Nl[c]
+        fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
+        ft = [f[q] - fn * n[q] for q in range(3)]
+        nt = math.sqrt(ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2])
+        if nt > 0:
+            out[at + 3 * c : at + 3 * c + 3] = [-v / nt for v in ft]
+
+
+def _frozen(enc):
+    """A piece's encoded forces (:func:`_encode_forces`: an array, or a tuple of arrays) made
+    read-only (in place: the arrays are the route's own)."""
+    if isinstance(enc, tuple):
+        return tuple(_frozen(a) for a in enc)
+    if not enc.flags.owndata:
+        enc = enc.copy()  # (a view: keep only what it shows, as BoundaryPieces' own constructor does)
+    enc.setflags(write=False)
+    return enc
+
+
+def _region_of(contacts: Contacts, res, tol: float) -> Region:
+    """The :class:`Region` of a boundary with at least two points, its support points and typed
+    pieces stacked here (what :meth:`SupportPoints.from_points` and
+    :meth:`BoundaryPieces.from_pieces` would build from one object per point and piece, the same
+    arrays) instead of through one Python object each.
+
+    Every piece's end points are support points, with the normals ``th`` of ``res`` at its ends;
+    the polygon through every point but each piece's last (the next piece's first) is ``inner``.
+    When a traced SSS arc has more than ``2 STRIDE`` points the boundary is kept as a
+    :class:`LazyBoundary` (issue 14): the arcs' interior points as their normal angles and a few
+    nodes' states (:mod:`._compact`), the polygons and the arcs' forces rebuilt on access.
+    """
+    p = len(res)
+    pts = [q.points for q, *_ in res]
+    npts = [len(x) for x in pts]
+    inner = np.concatenate([x[:-1] for x in pts])
+    all_pts = np.concatenate(pts)
+    theta = np.concatenate([th for _, th, _ in res])
+    ends = np.array([x[-1] for x in pts])
+    starts = np.zeros(p + 1, dtype=np.int64)
+    np.cumsum([n - 1 for n in npts], out=starts[1:])
+    first = starts[:-1] + np.arange(p)  # each piece's first and last point in all_pts
+    ends_at = np.empty(2 * p, dtype=np.int64)
+    ends_at[0::2] = first
+    ends_at[1::2] = first + np.array(npts) - 1
+    xy_v, th_v = all_pts[ends_at], theta[ends_at]
+    f_v = np.concatenate([q.forces[[0, -1]] for q, *_ in res])
+    st_rows, mo_rows = [], []
+    members = np.zeros((p, 3), dtype=bool)
+    sliding = np.full((p, 3, 3), np.nan)
+    for j, (q, *_) in enumerate(res):
+        lift, slide = q.motion["lift"], q.motion["slide"]
+        st = [0 if c in lift else (1 if c in slide else 2) for c in range(3)]
+        st_rows += [st, st]
+        mo_rows.append([0 if c in lift else (2 if c in slide else 1) for c in range(3)])
+        members[j, list(q.contacts)] = True
+        for c, d in q.sliding_directions.items():
+            sliding[j, int(c)] = d
+    state = np.array(st_rows, dtype=np.int8)
+    motion = np.array(mo_rows, dtype=np.int8)
+    direction = np.empty((2 * p, 2))
+    np.cos(th_v, out=direction[:, 0])
+    np.sin(th_v, out=direction[:, 1])
+    upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
+    for a in (xy_v, direction, upper, f_v, state, members, motion, sliding, starts, ends):
+        a.setflags(write=False)  # (arrays of their own: the results keep them, uncopied)
+    vertices = SupportPoints(xy_v, direction, upper, f_v, state)
+    status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
+    codes, data, arcs = [], [], []
+    interior = np.zeros(len(all_pts), dtype=bool)
+    for j, (q, th, Y) in enumerate(res):
+        if Y is not None and len(th) > 2 * _compact.STRIDE:  # a long traced SSS arc: compact
+            nodes = _compact.encode(len(th))
+            arcs.append((j, nodes, Y[nodes], q.forces[[0, -1]]))
+            interior[first[j] + 1 : first[j] + npts[j] - 1] = True
+            code, enc = "arc", None
+        else:
+            code, enc = _encode_forces(q.forces, contacts, all(v == 2 for v in mo_rows[j]))
+        codes.append(code)
+        data.append(enc)
+    outer = _outer_polygon(all_pts, theta)
+    inner.setflags(write=False)  # (a read-only array of its own: the Region keeps it, uncopied)
+    if arcs:
+        lazy = LazyBoundary(contacts, theta, npts, all_pts[~interior], arcs)
+        outer.setflags(write=False)
+        forces = {j: res[j][0].forces for j, *_ in arcs}
+        for f in forces.values():
+            f.setflags(write=False)
+        lazy.seed(_Decoded(inner, outer, forces))  # (what was just computed: rebuilt only when evicted)
+        inner = outer = lazy
+    stacked = BoundaryPieces(
+        [q.type for q, *_ in res], members, motion, sliding, starts, inner, ends, codes, data, [None] * p,
+        contacts if "sss" in codes else None,
+    )
+    return Region(
+        status,
+        inner,
+        outer,
+        contacts,
+        vertices=vertices,
+        method="analytic",
+        pieces=stacked,
+        n_solves=0,
+        tol=tol,
+        converged=True,
+    )
+
+
+def _polygon_area(poly):
+    if len(poly) < 3:
+        return 0.0
+    x, y = poly[:, 0], poly[:, 1]
+    # shoelace, sum of x_i y_{i+1} - y_i x_{i+1} (cyclic)
+    return 0.5 * float(np.dot(x[:-1], y[1:]) + x[-1] * y[0] - np.dot(y[:-1], x[1:]) - y[-1] * x[0])
