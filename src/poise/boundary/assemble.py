@@ -19,12 +19,20 @@ import time
 
 import numpy as np
 
-from .._stacked import LazyBoundary, _Decoded
 from ..contacts import Contacts
 from ..errors import InputError, NotTameError, SolverError
-from ..region import BoundaryPiece, BoundaryPieces, Region, SupportPoints, _encode_forces
+from ..region import BoundaryPiece, Region
 from . import _compact, _kernels, _kernels_linear
 from . import sss as _sss
+from ._regions import (  # noqa: F401  (the region's construction; the tests reach it here)
+    _empty_region,
+    _outer_polygon,
+    _outer_polygon_np,
+    _polygon_area,
+    _region_of,
+    _region_raw,
+    _sliding,
+)
 from .planar import _two_contact_f
 from .ssi import _ssi_segments_f
 
@@ -194,6 +202,11 @@ def _corner_state_py(geom, seg: _Linear, end: int):
     return best, y, theta
 
 
+#: The two orders of the contacts around the support polygon (writable arrays: the kernel's
+#: compiled argument types; it does not write them).
+_ORDERS = {(0, 1, 2): np.array([0, 1, 2], dtype=np.int64), (0, 2, 1): np.array([0, 2, 1], dtype=np.int64)}
+
+
 def _linear_pieces(geom, order):
     """The linear pieces ``(pieces sorted by normal angle, zero-length two-contact segments)``:
     :func:`_linear_pieces_py`, in one compiled pass when the kernel is loaded."""
@@ -202,7 +215,10 @@ def _linear_pieces(geom, order):
         return _linear_pieces_py(geom, order)
     out = _kernels.linear_outputs()
     kind, ijk, theta, pts, frc, dual, phi = out
-    n = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, np.array(order, dtype=np.int64), *out)
+    ords = _ORDERS.get(tuple(order))
+    if ords is None:
+        ords = np.array(order, dtype=np.int64)
+    n = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, ords, *out)
     pieces, dots = [], []
     kinds, IJK, TH = kind[:n].tolist(), ijk[:n].tolist(), theta[:n].tolist()
     for r in range(n):
@@ -254,41 +270,76 @@ def _linear_pieces_py(geom, order):
     return pieces, dots
 
 
-def _end_state(geom, piece: _Linear, end: int):
-    """``(theta, y, x, forces, d)`` where an SSS arc leaves (``end = 1``) or reaches (``end = 0``) a piece."""
+def _end_states(geom, lin, junctions):
+    """``{a: [state at the end of lin[a], state at the start of lin[a + 1]]}`` (:func:`_end_state`'s
+    states, lists, their slopes left for :func:`_arc`) for the junctions ``a``, or the
+    :class:`SolverError` one of them raised: computed once, for the coarse pass of a small region
+    and the trace."""
+    n = len(lin)
+    out = {}
+    for a in junctions:
+        try:
+            out[a] = [list(_end_state(geom, lin[a], 1, slope=False)), list(_end_state(geom, lin[(a + 1) % n], 0, slope=False))]
+        except SolverError as exc:
+            out[a] = exc
+    return out
+
+
+def _arc(geom, lin, a, st, tol_abs):
+    """``(theta, y, xy, forces)`` of the SSS arc at junction ``a`` (end states ``st`` of
+    :func:`_end_states`): :func:`.sss.trace_arc`, which returns the two end states as they are when
+    the chord between them is within ``tol_abs`` (the sag of the supporting lines at its ends); that
+    case is answered here, before the slopes the trace would need are computed (most arcs of a
+    coarse tolerance)."""
+    (t0, y0, xa, fa, _), (t1, y1, xb, fb, _) = st
+    while t1 <= t0:
+        t1 += 2 * np.pi
+    T = np.array([t0, t1])
+    XY = np.array([xa, xb], dtype=float)
+    if _sss._sag_all(XY, T)[0] <= tol_abs:
+        return T, np.array([y0, y1], dtype=float), XY, np.array([fa, fb], dtype=float)
+    n = len(lin)
+    for q, (piece, end) in enumerate(((lin[a], 1), (lin[(a + 1) % n], 0))):
+        if st[q][4] is _PENDING:
+            st[q][4] = _slope(geom, piece, end, st[q])
+    return _sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, tol_abs, d0=st[0][4], d1=st[1][4])
+
+
+#: :func:`_end_state`'s slope when it is left for later (:func:`_slope`).
+_PENDING = object()
+
+
+def _end_state(geom, piece: _Linear, end: int, slope: bool = True):
+    """``(theta, y, x, forces, d)`` where an SSS arc leaves (``end = 1``) or reaches (``end = 0``) a
+    piece; without ``slope``, ``d`` is :data:`_PENDING` (:func:`_slope` computes it)."""
     x = piece.points[end]
     f = piece.forces[end]
     if piece.kind == "SSI":
+        state = (piece.theta, piece.dual, x, f, _PENDING)
+    else:
+        st = _corner_state(geom, piece, end)
+        if st is None:
+            raise SolverError(
+                f"no SSS arc can start at the end of the two-contact segment on edge {piece.i}-{piece.j}; "
+                'the arrangement may be degenerate: use method="numeric"'
+            )
+        _, y, theta = st
+        state = (theta, y, x, f, _PENDING)
+    if not slope:
+        return state
+    return state[:4] + (_slope(geom, piece, end, state),)
+
+
+def _slope(geom, piece: _Linear, end: int, state):
+    """``dy/dtheta`` at an end state of :func:`_end_state` (None where it is not finite)."""
+    if piece.kind == "SSI":
         phi = piece.phi.copy()
         k = piece.k
-        fk, sk, tk = f[k].tolist(), geom.lists[2][k], geom.lists[3][k]
+        fk, sk, tk = state[3][k].tolist(), geom.lists[2][k], geom.lists[3][k]
         phi[k] = math.atan2(_f_dot(fk, tk), _f_dot(fk, sk))
-        d = _sss.ssi_end_derivative(geom, piece.theta, piece.dual, piece.i, piece.j, piece.k, phi)
-        return piece.theta, piece.dual, x, f, d
-    st = _corner_state(geom, piece, end)
-    if st is None:
-        raise SolverError(
-            f"no SSS arc can start at the end of the two-contact segment on edge {piece.i}-{piece.j}; "
-            'the arrangement may be degenerate: use method="numeric"'
-        )
-    _, y, theta = st
-    d = _sss._derivative(geom, np.array([theta]), y[None, :])[0]
-    return theta, y, x, f, (d if np.isfinite(d).all() else None)
-
-
-def _sliding(forces, contacts_idx, N):
-    """``{contact: unit direction (3,)}``: each sliding contact starts to slide against the
-    tangential part of its force ``forces[c]`` (normals ``N``), on plain floats."""
-    out = {}
-    F, Nl = forces.tolist(), N.tolist()
-    for c in contacts_idx:
-        f, n = F[c], Nl[c]
-        fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
-        ft = [f[q] - fn * n[q] for q in range(3)]
-        nt = math.sqrt(ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2])
-        if nt > 0:
-            out[int(c)] = np.array([-v / nt for v in ft])
-    return out
+        return _sss.ssi_end_derivative(geom, piece.theta, piece.dual, piece.i, piece.j, piece.k, phi)
+    d = _sss._derivative(geom, np.array([state[0]]), state[1][None, :])[0]
+    return d if all(map(math.isfinite, d.tolist())) else None
 
 
 def boundary_pieces(contacts: Contacts, *, tol: float = 1e-7):
@@ -317,36 +368,61 @@ def boundary_pieces(contacts: Contacts, *, tol: float = 1e-7):
 def _build(contacts: Contacts, tol: float):
     """``[(piece, angles of the outward normals at its points (n,), states)]`` counter-clockwise, or
     None when empty. The angles increase along the boundary (by ``2 pi`` in all); ``states`` (n, 4)
-    are a traced SSS arc's dual states (for :mod:`._compact`), None for other pieces."""
+    are a traced SSS arc's dual states (for :mod:`._compact`), None for other pieces.
+
+    The :class:`BoundaryPiece` form of :func:`_build_raw` (for :func:`boundary_pieces`, and the
+    oracle of :func:`_region_raw` in the tests)."""
+    raw = _build_raw(contacts, tol)
+    if raw is None:
+        return None
+    x0, L, recs = raw
+    N = contacts.normals
+    return [(_piece_of(rec, x0[:2] + L * rec[4], N), rec[6], rec[7]) for rec in recs]
+
+
+def _piece_of(rec, pts, N) -> BoundaryPiece:
+    """The :class:`BoundaryPiece` of a record of :func:`_build_raw` (its points ``pts`` in metres)."""
+    kind, i, j, k, _, forces = rec[:6]
+    if kind == "two-contact":
+        motion = {"lift": [k], "roll": sorted([i, j]), "slide": []}
+        return BoundaryPiece("two-contact", tuple(sorted((i, j))), motion, {}, pts, forces.copy())
+    if kind == "SSI":
+        motion = {"lift": [], "roll": [k], "slide": sorted([i, j])}
+        mid = 0.5 * (forces[0] + forces[1])
+        return BoundaryPiece("SSI", (0, 1, 2), motion, _sliding(mid, (i, j), N), pts, forces.copy())
+    motion = {"lift": [], "roll": [], "slide": [0, 1, 2]}
+    return BoundaryPiece("SSS", (0, 1, 2), motion, _sliding(forces[len(forces) // 2], (0, 1, 2), N), pts, forces)
+
+
+def _build_raw(contacts: Contacts, tol: float):
+    """The boundary as plain records: ``(x0 (3,), L, records)`` or None when empty, with points
+    ``x0[:2] + L * p`` in metres of the scaled points ``p``.
+
+    Each record is ``(type, i, j, k, points (n, 2) scaled, forces (n, 3, 3), normal angles (n,),
+    states (n, 4) or None)``, counter-clockwise: ``i, j`` the two contacts of a two-contact segment
+    (``k`` lifts) or the two sliding contacts of an SSI segment (``k`` rolls); ``-1`` for an SSS
+    arc. Its forces are arrays of its own (the result keeps them). A single zero-length two-contact
+    segment (the region is a point) has NaN angles.
+    """
     _check_input(contacts)
-    if not (np.isfinite(tol) and tol > 0):
+    try:
+        ok = math.isfinite(tol) and tol > 0
+    except TypeError:
+        ok = False
+    if not ok:
         raise InputError(f"tol must be a positive number, got {tol!r}")
     geom, x0, L = _compact.scaled_geometry(contacts)
-    P = contacts.points
-    turn = (P[1, 0] - P[0, 0]) * (P[2, 1] - P[0, 1]) - (P[1, 1] - P[0, 1]) * (P[2, 0] - P[0, 0])
-    if abs(turn) <= 1e-12 * L**2:
+    (p0x, p0y, _), (p1x, p1y, _), (p2x, p2y, _) = geom.lists[0]
+    turn = (p1x - p0x) * (p2y - p0y) - (p1y - p0y) * (p2x - p0x)
+    if abs(turn) <= 1e-12:  # (the scaled stance has unit size)
         raise NotTameError("the contacts' horizontal projections are collinear", contact=None, margin=None)
     order = [0, 1, 2] if turn > 0 else [0, 2, 1]  # counter-clockwise around the support polygon
     lin, dots = _linear_pieces(geom, order)
-
-    def unscale(p):
-        return x0[:2] + L * p
-
-    out = []
     if not lin and dots:
         # only zero-length two-contact segments: the region is that single point (a quasi-flat
         # contact whose neighbours cannot take any load)
-        for pt, f, i, j, k in dots[:1]:
-            piece = BoundaryPiece(
-                "two-contact",
-                tuple(sorted((i, j))),
-                {"lift": [k], "roll": sorted([i, j]), "slide": []},
-                {},
-                unscale(np.array([pt, pt])),
-                np.array([f, f]),
-            )
-            out.append((piece, np.full(2, np.nan), None))
-        return out
+        pt, f, i, j, k = dots[0]
+        return x0, L, [("two-contact", i, j, k, np.array([pt, pt]), np.array([f, f]), np.full(2, np.nan), None)]
     if not lin:
         # Corollary 4.1: one SSS loop, or nothing. Most such stances have no feasible CoM at all:
         # a Farkas certificate proves it in compiled code (no conic program); failing one, the conic
@@ -368,38 +444,41 @@ def _build(contacts: Contacts, tol: float):
         XY = np.vstack([XY, XY[:1]])
         FF = np.concatenate([FF, FF[:1]])
         T = np.concatenate([T, T[:1] + 2 * np.pi])
-        out.append((_sss_piece(unscale(XY), FF, geom.N), T, np.vstack([Y, Y[:1]])))
-        return out
-    ends = np.vstack([p.points for p in lin])
-    size = max(float(np.ptp(ends, axis=0).max()), 1e-9)
+        return x0, L, [("SSS", -1, -1, -1, XY, FF, T, np.vstack([Y, Y[:1]]))]
     n = len(lin)
+    # the pieces' end points, as plain floats
+    E = [p.points.tolist() for p in lin]
+    xs = [e[q][0] for e in E for q in (0, 1)]
+    ys = [e[q][1] for e in E for q in (0, 1)]
+    size = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
+    gaps = [math.hypot(E[(a + 1) % n][0][0] - E[a][1][0], E[(a + 1) % n][0][1] - E[a][1][1]) for a in range(n)]
+    states = _end_states(geom, lin, [a for a in range(n) if gaps[a] > _JOIN_TOL])
     if size < 0.25:
         # the linear pieces may cover a small part of the region (the stance has unit size here):
         # measure the region on a coarse pass first, so that the tolerance is relative to it
-        pts = [ends]
+        pts = [np.array([xs, ys]).T]
         for a in range(n):
-            A, B = lin[a], lin[(a + 1) % n]
-            if np.linalg.norm(A.points[1] - B.points[0]) <= max(_JOIN_TOL, 1e-3 * size):
+            if gaps[a] <= max(_JOIN_TOL, 1e-3 * size):
                 continue
-            t0, y0, xa, fa, da = _end_state(geom, A, 1)
-            t1, y1, xb, fb, db = _end_state(geom, B, 0)
-            while t1 <= t0:
-                t1 += 2 * np.pi
-            pts.append(_sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, 1e-3 * size, d0=da, d1=db)[2])
+            st = states[a]
+            if isinstance(st, SolverError):
+                raise st
+            pts.append(_arc(geom, lin, a, st, 1e-3 * size)[2])
         size = max(size, float(np.ptp(np.vstack(pts), axis=0).max()))
     tol_abs = tol * size
+    out = []
     for a in range(n):
         A, B = lin[a], lin[(a + 1) % n]
-        out.append((_linear_piece(A, unscale(A.points), geom.N), np.array([A.theta, A.theta]), None))
-        gap = math.hypot(*(A.points[1] - B.points[0]).tolist())
+        out.append((A.kind, A.i, A.j, A.k, A.points, A.forces, np.array([A.theta, A.theta]), None))
+        gap = gaps[a]
         if gap <= _JOIN_TOL:
             continue
-        try:
-            t0, y0, xa, fa, da = _end_state(geom, A, 1)
-            t1, y1, xb, fb, db = _end_state(geom, B, 0)
-        except SolverError:
+        st = states[a]
+        if not isinstance(st, SolverError):
+            (t0, y0, *_), (t1, *_) = st
+        else:
             if gap > tol_abs:
-                raise
+                raise st
             t0, t1 = A.theta, B.theta  # (the neighbours' own normals: supporting lines there too)
             y0 = None
         while t1 <= t0:
@@ -411,74 +490,11 @@ def _build(contacts: Contacts, tol: float):
             chord = np.array([A.points[1], B.points[0]])
             normals = np.array([t0, t1])
             if y0 is None or _sss._sag_all(chord, normals)[0] <= tol_abs:
-                out.append((_sss_piece(unscale(chord), np.array([A.forces[1], B.forces[0]]), geom.N), normals, None))
+                out.append(("SSS", -1, -1, -1, chord, np.array([A.forces[1], B.forces[0]]), normals, None))
                 continue
-        T, Y, XY, FF = _sss.trace_arc(geom, t0, y0, xa, fa, t1, y1, xb, fb, tol_abs, d0=da, d1=db)
-        out.append((_sss_piece(unscale(XY), FF, geom.N), T, Y))
-    return out
-
-
-def _linear_piece(p: _Linear, pts, N) -> BoundaryPiece:
-    mid = 0.5 * (p.forces[0] + p.forces[1])
-    if p.kind == "two-contact":
-        motion = {"lift": [p.k], "roll": sorted([p.i, p.j]), "slide": []}
-        return BoundaryPiece("two-contact", tuple(sorted((p.i, p.j))), motion, {}, pts, p.forces.copy())
-    motion = {"lift": [], "roll": [p.k], "slide": sorted([p.i, p.j])}
-    return BoundaryPiece("SSI", (0, 1, 2), motion, _sliding(mid, (p.i, p.j), N), pts, p.forces.copy())
-
-
-def _sss_piece(pts, forces, N) -> BoundaryPiece:
-    mid = forces[len(forces) // 2]
-    motion = {"lift": [], "roll": [], "slide": [0, 1, 2]}
-    return BoundaryPiece("SSS", (0, 1, 2), motion, _sliding(mid, (0, 1, 2), N), pts, forces)
-
-
-def _outer_polygon(points, theta):
-    """:func:`_outer_polygon_np`, in one compiled pass when the kernel is loaded (normals in order)."""
-    fast = _kernels.outer_kernel()
-    th = np.ascontiguousarray(theta, dtype=float)
-    if fast is None or len(th) < 2 or (th[1:] - th[:-1] < -1e-12).any():
-        return _outer_polygon_np(points, th)
-    out = np.empty((len(th), 2))
-    m = fast(np.ascontiguousarray(points, dtype=float), th, out)
-    return out[:m]
-
-
-def _outer_polygon_np(points, theta):
-    """Polygon of the supporting lines ``d . x = d . p`` at the boundary points, ``d = (cos, sin)(theta)``.
-
-    The points come counter-clockwise with increasing normal angles (any other order is sorted
-    first); a repeated normal (two pieces' shared end) gives one line.
-    """
-    th = np.asarray(theta, dtype=float)
-    if (th[1:] - th[:-1] < -1e-12).any():
-        th = np.mod(th, 2 * np.pi)
-        order = np.argsort(th, kind="stable")
-        th, points = th[order], points[order]
-    keep = np.empty(len(th), dtype=bool)
-    keep[0] = True
-    np.greater(th[1:] - th[:-1], 1e-12, out=keep[1:])
-    if len(th) > 1 and (th[0] + 2 * np.pi - th[-1]) <= 1e-12:
-        keep[-1] = False
-    th, p = th[keep], points[keep]
-    # the line at b meets the line at a at p_a + alpha t_a, t_a = (-sin, cos)(theta_a) and
-    # alpha = d_b . (p_b - p_a) / sin(theta_b - theta_a): accurate where consecutive normals are
-    # close (dense sampling), unlike Cramer's rule on the two lines' offsets
-    c, s_ = np.cos(th), np.sin(th)
-    pb = np.concatenate([p[1:], p[:1]])
-    ch = pb - p
-    dt = np.concatenate([th[1:] - th[:-1], th[:1] + 2 * np.pi - th[-1:]])
-    cb, sb = np.concatenate([c[1:], c[:1]]), np.concatenate([s_[1:], s_[:1]])
-    with np.errstate(all="ignore"):
-        alpha = (cb * ch[:, 0] + sb * ch[:, 1]) / np.sin(dt)
-    v = np.empty((len(th), 2))
-    np.multiply(alpha, -s_, out=v[:, 0])
-    np.multiply(alpha, c, out=v[:, 1])
-    v += p
-    # (lines that are parallel to round-off, or a single line, meet nowhere: keep the point)
-    bad = ~np.isfinite(v).all(axis=1) | (np.abs(np.sin(dt)) < 1e-14)
-    v[bad] = p[bad]
-    return v
+        T, Y, XY, FF = _arc(geom, lin, a, st, tol_abs)
+        out.append(("SSS", -1, -1, -1, XY, FF, T, Y))
+    return x0, L, out
 
 
 def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
@@ -520,112 +536,17 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
     """
     t_start = time.perf_counter()
     try:
-        res = _build(contacts, tol)
+        raw = _build_raw(contacts, tol)
     finally:
         # start-up: the compiled kernel is loaded once this process has done enough analytic work
         _kernels.account(time.perf_counter() - t_start)
-    if res is None:
-        return Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), contacts, method="analytic", tol=tol)
-    pieces = tuple(p for p, *_ in res)
-    if len(pieces) == 1 and pieces[0].type == "two-contact" and np.allclose(pieces[0].points[0], pieces[0].points[1]):
-        pt = pieces[0].points[:1].copy()
-        return Region("degenerate", pt, pt.copy(), contacts, method="analytic", pieces=pieces, tol=tol)
-    return _region_of(contacts, res, tol)
-
-
-def _region_of(contacts: Contacts, res, tol: float) -> Region:
-    """The :class:`Region` of a boundary with at least two points, its support points and typed
-    pieces stacked here (what :meth:`SupportPoints.from_points` and
-    :meth:`BoundaryPieces.from_pieces` would build from one object per point and piece, the same
-    arrays) instead of through one Python object each.
-
-    Every piece's end points are support points, with the normals ``th`` of ``res`` at its ends;
-    the polygon through every point but each piece's last (the next piece's first) is ``inner``.
-    When a traced SSS arc has more than ``2 STRIDE`` points the boundary is kept as a
-    :class:`LazyBoundary` (issue 14): the arcs' interior points as their normal angles and a few
-    nodes' states (:mod:`._compact`), the polygons and the arcs' forces rebuilt on access.
-    """
-    p = len(res)
-    pts = [q.points for q, *_ in res]
-    npts = [len(x) for x in pts]
-    inner = np.concatenate([x[:-1] for x in pts])
-    all_pts = np.concatenate(pts)
-    theta = np.concatenate([th for _, th, _ in res])
-    ends = np.array([x[-1] for x in pts])
-    starts = np.zeros(p + 1, dtype=np.int64)
-    np.cumsum([n - 1 for n in npts], out=starts[1:])
-    first = starts[:-1] + np.arange(p)  # each piece's first and last point in all_pts
-    ends_at = np.empty(2 * p, dtype=np.int64)
-    ends_at[0::2] = first
-    ends_at[1::2] = first + np.array(npts) - 1
-    xy_v, th_v = all_pts[ends_at], theta[ends_at]
-    f_v = np.concatenate([q.forces[[0, -1]] for q, *_ in res])
-    st_rows, mo_rows = [], []
-    members = np.zeros((p, 3), dtype=bool)
-    sliding = np.full((p, 3, 3), np.nan)
-    for j, (q, *_) in enumerate(res):
-        lift, slide = q.motion["lift"], q.motion["slide"]
-        st = [0 if c in lift else (1 if c in slide else 2) for c in range(3)]
-        st_rows += [st, st]
-        mo_rows.append([0 if c in lift else (2 if c in slide else 1) for c in range(3)])
-        members[j, list(q.contacts)] = True
-        for c, d in q.sliding_directions.items():
-            sliding[j, int(c)] = d
-    state = np.array(st_rows, dtype=np.int8)
-    motion = np.array(mo_rows, dtype=np.int8)
-    direction = np.empty((2 * p, 2))
-    np.cos(th_v, out=direction[:, 0])
-    np.sin(th_v, out=direction[:, 1])
-    upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
-    for a in (xy_v, direction, upper, f_v, state, members, motion, sliding, starts, ends):
-        a.setflags(write=False)  # (arrays of their own: the results keep them, uncopied)
-    vertices = SupportPoints(xy_v, direction, upper, f_v, state)
-    status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
-    codes, data, arcs = [], [], []
-    interior = np.zeros(len(all_pts), dtype=bool)
-    for j, (q, th, Y) in enumerate(res):
-        if Y is not None and len(th) > 2 * _compact.STRIDE:  # a long traced SSS arc: compact
-            nodes = _compact.encode(len(th))
-            arcs.append((j, nodes, Y[nodes], q.forces[[0, -1]]))
-            interior[first[j] + 1 : first[j] + npts[j] - 1] = True
-            code, enc = "arc", None
-        else:
-            code, enc = _encode_forces(q.forces, contacts, all(v == 2 for v in mo_rows[j]))
-        codes.append(code)
-        data.append(enc)
-    outer = _outer_polygon(all_pts, theta)
-    inner.setflags(write=False)  # (a read-only array of its own: the Region keeps it, uncopied)
-    if arcs:
-        lazy = LazyBoundary(contacts, theta, npts, all_pts[~interior], arcs)
-        outer.setflags(write=False)
-        forces = {j: res[j][0].forces for j, *_ in arcs}
-        for f in forces.values():
-            f.setflags(write=False)
-        lazy.seed(_Decoded(inner, outer, forces))  # (what was just computed: rebuilt only when evicted)
-        inner = outer = lazy
-    stacked = BoundaryPieces(
-        [q.type for q, *_ in res], members, motion, sliding, starts, inner, ends, codes, data, [None] * p,
-        contacts if "sss" in codes else None,
-    )
-    return Region(
-        status,
-        inner,
-        outer,
-        contacts,
-        vertices=vertices,
-        method="analytic",
-        pieces=stacked,
-        n_solves=0,
-        tol=tol,
-        converged=True,
-    )
-
-
-def _polygon_area(poly):
-    if len(poly) < 3:
-        return 0.0
-    # shoelace, sum of x_i y_{i+1} - y_i x_{i+1} (cyclic), relative to the first vertex: in world
-    # coordinates far from the origin the plain sum cancels to the wrong sign (a 1 cm tripod 2e5 m
-    # out was called degenerate)
-    x, y = poly[:, 0] - poly[0, 0], poly[:, 1] - poly[0, 1]
-    return 0.5 * float(np.dot(x[:-1], y[1:]) - np.dot(y[:-1], x[1:]))
+    if raw is None:
+        return _empty_region(contacts, tol)
+    x0, L, recs = raw
+    if len(recs) == 1 and recs[0][0] == "two-contact":
+        pts = x0[:2] + L * recs[0][4]
+        if np.allclose(pts[0], pts[1]):
+            pieces = (_piece_of(recs[0], pts, contacts.normals),)
+            pt = pts[:1].copy()
+            return Region("degenerate", pt, pt.copy(), contacts, method="analytic", pieces=pieces, tol=tol)
+    return _region_raw(contacts, x0, L, recs, tol)
