@@ -43,10 +43,20 @@ def _check_equal(res: StanceResult, reg, index):
     if reg.status == "empty":
         assert res.inner.shape == (0, 2)
         return
-    assert res.area == pytest.approx(reg.area, rel=1e-9)
-    assert res.area_outer == pytest.approx(reg.area_outer, rel=1e-9)
-    assert res.gap == pytest.approx(reg.gap, rel=1e-9, abs=1e-12)
-    assert res.hausdorff == pytest.approx(reg.hausdorff, rel=1e-6, abs=1e-12)
+    if reg.method == "numeric":
+        # a worker that has not loaded the compiled kernels yet takes the numpy route, whose
+        # refinement asks other directions than the compiled fast path's: another certified
+        # region, not the same polygons. Both reach the tolerance, and each one's certified
+        # sandwich contains the other's inner polygon (assert_regions_close below)
+        assert res.gap <= reg.tol and reg.gap <= reg.tol
+        assert res.area <= reg.area_outer * (1 + 1e-9) and reg.area <= res.area_outer * (1 + 1e-9)
+    else:
+        assert res.area == pytest.approx(reg.area, rel=1e-9)
+        assert res.area_outer == pytest.approx(reg.area_outer, rel=1e-9)
+        assert res.gap == pytest.approx(reg.gap, rel=1e-9, abs=1e-12)
+        # (the Hausdorff gap is a maximum over the boundary: the numpy and the compiled routes'
+        # points agree to about 1e-12 of the size, and so does it, not to a relative 1e-6)
+        assert res.hausdorff == pytest.approx(reg.hausdorff, rel=1e-6, abs=1e-9 * reg.contacts.scale)
     # the batch's polygons are a region as good as the sequential one: same certified sandwich
     scale = reg.contacts.scale
     assert_regions_close(_AsRegion(res), reg, 1e-9 * scale)
@@ -389,7 +399,11 @@ def test_cli_jsonl_equals_parquet(tmp_path):
         fh.write("\n{not json\n")
     a, b = tmp_path / "a.jsonl", tmp_path / "b.parquet"
     for out in (a, b):
-        proc = _cli("batch", str(tmp_path / "s.jsonl"), "--out", str(out), "--chunk-size", "2")
+        # (the numpy routes throughout: a process switches to the compiled kernels once it has
+        # worked 0.2 s, at a point that differs from run to run, and the routes' regions agree
+        # to their certificates, not to the last bit; the writers are under test here)
+        proc = _cli("batch", str(tmp_path / "s.jsonl"), "--out", str(out), "--chunk-size", "2",
+                    env={"POISE_NUMBA": "0"})
         assert proc.returncode == 0, proc.stderr
     ra, rb = _jsonl_rows(a), pq.read_table(b).to_pylist()
     assert len(ra) == 6 and ra[5]["status"] == "error" and ra[5]["source"].endswith("s.jsonl:7")

@@ -82,6 +82,7 @@ def test_margin_bounds_bracket_the_true_margin(monkeypatch):
     c = poise.scene("quadruped-rough")
     # the fixed start: the closed-form one closes this stance to a gap of 2e-4 in one solve
     monkeypatch.setattr("poise.projection._USE_CLOSED_FORM_START", False)
+    monkeypatch.setattr("poise.projection._USE_FAST_PATH", False)  # (which starts from the closed forms too)
     with pytest.warns(poise.errors.PoiseWarning):  # a coarse region: the bounds differ visibly
         coarse = poise.region(c, tol=1e-2, max_solves=8)
     fine = poise.region(c, tol=1e-8)

@@ -55,6 +55,8 @@ STATUSES = ("bounded", "empty", "unbounded", "degenerate")
 #: The ``unbounded_directions`` of the regions :meth:`Region._trusted` builds (read-only, shared).
 _NO_DIRECTIONS = np.zeros((0, 2))
 _NO_DIRECTIONS.setflags(write=False)
+
+
 @dataclass(frozen=True)
 class Nearest:
     """The boundary point nearest to a CoM, and how the posture would fail there
