@@ -41,6 +41,7 @@ def kernel():
 
 # the compiled functions these call one another by (set by :func:`jit_all`)
 _solve_nj = None
+_dgj = None
 _bvj = None
 _sysj = None
 _recj = None
@@ -52,9 +53,10 @@ def jit_all(numba, cache):
     """Compile (lazily: at the caller's first call) every function of this module, and return
     ``(barrier, dual_start, phase1, interior)``, the ones :func:`poise._coarse_kernel.coarse_refine`
     calls."""
-    global _solve_nj, _bvj, _sysj, _recj, _bj, _p1j
+    global _solve_nj, _dgj, _bvj, _sysj, _recj, _bj, _p1j
     jit = numba.njit(cache=cache, nogil=True)
     _solve_nj = jit(_solve_n)
+    _dgj = jit(_dual_g)
     _bvj = jit(_barrier_value)
     _sysj = jit(_system)
     _recj = jit(_recover)
@@ -96,6 +98,18 @@ def _solve_n(h, rhs, out, n):
     return True
 
 
+def _dual_g(i, y, c, B):
+    """Contact ``i``'s dual vector ``g_i = B_i^T y - c_i(d)`` (the barrier's cone argument)."""
+    g0 = -c[i, 0]
+    g1 = -c[i, 1]
+    g2 = -c[i, 2]
+    for r in range(y.shape[0]):
+        g0 += B[i, r, 0] * y[r]
+        g1 += B[i, r, 1] * y[r]
+        g2 += B[i, r, 2] * y[r]
+    return g0, g1, g2
+
+
 def _barrier_value(y, c, B, mu, target, t):
     """The dual barrier ``t target . y - sum_i log(g_n^2 - mu^2 |g_t|^2)``, ``g_i = B_i^T y - c_i``
     (``y`` (m,), ``B`` (k, m, 3)); ``inf`` outside the dual cones' interior."""
@@ -104,13 +118,7 @@ def _barrier_value(y, c, B, mu, target, t):
     for r in range(m):
         val += t * target[r] * y[r]
     for i in range(c.shape[0]):
-        g0 = -c[i, 0]
-        g1 = -c[i, 1]
-        g2 = -c[i, 2]
-        for r in range(m):
-            g0 += B[i, r, 0] * y[r]
-            g1 += B[i, r, 1] * y[r]
-            g2 += B[i, r, 2] * y[r]
+        g0, g1, g2 = _dgj(i, y, c, B)
         sc = g2 * g2 - mu[i] * mu[i] * (g0 * g0 + g1 * g1)
         if not (g2 > 0.0 and sc > 0.0):
             return math.inf
@@ -129,13 +137,7 @@ def _system(y, c, B, mu, target, t, grad, hess):
             hess[r, q] = 0.0
     for i in range(c.shape[0]):
         m2 = mu[i] * mu[i]
-        g0 = -c[i, 0]
-        g1 = -c[i, 1]
-        g2 = -c[i, 2]
-        for r in range(m):
-            g0 += B[i, r, 0] * y[r]
-            g1 += B[i, r, 1] * y[r]
-            g2 += B[i, r, 2] * y[r]
+        g0, g1, g2 = _dgj(i, y, c, B)
         sc = g2 * g2 - m2 * (g0 * g0 + g1 * g1)
         d0 = -2.0 * m2 * g0
         d1 = -2.0 * m2 * g1

@@ -39,6 +39,7 @@ N_ALT = 4
 # the compiled helpers the kernel calls (set by _compile before the kernel is compiled)
 _nm = None
 _st = None
+_sortj = None
 _xyj = None
 _bj = None
 _p1j = None
@@ -53,13 +54,14 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _nm, _st, _xyj, _bj, _dsj, _p1j, _intj
+        global _nm, _st, _sortj, _xyj, _bj, _dsj, _p1j, _intj
         # (the Newton kernel's own compiled dispatcher: one compile of it, shared)
         _nm = _newton_kernel.kernel()
         if _nm is None:
             raise RuntimeError("the Newton kernel did not compile")
         _bj, _dsj, _p1j, _intj = _barrier_kernel.jit_all(numba, cache)
         _st = numba.njit(cache=cache, nogil=True)(_states)
+        _sortj = numba.njit(cache=cache, nogil=True)(_sort_answers)
         _xyj = numba.njit(cache=cache, nogil=True)(_xy_of)
         fn = numba.njit(cache=cache, nogil=True)(coarse_refine)
         _warm(fn)
@@ -80,6 +82,18 @@ def _warm(fn):
        np.zeros((k, 3)), np.zeros(2), np.full(k, 0.5), np.array([0.0, 0.0, 1.0, 0.0]), 1e-2, 0.5, 2,
        np.array([1e-4, 1e-3, 1e-9, 1e-12, 0.1, 1e-13, 2e-7, 0.5, 1e-7, 1e-10]), np.array([40, 3, 30], dtype=np.int64), np.zeros(cap), np.zeros((k, 3)),
        np.zeros(1, dtype=np.int64))
+
+
+def _sort_answers(n, th, xy, up, ys, loc, pat, src):
+    """Sort the first ``n`` answers by angle, in place (stable: a new answer after an equal old one)."""
+    order = np.argsort(th[:n], kind="mergesort")
+    th[:n] = th[:n][order].copy()
+    xy[:n] = xy[:n][order].copy()
+    up[:n] = up[:n][order].copy()
+    ys[:n] = ys[:n][order].copy()
+    loc[:n] = loc[:n][order].copy()
+    pat[:n] = pat[:n][order].copy()
+    src[:n] = src[:n][order].copy()
 
 
 def _states(loc, mu, lift_tol, slide_tol, out):
@@ -186,14 +200,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
     y_v0 = np.empty(4)
     fb = np.empty((k, 3))
     # (answers added by the caller since the last call: sorted here)
-    order = np.argsort(th[:n], kind="mergesort")
-    th[:n] = th[:n][order].copy()
-    xy[:n] = xy[:n][order].copy()
-    up[:n] = up[:n][order].copy()
-    ys[:n] = ys[:n][order].copy()
-    loc[:n] = loc[:n][order].copy()
-    pat[:n] = pat[:n][order].copy()
-    src[:n] = src[:n][order].copy()
+    _sortj(n, th, xy, up, ys, loc, pat, src)
     for rnd in range(max_rounds + 1):
         if n_new:
             if n_q + n_new > max_q or n + n_new > cap:
@@ -392,14 +399,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                 for i in range(k):
                     pat[m_, i] = pat_tmp[i]
             # sort every answer by angle (stable: the new ones after equal old ones)
-            order = np.argsort(th[:n], kind="mergesort")
-            th[:n] = th[:n][order].copy()
-            xy[:n] = xy[:n][order].copy()
-            up[:n] = up[:n][order].copy()
-            ys[:n] = ys[:n][order].copy()
-            loc[:n] = loc[:n][order].copy()
-            pat[:n] = pat[:n][order].copy()
-            src[:n] = src[:n][order].copy()
+            _sortj(n, th, xy, up, ys, loc, pat, src)
             if n_fail:
                 return n, NEED_SOLVES, n_q, gap, n_fail
         n_new = 0
