@@ -29,6 +29,9 @@ needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba 
 #: bench_wide.py's tripod i is random_wide_tripod(default_rng([11, 3, i])); these hit the causes
 LONG_ARC = (8, 16, 21)
 SHARP_BEND = (8, 33, 35)
+#: ... on the numpy route (POISE_NUMBA=0), whose dense guesses are not the compiled route's linked
+#: ones, the rescue runs on 8 only
+SHARP_BEND_NUMPY = (8,)
 #: were SHARP_BEND: the dense level's linked guesses reach every point there without the rescue now
 #: (54 and 58 since the dense points are spread by the curvature, _sss_trace._node_density_np)
 FORMER_SHARP_BEND = (39, 49, 54, 58)
@@ -66,7 +69,7 @@ def test_slow_stances_are_right(i):
     _check(c, r)
     if i in LONG_ARC:
         assert counts.get("coarse_continuation", 0) >= 1
-    if i in SHARP_BEND:
+    if i in (SHARP_BEND if _kernels.kernel() is not None else SHARP_BEND_NUMPY):
         assert counts.get("dense_continuation", 0) >= 1
     if i in LOOP:
         assert [p.type for p in r.pieces] == ["SSS"]

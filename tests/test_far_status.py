@@ -56,7 +56,8 @@ def test_centroid_far_from_the_origin_is_the_translated_centroid():
     poly = np.column_stack([0.01 * np.cos(t) + 0.002, 0.004 * np.sin(t)])  # an ellipse, 1 cm
     # the independent value: the centroid of the fan of triangles from a vertex, near the origin
     o = poly[0]
-    tri_a = np.cross(poly[1:-1] - o, poly[2:] - o) / 2
+    u, v = poly[1:-1] - o, poly[2:] - o
+    tri_a = (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) / 2
     expect = (tri_a[:, None] * (o + poly[1:-1] + poly[2:]) / 3).sum(axis=0) / tri_a.sum()
     assert np.allclose(_polygon.centroid(poly), expect, rtol=0, atol=1e-15)
     shift = np.array([2.5e5, -1.5e5])
