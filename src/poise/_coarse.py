@@ -144,6 +144,12 @@ def _refine(contacts, tol: float, max_solves: int):
     if kern is None or _newton._kernel() is None:
         return None
     oracle = _ExactOracle(contacts)
+    if not np.isfinite(oracle.force_bound).all():
+        # no a-priori bound on the forces (a stance that can squeeze without limit, such as a far,
+        # nearly collinear one): lines there may be uncertified, and the existing route's care for
+        # them (and the vertices the point test was checked on) is kept
+        _count("unbounded-forces")
+        return None
     newton = oracle.newton
     if newton is None:
         _count("no-newton")
