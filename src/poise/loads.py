@@ -327,6 +327,8 @@ def _ray_in_cone(r: np.ndarray, rays: np.ndarray) -> bool:
         return True
     if len(rays) == 1:
         return bool(np.linalg.norm(r - rays[0]) <= 1e-6)
+    if len(rays) == 2 and rays[0] @ rays[1] < -1 + 1e-9:  # a line (a strip-shaped region): its two rays only
+        return bool(min(np.linalg.norm(r - rays[0]), np.linalg.norm(r - rays[1])) <= 1e-6)
     for a, b in zip(rays[:-1], rays[1:]):
         if a[0] * r[1] - a[1] * r[0] >= -tol and r[0] * b[1] - r[1] * b[0] >= -tol and (a + b) @ r > -tol:
             return True

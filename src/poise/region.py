@@ -167,7 +167,9 @@ class Region:
         demand from stacked arrays (``vertices.xy``, ``.forces``, ``.state``, ...). The
         constructor also takes a tuple of :class:`SupportPoint`.
     unbounded_directions : ndarray, shape (q, 2)
-        Unit directions in which the region is unbounded (empty when it is not).
+        Unit directions in which the region is unbounded (empty when it is not), counter-clockwise,
+        consecutive pairs spanning the recession cone: one ray; two (a wedge, or a line when they
+        are opposite); three (a half-plane: boundary, inward, boundary); eight (every way).
     box : ndarray or None, shape (2, 2)
         ``[[xmin, ymin], [xmax, ymax]]`` the polygons were clipped to, for unbounded regions.
     method : str
