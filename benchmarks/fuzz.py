@@ -192,6 +192,21 @@ def check_region(c, r) -> list[str]:
             d = _polygon.distance_to_polygon(po.outer, r.inner)
             if d.max() > 1e-7 * size + 100 * far:
                 bad.append(f"inner polygon leaves the circumscribed-pyramid region by {d.max():.2g} m")
+    if r.status == "unbounded" and len(r.inner) >= 3:
+        # the recession cone: from a point a disc of radius rho inside the region, every point along a
+        # reported ray is rho inside it too (the region plus its recession cone is the region), so 100
+        # sizes out it is held unless the ray is wrong by more than rho / (100 size)
+        x0 = r.inner.mean(axis=0)
+        a, b = r.inner, np.roll(r.inner, -1, axis=0)
+        e = b - a
+        ln = np.hypot(e[:, 0], e[:, 1])
+        keep = ln > 0
+        rho = float(np.min((e[keep, 0] * (x0 - a[keep])[:, 1] - e[keep, 1] * (x0 - a[keep])[:, 0]) / ln[keep]))
+        if rho > 1e-3 * size:
+            out = x0 + 100 * size * np.asarray(r.unbounded_directions)
+            held = np.asarray(poise.equilibrium(c, out).feasible)
+            if not held.all():
+                bad.append(f"{int((~held).sum())} of {len(held)} recession rays lead out of the region")
     return bad
 
 
