@@ -831,7 +831,8 @@ def write_markdown(res, path):
     )
     L.append(
         "All times are medians of repeated runs in this one process on a shared 2-core machine, so compare "
-        "*ratios* within this file, not absolute times across runs. The reference `R` is poise's certified "
+        "*ratios* within this file, not absolute times across runs. poise's compiled kernels are loaded "
+        "before the first scene (`poise.load_kernels()`), as in a long-running process. The reference `R` is poise's certified "
         f"exact region at tol {REF_TOL:g}. *As shipped*: pypoman on the scene in metres. *Scaled*: the "
         "scene scaled so its horizontal extent is 100 m (pypoman's absolute thresholds then become "
         "relatively small), the polygon scaled back. hpp time is its own (Equilibrium setup, cddlib, "
@@ -1121,6 +1122,11 @@ def main(argv=None) -> int:
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
 
+    # The compiled kernels from the first scene on, as in a long-running process (otherwise the first
+    # scenes run on numpy until the lazy policy of poise._jit has loaded them).
+    t_kernels = time.perf_counter()
+    poise.load_kernels()
+    log(f"kernels loaded in {time.perf_counter() - t_kernels:.1f} s")
     av = availability()
     log(f"peers: pypoman={av.get('pypoman')} hpp={av.get('hpp')} cvxpy={av.get('cvxpy')} analytic={av.get('analytic')}")
     skipped = []
