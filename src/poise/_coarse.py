@@ -85,7 +85,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     -------
     Region or None
     """
-    from .projection import _assemble, _empty, _precision_floor
+    from .projection import _empty, _precision_floor
 
     if tol < FAST_TOL_MIN:
         return None
@@ -111,11 +111,56 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
         return None
     support.polygons = (len(support.theta), inner, outer)
     support.floor = floor
+    region = _assemble_trusted(contacts, support, oracle.norm, inner, outer, oracle.n_solves, tol, labels,
+                               oracle.certified)
+    if region is None:
+        _count("not-finite")
+        return None
     if on_progress is not None:
         on_progress(oracle.n_solves, gap)
     _count("fast")
-    return _assemble(contacts, support, oracle.norm, "bounded", True, "numeric", oracle.n_solves, tol, labels,
-                     certified=oracle.certified, max_solves=max_solves)
+    return region
+
+
+def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, tol: float, labels, certified: bool):
+    """The bounded, converged region of the fast path, built as :func:`poise.projection._assemble`
+    builds it (the same polygons, support points and labels) but with the trusted constructors
+    (:meth:`Region._trusted`, :meth:`SupportPoints._trusted`): every array is made here, read-only
+    and of its own memory, so the constructor's checks and copies are skipped. Where the labels are
+    the refinement's own (:data:`~poise._oracle.LABEL_TOL_LIFT`, ``..._SLIDE``), the states are the
+    ones :class:`~poise._support._Support` read off the same local forces."""
+    from .region import Region, SupportPoints
+
+    xy = support.xy
+    # (as projection._support_points: one support point per distinct position)
+    step = xy - _polygon.roll1(xy, 1)
+    keep = np.sqrt(step[:, 0] ** 2 + step[:, 1] ** 2) > 1e-9
+    if not keep.any():
+        keep[0] = True
+    idx = np.flatnonzero(keep)
+    local = support.local[idx]
+    forces = support.forces_at(idx)
+    if not np.isfinite(local).all():
+        return None
+    if labels[0] == LABEL_TOL_LIFT and labels[1] == LABEL_TOL_SLIDE:
+        state = support.pattern[idx].astype(np.int8)
+    else:
+        state = contact_states(local.reshape(len(idx), contacts.k, 3), contacts.mu, tol_lift=labels[0],
+                               tol_slide=labels[1]).astype(np.int8)
+    dirs = support.dirs[idx]
+    upper = dirs @ norm.center[:2] + norm.length * support.upper[idx]
+    pts = norm.xy_to_world(xy[idx])
+    # vertices a hair apart (normalized 1e-12) are one vertex (outer: only where they coincide)
+    inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
+    outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
+    arrays = (pts, dirs, upper, forces, state, inner, outer)
+    for a in arrays:
+        a.setflags(write=False)
+    if not (np.isfinite(inner).all() and np.isfinite(outer).all() and np.isfinite(forces).all()):
+        return None
+    verts = SupportPoints._trusted(pts, dirs, upper, forces, state)
+    return Region._trusted("bounded", inner, outer, contacts, vertices=verts, pieces=None, method="numeric",
+                           tol=tol, n_solves=n_solves, converged=True, certified=certified)
 
 
 def fast_start(contacts, tol: float, max_solves: int):
