@@ -56,3 +56,82 @@ def test_trusted_assembly_is_projection_assemble(monkeypatch, labels):
                 # the region returned is the one compared, and its labels are the caller's
                 _same_region(*seen[-1])
     assert len(seen) >= 10
+
+
+# -- the compiled exact polygons (poise._polygon_kernel) against poise._polygon -------------------
+
+from poise import _polygon, _polygon_kernel  # noqa: E402
+
+needs_polygon_kernel = pytest.mark.skipif(_polygon_kernel.kernel() is None, reason="numba missing or disabled")
+
+
+def _numpy_polygons(xy, d, up):
+    inner = _polygon.convex_hull_sorted(xy)
+    return inner, _polygon.intersect_halfplanes(d, up, inner.mean(axis=0))
+
+
+def _support_of_ellipse(rng, n, jitter):
+    """Support points of a random ellipse in ``n`` sorted directions, the lines loosened by up to
+    ``jitter`` (and some points pulled inside), as a refinement leaves them."""
+    th = rng.uniform(0, 2 * np.pi) + 2 * np.pi * (np.arange(n) + rng.uniform(-0.2, 0.2, n)) / n
+    d = np.column_stack([np.cos(th), np.sin(th)])
+    a, b = rng.uniform(0.2, 2.0, 2)
+    c = rng.normal(size=2)
+    # the maximizer of d . p over the ellipse ((x / a)^2 + (y / b)^2 <= 1)
+    w = np.column_stack([a * a * d[:, 0], b * b * d[:, 1]])
+    xy = c + w / np.sqrt(a * a * d[:, 0] ** 2 + b * b * d[:, 1] ** 2)[:, None]
+    up = np.einsum("ij,ij->i", d, xy) + jitter * rng.uniform(0, 1, n)
+    xy = xy - jitter * rng.uniform(0, 1, (n, 1)) * d
+    return xy, d, up
+
+
+@needs_polygon_kernel
+@pytest.mark.parametrize("jitter", [0.0, 1e-15, 1e-9, 1e-3])
+def test_compiled_polygons_are_numpys(jitter):
+    rng = np.random.default_rng([29, int(-np.log10(jitter)) if jitter else 0])
+    kern = _polygon_kernel.kernel()
+    n_ok = 0
+    for n in (3, 4, 7, 30, 200):
+        for _ in range(20):
+            xy, d, up = _support_of_ellipse(rng, n, jitter)
+            n_ok += kern(xy, d, up, _polygon.MIN_EDGE, _polygon.MIN_LINE_ANGLE)[0] == _polygon_kernel.OK
+            inner, outer = _polygon_kernel.outer_and_inner(xy, d, up)
+            ref_in, ref_out = _numpy_polygons(xy, d, up)
+            assert np.array_equal(inner, ref_in)
+            # the same vertices, up to rounding (a vertex a hair inside its line is pushed out, and
+            # the polygon then starts at its lowest vertex, on the rounding of that test)
+            assert outer.shape == ref_out.shape
+            err = min(np.abs(np.roll(outer, s, axis=0) - ref_out).max() for s in range(len(outer)))
+            assert err <= 1e-12 * (1 + np.abs(ref_out).max())
+            # the outer polygon's vertices are on or outside each of their two lines' (a polygon
+            # that contains every point of the half-planes' intersection), and inside all others
+            h = d @ outer.T - up[:, None]  # (lines, vertices)
+            assert (h <= 1e-9 * (1 + np.abs(outer).max())).all()
+    assert n_ok >= 90  # (the kernel's own answer, not numpy's, in the common case)
+
+
+@needs_polygon_kernel
+def test_compiled_polygons_leave_the_rare_branches_to_numpy():
+    rng = np.random.default_rng(31)
+    xy, d, up = _support_of_ellipse(rng, 12, 0.0)
+    # two lines 1e-12 rad apart (drop_near_parallel merges them)
+    th = np.arctan2(d[:, 1], d[:, 0])
+    th[5] = th[4] + 1e-12
+    d2 = np.column_stack([np.cos(th), np.sin(th)])
+    kern = _polygon_kernel.kernel()
+    for shift in (0.0, 1e-13, -1e-13):
+        up2 = up + 1e-3
+        up2[5] = up2[4] + shift
+        st = kern(np.ascontiguousarray(xy), np.ascontiguousarray(d2), up2, _polygon.MIN_EDGE, _polygon.MIN_LINE_ANGLE)[0]
+        assert st in (_polygon_kernel.OK, _polygon_kernel.NEAR_PARALLEL)
+        inner, outer = _polygon_kernel.outer_and_inner(xy, d2, up2)
+        ref_in, ref_out = _numpy_polygons(xy, d2, up2)
+        assert np.array_equal(inner, ref_in) and outer.shape == ref_out.shape
+        assert min(np.abs(np.roll(outer, s, axis=0) - ref_out).max() for s in range(len(outer))) <= 1e-12
+    # points on a line (no area): numpy's Qhull route, and its error for half-planes with a gap
+    line = np.column_stack([np.linspace(0, 1, 5), np.zeros(5)])
+    st = kern(line, np.ascontiguousarray(d[:5]), up[:5], _polygon.MIN_EDGE, _polygon.MIN_LINE_ANGLE)[0]
+    assert st == _polygon_kernel.INNER_DEGENERATE
+    # an interior point outside a line: intersect_halfplanes' ValueError, as before
+    with pytest.raises(ValueError):
+        _polygon_kernel.outer_and_inner(xy, d, up - 10.0)

@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from . import _coarse_kernel, _newton, _polygon
+from . import _coarse_kernel, _newton, _polygon, _polygon_kernel
 from ._conic import contact_states
 from ._jit import lazy
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
@@ -95,7 +95,8 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     oracle, support = got
     if support is None:
         return _empty(contacts, "numeric", oracle.n_solves, tol)
-    inner = _polygon.convex_hull_sorted(support.xy)
+    # the exact polygons (compiled in the common case: poise._polygon_kernel)
+    inner, outer = _polygon_kernel.outer_and_inner(support.xy, support.dirs, support.upper)
     a_in = abs(_polygon.area(inner))
     if not a_in > 0:
         _count("no-area")
@@ -104,7 +105,6 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     if floor > 0.1 * tol:
         _count("floor")
         return None
-    outer = _polygon.intersect_halfplanes(support.dirs, support.upper, inner.mean(axis=0))
     gap = (abs(_polygon.area(outer)) - a_in) / a_in
     if not gap <= tol:
         _count("gap")
