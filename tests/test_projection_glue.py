@@ -135,3 +135,85 @@ def test_compiled_polygons_leave_the_rare_branches_to_numpy():
     # an interior point outside a line: intersect_halfplanes' ValueError, as before
     with pytest.raises(ValueError):
         _polygon_kernel.outer_and_inner(xy, d, up - 10.0)
+
+
+# -- the compiled certification pass (poise._post_kernel) against the oracle's _post -------------
+
+import copy  # noqa: E402
+
+from poise import _post_kernel  # noqa: E402
+
+needs_post_kernel = pytest.mark.skipif(_post_kernel.kernel() is None, reason="numba missing or disabled")
+
+
+def _captured_posts(monkeypatch, ks=(3, 4, 6, 8, 12), n=4):
+    """(oracle copy before the pass, d, q, x, z) of the fast path's certification passes."""
+    got = []
+    orig = _post_kernel.post_answers
+
+    def spy(oracle, d, q, x, z):
+        o2 = copy.copy(oracle)
+        o2._x_sum = oracle._x_sum.copy()
+        got.append((o2, d.copy(), q.copy(), x.copy(), z.copy()))
+        return orig(oracle, d, q, x, z)
+
+    monkeypatch.setattr(_post_kernel, "post_answers", spy)
+    for k in ks:
+        for i in range(n):
+            c = random_wide_stance(np.random.default_rng([37, k, i]), k=k)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                poise.region(c, method="numeric", tol=1e-2)
+    monkeypatch.setattr(_post_kernel, "post_answers", orig)
+    return got
+
+
+@needs_post_kernel
+def test_compiled_post_certifies_as_the_oracle_does(monkeypatch):
+    cases = _captured_posts(monkeypatch)
+    assert len(cases) >= 15
+    for o, d, q, x, z in cases:
+        o_np = copy.copy(o)
+        o_np._x_sum = o._x_sum.copy()
+        v_np, xy_np, up_np, _ = o_np._post(d, q, x, z)
+        o_k = copy.copy(o)
+        o_k._x_sum = o._x_sum.copy()
+        v, xy, up = _post_kernel.post_answers(o_k, d, q, x, z)
+        model = o.model
+        # witnesses: on the balance rows (eq. 4a, 4b) and inside every cone, to rounding
+        assert np.abs(v @ model.balance.T - model.target).max() <= 1e-12
+        assert model.slack(v).min() >= -1e-15
+        assert np.abs(xy - v @ model.psi.T).max() <= 1e-14
+        # the certified bounds are the oracle's (the same dual algebra), each over its own point
+        assert np.abs(up - up_np).max() <= 1e-12
+        assert (up >= np.einsum("ij,ij->i", d, xy)).all()
+        # the polished points differ from the oracle's by at most the polish budget (the rounding
+        # of a row's cone test can pick another mixing), mostly not at all
+        assert np.abs(xy - xy_np).max() <= 2 * o.polish_shift + 1e-12
+        # the oracle's state moves as _post moves it
+        assert o_k._x_count == o_np._x_count
+        assert np.allclose(o_k._x_sum, o_np._x_sum, rtol=0, atol=1e-12)
+        assert (o_k._v0 is False) == (o_np._v0 is False)
+
+
+@needs_post_kernel
+def test_compiled_post_leaves_the_friction_reserve_program_to_numpy(monkeypatch):
+    cases = _captured_posts(monkeypatch, ks=(6,), n=2)
+    o, d, q, x, z = cases[0]
+    model = o.model
+    x = x.copy()
+    x[0, 0] += 1.0  # far outside its cone: no cheap interior point moves it by less than the budget
+    kern = _post_kernel.kernel()
+    st = kern(x, q, np.ascontiguousarray(z[:, : o.m]), d, np.asarray(o.shift, float), model.balance, o._bal_pinv,
+              model.target, o.contacts.mu, o.force_bound, model.psi, o._x_sum, int(o._x_count), _post_kernel.V0_UNSET,
+              np.zeros(model.nvar), False, np.zeros(model.nvar), 0.0, 1e-8)[0]
+    assert st == _post_kernel.NEED_NUMPY
+    o_k = copy.copy(o)
+    o_k._x_sum = o._x_sum.copy()
+    o_k._v0 = False
+    o_k.polish_shift = 0.0
+    o_k.interior_hint = None
+    v, xy, up = _post_kernel.post_answers(o_k, d, q, x, z)
+    # (the numpy methods ran: the friction-reserve program's interior point, the row repaired)
+    assert o_k._v0 is not False
+    assert model.slack(v).min() >= -1e-15

@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from . import _coarse_kernel, _newton, _polygon, _polygon_kernel
+from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel
 from ._conic import contact_states
 from ._jit import lazy
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
@@ -283,8 +283,10 @@ def _refine(contacts, tol: float, max_solves: int):
         if model.slack(cand).min() > 0:
             oracle.interior_hint = cand
     if len(mine):
-        v, p_xy, p_up, p_f = oracle._post(d, q_all, x, z)
-        support.add(th[mine], _Batch(["optimal"] * len(mine), p_xy, p_up, p_f, ys[mine].copy(), v[:, : 3 * k]), 0)
+        # (compiled where it applies: poise._post_kernel; the world forces are not stored, the
+        # support computes them from the local ones)
+        v, p_xy, p_up = _post_kernel.post_answers(oracle, d, q_all, x, z)
+        support.add(th[mine], _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0)
     return oracle, support
 
 

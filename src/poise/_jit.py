@@ -48,7 +48,8 @@ STALE_LOCK_S = 600.0
 #: The modules whose kernels :func:`lazy` loads (each has ``_STATE`` and ``kernel()``; the margin
 #: module also ``hausdorff_kernel()``).
 KERNEL_MODULES = ("poise._dual_kernel", "poise._margin_kernel", "poise._newton_kernel", "poise._hull_kernel",
-                  "poise._coarse_kernel", "poise._barrier_kernel", "poise._polygon_kernel")
+                  "poise._coarse_kernel", "poise._barrier_kernel", "poise._polygon_kernel",
+                  "poise._post_kernel")
 
 _LAZY = {"t0": None, "next": LOAD_AFTER_S, "ready": False}
 

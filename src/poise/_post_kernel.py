@@ -1,0 +1,376 @@
+"""Compiled kernel of the fast path's certification pass (optional: needs numba, ``pip install
+"poise[fast]"``): :meth:`poise._oracle._ExactOracle._post` for the plain model (point contacts, no
+force limits, no box, independent balance rows, a finite a-priori force bound), in one call.
+
+:func:`post` runs the same steps as the oracle's numpy methods, row by row:
+
+* the interior point of the first batch (``_interior_from``: the answers' mean on the balance rows,
+  kept if every cone's margin exceeds 1e-2);
+* the polish (``_polish``): three least-norm corrections onto the balance rows (eq. 4a, 4b), then,
+  for rows left outside a cone, the contacts that carry at most ``_TINY_FORCE`` zeroed and the row
+  put back on the balance rows with the others (``_drop_tiny``), and the row mixed with a strictly
+  feasible force set (``_mix``): the answers' mean (``_mean_interior``) or the caller's hint,
+  whichever first moves no support point by more than the polish budget, or the oracle's
+  interior point where it has one;
+* the certified dual bound (``_upper_bound``: the cone rows' multipliers from stationarity, the
+  violation charged with the force bound), and each line raised to its own point.
+
+Where the numpy methods would go on to the friction-reserve program (a conic solve: no cheap
+interior point within the budget), or a kept contacts' Gram matrix is singular, it returns
+:data:`NEED_NUMPY`, having changed nothing, and the caller runs the oracle's own ``_post``. The
+sums are written out (no BLAS): the answers agree with numpy's to rounding, and carry the same
+certificates (witness forces on the balance rows and in their cones, certified bounds).
+``POISE_NUMBA=0`` (see :mod:`poise._jit`) keeps numpy.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import compile_kernel, load_once
+
+_STATE = {"tried": False, "kernel": None}
+
+#: :func:`post`'s status: the answers are certified; or the caller runs the numpy methods.
+OK, NEED_NUMPY = 0, 1
+#: The oracle's ``_v0`` as a code: not computed yet (``False``), none (``None``), a force set.
+V0_UNSET, V0_NONE, V0_SET = 0, 1, 2
+
+# the compiled helpers the kernel calls (set by _compile before the kernel is compiled)
+_slackj = None
+_dropj = None
+_mixj = None
+_onbj = None
+
+
+def kernel():
+    """The compiled :func:`post`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed)."""
+    return load_once(_STATE, _compile)
+
+
+def _compile():
+    def build(numba, cache):
+        global _slackj, _dropj, _mixj, _onbj
+        _onbj = numba.njit(cache=cache, nogil=True)(_on_balance)
+        _slackj = numba.njit(cache=cache, nogil=True)(_slack)
+        _dropj = numba.njit(cache=cache, nogil=True)(_drop_tiny)
+        _mixj = numba.njit(cache=cache, nogil=True)(_mix)
+        fn = numba.njit(cache=cache, nogil=True)(post)
+        _warm(fn)
+        return fn
+
+    return compile_kernel(build)
+
+
+def _warm(fn):
+    # a flat tripod (unit weight, normalized), three answers with one rounding-level violation
+    k = 3
+    p = np.array([[1.0, 0.0], [-0.5, 0.8], [-0.5, -0.8]])
+    bal = np.zeros((4, 3 * k))
+    for c in range(k):
+        bal[0, 3 * c], bal[1, 3 * c + 1], bal[2, 3 * c + 2] = 1.0, 1.0, 1.0
+        bal[3, 3 * c], bal[3, 3 * c + 1] = -p[c, 1], p[c, 0]
+    pinv = np.linalg.pinv(bal)
+    psi = np.zeros((2, 3 * k))
+    for c in range(k):
+        psi[0, 3 * c + 2], psi[1, 3 * c + 2] = p[c, 0], p[c, 1]
+    x = np.tile(np.array([0.0, 0.0, 1.0 / 3]), (3, k))
+    x[0, 0] = 0.2
+    d = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+    q = -(d @ psi)
+    fn(x, q, np.zeros((3, 4)), d, np.zeros(2), bal, pinv, np.array([0.0, 0.0, 1.0, 0.0]), np.full(k, 0.5),
+       np.full(k, 2.0), psi, np.zeros(3 * k), 0, V0_UNSET, np.zeros(3 * k), False, np.zeros(3 * k), 1e-3, 1e-8)
+
+
+def _on_balance(w, bal, pinv, target):
+    """``w + pinv (target - bal w)`` in place (one least-norm step onto the balance rows), by loops
+    (numba's matrix-vector products call BLAS, whose set-up dwarfs these 4 x 3k products)."""
+    m, nv = bal.shape
+    res = np.empty(m)
+    for i in range(m):
+        s = 0.0
+        for col in range(nv):
+            s += bal[i, col] * w[col]
+        res[i] = target[i] - s
+    for col in range(nv):
+        s = 0.0
+        for i in range(m):
+            s += pinv[col, i] * res[i]
+        w[col] += s
+
+
+def _slack(v, mu):
+    """``ForceModel.slack`` of the plain model: per row and contact ``mu c - |(a, b)|``."""
+    n = v.shape[0]
+    k = mu.shape[0]
+    out = np.empty((n, k))
+    for r in range(n):
+        for c in range(k):
+            out[r, c] = mu[c] * v[r, 3 * c + 2] - math.hypot(v[r, 3 * c], v[r, 3 * c + 1])
+    return out
+
+
+def _drop_tiny(v, phi, every, bal, target, mu, tiny):
+    """``_ExactOracle._drop_tiny`` of the plain model, row by row: ``(v, phi, ok)`` (copies; ``ok``
+    false where a kept contacts' Gram matrix is singular: the numpy methods' pseudo-inverse)."""
+    n, nv = v.shape
+    k = mu.shape[0]
+    m = bal.shape[0]
+    v = v.copy()
+    phi = phi.copy()
+    for r in range(n):
+        drop = np.zeros(k, dtype=np.bool_)
+        hit = False
+        for c in range(k):
+            a, b, cc = v[r, 3 * c], v[r, 3 * c + 1], v[r, 3 * c + 2]
+            if math.sqrt(a * a + b * b + cc * cc) <= tiny:
+                drop[c] = True
+                if every or phi[r, c] < 0:
+                    hit = True
+        if not hit:
+            continue
+        # least-norm correction in the kept columns: delta = W B^T (B W B^T)^-1 res
+        gram = np.zeros((m, m))
+        for c in range(k):
+            if drop[c]:
+                continue
+            for i in range(m):
+                for j in range(m):
+                    s = 0.0
+                    for e in range(3):
+                        s += bal[i, 3 * c + e] * bal[j, 3 * c + e]
+                    gram[i, j] += s
+        if abs(np.linalg.det(gram)) <= 1e-300:
+            return v, phi, False
+        ginv = np.linalg.inv(gram)
+        w = v[r].copy()
+        for c in range(k):
+            if drop[c]:
+                w[3 * c] = 0.0
+                w[3 * c + 1] = 0.0
+                w[3 * c + 2] = 0.0
+        res = np.empty(m)
+        g = np.empty(m)
+        for _ in range(3):
+            for i in range(m):
+                acc = 0.0
+                for col in range(nv):
+                    acc += bal[i, col] * w[col]
+                res[i] = target[i] - acc
+            for i in range(m):
+                acc = 0.0
+                for j in range(m):
+                    acc += ginv[i, j] * res[j]
+                g[i] = acc
+            for col in range(nv):
+                if col < 3 * k and drop[col // 3]:
+                    continue
+                s = 0.0
+                for i in range(m):
+                    s += g[i] * bal[i, col]
+                w[col] += s
+        worst = 0.0
+        for i in range(m):
+            acc = 0.0
+            for col in range(nv):
+                acc += bal[i, col] * w[col]
+            worst = max(worst, abs(acc - target[i]))
+        good = np.isfinite(w).all() and worst <= 1e-13
+        if good:
+            v[r] = w
+            for c in range(k):
+                phi[r, c] = mu[c] * w[3 * c + 2] - math.hypot(w[3 * c], w[3 * c + 1])
+    return v, phi, True
+
+
+def _mix(v, phi, v0, mu):
+    """``_ExactOracle._mix``: ``(1 - t) v + t v0`` per row with a negative margin, the smallest
+    ``t`` (padded by ``1e-6`` relative and ``1e-16``) that makes every concave margin nonnegative."""
+    n, nv = v.shape
+    k = mu.shape[0]
+    phi0 = _slackj(v0.reshape(1, nv), mu)[0]
+    out = v.copy()
+    for r in range(n):
+        bad = False
+        t = 0.0
+        for c in range(k):
+            pr = phi[r, c]
+            if pr < 0:
+                bad = True
+                t = max(t, -pr / (phi0[c] - pr))
+        if not bad:
+            continue
+        t = min(t * (1 + 1e-6) + 1e-16, 1.0)
+        for col in range(nv):
+            out[r, col] = (1 - t) * v[r, col] + t * v0[col]
+    return out
+
+
+def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count, v0_code, v0, has_hint, hint,
+         polish_shift, tiny):
+    """The certification pass (see the module text) of ``n`` kernel answers.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n, nvar)
+        The answers' forces (local frames, unit weight); ``q`` (n, nvar) their objectives (with the
+        oracle's shift); ``zeq`` (n, 4) the balance rows' multipliers; ``d`` (n, 2) the directions.
+    shift : ndarray, shape (2,)
+        The oracle's recentring (normalized).
+    bal, pinv, target : ndarray, shapes (4, nvar), (nvar, 4), (4,)
+        The balance rows (eq. 4a, 4b), their pseudo-inverse and right-hand side.
+    mu, fbound : ndarray, shape (k,)
+        Friction coefficients and the a-priori force bounds (finite).
+    psi : ndarray, shape (2, nvar)
+        The CoM map (eq. 5).
+    x_sum, x_count, v0_code, v0, has_hint, hint, polish_shift, tiny
+        The oracle's state: the running sum and count of its answers, its interior point
+        (:data:`V0_UNSET`, :data:`V0_NONE`, :data:`V0_SET` with ``v0``), the caller's strictly
+        feasible hint, the polish budget, ``_TINY_FORCE``.
+
+    Returns
+    -------
+    (status, v, xy, upper, v0_code, v0)
+        The polished forces (n, nvar), their CoMs (n, 2), the certified bounds (n,), and the
+        oracle's interior point after the batch.
+    """
+    n, nv = x.shape
+    k = mu.shape[0]
+    m = bal.shape[0]
+    # _interior_from (before this batch joins the running sums)
+    if v0_code == V0_UNSET and n >= 3:
+        mean = np.zeros(nv)
+        for r in range(n):
+            mean += x[r]
+        mean /= n
+        cand = mean.copy()
+        _onbj(cand, bal, pinv, target)
+        if _slackj(cand.reshape(1, nv), mu).min() > 1e-2:
+            v0_code = V0_SET
+            v0 = cand
+    x_sum = x_sum.copy()
+    for r in range(n):
+        x_sum += x[r]
+    x_count += n
+    # _polish: onto the balance rows, three times
+    v = x.copy()
+    for _ in range(3):
+        for r in range(n):
+            _onbj(v[r], bal, pinv, target)
+    phi = _slackj(v, mu)
+    if (phi < 0).any():
+        mixed_ok = False
+        if v0_code == V0_UNSET:
+            # the cheap interior points: the answers' mean (_mean_interior), then the hint
+            n_cand = 0
+            cands = np.zeros((2, nv))
+            if x_count >= 2:
+                mean = x_sum / x_count
+                c0 = mean.copy()
+                _onbj(c0, bal, pinv, target)
+                phi0 = _slackj(c0.reshape(1, nv), mu)
+                if phi0.min() > 0:
+                    cands[n_cand] = c0
+                    n_cand += 1
+                else:
+                    c1, phi1, ok = _dropj(c0.reshape(1, nv), phi0, True, bal, target, mu, tiny)
+                    if not ok:
+                        return NEED_NUMPY, v, np.zeros((n, 2)), np.zeros(n), v0_code, v0
+                    good = True
+                    for c in range(k):
+                        loaded = math.sqrt(c1[0, 3 * c] ** 2 + c1[0, 3 * c + 1] ** 2 + c1[0, 3 * c + 2] ** 2) > 0
+                        if phi1[0, c] < 0 or (loaded and not phi1[0, c] > 0):
+                            good = False
+                    if good:
+                        cands[n_cand] = c1[0]
+                        n_cand += 1
+            if has_hint:
+                cands[n_cand] = hint
+                n_cand += 1
+            if n_cand:
+                v_c, phi_c, ok = _dropj(v, phi, False, bal, target, mu, tiny)
+                if not ok:
+                    return NEED_NUMPY, v, np.zeros((n, 2)), np.zeros(n), v0_code, v0
+                for j in range(n_cand):
+                    mixed = _mixj(v_c, phi_c, cands[j], mu)
+                    moved = 0.0
+                    for r in range(n):
+                        for a in range(2):
+                            s = 0.0
+                            for col in range(nv):
+                                s += (mixed[r, col] - v[r, col]) * psi[a, col]
+                            moved = max(moved, abs(s))
+                    if moved <= polish_shift:
+                        v = mixed
+                        mixed_ok = True
+                        break
+            if not mixed_ok:
+                # (the friction-reserve program: a conic solve, by the numpy methods)
+                return NEED_NUMPY, v, np.zeros((n, 2)), np.zeros(n), v0_code, v0
+        elif v0_code == V0_SET:
+            v = _mixj(v, phi, v0, mu)
+        # (V0_NONE: the region has no interior point; the rows stay as they are, as in numpy)
+    xy = np.empty((n, 2))
+    for r in range(n):
+        for a in range(2):
+            s = 0.0
+            for col in range(nv):
+                s += v[r, col] * psi[a, col]
+            xy[r, a] = s
+    # _upper_bound: -q.v = b.z - z.s <= b.z + sum_i dist(z_i, K_i) |s_i| for every feasible v
+    upper = np.empty(n)
+    for r in range(n):
+        bound = 0.0
+        for i in range(m):
+            bound += zeq[r, i] * target[i]
+        rv = np.empty(nv)
+        for col in range(nv):
+            s = 0.0
+            for i in range(m):
+                s += zeq[r, i] * bal[i, col]
+            rv[col] = -(q[r, col] + s)
+        extra = 0.0
+        for c in range(k):
+            z0 = -rv[3 * c + 2] / mu[c]
+            tan = math.hypot(rv[3 * c], rv[3 * c + 1])
+            extra += max(0.0, tan - z0) * math.sqrt(2.0) * mu[c] * fbound[c]
+        bound = bound + extra + (d[r, 0] * shift[0] + d[r, 1] * shift[1])
+        upper[r] = max(bound, d[r, 0] * xy[r, 0] + d[r, 1] * xy[r, 1])
+    return OK, v, xy, upper, v0_code, v0
+
+
+def post_answers(oracle, d, q, x, z):
+    """``(v, xy, upper)`` of :meth:`~poise._oracle._ExactOracle._post` for the kernel's answers,
+    by the compiled pass where it applies (the oracle's state updated as ``_post`` updates it), else
+    by ``_post`` itself."""
+    from ._jit import lazy
+    from ._oracle import _TINY_FORCE
+
+    model = oracle.model
+    kern = lazy(_STATE, kernel)
+    plain = (kern is not None and model.plain and model.full_rank and oracle.box is None
+             and model.nvar == 3 * model.k and np.isfinite(oracle.force_bound).all())
+    if plain:
+        v0 = oracle._v0
+        code = V0_UNSET if v0 is False else V0_NONE if v0 is None else V0_SET
+        hint = oracle.interior_hint
+        try:
+            st, v, xy, upper, code, v0_new = kern(
+                np.ascontiguousarray(x), np.ascontiguousarray(q), np.ascontiguousarray(z[:, : oracle.m]),
+                np.ascontiguousarray(d), np.asarray(oracle.shift, dtype=float), model.balance, oracle._bal_pinv,
+                model.target, np.asarray(oracle.contacts.mu, dtype=float), oracle.force_bound, model.psi,
+                oracle._x_sum, int(oracle._x_count), code, np.zeros(model.nvar) if code != V0_SET else v0,
+                hint is not None, np.zeros(model.nvar) if hint is None else hint, float(oracle.polish_shift),
+                _TINY_FORCE)
+        except Exception:  # (a linear-algebra failure in the kernel: the numpy methods decide)
+            st = NEED_NUMPY
+        if st == OK:
+            if code == V0_SET and v0 is False:
+                oracle._v0 = v0_new
+            oracle._x_sum = oracle._x_sum + x.sum(axis=0)
+            oracle._x_count += len(x)
+            return v, xy, upper
+    v, xy, upper, _ = oracle._post(d, q, x, z)
+    return v, xy, upper
