@@ -70,6 +70,14 @@ def _numpy_polygons(xy, d, up):
     return inner, _polygon.intersect_halfplanes(d, up, inner.mean(axis=0))
 
 
+def _kern(xy, d, up):
+    """The kernel's status for support points ``xy``, directions ``d``, bounds ``up``."""
+    c = xy.mean(axis=0)
+    return _polygon_kernel.kernel()(np.ascontiguousarray(xy), c, np.arctan2(xy[:, 1] - c[1], xy[:, 0] - c[0]),
+                                    np.ascontiguousarray(d), np.ascontiguousarray(up), _polygon.MIN_EDGE,
+                                    _polygon.MIN_LINE_ANGLE)[0]
+
+
 def _support_of_ellipse(rng, n, jitter):
     """Support points of a random ellipse in ``n`` sorted directions, the lines loosened by up to
     ``jitter`` (and some points pulled inside), as a refinement leaves them."""
@@ -89,12 +97,11 @@ def _support_of_ellipse(rng, n, jitter):
 @pytest.mark.parametrize("jitter", [0.0, 1e-15, 1e-9, 1e-3])
 def test_compiled_polygons_are_numpys(jitter):
     rng = np.random.default_rng([29, int(-np.log10(jitter)) if jitter else 0])
-    kern = _polygon_kernel.kernel()
     n_ok = 0
     for n in (3, 4, 7, 30, 200):
         for _ in range(20):
             xy, d, up = _support_of_ellipse(rng, n, jitter)
-            n_ok += kern(xy, d, up, _polygon.MIN_EDGE, _polygon.MIN_LINE_ANGLE)[0] == _polygon_kernel.OK
+            n_ok += _kern(xy, d, up) == _polygon_kernel.OK
             inner, outer = _polygon_kernel.outer_and_inner(xy, d, up)
             ref_in, ref_out = _numpy_polygons(xy, d, up)
             assert np.array_equal(inner, ref_in)
@@ -118,11 +125,10 @@ def test_compiled_polygons_leave_the_rare_branches_to_numpy():
     th = np.arctan2(d[:, 1], d[:, 0])
     th[5] = th[4] + 1e-12
     d2 = np.column_stack([np.cos(th), np.sin(th)])
-    kern = _polygon_kernel.kernel()
     for shift in (0.0, 1e-13, -1e-13):
         up2 = up + 1e-3
         up2[5] = up2[4] + shift
-        st = kern(np.ascontiguousarray(xy), np.ascontiguousarray(d2), up2, _polygon.MIN_EDGE, _polygon.MIN_LINE_ANGLE)[0]
+        st = _kern(xy, d2, up2)
         assert st in (_polygon_kernel.OK, _polygon_kernel.NEAR_PARALLEL)
         inner, outer = _polygon_kernel.outer_and_inner(xy, d2, up2)
         ref_in, ref_out = _numpy_polygons(xy, d2, up2)
@@ -130,7 +136,7 @@ def test_compiled_polygons_leave_the_rare_branches_to_numpy():
         assert min(np.abs(np.roll(outer, s, axis=0) - ref_out).max() for s in range(len(outer))) <= 1e-12
     # points on a line (no area): numpy's Qhull route, and its error for half-planes with a gap
     line = np.column_stack([np.linspace(0, 1, 5), np.zeros(5)])
-    st = kern(line, np.ascontiguousarray(d[:5]), up[:5], _polygon.MIN_EDGE, _polygon.MIN_LINE_ANGLE)[0]
+    st = _kern(line, d[:5], up[:5])
     assert st == _polygon_kernel.INNER_DEGENERATE
     # an interior point outside a line: intersect_halfplanes' ValueError, as before
     with pytest.raises(ValueError):

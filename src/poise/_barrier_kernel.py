@@ -47,14 +47,16 @@ _sysj = None
 _recj = None
 _bj = None
 _p1j = None
+_objj = None
 
 
 def jit_all(numba, cache):
     """Compile (lazily: at the caller's first call) every function of this module, and return
     ``(barrier, dual_start, phase1, interior)``, the ones :func:`poise._coarse_kernel.coarse_refine`
     calls."""
-    global _solve_nj, _dgj, _bvj, _sysj, _recj, _bj, _p1j
+    global _solve_nj, _dgj, _bvj, _sysj, _recj, _bj, _p1j, _objj
     jit = numba.njit(cache=cache, nogil=True)
+    _objj = jit(_objective)
     _solve_nj = jit(_solve_n)
     _dgj = jit(_dual_g)
     _bvj = jit(_barrier_value)
@@ -317,6 +319,18 @@ def _phase1(c, B, mu, y_out):
     return True
 
 
+def _objective(t, psi, fz, shift, c_out):
+    """The support program's objective for direction ``t`` [rad], per contact, into ``c_out``
+    (k, 3): ``c_i(d) = d_x psi_i,x + d_y psi_i,y - (d . shift) fz_i`` (eq. 5 for the CoM, measured
+    from the oracle's ``shift``; ``fz`` the vertical force rows, which sum to the unit weight)."""
+    dx = math.cos(t)
+    dy = math.sin(t)
+    ds = dx * shift[0] + dy * shift[1]
+    for i in range(c_out.shape[0]):
+        for j in range(3):
+            c_out[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
+
+
 def _dual_start(t, a, b, n, th, ys, B, psi, fz, shift, mu, c_out, y_out):
     """A strictly dual-feasible ``y`` (4,) for direction ``t`` [rad] into ``y_out``, and the
     objective's per-contact rows ``c_i`` into ``c_out`` (k, 3); False if none is found.
@@ -326,13 +340,9 @@ def _dual_start(t, a, b, n, th, ys, B, psi, fz, shift, mu, c_out, y_out):
     ``d = alpha d_a + beta d_b + eps sum_c d_c`` with every weight positive; and strictly so where
     each contact is strictly inside its dual cone in one of the answers (a closed-form answer's
     edge torque leaves only the edge's two contacts on the boundary)."""
-    k = mu.shape[0]
     dx = math.cos(t)
     dy = math.sin(t)
-    ds = dx * shift[0] + dy * shift[1]
-    for i in range(k):
-        for j in range(3):
-            c_out[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
+    _objj(t, psi, fz, shift, c_out)
     if n < 2 or a < 0 or b < 0:
         return False
     ca = math.cos(th[a])
@@ -378,12 +388,7 @@ def _interior(t, B, psi, fz, shift, mu, target, c_out, y_tmp, v0_out, v0_flag):
     primal of the barrier's first centred point for direction ``t`` [rad] (weight 1: far inside
     every cone), from phase I; ``v0_flag[0]`` set to 1 if found."""
     k = mu.shape[0]
-    dx = math.cos(t)
-    dy = math.sin(t)
-    ds = dx * shift[0] + dy * shift[1]
-    for i in range(k):
-        for j in range(3):
-            c_out[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
+    _objj(t, psi, fz, shift, c_out)
     if not _p1j(c_out, B, mu, y_tmp):
         return
     if not _bj(y_tmp, c_out, B, mu, target, 2.0 * k, v0_out, False):

@@ -45,6 +45,7 @@ _bj = None
 _p1j = None
 _intj = None
 _dsj = None
+_onej = None
 
 
 def kernel():
@@ -54,7 +55,7 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _nm, _st, _sortj, _xyj, _bj, _dsj, _p1j, _intj
+        global _nm, _st, _sortj, _xyj, _bj, _dsj, _p1j, _intj, _onej
         # (the Newton kernel's own compiled dispatcher: one compile of it, shared)
         _nm = _newton_kernel.kernel()
         if _nm is None:
@@ -63,6 +64,7 @@ def _compile():
         _st = numba.njit(cache=cache, nogil=True)(_states)
         _sortj = numba.njit(cache=cache, nogil=True)(_sort_answers)
         _xyj = numba.njit(cache=cache, nogil=True)(_xy_of)
+        _onej = numba.njit(cache=cache, nogil=True)(_one_query)
         fn = numba.njit(cache=cache, nogil=True)(coarse_refine)
         _warm(fn)
         return fn
@@ -113,6 +115,23 @@ def _states(loc, mu, lift_tol, slide_tol, out):
         if not (abs(a) < math.inf and abs(b) < math.inf and abs(c) < math.inf):
             st = -1
         out[i] = st
+
+
+def _one_query(t, pat0, pat1, f, y, one_dir, one_pat, one_y, one_f):
+    """The Newton kernel's arrays for one direction ``t`` [rad] with two alternatives: contact
+    states ``pat0`` and ``pat1`` (k,), both seeded by the forces ``f`` (k, 3) and multipliers
+    ``y`` (4,)."""
+    one_dir[0, 0] = math.cos(t)
+    one_dir[0, 1] = math.sin(t)
+    for i in range(f.shape[0]):
+        one_pat[0, 0, i] = pat0[i]
+        one_pat[0, 1, i] = pat1[i]
+        for j in range(3):
+            one_f[0, 0, i, j] = f[i, j]
+            one_f[0, 1, i, j] = f[i, j]
+    for r in range(4):
+        one_y[0, 0, r] = y[r]
+        one_y[0, 1, r] = y[r]
 
 
 def _xy_of(loc, psi, out):
@@ -191,6 +210,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
     one_vo = np.empty((1, k, 3))
     one_ok = np.empty(1, dtype=np.bool_)
     pat_tmp = np.empty(k, dtype=np.int64)
+    pat_tmp2 = np.empty(k, dtype=np.int64)
     xy_tmp = np.empty(2)
     n_fail = 0
     seed_gap = fpar[8]
@@ -310,20 +330,9 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                     if _bj(yb, cq, B, mu, target, seed_gap, fb, False):
                         n_q += 1
                         # Newton from the barrier's answer, for the exact optimum (else the barrier's own)
-                        one_dir[0, 0] = math.cos(q_th[q])
-                        one_dir[0, 1] = math.sin(q_th[q])
                         _st(fb, mu, lift_tol, slide_tol, pat_tmp)
-                        for i in range(k):
-                            one_pat[0, 0, i] = pat_tmp[i]
-                        _st(fb, mu, 1e-6, 1e-5, pat_tmp)
-                        for i in range(k):
-                            one_pat[0, 1, i] = pat_tmp[i]
-                            for j in range(3):
-                                one_f[0, 0, i, j] = fb[i, j]
-                                one_f[0, 1, i, j] = fb[i, j]
-                        for r in range(4):
-                            one_y[0, 0, r] = yb[r]
-                            one_y[0, 1, r] = yb[r]
+                        _st(fb, mu, 1e-6, 1e-5, pat_tmp2)
+                        _onej(q_th[q], pat_tmp, pat_tmp2, fb, yb, one_dir, one_pat, one_y, one_f)
                         _nm(one_dir, one_pat, one_y, one_f, B, psi, fz, shift, mu, target, max_iter, res_tol, accept,
                             margin, repairs, step_cap, one_yo, one_vo, one_ok)
                         # (Newton missed: the barrier's own answer, at an interior-point answer's accuracy)
@@ -354,17 +363,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                 done = False
                 for s in range(1, WALK_STEPS + 1):
                     t = (t0 + dt * s / WALK_STEPS) % two_pi
-                    one_dir[0, 0] = math.cos(t)
-                    one_dir[0, 1] = math.sin(t)
-                    for i in range(k):
-                        one_pat[0, 0, i] = pat_tmp[i]
-                        one_pat[0, 1, i] = pat[other, i]
-                        for j in range(3):
-                            one_f[0, 0, i, j] = cur_f[i, j]
-                            one_f[0, 1, i, j] = cur_f[i, j]
-                    for r in range(4):
-                        one_y[0, 0, r] = cur_y[r]
-                        one_y[0, 1, r] = cur_y[r]
+                    _onej(t, pat_tmp, pat[other], cur_f, cur_y, one_dir, one_pat, one_y, one_f)
                     _nm(one_dir, one_pat, one_y, one_f, B, psi, fz, shift, mu, target, max_iter, res_tol, accept,
                         margin, repairs, step_cap, one_yo, one_vo, one_ok)
                     n_q += 1

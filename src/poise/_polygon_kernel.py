@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._hull_kernel import graham_scan
 from ._jit import compile_kernel, load_once
 
 _STATE = {"tried": False, "kernel": None}
@@ -41,35 +42,16 @@ _intj = None
 def _compile():
     def build(numba, cache):
         global _scanj, _starj, _intj
-        _scanj = numba.njit(cache=cache, nogil=True)(_scan)
+        _scanj = numba.njit(cache=cache, nogil=True)(graham_scan)
         _starj = numba.njit(cache=cache, nogil=True)(_star_order)
         _intj = numba.njit(cache=cache, nogil=True)(_intersections)
         fn = numba.njit(cache=cache, nogil=True)(exact_polygons)
         th = 2 * np.pi * np.arange(6) / 6 + 0.1
         d = np.column_stack([np.cos(th), np.sin(th)])
-        fn(np.ascontiguousarray(0.5 * d), d, np.ones(6), 1e-10, 1e-9)
+        fn(np.ascontiguousarray(0.5 * d), np.zeros(2), np.arctan2(d[:, 1], d[:, 0]), d, np.ones(6), 1e-10, 1e-9)
         return fn
 
     return compile_kernel(build)
-
-
-def _scan(px, py, order):
-    """:func:`poise._hull_kernel.graham_scan` (the same loop)."""
-    n = order.shape[0]
-    stack = np.empty(n + 1, dtype=np.int64)
-    top = 0
-    for step in range(n + 1):
-        j = order[step] if step < n else order[0]
-        while top >= 2:
-            a = stack[top - 2]
-            b = stack[top - 1]
-            cr = (px[b] - px[a]) * (py[j] - py[a]) - (py[b] - py[a]) * (px[j] - px[a])
-            if cr > 0:
-                break
-            top -= 1
-        stack[top] = j
-        top += 1
-    return stack[: top - 1].copy()
 
 
 def _star_order(px, py, ang):
@@ -103,13 +85,14 @@ def _intersections(d, h, idx):
     return verts
 
 
-def exact_polygons(xy, d, offsets, min_edge, min_line_angle):
+def exact_polygons(xy, center, ang, d, offsets, min_edge, min_line_angle):
     """Both exact polygons of the fast path (normalized coordinates), or a status other than OK.
 
     Parameters
     ----------
     xy : ndarray, shape (n, 2)
-        The support points.
+        The support points, ``center`` (2,) their mean and ``ang`` (n,) their angles about it
+        (numpy's ``mean`` and ``arctan2``: the same angular order as numpy's hull).
     d : ndarray, shape (n, 2)
         Their unit directions; ``offsets`` (n,) the certified bounds of the lines.
     min_edge, min_line_angle : float
@@ -128,20 +111,15 @@ def exact_polygons(xy, d, offsets, min_edge, min_line_angle):
     interior = np.zeros(2)
     if n < 3:
         return INNER_DEGENERATE, empty_i, empty_i, empty_v, interior
-    # the points about their mean (as convex_hull_sorted; a sequential sum, as numpy's along axis 0)
-    cx = 0.0
-    cy = 0.0
-    for j in range(n):
-        cx += xy[j, 0]
-        cy += xy[j, 1]
-    cx /= n
-    cy /= n
+    # the points about their mean (numpy's, as convex_hull_sorted takes it)
+    cx = center[0]
+    cy = center[1]
     rx = np.empty(n)
     ry = np.empty(n)
     for j in range(n):
         rx[j] = xy[j, 0] - cx
         ry[j] = xy[j, 1] - cy
-    hull = _starj(rx, ry, np.arctan2(ry, rx))
+    hull = _starj(rx, ry, ang)
     m = hull.shape[0]
     if m < 3:
         return INNER_DEGENERATE, hull, empty_i, empty_v, interior
@@ -254,7 +232,10 @@ def outer_and_inner(xy: np.ndarray, dirs: np.ndarray, upper: np.ndarray):
     kern = lazy(_STATE, kernel)
     if kern is not None and len(xy) >= 3:
         xy = np.ascontiguousarray(xy, dtype=float)
-        st, hull_idx, _, verts, interior = kern(xy, np.ascontiguousarray(dirs, dtype=float),
+        center = xy.mean(axis=0)
+        rel = xy - center
+        st, hull_idx, _, verts, interior = kern(xy, center, np.arctan2(rel[:, 1], rel[:, 0]),
+                                                np.ascontiguousarray(dirs, dtype=float),
                                                 np.ascontiguousarray(upper, dtype=float), _polygon.MIN_EDGE,
                                                 _polygon.MIN_LINE_ANGLE)
         if st == OK:

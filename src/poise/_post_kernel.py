@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from ._jit import compile_kernel, load_once
+from ._oracle import _ExactOracle
 
 _STATE = {"tried": False, "kernel": None}
 
@@ -43,6 +44,7 @@ _slackj = None
 _dropj = None
 _mixj = None
 _onbj = None
+_resj = None
 
 
 def kernel():
@@ -52,7 +54,8 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _slackj, _dropj, _mixj, _onbj
+        global _slackj, _dropj, _mixj, _onbj, _resj
+        _resj = numba.njit(cache=cache, nogil=True)(_residual)
         _onbj = numba.njit(cache=cache, nogil=True)(_on_balance)
         _slackj = numba.njit(cache=cache, nogil=True)(_slack)
         _dropj = numba.njit(cache=cache, nogil=True)(_drop_tiny)
@@ -84,16 +87,22 @@ def _warm(fn):
        np.full(k, 2.0), psi, np.zeros(3 * k), 0, V0_UNSET, np.zeros(3 * k), False, np.zeros(3 * k), 1e-3, 1e-8)
 
 
-def _on_balance(w, bal, pinv, target):
-    """``w + pinv (target - bal w)`` in place (one least-norm step onto the balance rows), by loops
+def _residual(w, bal, target, res):
+    """The balance rows' residual ``target - bal w`` (eq. 4a, 4b) into ``res`` (4,), by loops
     (numba's matrix-vector products call BLAS, whose set-up dwarfs these 4 x 3k products)."""
     m, nv = bal.shape
-    res = np.empty(m)
     for i in range(m):
         s = 0.0
         for col in range(nv):
             s += bal[i, col] * w[col]
         res[i] = target[i] - s
+
+
+def _on_balance(w, bal, pinv, target):
+    """``w + pinv (target - bal w)`` in place: one least-norm step onto the balance rows."""
+    m, nv = bal.shape
+    res = np.empty(m)
+    _resj(w, bal, target, res)
     for col in range(nv):
         s = 0.0
         for i in range(m):
@@ -154,11 +163,7 @@ def _drop_tiny(v, phi, every, bal, target, mu, tiny):
         res = np.empty(m)
         g = np.empty(m)
         for _ in range(3):
-            for i in range(m):
-                acc = 0.0
-                for col in range(nv):
-                    acc += bal[i, col] * w[col]
-                res[i] = target[i] - acc
+            _resj(w, bal, target, res)
             for i in range(m):
                 acc = 0.0
                 for j in range(m):
@@ -171,17 +176,11 @@ def _drop_tiny(v, phi, every, bal, target, mu, tiny):
                 for i in range(m):
                     s += g[i] * bal[i, col]
                 w[col] += s
-        worst = 0.0
-        for i in range(m):
-            acc = 0.0
-            for col in range(nv):
-                acc += bal[i, col] * w[col]
-            worst = max(worst, abs(acc - target[i]))
-        good = np.isfinite(w).all() and worst <= 1e-13
+        _resj(w, bal, target, res)
+        good = np.isfinite(w).all() and np.abs(res).max() <= 1e-13
         if good:
             v[r] = w
-            for c in range(k):
-                phi[r, c] = mu[c] * w[3 * c + 2] - math.hypot(w[3 * c], w[3 * c + 1])
+            phi[r] = _slackj(w.reshape(1, nv), mu)[0]
     return v, phi, True
 
 
@@ -341,6 +340,18 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
     return OK, v, xy, upper, v0_code, v0
 
 
+#: The oracle methods the compiled pass stands in for (an oracle whose class has others -- a
+#: subclass, or a test's instrumented method -- is certified by its own methods).
+_STANDS_IN_FOR = ("_post", "_polish", "_drop_tiny", "_mix", "_mean_interior", "_interior_from", "_upper_bound",
+                  "_on_balance")
+_ORIGINALS = {name: _ExactOracle.__dict__[name] for name in _STANDS_IN_FOR}
+
+
+def _own_methods(oracle) -> bool:
+    cls = type(oracle)
+    return all(getattr(cls, name) is fn for name, fn in _ORIGINALS.items())
+
+
 def post_answers(oracle, d, q, x, z):
     """``(v, xy, upper)`` of :meth:`~poise._oracle._ExactOracle._post` for the kernel's answers,
     by the compiled pass where it applies (the oracle's state updated as ``_post`` updates it), else
@@ -350,7 +361,7 @@ def post_answers(oracle, d, q, x, z):
 
     model = oracle.model
     kern = lazy(_STATE, kernel)
-    plain = (kern is not None and model.plain and model.full_rank and oracle.box is None
+    plain = (kern is not None and _own_methods(oracle) and model.plain and model.full_rank and oracle.box is None
              and model.nvar == 3 * model.k and np.isfinite(oracle.force_bound).all())
     if plain:
         v0 = oracle._v0
