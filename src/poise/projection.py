@@ -23,7 +23,7 @@ import warnings
 
 import numpy as np
 
-from . import _polygon
+from . import _polygon, _polygon_kernel
 from ._conic import (
     contact_states,
     label_forces,
@@ -364,9 +364,9 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
             # the cheap measure counts outer vertices that lines further away cut off, so near the
             # target it can stay above it while the certified gap is below (and the other way:
             # an outer polygon pushed out by rounding, an inner one from a point a hair inside)
-            inner = _polygon.convex_hull_sorted(support.xy)
+            # (compiled in the common case: poise._polygon_kernel, else _polygon's functions)
+            inner, outer = _polygon_kernel.outer_and_inner(support.xy, dirs, support.upper)
             a_in = abs(_polygon.area(inner))
-            outer = _polygon.intersect_halfplanes(dirs, support.upper, inner.mean(axis=0))
             gap = (abs(_polygon.area(outer)) - a_in) / a_in
             support.polygons = (len(support.theta), inner, outer)  # reused by _assemble
         if on_progress is not None:
