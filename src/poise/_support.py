@@ -80,6 +80,13 @@ class _Support:
         # theta <= its own, and the old answers move up by the new ones placed before them.
         n_old = len(self.theta)
         order = np.argsort(theta, kind="stable")
+        if n_old == 0:
+            # (the first answers: the merge below is their stable sort)
+            for name in self.fields:
+                old, add = getattr(self, name), new[name]
+                setattr(self, name, np.asarray(add[order], dtype=np.result_type(old, add)))
+            self._raise(np.arange(n))
+            return
         pos = np.searchsorted(self.theta, theta[order], side="right")
         at_new = pos + np.arange(n)
         at_old = np.arange(n_old) + np.searchsorted(pos, np.arange(n_old), side="right")

@@ -598,9 +598,10 @@ def project(
         box = _check_box(box)
     method = "numeric" if cone == "exact" else cone
     labels = (tol_lift, tol_slide)
-    if contacts.is_collinear and not _on_vertical_line(contacts):
+    collinear = contacts.is_collinear  # (an SVD: asked once)
+    if collinear and not _on_vertical_line(contacts):
         return _degenerate_region(contacts, cone, sides, method, tol, labels, box)
-    _warn_rounding_collinear(contacts, tol)
+    _warn_rounding_collinear(contacts, tol, collinear)
     if cone == "exact" and solver == "auto" and _USE_FAST_PATH:
         from ._coarse import fast_region
 
@@ -638,12 +639,13 @@ def project(
 _ROUNDING_ULPS = 64
 
 
-def _warn_rounding_collinear(contacts: Contacts, tol: float) -> None:
+def _warn_rounding_collinear(contacts: Contacts, tol: float, collinear: bool | None = None) -> None:
     """Warn before the work when the contacts lie on a line up to the rounding of their coordinates
     (a collinear stance placed far from the origin): the region is then a sliver as wide as that
-    rounding, and no certificate can resolve it to a relative gap near ``tol``."""
+    rounding, and no certificate can resolve it to a relative gap near ``tol``. (``collinear``:
+    ``contacts.is_collinear`` where the caller has it.)"""
     p = contacts.points
-    if contacts.k < 2 or contacts.is_collinear:
+    if contacts.k < 2 or (contacts.is_collinear if collinear is None else collinear):
         return
     rel = p - p.mean(axis=0)
     _, sv, vt = np.linalg.svd(rel, full_matrices=False)
