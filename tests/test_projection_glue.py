@@ -181,7 +181,7 @@ def test_compiled_post_certifies_as_the_oracle_does(monkeypatch):
     for o, d, q, x, z in cases:
         o_np = copy.copy(o)
         o_np._x_sum = o._x_sum.copy()
-        v_np, xy_np, up_np, _ = o_np._post(d, q, x, z)
+        v_np, xy_np, up_np, _ = o_np._post_numpy(d, q, x, z)
         o_k = copy.copy(o)
         o_k._x_sum = o._x_sum.copy()
         v, xy, up = _post_kernel.post_answers(o_k, d, q, x, z)

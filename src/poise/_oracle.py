@@ -305,7 +305,20 @@ class _ExactOracle:
 
     def _post(self, d, q, x, z):
         """The answered queries' witnesses and bounds: ``(local, xy, upper, forces)`` from the solver
-        answers ``x`` (n, nvar) and duals ``z`` for directions ``d`` (n, 2) with objectives ``q``."""
+        answers ``x`` (n, nvar) and duals ``z`` for directions ``d`` (n, 2) with objectives ``q``.
+
+        By one compiled call where it applies (:mod:`poise._post_kernel`: the plain model, the
+        kernels loaded), else by :meth:`_post_numpy`; the same steps and certificates."""
+        from ._post_kernel import compiled_post
+
+        got = compiled_post(self, d, q, x, z)
+        if got is None:
+            return self._post_numpy(d, q, x, z)
+        v, xy, upper = got
+        return v, xy, upper, (v @ self.model.to_force.T).reshape(-1, self.model.k, 3)
+
+    def _post_numpy(self, d, q, x, z):
+        """:meth:`_post` by the numpy methods: :meth:`_polish`, :meth:`_upper_bound`."""
         model = self.model
         if self._v0 is False and len(x) >= 3:
             self._v0 = self._interior_from(x)

@@ -342,7 +342,7 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
 
 #: The oracle methods the compiled pass stands in for (an oracle whose class has others -- a
 #: subclass, or a test's instrumented method -- is certified by its own methods).
-_STANDS_IN_FOR = ("_post", "_polish", "_drop_tiny", "_mix", "_mean_interior", "_interior_from", "_upper_bound",
+_STANDS_IN_FOR = ("_post_numpy", "_polish", "_drop_tiny", "_mix", "_mean_interior", "_interior_from", "_upper_bound",
                   "_on_balance")
 _ORIGINALS = {name: _ExactOracle.__dict__[name] for name in _STANDS_IN_FOR}
 
@@ -352,36 +352,46 @@ def _own_methods(oracle) -> bool:
     return all(getattr(cls, name) is fn for name, fn in _ORIGINALS.items())
 
 
-def post_answers(oracle, d, q, x, z):
-    """``(v, xy, upper)`` of :meth:`~poise._oracle._ExactOracle._post` for the kernel's answers,
-    by the compiled pass where it applies (the oracle's state updated as ``_post`` updates it), else
-    by ``_post`` itself."""
+def compiled_post(oracle, d, q, x, z):
+    """``(v, xy, upper)`` of :meth:`~poise._oracle._ExactOracle._post` by the compiled pass, the
+    oracle's state updated as ``_post`` updates it; ``None`` where it does not apply (no kernel, a
+    model other than the plain one, an oracle with other methods than its class's own, or a pass
+    the numpy methods must finish), having changed nothing."""
     from ._jit import lazy
     from ._oracle import _TINY_FORCE
 
     model = oracle.model
     kern = lazy(_STATE, kernel)
-    plain = (kern is not None and _own_methods(oracle) and model.plain and model.full_rank and oracle.box is None
-             and model.nvar == 3 * model.k and np.isfinite(oracle.force_bound).all())
-    if plain:
-        v0 = oracle._v0
-        code = V0_UNSET if v0 is False else V0_NONE if v0 is None else V0_SET
-        hint = oracle.interior_hint
-        try:
-            st, v, xy, upper, code, v0_new = kern(
-                np.ascontiguousarray(x), np.ascontiguousarray(q), np.ascontiguousarray(z[:, : oracle.m]),
-                np.ascontiguousarray(d), np.asarray(oracle.shift, dtype=float), model.balance, oracle._bal_pinv,
-                model.target, np.asarray(oracle.contacts.mu, dtype=float), oracle.force_bound, model.psi,
-                oracle._x_sum, int(oracle._x_count), code, np.zeros(model.nvar) if code != V0_SET else v0,
-                hint is not None, np.zeros(model.nvar) if hint is None else hint, float(oracle.polish_shift),
-                _TINY_FORCE)
-        except Exception:  # (a linear-algebra failure in the kernel: the numpy methods decide)
-            st = NEED_NUMPY
-        if st == OK:
-            if code == V0_SET and v0 is False:
-                oracle._v0 = v0_new
-            oracle._x_sum = oracle._x_sum + x.sum(axis=0)
-            oracle._x_count += len(x)
-            return v, xy, upper
-    v, xy, upper, _ = oracle._post(d, q, x, z)
+    if not (kern is not None and len(x) and _own_methods(oracle) and model.plain and model.full_rank
+            and oracle.box is None and model.nvar == 3 * model.k and np.isfinite(oracle.force_bound).all()):
+        return None
+    v0 = oracle._v0
+    code = V0_UNSET if v0 is False else V0_NONE if v0 is None else V0_SET
+    hint = oracle.interior_hint
+    try:
+        st, v, xy, upper, code, v0_new = kern(
+            np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(q, dtype=float),
+            np.ascontiguousarray(z[:, : oracle.m], dtype=float), np.ascontiguousarray(d, dtype=float),
+            np.asarray(oracle.shift, dtype=float), model.balance, oracle._bal_pinv, model.target,
+            np.asarray(oracle.contacts.mu, dtype=float), oracle.force_bound, model.psi, oracle._x_sum,
+            int(oracle._x_count), code, np.zeros(model.nvar) if code != V0_SET else v0, hint is not None,
+            np.zeros(model.nvar) if hint is None else hint, float(oracle.polish_shift), _TINY_FORCE)
+    except Exception:  # (a linear-algebra failure in the kernel: the numpy methods decide)
+        return None
+    if st != OK:
+        return None
+    if code == V0_SET and v0 is False:
+        oracle._v0 = v0_new
+    oracle._x_sum = oracle._x_sum + x.sum(axis=0)
+    oracle._x_count += len(x)
+    return v, xy, upper
+
+
+def post_answers(oracle, d, q, x, z):
+    """``(v, xy, upper)`` of :meth:`~poise._oracle._ExactOracle._post` for the fast path's answers
+    (the world forces are not needed there)."""
+    got = compiled_post(oracle, d, q, x, z)
+    if got is not None:
+        return got
+    v, xy, upper, _ = oracle._post_numpy(d, q, x, z)
     return v, xy, upper
