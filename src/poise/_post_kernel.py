@@ -45,6 +45,7 @@ _dropj = None
 _mixj = None
 _onbj = None
 _resj = None
+_invj = None
 
 
 def kernel():
@@ -54,7 +55,8 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _slackj, _dropj, _mixj, _onbj, _resj
+        global _slackj, _dropj, _mixj, _onbj, _resj, _invj
+        _invj = numba.njit(cache=cache, nogil=True)(_inverse)
         _resj = numba.njit(cache=cache, nogil=True)(_residual)
         _onbj = numba.njit(cache=cache, nogil=True)(_on_balance)
         _slackj = numba.njit(cache=cache, nogil=True)(_slack)
@@ -129,6 +131,11 @@ def _drop_tiny(v, phi, every, bal, target, mu, tiny):
     m = bal.shape[0]
     v = v.copy()
     phi = phi.copy()
+    # (the Gram matrix's inverse depends on the dropped contacts only: kept while they repeat)
+    last = np.zeros(k, dtype=np.bool_)
+    have = False
+    ginv = np.empty((m, m))
+    gram = np.empty((m, m))
     for r in range(n):
         drop = np.zeros(k, dtype=np.bool_)
         hit = False
@@ -141,19 +148,25 @@ def _drop_tiny(v, phi, every, bal, target, mu, tiny):
         if not hit:
             continue
         # least-norm correction in the kept columns: delta = W B^T (B W B^T)^-1 res
-        gram = np.zeros((m, m))
+        same = have
         for c in range(k):
-            if drop[c]:
-                continue
-            for i in range(m):
-                for j in range(m):
-                    s = 0.0
-                    for e in range(3):
-                        s += bal[i, 3 * c + e] * bal[j, 3 * c + e]
-                    gram[i, j] += s
-        if abs(np.linalg.det(gram)) <= 1e-300:
-            return v, phi, False
-        ginv = np.linalg.inv(gram)
+            if drop[c] != last[c]:
+                same = False
+        if not same:
+            gram[:, :] = 0.0
+            for c in range(k):
+                if drop[c]:
+                    continue
+                for i in range(m):
+                    for j in range(m):
+                        s = 0.0
+                        for e in range(3):
+                            s += bal[i, 3 * c + e] * bal[j, 3 * c + e]
+                        gram[i, j] += s
+            if not _invj(gram, ginv):
+                return v, phi, False
+            last[:] = drop
+            have = True
         w = v[r].copy()
         for c in range(k):
             if drop[c]:
@@ -182,6 +195,39 @@ def _drop_tiny(v, phi, every, bal, target, mu, tiny):
             v[r] = w
             phi[r] = _slackj(w.reshape(1, nv), mu)[0]
     return v, phi, True
+
+
+def _inverse(a, out):
+    """The inverse of the small matrix ``a`` (m, m) into ``out`` by Gauss-Jordan elimination with
+    partial pivoting (no LAPACK set-up); False where a pivot is exactly zero (singular), as
+    ``numpy.linalg.inv`` raises."""
+    m = a.shape[0]
+    w = a.copy()
+    for i in range(m):
+        for j in range(m):
+            out[i, j] = 1.0 if i == j else 0.0
+    for col in range(m):
+        piv = col
+        for r in range(col + 1, m):
+            if abs(w[r, col]) > abs(w[piv, col]):
+                piv = r
+        if w[piv, col] == 0.0:
+            return False
+        if piv != col:
+            for j in range(m):
+                w[col, j], w[piv, j] = w[piv, j], w[col, j]
+                out[col, j], out[piv, j] = out[piv, j], out[col, j]
+        inv_p = 1.0 / w[col, col]
+        for j in range(m):
+            w[col, j] *= inv_p
+            out[col, j] *= inv_p
+        for r in range(m):
+            if r != col and w[r, col] != 0.0:
+                f = w[r, col]
+                for j in range(m):
+                    w[r, j] -= f * w[col, j]
+                    out[r, j] -= f * out[col, j]
+    return True
 
 
 def _mix(v, phi, v0, mu):
