@@ -203,7 +203,7 @@ def test_compiled_post_certifies_as_the_oracle_does(monkeypatch):
 
 
 @needs_post_kernel
-def test_compiled_post_leaves_the_friction_reserve_program_to_numpy(monkeypatch):
+def test_compiled_post_asks_the_friction_reserve_program_where_numpy_would(monkeypatch):
     cases = _captured_posts(monkeypatch, ks=(6,), n=2)
     o, d, q, x, z = cases[0]
     model = o.model
@@ -213,13 +213,20 @@ def test_compiled_post_leaves_the_friction_reserve_program_to_numpy(monkeypatch)
     st = kern(x, q, np.ascontiguousarray(z[:, : o.m]), d, np.asarray(o.shift, float), model.balance, o._bal_pinv,
               model.target, o.contacts.mu, o.force_bound, model.psi, o._x_sum, int(o._x_count), _post_kernel.V0_UNSET,
               np.zeros(model.nvar), False, np.zeros(model.nvar), 0.0, 1e-8)[0]
-    assert st == _post_kernel.NEED_NUMPY
+    assert st == _post_kernel.NEED_RESERVE
     o_k = copy.copy(o)
     o_k._x_sum = o._x_sum.copy()
     o_k._v0 = False
     o_k.polish_shift = 0.0
     o_k.interior_hint = None
+    o_np = copy.copy(o_k)
+    o_np._x_sum = o._x_sum.copy()
     v, xy, up = _post_kernel.post_answers(o_k, d, q, x, z)
-    # (the numpy methods ran: the friction-reserve program's interior point, the row repaired)
-    assert o_k._v0 is not False
+    # the friction-reserve program's interior point (solved once, kept by the oracle), every row
+    # repaired with it, as the numpy methods do
+    assert o_k._v0 is not False and o_k._v0 is not None
     assert model.slack(v).min() >= -1e-15
+    assert np.abs(v @ model.balance.T - model.target).max() <= 1e-12
+    v_np, xy_np, up_np, _ = o_np._post_numpy(d, q, x, z)
+    assert np.abs(xy - xy_np).max() <= 1e-12
+    assert np.abs(up - up_np).max() <= 1e-12

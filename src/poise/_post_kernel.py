@@ -16,8 +16,10 @@ force limits, no box, independent balance rows, a finite a-priori force bound), 
   violation charged with the force bound), and each line raised to its own point.
 
 Where the numpy methods would go on to the friction-reserve program (a conic solve: no cheap
-interior point within the budget), or a kept contacts' Gram matrix is singular, it returns
-:data:`NEED_NUMPY`, having changed nothing, and the caller runs the oracle's own ``_post``. The
+interior point within the budget), it returns :data:`NEED_RESERVE`, having changed nothing: the
+caller solves it (``_ExactOracle._interior``, as ``_polish`` would) and calls again with its
+answer. Where a kept contacts' Gram matrix is singular, it returns :data:`NEED_NUMPY` and the
+caller runs the numpy methods (``_ExactOracle._post_numpy``). The
 sums are written out (no BLAS): the answers agree with numpy's to rounding, and carry the same
 certificates (witness forces on the balance rows and in their cones, certified bounds).
 ``POISE_NUMBA=0`` (see :mod:`poise._jit`) keeps numpy.
@@ -34,8 +36,9 @@ from ._oracle import _ExactOracle
 
 _STATE = {"tried": False, "kernel": None}
 
-#: :func:`post`'s status: the answers are certified; or the caller runs the numpy methods.
-OK, NEED_NUMPY = 0, 1
+#: :func:`post`'s status: the answers are certified; the caller runs the numpy methods; the
+#: caller solves the friction-reserve program (``_ExactOracle._interior``) and calls again with it.
+OK, NEED_NUMPY, NEED_RESERVE = 0, 1, 2
 #: The oracle's ``_v0`` as a code: not computed yet (``False``), none (``None``), a force set.
 V0_UNSET, V0_NONE, V0_SET = 0, 1, 2
 
@@ -352,8 +355,8 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
                         mixed_ok = True
                         break
             if not mixed_ok:
-                # (the friction-reserve program: a conic solve, by the numpy methods)
-                return NEED_NUMPY, v, np.zeros((n, 2)), np.zeros(n), v0_code, v0
+                # (the friction-reserve program: a conic solve, by the caller)
+                return NEED_RESERVE, v, np.zeros((n, 2)), np.zeros(n), v0_code, v0
         elif v0_code == V0_SET:
             v = _mixj(v, phi, v0, mu)
         # (V0_NONE: the region has no interior point; the rows stay as they are, as in numpy)
@@ -388,7 +391,7 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
 
 #: The oracle methods the compiled pass stands in for (an oracle whose class has others -- a
 #: subclass, or a test's instrumented method -- is certified by its own methods).
-_STANDS_IN_FOR = ("_post_numpy", "_polish", "_drop_tiny", "_mix", "_mean_interior", "_interior_from", "_upper_bound",
+_STANDS_IN_FOR = ("_post_numpy", "_polish", "_interior", "_drop_tiny", "_mix", "_mean_interior", "_interior_from", "_upper_bound",
                   "_on_balance")
 _ORIGINALS = {name: _ExactOracle.__dict__[name] for name in _STANDS_IN_FOR}
 
@@ -412,21 +415,28 @@ def compiled_post(oracle, d, q, x, z):
             and oracle.box is None and model.nvar == 3 * model.k and np.isfinite(oracle.force_bound).all()):
         return None
     v0 = oracle._v0
-    code = V0_UNSET if v0 is False else V0_NONE if v0 is None else V0_SET
     hint = oracle.interior_hint
+    arrays = (np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(q, dtype=float),
+              np.ascontiguousarray(z[:, : oracle.m], dtype=float), np.ascontiguousarray(d, dtype=float),
+              np.asarray(oracle.shift, dtype=float), model.balance, oracle._bal_pinv, model.target,
+              np.asarray(oracle.contacts.mu, dtype=float), oracle.force_bound, model.psi, oracle._x_sum,
+              int(oracle._x_count))
+    rest = (hint is not None, np.zeros(model.nvar) if hint is None else hint, float(oracle.polish_shift),
+            _TINY_FORCE)
+    code = V0_UNSET if v0 is False else V0_NONE if v0 is None else V0_SET
     try:
-        st, v, xy, upper, code, v0_new = kern(
-            np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(q, dtype=float),
-            np.ascontiguousarray(z[:, : oracle.m], dtype=float), np.ascontiguousarray(d, dtype=float),
-            np.asarray(oracle.shift, dtype=float), model.balance, oracle._bal_pinv, model.target,
-            np.asarray(oracle.contacts.mu, dtype=float), oracle.force_bound, model.psi, oracle._x_sum,
-            int(oracle._x_count), code, np.zeros(model.nvar) if code != V0_SET else v0, hint is not None,
-            np.zeros(model.nvar) if hint is None else hint, float(oracle.polish_shift), _TINY_FORCE)
+        st, v, xy, upper, code, v0_new = kern(*arrays, code, np.zeros(model.nvar) if code != V0_SET else v0, *rest)
+        if st == NEED_RESERVE:
+            # as _polish: the friction-reserve program's force set (one conic solve, kept by the
+            # oracle), then the same pass mixing with it (its first steps found nothing cheaper)
+            v0 = oracle._interior()
+            code = V0_NONE if v0 is None else V0_SET
+            st, v, xy, upper, code, v0_new = kern(*arrays, code, np.zeros(model.nvar) if v0 is None else v0, *rest)
     except Exception:  # (a linear-algebra failure in the kernel: the numpy methods decide)
         return None
     if st != OK:
         return None
-    if code == V0_SET and v0 is False:
+    if code == V0_SET and oracle._v0 is False:
         oracle._v0 = v0_new
     oracle._x_sum = oracle._x_sum + x.sum(axis=0)
     oracle._x_count += len(x)
