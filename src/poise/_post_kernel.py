@@ -1,6 +1,8 @@
-"""Compiled kernel of the fast path's certification pass (optional: needs numba, ``pip install
-"poise[fast]"``): :meth:`poise._oracle._ExactOracle._post` for the plain model (point contacts, no
-force limits, no box, independent balance rows, a finite a-priori force bound), in one call.
+"""Compiled kernel of the certification pass of support answers (optional: needs numba, ``pip
+install "poise[fast]"``): :meth:`poise._oracle._ExactOracle._post` for the plain model (point
+contacts, no force limits, no box, independent balance rows, a finite a-priori force bound), in
+one call -- the fast path's answers (:mod:`poise._coarse`) and every batch of
+:meth:`~poise._oracle._ExactOracle.query_many` alike.
 
 :func:`post` runs the same steps as the oracle's numpy methods, row by row:
 
