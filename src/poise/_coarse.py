@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from . import _coarse_kernel, _newton, _polygon
+from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel
 from ._conic import contact_states
 from ._jit import lazy
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
@@ -85,7 +85,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     -------
     Region or None
     """
-    from .projection import _assemble, _empty, _precision_floor
+    from .projection import _empty, _precision_floor
 
     if tol < FAST_TOL_MIN:
         return None
@@ -95,7 +95,8 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     oracle, support = got
     if support is None:
         return _empty(contacts, "numeric", oracle.n_solves, tol)
-    inner = _polygon.convex_hull_sorted(support.xy)
+    # the exact polygons (compiled in the common case: poise._polygon_kernel)
+    inner, outer = _polygon_kernel.outer_and_inner(support.xy, support.dirs, support.upper)
     a_in = abs(_polygon.area(inner))
     if not a_in > 0:
         _count("no-area")
@@ -104,18 +105,62 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     if floor > 0.1 * tol:
         _count("floor")
         return None
-    outer = _polygon.intersect_halfplanes(support.dirs, support.upper, inner.mean(axis=0))
     gap = (abs(_polygon.area(outer)) - a_in) / a_in
     if not gap <= tol:
         _count("gap")
         return None
     support.polygons = (len(support.theta), inner, outer)
     support.floor = floor
+    region = _assemble_trusted(contacts, support, oracle.norm, inner, outer, oracle.n_solves, tol, labels,
+                               oracle.certified)
+    if region is None:
+        _count("not-finite")
+        return None
     if on_progress is not None:
         on_progress(oracle.n_solves, gap)
     _count("fast")
-    return _assemble(contacts, support, oracle.norm, "bounded", True, "numeric", oracle.n_solves, tol, labels,
-                     certified=oracle.certified, max_solves=max_solves)
+    return region
+
+
+def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, tol: float, labels, certified: bool):
+    """The bounded, converged region of the fast path, built as :func:`poise.projection._assemble`
+    builds it (the same polygons, support points and labels) but with the trusted constructors
+    (:meth:`Region._trusted`, :meth:`SupportPoints._trusted`): every array is made here, read-only
+    and of its own memory, so the constructor's checks and copies are skipped. Where the labels are
+    the refinement's own (:data:`~poise._oracle.LABEL_TOL_LIFT`, ``..._SLIDE``), the states are the
+    ones :class:`~poise._support._Support` read off the same local forces."""
+    from .region import Region, SupportPoints
+
+    xy = support.xy
+    # (as projection._support_points: one support point per distinct position)
+    step = xy - _polygon.roll1(xy, 1)
+    keep = np.sqrt(step[:, 0] ** 2 + step[:, 1] ** 2) > 1e-9
+    if not keep.any():
+        keep[0] = True
+    idx = np.flatnonzero(keep)
+    local = support.local[idx]
+    forces = support.forces_at(idx)
+    if not np.isfinite(local).all():
+        return None
+    if labels[0] == LABEL_TOL_LIFT and labels[1] == LABEL_TOL_SLIDE:
+        state = support.pattern[idx].astype(np.int8)
+    else:
+        state = contact_states(local.reshape(len(idx), contacts.k, 3), contacts.mu, tol_lift=labels[0],
+                               tol_slide=labels[1]).astype(np.int8)
+    dirs = support.dirs[idx]
+    upper = dirs @ norm.center[:2] + norm.length * support.upper[idx]
+    pts = norm.xy_to_world(xy[idx])
+    # vertices a hair apart (normalized 1e-12) are one vertex (outer: only where they coincide)
+    inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
+    outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
+    arrays = (pts, dirs, upper, forces, state, inner, outer)
+    for a in arrays:
+        a.setflags(write=False)
+    if not (np.isfinite(inner).all() and np.isfinite(outer).all() and np.isfinite(forces).all()):
+        return None
+    verts = SupportPoints._trusted(pts, dirs, upper, forces, state)
+    return Region._trusted("bounded", inner, outer, contacts, vertices=verts, pieces=None, method="numeric",
+                           tol=tol, n_solves=n_solves, converged=True, certified=certified)
 
 
 def fast_start(contacts, tol: float, max_solves: int):
@@ -238,8 +283,10 @@ def _refine(contacts, tol: float, max_solves: int):
         if model.slack(cand).min() > 0:
             oracle.interior_hint = cand
     if len(mine):
-        v, p_xy, p_up, p_f = oracle._post(d, q_all, x, z)
-        support.add(th[mine], _Batch(["optimal"] * len(mine), p_xy, p_up, p_f, ys[mine].copy(), v[:, : 3 * k]), 0)
+        # (compiled where it applies: poise._post_kernel; the world forces are not stored, the
+        # support computes them from the local ones)
+        v, p_xy, p_up = _post_kernel.post_answers(oracle, d, q_all, x, z)
+        support.add(th[mine], _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0)
     return oracle, support
 
 
