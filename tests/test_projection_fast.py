@@ -180,6 +180,30 @@ def test_unbounded_and_empty_stances_fall_back(monkeypatch):
         assert fast is None
 
 
+@needs_kernel
+def test_an_empty_stance_is_decided_by_one_solve(monkeypatch):
+    """The force set does not depend on the direction: the fast path's first interior-point query
+    that finds no balancing forces decides an empty region, as the existing route's 8 do."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import fuzz
+
+    rng = np.random.default_rng(20261218)
+    seen = 0
+    while seen < 6:
+        kind, p, n, mu = fuzz.random_stance(rng)
+        if kind != "empty":
+            continue
+        _fast, got, old = _both(poise.Contacts(p, n, mu), 1e-2, monkeypatch)
+        assert got.status == old.status
+        assert got.n_solves <= old.n_solves
+        if old.status == "empty" and len(n) >= 3:  # (two contacts are on a line: not the fast path's)
+            seen += 1
+            assert got.n_solves == 1 < old.n_solves
+
+
 def test_numpy_only_route_takes_the_existing_path(tmp_path):
     """POISE_NUMBA=0: no compiled kernel, so the fast path is never tried; the region is certified."""
     code = (

@@ -245,7 +245,16 @@ def _refine(contacts, tol: float, max_solves: int):
         if n + n_fail > cap:
             _count("full")
             return None
-        got = _ask_clarabel(oracle, extra, fail[:n_fail].copy())
+        ask = fail[:n_fail].copy()
+        if n == 0 and len(ask) > 1:
+            # no answer yet: the force set does not depend on the direction, so one infeasible
+            # query decides an empty region (an empty stance's 8 open directions cost 8 solves)
+            got = _ask_clarabel(oracle, extra, ask[:1])
+            if got == "ok":
+                got = _ask_clarabel(oracle, extra, ask[1:])
+                got = "other" if got == "infeasible" else got  # feasible in one direction only: not ours
+        else:
+            got = _ask_clarabel(oracle, extra, ask)
         if got == "infeasible" and n == 0:
             # no answer yet and the interior-point solver finds no balancing forces in any of the
             # directions: the existing route's verdict on the same queries (an empty region)
