@@ -215,17 +215,19 @@ def _warm_linear(linear):
 def _compile_levels(jit):
     """The functions of :mod:`._kernels_levels` compiled by ``jit``: its helpers first, rebound in
     that module (so that the functions calling them are typed against the compiled ones), then
-    ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded)``."""
+    ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess,
+    split_merge)``."""
     lv = _kernels_levels
     for name, fn in lv.PY_HELPERS.items():
         setattr(lv, name, jit(fn))
     return (jit(lv._coarse_guess), jit(lv._to_dense), jit(lv._assemble_arc), jit(lv._merge_arc),
-            lv._to_dense_graded)  # (a helper of _to_dense: compiled above)
+            lv._to_dense_graded, lv._coarse_counts,  # (helpers of _to_dense: compiled above)
+            jit(lv._split_guess), jit(lv._split_merge))
 
 
 def _warm_levels(levels):
     """Compile :func:`_compile_levels`' functions for the argument types the arc tracer passes."""
-    coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded = levels
+    coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess, split_merge = levels
     T, Y, D = np.array([0.0, 0.5]), np.ones((2, 4)), np.ones((2, 4))
     XY, F = np.array([[0.0, 0.0], [0.1, 0.0]]), np.ones((2, 3, 3))
     tc, yc = np.empty(2), np.empty((2, 4))
@@ -234,6 +236,13 @@ def _warm_levels(levels):
     X = np.eye(3)
     to_dense(X, T, Y, XY, D, tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2], 1e-3, 100)
     to_dense_graded(X, T, Y, XY, D, tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2], 1e-3, 100, 1.05, True)
+    coarse_counts(X, T, XY, tc, np.ones((3, 2)), u[0], u[1], u[2], 1e-3, 100, 1.05, np.empty(3),
+                  np.empty(3, dtype=np.int64))
+    tn, gs = np.empty(3), np.empty((3, 4))
+    split_guess(T, Y, D, tc, yc, np.ones((2, 4)), np.zeros(1, dtype=np.int64), 4, tn, gs)
+    ok = np.ones(3, dtype=np.bool_)
+    split_merge(tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2], tn, gs, gs, np.ones((3, 3)), u[0][:, :1].repeat(3, 1),
+                u[0][:, :1].repeat(3, 1), u[0][:, :1].repeat(3, 1), ok)
     assemble_arc(X, T, Y, XY, F, D, tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2])
     merge_arc(X, T, Y, XY, F, D, np.zeros(2, dtype=np.int64), np.array([0.1, 0.2]), yc, np.ones((2, 4)),
               np.ones((3, 2)), u[0], u[1], u[2])
@@ -332,7 +341,9 @@ def empty_kernel():
 
 
 def levels_kernel():
-    """The compiled ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded)`` of :mod:`._kernels_levels`, or
+    """The compiled ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts,
+    split_guess, split_merge)`` of
+    :mod:`._kernels_levels`, or
     ``None`` (whenever :func:`active` is ``None``)."""
     return _LEVELS if _STATE["kernel"] is not None else None
 

@@ -10,6 +10,7 @@ much as the Newton steps themselves. The functions here do the same arithmetic i
 - :func:`_to_dense_graded`: from the converged coarse nodes to the dense level's normals, guesses,
   slopes, intervals and links (:func:`_sss_sag`, the counts of ``_sss_trace._counts``, the densities
   of :func:`_node_density`, :func:`_sss_dense_graded`; :func:`_to_dense` evenly spaced);
+- :func:`_coarse_counts`: the coarse intervals' sags and dense counts alone (where to split);
 - :func:`_assemble_arc`: the arc's normals, states, CoMs, forces and slopes, both ends included;
 - :func:`_merge_arc`: a further refinement level (``_sss_trace._refine_levels``) merged into the arc
   in one pass instead of concatenating, sorting and gathering every array.
@@ -157,6 +158,84 @@ def _coarse_guess(T, Y, D, m, tc, yc):
             yc[j, c] = ((c3 * s + c2) * s + hd0) * s + y0
 
 
+def _split_guess(T, Y, D, tc, yc, dc, idx, k, tn, guess):
+    """New coarse nodes in the intervals ``idx`` of the coarse level ``tc`` (m - 1,) with the arc's
+    ends ``T`` (2,) (states ``Y, yc``, slopes ``D, dc``): ``k - 1`` evenly spaced normals per interval
+    into ``tn`` ((k - 1) len(idx),) and their Hermite guesses into ``guess`` (``_sss_trace.
+    _split_uneven``'s numpy arithmetic: ``_hermite`` of the interval's ends)."""
+    mc = tc.shape[0]
+    o = 0
+    for r in range(idx.shape[0]):
+        q = idx[r]
+        t0 = T[0] if q == 0 else tc[q - 1]
+        t1 = T[1] if q == mc else tc[q]
+        h = t1 - t0
+        for j in range(1, k):
+            s = j / k
+            tn[o] = t0 + s * h
+            for c in range(4):
+                y0 = Y[0, c] if q == 0 else yc[q - 1, c]
+                y1 = Y[1, c] if q == mc else yc[q, c]
+                d0 = D[0, c] if q == 0 else dc[q - 1, c]
+                d1 = D[1, c] if q == mc else dc[q, c]
+                dy = y1 - y0
+                hd0 = h * d0
+                hd1 = h * d1
+                c2 = 3 * dy - 2 * hd0 - hd1
+                c3 = hd0 + hd1 - 2 * dy
+                guess[o, c] = ((c3 * s + c2) * s + hd0) * s + y0
+            o += 1
+
+
+def _split_merge(tc, yc, dc, lam, ux, uy, uz, tn, yn, dn, lamn, uxn, uyn, uzn, ok):
+    """The coarse level ``tc, yc, dc, lam, u`` (m - 1 nodes) with the new nodes ``tn`` (n,) (sorted,
+    none equal to a node) whose ``ok`` is set merged in order: ``(tc, yc, dc, lam, ux, uy, uz)`` of
+    the merged level (``_sss_trace._split_uneven``'s numpy stable sort of the concatenation)."""
+    mc = tc.shape[0]
+    n = tn.shape[0]
+    nk = 0
+    for p in range(n):
+        if ok[p]:
+            nk += 1
+    mo = mc + nk
+    to = np.empty(mo)
+    yo = np.empty((mo, 4))
+    do = np.empty((mo, 4))
+    lo = np.empty((3, mo))
+    uxo = np.empty((3, mo))
+    uyo = np.empty((3, mo))
+    uzo = np.empty((3, mo))
+    i = 0
+    p = 0
+    for o in range(mo):
+        while p < n and not ok[p]:
+            p += 1
+        new = p < n and (i >= mc or tn[p] < tc[i])
+        if new:
+            to[o] = tn[p]
+            for c in range(4):
+                yo[o, c] = yn[p, c]
+                do[o, c] = dn[p, c]
+            for kk in range(3):
+                lo[kk, o] = lamn[kk, p]
+                uxo[kk, o] = uxn[kk, p]
+                uyo[kk, o] = uyn[kk, p]
+                uzo[kk, o] = uzn[kk, p]
+            p += 1
+        else:
+            to[o] = tc[i]
+            for c in range(4):
+                yo[o, c] = yc[i, c]
+                do[o, c] = dc[i, c]
+            for kk in range(3):
+                lo[kk, o] = lam[kk, i]
+                uxo[kk, o] = ux[kk, i]
+                uyo[kk, o] = uy[kk, i]
+                uzo[kk, o] = uz[kk, i]
+            i += 1
+    return to, yo, do, lo, uxo, uyo, uzo
+
+
 def _com(X, lam, ux, uy, uz, p):
     """Eq. 5 for the forces ``lam_k u_k`` of point ``p``: CoM ``(x, y) = (-tau_y, tau_x)``."""
     cx = 0.0
@@ -168,6 +247,38 @@ def _com(X, lam, ux, uy, uz, p):
         cx += X[k, 0] * fz - X[k, 2] * fx
         cy += X[k, 1] * fz - X[k, 2] * fy
     return cx, cy
+
+
+def _coarse_counts(X, T, XY, tc, lam, ux, uy, uz, tol_abs, max_points, margin, sag, nsub):
+    """The first half of :func:`_to_dense_graded`: the sags of the coarse intervals (the nodes
+    ``tc`` (m - 1,) with CoMs by eq. 5 from their forces ``lam u``, between the arc's ends ``T, XY``)
+    into ``sag`` (m,) and their dense counts ``ceil(margin sqrt(sag / tol_abs))`` (at least 1, at
+    most ``max_points``; ``poise.boundary._sss_trace._counts``) into ``nsub`` (m,); returns their
+    sum. ``_sss_trace._two_levels_compiled`` calls it alone to decide where the coarse level needs
+    more nodes (``_sss_trace._uneven``) before the dense level is placed."""
+    mc = tc.shape[0]
+    Tn = np.empty(mc + 2)
+    XYn = np.empty((mc + 2, 2))
+    Tn[0] = T[0]
+    Tn[mc + 1] = T[1]
+    XYn[0, 0], XYn[0, 1] = XY[0, 0], XY[0, 1]
+    XYn[mc + 1, 0], XYn[mc + 1, 1] = XY[1, 0], XY[1, 1]
+    for p in range(mc):
+        Tn[p + 1] = tc[p]
+        XYn[p + 1, 0], XYn[p + 1, 1] = _com(X, lam, ux, uy, uz, p)
+    _sss_sag(XYn, Tn, sag)
+    total = 0
+    hi = float(max_points)
+    for q in range(mc + 1):
+        s = sag[q]
+        if s < 0.0:
+            s = 0.0
+        want = math.sqrt(s / tol_abs) * margin  # (nan and inf: as many as allowed)
+        w = math.ceil(want) if math.isfinite(want) else hi
+        w = min(max(w, 1.0), hi)
+        nsub[q] = int(w)
+        total += nsub[q]
+    return total
 
 
 def _to_dense(X, T, Y, XY, D, tc, yc, dc, lam, ux, uy, uz, tol_abs, max_points):
@@ -189,7 +300,6 @@ def _to_dense_graded(X, T, Y, XY, D, tc, yc, dc, lam, ux, uy, uz, tol_abs, max_p
     Tn = np.empty(mc + 2)
     Yn = np.empty((mc + 2, 4))
     Dn = np.empty((mc + 2, 4))
-    XYn = np.empty((mc + 2, 2))
     Tn[0] = T[0]
     Tn[mc + 1] = T[1]
     for c in range(4):
@@ -197,28 +307,14 @@ def _to_dense_graded(X, T, Y, XY, D, tc, yc, dc, lam, ux, uy, uz, tol_abs, max_p
         Yn[mc + 1, c] = Y[1, c]
         Dn[0, c] = D[0, c]
         Dn[mc + 1, c] = D[1, c]
-    XYn[0, 0], XYn[0, 1] = XY[0, 0], XY[0, 1]
-    XYn[mc + 1, 0], XYn[mc + 1, 1] = XY[1, 0], XY[1, 1]
     for p in range(mc):
         Tn[p + 1] = tc[p]
         for c in range(4):
             Yn[p + 1, c] = yc[p, c]
             Dn[p + 1, c] = dc[p, c]
-        XYn[p + 1, 0], XYn[p + 1, 1] = _com(X, lam, ux, uy, uz, p)
     sag = np.empty(mc + 1)
-    _sss_sag(XYn, Tn, sag)
     nsub = np.empty(mc + 1, dtype=np.int64)
-    total = 0
-    hi = float(max_points)
-    for q in range(mc + 1):
-        s = sag[q]
-        if s < 0.0:
-            s = 0.0
-        want = math.sqrt(s / tol_abs) * margin  # (nan and inf: as many as allowed)
-        w = math.ceil(want) if math.isfinite(want) else hi
-        w = min(max(w, 1.0), hi)
-        nsub[q] = int(w)
-        total += nsub[q]
+    total = _coarse_counts(X, T, XY, tc, lam, ux, uy, uz, tol_abs, max_points, margin, sag, nsub)
     if total > max_points:
         e4 = np.empty((0, 4))
         ei = np.empty(0, dtype=np.int64)
@@ -324,4 +420,4 @@ def _merge_arc(X, T, Y, XY, FF, D, at, tn, yn, dn, lam, ux, uy, uz):
 #: in this module to their compiled versions before it compiles the callers).
 PY_HELPERS = {"_sss_sag": _sss_sag, "_graded_frac": _graded_frac, "_sss_dense_graded": _sss_dense_graded,
               "_sss_dense_nodes": _sss_dense_nodes, "_node_density": _node_density, "_com": _com,
-              "_to_dense_graded": _to_dense_graded}
+              "_coarse_counts": _coarse_counts, "_to_dense_graded": _to_dense_graded}

@@ -448,12 +448,18 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
         if filled is None:
             return None
         yc, lam, uc, dc = filled
-    xc, _ = _forces_xy(geom, lam, uc)
-    Tn = np.concatenate([T[:1], tc, T[1:]])
-    Yn = np.concatenate([Y[:1], yc, Y[1:]])
-    Dn = np.concatenate([D[:1], dc, D[1:]])
-    sagq = _sag_all(np.concatenate([XY[:1], xc, XY[1:]]), Tn)
-    nsub = _counts(sagq, tol_abs, 1, max_points, _DENSE_MARGIN)
+    for _round in range(_SPLIT_ROUNDS + 1):
+        xc, _ = _forces_xy(geom, lam, uc)
+        Tn = np.concatenate([T[:1], tc, T[1:]])
+        Yn = np.concatenate([Y[:1], yc, Y[1:]])
+        Dn = np.concatenate([D[:1], dc, D[1:]])
+        sagq = _sag_all(np.concatenate([XY[:1], xc, XY[1:]]), Tn)
+        nsub = _counts(sagq, tol_abs, 1, max_points, _DENSE_MARGIN)
+        idx = _uneven(nsub) if _round < _SPLIT_ROUNDS else None
+        split = None if idx is None else _split_uneven(geom, Tn, Yn, Dn, idx, tc, yc, lam, uc, dc)
+        if split is None:
+            break
+        tc, yc, lam, uc, dc = split
     total = int(nsub.sum())
     if total > max_points:
         raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
@@ -489,7 +495,7 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
     Newton batches in three compiled passes (:mod:`._kernels_levels`) instead of numpy calls; the
     fallbacks (coarse nodes that do not converge, dense points that need more than the plain
     steps, forces to polish) are the numpy route's."""
-    coarse_guess, _, assemble_arc, _, to_dense = lv
+    coarse_guess, _, assemble_arc, _, to_dense, counts, split_guess, split_merge = lv
     X = geom.X
     T = np.ascontiguousarray(T, dtype=float)
     Y = np.ascontiguousarray(Y, dtype=float)
@@ -506,6 +512,22 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
         yc, lam, uc, dc = filled
         yc, dc, lam = np.ascontiguousarray(yc), np.ascontiguousarray(dc), np.ascontiguousarray(lam)
         uc = tuple(np.ascontiguousarray(a_) for a_ in uc)
+    for _round in range(_SPLIT_ROUNDS):
+        # (the counts alone first: where they jump the coarse level gets more nodes, see _uneven)
+        nsub = np.empty(len(tc) + 1, dtype=np.int64)
+        counts(X, T, XY, tc, lam, *uc, tol_abs, max_points, _DENSE_MARGIN, np.empty(len(tc) + 1), nsub)
+        idx = _uneven(nsub)
+        if idx is None:
+            break
+        # (_split_uneven's numpy steps in two compiled passes)
+        _count("coarse_split")
+        tn, gs = np.empty(len(idx) * (_SPLIT - 1)), np.empty((len(idx) * (_SPLIT - 1), 4))
+        split_guess(T, Y, D, tc, yc, dc, idx, _SPLIT, tn, gs)
+        yb, okb, lb, ub, db, _ = _batch(geom, tn, gs, iters=8, ftol=_PROVISIONAL, slopes=True)
+        okb &= np.isfinite(db).all(axis=1)
+        if not okb.any():
+            break
+        tc, yc, dc, lam, *uc = split_merge(tc, yc, dc, lam, *uc, tn, yb, db, lb, *ub, okb)
     Tn, Yn, Dn, nsub, tn, guess, dn, rep, link = to_dense(X, T, Y, XY, D, tc, yc, dc, lam, *uc, tol_abs, max_points,
                                                           _DENSE_MARGIN, True)
     if len(tn) == 0 and int(nsub.sum()) > max_points:
@@ -516,6 +538,70 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
         return _dense_done(geom, T, Y, XY, np.asarray(FF, dtype=float), D, Tn, Yn, Dn, tn, guess, dn, rep, out)
     T, Y, XY, FF, D = assemble_arc(X, T, Y, XY, np.ascontiguousarray(FF, dtype=float), D, tn, yn, dn, lam, u[0], u[1], u[2])
     return T, Y, XY, FF, D, _sag_all(XY, T)
+
+
+#: Ratio of the dense counts of two neighbouring coarse intervals above which both get
+#: :data:`_SPLIT` - 1 more coarse nodes before the dense level is placed (:func:`_uneven`).
+_UNEVEN = 1.5
+
+#: Dense count below which an interval is never split (its points are few: a refinement level
+#: there costs less than the extra coarse nodes).
+_UNEVEN_MIN = 16
+
+#: Sub-intervals per split coarse interval, and rounds of splitting (:func:`_split_uneven`).
+_SPLIT = 4
+_SPLIT_ROUNDS = 2
+
+
+def _uneven(nsub):
+    """The coarse intervals (indices into ``nsub`` (m,)) whose dense count differs from a
+    neighbour's by more than a factor :data:`_UNEVEN` (both intervals of such a pair, when the
+    larger count is at least :data:`_UNEVEN_MIN`), or None.
+
+    The dense level spreads an interval's points by a density linear between its ends
+    (:func:`_node_density_np`); where the curvature peaks inside an interval or at a node (a dual
+    ``c_k`` nearly vanishing: the contact almost stops sliding and its force turns fast) the counts
+    of neighbouring intervals jump, the linear density puts too few points at the peak and blocks
+    of a few hundred intervals end 1-10 % over the tolerance (a further refinement level nearly
+    doubles the points there; issue 11's slowest stances)."""
+    if len(nsub) < 2:
+        return None
+    a, b = nsub[:-1], nsub[1:]
+    hi = np.maximum(a, b)
+    big = (hi >= _UNEVEN_MIN) & (hi > _UNEVEN * np.minimum(a, b))
+    if not big.any():
+        return None
+    sel = np.zeros(len(nsub), dtype=bool)
+    sel[:-1] |= big
+    sel[1:] |= big
+    return np.flatnonzero(sel)
+
+
+def _split_uneven(geom: Geometry, Tn, Yn, Dn, idx, tc, yc, lam, uc, dc):
+    """More coarse nodes in the intervals ``idx`` of the coarse nodes with the arc's ends ``Tn``
+    (m + 1,) (states ``Yn``, slopes ``Dn``): :data:`_SPLIT` - 1 evenly spaced normals each, solved
+    in one batch from the Hermite cubics of their intervals (to :data:`_PROVISIONAL`, with slopes)
+    and merged in order into the coarse level ``tc (m - 1,), yc, lam, uc, dc`` (the arc's ends
+    excluded). Nodes that do not converge are left out (the coarse level only places the dense
+    one). Returns the merged ``(tc, yc, lam, uc, dc)``, or None when no new node converged."""
+    _count("coarse_split")
+    k = _SPLIT
+    q = np.repeat(idx, k - 1)
+    f = np.tile(np.arange(1, k) / k, len(idx))
+    tn = Tn[q] + f * (Tn[q + 1] - Tn[q])
+    guess = _hermite(Tn[q], Tn[q + 1], Yn[q], Yn[q + 1], Dn[q], Dn[q + 1], tn)
+    yb, ok, lb, ub, db, _ = _batch(geom, tn, guess, iters=8, ftol=_PROVISIONAL, slopes=True)
+    ok &= np.isfinite(db).all(axis=1)
+    if not ok.any():
+        return None
+    order = np.argsort(np.concatenate([tc, tn[ok]]), kind="stable")
+    c_ = np.ascontiguousarray
+    tc = c_(np.concatenate([tc, tn[ok]])[order])
+    yc = c_(np.concatenate([yc, yb[ok]])[order])
+    dc = c_(np.concatenate([dc, db[ok]])[order])
+    lam = c_(np.concatenate([lam, lb[:, ok]], axis=1)[:, order])
+    uc = tuple(c_(np.concatenate([a_, b_[:, ok]], axis=1)[:, order]) for a_, b_ in zip(uc, ub))
+    return tc, yc, lam, uc, dc
 
 
 def _count_one(sag, tol_abs, lo, hi):

@@ -1,0 +1,156 @@
+"""More coarse nodes where the dense counts jump (``_sss_trace._uneven``, ``_split_uneven``): the
+rule against a direct loop, the compiled passes (``_kernels_levels._coarse_counts``, ``_split_guess``,
+``_split_merge``) against the numpy code they replace, and whole boundaries with and without the
+split (the same curve, each within its certified tolerance)."""
+
+import numpy as np
+import pytest
+from test_boundary_assemble import _dist_to_polygon
+
+from poise.boundary import _kernels, analytic_region, fallback_counts
+from poise.boundary import _sss_trace as TR
+from poise.boundary import sss as S
+from poise.testing import random_wide_tripod
+
+needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba (the 'fast' extra)")
+
+
+def _levels():
+    lv = _kernels.levels_kernel()
+    assert lv is not None
+    return lv
+
+
+def _geometry(c):
+    x0 = c.points.mean(axis=0)
+    return S.Geometry((c.points - x0) / c.scale, c.normals, c.tangent_s, c.tangent_t, c.mu)
+
+
+def _uneven_loop(nsub):
+    """The rule of ``_uneven`` written out pair by pair."""
+    out = set()
+    for q in range(len(nsub) - 1):
+        a, b = int(nsub[q]), int(nsub[q + 1])
+        if max(a, b) >= TR._UNEVEN_MIN and max(a, b) > TR._UNEVEN * min(a, b):
+            out.update((q, q + 1))
+    return sorted(out)
+
+
+def test_uneven_flags_both_intervals_of_every_jump():
+    assert TR._uneven(np.array([20, 20, 40, 40, 20, 5, 5, 5])).tolist() == [1, 2, 3, 4, 5]
+    assert TR._uneven(np.array([3, 12, 3, 1, 1])) is None  # (few points: a refinement level is cheaper)
+    assert TR._uneven(np.array([100, 120, 140, 160, 150])) is None  # (smooth: the linear density fits)
+    assert TR._uneven(np.array([500])) is None
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        nsub = rng.integers(1, 80, size=rng.integers(1, 30))
+        got = TR._uneven(nsub)
+        assert (got.tolist() if got is not None else []) == _uneven_loop(nsub)
+
+
+def _random_arc(rng, m):
+    """Two end states and ``m - 1`` sorted coarse nodes between, with random (not physical) values."""
+    T = np.sort(rng.uniform(-1, 2, size=2))
+    Y, D = rng.normal(size=(2, 4)), rng.normal(size=(2, 4))
+    XY = rng.normal(scale=0.3, size=(2, 2))
+    tc = np.sort(rng.uniform(T[0], T[1], size=m - 1))
+    yc, dc = rng.normal(size=(m - 1, 4)), rng.normal(size=(m - 1, 4))
+    lam = rng.uniform(0.1, 1.0, size=(3, m - 1))
+    u = [np.ascontiguousarray(rng.normal(size=(3, m - 1))) for _ in range(3)]
+    return T, Y, XY, D, tc, yc, dc, lam, u
+
+
+@needs_numba
+def test_compiled_coarse_counts_are_the_numpy_ones(tame_tripods):
+    counts = _levels()[5]
+    rng = np.random.default_rng(8)
+    for c in tame_tripods[:4]:
+        geom = _geometry(c)
+        for m in (2, 7, 40):
+            T, Y, XY, D, tc, yc, dc, lam, u = _random_arc(rng, m)
+            for tol in (1e-2, 1e-6):
+                sag, nsub = np.empty(m), np.empty(m, dtype=np.int64)
+                total = counts(geom.X, T, XY, tc, lam, *u, tol, 10**7, TR._DENSE_MARGIN, sag, nsub)
+                xc, _ = TR._forces_xy(geom, lam, tuple(u))
+                ref = TR._sag_all_np(np.concatenate([XY[:1], xc, XY[1:]]), np.concatenate([T[:1], tc, T[1:]]))
+                assert np.allclose(sag, ref, rtol=1e-12, atol=1e-15)
+                want = TR._counts(ref, tol, 1, 10**7, TR._DENSE_MARGIN)
+                # (a count is a ceiling: round-off in the CoMs may move one across an integer)
+                assert np.abs(nsub - want).max() <= 1 and total == nsub.sum()
+
+
+@needs_numba
+def test_compiled_split_is_the_numpy_split(tame_tripods, monkeypatch):
+    """``split_guess`` + ``split_merge`` (the compiled route) give the nodes, guesses and merged
+    coarse level of ``_split_uneven`` (the numpy route), for the same Newton answers."""
+    split_guess, split_merge = _levels()[6:8]
+    rng = np.random.default_rng(12)
+    geom = _geometry(tame_tripods[0])
+    k = TR._SPLIT
+    for m in (2, 9, 30):
+        T, Y, XY, D, tc, yc, dc, lam, u = _random_arc(rng, m)
+        idx = np.sort(rng.choice(m, size=min(m, 4), replace=False)).astype(np.int64)
+        n = len(idx) * (k - 1)
+        tn, gs = np.empty(n), np.empty((n, 4))
+        split_guess(T, Y, D, tc, yc, dc, idx, k, tn, gs)
+        # independent: the new normals split their intervals evenly, and each guess is the cubic
+        # Hermite interpolant of its interval's ends
+        Tn = np.concatenate([T[:1], tc, T[1:]])
+        Yn, Dn = np.concatenate([Y[:1], yc, Y[1:]]), np.concatenate([D[:1], dc, D[1:]])
+        q = np.repeat(idx, k - 1)
+        f = np.tile(np.arange(1, k) / k, len(idx))
+        assert np.allclose(tn, Tn[q] + f * (Tn[q + 1] - Tn[q]), rtol=0, atol=1e-14)
+        assert np.allclose(gs, TR._hermite(Tn[q], Tn[q + 1], Yn[q], Yn[q + 1], Dn[q], Dn[q + 1], tn), rtol=1e-12, atol=1e-12)
+        # the Newton answers, made up: some nodes fail
+        yb, db = rng.normal(size=(n, 4)), rng.normal(size=(n, 4))
+        lb = rng.uniform(size=(3, n))
+        ub = tuple(np.ascontiguousarray(rng.normal(size=(3, n))) for _ in range(3))
+        okb = rng.uniform(size=n) < 0.7
+        okb[0] = True
+        db_nan = db.copy()
+        db_nan[~okb] = np.nan  # (the numpy route rejects nodes without a finite slope)
+        answers = (yb, np.ones(n, dtype=bool), lb, ub, db_nan, None)
+        monkeypatch.setattr(TR, "_batch", lambda *a, _out=answers, **kw: _out)
+        ref = TR._split_uneven(geom, Tn, Yn, Dn, idx, tc, yc, lam, tuple(u), dc)
+        got = split_merge(tc, yc, dc, lam, *u, tn, yb, db, lb, *ub, okb)
+        rt, ry, rl, ru, rd = ref
+        assert np.array_equal(got[0], rt) and np.all(np.diff(got[0]) > 0)
+        assert np.array_equal(got[1], ry) and np.array_equal(got[2], rd) and np.array_equal(got[3], rl)
+        for a_, b_ in zip(got[4:], ru):
+            assert np.array_equal(a_, b_)
+        assert len(rt) == m - 1 + okb.sum()
+
+
+_ROUNDS = TR._SPLIT_ROUNDS
+
+
+@pytest.mark.parametrize("rounds", [0, _ROUNDS])
+def test_boundaries_with_and_without_the_split_are_one_curve(monkeypatch, rounds):
+    """Wide tripods whose arcs get more coarse nodes: each boundary certifies its tolerance (the
+    outer polygon of supporting lines within ``tol`` of the inner one) and lies within ``tol`` of
+    the boundary traced without the split (the same convex curve, sampled at other normals)."""
+    tol = 1e-7
+    cs = [random_wide_tripod(np.random.default_rng([11, 3, i])) for i in (7, 16, 135, 160, 230)]
+    fallback_counts(reset=True)
+    monkeypatch.setattr(TR, "_SPLIT_ROUNDS", rounds)
+    got = [analytic_region(c, tol=tol) for c in cs]
+    ran = fallback_counts(reset=True).get("coarse_split", 0)
+    assert (ran > 0) == (rounds > 0)
+    monkeypatch.setattr(TR, "_SPLIT_ROUNDS", 0 if rounds else _ROUNDS)
+    other = [analytic_region(c, tol=tol) for c in cs]
+    rng = np.random.default_rng(0)
+
+    def some(p):  # (a sample of a polygon's vertices: the distance test is quadratic)
+        return p[rng.choice(len(p), size=min(len(p), 300), replace=False)]
+
+    for r, o in zip(got, other):
+        assert r.status == o.status
+        if len(r.inner) < 3:
+            continue
+        scale = max(float(np.ptp(r.outer, axis=0).max()), 1e-12)
+        # certified: the outer polygon of supporting lines within tol of the inner one
+        assert _dist_to_polygon(r.inner, some(r.outer)).max() <= 1.001 * tol * scale
+        # one curve: each sampled polygon lies within the other's outer polygon and near its inner one
+        assert _dist_to_polygon(o.outer, some(r.inner)).max() <= 1e-9 * scale
+        assert _dist_to_polygon(r.outer, some(o.inner)).max() <= 1e-9 * scale
+        assert _dist_to_polygon(o.inner, some(r.inner)).max() <= 1.001 * tol * scale
