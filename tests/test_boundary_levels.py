@@ -113,15 +113,22 @@ def test_assemble_arc_matches_the_numpy_route(tame_tripods):
 
 
 @needs_numba
-def test_boundaries_with_and_without_the_compiled_levels_agree(monkeypatch):
+@pytest.mark.parametrize("walk", [np.inf, TR._WALK_SPAN])
+def test_boundaries_with_and_without_the_compiled_levels_agree(monkeypatch, walk):
     """Whole boundaries of wide tripods (their fallbacks included: some arcs' coarse nodes need
-    re-guessing) are the same curve, sampled to the same tolerance, with either bookkeeping."""
+    re-guessing) are the same curve, sampled to the same tolerance, with either bookkeeping.
+
+    With ``walk`` infinite every coarse level is one batch from the cubic of the arc's ends (as the
+    numpy route's), whose misses go to the numpy fallbacks; with the default the compiled route
+    walks the long arcs' coarse levels (``_sss_trace._WALK_SPAN``), where those misses are rare."""
+    monkeypatch.setattr(TR, "_WALK_SPAN", walk)
     rng = np.random.default_rng(23)
     cs = [random_wide_tripod(np.random.default_rng([11, 3, i])) for i in range(40)]
     fallback_counts(reset=True)
     compiled = [analytic_region(c, tol=1e-7) for c in cs]
     ran = fallback_counts(reset=True)
-    assert ran.get("coarse_continuation", 0) > 0  # (the compiled path hands over to the numpy fallbacks)
+    if walk == np.inf:
+        assert ran.get("coarse_continuation", 0) > 0  # (the compiled path hands over to the numpy fallbacks)
     monkeypatch.setattr(_kernels, "_LEVELS", None)
     assert _kernels.levels_kernel() is None
     for c, a in zip(cs, compiled):

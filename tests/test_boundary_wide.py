@@ -28,13 +28,19 @@ needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba 
 
 #: bench_wide.py's tripod i is random_wide_tripod(default_rng([11, 3, i])); these hit the causes
 LONG_ARC = (8, 16, 21)
-SHARP_BEND = (8, 33, 35)
+#: (on the compiled route the long arcs' coarse levels are walked by continuation from the start,
+#: ``_sss_trace._WALK_SPAN``: the coarse fallback does not run on LONG_ARC there)
+#: 33 and 35 left SHARP_BEND with the coarse nodes added where the dense counts jump
+#: (``_sss_trace._uneven``: the cubics round the bend are good guesses now); 21 and 54 joined it
+#: with the walked coarse levels (their coarse states, solved to the provisional residual along
+#: another path, differ in the last digits: a few dense points by the bend miss the plain steps)
+SHARP_BEND = (8, 21, 54)
 #: ... on the numpy route (POISE_NUMBA=0), whose dense guesses are not the compiled route's linked
 #: ones, the rescue runs on 8 only
 SHARP_BEND_NUMPY = (8,)
 #: were SHARP_BEND: the dense level's linked guesses reach every point there without the rescue now
 #: (54 and 58 since the dense points are spread by the curvature, _sss_trace._node_density_np)
-FORMER_SHARP_BEND = (39, 49, 54, 58)
+FORMER_SHARP_BEND = (33, 35, 39, 49, 58)
 ARC_ENDS = (3, 14, 17)
 LOOP = (7,)
 EMPTY = (4, 9)  # no linear piece and no loop: the seed's conic program proves it
@@ -68,7 +74,10 @@ def test_slow_stances_are_right(i):
     r, counts = _run(c)
     _check(c, r)
     if i in LONG_ARC:
-        assert counts.get("coarse_continuation", 0) >= 1
+        if _kernels.kernel() is None:
+            assert counts.get("coarse_continuation", 0) >= 1
+        else:
+            assert counts.get("coarse_continuation", 0) == 0  # (walked: the cause is gone)
     if i in (SHARP_BEND if _kernels.kernel() is not None else SHARP_BEND_NUMPY):
         assert counts.get("dense_continuation", 0) >= 1
     if i in LOOP:
@@ -117,7 +126,10 @@ def test_compiled_continuation_matches_numpy_loop(monkeypatch):
     monkeypatch.setattr(ST, "_continue", spy)
     analytic_region(c, tol=1e-7)
     assert got
-    geom, t0, y0, d0, theta, kw, (y, ok, lam, u, dy, pres) = got[0]
+    geom, t0, y0, d0, theta, kw, _ = got[0]
+    # (the first continuation may be a walked coarse level, to a provisional residual: both loops
+    # are compared on its inputs at the rescue's settings)
+    y, ok, lam, u, dy, pres = real(geom, t0, y0, d0, theta, iters=20, ftol=1e-13)
     monkeypatch.setitem(_kernels._STATE, "tried", True)
     monkeypatch.setitem(_kernels._STATE, "kernel", None)
     yr, okr, lamr, ur, dyr, presr = real(geom, t0, y0, d0, theta, iters=20, ftol=1e-13)
@@ -130,3 +142,16 @@ def test_compiled_continuation_matches_numpy_loop(monkeypatch):
     # and every node solves the four SSS equations (an independent evaluation)
     F = S._eval(geom, theta, yr)[0]
     assert np.abs(F).max() <= 1e-12
+
+
+@needs_numba
+@pytest.mark.parametrize("i", LONG_ARC)
+def test_long_arcs_batched_still_take_the_coarse_fallback(i, monkeypatch):
+    """With the compiled route's coarse walk off (every coarse level one batch from the cubic of the
+    arc's ends, as before), the long arcs still need the coarse fallback, and it still gives the
+    right boundary: the fallback stays exercised and correct though it rarely runs."""
+    monkeypatch.setattr(ST, "_WALK_SPAN", np.inf)
+    c = _stance(i)
+    r, counts = _run(c)
+    _check(c, r)
+    assert counts.get("coarse_continuation", 0) >= 1

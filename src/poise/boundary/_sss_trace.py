@@ -494,7 +494,10 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
     """:func:`_two_levels` with the compiled kernel: the same steps, the bookkeeping between the two
     Newton batches in three compiled passes (:mod:`._kernels_levels`) instead of numpy calls; the
     fallbacks (coarse nodes that do not converge, dense points that need more than the plain
-    steps, forces to polish) are the numpy route's."""
+    steps, forces to polish) are the numpy route's. Two differences in how (not where) the coarse
+    nodes are solved: arcs turning by more than :data:`_WALK_SPAN` walk them by continuation, and
+    where the dense counts jump (:func:`_uneven`) the new coarse nodes of :func:`_split_uneven` are
+    guessed and merged in compiled passes."""
     coarse_guess, _, assemble_arc, _, to_dense, counts, split_guess, split_merge = lv
     X = geom.X
     T = np.ascontiguousarray(T, dtype=float)
@@ -503,7 +506,10 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
     XY = np.ascontiguousarray(XY, dtype=float)
     tc, yc = np.empty(m - 1), np.empty((m - 1, 4))
     coarse_guess(T, Y, D, m, tc, yc)
-    yc, ok, lam, uc, dc, _ = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
+    if T[1] - T[0] > _WALK_SPAN:
+        yc, ok, lam, uc, dc, _ = _continue(geom, T[0], Y[0], D[0], tc, iters=8, ftol=_PROVISIONAL)
+    else:
+        yc, ok, lam, uc, dc, _ = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
     if not (ok.all() and np.isfinite(dc).all()):
         # (see :func:`_two_levels`)
         filled = _coarse_fill(geom, T, Y, D, tc, yc, ok, lam, uc, dc)
@@ -602,6 +608,18 @@ def _split_uneven(geom: Geometry, Tn, Yn, Dn, idx, tc, yc, lam, uc, dc):
     lam = c_(np.concatenate([lam, lb[:, ok]], axis=1)[:, order])
     uc = tuple(c_(np.concatenate([a_, b_[:, ok]], axis=1)[:, order]) for a_, b_ in zip(uc, ub))
     return tc, yc, lam, uc, dc
+
+
+#: Arcs turning by more than this [rad] get their coarse level by sequential continuation
+#: (:func:`_continue`) on the compiled route instead of one batch from the cubic of the end states.
+#: Far from both ends of a long arc that cubic is a poor guess (``y(theta)`` is nothing like a cubic
+#: over a turn of most of pi: its relative error there is of order one) and Newton from it lands on
+#: the non-physical solutions or diverges: on issue 11's wide tripods a third of the arcs over 1 rad
+#: went to :func:`_coarse_fill` (``coarse_continuation``). Compiled, a walk costs no more than the
+#: batch: the tangent predictor over a coarse step (at most span / 48) is within a few Newton steps of
+#: every node. Shorter arcs stay batched (their cubic is good; the walk's sequential halvings near a
+#: sharp bend cost more there). The numpy route keeps the batch (its walk costs a batch per node).
+_WALK_SPAN = 1.0
 
 
 def _count_one(sag, tol_abs, lo, hi):
