@@ -41,7 +41,9 @@ def fallback_counts(reset: bool = False) -> dict[str, int]:
     states), with ``coarse_refill`` (rounds that guessed the missing nodes again from their converged
     neighbours) and ``coarse_walk`` (arcs where some were still walked node by node),
     ``dense_continuation`` (dense points reached by continuation from their coarse node),
-    ``more_plain_steps`` (points given more compiled Newton steps).
+    ``more_plain_steps`` (points given more compiled Newton steps); and one count that is no
+    fallback: ``coarse_split`` (rounds that added coarse nodes where the dense counts of neighbouring
+    intervals jump, before the dense level is placed).
 
     Parameters
     ----------

@@ -412,7 +412,10 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
 
     1. *Coarse*: up to 47 nodes, spaced evenly in the normal angle, from the Hermite cubic of the
        end states; plain Newton steps on the whole batch to a residual of :data:`_PROVISIONAL`,
-       then their slopes (implicit function theorem) and support points.
+       then their slopes (implicit function theorem) and support points. Where the dense counts
+       of two neighbouring intervals differ by more than :data:`_UNEVEN` (a curvature peak the
+       linear density of step 2 would miss), both get :data:`_SPLIT` - 1 more nodes
+       (:func:`_uneven`, :func:`_split_uneven`; up to :data:`_SPLIT_ROUNDS` rounds).
     2. *Dense*: each coarse interval gets as many points as its sag's quadratic decay asks for
        (its left node included; :data:`_DENSE_MARGIN`), spread by the curvature the coarse sags
        show (:func:`_node_density_np`: about equal sags instead of equal turns, so about 15 %
