@@ -28,6 +28,9 @@ def test_coarse_fill_matches_continuation_from_the_start(i, monkeypatch):
         return out
 
     monkeypatch.setattr(TR, "_coarse_fill", spy)
+    # (the compiled route walks long arcs' coarse levels, _sss_trace._WALK_SPAN: the fallback is
+    # exercised with every coarse level batched from the cubic of the arc's ends, as before)
+    monkeypatch.setattr(TR, "_WALK_SPAN", np.inf)
     analytic_region(random_wide_tripod(np.random.default_rng([11, 3, i])), tol=1e-7)
     assert got  # (these stances' long arcs defeat the cubic guess)
     for geom, T, Y, D, tc, ok0, out in got:

@@ -154,3 +154,59 @@ def test_boundaries_with_and_without_the_split_are_one_curve(monkeypatch, rounds
         assert _dist_to_polygon(o.outer, some(r.inner)).max() <= 1e-9 * scale
         assert _dist_to_polygon(r.outer, some(o.inner)).max() <= 1e-9 * scale
         assert _dist_to_polygon(o.inner, some(r.inner)).max() <= 1.001 * tol * scale
+
+
+@needs_numba
+def test_compiled_refinement_nodes_are_the_numpy_ones():
+    """``refine_nodes``: counts (25 % margin, [2, 48], at most 8 without both slopes), normals and
+    Hermite or linear guesses of one refinement level as ``_refine_nodes_np`` computes them."""
+    refine_nodes = _levels()[9]
+    rng = np.random.default_rng(21)
+    for n in (2, 5, 60):
+        T = np.sort(rng.uniform(-1, 2, size=n))
+        Y, D = rng.normal(size=(n, 4)), rng.normal(size=(n, 4))
+        D[rng.uniform(size=n) < 0.3] = np.nan  # (unknown slopes: linear guesses)
+        tol = 1e-6
+        SAG = tol * rng.uniform(0.5, 3000, size=n - 1)
+        SAG[rng.uniform(size=n - 1) < 0.1] = np.inf
+        ia = np.flatnonzero(SAG > tol)
+        tn, guess, rep, nsub = refine_nodes(T, Y, D, SAG, ia, tol)
+        rtn, rguess, rrep, rnsub = TR._refine_nodes_np(T, Y, D.copy(), SAG, ia, tol)
+        assert np.array_equal(nsub, rnsub) and np.array_equal(rep, rrep)
+        assert np.allclose(tn, rtn, rtol=0, atol=1e-15)
+        assert np.allclose(guess, rguess, rtol=1e-12, atol=1e-12)
+        # independent: each interval's new normals split it evenly, strictly inside
+        for r, q in enumerate(ia):
+            got = tn[rep == r]
+            assert np.allclose(got, T[q] + np.arange(1, nsub[r]) / nsub[r] * (T[q + 1] - T[q]), rtol=0, atol=1e-15)
+            assert nsub[r] <= (48 if np.isfinite(D[[q, q + 1]]).all() else 8)
+
+
+@needs_numba
+def test_merge_with_bounds_keeps_the_untouched_ones(tame_tripods):
+    """``merge_arc_sag``: the merged arc of ``merge_arc`` with the bounds of ``_sag_all_np`` on it
+    (kept, not recomputed, where no point went in: the same numbers either way)."""
+    merge_sag = _levels()[8]
+    rng = np.random.default_rng(31)
+    geom = _geometry(tame_tripods[1])
+    n = 40
+    T = np.sort(rng.uniform(0, 2.5, size=n))
+    Y, D = rng.normal(size=(n, 4)), rng.normal(size=(n, 4))
+    XY = np.c_[np.cos(T), np.sin(T)] + rng.normal(scale=1e-3, size=(n, 2))
+    FF = rng.normal(size=(n, 3, 3))
+    SAG = TR._sag_all_np(XY, T)
+    at = np.sort(rng.choice(n - 1, size=12))
+    tn = np.empty(len(at))
+    for q in np.unique(at):
+        k = (at == q).sum()
+        tn[at == q] = T[q] + np.arange(1, k + 1) / (k + 1) * (T[q + 1] - T[q])
+    yn, dn = rng.normal(size=(len(at), 4)), rng.normal(size=(len(at), 4))
+    lam = rng.uniform(0.1, 1, size=(3, len(at)))
+    u = [np.ascontiguousarray(rng.normal(size=(3, len(at)))) for _ in range(3)]
+    To, Yo, XYo, Fo, Do, So = merge_sag(geom.X, T, Y, XY, FF, D, SAG, at, tn, yn, dn, lam, *u)
+    ref = _levels()[3](geom.X, T, Y, XY, FF, D, at, tn, yn, dn, lam, *u)
+    for a_, b_ in zip((To, Yo, XYo, Fo, Do), ref):
+        assert np.array_equal(a_, b_)
+    order = np.argsort(np.concatenate([T, tn]), kind="stable")
+    assert np.array_equal(To, np.concatenate([T, tn])[order])
+    assert np.allclose(So, TR._sag_all_np(XYo, To), rtol=1e-12, atol=1e-18)

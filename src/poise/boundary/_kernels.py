@@ -216,18 +216,19 @@ def _compile_levels(jit):
     """The functions of :mod:`._kernels_levels` compiled by ``jit``: its helpers first, rebound in
     that module (so that the functions calling them are typed against the compiled ones), then
     ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess,
-    split_merge)``."""
+    split_merge, merge_arc_sag, refine_nodes)``."""
     lv = _kernels_levels
     for name, fn in lv.PY_HELPERS.items():
         setattr(lv, name, jit(fn))
-    return (jit(lv._coarse_guess), jit(lv._to_dense), jit(lv._assemble_arc), jit(lv._merge_arc),
-            lv._to_dense_graded, lv._coarse_counts,  # (helpers of _to_dense: compiled above)
-            jit(lv._split_guess), jit(lv._split_merge))
+    return (jit(lv._coarse_guess), jit(lv._to_dense), jit(lv._assemble_arc), lv._merge_arc,
+            lv._to_dense_graded, lv._coarse_counts,  # (helpers: compiled above)
+            jit(lv._split_guess), jit(lv._split_merge), jit(lv._merge_arc_sag), jit(lv._refine_nodes))
 
 
 def _warm_levels(levels):
     """Compile :func:`_compile_levels`' functions for the argument types the arc tracer passes."""
-    coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess, split_merge = levels
+    (coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess, split_merge,
+     merge_arc_sag, refine_nodes) = levels
     T, Y, D = np.array([0.0, 0.5]), np.ones((2, 4)), np.ones((2, 4))
     XY, F = np.array([[0.0, 0.0], [0.1, 0.0]]), np.ones((2, 3, 3))
     tc, yc = np.empty(2), np.empty((2, 4))
@@ -246,6 +247,9 @@ def _warm_levels(levels):
     assemble_arc(X, T, Y, XY, F, D, tc, yc, np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2])
     merge_arc(X, T, Y, XY, F, D, np.zeros(2, dtype=np.int64), np.array([0.1, 0.2]), yc, np.ones((2, 4)),
               np.ones((3, 2)), u[0], u[1], u[2])
+    merge_arc_sag(X, T, Y, XY, F, D, np.ones(1), np.zeros(2, dtype=np.int64), np.array([0.1, 0.2]), yc,
+                  np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2])
+    refine_nodes(T, Y, D, np.ones(1), np.zeros(1, dtype=np.int64), 1e-3)
 
 
 _ENCODE = None
@@ -342,7 +346,7 @@ def empty_kernel():
 
 def levels_kernel():
     """The compiled ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts,
-    split_guess, split_merge)`` of
+    split_guess, split_merge, merge_arc_sag, refine_nodes)`` of
     :mod:`._kernels_levels`, or
     ``None`` (whenever :func:`active` is ``None``)."""
     return _LEVELS if _STATE["kernel"] is not None else None

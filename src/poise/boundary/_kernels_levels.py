@@ -12,7 +12,7 @@ much as the Newton steps themselves. The functions here do the same arithmetic i
   of :func:`_node_density`, :func:`_sss_dense_graded`; :func:`_to_dense` evenly spaced);
 - :func:`_coarse_counts`: the coarse intervals' sags and dense counts alone (where to split);
 - :func:`_assemble_arc`: the arc's normals, states, CoMs, forces and slopes, both ends included;
-- :func:`_merge_arc`: a further refinement level (``_sss_trace._refine_levels``) merged into the arc
+- :func:`_merge_arc` (:func:`_merge_arc_sag` with the bounds kept where no point was added): a further refinement level (``_sss_trace._refine_levels``) merged into the arc
   in one pass instead of concatenating, sorting and gathering every array.
 
 The numpy code in :mod:`._sss_trace` stays the route without numba and the oracle of the tests.
@@ -389,19 +389,24 @@ def _merge_arc(X, T, Y, XY, FF, D, at, tn, yn, dn, lam, ux, uy, uz):
     XYo = np.empty((n + m, 2))
     Fo = np.empty((n + m, 3, 3))
     Do = np.empty((n + m, 4))
+    # the old points in blocks (contiguous copies) between the points where new ones go in
     o = 0
     p = 0
-    for i in range(n):
-        To[o] = T[i]
-        for c in range(4):
-            Yo[o, c] = Y[i, c]
-            Do[o, c] = D[i, c]
-        XYo[o, 0], XYo[o, 1] = XY[i, 0], XY[i, 1]
-        for k in range(3):
-            for c in range(3):
-                Fo[o, k, c] = FF[i, k, c]
-        o += 1
-        while p < m and at[p] == i:
+    i0 = 0
+    while True:
+        i1 = at[p] + 1 if p < m else n
+        L = i1 - i0
+        To[o : o + L] = T[i0:i1]
+        Yo[o : o + L] = Y[i0:i1]
+        Do[o : o + L] = D[i0:i1]
+        XYo[o : o + L] = XY[i0:i1]
+        Fo[o : o + L] = FF[i0:i1]
+        o += L
+        i0 = i1
+        if p >= m:
+            break
+        q = at[p]
+        while p < m and at[p] == q:
             To[o] = tn[p]
             for c in range(4):
                 Yo[o, c] = yn[p, c]
@@ -416,8 +421,119 @@ def _merge_arc(X, T, Y, XY, FF, D, at, tn, yn, dn, lam, ux, uy, uz):
     return To, Yo, XYo, Fo, Do
 
 
+def _sag_one(xa, ya, xb, yb, ta, tb):
+    """The bound of :func:`_sss_sag` for one interval (the same arithmetic)."""
+    ca = math.cos(ta)
+    sa = math.sin(ta)
+    cb = math.cos(tb)
+    sb = math.sin(tb)
+    cx = xb - xa
+    cy = yb - ya
+    dt = tb - ta
+    cl = math.hypot(cx, cy)
+    adt = abs(dt)
+    if adt >= math.pi:
+        return math.inf
+    cap = 0.5 * cl * math.tan(0.5 * adt)
+    den = cl * math.sin(dt)
+    if den != 0.0:
+        dist = abs((ca * cx + sa * cy) * (cb * cx + sb * cy) / den)
+        return dist if dist <= cap else cap
+    return cap
+
+
+def _merge_arc_sag(X, T, Y, XY, FF, D, SAG, at, tn, yn, dn, lam, ux, uy, uz):
+    """:func:`_merge_arc` and the merged arc's chord-to-curve bounds: an interval with no new point
+    keeps its bound from ``SAG`` (n - 1,), the others get theirs (:func:`_sag_one`, the arithmetic of
+    :func:`_sss_sag`): a refinement level of a long arc with a few intervals to refine then costs
+    one pass of copies instead of the bounds of every interval again. Returns ``(T, Y, XY, FF, D,
+    SAG)``, or an empty ``T`` as :func:`_merge_arc`."""
+    To, Yo, XYo, Fo, Do = _merge_arc(X, T, Y, XY, FF, D, at, tn, yn, dn, lam, ux, uy, uz)
+    no = To.shape[0]
+    So = np.empty(max(no - 1, 0))
+    if no == 0:
+        return To, Yo, XYo, Fo, Do, So
+    # interval i of the old arc is untouched when no new point follows point i
+    m = tn.shape[0]
+    o = 0
+    p = 0
+    for i in range(T.shape[0] - 1):
+        k = 0
+        while p < m and at[p] == i:
+            k += 1
+            p += 1
+        if k == 0:
+            So[o] = SAG[i]
+        else:
+            for r in range(o, o + k + 1):
+                So[r] = _sag_one(XYo[r, 0], XYo[r, 1], XYo[r + 1, 0], XYo[r + 1, 1], To[r], To[r + 1])
+        o += k + 1
+    return To, Yo, XYo, Fo, Do, So
+
+
+def _refine_nodes(T, Y, D, SAG, ia, tol_abs):
+    """The new normals and guesses of one level of ``_sss_trace._refine_levels`` (its numpy
+    arithmetic, :func:`poise.boundary._sss_trace._refine_nodes_np`): interval ``ia[r]`` of the arc
+    ``T`` (n,) (states ``Y``, slopes ``D`` (n, 4), nan where unknown; bounds ``SAG`` (n - 1,)) gets
+    ``nsub[r] = ceil(1.25 sqrt(sag / tol_abs))`` within [2, 48] (at most 8 where a slope at either end
+    is unknown) parts, its ``nsub[r] - 1`` inner normals with the Hermite cubic of its ends as guess
+    (linear where a slope is unknown). Returns ``(tn, guess, rep, nsub)``, ``rep`` the index into
+    ``ia`` of each new point's interval."""
+    k = ia.shape[0]
+    nsub = np.empty(k, dtype=np.int64)
+    known = np.empty(k, dtype=np.bool_)
+    total = 0
+    for r in range(k):
+        q = ia[r]
+        kn = True
+        for c in range(4):
+            if D[q, c] != D[q, c] or D[q + 1, c] != D[q + 1, c]:  # (nan: unknown)
+                kn = False
+        s = SAG[q]
+        if s < 0.0:
+            s = 0.0
+        want = math.sqrt(s / tol_abs) * 1.25
+        w = math.ceil(want) if math.isfinite(want) else 48
+        w = min(max(w, 2), 48)
+        if not kn:
+            w = min(w, 8)
+        nsub[r] = w
+        known[r] = kn
+        total += w - 1
+    tn = np.empty(total)
+    guess = np.empty((total, 4))
+    rep = np.empty(total, dtype=np.int64)
+    o = 0
+    for r in range(k):
+        q = ia[r]
+        ta = T[q]
+        h = T[q + 1] - ta
+        n = nsub[r]
+        for j in range(1, n):
+            f = j / n
+            t = ta + f * h
+            tn[o] = t
+            rep[o] = r
+            if known[r]:
+                sf = (t - ta) / h
+                for c in range(4):
+                    y0 = Y[q, c]
+                    dy = Y[q + 1, c] - y0
+                    hd0 = h * D[q, c]
+                    hd1 = h * D[q + 1, c]
+                    c2 = 3 * dy - 2 * hd0 - hd1
+                    c3 = hd0 + hd1 - 2 * dy
+                    guess[o, c] = ((c3 * sf + c2) * sf + hd0) * sf + y0
+            else:
+                for c in range(4):
+                    guess[o, c] = Y[q, c] + f * (Y[q + 1, c] - Y[q, c])
+            o += 1
+    return tn, guess, rep, nsub
+
+
 #: The helpers the functions above call, as plain Python (``_kernels._compile`` rebinds their names
 #: in this module to their compiled versions before it compiles the callers).
 PY_HELPERS = {"_sss_sag": _sss_sag, "_graded_frac": _graded_frac, "_sss_dense_graded": _sss_dense_graded,
               "_sss_dense_nodes": _sss_dense_nodes, "_node_density": _node_density, "_com": _com,
-              "_coarse_counts": _coarse_counts, "_to_dense_graded": _to_dense_graded}
+              "_coarse_counts": _coarse_counts, "_to_dense_graded": _to_dense_graded, "_merge_arc": _merge_arc,
+              "_sag_one": _sag_one}

@@ -501,7 +501,7 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
     nodes are solved: arcs turning by more than :data:`_WALK_SPAN` walk them by continuation, and
     where the dense counts jump (:func:`_uneven`) the new coarse nodes of :func:`_split_uneven` are
     guessed and merged in compiled passes."""
-    coarse_guess, _, assemble_arc, _, to_dense, counts, split_guess, split_merge = lv
+    coarse_guess, assemble_arc, to_dense, counts, split_guess, split_merge = (lv[i] for i in (0, 2, 4, 5, 6, 7))
     X = geom.X
     T = np.ascontiguousarray(T, dtype=float)
     Y = np.ascontiguousarray(Y, dtype=float)
@@ -791,6 +791,32 @@ def _dense_nodes_np(Tn, Yn, Dn, nsub, wn=None):
     return tn, guess, dn, rep
 
 
+def _refine_nodes_np(T, Y, D, SAG, ia, tol_abs):
+    """The new normals of one level of :func:`_refine_levels` in the intervals ``ia`` of the arc
+    ``T, Y, D`` (slopes nan where unknown) with bounds ``SAG``: each gets as many parts as its sag's
+    quadratic decay asks for (:func:`_counts`: 25 % margin, within [2, 48]; at most 8 where a slope
+    at either end is unknown), the Hermite cubic of its ends as the guesses (linear where a slope is
+    unknown). Returns ``(tn, guess, rep, nsub)``, ``rep`` the index into ``ia`` of each new point's
+    interval (compiled: :func:`._kernels_levels._refine_nodes`)."""
+    ta, tb = T[ia], T[ia + 1]
+    ya, yb = Y[ia], Y[ia + 1]
+    da, db = D[ia], D[ia + 1]
+    known = ~(np.isnan(da).any(1) | np.isnan(db).any(1))
+    # Hermite guesses (both derivatives known) support long strides; linear ones do not
+    nsub = np.minimum(_counts(SAG[ia], tol_abs, 2, 48), np.where(known, 48, 8))
+    rep = np.repeat(np.arange(len(ia)), nsub - 1)
+    offs = np.cumsum(nsub - 1) - (nsub - 1)
+    frac = (np.arange(len(rep)) - offs[rep] + 1) / nsub[rep]
+    tn = ta[rep] + frac * (tb - ta)[rep]
+    # guesses: Hermite where both derivatives are known, else linear
+    herm_ok = known[rep]
+    guess = ya[rep] + frac[:, None] * (yb - ya)[rep]
+    if herm_ok.any():
+        r_ = rep[herm_ok]
+        guess[herm_ok] = _hermite(ta[r_], tb[r_], ya[r_], yb[r_], da[r_], db[r_], tn[herm_ok])
+    return tn, guess, rep, nsub
+
+
 def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
     """Refine a sampled arc level by level until every interval's sag is within ``tol_abs``.
 
@@ -803,52 +829,42 @@ def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
         if not need.any():
             break
         _count("refine_level")
-        # derivatives (for Hermite guesses) where an interval to refine lacks them
-        ends_needed = np.zeros(len(T), dtype=bool)
-        ends_needed[:-1] |= need
-        ends_needed[1:] |= need
-        fill = ends_needed & np.isnan(D).any(axis=1)
-        fill[0] = fill[-1] = False  # the arc's own ends keep what the caller gave
-        if fill.any():
-            D[fill] = _derivative(geom, T[fill], Y[fill])
+        # derivatives (for Hermite guesses) where an interval to refine lacks them (looked for at
+        # the ends of those intervals only: a long arc may have a few to refine among thousands)
         ia = np.flatnonzero(need)
-        ta, tb = T[ia], T[ia + 1]
-        ya, yb = Y[ia], Y[ia + 1]
-        da, db = D[ia], D[ia + 1]
-        known = ~(np.isnan(da).any(1) | np.isnan(db).any(1))
-        # Hermite guesses (both derivatives known) support long strides; linear ones do not
-        nsub = np.minimum(_counts(SAG[ia], tol_abs, 2, 48), np.where(known, 48, 8))
+        ends = np.concatenate([ia, ia + 1])
+        ends = ends[(ends > 0) & (ends < len(T) - 1)]  # the arc's own ends keep what the caller gave
+        fill = ends[np.isnan(D[ends]).any(axis=1)]
+        if len(fill):
+            fill = np.unique(fill)
+            D[fill] = _derivative(geom, T[fill], Y[fill])
+        lv = _kernels.levels_kernel()
+        if lv is not None:
+            c_ = np.ascontiguousarray
+            tn, guess, rep, nsub = lv[9](c_(T), c_(Y), c_(D), c_(SAG, dtype=float), ia, float(tol_abs))
+        else:
+            tn, guess, rep, nsub = _refine_nodes_np(T, Y, D, SAG, ia, tol_abs)
         if nsub.sum() + len(T) > max_points:
             raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
-        rep = np.repeat(np.arange(len(ia)), nsub - 1)
-        offs = np.cumsum(nsub - 1) - (nsub - 1)
-        frac = (np.arange(len(rep)) - offs[rep] + 1) / nsub[rep]
-        tn = ta[rep] + frac * (tb - ta)[rep]
-        # guesses: Hermite where both derivatives are known, else linear
-        herm_ok = known[rep]
-        guess = ya[rep] + frac[:, None] * (yb - ya)[rep]
-        if herm_ok.any():
-            r_ = rep[herm_ok]
-            guess[herm_ok] = _hermite(ta[r_], tb[r_], ya[r_], yb[r_], da[r_], db[r_], tn[herm_ok])
         yn, ok, lam, uu, dn = solve_batch(geom, tn, guess, iters=8, slopes=True)
         if not ok.all():
             tn, yn, lam, uu, dn = tn[ok], yn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu), dn[ok]
         # intervals none of whose new points converged are marched through sequentially
         hit = np.zeros(len(ia), dtype=bool)
         hit[rep[ok]] = True
-        lv = _kernels.levels_kernel()
         if lv is not None and hit.all():
             c_ = np.ascontiguousarray
-            merged = lv[3](geom.X, c_(T), c_(Y), c_(XY), c_(FF), c_(D), ia[rep[ok]], c_(tn), c_(yn), c_(dn), c_(lam),
-                           *(c_(a_) for a_ in uu))
+            # (merged with the bounds of the new intervals only: the others keep theirs)
+            merged = lv[8](geom.X, c_(T), c_(Y), c_(XY), c_(FF), c_(D), c_(SAG, dtype=float), ia[rep[ok]], c_(tn),
+                           c_(yn), c_(dn), c_(lam), *(c_(a_) for a_ in uu))
             if len(merged[0]):
-                T, Y, XY, FF, D = merged
-                SAG = _sag_all(XY, T)
+                T, Y, XY, FF, D, SAG = merged
                 need = SAG > tol_abs
                 continue
         xn, fn = _forces_xy(geom, lam, uu)
         for q in np.flatnonzero(~hit):
-            mt, my = _march(geom, ta[q], ya[q], da[q], tb[q], yb[q])
+            a_ = ia[q]
+            mt, my = _march(geom, T[a_], Y[a_], D[a_], T[a_ + 1], Y[a_ + 1])
             if len(mt):
                 mx_, mf_ = primal(geom, mt, my)
                 tn = np.concatenate([tn, mt])
