@@ -291,6 +291,12 @@ def stages(args) -> int:
     for name in ("trace_arc", "trace_loop"):
         wrap(_sss, name)
     wrap(_sss_trace, "seed_dual")
+    try:  # (the loop's seed, where the loop has a module of its own)
+        from poise.boundary import _sss_loop
+
+        wrap(_sss_loop, "seed_dual")
+    except ImportError:
+        pass
     cs = [random_wide_tripod(np.random.default_rng([args.seed, 3, i])) for i in range(args.tripods)]
     for c in cs[:20]:
         analytic_region(c, tol=args.tol)

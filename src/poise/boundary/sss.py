@@ -552,6 +552,7 @@ def _dual_from_phi_svd(geom: Geometry, phi):
 
 
 # (the continuation route lives in two modules of its own; their names stay importable from here)
+from ._sss_loop import trace_loop  # noqa: E402, F401
 from ._sss_newton import (  # noqa: E402, F401
     _PRIMAL_TOL,
     _batch,
@@ -582,5 +583,4 @@ from ._sss_trace import (  # noqa: E402, F401
     seed_dual,
     ssi_end_derivative,
     trace_arc,
-    trace_loop,
 )
