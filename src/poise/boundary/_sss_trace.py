@@ -2,7 +2,9 @@
 (two batched levels, then level-by-level refinement), sequential continuation, the derivative at an
 SSI end, and the single loop seeded from a conic program.
 
-Split out of :mod:`.sss` (behaviour unchanged); :mod:`.sss` re-exports every name.
+Split out of :mod:`.sss` (behaviour unchanged); :mod:`.sss` re-exports every name. The local
+pieces (Hermite interpolation, the slope at an SSI end, the conic seed) are in :mod:`._sss_local`,
+the single loop in :mod:`._sss_loop`.
 """
 
 from __future__ import annotations
@@ -14,6 +16,14 @@ import numpy as np
 
 from ..errors import SolverError
 from . import _kernels, _kernels_levels
+from ._sss_local import (  # noqa: F401 (split out; importable here as before)
+    _hermite,
+    _hermite_coeffs,
+    _horner,
+    seed_dual,
+    ssi_end_derivative,
+    ssi_end_derivative_py,
+)
 from ._sss_newton import (
     _PRIMAL_TOL,
     _batch,
@@ -93,88 +103,6 @@ def _march(geom, ta, ya, da, tb, yb, *, max_steps: int = 400):
             raise SolverError("SSS continuation failed to converge")
         return np.zeros(0), np.zeros((0, 4))
     return np.array(out_t), np.array(out_y)
-
-
-def ssi_end_derivative(geom: Geometry, theta: float, y, i: int, j: int, k: int, phi):
-    """:func:`ssi_end_derivative_py`, compiled when the kernel is loaded."""
-    fast = _kernels.ssi_end_kernel()
-    if fast is None:
-        return ssi_end_derivative_py(geom, theta, y, i, j, k, phi)
-    out = np.empty(4)
-    ok = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, float(theta), int(i), int(j), int(k),
-              np.ascontiguousarray(phi, dtype=float), out)
-    return out if ok else None
-
-
-def ssi_end_derivative_py(geom: Geometry, theta: float, y, i: int, j: int, k: int, phi):
-    """``dy/dtheta`` where an SSS arc leaves an SSI segment's end (``c_k = 0`` there).
-
-    The SSS Jacobian is singular at that end (``c_k`` vanishes, so its direction is undefined);
-    the one-sided derivative is regular: ``c_i, c_j`` stay on their dual-cone boundaries
-    (``u_q . c_q' = 0``) and ``c_k`` grows along ``eta_k(phi_k)``, the generator the rolling
-    contact's force reaches at that end. Five linear equations in ``(y', kappa_k')``.
-    """
-    # plain floats on 3-vectors (numpy's per-call cost would dominate), one 5x5 solve
-    d1, d2 = math.cos(theta), math.sin(theta)
-    X, N, S, T, mu = geom.lists
-
-    def gen(q, sign, scale):  # scale n + sign mu (cos s + sin t): u_q (+1, 1) or eta_q (-1, mu_q^2)
-        c, s_ = math.cos(float(phi[q])), math.sin(float(phi[q]))
-        return [scale * N[q][a] + sign * mu[q] * (c * S[q][a] + s_ * T[q][a]) for a in range(3)]
-
-    def xw(q):  # x_q x (d1, d2, 0)
-        x = X[q]
-        return [-x[2] * d2, x[2] * d1, x[0] * d2 - x[1] * d1]
-
-    M = np.zeros((5, 5))
-    r = np.zeros(5)
-    for row, q in enumerate((i, j)):
-        uq = gen(q, 1.0, 1.0)
-        M[row, :3] = uq
-        M[row, 3] = uq[1] * X[q][0] - uq[0] * X[q][1]
-        w = xw(q)
-        r[row] = -(uq[0] * w[0] + uq[1] * w[1] + uq[2] * w[2])
-    eta_k = gen(k, -1.0, mu[k] * mu[k])  # -mu cos s - mu sin t + mu^2 n
-    M[2, 0] = M[3, 1] = M[4, 2] = 1.0
-    M[2:, 3] = (-X[k][1], X[k][0], 0.0)
-    M[2:, 4] = [-v for v in eta_k]
-    r[2:] = [-v for v in xw(k)]
-    try:
-        sol = np.linalg.solve(M, r)
-    except np.linalg.LinAlgError:
-        return None
-    return sol[:4] if np.isfinite(sol).all() else None
-
-
-def _hermite(t0, t1, y0, y1, d0, d1, t):
-    """Cubic Hermite interpolation of ``y`` (n, 4) at ``t`` (n,) from both ends' values and slopes."""
-    return _horner(_hermite_coeffs(t1 - t0, y0, y1, d0, d1), (t - t0) / (t1 - t0))
-
-
-def _hermite_coeffs(h, y0, y1, d0, d1):
-    """Coefficients ``(q, 4 powers of s, 4)`` of the cubic Hermite interpolants of :func:`_hermite`
-    on ``q`` intervals of lengths ``h``, in the fraction ``s`` of the interval."""
-    out = np.empty((len(h), 4, y0.shape[1]))
-    dy = y1 - y0
-    hd0 = h[:, None] * d0
-    hd1 = h[:, None] * d1
-    out[:, 0] = y0
-    out[:, 1] = hd0
-    out[:, 2] = 3 * dy - 2 * hd0 - hd1
-    out[:, 3] = hd0 + hd1 - 2 * dy
-    return out
-
-
-def _horner(coef, s):
-    """Evaluate Hermite coefficients ``(m, 4 powers, 4)`` at fractions ``s`` (m,)."""
-    s = s[:, None]
-    out = coef[:, 3] * s
-    out += coef[:, 2]
-    out *= s
-    out += coef[:, 1]
-    out *= s
-    out += coef[:, 0]
-    return out
 
 
 def _sag_all(xy, t):
@@ -412,7 +340,10 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
 
     1. *Coarse*: up to 47 nodes, spaced evenly in the normal angle, from the Hermite cubic of the
        end states; plain Newton steps on the whole batch to a residual of :data:`_PROVISIONAL`,
-       then their slopes (implicit function theorem) and support points.
+       then their slopes (implicit function theorem) and support points. Where the dense counts
+       of two neighbouring intervals differ by more than :data:`_UNEVEN` (a curvature peak the
+       linear density of step 2 would miss), both get :data:`_SPLIT` - 1 more nodes
+       (:func:`_uneven`, :func:`_split_uneven`; up to :data:`_SPLIT_ROUNDS` rounds).
     2. *Dense*: each coarse interval gets as many points as its sag's quadratic decay asks for
        (its left node included; :data:`_DENSE_MARGIN`), spread by the curvature the coarse sags
        show (:func:`_node_density_np`: about equal sags instead of equal turns, so about 15 %
@@ -448,12 +379,18 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
         if filled is None:
             return None
         yc, lam, uc, dc = filled
-    xc, _ = _forces_xy(geom, lam, uc)
-    Tn = np.concatenate([T[:1], tc, T[1:]])
-    Yn = np.concatenate([Y[:1], yc, Y[1:]])
-    Dn = np.concatenate([D[:1], dc, D[1:]])
-    sagq = _sag_all(np.concatenate([XY[:1], xc, XY[1:]]), Tn)
-    nsub = _counts(sagq, tol_abs, 1, max_points, _DENSE_MARGIN)
+    for _round in range(_SPLIT_ROUNDS + 1):
+        xc, _ = _forces_xy(geom, lam, uc)
+        Tn = np.concatenate([T[:1], tc, T[1:]])
+        Yn = np.concatenate([Y[:1], yc, Y[1:]])
+        Dn = np.concatenate([D[:1], dc, D[1:]])
+        sagq = _sag_all(np.concatenate([XY[:1], xc, XY[1:]]), Tn)
+        nsub = _counts(sagq, tol_abs, 1, max_points, _DENSE_MARGIN)
+        idx = _uneven(nsub) if _round < _SPLIT_ROUNDS else None
+        split = None if idx is None else _split_uneven(geom, Tn, Yn, Dn, idx, tc, yc, lam, uc, dc)
+        if split is None:
+            break
+        tc, yc, lam, uc, dc = split
     total = int(nsub.sum())
     if total > max_points:
         raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
@@ -488,8 +425,11 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
     """:func:`_two_levels` with the compiled kernel: the same steps, the bookkeeping between the two
     Newton batches in three compiled passes (:mod:`._kernels_levels`) instead of numpy calls; the
     fallbacks (coarse nodes that do not converge, dense points that need more than the plain
-    steps, forces to polish) are the numpy route's."""
-    coarse_guess, _, assemble_arc, _, to_dense = lv
+    steps, forces to polish) are the numpy route's. Two differences in how (not where) the coarse
+    nodes are solved: arcs turning by more than :data:`_WALK_SPAN` walk them by continuation, and
+    where the dense counts jump (:func:`_uneven`) the new coarse nodes of :func:`_split_uneven` are
+    guessed and merged in compiled passes."""
+    coarse_guess, assemble_arc, to_dense, counts, split_guess, split_merge = (lv[i] for i in (0, 2, 4, 5, 6, 7))
     X = geom.X
     T = np.ascontiguousarray(T, dtype=float)
     Y = np.ascontiguousarray(Y, dtype=float)
@@ -497,7 +437,10 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
     XY = np.ascontiguousarray(XY, dtype=float)
     tc, yc = np.empty(m - 1), np.empty((m - 1, 4))
     coarse_guess(T, Y, D, m, tc, yc)
-    yc, ok, lam, uc, dc, _ = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
+    if T[1] - T[0] > _WALK_SPAN:
+        yc, ok, lam, uc, dc, _ = _continue(geom, T[0], Y[0], D[0], tc, iters=8, ftol=_PROVISIONAL)
+    else:
+        yc, ok, lam, uc, dc, _ = _batch(geom, tc, yc, iters=8, ftol=_PROVISIONAL, slopes=True)
     if not (ok.all() and np.isfinite(dc).all()):
         # (see :func:`_two_levels`)
         filled = _coarse_fill(geom, T, Y, D, tc, yc, ok, lam, uc, dc)
@@ -506,6 +449,22 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
         yc, lam, uc, dc = filled
         yc, dc, lam = np.ascontiguousarray(yc), np.ascontiguousarray(dc), np.ascontiguousarray(lam)
         uc = tuple(np.ascontiguousarray(a_) for a_ in uc)
+    for _round in range(_SPLIT_ROUNDS):
+        # (the counts alone first: where they jump the coarse level gets more nodes, see _uneven)
+        nsub = np.empty(len(tc) + 1, dtype=np.int64)
+        counts(X, T, XY, tc, lam, *uc, tol_abs, max_points, _DENSE_MARGIN, np.empty(len(tc) + 1), nsub)
+        idx = _uneven(nsub)
+        if idx is None:
+            break
+        # (_split_uneven's numpy steps in two compiled passes)
+        _count("coarse_split")
+        tn, gs = np.empty(len(idx) * (_SPLIT - 1)), np.empty((len(idx) * (_SPLIT - 1), 4))
+        split_guess(T, Y, D, tc, yc, dc, idx, _SPLIT, tn, gs)
+        yb, okb, lb, ub, db, _ = _batch(geom, tn, gs, iters=8, ftol=_PROVISIONAL, slopes=True)
+        okb &= np.isfinite(db).all(axis=1)
+        if not okb.any():
+            break
+        tc, yc, dc, lam, *uc = split_merge(tc, yc, dc, lam, *uc, tn, yb, db, lb, *ub, okb)
     Tn, Yn, Dn, nsub, tn, guess, dn, rep, link = to_dense(X, T, Y, XY, D, tc, yc, dc, lam, *uc, tol_abs, max_points,
                                                           _DENSE_MARGIN, True)
     if len(tn) == 0 and int(nsub.sum()) > max_points:
@@ -516,6 +475,82 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
         return _dense_done(geom, T, Y, XY, np.asarray(FF, dtype=float), D, Tn, Yn, Dn, tn, guess, dn, rep, out)
     T, Y, XY, FF, D = assemble_arc(X, T, Y, XY, np.ascontiguousarray(FF, dtype=float), D, tn, yn, dn, lam, u[0], u[1], u[2])
     return T, Y, XY, FF, D, _sag_all(XY, T)
+
+
+#: Ratio of the dense counts of two neighbouring coarse intervals above which both get
+#: :data:`_SPLIT` - 1 more coarse nodes before the dense level is placed (:func:`_uneven`).
+_UNEVEN = 1.5
+
+#: Dense count below which an interval is never split (its points are few: a refinement level
+#: there costs less than the extra coarse nodes).
+_UNEVEN_MIN = 16
+
+#: Sub-intervals per split coarse interval, and rounds of splitting (:func:`_split_uneven`).
+_SPLIT = 4
+_SPLIT_ROUNDS = 2
+
+
+def _uneven(nsub):
+    """The coarse intervals (indices into ``nsub`` (m,)) whose dense count differs from a
+    neighbour's by more than a factor :data:`_UNEVEN` (both intervals of such a pair, when the
+    larger count is at least :data:`_UNEVEN_MIN`), or None.
+
+    The dense level spreads an interval's points by a density linear between its ends
+    (:func:`_node_density_np`); where the curvature peaks inside an interval or at a node (a dual
+    ``c_k`` nearly vanishing: the contact almost stops sliding and its force turns fast) the counts
+    of neighbouring intervals jump, the linear density puts too few points at the peak and blocks
+    of a few hundred intervals end 1-10 % over the tolerance (a further refinement level nearly
+    doubles the points there; issue 11's slowest stances)."""
+    if len(nsub) < 2:
+        return None
+    a, b = nsub[:-1], nsub[1:]
+    hi = np.maximum(a, b)
+    big = (hi >= _UNEVEN_MIN) & (hi > _UNEVEN * np.minimum(a, b))
+    if not big.any():
+        return None
+    sel = np.zeros(len(nsub), dtype=bool)
+    sel[:-1] |= big
+    sel[1:] |= big
+    return np.flatnonzero(sel)
+
+
+def _split_uneven(geom: Geometry, Tn, Yn, Dn, idx, tc, yc, lam, uc, dc):
+    """More coarse nodes in the intervals ``idx`` of the coarse nodes with the arc's ends ``Tn``
+    (m + 1,) (states ``Yn``, slopes ``Dn``): :data:`_SPLIT` - 1 evenly spaced normals each, solved
+    in one batch from the Hermite cubics of their intervals (to :data:`_PROVISIONAL`, with slopes)
+    and merged in order into the coarse level ``tc (m - 1,), yc, lam, uc, dc`` (the arc's ends
+    excluded). Nodes that do not converge are left out (the coarse level only places the dense
+    one). Returns the merged ``(tc, yc, lam, uc, dc)``, or None when no new node converged."""
+    _count("coarse_split")
+    k = _SPLIT
+    q = np.repeat(idx, k - 1)
+    f = np.tile(np.arange(1, k) / k, len(idx))
+    tn = Tn[q] + f * (Tn[q + 1] - Tn[q])
+    guess = _hermite(Tn[q], Tn[q + 1], Yn[q], Yn[q + 1], Dn[q], Dn[q + 1], tn)
+    yb, ok, lb, ub, db, _ = _batch(geom, tn, guess, iters=8, ftol=_PROVISIONAL, slopes=True)
+    ok &= np.isfinite(db).all(axis=1)
+    if not ok.any():
+        return None
+    order = np.argsort(np.concatenate([tc, tn[ok]]), kind="stable")
+    c_ = np.ascontiguousarray
+    tc = c_(np.concatenate([tc, tn[ok]])[order])
+    yc = c_(np.concatenate([yc, yb[ok]])[order])
+    dc = c_(np.concatenate([dc, db[ok]])[order])
+    lam = c_(np.concatenate([lam, lb[:, ok]], axis=1)[:, order])
+    uc = tuple(c_(np.concatenate([a_, b_[:, ok]], axis=1)[:, order]) for a_, b_ in zip(uc, ub))
+    return tc, yc, lam, uc, dc
+
+
+#: Arcs turning by more than this [rad] get their coarse level by sequential continuation
+#: (:func:`_continue`) on the compiled route instead of one batch from the cubic of the end states.
+#: Far from both ends of a long arc that cubic is a poor guess (``y(theta)`` is nothing like a cubic
+#: over a turn of most of pi: its relative error there is of order one) and Newton from it lands on
+#: the non-physical solutions or diverges: on issue 11's wide tripods a third of the arcs over 1 rad
+#: went to :func:`_coarse_fill` (``coarse_continuation``). Compiled, a walk costs no more than the
+#: batch: the tangent predictor over a coarse step (at most span / 48) is within a few Newton steps of
+#: every node. Shorter arcs stay batched (their cubic is good; the walk's sequential halvings near a
+#: sharp bend cost more there). The numpy route keeps the batch (its walk costs a batch per node).
+_WALK_SPAN = 1.0
 
 
 def _count_one(sag, tol_abs, lo, hi):
@@ -684,6 +719,32 @@ def _dense_nodes_np(Tn, Yn, Dn, nsub, wn=None):
     return tn, guess, dn, rep
 
 
+def _refine_nodes_np(T, Y, D, SAG, ia, tol_abs):
+    """The new normals of one level of :func:`_refine_levels` in the intervals ``ia`` of the arc
+    ``T, Y, D`` (slopes nan where unknown) with bounds ``SAG``: each gets as many parts as its sag's
+    quadratic decay asks for (:func:`_counts`: 25 % margin, within [2, 48]; at most 8 where a slope
+    at either end is unknown), the Hermite cubic of its ends as the guesses (linear where a slope is
+    unknown). Returns ``(tn, guess, rep, nsub)``, ``rep`` the index into ``ia`` of each new point's
+    interval (compiled: :func:`._kernels_levels._refine_nodes`)."""
+    ta, tb = T[ia], T[ia + 1]
+    ya, yb = Y[ia], Y[ia + 1]
+    da, db = D[ia], D[ia + 1]
+    known = ~(np.isnan(da).any(1) | np.isnan(db).any(1))
+    # Hermite guesses (both derivatives known) support long strides; linear ones do not
+    nsub = np.minimum(_counts(SAG[ia], tol_abs, 2, 48), np.where(known, 48, 8))
+    rep = np.repeat(np.arange(len(ia)), nsub - 1)
+    offs = np.cumsum(nsub - 1) - (nsub - 1)
+    frac = (np.arange(len(rep)) - offs[rep] + 1) / nsub[rep]
+    tn = ta[rep] + frac * (tb - ta)[rep]
+    # guesses: Hermite where both derivatives are known, else linear
+    herm_ok = known[rep]
+    guess = ya[rep] + frac[:, None] * (yb - ya)[rep]
+    if herm_ok.any():
+        r_ = rep[herm_ok]
+        guess[herm_ok] = _hermite(ta[r_], tb[r_], ya[r_], yb[r_], da[r_], db[r_], tn[herm_ok])
+    return tn, guess, rep, nsub
+
+
 def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
     """Refine a sampled arc level by level until every interval's sag is within ``tol_abs``.
 
@@ -696,52 +757,42 @@ def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
         if not need.any():
             break
         _count("refine_level")
-        # derivatives (for Hermite guesses) where an interval to refine lacks them
-        ends_needed = np.zeros(len(T), dtype=bool)
-        ends_needed[:-1] |= need
-        ends_needed[1:] |= need
-        fill = ends_needed & np.isnan(D).any(axis=1)
-        fill[0] = fill[-1] = False  # the arc's own ends keep what the caller gave
-        if fill.any():
-            D[fill] = _derivative(geom, T[fill], Y[fill])
+        # derivatives (for Hermite guesses) where an interval to refine lacks them (looked for at
+        # the ends of those intervals only: a long arc may have a few to refine among thousands)
         ia = np.flatnonzero(need)
-        ta, tb = T[ia], T[ia + 1]
-        ya, yb = Y[ia], Y[ia + 1]
-        da, db = D[ia], D[ia + 1]
-        known = ~(np.isnan(da).any(1) | np.isnan(db).any(1))
-        # Hermite guesses (both derivatives known) support long strides; linear ones do not
-        nsub = np.minimum(_counts(SAG[ia], tol_abs, 2, 48), np.where(known, 48, 8))
+        ends = np.concatenate([ia, ia + 1])
+        ends = ends[(ends > 0) & (ends < len(T) - 1)]  # the arc's own ends keep what the caller gave
+        fill = ends[np.isnan(D[ends]).any(axis=1)]
+        if len(fill):
+            fill = np.unique(fill)
+            D[fill] = _derivative(geom, T[fill], Y[fill])
+        lv = _kernels.levels_kernel()
+        if lv is not None:
+            c_ = np.ascontiguousarray
+            tn, guess, rep, nsub = lv[9](c_(T), c_(Y), c_(D), c_(SAG, dtype=float), ia, float(tol_abs))
+        else:
+            tn, guess, rep, nsub = _refine_nodes_np(T, Y, D, SAG, ia, tol_abs)
         if nsub.sum() + len(T) > max_points:
             raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
-        rep = np.repeat(np.arange(len(ia)), nsub - 1)
-        offs = np.cumsum(nsub - 1) - (nsub - 1)
-        frac = (np.arange(len(rep)) - offs[rep] + 1) / nsub[rep]
-        tn = ta[rep] + frac * (tb - ta)[rep]
-        # guesses: Hermite where both derivatives are known, else linear
-        herm_ok = known[rep]
-        guess = ya[rep] + frac[:, None] * (yb - ya)[rep]
-        if herm_ok.any():
-            r_ = rep[herm_ok]
-            guess[herm_ok] = _hermite(ta[r_], tb[r_], ya[r_], yb[r_], da[r_], db[r_], tn[herm_ok])
         yn, ok, lam, uu, dn = solve_batch(geom, tn, guess, iters=8, slopes=True)
         if not ok.all():
             tn, yn, lam, uu, dn = tn[ok], yn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu), dn[ok]
         # intervals none of whose new points converged are marched through sequentially
         hit = np.zeros(len(ia), dtype=bool)
         hit[rep[ok]] = True
-        lv = _kernels.levels_kernel()
         if lv is not None and hit.all():
             c_ = np.ascontiguousarray
-            merged = lv[3](geom.X, c_(T), c_(Y), c_(XY), c_(FF), c_(D), ia[rep[ok]], c_(tn), c_(yn), c_(dn), c_(lam),
-                           *(c_(a_) for a_ in uu))
+            # (merged with the bounds of the new intervals only: the others keep theirs)
+            merged = lv[8](geom.X, c_(T), c_(Y), c_(XY), c_(FF), c_(D), c_(SAG, dtype=float), ia[rep[ok]], c_(tn),
+                           c_(yn), c_(dn), c_(lam), *(c_(a_) for a_ in uu))
             if len(merged[0]):
-                T, Y, XY, FF, D = merged
-                SAG = _sag_all(XY, T)
+                T, Y, XY, FF, D, SAG = merged
                 need = SAG > tol_abs
                 continue
         xn, fn = _forces_xy(geom, lam, uu)
         for q in np.flatnonzero(~hit):
-            mt, my = _march(geom, ta[q], ya[q], da[q], tb[q], yb[q])
+            a_ = ia[q]
+            mt, my = _march(geom, T[a_], Y[a_], D[a_], T[a_ + 1], Y[a_ + 1])
             if len(mt):
                 mx_, mf_ = primal(geom, mt, my)
                 tn = np.concatenate([tn, mt])
@@ -761,100 +812,3 @@ def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
     if need.any():
         raise SolverError("SSS continuation did not reach the requested tolerance")
     return T, Y, XY, FF
-
-
-def seed_dual(geom: Geometry, theta: float):
-    """Dual ``(a, b)`` of the support problem at normal ``theta`` from a small conic program.
-
-    Seeds the single SSS loop (Corollary 4.1: no linear piece at all) -- the paper takes this
-    seed from convex optimization too. ``min a_z`` over ``(a, b)`` subject to
-    ``(c_i . n_i / mu_i, c_i . s_i, c_i . t_i) in SOC`` with ``c_i = a + x_i x m``.
-
-    Returns
-    -------
-    y : ndarray of shape (4,), or None
-        ``None`` when the dual is unbounded: the region is empty.
-    """
-    import clarabel
-    import scipy.sparse as sp
-
-    d1, d2 = math.cos(theta), math.sin(theta)
-    X = geom.X
-    # per contact i the rows R_i = (n_i / mu_i, s_i, t_i) of c_i = A_i y + k_i, with
-    # A_i = [I | (-y_i, x_i, 0)] and k_i = x_i x m0, m0 = (sin, -cos, 0): rows -R_i A_i, offsets R_i k_i
-    R = np.empty((3, 3, 3))  # (contact, row, component)
-    R[:, 0] = geom.N / geom.mu[:, None]
-    R[:, 1] = geom.S
-    R[:, 2] = geom.T
-    v = np.zeros((3, 3))
-    v[:, 0], v[:, 1] = -X[:, 1], X[:, 0]
-    k = np.empty((3, 3))  # x_i x (d2, -d1, 0)
-    k[:, 0], k[:, 1], k[:, 2] = X[:, 2] * d1, X[:, 2] * d2, -X[:, 0] * d1 - X[:, 1] * d2
-    dense = np.empty((9, 4))
-    dense[:, :3] = -R.reshape(9, 3)
-    dense[:, 3] = -np.einsum("irc,ic->ir", R, v).reshape(9)
-    bb = np.einsum("irc,ic->ir", R, k).reshape(9)
-    # the CSC form of ``dense`` (its nonzeros, column by column), without scipy's dense conversion
-    nz = dense.T != 0
-    cols, rows = np.nonzero(nz)
-    A = sp.csc_matrix((dense.T[nz], rows, np.concatenate([[0], np.cumsum(nz.sum(axis=1))])), shape=(9, 4))
-    q = np.array([0.0, 0.0, 1.0, 0.0])
-    P = sp.csc_matrix((np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(5, dtype=np.int64)), shape=(4, 4))
-    st = clarabel.DefaultSettings()
-    st.verbose = False
-    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = 1e-11
-    sol = clarabel.DefaultSolver(P, q, A, bb, [clarabel.SecondOrderConeT(3)] * 3, st).solve()
-    status = str(sol.status)
-    if "Solved" not in status:
-        if "Infeasible" in status:
-            return None
-        raise SolverError(f"the seed conic program failed: {status}")
-    return np.array(sol.x)
-
-
-def trace_loop(geom: Geometry, tol_abs, theta0: float = 0.0, *, seed=None):
-    """Sample the single SSS loop (no linear pieces), certified to ``tol_abs``.
-
-    The loop is one arc from a seed support point round to itself (normal ``theta0 + 2 pi``),
-    traced by :func:`trace_arc` like any other arc: its end slopes are known, its coarse level
-    walks the loop by continuation (the cubic through the two ends bounds nothing over a full turn).
-
-    Parameters
-    ----------
-    seed : (theta, y) or None
-        A converged state to start from (a previous trace's first one); by default it comes from
-        a conic program (:func:`seed_dual`).
-
-    Returns
-    -------
-    (theta, y, xy, forces) of the closed loop (first point not repeated), or None when empty.
-    """
-    if seed is not None:
-        theta0, y = float(seed[0]), np.asarray(seed[1], dtype=float)[None, :]
-    else:
-        _count("loop_conic_seed")
-        for start in (theta0, theta0 + 2.0, theta0 + 4.0):
-            theta0 = start
-            try:
-                y0 = seed_dual(geom, theta0)
-            except SolverError:
-                continue
-            if y0 is None:
-                return None
-            y, ok = newton(geom, np.array([theta0]), y0[None, :], iters=40)
-            if ok[0]:
-                break
-        else:
-            raise SolverError(
-                "the boundary has no linear piece and the conic program for its seed support point failed: "
-                "the stance may be at the very edge of having any feasible CoM (for example a mu within a hair "
-                "of a contact's quasi-flat threshold)"
-            )
-    th = np.array([theta0, theta0 + 2 * np.pi])
-    Y = np.vstack([y, y])
-    XY, FF = primal(geom, th, Y)
-    d = _derivative(geom, th[:1], Y[:1])[0]
-    if not np.isfinite(d).all():
-        raise SolverError("SSS loop continuation failed: no slope at the seed support point")
-    T, Y, XY, FF = trace_arc(geom, th[0], Y[0], XY[0], FF[0], th[1], Y[1], XY[1], FF[1], tol_abs, d0=d, d1=d)
-    return T[:-1], Y[:-1], XY[:-1], FF[:-1]
