@@ -329,7 +329,8 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
 
     With numba (:mod:`._kernels`) each point iterates on its own in compiled code; otherwise the
     whole batch takes the same full steps in numpy (no per-point bookkeeping: at a few dozen
-    points numpy's per-call cost dominates) until every point has converged or diverged.
+    points numpy's per-call cost dominates) until every point has converged or diverged, a large
+    batch until most have (:func:`_batch_np`).
 
     ``link`` (n,) (compiled route only; the numpy route solves every point from its guess) lets
     each point correct its guess by the errors of the one or two before it (see
@@ -347,67 +348,63 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
         )
         return y, ok, lam, (u[0], u[1], u[2]), (dy if slopes else None), pres
     y = np.array(guess, dtype=float, copy=True)
-    n = len(theta)
-    if n <= _COMPACT_MIN:
-        with np.errstate(all="ignore"):
-            for it in range(iters + 1):
-                last = it == iters
-                o = _core(geom, theta, y, jac=slopes or not last)
-                F = o["F"]
-                res = np.abs(F).max(axis=0)
-                ctmin = o["ctn"].min(axis=0)
-                conv = res <= np.maximum(ftol, 1e-16 / ctmin)
-                if last or (conv | ~np.isfinite(res)).all():
-                    break
-                step = _solve_blocks(o, F)
-                o = F = None  # (a lower peak of memory: the next evaluation reuses it)
-                y -= step.T
-            lam = _lambda_core(geom, o)
-            # (nan forces compare False; points that stopped on the relaxed test are left to the
-            # caller's fallback, which polishes their forces)
-            ok = (res <= ftol) & (lam > 0).all(axis=0) & (ctmin > 1e-10)
-            dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
-        return y, ok, lam, o["u"], dy, _primal_residual(geom, lam, o["u"])
-    # Large batches (a dense level: thousands of points) stop each point when it has converged,
-    # as the compiled kernel does: most need one step, and the few near an arc's end that need
-    # more then cost a few numpy calls on a handful of points, not on the whole batch.
-    res_a = np.full(n, np.inf)
-    ct_a = np.zeros(n)
-    lam_a = np.full((3, n), np.nan)
-    u_a = tuple(np.full((3, n), np.nan) for _ in range(3))
-    dy_a = np.full((n, 4), np.nan) if slopes else None
-    idx = np.arange(n)
     with np.errstate(all="ignore"):
-        for it in range(iters + 1):
-            last = it == iters
-            whole = len(idx) == n
-            o = _core(geom, theta if whole else theta[idx], y if whole else y[idx], jac=True)
-            F = o["F"]
-            res = np.abs(F).max(axis=0)
-            ctmin = o["ctn"].min(axis=0)
-            stop = (res <= np.maximum(ftol, 1e-16 / ctmin)) | ~np.isfinite(res)
-            if last:
-                stop[:] = True
-            if stop.any():
-                si = idx[stop]
-                res_a[si], ct_a[si] = res[stop], ctmin[stop]
-                lam_a[:, si] = _lambda_core(geom, o)[:, stop]
-                for a_, b_ in zip(u_a, o["u"]):
-                    a_[:, si] = b_[:, stop]
-                if slopes:
-                    dy_a[si] = -_solve_blocks(o, _core_dtheta(geom, o)).T[stop]
-            if stop.all():
-                break
-            go = ~stop
-            step = _solve_blocks(o, F)[:, go]
-            idx = idx[go]
-            y[idx] -= step.T
-        ok = (res_a <= ftol) & (lam_a > 0).all(axis=0) & (ct_a > 1e-10)
-    return y, ok, lam_a, u_a, dy_a, _primal_residual(geom, lam_a, u_a)
+        y, res, ctmin, lam, u, dy = _batch_np(geom, theta, y, iters=iters, ftol=ftol, slopes=slopes)
+        # (nan forces compare False; points that stopped on the relaxed test are left to the
+        # caller's fallback, which polishes their forces)
+        ok = (res <= ftol) & (lam > 0).all(axis=0) & (ctmin > 1e-10)
+    return y, ok, lam, u, dy, _primal_residual(geom, lam, u)
 
 
-#: Batches larger than this stop each point of the numpy route's :func:`_batch` on its own.
+#: Batches larger than this are split by :func:`_batch_np` once most of their points have
+#: converged: the rest iterate on their own.
 _COMPACT_MIN = 256
+
+
+def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool):
+    """The numpy route of :func:`_batch`: full Newton steps on the whole batch (``y`` (n, 4),
+    updated in place) until every point has converged (residual below ``ftol``, relaxed by
+    ``1e-16 / |c_t|``) or is not finite, or ``iters`` steps are done.
+
+    A batch of more than :data:`_COMPACT_MIN` points (a dense level: hundreds or thousands) stops
+    iterating as a whole once at least half of its points have converged (most need one step from
+    their Hermite guesses): the forces of the whole batch are read off that evaluation at once, and
+    the points still above the tolerance continue as a batch of their own (recursively), so the
+    few near an arc's end that need two or three more steps cost numpy calls on a handful of
+    points, not on the whole batch, and no point's results are gathered and scattered at every
+    step.
+
+    Returns ``(y, res, ctmin, lam, u, dy)``: the states, their residuals (n,), smallest ``|c_t|``
+    (n,), force magnitudes (3, n) and generators (three (3, n)) at the states, and ``dy/dtheta``
+    (n, 4) with ``slopes`` (else None).
+    """
+    n = len(theta)
+    rest = None
+    for it in range(iters + 1):
+        last = it == iters
+        o = _core(geom, theta, y, jac=slopes or not last)
+        F = o["F"]
+        res = np.abs(F).max(axis=0)
+        ctmin = o["ctn"].min(axis=0)
+        stop = (res <= np.maximum(ftol, 1e-16 / ctmin)) | ~np.isfinite(res)
+        if last or stop.all():
+            break
+        if n > _COMPACT_MIN and 2 * np.count_nonzero(stop) >= n:
+            rest = np.flatnonzero(~stop)
+            break
+        y -= _solve_blocks(o, F).T
+    lam = _lambda_core(geom, o)
+    u = o["u"]
+    dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
+    if rest is not None:
+        y_r = y[rest] - _solve_blocks(o, F)[:, rest].T
+        y_r, res_r, ct_r, lam_r, u_r, dy_r = _batch_np(geom, theta[rest], y_r, iters=iters - it - 1, ftol=ftol, slopes=slopes)
+        y[rest], res[rest], ctmin[rest], lam[:, rest] = y_r, res_r, ct_r, lam_r
+        for a_, b_ in zip(u, u_r):
+            a_[:, rest] = b_
+        if slopes:
+            dy[rest] = dy_r
+    return y, res, ctmin, lam, u, dy
 
 
 def _primal_residual(geom: Geometry, lam, u):
