@@ -31,7 +31,25 @@ _PRIMAL_TOL = 1e-12
 # ---------------------------------------------------------------------------------------------
 # continuation in the outward normal (the fast route)
 # ---------------------------------------------------------------------------------------------
-def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
+def _prep(geom: Geometry, theta):
+    """What :func:`_core` needs of the normals ``theta`` (n,) alone, computed once per batch: the
+    part ``(c.n, c.s, c.t)`` of the duals that does not depend on the state (``MP``'s columns of
+    ``sin, cos``, (9, n)), ``(sin theta, cos theta)`` (2, n) and ``WE`` with ``W0`` as a seventh
+    column (40, 7): the generators' constant part added inside the matrix product."""
+    sc = np.empty((2, len(theta)))
+    np.sin(theta, out=sc[0])
+    np.cos(theta, out=sc[1])
+    MP = geom.MP
+    return MP[:, 4:] @ sc, sc, np.ascontiguousarray(MP[:, :4]), np.concatenate([geom.WE, geom.W0], axis=1)
+
+
+def _take(pre, idx):
+    """:func:`_prep`'s output for the points ``idx`` of its batch."""
+    C0, sc, MPy, WEa = pre
+    return C0[:, idx], sc[:, idx], MPy, WEa
+
+
+def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, pre=None):
     """The SSS dual system at normals ``theta`` (n,) and states ``y`` (n, 4), batched.
 
     Everything is a handful of numpy calls on all contacts and points at once (the cost at a few
@@ -39,6 +57,7 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
     c_k . t_k)`` are one product with ``geom.MP``, the generators ``u_k = n_k - mu_k c_t / |c_t|``
     (with their torque rows) one with ``geom.WE``; the cofactors of eq. 9's matrix give its
     determinant, its derivative and (their last component) the force magnitudes of eq. 14.
+    ``pre`` is :func:`_prep` of ``theta`` (a batch iterating at fixed normals computes it once).
 
     Returns a dict with ``F`` (4, n), ``u`` (the generators' three components, each (3, n)), ``ctn``
     (3, n), ``K`` (3, 3, n) the cofactors ``q_{k+1} x q_{k+2}`` of eq. 9's columns ``q_k = (u_x, u_y,
@@ -46,21 +65,17 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
     ``dtheta`` also ``Ft`` (4, n) = dF/dtheta.
     """
     n = len(theta)
-    Z = np.empty((6, n))
-    Z[:4] = y.T
-    np.sin(theta, out=Z[4])
-    np.cos(theta, out=Z[5])
-    C = geom.MP @ Z  # (c.n, c.s, c.t) of the three duals
-    cs, ct = C[3:6], C[6:9]
-    ctn = np.sqrt(cs * cs + ct * ct)
+    C0, sc, MPy, WEa = _prep(geom, theta) if pre is None else pre
+    C = MPy @ y.T  # (c.n, c.s, c.t) of the three duals, (9, n)
+    C += C0
+    sq = C[3:9] * C[3:9]
+    ctn = np.sqrt(sq[:3] + sq[3:])
     inv = 1.0 / ctn
-    PQ = np.empty((6, n))
-    np.multiply(cs, inv, out=PQ[:3])
-    np.multiply(ct, inv, out=PQ[3:])
     rows = 40 if jac else 30
-    VE = geom.WE[:rows] @ PQ
-    VE += geom.W0[:rows]
-    VE = VE.reshape(rows // 5, 5, n)  # (component, contact, point)
+    PQ = np.empty((7, n))  # (p_k, q_k) = (c.s, c.t) / |c_t|, and a row of ones for W0
+    np.multiply(C[3:9].reshape(2, 3, n), inv, out=PQ[:6].reshape(2, 3, n))
+    PQ[6] = 1.0
+    VE = (WEa[:rows] @ PQ).reshape(rows // 5, 5, n)  # (component, contact, point)
     F = np.empty((4, n))
     np.subtract(C[0:3], geom.muc * ctn, out=F[:3])  # h_k = c_k . n_k - mu_k |c_k,t|
     # eq. 9 determinant: cofactors K_k = q_{k+1} x q_{k+2} (component, contact), det = q_0 . K_0
@@ -72,16 +87,16 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
         return out
     # d det / d(p_k, q_k) = K_k . dq_k/d(p_k, q_k); through (p, q) = (c.s, c.t) / |c_t| and MP
     DP = geom.WK @ K.reshape(9, n)
-    p, q = PQ[:3], PQ[3:]
-    beta = (DP[:3] * q - DP[3:] * p) * inv
-    A6 = np.empty((6, n))
-    np.multiply(beta, q, out=A6[:3])
-    np.multiply(beta, p, out=A6[3:])
-    Rz = geom.MST @ A6  # d det / dZ
+    p, q = PQ[:3], PQ[3:6]
+    beta = DP[:3] * q
+    beta -= DP[3:] * p
+    beta *= inv
+    A6 = (PQ[:6].reshape(2, 3, n)[::-1] * beta).reshape(6, n)  # (beta q, beta p)
+    Rz = geom.MST @ A6  # d det / dZ, Z = (a, b, sin theta, cos theta)
     out["g"] = VE[2, 0:3]
     out["R"] = Rz[:3]
     out["sJ"] = Rz[3]
-    out["_d"] = (Z, PQ, Rz)
+    out["_d"] = (sc, PQ, Rz)
     if dtheta:
         out["Ft"] = _core_dtheta(geom, out)
     return out
@@ -89,12 +104,12 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
 
 def _core_dtheta(geom: Geometry, o):
     """``dF/dtheta`` (4, n) at the states of a :func:`_core` result computed with ``jac``."""
-    Z, PQ, Rz = o["_d"]
-    dC = geom.MPT @ Z[4:6]
-    Ft = np.empty((4, Z.shape[1]))
-    w = PQ * dC[3:9]
+    sc, PQ, Rz = o["_d"]
+    dC = geom.MPT @ sc
+    Ft = np.empty((4, sc.shape[1]))
+    w = PQ[:6] * dC[3:9]
     np.subtract(dC[0:3], geom.muc * (w[:3] + w[3:]), out=Ft[:3])
-    Ft[3] = Rz[4] * Z[5] - Rz[5] * Z[4]
+    Ft[3] = Rz[4] * sc[1] - Rz[5] * sc[0]
     return Ft
 
 
@@ -361,7 +376,7 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
 _COMPACT_MIN = 256
 
 
-def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool):
+def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool, pre=None):
     """The numpy route of :func:`_batch`: full Newton steps on the whole batch (``y`` (n, 4),
     updated in place) until every point has converged (residual below ``ftol``, relaxed by
     ``1e-16 / |c_t|``) or is not finite, or ``iters`` steps are done.
@@ -376,13 +391,15 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
 
     Returns ``(y, res, ctmin, lam, u, dy)``: the states, their residuals (n,), smallest ``|c_t|``
     (n,), force magnitudes (3, n) and generators (three (3, n)) at the states, and ``dy/dtheta``
-    (n, 4) with ``slopes`` (else None).
+    (n, 4) with ``slopes`` (else None). ``pre``: :func:`_prep` of ``theta``, if already known.
     """
     n = len(theta)
+    if pre is None:
+        pre = _prep(geom, theta)
     rest = None
     for it in range(iters + 1):
         last = it == iters
-        o = _core(geom, theta, y, jac=slopes or not last)
+        o = _core(geom, theta, y, jac=slopes or not last, pre=pre)
         F = o["F"]
         res = np.abs(F).max(axis=0)
         ctmin = o["ctn"].min(axis=0)
@@ -398,7 +415,9 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
     dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
     if rest is not None:
         y_r = y[rest] - _solve_blocks(o, F)[:, rest].T
-        y_r, res_r, ct_r, lam_r, u_r, dy_r = _batch_np(geom, theta[rest], y_r, iters=iters - it - 1, ftol=ftol, slopes=slopes)
+        y_r, res_r, ct_r, lam_r, u_r, dy_r = _batch_np(
+            geom, theta[rest], y_r, iters=iters - it - 1, ftol=ftol, slopes=slopes, pre=_take(pre, rest)
+        )
         y[rest], res[rest], ctmin[rest], lam[:, rest] = y_r, res_r, ct_r, lam_r
         for a_, b_ in zip(u, u_r):
             a_[:, rest] = b_
