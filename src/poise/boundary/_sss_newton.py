@@ -31,6 +31,31 @@ _PRIMAL_TOL = 1e-12
 # ---------------------------------------------------------------------------------------------
 # continuation in the outward normal (the fast route)
 # ---------------------------------------------------------------------------------------------
+#: Most multiply-adds of one matrix product on the numpy route (OpenBLAS' threshold, 4 x 65536): a
+#: larger product runs on all of OpenBLAS' threads, and where the machine's cores are busy (other
+#: processes, or the caller's own threads) each such call waits for them -- a (40, 7) x (7, 4500)
+#: product took 26 ms instead of 0.09 ms on a loaded two-core machine. :func:`_mm` splits larger
+#: products by columns, so that the numpy route needs no thread pinning (OPENBLAS_NUM_THREADS=1).
+_MM_WORK = 1 << 18
+
+#: Batches of more points than this take their matrix products through :func:`_mm`.
+_MM_SPLIT = 936
+
+
+def _mm(A, B):
+    """``A @ B`` (A (m, k), B (k, n)) in column blocks of at most :data:`_MM_WORK` multiply-adds
+    each (one BLAS thread per block: see :data:`_MM_WORK`)."""
+    m, k = A.shape
+    n = B.shape[1]
+    step = max(1, _MM_WORK // (m * k))
+    if n <= step:
+        return A @ B
+    out = np.empty((m, n))
+    for a in range(0, n, step):
+        np.matmul(A, B[:, a : a + step], out=out[:, a : a + step])
+    return out
+
+
 def _prep(geom: Geometry, theta):
     """What :func:`_core` needs of the normals ``theta`` (n,) alone, computed once per batch: the
     part ``(c.n, c.s, c.t)`` of the duals that does not depend on the state (``MP``'s columns of
@@ -40,7 +65,8 @@ def _prep(geom: Geometry, theta):
     np.sin(theta, out=sc[0])
     np.cos(theta, out=sc[1])
     MP = geom.MP
-    return MP[:, 4:] @ sc, sc, np.ascontiguousarray(MP[:, :4]), np.concatenate([geom.WE, geom.W0], axis=1)
+    mm = _mm if len(theta) > _MM_SPLIT else np.matmul
+    return mm(MP[:, 4:], sc), sc, np.ascontiguousarray(MP[:, :4]), np.concatenate([geom.WE, geom.W0], axis=1)
 
 
 def _take(pre, idx):
@@ -66,7 +92,8 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
     """
     n = len(theta)
     C0, sc, MPy, WEa = _prep(geom, theta) if pre is None else pre
-    C = MPy @ y.T  # (c.n, c.s, c.t) of the three duals, (9, n)
+    mm = _mm if n > _MM_SPLIT else np.matmul
+    C = mm(MPy, y.T)  # (c.n, c.s, c.t) of the three duals, (9, n)
     C += C0
     sq = C[3:9] * C[3:9]
     ctn = np.sqrt(sq[:3] + sq[3:])
@@ -75,7 +102,7 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
     PQ = np.empty((7, n))  # (p_k, q_k) = (c.s, c.t) / |c_t|, and a row of ones for W0
     np.multiply(C[3:9].reshape(2, 3, n), inv, out=PQ[:6].reshape(2, 3, n))
     PQ[6] = 1.0
-    VE = (WEa[:rows] @ PQ).reshape(rows // 5, 5, n)  # (component, contact, point)
+    VE = mm(WEa[:rows], PQ).reshape(rows // 5, 5, n)  # (component, contact, point)
     F = np.empty((4, n))
     np.subtract(C[0:3], geom.muc * ctn, out=F[:3])  # h_k = c_k . n_k - mu_k |c_k,t|
     # eq. 9 determinant: cofactors K_k = q_{k+1} x q_{k+2} (component, contact), det = q_0 . K_0
@@ -86,13 +113,13 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
     if not jac:
         return out
     # d det / d(p_k, q_k) = K_k . dq_k/d(p_k, q_k); through (p, q) = (c.s, c.t) / |c_t| and MP
-    DP = geom.WK @ K.reshape(9, n)
+    DP = mm(geom.WK, K.reshape(9, n))
     p, q = PQ[:3], PQ[3:6]
     beta = DP[:3] * q
     beta -= DP[3:] * p
     beta *= inv
     A6 = (PQ[:6].reshape(2, 3, n)[::-1] * beta).reshape(6, n)  # (beta q, beta p)
-    Rz = geom.MST @ A6  # d det / dZ, Z = (a, b, sin theta, cos theta)
+    Rz = mm(geom.MST, A6)  # d det / dZ, Z = (a, b, sin theta, cos theta)
     out["g"] = VE[2, 0:3]
     out["R"] = Rz[:3]
     out["sJ"] = Rz[3]
@@ -105,7 +132,7 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
 def _core_dtheta(geom: Geometry, o):
     """``dF/dtheta`` (4, n) at the states of a :func:`_core` result computed with ``jac``."""
     sc, PQ, Rz = o["_d"]
-    dC = geom.MPT @ sc
+    dC = (_mm if sc.shape[1] > _MM_SPLIT else np.matmul)(geom.MPT, sc)
     Ft = np.empty((4, sc.shape[1]))
     w = PQ[:6] * dC[3:9]
     np.subtract(dC[0:3], geom.muc * (w[:3] + w[3:]), out=Ft[:3])
@@ -529,7 +556,7 @@ def _forces_xy(geom, lam, u):
     f = np.empty((3, 3, n))  # (component, contact, point)
     for a_ in range(3):
         np.multiply(lam, u[a_], out=f[a_])
-    xy = (geom.MTAU @ f.reshape(9, n)).T
+    xy = (_mm if n > _MM_SPLIT else np.matmul)(geom.MTAU, f.reshape(9, n)).T
     return xy, f.transpose(2, 1, 0)
 
 
