@@ -30,8 +30,9 @@ needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba 
 LONG_ARC = (8, 16, 21)
 SHARP_BEND = (8, 33, 35)
 #: ... on the numpy route (POISE_NUMBA=0), whose dense guesses are not the compiled route's linked
-#: ones, the rescue runs on 8 only
-SHARP_BEND_NUMPY = (8,)
+#: ones, the rescue runs on 21 (and on 8 until that route's coarse level got 95 nodes,
+#: _sss_trace._COARSE_NP: its denser nodes' guesses reach 8's points without it)
+SHARP_BEND_NUMPY = (21,)
 #: were SHARP_BEND: the dense level's linked guesses reach every point there without the rescue now
 #: (54 and 58 since the dense points are spread by the curvature, _sss_trace._node_density_np)
 FORMER_SHARP_BEND = (39, 49, 54, 58)

@@ -407,11 +407,20 @@ def _counts(sag, tol_abs, lo, hi, margin=1.25):
     return np.clip(np.where(np.isfinite(want), want, hi), lo, hi).astype(int)
 
 
+#: Most coarse intervals of :func:`_two_levels` on the numpy route (48 with the compiled kernel).
+#: There a Newton step costs about the same at 47 points as at 95 (numpy's per-call cost), and the
+#: denser coarse nodes give the dense level better Hermite guesses: fewer of its points need a
+#: second step or the continuation rescue, fewer intervals another refinement level (on 300 wide
+#: tripods at tol 1e-7: CPU time per stance median -5 to -10 %, p90 -25 %, mean -16 %; 0.2 % more
+#: boundary points).
+_COARSE_NP = 96
+
+
 def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     """The common case of :func:`trace_arc`: both end slopes known, two batched levels.
 
-    1. *Coarse*: up to 47 nodes, spaced evenly in the normal angle, from the Hermite cubic of the
-       end states; plain Newton steps on the whole batch to a residual of :data:`_PROVISIONAL`,
+    1. *Coarse*: up to 47 nodes (:data:`_COARSE_NP` - 1 on the numpy route), spaced evenly in the
+       normal angle, from the Hermite cubic of the end states; plain Newton steps on the whole batch to a residual of :data:`_PROVISIONAL`,
        then their slopes (implicit function theorem) and support points.
     2. *Dense*: each coarse interval gets as many points as its sag's quadratic decay asks for
        (its left node included; :data:`_DENSE_MARGIN`), spread by the curvature the coarse sags
@@ -426,10 +435,10 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     Returns ``(T, Y, XY, FF, D, SAG)`` of the sampled arc, or ``None`` where the coarse level
     does not converge (the caller then refines from the end states alone).
     """
-    m = _count_one(sag, tol_abs, 2, 48)
     lv = _kernels.levels_kernel()
     if lv is not None:
-        return _two_levels_compiled(geom, lv, m, T, Y, XY, FF, D, tol_abs, max_points)
+        return _two_levels_compiled(geom, lv, _count_one(sag, tol_abs, 2, 48), T, Y, XY, FF, D, tol_abs, max_points)
+    m = _count_one(sag, tol_abs, 2, _COARSE_NP)
     t0, t1 = float(T[0]), float(T[1])
     span = t1 - t0
     s = np.arange(1, m) / m
