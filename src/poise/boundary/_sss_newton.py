@@ -414,7 +414,8 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
     the points still above the tolerance continue as a batch of their own (recursively), so the
     few near an arc's end that need two or three more steps cost numpy calls on a handful of
     points, not on the whole batch, and no point's results are gathered and scattered at every
-    step.
+    step. After its first step such a batch is evaluated without the Jacobian (the forces need
+    none; the rest are evaluated again, with it, as a batch of their own), unless ``slopes``.
 
     Returns ``(y, res, ctmin, lam, u, dy)``: the states, their residuals (n,), smallest ``|c_t|``
     (n,), force magnitudes (3, n) and generators (three (3, n)) at the states, and ``dy/dtheta``
@@ -424,9 +425,13 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
     if pre is None:
         pre = _prep(geom, theta)
     rest = None
+    stepped = True  # whether the rest still need this evaluation's step (see ``lazy``)
     for it in range(iters + 1):
         last = it == iters
-        o = _core(geom, theta, y, jac=slopes or not last, pre=pre)
+        # after the first step most points of a large batch have converged: evaluate without the
+        # Jacobian, which only the rest (evaluated again on their own) or a full step need
+        lazy = it > 0 and n > _COMPACT_MIN and not slopes
+        o = _core(geom, theta, y, jac=not (last or lazy) or slopes, pre=pre)
         F = o["F"]
         res = np.abs(F).max(axis=0)
         ctmin = o["ctn"].min(axis=0)
@@ -435,15 +440,21 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
             break
         if n > _COMPACT_MIN and 2 * np.count_nonzero(stop) >= n:
             rest = np.flatnonzero(~stop)
+            stepped = not lazy
             break
+        if lazy:  # (most points did not converge after all: the whole batch steps again)
+            o = _core(geom, theta, y, pre=pre)
         y -= _solve_blocks(o, F).T
     lam = _lambda_core(geom, o)
     u = o["u"]
     dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
     if rest is not None:
-        y_r = y[rest] - _solve_blocks(o, F)[:, rest].T
+        if stepped:
+            y_r, left = y[rest] - _solve_blocks(o, F)[:, rest].T, iters - it - 1
+        else:
+            y_r, left = y[rest], iters - it
         y_r, res_r, ct_r, lam_r, u_r, dy_r = _batch_np(
-            geom, theta[rest], y_r, iters=iters - it - 1, ftol=ftol, slopes=slopes, pre=_take(pre, rest)
+            geom, theta[rest], y_r, iters=left, ftol=ftol, slopes=slopes, pre=_take(pre, rest)
         )
         y[rest], res[rest], ctmin[rest], lam[:, rest] = y_r, res_r, ct_r, lam_r
         for a_, b_ in zip(u, u_r):
