@@ -77,15 +77,17 @@ def _outer_polygon_np(points, theta):
     ch = pb - p
     dt = np.concatenate([th[1:] - th[:-1], th[:1] + 2 * np.pi - th[-1:]])
     cb, sb = np.concatenate([c[1:], c[:1]]), np.concatenate([s_[1:], s_[:1]])
+    sdt = np.sin(dt)
     with np.errstate(all="ignore"):
-        alpha = (cb * ch[:, 0] + sb * ch[:, 1]) / np.sin(dt)
+        alpha = (cb * ch[:, 0] + sb * ch[:, 1]) / sdt
     v = np.empty((len(th), 2))
     np.multiply(alpha, -s_, out=v[:, 0])
     np.multiply(alpha, c, out=v[:, 1])
     v += p
     # (lines that are parallel to round-off, or a single line, meet nowhere: keep the point)
-    bad = ~np.isfinite(v).all(axis=1) | (np.abs(np.sin(dt)) < 1e-14)
-    v[bad] = p[bad]
+    bad = ~np.isfinite(v).all(axis=1) | (np.abs(sdt) < 1e-14)
+    if bad.any():
+        v[bad] = p[bad]
     return v
 
 
@@ -153,7 +155,7 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     keep[last] = False
     inner = all_pts[keep]
     xy_v, th_v = all_pts[ea], theta[ea]
-    f_v = np.concatenate([r[5] for r in recs])[ea]
+    f_v = np.array([r[5][q] for r in recs for q in (0, -1)])  # (each piece's first and last point's)
     key = tuple(6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs)
     tabs = _TABLES.get(key)
     if tabs is None:

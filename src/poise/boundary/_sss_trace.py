@@ -407,7 +407,8 @@ def _counts(sag, tol_abs, lo, hi, margin=1.25):
     return np.clip(np.where(np.isfinite(want), want, hi), lo, hi).astype(int)
 
 
-#: Most coarse intervals of :func:`_two_levels` on the numpy route (48 with the compiled kernel).
+#: Most coarse intervals of :func:`_two_levels` on the numpy route (48 where the compiled Newton
+#: kernel solves them).
 #: There a Newton step costs about the same at 47 points as at 95 (numpy's per-call cost), and the
 #: denser coarse nodes give the dense level better Hermite guesses: fewer of its points need a
 #: second step or the continuation rescue, fewer intervals another refinement level (on 300 wide
@@ -438,7 +439,7 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     lv = _kernels.levels_kernel()
     if lv is not None:
         return _two_levels_compiled(geom, lv, _count_one(sag, tol_abs, 2, 48), T, Y, XY, FF, D, tol_abs, max_points)
-    m = _count_one(sag, tol_abs, 2, _COARSE_NP)
+    m = _count_one(sag, tol_abs, 2, _COARSE_NP if _kernels.active() is None else 48)
     t0, t1 = float(T[0]), float(T[1])
     span = t1 - t0
     s = np.arange(1, m) / m
