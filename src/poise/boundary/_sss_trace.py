@@ -421,8 +421,9 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     """The common case of :func:`trace_arc`: both end slopes known, two batched levels.
 
     1. *Coarse*: up to 47 nodes (:data:`_COARSE_NP` - 1 on the numpy route), spaced evenly in the
-       normal angle, from the Hermite cubic of the end states; plain Newton steps on the whole batch to a residual of :data:`_PROVISIONAL`,
-       then their slopes (implicit function theorem) and support points.
+       normal angle, from the Hermite cubic of the end states; plain Newton steps on the whole
+       batch to a residual of :data:`_PROVISIONAL`, then their slopes (implicit function theorem)
+       and support points.
     2. *Dense*: each coarse interval gets as many points as its sag's quadratic decay asks for
        (its left node included; :data:`_DENSE_MARGIN`), spread by the curvature the coarse sags
        show (:func:`_node_density_np`: about equal sags instead of equal turns, so about 15 %
