@@ -31,7 +31,51 @@ _PRIMAL_TOL = 1e-12
 # ---------------------------------------------------------------------------------------------
 # continuation in the outward normal (the fast route)
 # ---------------------------------------------------------------------------------------------
-def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
+#: Most multiply-adds of one matrix product on the numpy route (OpenBLAS' threshold, 4 x 65536): a
+#: larger product runs on all of OpenBLAS' threads, and where the machine's cores are busy (other
+#: processes, or the caller's own threads) each such call waits for them -- a (40, 7) x (7, 4500)
+#: product took 26 ms instead of 0.09 ms on a loaded two-core machine. :func:`_mm` splits larger
+#: products by columns, so that the numpy route needs no thread pinning (OPENBLAS_NUM_THREADS=1).
+_MM_WORK = 1 << 18
+
+#: Batches of more points than this take their matrix products through :func:`_mm`.
+_MM_SPLIT = 936
+
+
+def _mm(A, B):
+    """``A @ B`` (A (m, k), B (k, n)) in column blocks of at most :data:`_MM_WORK` multiply-adds
+    each (one BLAS thread per block: see :data:`_MM_WORK`)."""
+    m, k = A.shape
+    n = B.shape[1]
+    step = max(1, _MM_WORK // (m * k))
+    if n <= step:
+        return A @ B
+    out = np.empty((m, n))
+    for a in range(0, n, step):
+        np.matmul(A, B[:, a : a + step], out=out[:, a : a + step])
+    return out
+
+
+def _prep(geom: Geometry, theta):
+    """What :func:`_core` needs of the normals ``theta`` (n,) alone, computed once per batch: the
+    part ``(c.n, c.s, c.t)`` of the duals that does not depend on the state (``MP``'s columns of
+    ``sin, cos``, (9, n)), ``(sin theta, cos theta)`` (2, n) and ``WE`` with ``W0`` as a seventh
+    column (40, 7): the generators' constant part added inside the matrix product."""
+    sc = np.empty((2, len(theta)))
+    np.sin(theta, out=sc[0])
+    np.cos(theta, out=sc[1])
+    MP = geom.MP
+    mm = _mm if len(theta) > _MM_SPLIT else np.matmul
+    return mm(MP[:, 4:], sc), sc, np.ascontiguousarray(MP[:, :4]), np.concatenate([geom.WE, geom.W0], axis=1)
+
+
+def _take(pre, idx):
+    """:func:`_prep`'s output for the points ``idx`` of its batch."""
+    C0, sc, MPy, WEa = pre
+    return C0[:, idx], sc[:, idx], MPy, WEa
+
+
+def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, pre=None):
     """The SSS dual system at normals ``theta`` (n,) and states ``y`` (n, 4), batched.
 
     Everything is a handful of numpy calls on all contacts and points at once (the cost at a few
@@ -39,6 +83,7 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
     c_k . t_k)`` are one product with ``geom.MP``, the generators ``u_k = n_k - mu_k c_t / |c_t|``
     (with their torque rows) one with ``geom.WE``; the cofactors of eq. 9's matrix give its
     determinant, its derivative and (their last component) the force magnitudes of eq. 14.
+    ``pre`` is :func:`_prep` of ``theta`` (a batch iterating at fixed normals computes it once).
 
     Returns a dict with ``F`` (4, n), ``u`` (the generators' three components, each (3, n)), ``ctn``
     (3, n), ``K`` (3, 3, n) the cofactors ``q_{k+1} x q_{k+2}`` of eq. 9's columns ``q_k = (u_x, u_y,
@@ -46,21 +91,18 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
     ``dtheta`` also ``Ft`` (4, n) = dF/dtheta.
     """
     n = len(theta)
-    Z = np.empty((6, n))
-    Z[:4] = y.T
-    np.sin(theta, out=Z[4])
-    np.cos(theta, out=Z[5])
-    C = geom.MP @ Z  # (c.n, c.s, c.t) of the three duals
-    cs, ct = C[3:6], C[6:9]
-    ctn = np.sqrt(cs * cs + ct * ct)
+    C0, sc, MPy, WEa = _prep(geom, theta) if pre is None else pre
+    mm = _mm if n > _MM_SPLIT else np.matmul
+    C = mm(MPy, y.T)  # (c.n, c.s, c.t) of the three duals, (9, n)
+    C += C0
+    sq = C[3:9] * C[3:9]
+    ctn = np.sqrt(sq[:3] + sq[3:])
     inv = 1.0 / ctn
-    PQ = np.empty((6, n))
-    np.multiply(cs, inv, out=PQ[:3])
-    np.multiply(ct, inv, out=PQ[3:])
     rows = 40 if jac else 30
-    VE = geom.WE[:rows] @ PQ
-    VE += geom.W0[:rows]
-    VE = VE.reshape(rows // 5, 5, n)  # (component, contact, point)
+    PQ = np.empty((7, n))  # (p_k, q_k) = (c.s, c.t) / |c_t|, and a row of ones for W0
+    np.multiply(C[3:9].reshape(2, 3, n), inv, out=PQ[:6].reshape(2, 3, n))
+    PQ[6] = 1.0
+    VE = mm(WEa[:rows], PQ).reshape(rows // 5, 5, n)  # (component, contact, point)
     F = np.empty((4, n))
     np.subtract(C[0:3], geom.muc * ctn, out=F[:3])  # h_k = c_k . n_k - mu_k |c_k,t|
     # eq. 9 determinant: cofactors K_k = q_{k+1} x q_{k+2} (component, contact), det = q_0 . K_0
@@ -71,17 +113,17 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
     if not jac:
         return out
     # d det / d(p_k, q_k) = K_k . dq_k/d(p_k, q_k); through (p, q) = (c.s, c.t) / |c_t| and MP
-    DP = geom.WK @ K.reshape(9, n)
-    p, q = PQ[:3], PQ[3:]
-    beta = (DP[:3] * q - DP[3:] * p) * inv
-    A6 = np.empty((6, n))
-    np.multiply(beta, q, out=A6[:3])
-    np.multiply(beta, p, out=A6[3:])
-    Rz = geom.MST @ A6  # d det / dZ
+    DP = mm(geom.WK, K.reshape(9, n))
+    p, q = PQ[:3], PQ[3:6]
+    beta = DP[:3] * q
+    beta -= DP[3:] * p
+    beta *= inv
+    A6 = (PQ[:6].reshape(2, 3, n)[::-1] * beta).reshape(6, n)  # (beta q, beta p)
+    Rz = mm(geom.MST, A6)  # d det / dZ, Z = (a, b, sin theta, cos theta)
     out["g"] = VE[2, 0:3]
     out["R"] = Rz[:3]
     out["sJ"] = Rz[3]
-    out["_d"] = (Z, PQ, Rz)
+    out["_d"] = (sc, PQ, Rz)
     if dtheta:
         out["Ft"] = _core_dtheta(geom, out)
     return out
@@ -89,12 +131,12 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False):
 
 def _core_dtheta(geom: Geometry, o):
     """``dF/dtheta`` (4, n) at the states of a :func:`_core` result computed with ``jac``."""
-    Z, PQ, Rz = o["_d"]
-    dC = geom.MPT @ Z[4:6]
-    Ft = np.empty((4, Z.shape[1]))
-    w = PQ * dC[3:9]
+    sc, PQ, Rz = o["_d"]
+    dC = (_mm if sc.shape[1] > _MM_SPLIT else np.matmul)(geom.MPT, sc)
+    Ft = np.empty((4, sc.shape[1]))
+    w = PQ[:6] * dC[3:9]
     np.subtract(dC[0:3], geom.muc * (w[:3] + w[3:]), out=Ft[:3])
-    Ft[3] = Rz[4] * Z[5] - Rz[5] * Z[4]
+    Ft[3] = Rz[4] * sc[1] - Rz[5] * sc[0]
     return Ft
 
 
@@ -329,7 +371,8 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
 
     With numba (:mod:`._kernels`) each point iterates on its own in compiled code; otherwise the
     whole batch takes the same full steps in numpy (no per-point bookkeeping: at a few dozen
-    points numpy's per-call cost dominates) until every point has converged or diverged.
+    points numpy's per-call cost dominates) until every point has converged or diverged, a large
+    batch until most have (:func:`_batch_np`).
 
     ``link`` (n,) (compiled route only; the numpy route solves every point from its guess) lets
     each point correct its guess by the errors of the one or two before it (see
@@ -347,67 +390,78 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
         )
         return y, ok, lam, (u[0], u[1], u[2]), (dy if slopes else None), pres
     y = np.array(guess, dtype=float, copy=True)
-    n = len(theta)
-    if n <= _COMPACT_MIN:
-        with np.errstate(all="ignore"):
-            for it in range(iters + 1):
-                last = it == iters
-                o = _core(geom, theta, y, jac=slopes or not last)
-                F = o["F"]
-                res = np.abs(F).max(axis=0)
-                ctmin = o["ctn"].min(axis=0)
-                conv = res <= np.maximum(ftol, 1e-16 / ctmin)
-                if last or (conv | ~np.isfinite(res)).all():
-                    break
-                step = _solve_blocks(o, F)
-                o = F = None  # (a lower peak of memory: the next evaluation reuses it)
-                y -= step.T
-            lam = _lambda_core(geom, o)
-            # (nan forces compare False; points that stopped on the relaxed test are left to the
-            # caller's fallback, which polishes their forces)
-            ok = (res <= ftol) & (lam > 0).all(axis=0) & (ctmin > 1e-10)
-            dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
-        return y, ok, lam, o["u"], dy, _primal_residual(geom, lam, o["u"])
-    # Large batches (a dense level: thousands of points) stop each point when it has converged,
-    # as the compiled kernel does: most need one step, and the few near an arc's end that need
-    # more then cost a few numpy calls on a handful of points, not on the whole batch.
-    res_a = np.full(n, np.inf)
-    ct_a = np.zeros(n)
-    lam_a = np.full((3, n), np.nan)
-    u_a = tuple(np.full((3, n), np.nan) for _ in range(3))
-    dy_a = np.full((n, 4), np.nan) if slopes else None
-    idx = np.arange(n)
     with np.errstate(all="ignore"):
-        for it in range(iters + 1):
-            last = it == iters
-            whole = len(idx) == n
-            o = _core(geom, theta if whole else theta[idx], y if whole else y[idx], jac=True)
-            F = o["F"]
-            res = np.abs(F).max(axis=0)
-            ctmin = o["ctn"].min(axis=0)
-            stop = (res <= np.maximum(ftol, 1e-16 / ctmin)) | ~np.isfinite(res)
-            if last:
-                stop[:] = True
-            if stop.any():
-                si = idx[stop]
-                res_a[si], ct_a[si] = res[stop], ctmin[stop]
-                lam_a[:, si] = _lambda_core(geom, o)[:, stop]
-                for a_, b_ in zip(u_a, o["u"]):
-                    a_[:, si] = b_[:, stop]
-                if slopes:
-                    dy_a[si] = -_solve_blocks(o, _core_dtheta(geom, o)).T[stop]
-            if stop.all():
-                break
-            go = ~stop
-            step = _solve_blocks(o, F)[:, go]
-            idx = idx[go]
-            y[idx] -= step.T
-        ok = (res_a <= ftol) & (lam_a > 0).all(axis=0) & (ct_a > 1e-10)
-    return y, ok, lam_a, u_a, dy_a, _primal_residual(geom, lam_a, u_a)
+        y, res, ctmin, lam, u, dy = _batch_np(geom, theta, y, iters=iters, ftol=ftol, slopes=slopes)
+        # (nan forces compare False; points that stopped on the relaxed test are left to the
+        # caller's fallback, which polishes their forces)
+        ok = (res <= ftol) & (lam > 0).all(axis=0) & (ctmin > 1e-10)
+    return y, ok, lam, u, dy, _primal_residual(geom, lam, u)
 
 
-#: Batches larger than this stop each point of the numpy route's :func:`_batch` on its own.
+#: Batches larger than this are split by :func:`_batch_np` once most of their points have
+#: converged: the rest iterate on their own.
 _COMPACT_MIN = 256
+
+
+def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool, pre=None):
+    """The numpy route of :func:`_batch`: full Newton steps on the whole batch (``y`` (n, 4),
+    updated in place) until every point has converged (residual below ``ftol``, relaxed by
+    ``1e-16 / |c_t|``) or is not finite, or ``iters`` steps are done.
+
+    A batch of more than :data:`_COMPACT_MIN` points (a dense level: hundreds or thousands) stops
+    iterating as a whole once at least half of its points have converged (most need one step from
+    their Hermite guesses): the forces of the whole batch are read off that evaluation at once, and
+    the points still above the tolerance continue as a batch of their own (recursively), so the
+    few near an arc's end that need two or three more steps cost numpy calls on a handful of
+    points, not on the whole batch, and no point's results are gathered and scattered at every
+    step. After its first step such a batch is evaluated without the Jacobian (the forces need
+    none; the rest are evaluated again, with it, as a batch of their own), unless ``slopes``.
+
+    Returns ``(y, res, ctmin, lam, u, dy)``: the states, their residuals (n,), smallest ``|c_t|``
+    (n,), force magnitudes (3, n) and generators (three (3, n)) at the states, and ``dy/dtheta``
+    (n, 4) with ``slopes`` (else None). ``pre``: :func:`_prep` of ``theta``, if already known.
+    """
+    n = len(theta)
+    if pre is None:
+        pre = _prep(geom, theta)
+    rest = None
+    stepped = True  # whether the rest still need this evaluation's step (see ``lazy``)
+    for it in range(iters + 1):
+        last = it == iters
+        # after the first step most points of a large batch have converged: evaluate without the
+        # Jacobian, which only the rest (evaluated again on their own) or a full step need
+        lazy = it > 0 and n > _COMPACT_MIN and not slopes
+        o = _core(geom, theta, y, jac=not (last or lazy) or slopes, pre=pre)
+        F = o["F"]
+        res = np.abs(F).max(axis=0)
+        ctmin = o["ctn"].min(axis=0)
+        stop = (res <= np.maximum(ftol, 1e-16 / ctmin)) | ~np.isfinite(res)
+        if last or stop.all():
+            break
+        if n > _COMPACT_MIN and 2 * np.count_nonzero(stop) >= n:
+            rest = np.flatnonzero(~stop)
+            stepped = not lazy
+            break
+        if lazy:  # (most points did not converge after all: the whole batch steps again)
+            o = _core(geom, theta, y, pre=pre)
+        y -= _solve_blocks(o, F).T
+    lam = _lambda_core(geom, o)
+    u = o["u"]
+    dy = -_solve_blocks(o, _core_dtheta(geom, o)).T if slopes else None
+    if rest is not None:
+        if stepped:
+            y_r, left = y[rest] - _solve_blocks(o, F)[:, rest].T, iters - it - 1
+        else:
+            y_r, left = y[rest], iters - it
+        y_r, res_r, ct_r, lam_r, u_r, dy_r = _batch_np(
+            geom, theta[rest], y_r, iters=left, ftol=ftol, slopes=slopes, pre=_take(pre, rest)
+        )
+        y[rest], res[rest], ctmin[rest], lam[:, rest] = y_r, res_r, ct_r, lam_r
+        for a_, b_ in zip(u, u_r):
+            a_[:, rest] = b_
+        if slopes:
+            dy[rest] = dy_r
+    return y, res, ctmin, lam, u, dy
 
 
 def _primal_residual(geom: Geometry, lam, u):
@@ -513,7 +567,7 @@ def _forces_xy(geom, lam, u):
     f = np.empty((3, 3, n))  # (component, contact, point)
     for a_ in range(3):
         np.multiply(lam, u[a_], out=f[a_])
-    xy = (geom.MTAU @ f.reshape(9, n)).T
+    xy = (_mm if n > _MM_SPLIT else np.matmul)(geom.MTAU, f.reshape(9, n)).T
     return xy, f.transpose(2, 1, 0)
 
 
