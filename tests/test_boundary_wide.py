@@ -36,9 +36,8 @@ LONG_ARC = (8, 16, 21)
 #: another path, differ in the last digits: a few dense points by the bend miss the plain steps)
 SHARP_BEND = (8, 21, 54)
 #: ... on the numpy route (POISE_NUMBA=0), whose dense guesses are not the compiled route's linked
-#: ones, the rescue runs on 21 (and on 8 until that route's coarse level got 95 nodes,
-#: _sss_trace._COARSE_NP: its denser nodes' guesses reach 8's points without it)
-SHARP_BEND_NUMPY = (21,)
+#: ones, the rescue runs on 8 and 21 (of the stances here)
+SHARP_BEND_NUMPY = (8, 21)
 #: were SHARP_BEND: the dense level's linked guesses reach every point there without the rescue now
 #: (54 and 58 since the dense points are spread by the curvature, _sss_trace._node_density_np)
 FORMER_SHARP_BEND = (33, 35, 39, 49, 58)

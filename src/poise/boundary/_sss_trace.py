@@ -335,26 +335,17 @@ def _counts(sag, tol_abs, lo, hi, margin=1.25):
     return np.clip(np.where(np.isfinite(want), want, hi), lo, hi).astype(int)
 
 
-#: Most coarse intervals of :func:`_two_levels` on the numpy route (48 where the compiled Newton
-#: kernel solves them).
-#: There a Newton step costs about the same at 47 points as at 95 (numpy's per-call cost), and the
-#: denser coarse nodes give the dense level better Hermite guesses: fewer of its points need a
-#: second step or the continuation rescue, fewer intervals another refinement level (on 300 wide
-#: tripods at tol 1e-7: CPU time per stance median -5 to -10 %, p90 -25 %, mean -16 %; 0.2 % more
-#: boundary points).
-_COARSE_NP = 96
 
 
 def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     """The common case of :func:`trace_arc`: both end slopes known, two batched levels.
 
-    1. *Coarse*: up to 47 nodes (:data:`_COARSE_NP` - 1 on the numpy route), spaced evenly in the
-       normal angle, from the Hermite cubic of the end states; plain Newton steps on the whole
-       batch to a residual of :data:`_PROVISIONAL`, then their slopes (implicit function theorem)
-       and support points. Where the dense counts of two neighbouring intervals differ by more
-       than :data:`_UNEVEN` (a curvature peak the linear density of step 2 would miss), both get
-       :data:`_SPLIT` - 1 more nodes (:func:`_uneven`, :func:`_split_uneven`; up to
-       :data:`_SPLIT_ROUNDS` rounds).
+    1. *Coarse*: up to 47 nodes (on both routes), spaced evenly in the normal angle, from the
+       Hermite cubic of the end states; plain Newton steps on the whole batch to a residual of
+       :data:`_PROVISIONAL`, then their slopes (implicit function theorem) and support points.
+       Where the dense counts of two neighbouring intervals differ by more than :data:`_UNEVEN`
+       (a curvature peak the linear density of step 2 would miss), both get :data:`_SPLIT` - 1
+       more nodes (:func:`_uneven`, :func:`_split_uneven`; up to :data:`_SPLIT_ROUNDS` rounds).
     2. *Dense*: each coarse interval gets as many points as its sag's quadratic decay asks for
        (its left node included; :data:`_DENSE_MARGIN`), spread by the curvature the coarse sags
        show (:func:`_node_density_np`: about equal sags instead of equal turns, so about 15 %
@@ -371,7 +362,7 @@ def _two_levels(geom: Geometry, T, Y, XY, FF, D, sag, tol_abs, max_points):
     lv = _kernels.levels_kernel()
     if lv is not None:
         return _two_levels_compiled(geom, lv, _count_one(sag, tol_abs, 2, 48), T, Y, XY, FF, D, tol_abs, max_points)
-    m = _count_one(sag, tol_abs, 2, _COARSE_NP if _kernels.active() is None else 48)
+    m = _count_one(sag, tol_abs, 2, 48)
     t0, t1 = float(T[0]), float(T[1])
     span = t1 - t0
     s = np.arange(1, m) / m
