@@ -4,6 +4,7 @@ compiled stages against their numpy oracles."""
 
 import numpy as np
 import pytest
+from _arcs import random_arc
 
 from poise.boundary import _kernels, analytic_region
 from poise.boundary import _sss_trace as TR
@@ -107,13 +108,7 @@ def test_compiled_graded_dense_level_is_the_numpy_one(tame_tripods):
         x0 = c.points.mean(axis=0)
         geom = S.Geometry((c.points - x0) / c.scale, c.normals, c.tangent_s, c.tangent_t, c.mu)
         for m in (2, 5, 30):
-            T = np.sort(rng.uniform(-1, 2, size=2))
-            Y, D = rng.normal(size=(2, 4)), rng.normal(size=(2, 4))
-            XY = rng.normal(scale=0.3, size=(2, 2))
-            tc = np.sort(rng.uniform(T[0], T[1], size=m - 1))
-            yc, dc = rng.normal(size=(m - 1, 4)), rng.normal(size=(m - 1, 4))
-            lam = rng.uniform(0.1, 1.0, size=(3, m - 1))
-            u = [np.ascontiguousarray(rng.normal(size=(3, m - 1))) for _ in range(3)]
+            T, Y, XY, D, tc, yc, dc, lam, u = random_arc(rng, m)
             for tol in (1e-2, 1e-5):
                 Tn, Yn, Dn, nsub, tn, guess, dn, rep, link = to_dense(
                     geom.X, T, Y, XY, D, tc, yc, dc, lam, *u, tol, 10**6, TR._DENSE_MARGIN, True

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from _arcs import arc_states
 from _subprocess import run_module, run_py
 from test_boundary_assemble import (
     _check_forces,
@@ -29,24 +30,6 @@ def numpy_only(monkeypatch):
     monkeypatch.setitem(_kernels._STATE, "kernel", None)
 
 
-def _arc_states(c):
-    """``(geometry, theta, y)`` of every SSS arc point of ``analytic_region(c)`` (both ends dropped)."""
-    got = []
-    real = S.trace_arc
-
-    def spy(geom, *args, **kwargs):
-        out = real(geom, *args, **kwargs)
-        got.append((geom, out[0][1:-1], out[1][1:-1]))
-        return out
-
-    S.trace_arc = spy
-    try:
-        analytic_region(c)
-    finally:
-        S.trace_arc = real
-    return got
-
-
 def _both(geom, theta, y, **kw):
     state = dict(_kernels._STATE)
     try:
@@ -63,7 +46,7 @@ def test_kernel_evaluates_what_numpy_evaluates():
     rng = np.random.default_rng(11)
     n_pts = 0
     for c in [poise.scene("paper-experiment")] + [random_tame_tripod(rng) for _ in range(20)]:
-        for geom, theta, y in _arc_states(c):
+        for geom, theta, y in arc_states([c]):
             # off the curve too: the residual, not only the solution, must agree
             y = y + rng.normal(scale=1e-3, size=y.shape) * rng.integers(0, 2, size=(len(y), 1))
             (ya, oka, la, ua, da, pa), (yb, okb, lb, ub, db, pb) = _both(geom, theta, y, iters=0, ftol=np.inf, slopes=True)
@@ -86,7 +69,7 @@ def test_kernel_evaluates_what_numpy_evaluates():
 def test_kernel_newton_converges_where_numpy_does():
     rng = np.random.default_rng(12)
     for c in [random_tame_tripod(rng) for _ in range(15)]:
-        for geom, theta, y in _arc_states(c):
+        for geom, theta, y in arc_states([c]):
             guess = y + rng.normal(scale=1e-4, size=y.shape)
             (ya, oka, *_), (yb, okb, lb, ub, _, _) = _both(geom, theta, guess, iters=6, ftol=1e-13, slopes=False)
             assert okb.mean() >= oka.mean() - 0.01
@@ -339,7 +322,7 @@ def test_compiled_force_polish_is_the_numpy_one():
     rng = np.random.default_rng(14)
     done = 0
     for c in [random_tame_tripod(rng) for _ in range(10)]:
-        for geom, theta, y in _arc_states(c):
+        for geom, theta, y in arc_states([c]):
             if len(theta) < 8:
                 continue
             pick = rng.choice(len(theta), 8, replace=False)

@@ -3,6 +3,7 @@ of an SSS state (``sss._dual_from_phi_closed``), each against the numpy code it 
 
 import numpy as np
 import pytest
+from _arcs import random_arc
 from test_boundary_assemble import _dist_to_polygon
 
 import poise
@@ -26,24 +27,12 @@ def _levels():
     return lv
 
 
-def _random_arc(rng, m):
-    """Two end states and ``m - 1`` coarse nodes in between, with random (not physical) values."""
-    T = np.sort(rng.uniform(-1, 2, size=2))
-    Y, D = rng.normal(size=(2, 4)), rng.normal(size=(2, 4))
-    XY = rng.normal(scale=0.3, size=(2, 2))
-    tc = np.sort(rng.uniform(T[0], T[1], size=m - 1))
-    yc, dc = rng.normal(size=(m - 1, 4)), rng.normal(size=(m - 1, 4))
-    lam = rng.uniform(0.1, 1.0, size=(3, m - 1))
-    u = [np.ascontiguousarray(rng.normal(size=(3, m - 1))) for _ in range(3)]
-    return T, Y, XY, D, tc, yc, dc, lam, u
-
-
 @needs_numba
 def test_coarse_guess_is_the_hermite_cubic_of_the_ends():
     coarse_guess = _levels()[0]
     rng = np.random.default_rng(3)
     for m in (2, 3, 17, 48):
-        T, Y, _, D, *_ = _random_arc(rng, 2)
+        T, Y, _, D, *_ = random_arc(rng, 2)
         tc, yc = np.empty(m - 1), np.empty((m - 1, 4))
         coarse_guess(T, Y, D, m, tc, yc)
         s = np.arange(1, m) / m
@@ -67,7 +56,7 @@ def test_to_dense_matches_the_numpy_route(tame_tripods):
     for c in tame_tripods[:6]:
         geom = _geometry(c)
         for m in (2, 5, 30):
-            T, Y, XY, D, tc, yc, dc, lam, u = _random_arc(rng, m)
+            T, Y, XY, D, tc, yc, dc, lam, u = random_arc(rng, m)
             for tol in (1e-2, 1e-5):
                 Tn, Yn, Dn, nsub, tn, guess, dn, rep, link = to_dense(geom.X, T, Y, XY, D, tc, yc, dc, lam, *u, tol, 10**6)
                 xc, _ = TR._forces_xy(geom, lam, tuple(u))
@@ -91,7 +80,7 @@ def test_to_dense_matches_the_numpy_route(tame_tripods):
 def test_to_dense_reports_too_many_points():
     to_dense = _levels()[1]
     geom = _geometry(poise.scene("paper-experiment"))
-    T, Y, XY, D, tc, yc, dc, lam, u = _random_arc(np.random.default_rng(1), 4)
+    T, Y, XY, D, tc, yc, dc, lam, u = random_arc(np.random.default_rng(1), 4)
     Tn, _, _, nsub, tn, *_ = to_dense(geom.X, T, Y, XY, D, tc, yc, dc, lam, *u, 1e-12, 50)
     assert len(tn) == 0 and nsub.sum() > 50 and len(Tn) == 5
 
@@ -101,7 +90,7 @@ def test_assemble_arc_matches_the_numpy_route(tame_tripods):
     assemble_arc = _levels()[2]
     rng = np.random.default_rng(9)
     geom = _geometry(tame_tripods[0])
-    T, Y, XY, D, tn, yn, dn, lam, u = _random_arc(rng, 12)
+    T, Y, XY, D, tn, yn, dn, lam, u = random_arc(rng, 12)
     FF = rng.normal(size=(2, 3, 3))
     To, Yo, XYo, Fo, Do = assemble_arc(geom.X, T, Y, XY, FF, D, tn, yn, dn, lam, *u)
     xn, fn = TR._forces_xy(geom, lam, tuple(u))

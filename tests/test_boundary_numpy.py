@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _arcs import arc_states
 from test_boundary_assemble import _check_forces
 
 import poise
 from poise.boundary import _kernels, analytic_region
 from poise.boundary import _sss_newton as SN
-from poise.boundary import sss as S
 from poise.testing import random_wide_stance
 
 
@@ -21,25 +21,6 @@ from poise.testing import random_wide_stance
 def numpy_only(monkeypatch):
     monkeypatch.setitem(_kernels._STATE, "tried", True)
     monkeypatch.setitem(_kernels._STATE, "kernel", None)
-
-
-def _arc_states(cases):
-    """``(geometry, theta, y)`` of every traced SSS arc of ``analytic_region(c)`` (ends dropped)."""
-    got = []
-    real = S.trace_arc
-
-    def spy(geom, *args, **kwargs):
-        out = real(geom, *args, **kwargs)
-        got.append((geom, out[0][1:-1], out[1][1:-1]))
-        return out
-
-    S.trace_arc = spy
-    try:
-        for c in cases:
-            analytic_region(c)
-    finally:
-        S.trace_arc = real
-    return got
 
 
 def _wide(n, seed):
@@ -65,7 +46,7 @@ def test_block_product_is_the_plain_product(shape):
 
 def test_core_of_a_large_batch_is_the_core_of_its_parts(numpy_only):
     """A batch above ``_MM_SPLIT`` (block products) evaluates as its small pieces do (plain products)."""
-    states = _arc_states(_wide(6, 21))
+    states = arc_states(_wide(6, 21))
     geom = states[0][0]
     theta = np.concatenate([t for g, t, _ in states if g is geom])
     y = np.concatenate([v for g, _, v in states if g is geom])
@@ -88,7 +69,7 @@ def test_split_batch_converges_as_the_whole_batch_does(numpy_only, monkeypatch):
     """A dense-level batch (more than ``_COMPACT_MIN`` points from perturbed guesses) that splits off
     its unconverged points accepts the points the unsplit Newton accepts, at the same states, and
     its accepted forces hold eq. 4a-4b and the cone boundary (re-evaluated here)."""
-    states = _arc_states(_wide(12, 22))
+    states = arc_states(_wide(12, 22))
     rng = np.random.default_rng(4)
     calls = []
     real = SN._batch_np
@@ -139,7 +120,7 @@ def test_split_batch_converges_as_the_whole_batch_does(numpy_only, monkeypatch):
 
 def test_batch_solves_each_point_as_a_batch_of_one_would(numpy_only):
     """The batch's points do not depend on each other: a large batch and the same points one by one."""
-    states = _arc_states(_wide(4, 23))
+    states = arc_states(_wide(4, 23))
     geom, theta, y = max(states, key=lambda s: len(s[1]))
     assert len(theta) > SN._COMPACT_MIN
     rng = np.random.default_rng(5)

@@ -5,6 +5,7 @@ split (the same curve, each within its certified tolerance)."""
 
 import numpy as np
 import pytest
+from _arcs import random_arc
 from test_boundary_assemble import _dist_to_polygon
 
 from poise.boundary import _kernels, analytic_region, fallback_counts
@@ -48,18 +49,6 @@ def test_uneven_flags_both_intervals_of_every_jump():
         assert (got.tolist() if got is not None else []) == _uneven_loop(nsub)
 
 
-def _random_arc(rng, m):
-    """Two end states and ``m - 1`` sorted coarse nodes between, with random (not physical) values."""
-    T = np.sort(rng.uniform(-1, 2, size=2))
-    Y, D = rng.normal(size=(2, 4)), rng.normal(size=(2, 4))
-    XY = rng.normal(scale=0.3, size=(2, 2))
-    tc = np.sort(rng.uniform(T[0], T[1], size=m - 1))
-    yc, dc = rng.normal(size=(m - 1, 4)), rng.normal(size=(m - 1, 4))
-    lam = rng.uniform(0.1, 1.0, size=(3, m - 1))
-    u = [np.ascontiguousarray(rng.normal(size=(3, m - 1))) for _ in range(3)]
-    return T, Y, XY, D, tc, yc, dc, lam, u
-
-
 @needs_numba
 def test_compiled_coarse_counts_are_the_numpy_ones(tame_tripods):
     counts = _levels()[5]
@@ -67,7 +56,7 @@ def test_compiled_coarse_counts_are_the_numpy_ones(tame_tripods):
     for c in tame_tripods[:4]:
         geom = _geometry(c)
         for m in (2, 7, 40):
-            T, Y, XY, D, tc, yc, dc, lam, u = _random_arc(rng, m)
+            T, Y, XY, D, tc, yc, dc, lam, u = random_arc(rng, m)
             for tol in (1e-2, 1e-6):
                 sag, nsub = np.empty(m), np.empty(m, dtype=np.int64)
                 total = counts(geom.X, T, XY, tc, lam, *u, tol, 10**7, TR._DENSE_MARGIN, sag, nsub)
@@ -88,7 +77,7 @@ def test_compiled_split_is_the_numpy_split(tame_tripods, monkeypatch):
     geom = _geometry(tame_tripods[0])
     k = TR._SPLIT
     for m in (2, 9, 30):
-        T, Y, XY, D, tc, yc, dc, lam, u = _random_arc(rng, m)
+        T, Y, XY, D, tc, yc, dc, lam, u = random_arc(rng, m)
         idx = np.sort(rng.choice(m, size=min(m, 4), replace=False)).astype(np.int64)
         n = len(idx) * (k - 1)
         tn, gs = np.empty(n), np.empty((n, 4))
