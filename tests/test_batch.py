@@ -12,6 +12,7 @@ import sys
 import time
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -43,23 +44,26 @@ def _check_equal(res: StanceResult, reg, index):
     if reg.status == "empty":
         assert res.inner.shape == (0, 2)
         return
+    # A worker that has not loaded the compiled kernels yet takes the numpy route. Its numeric
+    # refinement asks other directions than the compiled fast path's, and on an analytic arc that
+    # turns by more than 1 rad its coarse level is one batch where the compiled route walks
+    # (docs/conventions.md): another certified region, not always the same polygons. Both reach
+    # the tolerance, and each one's certified sandwich contains the other's inner polygon
+    # (assert_regions_close below).
     if reg.method == "numeric":
-        # a worker that has not loaded the compiled kernels yet takes the numpy route, whose
-        # refinement asks other directions than the compiled fast path's: another certified
-        # region, not the same polygons. Both reach the tolerance, and each one's certified
-        # sandwich contains the other's inner polygon (assert_regions_close below)
         assert res.gap <= reg.tol and reg.gap <= reg.tol
-        assert res.area <= reg.area_outer * (1 + 1e-9) and reg.area <= res.area_outer * (1 + 1e-9)
-    else:
-        assert res.area == pytest.approx(reg.area, rel=1e-9)
-        assert res.area_outer == pytest.approx(reg.area_outer, rel=1e-9)
-        assert res.gap == pytest.approx(reg.gap, rel=1e-9, abs=1e-12)
-        # (the Hausdorff gap is a maximum over the boundary: the numpy and the compiled routes'
-        # points agree to about 1e-12 of the size, and so does it, not to a relative 1e-6)
-        assert res.hausdorff == pytest.approx(reg.hausdorff, rel=1e-6, abs=1e-9 * reg.contacts.scale)
+    assert res.area <= reg.area_outer * (1 + 1e-9) and reg.area <= res.area_outer * (1 + 1e-9)
+    assert _same_certified_area(res.area, res.gap, reg)
     # the batch's polygons are a region as good as the sequential one: same certified sandwich
     scale = reg.contacts.scale
     assert_regions_close(_AsRegion(res), reg, 1e-9 * scale)
+
+
+def _same_certified_area(area, gap, reg) -> bool:
+    """Whether two regions' inner areas agree within their certified gaps (each inner area is at most
+    the true area, each outer one at least it: ``outer = inner (1 + gap)``)."""
+    gaps = sum(g for g in (gap, reg.gap) if g is not None and np.isfinite(g))  # (no gap: zero area)
+    return abs(area - reg.area) <= gaps * max(area, reg.area) + 1e-12 * reg.contacts.scale**2
 
 
 class _AsRegion:
@@ -315,7 +319,8 @@ def test_cli_on_a_dask_scheduler(dask_cluster, tmp_path):
     rows = _jsonl_rows(out)
     assert [r["index"] for r in rows] == list(range(6))
     for row, c in zip(rows, stances):
-        assert row["area"] == pytest.approx(poise.region(c).area, rel=1e-9)
+        # (a worker on the numpy route may sample a long arc elsewhere: equal within both gaps)
+        assert _same_certified_area(row["area"], row["gap"], poise.region(c))
 
 
 # ------------------------------------------------------------------------------------------ CLI
@@ -382,11 +387,11 @@ def test_cli_parquet_schema_and_rows(tmp_path):
         assert row["status"] == reg.status and row["method"] == reg.method and row["error"] is None
         assert row["piece_types"] == [p.type for p in reg.known_pieces()]
         # (the CLI's process and this one may take the numpy or the compiled route of the analytic
-        # boundary: the same points to far below the certified tolerance, not to the last bit)
-        inner, outer = np.array(row["inner"]), np.array(row["outer"])
-        assert inner.shape == reg.inner.shape and np.allclose(inner, reg.inner, rtol=0, atol=1e-9)
-        assert outer.shape == reg.outer.shape and np.allclose(outer, reg.outer, rtol=0, atol=1e-9)
-        assert row["area"] == pytest.approx(reg.area, rel=1e-9)
+        # boundary: the same region within both certificates, not always the same points)
+        got = SimpleNamespace(status=row["status"], inner=np.array(row["inner"]), outer=np.array(row["outer"]),
+                              hausdorff=row["hausdorff"])
+        assert_regions_close(got, reg, 1e-9 * reg.contacts.scale)
+        assert _same_certified_area(row["area"], row["gap"], reg)
     bad = rows[2]
     assert bad["status"] == "error" and "mu" in bad["error"] and "c.json" in bad["error"]
     assert bad["area"] is None and bad["inner"] == [] and bad["method"] is None
@@ -474,7 +479,7 @@ def test_resume_after_killing_the_cli(tmp_path, sig, workers):
     kept = "".join(saved_rows.values()).splitlines()
     assert set(kept) <= set(out.read_text().splitlines())
     for i in (0, n - 1):
-        assert rows[i]["area"] == pytest.approx(poise.region(stances[i]).area, rel=1e-9)
+        assert _same_certified_area(rows[i]["area"], rows[i]["gap"], poise.region(stances[i]))
 
 
 def test_resume_refuses_a_different_batch(tmp_path):
