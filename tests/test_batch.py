@@ -432,10 +432,17 @@ def test_cli_refuses_to_overwrite(tmp_path):
 
 def _run_until_parts(args, parts: Path, n_parts: int, sig, **popen):
     e = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "poise.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=e,
-        **popen,
-    )
+    # A child inherits an ignored SIGINT (pytest started with `&` from a script, or under nohup), and
+    # Python then leaves Ctrl-C ignored, as it should: the CLI would finish the batch and exit 0. Give the
+    # CLI what a terminal gives it. (A handled signal is reset to the default across exec.)
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "poise.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            env=e, **popen,
+        )
+    finally:
+        signal.signal(signal.SIGINT, before)
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and proc.poll() is None:
         if parts.is_dir() and len(list(parts.glob("part-*"))) >= n_parts:
@@ -456,7 +463,7 @@ def test_resume_after_killing_the_cli(tmp_path, sig, workers):
     parts = Path(str(out) + ".parts")
     args = ["batch", str(tmp_path / "s.jsonl"), "--out", str(out), "--chunk-size", str(chunk), *workers]
     code, _, err = _run_until_parts(args, parts, 3, sig)
-    assert code != 0
+    assert code != 0, err
     assert not out.exists()  # never a partial OUT
     if sig == signal.SIGINT:
         assert "re-run the same command" in err
