@@ -19,12 +19,12 @@ STACKED_NORMALS = [[-0.005576051668164422, 0.10011427054103562, 0.99496032105900
 STACKED_MU = [0.7871298709195191, 0.8681883167147687, 1.230113957864903]
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError,
-                   reason="oracle / projection (not the audit's files): one support point the oracle returns "
-                          "on this stance fails poise.equilibrium and lies 0.010 (normalized) beyond another "
-                          "direction's certified bound, so the inner polygon's mean is outside a half-plane and "
-                          "_polygon.intersect_halfplanes raises a bare ValueError out of project()")
 def test_region_of_a_vertically_stacked_pair_is_computed_and_certified():
+    # (the third contact carries no force in any equilibrium, so the stance has no friction reserve;
+    # the pair's 2e-9 m horizontal offset makes the exact region a segment, which rounding widens to a
+    # strip about 1e-10 of the stance wide. This raised a bare ValueError out of project(): support
+    # points a hair outside their cones, and a dual bound's rounding cutting a point far in angle.
+    # See tests/test_idle_contacts.py.)
     c = poise.Contacts(STACKED_POINTS, STACKED_NORMALS, STACKED_MU)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", poise.PoiseWarning)

@@ -36,7 +36,10 @@ def reserve_calls(monkeypatch):
     real = _oracle.max_reserve
 
     def counting(*args, **kwargs):
-        calls.append(1)
+        # (the friction-reserve program itself; a stance it finds without reserve solves it once
+        # more without its idle contacts, see tests/test_idle_contacts.py)
+        if kwargs.get("idle") is None:
+            calls.append(1)
         return real(*args, **kwargs)
 
     monkeypatch.setattr(_oracle, "max_reserve", counting)

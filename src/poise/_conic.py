@@ -309,11 +309,15 @@ def label_forces(contacts: Contacts, forces: np.ndarray, *, tol_lift: float, tol
     return tuple(tuple(int(i) for i in np.flatnonzero(st == m)) for m in (LIFT, SLIDE, STICK))
 
 
-def max_reserve(model: ForceModel, rows: np.ndarray, rhs: np.ndarray, **settings):
+def max_reserve(model: ForceModel, rows: np.ndarray, rhs: np.ndarray, idle=None, **settings):
     """The friction-reserve program: maximize ``r <= 1`` with ``|f_t| <= mu f_n - r`` for every
     contact (``|(f_t, tau / e)|`` for soft fingers, and ``f_n <= fmax - r`` for limited contacts)
     and ``rows @ v = rhs``. Always strictly feasible when the rows are consistent, so
     interior-point steps do not stall where a feasibility program would.
+
+    ``idle`` (optional, bool (k,)) names contacts whose local forces are fixed to zero and whose
+    cones get no margin: the reserve of the others, where some contact can carry no force at all
+    (a plain model's force columns are ``3 i .. 3 i + 2`` per contact).
 
     Returns
     -------
@@ -325,9 +329,17 @@ def max_reserve(model: ForceModel, rows: np.ndarray, rhs: np.ndarray, **settings
 
     n, m = model.nvar, rows.shape[0]
     g, h = cone_rows(model, margin=True)
-    a = np.vstack([np.hstack([rows, np.zeros((m, 1))]), g, np.eye(1, n + 1, n)])
-    b = np.concatenate([rhs, h, [1.0]])
-    cones = [clarabel.ZeroConeT(m)] + model.clarabel_cones() + [clarabel.NonnegativeConeT(1)]
+    eq = np.hstack([rows, np.zeros((m, 1))])
+    eq_rhs = np.asarray(rhs, dtype=float)
+    if idle is not None:
+        cols = (3 * np.flatnonzero(idle)[:, None] + np.arange(3)).ravel()
+        eq = np.vstack([eq, np.eye(n + 1)[cols]])
+        eq_rhs = np.concatenate([eq_rhs, np.zeros(len(cols))])
+        starts = np.cumsum([0] + list(model.cone_dims[:-1]))
+        g[starts[np.asarray(idle, dtype=bool)], -1] = 0.0  # (no margin on an idle contact's cone)
+    a = np.vstack([eq, g, np.eye(1, n + 1, n)])
+    b = np.concatenate([eq_rhs, h, [1.0]])
+    cones = [clarabel.ZeroConeT(len(eq))] + model.clarabel_cones() + [clarabel.NonnegativeConeT(1)]
     q = np.zeros(n + 1)
     q[-1] = -1.0
     sol = clarabel.DefaultSolver(csc(np.zeros((n + 1, n + 1))), q, csc(a), b, cones, clarabel_settings(**settings)).solve()

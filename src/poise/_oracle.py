@@ -30,6 +30,10 @@ LABEL_TOL_SLIDE = 1e-3
 #: A contact whose force is at most this (unit weight) and a hair outside its cone is set to zero
 #: before a polish mixes with the answers' mean (see :meth:`_ExactOracle._drop_tiny`).
 _TINY_FORCE = 1e-8
+#: A contact carrying at most this (unit weight) in the friction-reserve program's answer, when that
+#: program finds no reserve, is taken to carry no force in any equilibrium
+#: (:meth:`_ExactOracle._interior_without_idle`; the answer is checked, never trusted).
+_IDLE_FORCE = 1e-7
 #: Relaxed Clarabel tolerances for a retry when a support query stalls (near-empty regions).
 #: Label thresholds ``(tol_lift, tol_slide)`` tried in turn to read the contact states of an
 #: interior-point answer for its Newton refinement (see :meth:`_ExactOracle._refine`).
@@ -145,6 +149,7 @@ class _ExactOracle:
         self._bal_pinv = model.balance_pinv
         self._target = model.target
         self._v0 = False  # interior force set, computed when first needed
+        self._idle = None  # contacts that carry no force in any equilibrium, if _v0 needed them
         # the running sum and count of the answers' forces: their mean, a cheap interior point
         self._x_sum = np.zeros(model.nvar)
         self._x_count = 0
@@ -450,13 +455,17 @@ class _ExactOracle:
                     mixed = None
             if mixed is None:
                 v0 = self._interior()
-                if v0 is not None:
+                if v0 is not None and self._idle is not None:
+                    # (a force set without reserve at the idle contacts: their forces go first)
+                    v_c, phi_c = self._drop_tiny(v, phi, idle=self._idle)
+                    mixed = self._mix(v_c, phi_c, (phi_c < 0).any(axis=1), v0)
+                elif v0 is not None:
                     mixed = self._mix(v, phi, bad, v0)
             if mixed is not None:
                 v = mixed
         return v
 
-    def _drop_tiny(self, v, phi, every: bool = False):
+    def _drop_tiny(self, v, phi, every: bool = False, idle=None):
         """``(v, phi)`` (shapes (n, nvar), (n, k + q)) with, in every row where a contact that
         carries at most :data:`_TINY_FORCE` (unit weight) lies outside its cone (``every``: in
         every row with such a contact), all such contacts set to zero and the row put back on the
@@ -464,14 +473,19 @@ class _ExactOracle:
         a lifted contact's force of 1e-10 a hair outside its cone, where mixing with the answers'
         mean (which has no reserve there either) is not cheap. Rows whose other contacts cannot
         balance the weight stay as they were; models with soft fingers or force limits are
-        returned unchanged."""
+        returned unchanged. With ``idle`` (bool (k,), see :meth:`_interior_without_idle`) those
+        contacts are set to zero in every row, whatever their force."""
         model = self.model
         k = model.k
         if not model.plain:
             return v, phi
         mag = np.linalg.norm(v[:, : 3 * k].reshape(len(v), k, 3), axis=2)
         tiny = mag <= _TINY_FORCE  # (all of them: the others' correction must not load them)
-        rows = np.flatnonzero(tiny.any(axis=1) if every else (tiny & (phi[:, :k] < 0)).any(axis=1))
+        if idle is not None:
+            tiny = tiny | idle[None, :]
+            rows = np.arange(len(v))
+        else:
+            rows = np.flatnonzero(tiny.any(axis=1) if every else (tiny & (phi[:, :k] < 0)).any(axis=1))
         if not len(rows):
             return v, phi
         # least-norm correction in the other contacts' columns, row by row (vectorized):
@@ -566,7 +580,32 @@ class _ExactOracle:
             v0 = v0 + self._bal_pinv @ (self._target - self._bal @ v0)
             if self.model.slack(v0).min() > 0:
                 self._v0 = v0
+        elif st == "optimal" and self.model.plain:
+            self._v0 = self._interior_without_idle(v0)
         return self._v0
+
+    def _interior_without_idle(self, v0):
+        """A force set with zero force at the contacts that carry (next to) none in the reserve
+        program's answer ``v0``, strictly inside the others' cones; or None.
+
+        A contact whose cone meets the balance rows only at its apex carries no force in any
+        equilibrium, so the stance has no friction reserve although its region may have an
+        interior (a contact on a wall whose friction cannot hold any torque-free push, next to a
+        stacked pair). The support answers are then mixed with this force set after their forces at
+        those contacts are set to zero (:meth:`_polish`); ``_idle`` records them."""
+        k = self.model.k
+        idle = np.linalg.norm(v0[: 3 * k].reshape(k, 3), axis=1) <= _IDLE_FORCE
+        if not idle.any() or idle.all():
+            return None
+        st, v1, r1 = max_reserve(self.model, self._bal, self._target, idle=idle)
+        if st != "optimal" or not r1 > 1e-9:
+            return None
+        v1, phi1 = self._drop_tiny(v1[None], self.model.slack(v1)[None], idle=idle)
+        v1, phi1 = v1[0], phi1[0]
+        if np.abs(self._bal @ v1 - self._target).max() > 1e-13 or not (phi1[:k][~idle] > 0).all():
+            return None
+        self._idle = idle
+        return v1
 
     def reserve(self) -> float:
         """The largest friction reserve of any balancing force set (negative: the region is empty)."""

@@ -681,3 +681,47 @@ def convex_hull_sorted(points: np.ndarray) -> np.ndarray:
     if len(hull) < 3 or area(hull) <= 1e-14 * span * span:
         return convex_hull(pts)
     return hull
+
+
+#: The largest cut of a support point by a certified line that :func:`raised_bounds` takes for
+#: rounding (normalized: the stance has size 1; Clarabel's lines are about 1e-10 loose).
+RAISE_MAX = 1e-8
+
+
+def hull_support(hull: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    """``max_v d . v`` over the vertices ``v`` of a convex polygon ``hull`` (h, 2), ccw, for each
+    unit direction ``d`` of ``dirs`` (n, 2): shape (n,). O((n + h) log h).
+
+    Vertex ``i`` is extreme for the directions between the outward normals of its two edges; the
+    normals' angles increase around a ccw polygon, so one sorted search finds it, and its two
+    neighbours are compared as well (rounding in the angles of nearly parallel edges)."""
+    hull = np.asarray(hull, dtype=float).reshape(-1, 2)
+    dirs = np.asarray(dirs, dtype=float).reshape(-1, 2)
+    h = len(hull)
+    if h < 4:
+        return (dirs @ hull.T).max(axis=1)
+    e = roll1(hull, -1) - hull
+    ang = np.arctan2(-e[:, 0], e[:, 1])  # outward normal (e_y, -e_x) of edge i -> i + 1
+    rel = np.maximum.accumulate(np.mod(ang - ang[0], 2 * np.pi))
+    t = np.mod(np.arctan2(dirs[:, 1], dirs[:, 0]) - ang[0], 2 * np.pi)
+    j = np.searchsorted(rel, t)  # (edges j - 1 and j meet at vertex j)
+    cand = np.mod(j[:, None] + np.arange(-1, 2)[None, :], h)
+    return np.einsum("nci,ni->nc", hull[cand], dirs).max(axis=1)
+
+
+def raised_bounds(hull: np.ndarray, dirs: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Certified bounds ``upper`` (n,) of the lines ``dirs`` (n, 2), each raised to the support of
+    the inner polygon ``hull`` (its vertices are certified CoMs, so the region reaches them): rounding
+    in a dual bound can leave a line 1e-10 inside a point far away in angle, on a region that thin,
+    where the support points' own raise looks only at neighbours
+    (:meth:`poise._support._Support._raise`). ``upper`` itself where no line is below.
+
+    Only a rounding-sized cut (at most :data:`RAISE_MAX`, normalized) is raised: a larger one is a
+    wrong point or a wrong bound, which the caller must see (:func:`intersect_halfplanes` then raises
+    for an interior point outside a line)."""
+    if not len(hull):
+        return upper
+    best = hull_support(hull, dirs)
+    if (best <= upper).all():
+        return upper
+    return np.where(best - upper <= RAISE_MAX, np.maximum(upper, best), upper)

@@ -239,9 +239,15 @@ def outer_and_inner(xy: np.ndarray, dirs: np.ndarray, upper: np.ndarray):
                                                 np.ascontiguousarray(upper, dtype=float), _polygon.MIN_EDGE,
                                                 _polygon.MIN_LINE_ANGLE)
         if st == OK:
-            return xy[hull_idx], verts + interior
+            inner = xy[hull_idx]
+            up = _polygon.raised_bounds(inner, dirs, upper)
+            if up is upper:
+                return inner, verts + interior
+            return inner, _polygon.intersect_halfplanes(dirs, up, inner.mean(axis=0))
         if st != INNER_DEGENERATE:
             inner = xy[hull_idx]
-            return inner, _polygon.intersect_halfplanes(dirs, upper, inner.mean(axis=0))
+            return inner, _polygon.intersect_halfplanes(dirs, _polygon.raised_bounds(inner, dirs, upper),
+                                                        inner.mean(axis=0))
     inner = _polygon.convex_hull_sorted(xy)
-    return inner, _polygon.intersect_halfplanes(dirs, upper, inner.mean(axis=0))
+    return inner, _polygon.intersect_halfplanes(dirs, _polygon.raised_bounds(inner, dirs, upper), inner.mean(axis=0))
+

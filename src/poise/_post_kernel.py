@@ -432,6 +432,8 @@ def compiled_post(oracle, d, q, x, z):
             # as _polish: the friction-reserve program's force set (one conic solve, kept by the
             # oracle), then the same pass mixing with it (its first steps found nothing cheaper)
             v0 = oracle._interior()
+            if oracle._idle is not None:  # (a force set without reserve at some contacts: numpy's pass)
+                return None
             code = V0_NONE if v0 is None else V0_SET
             st, v, xy, upper, code, v0_new = kern(*arrays, code, np.zeros(model.nvar) if v0 is None else v0, *rest)
     except Exception:  # (a linear-algebra failure in the kernel: the numpy methods decide)

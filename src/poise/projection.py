@@ -684,7 +684,8 @@ def _assemble(contacts, support, norm, status, converged, method, n_solves, tol,
         if status == "degenerate":
             outer_n = inner_n.copy()  # a certified strip of zero width: the segment itself
         else:
-            outer_n = _polygon.intersect_halfplanes(support.dirs, support.upper, inner_n.mean(axis=0))
+            upper = _polygon.raised_bounds(inner_n, support.dirs, support.upper)
+            outer_n = _polygon.intersect_halfplanes(support.dirs, upper, inner_n.mean(axis=0))
     # vertices a hair apart (normalized 1e-12) are one vertex: the polygons change by less than that
     inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
     # (outer vertices only where they coincide: dropping a vertex of a convex polygon cuts a corner,
