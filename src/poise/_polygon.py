@@ -686,6 +686,9 @@ def convex_hull_sorted(points: np.ndarray) -> np.ndarray:
 #: The largest cut of a support point by a certified line that :func:`raised_bounds` takes for
 #: rounding (normalized: the stance has size 1; Clarabel's lines are about 1e-10 loose).
 RAISE_MAX = 1e-8
+#: :func:`raised_bounds` looks for cut points only where the inner polygon's mean is within this of a
+#: line (normalized): a thin region, where a cut by rounding matters.
+RAISE_CHECK = 1e-6
 
 
 def hull_support(hull: np.ndarray, dirs: np.ndarray) -> np.ndarray:
@@ -716,11 +719,13 @@ def raised_bounds(hull: np.ndarray, dirs: np.ndarray, upper: np.ndarray) -> np.n
     where the support points' own raise looks only at neighbours
     (:meth:`poise._support._Support._raise`). ``upper`` itself where no line is below.
 
-    Only a rounding-sized cut (at most :data:`RAISE_MAX`, normalized) is raised: a larger one is a
+    Only where the inner polygon's mean is within :data:`RAISE_CHECK` of a line (a thin region), and
+    only a rounding-sized cut (at most :data:`RAISE_MAX`, normalized) is raised: a larger one is a
     wrong point or a wrong bound, which the caller must see (:func:`intersect_halfplanes` then raises
     for an interior point outside a line)."""
-    if not len(hull):
-        return upper
+    # (the mean as a product: numpy's mean over the long axis of an (h, 2) array costs 30x more)
+    if not len(hull) or (upper - dirs @ (np.ones(len(hull)) @ hull / len(hull))).min() > RAISE_CHECK:
+        return upper  # (a region this wide: a far cut of 1e-10 moves no line past its mean)
     best = hull_support(hull, dirs)
     if (best <= upper).all():
         return upper
