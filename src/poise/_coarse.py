@@ -281,7 +281,7 @@ def _refine(contacts, tol: float, max_solves: int):
     d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
     q_all = -(d @ model.psi) + (d @ oracle.shift)[:, None] * model.force_rows[2][None, :]
     x = loc[mine].reshape(len(mine), 3 * k)
-    z = np.full((len(mine), len(oracle.b)), np.nan)
+    z = np.full((len(mine), oracle._n_rows), np.nan)
     z[:, :4] = ys[mine]
     oracle.n_solves += n_q_all
     oracle.n_newton += n_q_all

@@ -66,8 +66,9 @@ class NewtonSolver:
         self.k = k
         self.mu = np.array(model.contacts.mu, dtype=float)  # (a writable copy: one kernel signature)
         # B_i: (4, 3) columns of the balance rows for contact i (local coordinates)
-        self.bal_blocks = np.stack([model.balance[:, 3 * i : 3 * i + 3] for i in range(k)])  # (k, 4, 3)
-        self.psi_blocks = np.stack([model.psi[:, 3 * i : 3 * i + 3] for i in range(k)])  # (k, 2, 3)
+        # (the columns 3i .. 3i + 2 of each row set, as (k, rows, 3) C-ordered copies)
+        self.bal_blocks = np.ascontiguousarray(model.balance[:, : 3 * k].reshape(-1, k, 3).transpose(1, 0, 2))  # (k, 4, 3)
+        self.psi_blocks = np.ascontiguousarray(model.psi[:, : 3 * k].reshape(2, k, 3).transpose(1, 0, 2))  # (k, 2, 3)
         self.fz_blocks = np.ascontiguousarray(model.force_rows[2], dtype=float).reshape(k, 3)  # sum of vertical forces, per contact
         self.target = np.array([0.0, 0.0, 1.0, 0.0])
         #: Run Newton in the compiled kernel when numba is available (False: the numpy route)

@@ -102,34 +102,22 @@ class _ExactOracle:
     and the batched Newton solver for queries seeded by two neighbouring answers."""
 
     def __init__(self, contacts: Contacts, box: np.ndarray | None = None, use_newton: bool = True):
-        import clarabel
-
         self.model = model = ForceModel(contacts, "exact")
         self.norm = model.norm
         self.contacts = contacts
         k = contacts.k
         m = model.n_balance
         self.m = m
-        g = soc_rows(model)
-        rows = [model.balance, g]
-        rhs = [model.target, np.zeros(len(g))]
-        cones = [clarabel.ZeroConeT(m)] + [clarabel.SecondOrderConeT(d) for d in model.cone_dims]
-        self._n_soc = len(g)  # rows of the second-order cones; nonnegative rows (box, limits) follow
+        self._n_soc = sum(model.cone_dims)  # rows of the second-order cones; nonnegative rows (box, limits) follow
         self.box = None
         if box is not None:
             lo = model.norm.xy_from_world(box[0])
             hi = model.norm.xy_from_world(box[1])
-            rows.append(np.vstack([model.psi, -model.psi]))
-            rhs.append(np.array([hi[0], hi[1], -lo[0], -lo[1]]))
-            cones.append(clarabel.NonnegativeConeT(4))
             self.box = np.array([lo, hi])
-        if len(model.limited):  # force limits (ForceModel.limit_rows): fmax - f.n >= 0
-            rows.append(model.limit_rows)
-            rhs.append(model.limit_rhs)
-            cones.append(clarabel.NonnegativeConeT(len(model.limited)))
-        self.a = np.vstack(rows)
-        self.b = np.concatenate(rhs)
-        self._cones = cones
+        # the program's rows (balance, cones, box, limits): their count now, the matrices
+        # (:attr:`a`, :attr:`b`, :attr:`_cones`) when first asked (a fast-path stance may need none)
+        self._n_rows = m + self._n_soc + (4 if box is not None else 0) + len(model.limited)
+        self._ab = None
         self._solver = None  # built when first asked (a closed-form start may need no solve)
         # A direction strictly inside every dual cone bounds the forces: |f_i| <= v.e / kappa_i.
         self.force_bound = _force_bound(contacts)
@@ -173,6 +161,42 @@ class _ExactOracle:
         self.tight = False
         self._tight = None
 
+    def _build_rows(self):
+        """``(a, b, cones)`` of the conic program (built once, when first asked)."""
+        if self._ab is None:
+            import clarabel
+
+            model = self.model
+            g = soc_rows(model)
+            rows = [model.balance, g]
+            rhs = [model.target, np.zeros(len(g))]
+            cones = [clarabel.ZeroConeT(self.m)] + [clarabel.SecondOrderConeT(d) for d in model.cone_dims]
+            if self.box is not None:
+                lo, hi = self.box
+                rows.append(np.vstack([model.psi, -model.psi]))
+                rhs.append(np.array([hi[0], hi[1], -lo[0], -lo[1]]))
+                cones.append(clarabel.NonnegativeConeT(4))
+            if len(model.limited):  # force limits (ForceModel.limit_rows): fmax - f.n >= 0
+                rows.append(model.limit_rows)
+                rhs.append(model.limit_rhs)
+                cones.append(clarabel.NonnegativeConeT(len(model.limited)))
+            self._ab = (np.vstack(rows), np.concatenate(rhs), cones)
+        return self._ab
+
+    @property
+    def a(self) -> np.ndarray:
+        """The constraint rows (n_rows, nvar): balance (zero cone), cones, box, limits."""
+        return self._build_rows()[0]
+
+    @property
+    def b(self) -> np.ndarray:
+        """Their right-hand side (n_rows,)."""
+        return self._build_rows()[1]
+
+    @property
+    def _cones(self) -> list:
+        return self._build_rows()[2]
+
     @property
     def solver(self):
         """The Clarabel solver of the support program (default tolerances), re-solved with
@@ -210,7 +234,7 @@ class _ExactOracle:
         # tolerance is fine enough for regions far smaller than their stance
         q_all = -(dirs @ model.psi) + (dirs @ self.shift)[:, None] * self._fz[None, :]
         xs = np.full((n, model.nvar), np.nan)
-        zs = np.full((n, len(self.b)), np.nan)
+        zs = np.full((n, self._n_rows), np.nan)
         # (an object array: the per-query bookkeeping stays vectorized for rounds of thousands)
         status = np.full(n, "", dtype=object)
         if self.newton is not None and seeds is not None:
@@ -345,7 +369,7 @@ class _ExactOracle:
         if np.abs(self.a[:m] @ x - self.b[:m]).max() > 1e-9:
             return False
         nn = m + self._n_soc  # nonnegative rows (box, force limits) follow the cones
-        if nn < len(self.a) and (self.a[nn:] @ x - self.b[nn:]).max() > 1e-9:
+        if nn < self._n_rows and (self.a[nn:] @ x - self.b[nn:]).max() > 1e-9:
             return False
         return True
 
@@ -592,7 +616,7 @@ class _ExactOracle:
         r = -(q + z_eq @ self._bal)
         bound = z_eq @ self._target
         nn = m + self._n_soc  # nonnegative rows (box, force limits) follow the cones
-        if self.a.shape[0] > nn:
+        if self._n_rows > nn:
             z_box = np.maximum(z[:, nn:], 0.0)
             box_rows = self.a[nn:]
             r = r - z_box @ box_rows
@@ -639,16 +663,19 @@ def _force_bound(contacts: Contacts) -> np.ndarray:
         cands.append(bp[0])
     best = np.full(contacts.k, np.inf)
     best_min = 0.0
-    for v in cands:
-        nv = np.linalg.norm(v)
-        if nv == 0:
-            continue
-        v = v / nv
-        ang = np.arccos(np.clip(contacts.normals @ v, -1, 1)) + np.arctan(contacts.mu)
-        kappa = np.cos(ang)
-        if (ang < np.pi / 2).all() and kappa.min() > best_min and v[2] > 0:
-            best_min = kappa.min()
-            best = v[2] / kappa
+    # (every candidate at once: columns of (k, c) arrays)
+    vs = np.array(cands)
+    nv = np.sqrt((vs * vs).sum(axis=1))
+    live = nv > 0
+    vs = vs[live] / nv[live, None]
+    ang = np.arccos(np.clip(contacts.normals @ vs.T, -1, 1)) + np.arctan(contacts.mu)[:, None]
+    kappa = np.cos(ang)
+    ok = (ang < np.pi / 2).all(axis=0)
+    kmin = kappa.min(axis=0)
+    for c in range(len(vs)):
+        if ok[c] and kmin[c] > best_min and vs[c, 2] > 0:
+            best_min = kmin[c]
+            best = vs[c, 2] / kappa[:, c]
     return best
 
 

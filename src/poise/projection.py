@@ -19,6 +19,7 @@ brackets the exact region from inside (inscribed pyramids) and outside (circumsc
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -648,9 +649,11 @@ def _warn_rounding_collinear(contacts: Contacts, tol: float, collinear: bool | N
     if contacts.k < 2 or (contacts.is_collinear if collinear is None else collinear):
         return
     rel = p - p.mean(axis=0)
+    ulp = float(np.spacing(np.abs(p).max()))
+    if _clearly_off_a_line(rel, _ROUNDING_ULPS * ulp):
+        return
     _, sv, vt = np.linalg.svd(rel, full_matrices=False)
     off = float(np.linalg.norm(rel - np.outer(rel @ vt[0], vt[0]), axis=1).max())
-    ulp = float(np.spacing(np.abs(p).max()))
     if off <= _ROUNDING_ULPS * ulp:
         warnings.warn(
             f"the contacts lie on a line up to the rounding of their coordinates (off it by {off:.2g} m, "
@@ -660,6 +663,26 @@ def _warn_rounding_collinear(contacts: Contacts, tol: float, collinear: bool | N
             PoiseWarning,
             stacklevel=3,
         )
+
+
+def _clearly_off_a_line(rel: np.ndarray, dist: float) -> bool:
+    """Whether the points ``rel`` (k, 3), centred on their mean, are certainly farther than ``dist``
+    from their best-fit line at some point, without an SVD (a cheap test; False: not known).
+
+    With ``l0 >= l1 >= l2`` the eigenvalues of ``G = rel^T rel``, the squared distances to the
+    best-fit line sum to ``l1 + l2``, so the farthest point is at least ``sqrt((l1 + l2) / k)``
+    away; and ``M2 = l0 l1 + l0 l2 + l1 l2`` (the sum of G's principal 2 x 2 minors) is at most
+    ``trace(G) (l1 + l2)``, so ``l1 + l2 >= M2 / trace(G)``. ``M2`` is trusted only where it is far
+    above its rounding (about ``eps trace(G)^2``)."""
+    g = rel.T @ rel
+    (a, b, c), (_, d, e), (_, _, f) = g.tolist()
+    tr = a + d + f
+    if not tr > 0:
+        return False
+    m2 = (a * d - b * b) + (a * f - c * c) + (d * f - e * e)
+    if not m2 > 1e-10 * tr * tr:
+        return False
+    return math.sqrt(m2 / (tr * rel.shape[0])) > 10.0 * dist
 
 
 def _on_vertical_line(contacts: Contacts) -> bool:
