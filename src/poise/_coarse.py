@@ -48,6 +48,8 @@ BARRIER_SEED_GAP = 1e-7
 BARRIER_GAP = 1e-10
 #: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`).
 START_TOL = 1e-3
+#: The closed-form start's angular gaps are split to at most ``2 pi / FILL`` [rad].
+FILL = 8
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
 MAX_CALLS = 6
 
@@ -212,14 +214,15 @@ def _refine(contacts, tol: float, max_solves: int):
         known = _Batch(["optimal"] * len(start.theta), start.xy, start.upper, start.forces, start.y, start.local)
         support.add(start.theta, known, _EXACT_LEVEL)
         support.y[:, 2] -= support.dirs @ center
-        new_th = np.concatenate([start.open_theta, _fill_gaps(start)])
+        new_th = np.concatenate([start.open_theta, _fill_gaps(start, FILL)])
     else:
         # no closed-form answers: the fixed start's directions, by the kernel's barrier method
         # (objectives unshifted, as the existing route's first answers)
         new_th = _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
     arr.put(support, newton.mu, src=0)
     new_th = np.mod(new_th, 2 * np.pi)
-    _set_polish_shift(oracle, support, tol)
+    # (the polish budget of the interior-point answers, set from the start's answers when first needed)
+    shift_set = False
     fpar = np.array([LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _newton._MARGIN, _newton.ACCEPT_RESIDUAL, _newton.STEP_CAP,
                      _newton.RESIDUAL_TOL, 2e-7, 0.5, BARRIER_SEED_GAP, BARRIER_GAP])
     ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS], dtype=np.int64)
@@ -246,6 +249,9 @@ def _refine(contacts, tol: float, max_solves: int):
             _count("full")
             return None
         ask = fail[:n_fail].copy()
+        if not shift_set:
+            _set_polish_shift(oracle, support, tol)
+            shift_set = True
         if n == 0 and len(ask) > 1:
             # no answer yet: the force set does not depend on the direction, so one infeasible
             # query decides an empty region (an empty stance's 8 open directions cost 8 solves)
@@ -339,7 +345,11 @@ class _Arrays:
         self.ys[a:b] = support.y[:, :4]
         loc = support.local.reshape(m, -1, 3)
         self.loc[a:b] = loc
-        self.pat[a:b] = contact_states(loc, mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
+        if support.mu is not None and np.array_equal(support.mu, mu):
+            # (the states the support read off the same forces at the same thresholds)
+            self.pat[a:b] = support.pattern
+        else:
+            self.pat[a:b] = contact_states(loc, mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
         self.src[a:b] = src
         self.n = b
 

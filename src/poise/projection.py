@@ -222,11 +222,12 @@ def _closed_form_start(oracle):
     return closed_form_start(oracle)
 
 
-def _fill_gaps(start) -> np.ndarray:
+def _fill_gaps(start, directions: int = _FILL_DIRECTIONS) -> np.ndarray:
     """Directions [rad] that split evenly every angular gap of the closed-form start wider than
     ``2 pi / _INITIAL_DIRECTIONS``, except between two closed-form answers at the same point (a
     corner of the support polygon that belongs to the region: nothing is left to find there). The
-    start then has the fixed start's density where it matters, and refinement no more rounds to go."""
+    start then has the fixed start's density where it matters, and refinement no more rounds to go.
+    (``directions``: that density, ``2 pi / directions`` [rad]; the fast path's may be coarser.)"""
     theta = np.concatenate([start.theta, start.open_theta])
     if not len(theta):
         return _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
@@ -239,7 +240,7 @@ def _fill_gaps(start) -> np.ndarray:
     if len(t) == 1:
         gaps[:] = 2 * np.pi
     closed = np.linalg.norm(xy[nxt] - xy, axis=1) <= 1e-12  # False where either is NaN
-    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / _FILL_DIRECTIONS) - 1e-9)).astype(int)
+    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / directions) - 1e-9)).astype(int)
     out = [t[a] + gaps[a] * np.arange(1, n[a]) / n[a] for a in np.flatnonzero(n > 1)]
     return np.concatenate(out) if out else np.zeros(0)
 
