@@ -48,6 +48,8 @@ BARRIER_SEED_GAP = 1e-7
 BARRIER_GAP = 1e-10
 #: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`).
 START_TOL = 1e-3
+#: Without closed-form answers, the kernel's first directions (``projection._INITIAL_DIRECTIONS``).
+INITIAL = 8
 #: The closed-form start's angular gaps are split to at most ``2 pi / FILL`` [rad].
 FILL = 8
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
@@ -183,7 +185,7 @@ def _refine(contacts, tol: float, max_solves: int):
     exact-cone oracle: ``(oracle, support)`` (``support`` None where the interior-point solver found
     every first query infeasible: the region is empty), or ``None`` where it is out of reach."""
     from ._start import closed_form_start
-    from .projection import _EXACT_LEVEL, _INITIAL_DIRECTIONS, _OFFSET, _fill_gaps
+    from .projection import _EXACT_LEVEL, _OFFSET, _fill_gaps
 
     if not contacts.point_contact_model:
         return None
@@ -218,7 +220,7 @@ def _refine(contacts, tol: float, max_solves: int):
     else:
         # no closed-form answers: the fixed start's directions, by the kernel's barrier method
         # (objectives unshifted, as the existing route's first answers)
-        new_th = _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
+        new_th = _OFFSET + 2 * np.pi * np.arange(INITIAL) / INITIAL
     arr.put(support, newton.mu, src=0)
     new_th = np.mod(new_th, 2 * np.pi)
     # (the polish budget of the interior-point answers, set from the start's answers when first needed)
