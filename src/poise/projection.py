@@ -19,6 +19,7 @@ brackets the exact region from inside (inscribed pyramids) and outside (circumsc
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -221,11 +222,12 @@ def _closed_form_start(oracle):
     return closed_form_start(oracle)
 
 
-def _fill_gaps(start) -> np.ndarray:
+def _fill_gaps(start, directions: int = _FILL_DIRECTIONS) -> np.ndarray:
     """Directions [rad] that split evenly every angular gap of the closed-form start wider than
     ``2 pi / _INITIAL_DIRECTIONS``, except between two closed-form answers at the same point (a
     corner of the support polygon that belongs to the region: nothing is left to find there). The
-    start then has the fixed start's density where it matters, and refinement no more rounds to go."""
+    start then has the fixed start's density where it matters, and refinement no more rounds to go.
+    (``directions``: that density, ``2 pi / directions`` [rad]; the fast path's may be coarser.)"""
     theta = np.concatenate([start.theta, start.open_theta])
     if not len(theta):
         return _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
@@ -238,7 +240,7 @@ def _fill_gaps(start) -> np.ndarray:
     if len(t) == 1:
         gaps[:] = 2 * np.pi
     closed = np.linalg.norm(xy[nxt] - xy, axis=1) <= 1e-12  # False where either is NaN
-    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / _FILL_DIRECTIONS) - 1e-9)).astype(int)
+    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / directions) - 1e-9)).astype(int)
     out = [t[a] + gaps[a] * np.arange(1, n[a]) / n[a] for a in np.flatnonzero(n > 1)]
     return np.concatenate(out) if out else np.zeros(0)
 
@@ -648,9 +650,11 @@ def _warn_rounding_collinear(contacts: Contacts, tol: float, collinear: bool | N
     if contacts.k < 2 or (contacts.is_collinear if collinear is None else collinear):
         return
     rel = p - p.mean(axis=0)
+    ulp = float(np.spacing(np.abs(p).max()))
+    if _clearly_off_a_line(rel, _ROUNDING_ULPS * ulp):
+        return
     _, sv, vt = np.linalg.svd(rel, full_matrices=False)
     off = float(np.linalg.norm(rel - np.outer(rel @ vt[0], vt[0]), axis=1).max())
-    ulp = float(np.spacing(np.abs(p).max()))
     if off <= _ROUNDING_ULPS * ulp:
         warnings.warn(
             f"the contacts lie on a line up to the rounding of their coordinates (off it by {off:.2g} m, "
@@ -660,6 +664,26 @@ def _warn_rounding_collinear(contacts: Contacts, tol: float, collinear: bool | N
             PoiseWarning,
             stacklevel=3,
         )
+
+
+def _clearly_off_a_line(rel: np.ndarray, dist: float) -> bool:
+    """Whether the points ``rel`` (k, 3), centred on their mean, are certainly farther than ``dist``
+    from their best-fit line at some point, without an SVD (a cheap test; False: not known).
+
+    With ``l0 >= l1 >= l2`` the eigenvalues of ``G = rel^T rel``, the squared distances to the
+    best-fit line sum to ``l1 + l2``, so the farthest point is at least ``sqrt((l1 + l2) / k)``
+    away; and ``M2 = l0 l1 + l0 l2 + l1 l2`` (the sum of G's principal 2 x 2 minors) is at most
+    ``trace(G) (l1 + l2)``, so ``l1 + l2 >= M2 / trace(G)``. ``M2`` is trusted only where it is far
+    above its rounding (about ``eps trace(G)^2``)."""
+    g = rel.T @ rel
+    (a, b, c), (_, d, e), (_, _, f) = g.tolist()
+    tr = a + d + f
+    if not tr > 0:
+        return False
+    m2 = (a * d - b * b) + (a * f - c * c) + (d * f - e * e)
+    if not m2 > 1e-10 * tr * tr:
+        return False
+    return math.sqrt(m2 / (tr * rel.shape[0])) > 10.0 * dist
 
 
 def _on_vertical_line(contacts: Contacts) -> bool:
