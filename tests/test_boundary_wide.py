@@ -42,6 +42,10 @@ SHARP_BEND_NUMPY = (8, 21)
 #: (54 and 58 since the dense points are spread by the curvature, _sss_trace._node_density_np)
 FORMER_SHARP_BEND = (33, 35, 39, 49, 58)
 ARC_ENDS = (3, 14, 17)
+#: a refinement level inside an arc whose new points miss Newton's basin (a sharp bend the dense
+#: level under-sampled): reached by continuation from their interval's start
+#: (``refine_continuation``), no longer by the damped numpy Newton (5 points on 374 before)
+REFINE_BEND = (374,)
 LOOP = (7,)
 EMPTY = (4, 9)  # no linear piece and no loop: the seed's conic program proves it
 
@@ -68,7 +72,7 @@ def _check(c, r):
     compare_to_numeric(c, r, rn, tol=1e-7)
 
 
-@pytest.mark.parametrize("i", sorted(set(LONG_ARC + SHARP_BEND + FORMER_SHARP_BEND + ARC_ENDS + LOOP + EMPTY)))
+@pytest.mark.parametrize("i", sorted(set(LONG_ARC + SHARP_BEND + FORMER_SHARP_BEND + ARC_ENDS + LOOP + EMPTY + REFINE_BEND)))
 def test_slow_stances_are_right(i):
     c = _stance(i)
     r, counts = _run(c)
@@ -85,6 +89,9 @@ def test_slow_stances_are_right(i):
         assert counts.get("loop_conic_seed", 0) == 1  # the second pass reuses the first's seed
     if i in EMPTY:
         assert r.status == "empty"
+    if i in REFINE_BEND and _kernels.kernel() is not None:
+        assert counts.get("refine_continuation", 0) >= 1
+        assert counts.get("damped_newton", 0) == 0, counts
     if _kernels.kernel() is not None:
         # the causes are fixed, not papered over by the damped numpy fallback (which ran on up to
         # a third of an arc's points before); it may still finish a point at an arc's very end,

@@ -33,7 +33,6 @@ from ._sss_newton import (
     newton,
     primal,
     repair,
-    solve_batch,
 )
 
 if TYPE_CHECKING:
@@ -292,30 +291,54 @@ def _continue_py(geom: Geometry, t0, y0, d0, theta, *, iters: int, ftol: float, 
     return y_out, ok_out, lam_out, tuple(u_out), dy_out, pres
 
 
-def _rescue(geom: Geometry, Tn, Yn, Dn, rep, tn, out):
+def _rescue(geom: Geometry, Tn, Yn, Dn, rep, tn, out, *, key: str = "dense_continuation"):
     """Points of the dense level that Newton did not bring in from their Hermite guesses, reached
     by continuation instead, from the coarse node that starts their interval.
 
     Where a dual ``c_k`` nearly vanishes inside an arc (the contact almost stops sliding: its force
     turns fast), ``y(theta)`` bends sharply between two coarse nodes and the cubic through them is
     off by more than Newton's basin (issue 11's slow stances ran these points through the damped
-    numpy Newton, about 30 steps each). ``out`` is :func:`_batch`'s output; returns it updated.
+    numpy Newton, about 30 steps each). ``out`` is :func:`_batch`'s output; returns it updated
+    (with the slopes ``dy`` of the points reached, where ``out`` has slopes). ``key`` names the
+    count (:func:`poise.boundary.fallback_counts`): the refinement levels use this too
+    (``refine_continuation``, :func:`_refine_solve`).
     """
     y, ok, lam, u, dy, pres = out
     bad = np.flatnonzero(~ok)
-    _count("dense_continuation")
+    _count(key)
     lam = lam.copy()
     u = tuple(a_.copy() for a_ in u)
     for q in np.unique(rep[bad]).tolist():
         sel = bad[rep[bad] == q]
         if not np.isfinite(Dn[q]).all():
             continue
-        yq, okq, lq, uq, _, pq = _continue(geom, Tn[q], Yn[q], Dn[q], tn[sel], iters=8, ftol=_FTOL)
+        yq, okq, lq, uq, dq, pq = _continue(geom, Tn[q], Yn[q], Dn[q], tn[sel], iters=8, ftol=_FTOL)
         g = sel[okq]
         y[g], ok[g], lam[:, g], pres[g] = yq[okq], True, lq[:, okq], pq[okq]
+        if dy is not None:
+            dy[g] = dq[okq]
         for a_, b_ in zip(u, uq):
             a_[:, g] = b_[:, okq]
     return y, ok, lam, u, dy, pres
+
+
+def _refine_solve(geom: Geometry, T, Y, D, ia, rep, tn, guess):
+    """The new points ``tn`` of a refinement level (:func:`_refine_levels`; interval ``ia[rep]`` of
+    the arc ``T, Y, D`` each, Hermite or linear ``guess``), with their slopes: up to 8 plain Newton
+    steps per point; those that do not converge are reached by continuation from the node that
+    starts their interval (:func:`_rescue`) before :func:`repair`'s fallbacks (more plain steps, the
+    damped :func:`newton`) see what is left. Returns ``(y, ok, lam, u, dy)`` as :func:`solve_batch`.
+
+    A refinement level inside an arc is where the dense level missed a sharp bend (a dual ``c_k``
+    nearly vanishing: the contact almost stops sliding and its force turns fast): the cubic through
+    the interval's ends is then off by more than Newton's basin, and the damped numpy Newton took
+    about 1 ms for a handful of points (issue 11's slowest stance for its size, 374 of
+    ``bench_wide.py``); the walk from the interval's start takes tens of microseconds.
+    """
+    out = _batch(geom, tn, guess, iters=8, ftol=_FTOL, slopes=True)
+    if not out[1].all():
+        out = _rescue(geom, T[ia], Y[ia], D[ia], rep, tn, out, key="refine_continuation")
+    return repair(geom, tn, guess, *out, ftol=_FTOL, slopes=True)
 
 
 #: Residual at which a point of the sampled curve is accepted (see :func:`.newton`).
@@ -776,7 +799,7 @@ def _refine_levels(geom: Geometry, T, Y, XY, FF, D, SAG, tol_abs, max_points):
             tn, guess, rep, nsub = _refine_nodes_np(T, Y, D, SAG, ia, tol_abs)
         if nsub.sum() + len(T) > max_points:
             raise SolverError("SSS arc needs too many points; the tolerance is too small for this arrangement")
-        yn, ok, lam, uu, dn = solve_batch(geom, tn, guess, iters=8, slopes=True)
+        yn, ok, lam, uu, dn = _refine_solve(geom, T, Y, D, ia, rep, tn, guess)
         if not ok.all():
             tn, yn, lam, uu, dn = tn[ok], yn[ok], lam[:, ok], tuple(a_[:, ok] for a_ in uu), dn[ok]
         # intervals none of whose new points converged are marched through sequentially
