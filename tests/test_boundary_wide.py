@@ -87,6 +87,7 @@ def test_slow_stances_are_right(i):
     if i in LOOP:
         assert [p.type for p in r.pieces] == ["SSS"]
         assert counts.get("loop_conic_seed", 0) == 1  # the second pass reuses the first's seed
+        assert counts.get("loop_seed_damped", 0) == 0  # plain Newton from the conic dual sufficed
     if i in EMPTY:
         assert r.status == "empty"
     if i in REFINE_BEND and _kernels.kernel() is not None:
@@ -162,3 +163,21 @@ def test_long_arcs_batched_still_take_the_coarse_fallback(i, monkeypatch):
     r, counts = _run(c)
     _check(c, r)
     assert counts.get("coarse_continuation", 0) >= 1
+
+
+@pytest.mark.parametrize("i", LOOP)
+def test_loop_seed_plain_newton_matches_damped(i):
+    """The single loop's seed: plain Newton from the conic program's dual (``_sss_loop``) lands on
+    the state the damped :func:`newton` finds from the same dual (the support point at that normal)."""
+    from poise.boundary import _compact, _sss_newton
+    from poise.boundary._sss_local import seed_dual
+
+    geom = _compact.scaled_geometry(_stance(i))[0]
+    y0 = seed_dual(geom, 0.0)
+    yp, okp = _sss_newton._batch(geom, np.array([0.0]), y0[None, :], iters=12, ftol=1e-13, slopes=False)[:2]
+    yd, okd = _sss_newton.newton(geom, np.array([0.0]), y0[None, :], iters=40)
+    assert okp[0] and okd[0]
+    assert np.abs(yp - yd).max() <= 1e-9 * (1.0 + np.abs(yd).max())
+    # and it is a support point: its forces balance unit weight (eq. 4a-4b) to round-off
+    xy, f = _sss_newton.primal(geom, np.array([0.0]), yp)
+    assert np.abs(f[0].sum(axis=0) - [0.0, 0.0, 1.0]).max() <= 1e-10

@@ -12,8 +12,8 @@ import numpy as np
 
 from ..errors import SolverError
 from ._sss_local import seed_dual
-from ._sss_newton import _count, _derivative, newton, primal
-from ._sss_trace import trace_arc
+from ._sss_newton import _batch, _count, _derivative, newton, primal
+from ._sss_trace import _FTOL, trace_arc
 
 if TYPE_CHECKING:
     from .sss import Geometry
@@ -48,6 +48,14 @@ def trace_loop(geom: Geometry, tol_abs, theta0: float = 0.0, *, seed=None):
                 continue
             if y0 is None:
                 return None
+            # plain Newton first (compiled where the kernel is loaded): the conic program's dual is
+            # within a few steps of the state; the damped numpy Newton took about 1 ms on one point
+            # (a sixth of a loop stance's time, issue 11), it stays for safety
+            yp, okp = _batch(geom, np.array([theta0]), y0[None, :], iters=12, ftol=_FTOL, slopes=False)[:2]
+            if okp[0] and np.isfinite(yp).all():
+                y = yp
+                break
+            _count("loop_seed_damped")
             y, ok = newton(geom, np.array([theta0]), y0[None, :], iters=40)
             if ok[0]:
                 break
