@@ -239,6 +239,8 @@ def against(args) -> int:
             "per_stance_p90": float(np.percentile(ratio, 90)),
             **{f"of_{q}": row["other"][f"{q}_ms"] / row["this"][f"{q}_ms"] for q in ("median", "p90", "p99", "max")},
         }
+        if args.per_stance:
+            row["per_stance_ms"] = {name: best[name].tolist() for name in trees}
         result["routes"][route] = row
         print(f"{route}, {args.tripods} wide tripods, tol {args.tol:g} (least of {args.rounds} rounds x {args.against_repeat} runs):")
         for name in trees:
@@ -332,6 +334,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=2, help="--against: rounds, each tree once per round (default 2)")
     ap.add_argument("--against-repeat", type=int, default=3, help="--against: runs per stance and round (default 3)")
     ap.add_argument("--routes", default="numba,numpy", help="--against: comma-separated routes (numba, numpy)")
+    ap.add_argument("--per-stance", action="store_true",
+                    help="--against: also write each tree's least time per stance (ms, stance order) to the JSON")
     ap.add_argument("--seed", type=int, default=11, help="--against: seed of the tripods (default 11, as bench_wide)")
     ap.add_argument("--stages", action="store_true", help="per-stage times on --tripods wide tripods (first of --routes)")
     ap.add_argument("--peer-hpp", type=int, metavar="M", help="--against: both trees against hpp-centroidal-dynamics "

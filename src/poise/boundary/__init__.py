@@ -41,6 +41,8 @@ def fallback_counts(reset: bool = False) -> dict[str, int]:
     states), with ``coarse_refill`` (rounds that guessed the missing nodes again from their converged
     neighbours) and ``coarse_walk`` (arcs where some were still walked node by node),
     ``dense_continuation`` (dense points reached by continuation from their coarse node),
+    ``refine_continuation`` (points of a refinement level reached by continuation from their
+    interval's start), ``loop_seed_damped`` (the single loop's seed needed the damped Newton),
     ``more_plain_steps`` (points given more compiled Newton steps); and one count that is no
     fallback: ``coarse_split`` (rounds that added coarse nodes where the dense counts of neighbouring
     intervals jump, before the dense level is placed).
