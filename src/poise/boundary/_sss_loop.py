@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import SolverError
 from ._sss_local import seed_dual
-from ._sss_newton import _batch, _count, _derivative, newton, primal
+from ._sss_newton import _batch, _count, _forces_xy, newton
 from ._sss_trace import _FTOL, trace_arc
 
 if TYPE_CHECKING:
@@ -67,8 +67,11 @@ def trace_loop(geom: Geometry, tol_abs, theta0: float = 0.0, *, seed=None):
             )
     th = np.array([theta0, theta0 + 2 * np.pi])
     Y = np.vstack([y, y])
-    XY, FF = primal(geom, th, Y)
-    d = _derivative(geom, th[:1], Y[:1])[0]
+    # forces (eq. 14), CoM (eq. 5) and slope dy/dtheta at the seed in one evaluation (no Newton step;
+    # compiled where the kernels are loaded: numpy's primal() took about 0.12 ms per call here)
+    _, _, lam, u, dy, _ = _batch(geom, th, Y, iters=0, ftol=np.inf, slopes=True)
+    XY, FF = _forces_xy(geom, lam, u)
+    d = dy[0]
     if not np.isfinite(d).all():
         raise SolverError("SSS loop continuation failed: no slope at the seed support point")
     T, Y, XY, FF = trace_arc(geom, th[0], Y[0], XY[0], FF[0], th[1], Y[1], XY[1], FF[1], tol_abs, d0=d, d1=d)
