@@ -7,6 +7,7 @@ Split out of :mod:`.sss` (behaviour unchanged); :mod:`.sss` re-exports every nam
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -64,9 +65,30 @@ def _prep(geom: Geometry, theta):
     sc = np.empty((2, len(theta)))
     np.sin(theta, out=sc[0])
     np.cos(theta, out=sc[1])
-    MP = geom.MP
+    MPsc, MPy, WEa = _consts(geom)
     mm = _mm if len(theta) > _MM_SPLIT else np.matmul
-    return mm(MP[:, 4:], sc), sc, np.ascontiguousarray(MP[:, :4]), np.concatenate([geom.WE, geom.W0], axis=1)
+    return mm(MPsc, sc), sc, MPy, WEa
+
+
+#: ``(geometry's matrices, their slices of :func:`_prep`)`` of the last geometry seen: a stance's
+#: batches (five to twenty) share one geometry, so its slices are cut once, not per batch. (One
+#: tuple, replaced whole: a thread reads either the old pair or the new one.)
+_LAST_CONSTS: tuple = (None, None)
+
+
+def _consts(geom: Geometry):
+    """``MP``'s columns of ``sin, cos`` and of the state (contiguous, (9, 2) and (9, 4)) and ``WE``
+    with ``W0`` as a seventh column (40, 7), of ``geom`` (cached for the last geometry seen)."""
+    global _LAST_CONSTS
+    mats = geom._mats or geom._build_mats()
+    last = _LAST_CONSTS
+    if last[0] is not mats:
+        MP = mats[0]
+        last = _LAST_CONSTS = (
+            mats,
+            (np.ascontiguousarray(MP[:, 4:]), np.ascontiguousarray(MP[:, :4]), np.concatenate([mats[3], mats[4]], axis=1)),
+        )
+    return last[1]
 
 
 def _take(pre, idx):
@@ -425,6 +447,7 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
     if pre is None:
         pre = _prep(geom, theta)
     rest = None
+    small = n <= _COMPACT_MIN  # (a small batch steps as a whole until every point stops)
     stepped = True  # whether the rest still need this evaluation's step (see ``lazy``)
     for it in range(iters + 1):
         last = it == iters
@@ -433,6 +456,15 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
         lazy = it > 0 and n > _COMPACT_MIN and not slopes
         o = _core(geom, theta, y, jac=not (last or lazy) or slopes, pre=pre)
         F = o["F"]
+        if small and not last:
+            # the common case, in three numpy calls instead of ten: the worst residual is finite and
+            # above both thresholds of every point (``ftol`` and the relaxed ``1e-16 / |c_t|`` at
+            # the smallest ``|c_t|`` of the batch), so that point has not converged and the whole
+            # batch steps again (the full test below would decide the same)
+            rmax, ctg = float(np.abs(F).max()), float(o["ctn"].min())
+            if ftol < rmax < math.inf and ctg > 0.0 and rmax > 1e-16 / ctg:
+                y -= _solve_blocks(o, F).T
+                continue
         res = np.abs(F).max(axis=0)
         ctmin = o["ctn"].min(axis=0)
         stop = (res <= np.maximum(ftol, 1e-16 / ctmin)) | ~np.isfinite(res)
