@@ -14,6 +14,14 @@ import numpy as np
 
 from . import _kernels
 
+try:
+    # np.einsum without ``optimize`` is this call behind a Python wrapper that costs about 0.8 us,
+    # as much as the contraction itself at a few dozen points; the numpy route's Newton makes about
+    # 160 per stance (the same results: the wrapper only forwards its arguments)
+    from numpy._core.multiarray import c_einsum as _einsum
+except ImportError:  # pragma: no cover (numpy < 2, or a numpy that moved it)
+    _einsum = np.einsum
+
 if TYPE_CHECKING:
     from .sss import Geometry
 
@@ -130,7 +138,7 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
     # eq. 9 determinant: cofactors K_k = q_{k+1} x q_{k+2} (component, contact), det = q_0 . K_0
     K = VE[1:4, 1:4] * VE[2:5, 2:5]
     K -= VE[2:5, 1:4] * VE[1:4, 2:5]
-    F[3] = np.einsum("cn,cn->n", VE[0:3, 0], K[:, 0])
+    F[3] = _einsum("cn,cn->n", VE[0:3, 0], K[:, 0])
     out = {"F": F, "u": (VE[0, 0:3], VE[1, 0:3], VE[5, 0:3]), "ctn": ctn, "K": K, "VE": VE}
     if not jac:
         return out
@@ -173,14 +181,14 @@ def _solve_blocks(o, rhs):
         VE = o["VE"]
         C = VE[4:7, 1:4] * VE[5:8, 2:5]  # (component, contact, n)
         C -= VE[5:8, 1:4] * VE[4:7, 2:5]
-        idet = 1.0 / np.einsum("cn,cn->n", VE[3:6, 0], C[:, 0])
-        zg = np.einsum("kn,ckn->cn", o["g"], C) * idet
+        idet = 1.0 / _einsum("cn,cn->n", VE[3:6, 0], C[:, 0])
+        zg = _einsum("kn,ckn->cn", o["g"], C) * idet
         R = o["R"]
-        iden = 1.0 / (o["sJ"] - np.einsum("cn,cn->n", R, zg))
+        iden = 1.0 / (o["sJ"] - _einsum("cn,cn->n", R, zg))
         fac = o["fac"] = (C, idet, zg, iden)
     C, idet, zg, iden = fac
-    zf = np.einsum("kn,ckn->cn", rhs[:3], C) * idet
-    sb = (rhs[3] - np.einsum("cn,cn->n", o["R"], zf)) * iden
+    zf = _einsum("kn,ckn->cn", rhs[:3], C) * idet
+    sb = (rhs[3] - _einsum("cn,cn->n", o["R"], zf)) * iden
     out = np.empty_like(rhs)
     np.subtract(zf, zg * sb, out=out[:3])
     out[3] = sb
@@ -194,8 +202,8 @@ def _lambda_core(geom, o):
     ux, uy, uz = o["u"]
     K = o["K"]
     lam = K[2]
-    nrm = np.einsum("kn,kn->n", lam, lam)
-    ref = np.einsum("kn,kn->n", ux, ux) * np.einsum("kn,kn->n", uy, uy)
+    nrm = _einsum("kn,kn->n", lam, lam)
+    ref = _einsum("kn,kn->n", ux, ux) * _einsum("kn,kn->n", uy, uy)
     weak = nrm < 1e-6 * ref
     if weak.any():  # rows u_x, u_y nearly parallel: use the row of torques too
         alt = [lam[:, weak], K[0][:, weak], K[1][:, weak]]
@@ -204,7 +212,7 @@ def _lambda_core(geom, o):
         lam = lam.copy()
         lam[:, weak] = np.choose(best, alt)  # (3, w) per choice
     with np.errstate(all="ignore"):
-        return lam / np.einsum("kn,kn->n", lam, uz)
+        return lam / _einsum("kn,kn->n", lam, uz)
 
 
 def _eval(geom: Geometry, theta, y, want_theta=False):
@@ -501,8 +509,13 @@ def _primal_residual(geom: Geometry, lam, u):
     ``lam_k u_k``; ``lam`` (3, n), ``u`` three (3, n) arrays. Shape (n,)."""
     ux, uy, uz = u
     g = geom.X[:, 0:1] * uy - geom.X[:, 1:2] * ux
-    r = np.stack([(lam * ux).sum(0), (lam * uy).sum(0), (lam * uz).sum(0) - 1.0, (lam * g).sum(0)])
-    return np.abs(r).max(axis=0)
+    # (the four rows' sums over the contacts in one call; each adds its three terms in order, as
+    # a (3, n) array's sum over its first axis does)
+    r = np.stack([ux, uy, uz, g])
+    r *= lam
+    s = r.sum(axis=1)
+    s[2] -= 1.0
+    return np.abs(s, out=s).max(axis=0)
 
 
 def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol: float = 1e-13):
