@@ -68,14 +68,15 @@ def _mm(A, B):
 def _prep(geom: Geometry, theta):
     """What :func:`_core` needs of the normals ``theta`` (n,) alone, computed once per batch: the
     part ``(c.n, c.s, c.t)`` of the duals that does not depend on the state (``MP``'s columns of
-    ``sin, cos``, (9, n)), ``(sin theta, cos theta)`` (2, n) and ``WE`` with ``W0`` as a seventh
-    column (40, 7): the generators' constant part added inside the matrix product."""
+    ``sin, cos``, (9, n)), ``(sin theta, cos theta)`` (2, n), then the geometry's constant matrices
+    of :func:`_consts` from ``MP``'s state columns on (``WE`` with ``W0`` as a seventh column (40,
+    7): the generators' constant part added inside the matrix product)."""
     sc = np.empty((2, len(theta)))
     np.sin(theta, out=sc[0])
     np.cos(theta, out=sc[1])
-    MPsc, MPy, WEa = _consts(geom)
+    MPsc, *mats = _consts(geom)
     mm = _mm if len(theta) > _MM_SPLIT else np.matmul
-    return mm(MPsc, sc), sc, MPy, WEa
+    return (mm(MPsc, sc), sc, *mats)
 
 
 #: ``(geometry's matrices, their slices of :func:`_prep`)`` of the last geometry seen: a stance's
@@ -85,8 +86,9 @@ _LAST_CONSTS: tuple = (None, None)
 
 
 def _consts(geom: Geometry):
-    """``MP``'s columns of ``sin, cos`` and of the state (contiguous, (9, 2) and (9, 4)) and ``WE``
-    with ``W0`` as a seventh column (40, 7), of ``geom`` (cached for the last geometry seen)."""
+    """``MP``'s columns of ``sin, cos`` and of the state (contiguous, (9, 2) and (9, 4)), ``WE``
+    with ``W0`` as a seventh column (40, 7), ``WK`` and ``MST`` of ``geom`` (cached for the last
+    geometry seen)."""
     global _LAST_CONSTS
     mats = geom._mats or geom._build_mats()
     last = _LAST_CONSTS
@@ -94,15 +96,16 @@ def _consts(geom: Geometry):
         MP = mats[0]
         last = _LAST_CONSTS = (
             mats,
-            (np.ascontiguousarray(MP[:, 4:]), np.ascontiguousarray(MP[:, :4]), np.concatenate([mats[3], mats[4]], axis=1)),
+            (np.ascontiguousarray(MP[:, 4:]), np.ascontiguousarray(MP[:, :4]), np.concatenate([mats[3], mats[4]], axis=1),
+             mats[5], mats[2]),
         )
     return last[1]
 
 
 def _take(pre, idx):
     """:func:`_prep`'s output for the points ``idx`` of its batch."""
-    C0, sc, MPy, WEa = pre
-    return C0[:, idx], sc[:, idx], MPy, WEa
+    C0, sc, *mats = pre
+    return (C0[:, idx], sc[:, idx], *mats)
 
 
 def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, pre=None):
@@ -121,7 +124,7 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
     ``dtheta`` also ``Ft`` (4, n) = dF/dtheta.
     """
     n = len(theta)
-    C0, sc, MPy, WEa = _prep(geom, theta) if pre is None else pre
+    C0, sc, MPy, WEa, WK, MST = _prep(geom, theta) if pre is None else pre
     mm = _mm if n > _MM_SPLIT else np.matmul
     C = mm(MPy, y.T)  # (c.n, c.s, c.t) of the three duals, (9, n)
     C += C0
@@ -143,13 +146,13 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
     if not jac:
         return out
     # d det / d(p_k, q_k) = K_k . dq_k/d(p_k, q_k); through (p, q) = (c.s, c.t) / |c_t| and MP
-    DP = mm(geom.WK, K.reshape(9, n))
+    DP = mm(WK, K.reshape(9, n))
     p, q = PQ[:3], PQ[3:6]
     beta = DP[:3] * q
     beta -= DP[3:] * p
     beta *= inv
     A6 = (PQ[:6].reshape(2, 3, n)[::-1] * beta).reshape(6, n)  # (beta q, beta p)
-    Rz = mm(geom.MST, A6)  # d det / dZ, Z = (a, b, sin theta, cos theta)
+    Rz = mm(MST, A6)  # d det / dZ, Z = (a, b, sin theta, cos theta)
     out["g"] = VE[2, 0:3]
     out["R"] = Rz[:3]
     out["sJ"] = Rz[3]
@@ -444,8 +447,10 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
     the points still above the tolerance continue as a batch of their own (recursively), so the
     few near an arc's end that need two or three more steps cost numpy calls on a handful of
     points, not on the whole batch, and no point's results are gathered and scattered at every
-    step. After its first step such a batch is evaluated without the Jacobian (the forces need
-    none; the rest are evaluated again, with it, as a batch of their own), unless ``slopes``.
+    step. After its first step a batch is evaluated without the Jacobian (the forces need none; the
+    rest of a large batch are evaluated again, with it, as a batch of their own, a small batch that
+    has to step again is), unless ``slopes``: the same states and forces, one evaluation costing
+    about half of one with the Jacobian.
 
     Returns ``(y, res, ctmin, lam, u, dy)``: the states, their residuals (n,), smallest ``|c_t|``
     (n,), force magnitudes (3, n) and generators (three (3, n)) at the states, and ``dy/dtheta``
@@ -459,9 +464,10 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
     stepped = True  # whether the rest still need this evaluation's step (see ``lazy``)
     for it in range(iters + 1):
         last = it == iters
-        # after the first step most points of a large batch have converged: evaluate without the
-        # Jacobian, which only the rest (evaluated again on their own) or a full step need
-        lazy = it > 0 and n > _COMPACT_MIN and not slopes
+        # after the first step most points have converged: evaluate without the Jacobian, which
+        # only the rest of a large batch (evaluated again on their own) or a further step need (a
+        # small batch's rest batches mostly stop there; a step costs one more evaluation)
+        lazy = it > 0 and not slopes
         o = _core(geom, theta, y, jac=not (last or lazy) or slopes, pre=pre)
         F = o["F"]
         if small and not last:
@@ -471,6 +477,8 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
             # batch steps again (the full test below would decide the same)
             rmax, ctg = float(np.abs(F).max()), float(o["ctn"].min())
             if ftol < rmax < math.inf and ctg > 0.0 and rmax > 1e-16 / ctg:
+                if lazy:
+                    o = _core(geom, theta, y, pre=pre)
                 y -= _solve_blocks(o, F).T
                 continue
         res = np.abs(F).max(axis=0)
