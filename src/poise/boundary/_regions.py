@@ -68,7 +68,8 @@ def _outer_polygon_np(points, theta):
     np.greater(th[1:] - th[:-1], 1e-12, out=keep[1:])
     if len(th) > 1 and (th[0] + 2 * np.pi - th[-1]) <= 1e-12:
         keep[-1] = False
-    th, p = th[keep], points[keep]
+    kept = np.flatnonzero(keep)  # (index arrays: a boolean mask on (n, 2) rows costs 3-4 times more)
+    th, p = th.take(kept), points.take(kept, axis=0)
     # the line at b meets the line at a at p_a + alpha t_a, t_a = (-sin, cos)(theta_a) and
     # alpha = d_b . (p_b - p_a) / sin(theta_b - theta_a): accurate where consecutive normals are
     # close (dense sampling), unlike Cramer's rule on the two lines' offsets
@@ -85,7 +86,8 @@ def _outer_polygon_np(points, theta):
     np.multiply(alpha, c, out=v[:, 1])
     v += p
     # (lines that are parallel to round-off, or a single line, meet nowhere: keep the point)
-    bad = ~np.isfinite(v).all(axis=1) | (np.abs(sdt) < 1e-14)
+    fin = np.isfinite(v)  # (both columns at once: numpy's reduction over rows of two is slow)
+    bad = ~(fin[:, 0] & fin[:, 1]) | (np.abs(sdt) < 1e-14)
     if bad.any():
         v[bad] = p[bad]
     return v
@@ -153,7 +155,7 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     keep = np.ones(at, dtype=bool)
     last = ea[1::2]
     keep[last] = False
-    inner = all_pts[keep]
+    inner = all_pts.take(np.flatnonzero(keep), axis=0)  # (all_pts[keep], in a third of its time)
     xy_v, th_v = all_pts[ea], theta[ea]
     f_v = np.array([r[5][q] for r in recs for q in (0, -1)])  # (each piece's first and last point's)
     key = tuple(6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs)
