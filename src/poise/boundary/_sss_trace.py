@@ -124,6 +124,8 @@ def _sag_all_np(xy, t):
     ``p_a + (d_b . c / sin(t_b - t_a)) d_a^perp``, at height ``|d_a . c| |d_b . c| / (|c| |sin(t_b - t_a)|)``
     above the chord.
     """
+    if len(t) == 2:
+        return _sag_pair_np(xy, t)
     c, s_ = np.cos(t), np.sin(t)
     ch = xy[1:] - xy[:-1]
     cx, cy = ch[:, 0], ch[:, 1]
@@ -141,6 +143,27 @@ def _sag_all_np(xy, t):
     sag = np.where(dist <= cap, dist, cap)  # (nan distances compare False)
     sag[adt >= np.pi] = np.inf
     return sag
+
+
+def _sag_pair_np(xy, t):
+    """:func:`_sag_all_np` of two points (every arc's first bound, and the chord test of
+    :func:`.assemble._arc`) on plain floats: at one interval numpy's cost is per call (25 us). The
+    same operations in the same order, the functions of the angles numpy's own (on scalars), so
+    the bound is the same to the bit."""
+    (xa, ya), (xb, yb) = xy.tolist()
+    ta, tb = float(t[0]), float(t[1])
+    cx, cy = xb - xa, yb - ya
+    dt = tb - ta
+    cl = float(np.hypot(cx, cy))
+    num = (float(np.cos(ta)) * cx + float(np.sin(ta)) * cy) * (float(np.cos(tb)) * cx + float(np.sin(tb)) * cy)
+    den = cl * float(np.sin(dt))
+    if den != 0.0:
+        dist = abs(num / den)
+    else:  # (what numpy's division gives, without its warning)
+        dist = math.nan if num == 0.0 or num != num else math.inf
+    adt = abs(dt)
+    cap = 0.5 * cl * float(np.tan(0.5 * adt))
+    return np.array([math.inf if adt >= math.pi else (dist if dist <= cap else cap)])
 
 
 def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *, d0=None, d1=None, max_points=200_000):
@@ -715,9 +738,18 @@ def _dense_nodes_np(Tn, Yn, Dn, nsub, wn=None):
     tn = Tn[rep] + frac * h[rep]
     coef = _hermite_coeffs(h, Yn[:-1], Yn[1:], Dn[:-1], Dn[1:])
     dn = np.full((len(tn), 4), np.nan)
-    node = frac == 0
+    node = np.flatnonzero(frac == 0)
     dn[node] = Dn[rep[node]]
-    guess = _horner(coef[rep], frac)
+    # _horner(coef[rep], frac), each power's coefficients gathered as a contiguous (n, 4) block
+    # (the same products and sums; on the strided slices of (n, 4, 4) they cost twice as much)
+    cp = np.take(np.ascontiguousarray(coef.transpose(1, 0, 2)), rep, axis=1)
+    s = frac[:, None]
+    guess = cp[3] * s
+    guess += cp[2]
+    guess *= s
+    guess += cp[1]
+    guess *= s
+    guess += cp[0]
     return tn, guess, dn, rep
 
 
