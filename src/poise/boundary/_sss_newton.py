@@ -120,8 +120,9 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
 
     Returns a dict with ``F`` (4, n), ``u`` (the generators' three components, each (3, n)), ``ctn``
     (3, n), ``K`` (3, 3, n) the cofactors ``q_{k+1} x q_{k+2}`` of eq. 9's columns ``q_k = (u_x, u_y,
-    g)_k`` and, with ``jac``, the Jacobian blocks ``g`` (3, n), ``R`` (3, n), ``sJ`` (n,); with
-    ``dtheta`` also ``Ft`` (4, n) = dF/dtheta.
+    g)_k`` and, with ``jac``, the Jacobian blocks ``g`` (3, n), ``R`` (3, n), ``sJ`` (n,) and ``UC``
+    (the cofactors ``u_{k+1} x u_{k+2}`` (3, 3, n) of the generators' matrix and its determinant
+    (n,), for :func:`_solve_blocks`); with ``dtheta`` also ``Ft`` (4, n) = dF/dtheta.
     """
     n = len(theta)
     C0, sc, MPy, WEa, WK, MST = _prep(geom, theta) if pre is None else pre
@@ -139,12 +140,21 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
     F = np.empty((4, n))
     np.subtract(C[0:3], geom.muc * ctn, out=F[:3])  # h_k = c_k . n_k - mu_k |c_k,t|
     # eq. 9 determinant: cofactors K_k = q_{k+1} x q_{k+2} (component, contact), det = q_0 . K_0
-    K = VE[1:4, 1:4] * VE[2:5, 2:5]
-    K -= VE[2:5, 1:4] * VE[1:4, 2:5]
-    F[3] = _einsum("cn,cn->n", VE[0:3, 0], K[:, 0])
-    out = {"F": F, "u": (VE[0, 0:3], VE[1, 0:3], VE[5, 0:3]), "ctn": ctn, "K": K, "VE": VE}
     if not jac:
-        return out
+        K = VE[1:4, 1:4] * VE[2:5, 2:5]
+        K -= VE[2:5, 1:4] * VE[1:4, 2:5]
+        F[3] = _einsum("cn,cn->n", VE[0:3, 0], K[:, 0])
+        return {"F": F, "u": (VE[0, 0:3], VE[1, 0:3], VE[5, 0:3]), "ctn": ctn, "K": K, "VE": VE}
+    # with the Jacobian, the same products over components 1..6 give K (rows 0-2) and the cofactors
+    # of the generators' matrix U (rows 3-5, u_{k+1} x u_{k+2}: :func:`_solve_blocks`) together, and
+    # one contraction both determinants (the same sums, in the same order, as one at a time)
+    KC = VE[1:7, 1:4] * VE[2:8, 2:5]
+    KC -= VE[2:8, 1:4] * VE[1:7, 2:5]
+    K = KC[0:3]
+    dets = _einsum("gcn,gcn->gn", VE[0:6, 0].reshape(2, 3, n), KC[:, 0].reshape(2, 3, n))
+    F[3] = dets[0]
+    out = {"F": F, "u": (VE[0, 0:3], VE[1, 0:3], VE[5, 0:3]), "ctn": ctn, "K": K, "VE": VE,
+           "UC": (KC[3:6], dets[1])}
     # d det / d(p_k, q_k) = K_k . dq_k/d(p_k, q_k); through (p, q) = (c.s, c.t) / |c_t| and MP
     DP = mm(WK, K.reshape(9, n))
     p, q = PQ[:3], PQ[3:6]
@@ -181,10 +191,8 @@ def _solve_blocks(o, rhs):
     """
     fac = o.get("fac")
     if fac is None:
-        VE = o["VE"]
-        C = VE[4:7, 1:4] * VE[5:8, 2:5]  # (component, contact, n)
-        C -= VE[5:8, 1:4] * VE[4:7, 2:5]
-        idet = 1.0 / _einsum("cn,cn->n", VE[3:6, 0], C[:, 0])
+        C, det = o["UC"]  # (component, contact, n) and det U, from :func:`_core`
+        idet = 1.0 / det
         zg = _einsum("kn,ckn->cn", o["g"], C) * idet
         R = o["R"]
         iden = 1.0 / (o["sJ"] - _einsum("cn,cn->n", R, zg))
@@ -206,7 +214,9 @@ def _lambda_core(geom, o):
     K = o["K"]
     lam = K[2]
     nrm = _einsum("kn,kn->n", lam, lam)
-    ref = _einsum("kn,kn->n", ux, ux) * _einsum("kn,kn->n", uy, uy)
+    uu = o["VE"][0:2, 0:3]  # (u_x, u_y: both squared norms in one contraction)
+    sq = _einsum("gkn,gkn->gn", uu, uu)
+    ref = sq[0] * sq[1]
     weak = nrm < 1e-6 * ref
     if weak.any():  # rows u_x, u_y nearly parallel: use the row of torques too
         alt = [lam[:, weak], K[0][:, weak], K[1][:, weak]]
