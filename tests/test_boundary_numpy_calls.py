@@ -6,7 +6,7 @@ it replaces, which must give the same bits (the numpy route's regions did not ch
   plain whole-batch Newton written out here;
 - the geometry's constant matrices cut once per geometry (:func:`_sss_newton._consts`): against
   the Geometry's own, with geometries alternating;
-- the sag bound of two points on plain floats (:func:`_sss_trace._sag_pair_np`): against the
+- the sag bound of two points on plain floats (:func:`_sag._sag_pair_np`): against the
   array arithmetic, and against the tangent lines' intersection solved here;
 - the dense level's Hermite guesses (:func:`_sss_trace._dense_nodes_np`): against
   ``_horner(coef[rep], frac)``;

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import SolverError
 from . import _kernels, _kernels_levels
+from ._sag import _sag_pair_np
 from ._sss_local import (  # noqa: F401 (split out; importable here as before)
     _hermite,
     _hermite_coeffs,
@@ -143,27 +144,6 @@ def _sag_all_np(xy, t):
     sag = np.where(dist <= cap, dist, cap)  # (nan distances compare False)
     sag[adt >= np.pi] = np.inf
     return sag
-
-
-def _sag_pair_np(xy, t):
-    """:func:`_sag_all_np` of two points (every arc's first bound, and the chord test of
-    :func:`.assemble._arc`) on plain floats: at one interval numpy's cost is per call (25 us). The
-    same operations in the same order, the functions of the angles numpy's own (on scalars), so
-    the bound is the same to the bit."""
-    (xa, ya), (xb, yb) = xy.tolist()
-    ta, tb = float(t[0]), float(t[1])
-    cx, cy = xb - xa, yb - ya
-    dt = tb - ta
-    cl = float(np.hypot(cx, cy))
-    num = (float(np.cos(ta)) * cx + float(np.sin(ta)) * cy) * (float(np.cos(tb)) * cx + float(np.sin(tb)) * cy)
-    den = cl * float(np.sin(dt))
-    if den != 0.0:
-        dist = abs(num / den)
-    else:  # (what numpy's division gives, without its warning)
-        dist = math.nan if num == 0.0 or num != num else math.inf
-    adt = abs(dt)
-    cap = 0.5 * cl * float(np.tan(0.5 * adt))
-    return np.array([math.inf if adt >= math.pi else (dist if dist <= cap else cap)])
 
 
 def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *, d0=None, d1=None, max_points=200_000):
