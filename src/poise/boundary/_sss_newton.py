@@ -7,11 +7,20 @@ Split out of :mod:`.sss` (behaviour unchanged); :mod:`.sss` re-exports every nam
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import _kernels
+
+try:
+    # np.einsum without ``optimize`` is this call behind a Python wrapper that costs about 0.8 us,
+    # as much as the contraction itself at a few dozen points; the numpy route's Newton makes about
+    # 160 per stance (the same results: the wrapper only forwards its arguments)
+    from numpy._core.multiarray import c_einsum as _einsum
+except ImportError:  # pragma: no cover (numpy < 2, or a numpy that moved it)
+    _einsum = np.einsum
 
 if TYPE_CHECKING:
     from .sss import Geometry
@@ -59,20 +68,44 @@ def _mm(A, B):
 def _prep(geom: Geometry, theta):
     """What :func:`_core` needs of the normals ``theta`` (n,) alone, computed once per batch: the
     part ``(c.n, c.s, c.t)`` of the duals that does not depend on the state (``MP``'s columns of
-    ``sin, cos``, (9, n)), ``(sin theta, cos theta)`` (2, n) and ``WE`` with ``W0`` as a seventh
-    column (40, 7): the generators' constant part added inside the matrix product."""
+    ``sin, cos``, (9, n)), ``(sin theta, cos theta)`` (2, n), then the geometry's constant matrices
+    of :func:`_consts` from ``MP``'s state columns on (``WE`` with ``W0`` as a seventh column (40,
+    7): the generators' constant part added inside the matrix product)."""
     sc = np.empty((2, len(theta)))
     np.sin(theta, out=sc[0])
     np.cos(theta, out=sc[1])
-    MP = geom.MP
+    MPsc, *mats = _consts(geom)
     mm = _mm if len(theta) > _MM_SPLIT else np.matmul
-    return mm(MP[:, 4:], sc), sc, np.ascontiguousarray(MP[:, :4]), np.concatenate([geom.WE, geom.W0], axis=1)
+    return (mm(MPsc, sc), sc, *mats)
+
+
+#: ``(geometry's matrices, their slices of :func:`_prep`)`` of the last geometry seen: a stance's
+#: batches (five to twenty) share one geometry, so its slices are cut once, not per batch. (One
+#: tuple, replaced whole: a thread reads either the old pair or the new one.)
+_LAST_CONSTS: tuple = (None, None)
+
+
+def _consts(geom: Geometry):
+    """``MP``'s columns of ``sin, cos`` and of the state (contiguous, (9, 2) and (9, 4)), ``WE``
+    with ``W0`` as a seventh column (40, 7), ``WK`` and ``MST`` of ``geom`` (cached for the last
+    geometry seen)."""
+    global _LAST_CONSTS
+    mats = geom._mats or geom._build_mats()
+    last = _LAST_CONSTS
+    if last[0] is not mats:
+        MP = mats[0]
+        last = _LAST_CONSTS = (
+            mats,
+            (np.ascontiguousarray(MP[:, 4:]), np.ascontiguousarray(MP[:, :4]), np.concatenate([mats[3], mats[4]], axis=1),
+             mats[5], mats[2]),
+        )
+    return last[1]
 
 
 def _take(pre, idx):
     """:func:`_prep`'s output for the points ``idx`` of its batch."""
-    C0, sc, MPy, WEa = pre
-    return C0[:, idx], sc[:, idx], MPy, WEa
+    C0, sc, *mats = pre
+    return (C0[:, idx], sc[:, idx], *mats)
 
 
 def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, pre=None):
@@ -87,11 +120,12 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
 
     Returns a dict with ``F`` (4, n), ``u`` (the generators' three components, each (3, n)), ``ctn``
     (3, n), ``K`` (3, 3, n) the cofactors ``q_{k+1} x q_{k+2}`` of eq. 9's columns ``q_k = (u_x, u_y,
-    g)_k`` and, with ``jac``, the Jacobian blocks ``g`` (3, n), ``R`` (3, n), ``sJ`` (n,); with
-    ``dtheta`` also ``Ft`` (4, n) = dF/dtheta.
+    g)_k`` and, with ``jac``, the Jacobian blocks ``g`` (3, n), ``R`` (3, n), ``sJ`` (n,) and ``UC``
+    (the cofactors ``u_{k+1} x u_{k+2}`` (3, 3, n) of the generators' matrix and its determinant
+    (n,), for :func:`_solve_blocks`); with ``dtheta`` also ``Ft`` (4, n) = dF/dtheta.
     """
     n = len(theta)
-    C0, sc, MPy, WEa = _prep(geom, theta) if pre is None else pre
+    C0, sc, MPy, WEa, WK, MST = _prep(geom, theta) if pre is None else pre
     mm = _mm if n > _MM_SPLIT else np.matmul
     C = mm(MPy, y.T)  # (c.n, c.s, c.t) of the three duals, (9, n)
     C += C0
@@ -106,20 +140,29 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
     F = np.empty((4, n))
     np.subtract(C[0:3], geom.muc * ctn, out=F[:3])  # h_k = c_k . n_k - mu_k |c_k,t|
     # eq. 9 determinant: cofactors K_k = q_{k+1} x q_{k+2} (component, contact), det = q_0 . K_0
-    K = VE[1:4, 1:4] * VE[2:5, 2:5]
-    K -= VE[2:5, 1:4] * VE[1:4, 2:5]
-    F[3] = np.einsum("cn,cn->n", VE[0:3, 0], K[:, 0])
-    out = {"F": F, "u": (VE[0, 0:3], VE[1, 0:3], VE[5, 0:3]), "ctn": ctn, "K": K, "VE": VE}
     if not jac:
-        return out
+        K = VE[1:4, 1:4] * VE[2:5, 2:5]
+        K -= VE[2:5, 1:4] * VE[1:4, 2:5]
+        F[3] = _einsum("cn,cn->n", VE[0:3, 0], K[:, 0])
+        return {"F": F, "u": (VE[0, 0:3], VE[1, 0:3], VE[5, 0:3]), "ctn": ctn, "K": K, "VE": VE}
+    # with the Jacobian, the same products over components 1..6 give K (rows 0-2) and the cofactors
+    # of the generators' matrix U (rows 3-5, u_{k+1} x u_{k+2}: :func:`_solve_blocks`) together, and
+    # one contraction both determinants (the same sums, in the same order, as one at a time)
+    KC = VE[1:7, 1:4] * VE[2:8, 2:5]
+    KC -= VE[2:8, 1:4] * VE[1:7, 2:5]
+    K = KC[0:3]
+    dets = _einsum("gcn,gcn->gn", VE[0:6, 0].reshape(2, 3, n), KC[:, 0].reshape(2, 3, n))
+    F[3] = dets[0]
+    out = {"F": F, "u": (VE[0, 0:3], VE[1, 0:3], VE[5, 0:3]), "ctn": ctn, "K": K, "VE": VE,
+           "UC": (KC[3:6], dets[1])}
     # d det / d(p_k, q_k) = K_k . dq_k/d(p_k, q_k); through (p, q) = (c.s, c.t) / |c_t| and MP
-    DP = mm(geom.WK, K.reshape(9, n))
+    DP = mm(WK, K.reshape(9, n))
     p, q = PQ[:3], PQ[3:6]
     beta = DP[:3] * q
     beta -= DP[3:] * p
     beta *= inv
     A6 = (PQ[:6].reshape(2, 3, n)[::-1] * beta).reshape(6, n)  # (beta q, beta p)
-    Rz = mm(geom.MST, A6)  # d det / dZ, Z = (a, b, sin theta, cos theta)
+    Rz = mm(MST, A6)  # d det / dZ, Z = (a, b, sin theta, cos theta)
     out["g"] = VE[2, 0:3]
     out["R"] = Rz[:3]
     out["sJ"] = Rz[3]
@@ -148,17 +191,15 @@ def _solve_blocks(o, rhs):
     """
     fac = o.get("fac")
     if fac is None:
-        VE = o["VE"]
-        C = VE[4:7, 1:4] * VE[5:8, 2:5]  # (component, contact, n)
-        C -= VE[5:8, 1:4] * VE[4:7, 2:5]
-        idet = 1.0 / np.einsum("cn,cn->n", VE[3:6, 0], C[:, 0])
-        zg = np.einsum("kn,ckn->cn", o["g"], C) * idet
+        C, det = o["UC"]  # (component, contact, n) and det U, from :func:`_core`
+        idet = 1.0 / det
+        zg = _einsum("kn,ckn->cn", o["g"], C) * idet
         R = o["R"]
-        iden = 1.0 / (o["sJ"] - np.einsum("cn,cn->n", R, zg))
+        iden = 1.0 / (o["sJ"] - _einsum("cn,cn->n", R, zg))
         fac = o["fac"] = (C, idet, zg, iden)
     C, idet, zg, iden = fac
-    zf = np.einsum("kn,ckn->cn", rhs[:3], C) * idet
-    sb = (rhs[3] - np.einsum("cn,cn->n", o["R"], zf)) * iden
+    zf = _einsum("kn,ckn->cn", rhs[:3], C) * idet
+    sb = (rhs[3] - _einsum("cn,cn->n", o["R"], zf)) * iden
     out = np.empty_like(rhs)
     np.subtract(zf, zg * sb, out=out[:3])
     out[3] = sb
@@ -172,8 +213,10 @@ def _lambda_core(geom, o):
     ux, uy, uz = o["u"]
     K = o["K"]
     lam = K[2]
-    nrm = np.einsum("kn,kn->n", lam, lam)
-    ref = np.einsum("kn,kn->n", ux, ux) * np.einsum("kn,kn->n", uy, uy)
+    nrm = _einsum("kn,kn->n", lam, lam)
+    uu = o["VE"][0:2, 0:3]  # (u_x, u_y: both squared norms in one contraction)
+    sq = _einsum("gkn,gkn->gn", uu, uu)
+    ref = sq[0] * sq[1]
     weak = nrm < 1e-6 * ref
     if weak.any():  # rows u_x, u_y nearly parallel: use the row of torques too
         alt = [lam[:, weak], K[0][:, weak], K[1][:, weak]]
@@ -182,7 +225,7 @@ def _lambda_core(geom, o):
         lam = lam.copy()
         lam[:, weak] = np.choose(best, alt)  # (3, w) per choice
     with np.errstate(all="ignore"):
-        return lam / np.einsum("kn,kn->n", lam, uz)
+        return lam / _einsum("kn,kn->n", lam, uz)
 
 
 def _eval(geom: Geometry, theta, y, want_theta=False):
@@ -414,8 +457,10 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
     the points still above the tolerance continue as a batch of their own (recursively), so the
     few near an arc's end that need two or three more steps cost numpy calls on a handful of
     points, not on the whole batch, and no point's results are gathered and scattered at every
-    step. After its first step such a batch is evaluated without the Jacobian (the forces need
-    none; the rest are evaluated again, with it, as a batch of their own), unless ``slopes``.
+    step. After its first step a batch is evaluated without the Jacobian (the forces need none; the
+    rest of a large batch are evaluated again, with it, as a batch of their own, a small batch that
+    has to step again is), unless ``slopes``: the same states and forces, one evaluation costing
+    about half of one with the Jacobian.
 
     Returns ``(y, res, ctmin, lam, u, dy)``: the states, their residuals (n,), smallest ``|c_t|``
     (n,), force magnitudes (3, n) and generators (three (3, n)) at the states, and ``dy/dtheta``
@@ -425,14 +470,27 @@ def _batch_np(geom: Geometry, theta, y, *, iters: int, ftol: float, slopes: bool
     if pre is None:
         pre = _prep(geom, theta)
     rest = None
+    small = n <= _COMPACT_MIN  # (a small batch steps as a whole until every point stops)
     stepped = True  # whether the rest still need this evaluation's step (see ``lazy``)
     for it in range(iters + 1):
         last = it == iters
-        # after the first step most points of a large batch have converged: evaluate without the
-        # Jacobian, which only the rest (evaluated again on their own) or a full step need
-        lazy = it > 0 and n > _COMPACT_MIN and not slopes
+        # after the first step most points have converged: evaluate without the Jacobian, which
+        # only the rest of a large batch (evaluated again on their own) or a further step need (a
+        # small batch's rest batches mostly stop there; a step costs one more evaluation)
+        lazy = it > 0 and not slopes
         o = _core(geom, theta, y, jac=not (last or lazy) or slopes, pre=pre)
         F = o["F"]
+        if small and not last:
+            # the common case, in three numpy calls instead of ten: the worst residual is finite and
+            # above both thresholds of every point (``ftol`` and the relaxed ``1e-16 / |c_t|`` at
+            # the smallest ``|c_t|`` of the batch), so that point has not converged and the whole
+            # batch steps again (the full test below would decide the same)
+            rmax, ctg = float(np.abs(F).max()), float(o["ctn"].min())
+            if ftol < rmax < math.inf and ctg > 0.0 and rmax > 1e-16 / ctg:
+                if lazy:
+                    o = _core(geom, theta, y, pre=pre)
+                y -= _solve_blocks(o, F).T
+                continue
         res = np.abs(F).max(axis=0)
         ctmin = o["ctn"].min(axis=0)
         stop = (res <= np.maximum(ftol, 1e-16 / ctmin)) | ~np.isfinite(res)
@@ -469,8 +527,13 @@ def _primal_residual(geom: Geometry, lam, u):
     ``lam_k u_k``; ``lam`` (3, n), ``u`` three (3, n) arrays. Shape (n,)."""
     ux, uy, uz = u
     g = geom.X[:, 0:1] * uy - geom.X[:, 1:2] * ux
-    r = np.stack([(lam * ux).sum(0), (lam * uy).sum(0), (lam * uz).sum(0) - 1.0, (lam * g).sum(0)])
-    return np.abs(r).max(axis=0)
+    # (the four rows' sums over the contacts in one call; each adds its three terms in order, as
+    # a (3, n) array's sum over its first axis does)
+    r = np.stack([ux, uy, uz, g])
+    r *= lam
+    s = r.sum(axis=1)
+    s[2] -= 1.0
+    return np.abs(s, out=s).max(axis=0)
 
 
 def solve_batch(geom: Geometry, theta, guess, *, iters: int, slopes: bool, ftol: float = 1e-13):

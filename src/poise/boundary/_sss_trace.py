@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import SolverError
 from . import _kernels, _kernels_levels
+from ._sag import _sag_pair_np
 from ._sss_local import (  # noqa: F401 (split out; importable here as before)
     _hermite,
     _hermite_coeffs,
@@ -123,6 +124,8 @@ def _sag_all_np(xy, t):
     ``p_a + (d_b . c / sin(t_b - t_a)) d_a^perp``, at height ``|d_a . c| |d_b . c| / (|c| |sin(t_b - t_a)|)``
     above the chord.
     """
+    if len(t) == 2:
+        return _sag_pair_np(xy, t)
     c, s_ = np.cos(t), np.sin(t)
     ch = xy[1:] - xy[:-1]
     cx, cy = ch[:, 0], ch[:, 1]
@@ -738,9 +741,18 @@ def _dense_nodes_np(Tn, Yn, Dn, nsub, wn=None):
     tn = Tn[rep] + frac * h[rep]
     coef = _hermite_coeffs(h, Yn[:-1], Yn[1:], Dn[:-1], Dn[1:])
     dn = np.full((len(tn), 4), np.nan)
-    node = frac == 0
+    node = np.flatnonzero(frac == 0)
     dn[node] = Dn[rep[node]]
-    guess = _horner(coef[rep], frac)
+    # _horner(coef[rep], frac), each power's coefficients gathered as a contiguous (n, 4) block
+    # (the same products and sums; on the strided slices of (n, 4, 4) they cost twice as much)
+    cp = np.take(np.ascontiguousarray(coef.transpose(1, 0, 2)), rep, axis=1)
+    s = frac[:, None]
+    guess = cp[3] * s
+    guess += cp[2]
+    guess *= s
+    guess += cp[1]
+    guess *= s
+    guess += cp[0]
     return tn, guess, dn, rep
 
 
