@@ -26,6 +26,12 @@ CENTRED = 1e-7
 CENTRED_ON_THE_WAY = 1e-2
 #: The barrier's weight grows by this factor between centrings.
 T_FACTOR = 30.0
+#: Damped Newton steps far from the centre go to the barrier's exact minimum along the step
+#: (:func:`_line_min`) instead of the self-concordant step ``1 / (1 + lambda)``.
+EXACT_LINE_SEARCH = True
+#: The first weight is the one at which the start is nearest the central path (:func:`_start_weight`)
+#: instead of 1.
+START_WEIGHT = True
 
 _STATE = {"tried": False, "kernel": None}
 
@@ -48,14 +54,18 @@ _recj = None
 _bj = None
 _p1j = None
 _objj = None
+_lsj = None
+_t0j = None
 
 
 def jit_all(numba, cache):
     """Compile (lazily: at the caller's first call) every function of this module, and return
     ``(barrier, dual_start, phase1, interior)``, the ones :func:`poise._coarse_kernel.coarse_refine`
     calls."""
-    global _solve_nj, _dgj, _bvj, _sysj, _recj, _bj, _p1j, _objj
+    global _solve_nj, _dgj, _bvj, _sysj, _recj, _bj, _p1j, _objj, _lsj, _t0j
     jit = numba.njit(cache=cache, nogil=True)
+    _lsj = jit(_line_min)
+    _t0j = jit(_start_weight)
     _objj = jit(_objective)
     _solve_nj = jit(_solve_n)
     _dgj = jit(_dual_g)
@@ -153,6 +163,116 @@ def _system(y, c, B, mu, target, t, grad, hess):
                                - 2.0 * B[i, r, 2] * B[i, q, 2]) / sc + u[r] * u[q]
 
 
+def _line_min(y, step, c, B, mu, target, t, dec):
+    """The barrier's minimizer ``alpha`` along ``y + alpha step`` (0 if none is found): per contact
+    ``s_i(alpha) = g_n^2 - mu^2 |g_t|^2`` is the quadratic ``q0 + 2 q1 alpha + q2 alpha^2``, so the
+    line's derivative ``t target . step - sum_i (2 q1 + 2 q2 alpha) / s_i(alpha)`` and its second
+    derivative are exact (no differences of large barrier values); safeguarded Newton on the
+    derivative in ``(0, alpha_max)``, ``alpha_max`` the first root of any ``s_i`` (the cones are
+    convex: the line leaves a cone's interior there). ``dec`` is the Newton decrement squared (the
+    derivative at 0 is ``-dec``)."""
+    k = c.shape[0]
+    m = y.shape[0]
+    q = np.empty((k, 3))
+    slope = 0.0
+    for r in range(m):
+        slope += t * target[r] * step[r]
+    a_max = math.inf
+    for i in range(k):
+        m2 = mu[i] * mu[i]
+        g0, g1, g2 = _dgj(i, y, c, B)
+        b0 = 0.0
+        b1 = 0.0
+        b2 = 0.0
+        for r in range(m):
+            b0 += B[i, r, 0] * step[r]
+            b1 += B[i, r, 1] * step[r]
+            b2 += B[i, r, 2] * step[r]
+        q0 = g2 * g2 - m2 * (g0 * g0 + g1 * g1)
+        q1 = g2 * b2 - m2 * (g0 * b0 + g1 * b1)
+        q2 = b2 * b2 - m2 * (b0 * b0 + b1 * b1)
+        q[i, 0] = q0
+        q[i, 1] = q1
+        q[i, 2] = q2
+        # the first positive root of q0 + 2 q1 a + q2 a^2 (q0 > 0)
+        if q2 == 0.0:
+            if q1 < 0.0:
+                a_max = min(a_max, -q0 / (2.0 * q1))
+        else:
+            disc = q1 * q1 - q0 * q2
+            if disc >= 0.0:
+                sq = math.sqrt(disc)
+                # roots (-q1 -+ sq) / q2, the smaller positive one, in the stable form
+                if q1 < 0.0:
+                    r1 = q0 / (-q1 + sq)
+                else:
+                    r1 = -(q1 + sq) / q2 if q2 < 0.0 else math.inf
+                if r1 > 0.0:
+                    a_max = min(a_max, r1)
+            # (no real root: q2 > 0, the quadratic stays positive)
+    lo = 0.0
+    hi = a_max
+    a = 1.0 if 1.0 < 0.5 * a_max else 0.5 * a_max
+    if not (a > 0.0 and a < math.inf):
+        return 0.0
+    d0 = -dec
+    best = 0.0
+    for _it in range(12):
+        d1 = slope
+        d2 = 0.0
+        for i in range(k):
+            sv = q[i, 0] + a * (2.0 * q[i, 1] + a * q[i, 2])
+            if not (sv > 0.0):
+                d1 = math.inf
+                break
+            ds = 2.0 * (q[i, 1] + a * q[i, 2])
+            d1 -= ds / sv
+            d2 += (ds * ds / sv - 2.0 * q[i, 2]) / sv
+        if not (d1 < math.inf):
+            hi = a
+            a = 0.5 * (lo + hi)
+            continue
+        if d1 <= 0.0:
+            lo = a
+            best = a
+        else:
+            hi = a
+        if abs(d1) <= 1e-3 * abs(d0):
+            return a
+        nxt = a - d1 / d2 if d2 > 0.0 else -1.0
+        if not (nxt > lo and nxt < hi):
+            nxt = 0.5 * (lo + hi) if hi < math.inf else 2.0 * a
+        a = nxt
+    return best
+
+
+def _start_weight(y, c, B, mu, target):
+    """The weight ``t`` at which ``y`` is nearest the barrier's central path: the least Newton
+    decrement ``(t a + b)^T H^-1 (t a + b)``, ``a = target``, ``b`` and ``H`` the cones' barrier
+    gradient and Hessian at ``y`` (so ``t = -a^T H^-1 b / a^T H^-1 a``); 0 if ``H`` is singular."""
+    m = y.shape[0]
+    grad = np.empty(m)
+    hess = np.empty((m, m))
+    h2 = np.empty((m, m))
+    sol = np.empty(m)
+    rhs = np.empty(m)
+    _sysj(y, c, B, mu, target, 0.0, grad, hess)
+    for r in range(m):
+        rhs[r] = target[r]
+        for j in range(m):
+            h2[r, j] = hess[r, j]
+    if not _solve_nj(h2, rhs, sol, m):
+        return 0.0
+    num = 0.0
+    den = 0.0
+    for r in range(m):
+        num -= grad[r] * sol[r]
+        den += target[r] * sol[r]
+    if not (den > 0.0):
+        return 0.0
+    return num / den
+
+
 def _recover(y, c, B, mu, target, t, f_out):
     """The primal forces (local, (k, 3)) of the barrier's Newton step at ``y`` and ``t`` (see
     :func:`_barrier`) into ``f_out``; False if the Newton system is singular."""
@@ -221,6 +341,9 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
     t = 1.0
     if not (_bvj(y, c, B, mu, target, t) < math.inf):
         return False
+    if START_WEIGHT and not phase1:
+        # the weight at which the start is nearest the central path (least Newton decrement)
+        t = max(1.0, min(_t0j(y, c, B, mu, target), 2.0 * k / gap_tol))
     for _outer in range(40):
         failed = False
         for _it in range(60):
@@ -244,6 +367,12 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
             # whose rounding (t target . y is large) hides the decrease near the end
             lam = math.sqrt(dec)
             alpha = 1.0 if lam < 0.25 else 1.0 / (1.0 + lam)
+            if EXACT_LINE_SEARCH and lam >= 0.25:
+                # (far from the centre: the barrier's minimum along the step, a convex scalar
+                # problem solved exactly per cone, instead of the short damped step)
+                a_ls = _lsj(y, step, c, B, mu, target, t, dec)
+                if a_ls > alpha:
+                    alpha = a_ls
             moved = False
             for _ls in range(30):
                 for r in range(m):
