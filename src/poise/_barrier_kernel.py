@@ -170,7 +170,9 @@ def _line_min(y, step, c, B, mu, target, t, dec):
     derivative are exact (no differences of large barrier values); safeguarded Newton on the
     derivative in ``(0, alpha_max)``, ``alpha_max`` the first root of any ``s_i`` (the cones are
     convex: the line leaves a cone's interior there). ``dec`` is the Newton decrement squared (the
-    derivative at 0 is ``-dec``)."""
+    derivative at 0 is ``-dec``). Only points where the derivative is still <= 0 are returned (the
+    barrier falls all the way there: at least as far down as any shorter step, such as the damped
+    one), the first whose derivative is within ``0.05 dec`` of 0, else the farthest such point."""
     k = c.shape[0]
     m = y.shape[0]
     q = np.empty((k, 3))
@@ -215,7 +217,6 @@ def _line_min(y, step, c, B, mu, target, t, dec):
     a = 1.0 if 1.0 < 0.5 * a_max else 0.5 * a_max
     if not (a > 0.0 and a < math.inf):
         return 0.0
-    d0 = -dec
     best = 0.0
     for _it in range(12):
         d1 = slope
@@ -235,13 +236,17 @@ def _line_min(y, step, c, B, mu, target, t, dec):
         if d1 <= 0.0:
             lo = a
             best = a
+            if -d1 <= 0.05 * dec:
+                return a
         else:
             hi = a
-        if abs(d1) <= 1e-3 * abs(d0):
-            return a
         nxt = a - d1 / d2 if d2 > 0.0 else -1.0
         if not (nxt > lo and nxt < hi):
             nxt = 0.5 * (lo + hi) if hi < math.inf else 2.0 * a
+        if hi == math.inf and nxt > 4.0 * a:
+            # (no cone bounds the line: at most quadruple per try, so that an unbounded
+            # descent, as phase I's, ends at a finite step)
+            nxt = 4.0 * a
         a = nxt
     return best
 
