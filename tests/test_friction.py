@@ -119,3 +119,51 @@ def test_bad_input(paper, com, kw, fragment):
     with pytest.raises(InputError) as info:
         poise.required_friction(paper, com, **kw)
     assert fragment in str(info.value)
+
+
+@pytest.mark.parametrize("k", [3, 4, 6, 8, 12])
+def test_wide_stances_against_bisection_on_clarabel(k):
+    # the wide distribution of issue 11 (steep normals, mu 0.08-0.9, far from the origin), CoMs near
+    # the boundary of the region, where the dedicated route leaves the last tests to the
+    # friction-reserve program and its Dinkelbach descent (poise.friction._ReserveTests)
+    from poise.testing import random_wide_stance
+
+    checked = 0
+    for i in range(6):
+        c = random_wide_stance(np.random.default_rng([77, k, i]), k)
+        r = poise.region(c, method="numeric", tol=1e-2)
+        if r.status != "bounded":
+            continue
+        pts = 0.3 * r.inner.mean(axis=0) + 0.7 * r.inner[:2]
+        lo, hi = poise.required_friction(c, pts, bounds=True)
+        for p, a, b in zip(pts, lo, hi):
+            assert a <= b and b - a <= 1e-10 * b
+            ref = _bisect(c, p, lo=1e-3, hi=16.0)
+            if ref is None:
+                continue
+            assert ref[0] * (1 - 1e-5) <= b and a <= ref[1] * (1 + 1e-5)
+            checked += 1
+    assert checked >= 4
+
+
+def test_the_descent_brackets_by_an_exact_witness_and_one_infeasible_test():
+    from poise import friction
+    from poise.equilibrium import _plain, _rhs
+    from poise.testing import random_wide_stance
+
+    for i in range(4):
+        c = random_wide_stance(np.random.default_rng([78, 6, i]), 6)
+        r = poise.region(c, method="numeric", tol=1e-2)
+        if r.status != "bounded":
+            continue
+        p = 0.3 * r.inner.mean(axis=0) + 0.7 * r.inner[0]
+        data = _plain(c)
+        b = _rhs(((p - data.center[:2]) / data.length)[None])[0]
+        tests = friction._ReserveTests(data.a[0], b, c.mu)
+        ok, start = tests.test(1.0)
+        assert ok and start <= 1.0  # (the point is inside the region: feasible at the scene's friction)
+        upper, lower = tests.descend(start, 1e-10)
+        assert 0 < lower <= upper <= start and upper - lower <= 1e-10 * upper
+        # independent: Clarabel's point test on copies of the stance at the two frictions
+        assert _clarabel_feasible(c, p, upper * (1 + 1e-7))
+        assert _clarabel_feasible(c, p, lower * (1 - 1e-7)) is False

@@ -4,13 +4,12 @@ and the polygons consistent (tests/test_audit_region2.py has the stance's region
 
 import numpy as np
 import pytest
+from test_audit_region2 import STACKED_MU, STACKED_NORMALS, STACKED_POINTS
 
 import poise
 from poise import _polygon_kernel
 from poise._conic import max_reserve
 from poise._oracle import _ExactOracle
-
-from test_audit_region2 import STACKED_MU, STACKED_NORMALS, STACKED_POINTS
 
 
 def _stacked():

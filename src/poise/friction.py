@@ -20,11 +20,19 @@ bracket by more than bisection would:
 The first tests are at ``s = 0`` (frictionless: ``s* = 0`` where normal forces alone balance, as
 on flat ground inside the support polygon) and ``s = 1`` (the scene's friction); then ``s`` grows
 geometrically until a witness appears, and the bracket is halved (geometric mean while it spans
-more than a factor 2, then arithmetic) until ``upper - lower <= rtol * upper``. A test the
-dedicated route cannot certify (from about 1e-6 relative of ``s*`` on, on some stances) is decided
-by Clarabel; the bracket's ends are then Clarabel's decisions, accurate to its tolerances (cone
-residuals up to 1e-9, which near ``s*`` can move the answer by about 1e-6 relative where the
-feasible forces pinch to a single set).
+more than a factor 2, then arithmetic) until ``upper - lower <= rtol * upper``. Where the
+dedicated route cannot certify a test (from about 1e-7 relative of ``s*`` on, on some stances), the
+friction-reserve program ``max r`` s.t. ``|f_t,i| <= s mu_i f_n,i - w_i r`` decides it
+(:class:`_ReserveTests`): first a weighted Dinkelbach descent from the best witness so far (each
+step just below the last witness's ratio, each contact's margin weighted by its last
+``mu_i f_n,i``: Crouzeix, Ferland and Schaible's method for min-max ratios, a few steps to
+``rtol``), whose witnesses, put back on the balance rows, are exact upper bounds, and whose
+infeasible step is the lower end; then, if the bracket is still open, the same program per
+bisection step. A reserve within 1e-12 of 0 even at tight tolerances leaves the test to the
+general point test (:func:`poise.equilibrium` at friction ``s mu``). The lower end is then
+Clarabel's decision, accurate to its tolerances (cone residuals up to 1e-9 at the default ones,
+which near ``s*`` can move the answer by about 1e-6 relative where the feasible forces pinch to a
+single set).
 
 ``s* = inf`` is reported where no friction suffices: certified lower bounds beyond
 :data:`S_MAX` (flat ground outside the support polygon gives exact certificates, whose bound is
@@ -152,6 +160,130 @@ def _general_feasible(contacts: Contacts, com: np.ndarray, s: float) -> bool:
         return None  # undecided even by Clarabel: the bracket stays as it is
 
 
+#: The friction-reserve program decides a test where its reserve is at least this (unit weight) in
+#: either direction at Clarabel's default tolerances, else at :data:`_TIGHT_TOL`.
+_RESERVE_DECIDES = 1e-8
+_TIGHT_TOL = 1e-12
+#: At most this many weighted Dinkelbach steps (:meth:`_ReserveTests.descend`).
+_DESCENT_STEPS = 12
+#: The least weight of a contact's margin in a Dinkelbach step (relative to the largest).
+_WEIGHT_FLOOR = 1e-3
+
+
+class _ReserveTests:
+    """The friction-reserve program ``max r`` s.t. ``A v = b``, ``|v_t,i| <= s mu_i v_n,i - r``,
+    ``r <= 1`` (local forces, the dedicated route's rows ``A`` (6, 3k)) at one CoM: the tests of the
+    bracket that the dedicated route leaves undecided near ``s*``, about 10 times cheaper than a
+    general point test (:func:`poise.equilibrium` on a copy of the stance at friction ``s mu``).
+
+    ``r > 0`` is a feasible verdict, and its forces, put back on the balance rows, are a witness
+    whose ratio bounds ``s*`` from above (exactly, to rounding); ``r < 0`` an infeasible verdict
+    (Clarabel's, as the general test's). A reserve within :data:`_RESERVE_DECIDES` of 0 is solved
+    again at tight tolerances; still within ``1e-12`` of 0, the test is left to the general one."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, mu: np.ndarray):
+        self.a, self.b, self.mu = a, b, mu
+        self.pinv = np.linalg.pinv(a)
+        n6, n = a.shape
+        k = n // 3
+        self.k = k
+        g = np.zeros((n6 + 3 * k + 1, n + 1))
+        h = np.zeros(n6 + 3 * k + 1)
+        g[:n6, :n] = a
+        h[:n6] = b
+        rows = n6 + 3 * np.arange(k)
+        g[rows, n] = 1.0  # (the normal-force entries -s mu_i are set per test)
+        g[rows + 1, 3 * np.arange(k)] = -1.0
+        g[rows + 2, 3 * np.arange(k) + 1] = -1.0
+        g[-1, n] = 1.0
+        h[-1] = 1.0
+        self.g, self.h, self.rows = g, h, rows
+
+    def _solve(self, s: float, tol: float | None, weights=None):
+        import clarabel
+        import scipy.sparse as sp
+
+        from ._conic import clarabel_settings, status_name
+
+        n = self.g.shape[1]
+        g = self.g.copy()
+        g[self.rows, 3 * np.arange(self.k) + 2] = -s * self.mu
+        if weights is not None:
+            g[self.rows, n - 1] = weights
+        q = np.zeros(n)
+        q[-1] = -1.0
+        cones = [clarabel.ZeroConeT(self.a.shape[0])] + [clarabel.SecondOrderConeT(3)] * self.k
+        cones.append(clarabel.NonnegativeConeT(1))
+        settings = clarabel_settings() if tol is None else clarabel_settings(
+            tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol, tol_ktratio=tol, max_iter=200)
+        sol = clarabel.DefaultSolver(sp.csc_matrix((n, n)), q, sp.csc_matrix(g), self.h, cones, settings).solve()
+        if status_name(sol.status) != "optimal":
+            return None, None
+        x = np.asarray(sol.x)
+        return float(x[-1]), x[:-1]
+
+    def _witness(self, v):
+        """The bound on ``s*`` of forces ``v`` (3k,) put back on the balance rows (after zeroing
+        contacts that carry next to nothing, whose ratio would be rounding), and their normal
+        forces; ``inf`` where they are not a witness."""
+        k = self.k
+        f = v.reshape(k, 3)
+        mag = np.linalg.norm(f, axis=1)
+        idle = mag <= 1e-10 * mag.max()
+        pinv = self.pinv
+        if idle.any():
+            keep = np.repeat(~idle, 3)
+            v = np.where(keep, v, 0.0)
+            pinv = np.zeros_like(self.pinv)
+            pinv[keep] = np.linalg.pinv(self.a[:, keep])
+        v = v + pinv @ (self.b - self.a @ v)
+        if np.abs(self.a @ v - self.b).max() > 1e-13:
+            return np.inf, None
+        return float(_witness_bound(v.reshape(1, k, 3), self.mu)[0]), v.reshape(k, 3)[:, 2]
+
+    def _verdict(self, s: float, weights=None):
+        """``(verdict, v)`` of the (weighted) reserve program at ``s``: True / False / None."""
+        r, v = self._solve(s, None, weights)
+        if r is not None and abs(r) < _RESERVE_DECIDES:
+            r, v = self._solve(s, _TIGHT_TOL, weights)
+        if r is None or abs(r) <= 1e-12:
+            return None, None
+        return r > 0, v
+
+    def descend(self, upper: float, rtol: float):
+        """From a witness's bound ``upper`` on ``s*``: ``(upper, lower)`` after weighted Dinkelbach
+        steps (Crouzeix, Ferland and Schaible's method for min-max ratios). Each step is the
+        reserve program just below ``upper``, each contact's margin weighted by its last
+        ``mu_i f_n,i``: infeasible there, and ``lower`` is found; else its witness has a smaller
+        ratio, the new ``upper`` (superlinear: a few steps to 1e-10). ``lower`` is 0 where no
+        step proved infeasibility."""
+        w = None
+        for _ in range(_DESCENT_STEPS):
+            s = upper * (1.0 - 0.5 * rtol)
+            ok, v = self._verdict(s, w)
+            if ok is None:
+                break
+            if not ok:
+                return upper, s
+            rho, fn = self._witness(v)
+            if not rho < upper:
+                break
+            upper = rho
+            w = np.maximum(self.mu * fn, 0.0)
+            # (floored: a contact that carried next to nothing keeps some margin, so that the next
+            # witness's ratio is below s at every contact)
+            w = np.maximum(w / w.max(), _WEIGHT_FLOOR) if w.max() > 0 else None
+        return upper, 0.0
+
+    def test(self, s: float):
+        """``(verdict, upper)``: True / False / None (undecided), and a witness's bound on ``s*``
+        (``inf`` if none)."""
+        ok, v = self._verdict(s)
+        if not ok:
+            return ok, np.inf
+        return True, self._witness(v)[0]
+
+
 def _bracket(contacts: Contacts, a: np.ndarray, b: np.ndarray, coms: np.ndarray, rtol: float):
     """Certified brackets ``(lower, upper)`` of ``s*`` for many CoMs of one stance (dedicated route)."""
     n, k = len(b), contacts.k
@@ -161,6 +293,8 @@ def _bracket(contacts: Contacts, a: np.ndarray, b: np.ndarray, coms: np.ndarray,
     grow = np.ones(n)  # next trial while no witness is known
     active = np.arange(n)
     stuck = np.zeros(n, dtype=bool)  # no solver could decide the last trial: keep the bracket
+    reserve: dict = {}  # per CoM, the friction-reserve tests (set up at its first undecided test)
+    descended: set = set()  # the CoMs whose Dinkelbach descent ran (once each)
     for rnd in range(_MAX_ROUNDS):
         if not len(active):
             break
@@ -186,7 +320,22 @@ def _bracket(contacts: Contacts, a: np.ndarray, b: np.ndarray, coms: np.ndarray,
             i = active[j]
             if s[j] <= 0:
                 continue  # frictionless test undecided: the bracket starts at 0 anyway
-            ok = _general_feasible(contacts, coms[i], s[j])
+            if i not in reserve:
+                reserve[i] = _ReserveTests(a, b[i], mu)
+            if i not in descended and np.isfinite(hi[i]):
+                # near s* (the dedicated route no longer decides): walk down from the best witness
+                # so far, then one test just below it
+                descended.add(i)
+                upper, lower = reserve[i].descend(hi[i], rtol)
+                hi[i] = min(hi[i], upper)
+                lo[i] = max(lo[i], lower)
+                if hi[i] - lo[i] <= rtol * hi[i] or not lo[i] <= s[j] <= hi[i]:
+                    continue  # (decided, or this trial is outside the new bracket)
+            ok, bound = reserve[i].test(s[j])
+            if ok is None:
+                ok = _general_feasible(contacts, coms[i], s[j])
+            if ok and np.isfinite(bound):
+                hi[i] = min(hi[i], bound)  # (an exact witness: its ratio, at most s)
             if ok is None:
                 stuck[i] = True
             elif ok:
