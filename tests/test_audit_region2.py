@@ -4,7 +4,6 @@ does not own are strict xfails with the reason."""
 import warnings
 
 import numpy as np
-import pytest
 
 import poise
 
