@@ -135,29 +135,24 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     starts_l = [0] * (p + 1)
     ends_at = [0] * (2 * p)
     at = 0
-    monotone = True  # whether the normal angles increase (as _outer_polygon checks)
-    prev = -math.inf
-    for j, r in enumerate(recs):
+    for j in range(p):
         m = npts[j]
         starts_l[j + 1] = starts_l[j] + m - 1
         ends_at[2 * j], ends_at[2 * j + 1] = at, at + m - 1
         at += m
-        th = r[6]
-        t_first, t_last = float(th[0]), float(th[-1])
-        if t_first - prev < -1e-12 or (m > 2 and (th[1:] - th[:-1] < -1e-12).any()) or (m == 2 and t_last - t_first < -1e-12):
-            monotone = False
-        prev = t_last
     ea = np.array(ends_at)
     all_pts = np.concatenate([r[4] for r in recs])
     all_pts *= L
     all_pts += x0[:2]  # (x0[:2] + L * p, as _build's)
     theta = np.concatenate([r[6] for r in recs])
-    keep = np.ones(at, dtype=bool)
-    last = ea[1::2]
-    keep[last] = False
-    inner = all_pts.take(np.flatnonzero(keep), axis=0)  # (all_pts[keep], in a third of its time)
+    # whether the normal angles increase (as _outer_polygon checks): each record's own steps and
+    # the steps between records are the steps of the concatenation, one numpy pass
+    monotone = at < 2 or not (theta[1:] - theta[:-1] < -1e-12).any()
+    # every point but each piece's last (the next piece's first): the pieces are contiguous
+    # blocks, so slices of them (a boolean mask or an index array on (n, 2) rows costs more)
+    inner = np.concatenate([all_pts[ends_at[2 * j] : ends_at[2 * j + 1]] for j in range(p)])
     xy_v, th_v = all_pts[ea], theta[ea]
-    f_v = np.array([r[5][q] for r in recs for q in (0, -1)])  # (each piece's first and last point's)
+    f_v = np.concatenate([r[5][:: npts[j] - 1] for j, r in enumerate(recs)])  # (each piece's first and last point's)
     key = tuple(6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs)
     tabs = _TABLES.get(key)
     if tabs is None:
@@ -173,26 +168,26 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     np.sin(th_v, out=direction[:, 1])
     upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
     starts = np.array(starts_l, dtype=np.int64)
-    ends = all_pts[last]
+    ends = all_pts[ea[1::2]]
     for a in (xy_v, direction, upper, f_v, sliding, starts, ends, inner):
         a.setflags(write=False)  # (arrays of their own: the results keep them, uncopied)
     vertices = SupportPoints._trusted(xy_v, direction, upper, f_v, state)
     status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
     codes, data, arcs = [], [], []
-    interior = None
+    kept = []  # (with arcs: the slices of all_pts that are not an arc's interior points)
     for j, r in enumerate(recs):
         F, Y = r[5], r[7]
-        if Y is not None and npts[j] > 2 * _compact.STRIDE:  # a long traced SSS arc: compact
-            nodes = _compact.encode(npts[j])
-            arcs.append((j, nodes, Y[nodes], F[[0, -1]]))
-            if interior is None:
-                interior = np.zeros(at, dtype=bool)
-            a0 = ends_at[2 * j]
-            interior[a0 + 1 : a0 + npts[j] - 1] = True
+        a0, m = ends_at[2 * j], npts[j]
+        if Y is not None and m > 2 * _compact.STRIDE:  # a long traced SSS arc: compact
+            nodes = _compact.encode(m)
+            arcs.append((j, nodes, Y[nodes], F[:: m - 1]))
+            kept.append(all_pts[a0 : a0 + 1])
+            kept.append(all_pts[a0 + m - 1 : a0 + m])
             codes.append("arc")
             data.append(None)
             continue
-        if npts[j] <= _SHORT:  # (what _encode_forces keeps: the forces as they are)
+        kept.append(all_pts[a0 : a0 + m])
+        if m <= _SHORT:  # (what _encode_forces keeps: the forces as they are)
             if not F.flags.owndata:
                 F = F.copy()  # (a view of the closed forms' output: keep only the piece's rows)
             F.setflags(write=False)
@@ -202,16 +197,25 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
         c_, enc = _encode_forces(F, contacts, r[0] == "SSS")
         codes.append(c_)
         data.append(_frozen(enc))
-    if monotone and _kernels.outer_kernel() is not None:
+    fast = _kernels.outer_kernel()
+    if monotone and fast is not None:
         out = np.empty((at, 2))
-        outer = out[: _kernels.outer_kernel()(all_pts, theta, out)]
+        outer = out[: fast(all_pts, theta, out)]
         if len(outer) != at:
             outer = outer.copy()
     else:
         outer = _outer_polygon(all_pts, theta)
     outer.setflags(write=False)
     if arcs:
-        lazy = LazyBoundary(contacts, theta, npts, all_pts[~interior], arcs)
+        kept = np.concatenate(kept)
+        for a in (theta, kept):
+            a.setflags(write=False)  # (after the kernel: it was compiled for writable arrays)
+        for _, nodes, y, fe in arcs:
+            for a in (nodes, y, fe):
+                a.setflags(write=False)  # (arrays of their own: LazyBoundary keeps them, uncopied)
+        na = np.array(npts, dtype=np.int64)
+        na.setflags(write=False)
+        lazy = LazyBoundary(contacts, theta, na, kept, arcs)
         forces = {j: recs[j][5] for j, *_ in arcs}
         for f in forces.values():
             f.setflags(write=False)
