@@ -143,7 +143,9 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     ea = np.array(ends_at)
     all_pts = np.concatenate([r[4] for r in recs])
     all_pts *= L
-    all_pts += x0[:2]  # (x0[:2] + L * p, as _build's)
+    ox, oy = x0[:2].tolist()  # (x0[:2] + L * p, as _build's, column by column: numpy broadcasting
+    all_pts[:, 0] += ox  # a row of two over (n, 2) runs an inner loop of length 2, 3-4 times slower)
+    all_pts[:, 1] += oy
     theta = np.concatenate([r[6] for r in recs])
     # whether the normal angles increase (as _outer_polygon checks): each record's own steps and
     # the steps between records are the steps of the concatenation, one numpy pass
@@ -172,7 +174,7 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     for a in (xy_v, direction, upper, f_v, sliding, starts, ends, inner):
         a.setflags(write=False)  # (arrays of their own: the results keep them, uncopied)
     vertices = SupportPoints._trusted(xy_v, direction, upper, f_v, state)
-    status = "bounded" if _polygon_area(inner) > 0 else "degenerate"
+    status = "bounded" if _ends_area(xy_v) > 0 or _polygon_area(inner) > 0 else "degenerate"
     codes, data, arcs = [], [], []
     kept = []  # (with arcs: the slices of all_pts that are not an arc's interior points)
     for j, r in enumerate(recs):
@@ -251,28 +253,31 @@ _NAN9 = [math.nan] * 9
 def _sliding_rows(rec, Nl, out):
     """Append to ``out`` the nine values (3 x 3, row by row; NaN rows for contacts that do not
     slide) of a record's sliding directions, :func:`.assemble._piece_of`'s ``sliding_directions``: the same
-    arithmetic as :func:`_sliding` (normals ``Nl`` as nested lists)."""
+    arithmetic as :func:`_sliding` (normals ``Nl`` as nested lists), unrolled on plain floats."""
     kind = rec[0]
+    at = len(out)
+    out += _NAN9
     if kind == "two-contact":
-        out += _NAN9
         return
     F = rec[5]
     if kind == "SSI":
         f0, f1 = F[:2].tolist()  # (the mean of the two ends, 0.5 * (F[0] + F[1]), on floats)
-        mid = [[0.5 * (a + b) for a, b in zip(r0, r1)] for r0, r1 in zip(f0, f1)]
         which = (rec[1], rec[2])
     else:
-        mid = F[len(F) // 2].tolist()
+        f0, f1 = F[len(F) // 2].tolist(), None
         which = (0, 1, 2)
-    at = len(out)
-    out += _NAN9
     for c in which:
-        f, n = mid[c], Nl[c]
-        fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
-        ft = [f[q] - fn * n[q] for q in range(3)]
-        nt = math.sqrt(ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2])
+        if f1 is None:
+            fx, fy, fz = f0[c]
+        else:
+            (ax, ay, az), (bx, by, bz) = f0[c], f1[c]
+            fx, fy, fz = 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)
+        nx, ny, nz = Nl[c]
+        fn = fx * nx + fy * ny + fz * nz
+        tx, ty, tz = fx - fn * nx, fy - fn * ny, fz - fn * nz
+        nt = math.sqrt(tx * tx + ty * ty + tz * tz)
         if nt > 0:
-            out[at + 3 * c : at + 3 * c + 3] = [-v / nt for v in ft]
+            out[at + 3 * c : at + 3 * c + 3] = (-tx / nt, -ty / nt, -tz / nt)
 
 
 def _frozen(enc):
@@ -372,6 +377,27 @@ def _region_of(contacts: Contacts, res, tol: float) -> Region:
         tol=tol,
         converged=True,
     )
+
+
+def _ends_area(xy):
+    """A lower bound of :func:`_polygon_area` of the inner polygon from the pieces' end points
+    ``xy`` (2p, 2), a subset of its vertices in order, on plain floats; 0 where it proves nothing.
+
+    The inner polygon is convex (exact support points in the order of their normals), so its area
+    is the area of the polygon through any subset of its vertices in order plus the areas of the
+    convex caps cut off, each at least minus its round-off. A subset's area above ``1e-9`` of its
+    extent squared (far above any round-off) thus proves the whole area positive without the
+    pass over every point (a few microseconds at a thousand points); below it the caller takes
+    that pass."""
+    P = xy.tolist()
+    x0, y0 = P[0]
+    xs = [p[0] - x0 for p in P]
+    ys = [p[1] - y0 for p in P]
+    a = 0.0
+    for q in range(1, len(P) - 1):
+        a += xs[q] * ys[q + 1] - ys[q] * xs[q + 1]
+    ext = max(max(xs) - min(xs), max(ys) - min(ys))
+    return a if a > 2e-9 * ext * ext else 0.0
 
 
 def _polygon_area(poly):
