@@ -196,3 +196,49 @@ def test_outer_polygon_of_wrapped_normals_is_the_numpy_one(route):
             assert _kernels.outer_kernel() is not None
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-14 * c.scale)
     assert seen > 0
+
+
+def _shoelace(P):
+    """Signed area of a polygon (n, 2), summed in exact rational arithmetic (an independent oracle)."""
+    from fractions import Fraction
+
+    Q = [(Fraction(x), Fraction(y)) for x, y in P.tolist()]
+    return float(sum(Q[i][0] * Q[(i + 1) % len(Q)][1] - Q[i][1] * Q[(i + 1) % len(Q)][0] for i in range(len(Q))) / 2)
+
+
+def test_ends_area_is_a_lower_bound_of_the_convex_polygons_area():
+    """The status shortcut of :func:`_regions._ends_area`: on convex polygons (points of random
+    ellipses in counter-clockwise order, far from the origin) the area through a subset of the
+    vertices in order never exceeds the whole polygon's, and it is either 0 or positive only
+    where the whole area is."""
+    from poise.boundary import _regions as Rg
+
+    rng = np.random.default_rng(2024)
+    positive = 0
+    for _ in range(200):
+        n = int(rng.integers(3, 60))
+        t = np.sort(rng.uniform(0, 2 * np.pi, n))
+        a, b = rng.uniform(1e-6, 1, 2)
+        rot = rng.uniform(0, np.pi)
+        P = np.stack([a * np.cos(t), b * np.sin(t)], axis=1) @ np.array([[np.cos(rot), np.sin(rot)], [-np.sin(rot), np.cos(rot)]])
+        P += rng.uniform(-1e3, 1e3, 2)
+        sub = np.sort(rng.choice(n, size=int(rng.integers(2, n + 1)), replace=False))
+        lb = Rg._ends_area(P[sub])
+        whole = _shoelace(P)
+        assert 0.5 * lb <= whole * (1 + 1e-9) + 1e-12
+        if lb > 0:
+            positive += 1
+            assert whole > 0 and Rg._polygon_area(P) > 0
+    assert positive > 50  # (the shortcut does fire)
+
+
+def test_ends_area_proves_nothing_for_collinear_or_sliver_ends():
+    from poise.boundary import _regions as Rg
+
+    line = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [3.0, 3.0 + 1e-13], [4.0, 4.0]])
+    assert Rg._ends_area(line) == 0.0
+    assert Rg._ends_area(line[::-1]) == 0.0
+    assert Rg._ends_area(np.array([[1.0, 2.0], [1.0, 2.0]])) == 0.0
+    # a sliver of area 1e-12 over a unit extent: left to the full pass
+    assert Rg._ends_area(np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 2e-12]])) == 0.0
+    assert Rg._ends_area(np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.5]])) == pytest.approx(0.5)
