@@ -233,3 +233,27 @@ def test_equilibrium_screens_batches_from_the_threshold_on(monkeypatch):
     status = calls[0]
     decided = status >= 0
     assert (res.feasible[decided] == (status[decided] == _dual.FEASIBLE)).all()
+
+
+def test_general_route_accepts_every_certified_inside_point_near_the_boundary():
+    # the general route alone (Clarabel and the friction-reserve program, no dedicated route), on
+    # the CoMs 1e-8 of the stance inside the boundary that the screen test draws: every one is
+    # inside the region's certified inner polygon, so it must be accepted. (At tight tolerances of
+    # 1e-12 with Clarabel's default KKT ratio, one of seed 22's was rejected: its reserve answer
+    # claimed 1.6e-9 with forces 4.8e-8 outside a cone: with POISE_NUMBA=0, whose regions give
+    # these points.)
+    from poise.equilibrium import _general_tests
+
+    for seed in (21, 22):
+        rng = np.random.default_rng(seed)
+        for c in _stances(seed):
+            edge, truth = _boundary_points(c, rng)
+            inside = edge[truth]
+            lower, _ = poise.region(c).margin_bounds(inside)
+            inside = inside[lower > 0]
+            n = len(inside)
+            feas = np.zeros(n, dtype=bool)
+            res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
+            _general_tests(c, inside, feas, np.full((n, c.k, 3), np.nan), res, np.full(n, "", dtype=object),
+                           list(range(n)))
+            assert feas.all(), f"{(~feas).sum()} of {n} certified inside points rejected"

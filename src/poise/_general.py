@@ -143,7 +143,8 @@ class _PointTester:
         full = self._full(self.model.norm.xy_from_world(com_xy))
         if self._off_range(full, com_xy):
             return None, -np.inf
-        settings = dict(tol_gap_abs=_TIGHT_TOL, tol_gap_rel=_TIGHT_TOL, tol_feas=_TIGHT_TOL, max_iter=300) if tight else {}
+        settings = dict(tol_gap_abs=_TIGHT_TOL, tol_gap_rel=_TIGHT_TOL, tol_feas=_TIGHT_TOL, tol_ktratio=_TIGHT_TOL,
+                        max_iter=300) if tight else {}
         st, v, r = max_reserve(self.model, self.rows, self._rhs(full)[: self.rank], **settings)
         if st == "infeasible":
             return None, -np.inf
@@ -153,8 +154,11 @@ class _PointTester:
         return self.model.forces(v), r
 
 
-#: Clarabel's tolerances for the last word on a CoM at the boundary (see ``_PointTester.reserve_answer``).
-_TIGHT_TOL = 1e-12
+#: Clarabel's tolerances for the last word on a CoM at the boundary (see ``_PointTester.reserve_answer``;
+#: its KKT ratio too: at 1e-12 with the default ratio of 1e-8, Clarabel stopped where the default
+#: tolerances had, with a claimed reserve of 1.6e-9 and forces 4.8e-8 outside a cone, on a CoM 7e-9
+#: of the stance inside the region; at 1e-14 they are 2.3e-10 outside, within FEASIBILITY_TOL).
+_TIGHT_TOL = 1e-14
 
 
 def _accept(r: dict, forces: np.ndarray, tol_force: float, tol_torque: float) -> bool:
