@@ -4,6 +4,12 @@ import numpy as np
 
 from poise.boundary import analytic_region
 from poise.boundary import sss as S
+from poise.testing import random_wide_stance
+
+
+def wide_tripods(n, seed):
+    """``n`` wide tame tripods of issue 11's distribution, seeded ``[seed, i]``."""
+    return [random_wide_stance(np.random.default_rng([seed, i]), k=3, tame=True) for i in range(n)]
 
 
 def arc_states(cases):

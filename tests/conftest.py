@@ -36,3 +36,12 @@ def stances():
 def flat(xy, mu=0.5, z=0.0):
     xy = np.asarray(xy, dtype=float)
     return poise.Contacts(np.column_stack([xy, np.full(len(xy), z)]), [[0, 0, 1]] * len(xy), mu)
+
+
+@pytest.fixture
+def numpy_only(monkeypatch):
+    """The analytic boundary's numpy route in this test (its compiled kernels reported missing)."""
+    from poise.boundary import _kernels
+
+    monkeypatch.setitem(_kernels._STATE, "tried", True)
+    monkeypatch.setitem(_kernels._STATE, "kernel", None)

@@ -8,23 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _arcs import arc_states
+from _arcs import arc_states, wide_tripods
 from test_boundary_assemble import _check_forces
 
 import poise
 from poise.boundary import _kernels, analytic_region
 from poise.boundary import _sss_newton as SN
-from poise.testing import random_wide_stance
-
-
-@pytest.fixture
-def numpy_only(monkeypatch):
-    monkeypatch.setitem(_kernels._STATE, "tried", True)
-    monkeypatch.setitem(_kernels._STATE, "kernel", None)
-
-
-def _wide(n, seed):
-    return [random_wide_stance(np.random.default_rng([seed, i]), k=3, tame=True) for i in range(n)]
 
 
 @pytest.mark.parametrize("shape", [(40, 7), (30, 7), (9, 4), (6, 9), (6, 6), (2, 9), (9, 2)])
@@ -46,7 +35,7 @@ def test_block_product_is_the_plain_product(shape):
 
 def test_core_of_a_large_batch_is_the_core_of_its_parts(numpy_only):
     """A batch above ``_MM_SPLIT`` (block products) evaluates as its small pieces do (plain products)."""
-    states = arc_states(_wide(6, 21))
+    states = arc_states(wide_tripods(6, 21))
     geom = states[0][0]
     theta = np.concatenate([t for g, t, _ in states if g is geom])
     y = np.concatenate([v for g, _, v in states if g is geom])
@@ -69,7 +58,7 @@ def test_split_batch_converges_as_the_whole_batch_does(numpy_only, monkeypatch):
     """A dense-level batch (more than ``_COMPACT_MIN`` points from perturbed guesses) that splits off
     its unconverged points accepts the points the unsplit Newton accepts, at the same states, and
     its accepted forces hold eq. 4a-4b and the cone boundary (re-evaluated here)."""
-    states = arc_states(_wide(12, 22))
+    states = arc_states(wide_tripods(12, 22))
     rng = np.random.default_rng(4)
     calls = []
     real = SN._batch_np
@@ -120,7 +109,7 @@ def test_split_batch_converges_as_the_whole_batch_does(numpy_only, monkeypatch):
 
 def test_batch_solves_each_point_as_a_batch_of_one_would(numpy_only):
     """The batch's points do not depend on each other: a large batch and the same points one by one."""
-    states = arc_states(_wide(4, 23))
+    states = arc_states(wide_tripods(4, 23))
     geom, theta, y = max(states, key=lambda s: len(s[1]))
     assert len(theta) > SN._COMPACT_MIN
     rng = np.random.default_rng(5)
@@ -138,7 +127,7 @@ def test_batch_solves_each_point_as_a_batch_of_one_would(numpy_only):
 def test_numpy_route_regions_hold_their_forces(numpy_only):
     """Wide tripods on the numpy route: every boundary point's forces balance unit weight with the
     CoM at the point, inside the cones (the split batches' points included)."""
-    for c in _wide(6, 24) + [poise.scene("paper-experiment")]:
+    for c in wide_tripods(6, 24) + [poise.scene("paper-experiment")]:
         r = analytic_region(c)
         if r.status == "bounded":
             _check_forces(c, r)

@@ -17,22 +17,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _arcs import arc_states
+from _arcs import arc_states, wide_tripods
 
-from poise.boundary import _kernels, _regions
+from poise.boundary import _regions
 from poise.boundary import _sss_newton as SN
 from poise.boundary import _sss_trace as ST
-from poise.testing import random_wide_stance
-
-
-@pytest.fixture
-def numpy_only(monkeypatch):
-    monkeypatch.setitem(_kernels._STATE, "tried", True)
-    monkeypatch.setitem(_kernels._STATE, "kernel", None)
-
-
-def _wide(n, seed):
-    return [random_wide_stance(np.random.default_rng([seed, i]), k=3, tame=True) for i in range(n)]
 
 
 def _plain_batch(geom, theta, y, *, iters, ftol, slopes):
@@ -59,7 +48,7 @@ def test_small_batch_takes_the_plain_newton_steps(numpy_only, slopes):
     """Small batches (at most ``_COMPACT_MIN`` points) from guesses a few steps away, some beyond
     Newton's reach: the same states, residuals, forces and slopes as the plain whole-batch Newton,
     to the bit, on converging and diverging batches alike."""
-    states = arc_states(_wide(6, 31))
+    states = arc_states(wide_tripods(6, 31))
     rng = np.random.default_rng(7)
     seen = {"converged": 0, "not": 0}
     for geom, theta, y in states:
@@ -87,7 +76,7 @@ def test_small_batch_takes_the_plain_newton_steps(numpy_only, slopes):
 def test_constant_matrices_follow_the_geometry(numpy_only):
     """``_prep``'s cached slices are those of the geometry at hand, with geometries alternating."""
     geoms = []
-    for geom, *_ in arc_states(_wide(5, 32)):
+    for geom, *_ in arc_states(wide_tripods(5, 32)):
         if all(geom is not g for g in geoms):
             geoms.append(geom)
     assert len(geoms) >= 2
