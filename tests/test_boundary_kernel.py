@@ -24,12 +24,6 @@ from poise.testing import random_tame_tripod
 needs_numba = pytest.mark.skipif(_kernels.kernel() is None, reason="needs numba (the 'fast' extra)")
 
 
-@pytest.fixture
-def numpy_only(monkeypatch):
-    monkeypatch.setitem(_kernels._STATE, "tried", True)
-    monkeypatch.setitem(_kernels._STATE, "kernel", None)
-
-
 def _both(geom, theta, y, **kw):
     state = dict(_kernels._STATE)
     try:

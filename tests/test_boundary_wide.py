@@ -60,12 +60,6 @@ def _run(c, **kw):
     return r, fallback_counts(reset=True)
 
 
-@pytest.fixture
-def numpy_only(monkeypatch):
-    monkeypatch.setitem(_kernels._STATE, "tried", True)
-    monkeypatch.setitem(_kernels._STATE, "kernel", None)
-
-
 def _check(c, r):
     _check_forces(c, r)
     rn = poise.region(c, method="numeric", tol=NUM_TOL)
