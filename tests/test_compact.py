@@ -12,7 +12,7 @@ import pickle
 import numpy as np
 import pytest
 from test_boundary_assemble import _check_forces, compare_to_numeric
-from test_boundary_wide import ARC_ENDS, LONG_ARC, LOOP, SHARP_BEND, _stance, numpy_only  # noqa: F401
+from test_boundary_wide import ARC_ENDS, LONG_ARC, LOOP, SHARP_BEND, _stance
 from test_region import SIZE_LIMIT, deep_sizeof
 
 import poise
