@@ -36,15 +36,6 @@ from .errors import SolverError
 CLARABEL_TOL = 1e-10
 
 
-def _block_diagonal(frames: np.ndarray) -> np.ndarray:
-    """The (3k, 3k) block-diagonal matrix of the (k, 3, 3) blocks ``frames``."""
-    k = frames.shape[0]
-    out = np.zeros((k, 3, k, 3))
-    idx = np.arange(k)
-    out[idx, :, idx, :] = frames
-    return out.reshape(3 * k, 3 * k)
-
-
 def _skew(p: np.ndarray) -> np.ndarray:
     """(k, 3, 3) matrices [p x] with [p x] v = p x v."""
     k = p.shape[0]
@@ -146,35 +137,20 @@ class ForceModel:
             self.sides = m
         else:
             raise ValueError(f"unknown cone model {cone!r}")
-        if cone == "exact" and not len(self.soft):
-            # (the common case, vectorized: the matrices of the general code below)
-            self.to_force = _block_diagonal(frames)
-            starts = None
-            self.force_rows = frames.transpose(1, 0, 2).reshape(3, 3 * k)  # sum f: the frames side by side
-            # tau = sum p_i x f_i: [p_i x] frames[i], a cross product per local column
-            # (written out: np.cross costs more than the product); fx[r, i, c] = frames[i, r, c]
-            fx = frames.transpose(1, 0, 2)
-            px, py, pz = p[:, 0, None], p[:, 1, None], p[:, 2, None]
-            tq = np.empty((3, k, 3))
-            tq[0] = py * fx[2] - pz * fx[1]
-            tq[1] = pz * fx[0] - px * fx[2]
-            tq[2] = px * fx[1] - py * fx[0]
-            self.torque_rows = tq.reshape(3, 3 * k)
-        else:
-            # to_force: (3k, nvar) block diagonal (zero columns for the torsional torques)
-            self.to_force = np.zeros((3 * k, self.nvar))
-            col = 0
-            starts = []
-            for i, blk in enumerate(blocks):
-                self.to_force[3 * i : 3 * i + 3, col : col + blk.shape[1]] = blk
-                starts.append((col, col + blk.shape[1]))
-                col += blk.shape[1]
-            skew = _skew(p)
-            # rows acting on world forces (3k,)
-            force_rows = np.tile(np.eye(3), (1, k))  # sum f
-            torque_rows = np.concatenate(list(skew), axis=1)  # tau = sum p_i x f_i  (3, 3k)
-            self.force_rows = force_rows @ self.to_force  # (3, nvar)
-            self.torque_rows = torque_rows @ self.to_force  # (3, nvar)
+        # to_force: (3k, nvar) block diagonal (zero columns for the torsional torques)
+        self.to_force = np.zeros((3 * k, self.nvar))
+        col = 0
+        starts = []
+        for i, blk in enumerate(blocks):
+            self.to_force[3 * i : 3 * i + 3, col : col + blk.shape[1]] = blk
+            starts.append((col, col + blk.shape[1]))
+            col += blk.shape[1]
+        skew = _skew(p)
+        # rows acting on world forces (3k,)
+        force_rows = np.tile(np.eye(3), (1, k))  # sum f
+        torque_rows = np.concatenate(list(skew), axis=1)  # tau = sum p_i x f_i  (3, 3k)
+        self.force_rows = force_rows @ self.to_force  # (3, nvar)
+        self.torque_rows = torque_rows @ self.to_force  # (3, nvar)
         # soft fingers: + sum_i tau_i n_i in the torque of eq. 4b and 5, tau_i = e_i w_i (normalized)
         for j, i in enumerate(self.soft):
             self.torque_rows[:, 3 * k + j] = self.soft_length[j] * contacts.normals[i]

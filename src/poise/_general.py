@@ -143,9 +143,18 @@ class _PointTester:
         full = self._full(self.model.norm.xy_from_world(com_xy))
         if self._off_range(full, com_xy):
             return None, -np.inf
-        settings = dict(tol_gap_abs=_TIGHT_TOL, tol_gap_rel=_TIGHT_TOL, tol_feas=_TIGHT_TOL, tol_ktratio=_TIGHT_TOL,
-                        max_iter=300) if tight else {}
-        st, v, r = max_reserve(self.model, self.rows, self._rhs(full)[: self.rank], **settings)
+        rhs = self._rhs(full)[: self.rank]
+        if tight:
+            # (1e-14 with the KKT ratio too; where Clarabel cannot get there, 1e-12 as before)
+            for tol, ratio in ((_TIGHT_TOL, _TIGHT_TOL), (1e-12, None)):
+                settings = dict(tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol, max_iter=300)
+                if ratio is not None:
+                    settings["tol_ktratio"] = ratio
+                st, v, r = max_reserve(self.model, self.rows, rhs, **settings)
+                if st in ("optimal", "infeasible"):
+                    break
+        else:
+            st, v, r = max_reserve(self.model, self.rows, rhs)
         if st == "infeasible":
             return None, -np.inf
         if st != "optimal":
