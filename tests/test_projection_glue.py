@@ -1,5 +1,5 @@
 """The fast path's lean glue (poise._coarse) against the general code it stands in for: the
-trusted region assembly gives the same region, field by field, as projection._assemble on the same
+trusted region assembly gives the same region, field by field, as _region_build._assemble on the same
 answers (with the refinement's labels and with the caller's own)."""
 
 import warnings
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import poise
-from poise import _coarse, _coarse_kernel, projection
+from poise import _coarse, _coarse_kernel, _region_build
 from poise.testing import random_wide_stance
 
 needs_kernel = pytest.mark.skipif(_coarse_kernel.kernel() is None, reason="numba missing or disabled")
@@ -39,7 +39,7 @@ def test_trusted_assembly_is_projection_assemble(monkeypatch, labels):
 
     def spy(contacts, support, norm, inner_n, outer_n, n_solves, tol, lab, certified):
         got = orig(contacts, support, norm, inner_n, outer_n, n_solves, tol, lab, certified)
-        ref = projection._assemble(contacts, support, norm, "bounded", True, "numeric", n_solves, tol, lab,
+        ref = _region_build._assemble(contacts, support, norm, "bounded", True, "numeric", n_solves, tol, lab,
                                    certified=certified)
         seen.append((got, ref))
         return got

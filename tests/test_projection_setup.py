@@ -8,7 +8,7 @@ import pytest
 import poise
 from poise._conic import ForceModel, soc_rows
 from poise._oracle import _ExactOracle
-from poise.projection import _clearly_off_a_line
+from poise._region_build import _clearly_off_a_line
 from poise.testing import random_stance, random_wide_stance
 
 

@@ -89,7 +89,8 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     -------
     Region or None
     """
-    from .projection import _empty, _precision_floor
+    from ._region_build import _empty
+    from .projection import _precision_floor
 
     if tol < FAST_TOL_MIN:
         return None
@@ -127,7 +128,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
 
 
 def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, tol: float, labels, certified: bool):
-    """The bounded, converged region of the fast path, built as :func:`poise.projection._assemble`
+    """The bounded, converged region of the fast path, built as :func:`poise._region_build._assemble`
     builds it (the same polygons, support points and labels) but with the trusted constructors
     (:meth:`Region._trusted`, :meth:`SupportPoints._trusted`): every array is made here, read-only
     and of its own memory, so the constructor's checks and copies are skipped. Where the labels are
@@ -136,7 +137,7 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     from .region import Region, SupportPoints
 
     xy = support.xy
-    # (as projection._support_points: one support point per distinct position)
+    # (as _region_build._support_points: one support point per distinct position)
     step = xy - _polygon.roll1(xy, 1)
     keep = np.sqrt(step[:, 0] ** 2 + step[:, 1] ** 2) > 1e-9
     if not keep.any():
