@@ -49,7 +49,7 @@ STALE_LOCK_S = 600.0
 #: module also ``hausdorff_kernel()``).
 KERNEL_MODULES = ("poise._dual_kernel", "poise._margin_kernel", "poise._newton_kernel", "poise._hull_kernel",
                   "poise._coarse_kernel", "poise._barrier_kernel", "poise._polygon_kernel",
-                  "poise._post_kernel")
+                  "poise._post_kernel", "poise._start_kernel")
 
 _LAZY = {"t0": None, "next": LOAD_AFTER_S, "ready": False}
 

@@ -30,7 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _polygon
+from . import _polygon, _start_kernel
+from ._jit import lazy
 from .boundary.planar import _two_contact_f
 
 #: The dual test accepts ``a_c`` when ``a.n - mu |a_t| >= DUAL_MARGIN`` (normalized: ``|a_c|`` is
@@ -153,7 +154,27 @@ def closed_form_start(oracle) -> ClosedFormStart | None:
     Every witness is kept only if it lies in its cones (exactly, in floating point: the segments
     are computed with :data:`MU_SHRINK`) and balances the weight to :data:`BALANCE_TOL`; an edge
     none of whose witnesses passed is left to the oracle.
+
+    Computed by the compiled :func:`poise._start_kernel.start_kernel` where the lazy policy of
+    :mod:`poise._jit` has loaded it, else by :func:`closed_form_start_numpy` (its oracle): the
+    same steps and checks.
     """
+    model = oracle.model
+    if not model.plain or not model.full_rank or getattr(oracle, "box", None) is not None:
+        return None
+    kern = lazy(_start_kernel._STATE, _start_kernel.kernel)
+    if kern is None:
+        return closed_form_start_numpy(oracle)
+    n_e, edges, certified, theta_a, xy, up, local, forces, y_a, open_theta = kern(*_start_kernel.kernel_args(
+        oracle.contacts, model, DUAL_MARGIN, MU_SHRINK, BOUND_SLACK, BALANCE_TOL))
+    if n_e == 0:
+        return None
+    return ClosedFormStart(theta_a, xy, up, local, forces, y_a, open_theta, edges, certified)
+
+
+def closed_form_start_numpy(oracle) -> ClosedFormStart | None:
+    """:func:`closed_form_start` in numpy and Python floats (the compiled kernel's oracle, and the
+    route where no kernel is loaded)."""
     model = oracle.model
     if not model.plain or not model.full_rank or getattr(oracle, "box", None) is not None:
         return None
