@@ -50,12 +50,24 @@ def _compile():
 
 def _warmup_args():
     """A flat tripod's kernel arguments, with the read-only flags of the real call (the contacts'
-    arrays are read-only, the force model's are not): numba caches that signature."""
-    from ._conic import ForceModel
-    from .contacts import Contacts
-
-    c = Contacts([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [[0.0, 0.0, 1.0]] * 3, 0.5)
-    return kernel_args(c, ForceModel(c), 1e-12, 1e-12, 1e-15, 1e-12)
+    arrays are read-only, the force model's are not): numba caches that signature. (Built by hand:
+    loading the cached kernel imports nothing more.)"""
+    p = np.array([[-1.0, -1.0, 0.0], [2.0, -1.0, 0.0], [-1.0, 2.0, 0.0]]) / 3.0
+    nrm, ts, tt = (np.tile(np.eye(3)[r], (3, 1)) for r in (2, 0, 1))
+    mu = np.full(3, 0.5)
+    frames = np.tile(np.eye(3), (3, 1, 1))
+    to_force = np.eye(9)
+    balance = np.zeros((4, 9))
+    psi = np.zeros((2, 9))
+    for c in range(3):
+        balance[:3, 3 * c : 3 * c + 3] = np.eye(3)
+        balance[3, 3 * c : 3 * c + 2] = -p[c, 1], p[c, 0]
+        psi[0, 3 * c : 3 * c + 3] = -p[c, 2], 0.0, p[c, 0]
+        psi[1, 3 * c : 3 * c + 3] = 0.0, -p[c, 2], p[c, 1]
+    for a in (nrm, ts, tt, mu):
+        a.setflags(write=False)
+    return (p, nrm, ts, tt, mu, mu * (1.0 - 1e-12), frames, balance, np.array([0.0, 0.0, 1.0, 0.0]), psi, to_force,
+            np.array([1e-12, 1e-15, 1e-12, HULL_EPS, ANGLE_TOL]))
 
 
 def kernel_args(contacts, model, dual_margin, mu_shrink, bound_slack, balance_tol):

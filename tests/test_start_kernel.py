@@ -1,0 +1,141 @@
+"""The compiled closed-form start (poise._start_kernel) against its numpy oracle
+(poise._start.closed_form_start_numpy), and its answers against independent checks: the balance
+equations in world coordinates, the Coulomb cones, Clarabel's support values."""
+
+import numpy as np
+import pytest
+
+from poise import _start, _start_kernel
+from poise._oracle import _ExactOracle, _oracle
+from poise.contacts import Contacts
+from poise.testing import random_stance, random_wide_stance, random_wide_tripod
+
+kern = _start_kernel.kernel()
+pytestmark = pytest.mark.skipif(kern is None, reason="numba unavailable or POISE_NUMBA=0")
+
+
+def _rotation(rng):
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+def _tilted(c, rng, max_tilt=0.6):
+    """``c`` turned about a random horizontal axis by up to ``max_tilt`` [rad] (a slope)."""
+    axis = np.array([*rng.normal(size=2), 0.0])
+    axis /= np.linalg.norm(axis)
+    a = rng.uniform(-max_tilt, max_tilt)
+    kx = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    rot = np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * kx @ kx
+    return c.transformed(rot)
+
+
+def _scaled(c, s, shift=(0.0, 0.0, 0.0)):
+    return Contacts(c.points * s + np.asarray(shift), c.normals, c.mu)
+
+
+def _cases():
+    out = []
+    for k in (3, 4, 5, 6, 8, 10, 12):
+        for i in range(5):
+            rng = np.random.default_rng([71, k, i])
+            c = random_wide_tripod(rng) if k == 3 else random_wide_stance(rng, k)
+            out.append((f"wide-k{k}-{i}", c))
+            out.append((f"tilted-k{k}-{i}", _tilted(c, rng)))
+            out.append((f"random-k{k}-{i}", random_stance(np.random.default_rng([72, k, i]), k)))
+        rng = np.random.default_rng([73, k])
+        c = random_wide_tripod(rng) if k == 3 else random_wide_stance(rng, k)
+        out.append((f"far-k{k}", _scaled(c, 1.0, (1e5, -7e4, 30.0))))
+        out.append((f"tiny-k{k}", _scaled(c, 1e-4)))
+        out.append((f"huge-k{k}", _scaled(c, 1e4)))
+        out.append((f"turned-k{k}", c.transformed(_rotation(rng) if k % 2 else np.eye(3), (3.0, -2.0, 1.0))))
+    return out
+
+
+CASES = _cases()
+
+
+def _both(c):
+    o = _ExactOracle(c)
+    a = _start.closed_form_start_numpy(o)
+    args = _start_kernel.kernel_args(c, o.model, _start.DUAL_MARGIN, _start.MU_SHRINK, _start.BOUND_SLACK,
+                                     _start.BALANCE_TOL)
+    return o, a, kern(*args)
+
+
+@pytest.mark.parametrize("name,c", CASES, ids=[n for n, _ in CASES])
+def test_the_kernel_gives_the_numpy_starts_answers(name, c):
+    o, a, got = _both(c)
+    n_e, edges, certified, theta, xy, up, local, forces, y, open_theta = got
+    if a is None:
+        assert n_e == 0
+        return
+    assert np.array_equal(edges, a.edges)
+    # the certificates are decided at margins of 1e-12 (far from rounding on these stances): the same edges
+    assert np.array_equal(certified, a.certified)
+    assert theta.shape == a.theta.shape and local.shape == a.local.shape and forces.shape == a.forces.shape
+    # the same formulas in the same order; only the last bits of the libm functions may differ
+    for mine, ref in ((theta, a.theta), (xy, a.xy), (up, a.upper), (local, a.local), (forces, a.forces), (y, a.y),
+                      (open_theta, a.open_theta)):
+        assert np.allclose(mine, ref, rtol=0, atol=1e-12)
+
+
+def test_the_sample_certifies_some_edges_and_leaves_others():
+    n_cert = n_open = 0
+    for _, c in CASES:
+        _, _, got = _both(c)
+        n_cert += int(got[2].sum())
+        n_open += len(got[9])
+    assert n_cert >= 100 and n_open >= 50
+
+
+@pytest.mark.parametrize("name,c", CASES[::3], ids=[n for n, _ in CASES[::3]])
+def test_the_kernels_witnesses_balance_inside_their_cones_and_bound_clarabel(name, c):
+    o = _oracle(c, "exact", 16, solver="clarabel")
+    s = _start.closed_form_start(o)  # (the kernel: loaded by conftest)
+    if s is None:
+        return
+    size = max(1.0, float(np.abs(c.points).max()))
+    xy_w = o.norm.xy_to_world(s.xy)
+    for xy, f in zip(xy_w, s.forces):
+        # eq. 1 in world coordinates, unit weight: sum f = e, sum x_i x f_i = (y, -x, 0)
+        assert np.abs(f.sum(axis=0) - [0, 0, 1]).max() <= 1e-11
+        tau = np.cross(c.points, f).sum(axis=0)
+        assert np.abs(tau - [xy[1], -xy[0], 0.0]).max() <= 1e-11 * size
+        fn = np.einsum("ij,ij->i", f, c.normals)
+        ft = np.linalg.norm(f - fn[:, None] * c.normals, axis=1)
+        assert (ft <= c.mu * fn + 1e-12).all() and (fn >= -1e-15).all()
+    # the bounds are upper bounds of Clarabel's support values (weak duality), and the points reach them
+    d = np.column_stack([np.cos(s.theta), np.sin(s.theta)])
+    for th in np.unique(s.theta)[:4]:
+        ans = o.query_many(np.array([[np.cos(th), np.sin(th)]]))
+        if ans.status[0] != "optimal":
+            continue
+        val = float(np.array([np.cos(th), np.sin(th)]) @ ans.xy[0])
+        rows = s.theta == th
+        assert (s.upper[rows] >= val - 1e-8).all()
+        assert (np.einsum("ij,ij->i", d[rows], s.xy[rows]) <= val + 1e-8).all()
+
+
+def test_the_kernel_agrees_on_a_stance_without_area():
+    line = Contacts([[0, 0, 0], [1, 0, 0.1], [2, 0, 0.2], [3, 0, 0.3]], [[0, 0, 1]] * 4, 0.5)
+    o, a, got = _both(line)
+    assert a is None and got[0] == 0
+    assert _start.closed_form_start(o) is None
+
+
+def test_the_hull_is_the_numpy_hull_on_ties_and_straight_runs():
+    from poise import _polygon
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        k = int(rng.integers(3, 14))
+        pts = rng.integers(-3, 4, size=(k, 2)).astype(float)  # many ties and collinear runs
+        if len(np.unique(pts, axis=0)) < k:
+            continue
+        ref = _polygon.hull_indices(pts)
+        out, n = _start_kernel._hull_c(pts[:, 0].copy(), pts[:, 1].copy(), _start_kernel.HULL_EPS)
+        if ref is None:
+            assert n == 0
+        else:
+            assert out[:n].tolist() == ref.tolist()
