@@ -458,6 +458,27 @@ def _collinear(points: np.ndarray) -> bool:
     return bool(sv[1] <= 1e-9 * max(sv[0], 1e-300))
 
 
+def _clearly_not_collinear(points: np.ndarray) -> bool:
+    """Whether :func:`_collinear` ``(points)`` is certainly False, without its SVD (a cheap test for
+    the per-call checks of :func:`poise.project`; False: not known, ask :func:`_collinear`).
+
+    With ``l0 >= l1 >= l2`` the eigenvalues of ``G = d^T d`` (``d`` the same edges from the first
+    point), ``M2 = l0 l1 + l0 l2 + l1 l2 <= 2 l1 trace(G)`` and ``l0 <= trace(G)``, so
+    ``(s1 / s0)^2 = l1 / l0 >= M2 / (2 trace(G)^2)``. Where ``M2 > 1e-6 trace(G)^2`` (ten orders
+    above its rounding, about ``eps trace(G)^2``) the ratio ``s1 / s0`` is above ``7e-4``, far above
+    :func:`_collinear`'s ``1e-9``.
+    """
+    if points.shape[0] <= 3:
+        return points.shape[0] == 3 and not _collinear(points)  # (closed form there)
+    d = points[1:] - points[0]
+    (a, b, c), (_, e, f), (_, _, g) = (d.T @ d).tolist()
+    tr = a + e + g
+    if not tr > 0:
+        return False
+    m2 = (a * e - b * b) + (a * g - c * c) + (e * g - f * f)
+    return m2 > 1e-6 * tr * tr
+
+
 def support_polygon(contacts: Contacts) -> np.ndarray:
     """Convex hull of the horizontal projections ``x~_i``, counter-clockwise, shape (p, 2) [m].
 

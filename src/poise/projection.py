@@ -30,9 +30,17 @@ from ._conic import (
 )
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _oracle
 from ._recession import _recession_rays
-from ._region_build import _assemble, _empty, _figures, _on_vertical_line, _warn_rounding_collinear
+from ._region_build import (
+    _ROUNDING_ULPS,
+    _assemble,
+    _clearly_off_a_line,
+    _empty,
+    _figures,
+    _on_vertical_line,
+    _warn_rounding_collinear,
+)
 from ._support import _ask, _edge_gaps, _even_steps, _level, _nearest, _seeds, _Support, _Unbounded
-from .contacts import Contacts
+from .contacts import Contacts, _clearly_not_collinear
 from .errors import InputError, PoiseWarning, SolverError
 from .region import Region, SupportPoint
 
@@ -556,10 +564,11 @@ def project(
         box = _check_box(box)
     method = "numeric" if cone == "exact" else cone
     labels = (tol_lift, tol_slide)
-    collinear = contacts.is_collinear  # (an SVD: asked once)
-    if collinear and not _on_vertical_line(contacts):
-        return _degenerate_region(contacts, cone, sides, method, tol, labels, box)
-    _warn_rounding_collinear(contacts, tol, collinear)
+    if not _plainly_spread(contacts):  # (the common case skips the SVDs of the two checks)
+        collinear = contacts.is_collinear  # (an SVD: asked once)
+        if collinear and not _on_vertical_line(contacts):
+            return _degenerate_region(contacts, cone, sides, method, tol, labels, box)
+        _warn_rounding_collinear(contacts, tol, collinear)
     if cone == "exact" and solver == "auto" and _USE_FAST_PATH:
         from ._coarse import fast_region
 
@@ -590,6 +599,20 @@ def project(
         return _empty(contacts, method, oracle.n_solves, tol)
     return _assemble(contacts, support, oracle.norm, status, converged, method, oracle.n_solves, tol, labels,
                      certified=getattr(oracle, "certified", True), max_solves=max_solves)
+
+
+def _plainly_spread(contacts: Contacts) -> bool:
+    """Whether the contacts are certainly not collinear (``contacts.is_collinear`` is False) and
+    certainly off every line by far more than the rounding of their coordinates (the warning of
+    :func:`poise._region_build._warn_rounding_collinear` cannot fire), decided without an SVD from
+    two 3 x 3 Gram matrices (:func:`poise.contacts._clearly_not_collinear`,
+    :func:`poise._region_build._clearly_off_a_line`, whose margin of ten covers the rounding of the
+    centroid); False: not known, and :func:`project` runs both checks."""
+    p = contacts.points
+    k = p.shape[0]
+    if k < 3 or not _clearly_not_collinear(p):
+        return False
+    return _clearly_off_a_line(p - p.sum(axis=0) / k, _ROUNDING_ULPS * float(np.spacing(np.abs(p).max())))
 
 
 def _degenerate_region(contacts, cone, sides, method, tol, labels, box):
