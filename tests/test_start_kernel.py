@@ -139,3 +139,35 @@ def test_the_hull_is_the_numpy_hull_on_ties_and_straight_runs():
             assert n == 0
         else:
             assert out[:n].tolist() == ref.tolist()
+
+
+@pytest.mark.parametrize("k", [3, 4, 6, 12])
+def test_the_region_is_the_same_from_the_numpy_start(k, monkeypatch):
+    import poise
+
+    for i in range(3):
+        rng = np.random.default_rng([74, k, i])
+        c = random_wide_tripod(rng) if k == 3 else random_wide_stance(rng, k)
+        fast = poise.region(c, method="numeric", tol=1e-2)
+        with monkeypatch.context() as m:
+            m.setattr(_start_kernel, "_STATE", {"tried": True, "kernel": None})  # (the numpy start)
+            ref = poise.region(c, method="numeric", tol=1e-2)
+        assert fast.status == ref.status and fast.certified == ref.certified
+        assert fast.n_solves == ref.n_solves
+        if fast.status == "bounded":
+            # the same polygons (a vertex on a straight run may be kept by one and dropped by the
+            # other, as the rounding of its turn falls): every vertex on the other's boundary
+            size = float(np.ptp(c.points[:, :2], axis=0).max())
+            for a, b in ((fast.inner, ref.inner), (ref.inner, fast.inner), (fast.outer, ref.outer),
+                         (ref.outer, fast.outer)):
+                assert _to_boundary(a, b).max() <= 1e-9 * size
+            assert abs(fast.area - ref.area) <= 1e-9 * ref.area
+
+
+def _to_boundary(pts, poly):
+    """Distances of the points ``pts`` (n, 2) to the boundary of the closed polygon ``poly`` (m, 2)."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    ab = b - a
+    t = np.clip(np.einsum("nmi,mi->nm", pts[:, None, :] - a[None], ab) / np.einsum("mi,mi->m", ab, ab), 0.0, 1.0)
+    near = a[None] + t[..., None] * ab[None]
+    return np.linalg.norm(pts[:, None, :] - near, axis=2).min(axis=1)

@@ -259,6 +259,7 @@ def start_kernel(p, nrm, ts, tt, mu, mu_s, frames, balance, target, psi, to_forc
         y[e, 2] = pi0 * u1 - pi1 * u0
         y[e, 3] = u2
         margin = np.inf
+        nan = False
         for c in range(k):
             if c == i or c == j:
                 continue
@@ -269,7 +270,9 @@ def start_kernel(p, nrm, ts, tt, mu, mu_s, frames, balance, target, psi, to_forc
             m = a_n - mu[c] * a_t
             if m < margin:
                 margin = m
-        ok[e] = margin >= dual_margin
+            elif m != m:
+                nan = True  # (numpy's min: NaN, and no certificate)
+        ok[e] = (not nan) and margin >= dual_margin
     # the Prop. 2.2 segments' witnesses (poise.boundary.planar._two_contact_f), three per edge at most
     vv = np.zeros((3 * n_e, nv))
     row_edge = np.empty(3 * n_e, dtype=np.int64)
@@ -330,7 +333,7 @@ def start_kernel(p, nrm, ts, tt, mu, mu_s, frames, balance, target, psi, to_forc
     for r in range(n_rows):
         fine = True
         for c in range(k):
-            if mu[c] * vv[r, 3 * c + 2] - math.hypot(vv[r, 3 * c], vv[r, 3 * c + 1]) < 0:
+            if not mu[c] * vv[r, 3 * c + 2] - math.hypot(vv[r, 3 * c], vv[r, 3 * c + 1]) >= 0:
                 fine = False
         res_max = 0.0
         for b in range(nb):
