@@ -82,7 +82,7 @@ def _warm(fn):
     fn(th, np.zeros((cap, 2)), np.zeros(cap), np.zeros((cap, 4)), np.zeros((cap, k, 3)),
        np.zeros((cap, k), dtype=np.int64), np.zeros(cap, dtype=np.int64), 1, np.array([1.0]), bal, np.zeros((k, 2, 3)),
        np.zeros((k, 3)), np.zeros(2), np.full(k, 0.5), np.array([0.0, 0.0, 1.0, 0.0]), 1e-2, 0.5, 2,
-       np.array([1e-4, 1e-3, 1e-9, 1e-12, 0.1, 1e-13, 2e-7, 0.5, 1e-7, 1e-10]), np.array([40, 3, 30], dtype=np.int64), np.zeros(cap), np.zeros((k, 3)),
+       np.array([1e-4, 1e-3, 1e-9, 1e-12, 0.1, 1e-13, 2e-7, 0.5, 1e-7, 1e-10]), np.array([40, 3, 30, 10], dtype=np.int64), np.zeros(cap), np.zeros((k, 3)),
        np.zeros(1, dtype=np.int64))
 
 
@@ -164,7 +164,9 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
         fails)
     v0_out, v0_flag : (k, 3), (1,) int: where ``v0_flag[0]`` is 0 and a barrier runs, the primal
         forces of its first centred point (weight 1: far inside every cone, balancing the weight)
-        are written to ``v0_out`` and the flag set to 1 (the caller's interior point for polishing).; ipar : (Newton iterations, repairs, rounds).
+        are written to ``v0_out`` and the flag set to 1 (the caller's interior point for polishing).
+    ipar : (Newton iterations, repairs, rounds[, Newton's stall test from this iteration, 0: off;
+        see :data:`poise._newton_kernel.STALL_RATIO`]).
 
     Returns
     -------
@@ -186,6 +188,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
     max_iter = ipar[0]
     repairs = ipar[1]
     max_rounds = ipar[2]
+    stall_from = ipar[3] if ipar.shape[0] > 3 else 0
     cap = th.shape[0]
     two_pi = 2.0 * math.pi
     n = n0
@@ -297,7 +300,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
             v_out = np.empty((n_new, k, 3))
             ok_out = np.empty(n_new, dtype=np.bool_)
             _nm(dirs, pats, y0, f0, B, psi, fz, shift, mu, target, max_iter, res_tol, accept, margin, repairs,
-                step_cap, y_out, v_out, ok_out)
+                step_cap, y_out, v_out, ok_out, stall_from)
             n_q += n_new
             n_old = n
             for q in range(n_new):
@@ -334,7 +337,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                         _st(fb, mu, 1e-6, 1e-5, pat_tmp2)
                         _onej(q_th[q], pat_tmp, pat_tmp2, fb, yb, one_dir, one_pat, one_y, one_f)
                         _nm(one_dir, one_pat, one_y, one_f, B, psi, fz, shift, mu, target, max_iter, res_tol, accept,
-                            margin, repairs, step_cap, one_yo, one_vo, one_ok)
+                            margin, repairs, step_cap, one_yo, one_vo, one_ok, stall_from)
                         # (Newton missed: the barrier's own answer, at an interior-point answer's accuracy)
                         if one_ok[0] or _bj(yb, cq, B, mu, target, gap_tol, fb, False):
                             m_ = n
@@ -365,7 +368,7 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                     t = (t0 + dt * s / WALK_STEPS) % two_pi
                     _onej(t, pat_tmp, pat[other], cur_f, cur_y, one_dir, one_pat, one_y, one_f)
                     _nm(one_dir, one_pat, one_y, one_f, B, psi, fz, shift, mu, target, max_iter, res_tol, accept,
-                        margin, repairs, step_cap, one_yo, one_vo, one_ok)
+                        margin, repairs, step_cap, one_yo, one_vo, one_ok, stall_from)
                     n_q += 1
                     if not one_ok[0] or n >= cap:
                         break

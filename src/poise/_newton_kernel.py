@@ -21,6 +21,14 @@ from ._jit import compile_kernel, load_once
 
 _STATE = {"tried": False, "kernel": None}
 
+#: With ``stall_from > 0`` (the coarse fast path's kernel, :mod:`poise._coarse_kernel`), an attempt
+#: stops as unconverged at an iteration ``it >= stall_from`` where its residual is above
+#: ``STALL_RATIO`` times its residual ``STALL_WINDOW`` iterations earlier: a seed on the wrong side
+#: of a kink of the slide conditions cycles at a residual of about 0.3 until ``max_iter`` (half the
+#: kernel's Newton iterations at k = 12), while converging attempts shrink theirs every few steps.
+STALL_WINDOW = 5
+STALL_RATIO = 0.9
+
 
 def kernel():
     """The compiled :func:`_newton_many`, or ``None`` (no numba, ``POISE_NUMBA=0``, or it failed)."""
@@ -43,7 +51,7 @@ def _compile():
 
 
 def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter, tol, accept, margin, repairs,
-                 step_cap, y_out, v_out, ok_out):
+                 step_cap, y_out, v_out, ok_out, stall_from=0):
     """Newton on the optimality conditions of each query's own active sets (``patterns``
     (n, A, k): ``A`` alternatives tried in turn, per contact 0 lift, 1 slide, 2 stick, a row with
     a negative entry skipped; see :mod:`poise._newton`), verified, and repaired up to ``repairs``
@@ -57,6 +65,10 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
     ``tol``; the iterate is kept if its residual is at most ``accept``, every sliding contact has ``nu > margin`` and ``|g_t| > margin``, every sticking
     force a friction reserve above ``margin``, every lifted contact's dual ``g_n / mu - |g_t|``
     above ``margin`` (:meth:`poise._newton.NewtonSolver._verify`, the same test in numpy).
+
+    With ``stall_from > 0`` an attempt also stops, unconverged, at an iteration ``it >= stall_from``
+    whose residual is above :data:`STALL_RATIO` times the one :data:`STALL_WINDOW` iterations
+    before (off by default: the existing route's iteration is unchanged).
 
     A failed query's next active set is the primal-dual rule of
     :meth:`poise._newton.NewtonSolver.repair` applied to its last iterate, tried from the same seed.
@@ -75,6 +87,7 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
     pattern = np.empty(k, dtype=np.int64)
     slides = np.empty(k, dtype=np.int64)
     sticks = np.empty(k, dtype=np.int64)
+    errs = np.empty(max_iter + 1)
     for q in range(n):
         ok_out[q] = False
         dx = dirs[q, 0]
@@ -167,6 +180,10 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
                         if not (e <= err):  # NaN propagates as inf
                             err = e if e == e else math.inf
                     if err <= tol or it == max_iter:
+                        break
+                    errs[it] = err
+                    if stall_from > 0 and it >= stall_from and it >= STALL_WINDOW \
+                            and not (err <= STALL_RATIO * errs[it - STALL_WINDOW]):
                         break
                     # Gaussian elimination with partial pivoting: jac step = -res (in place)
                     for r in range(dim):
