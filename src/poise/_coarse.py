@@ -52,6 +52,9 @@ START_TOL = 1e-3
 INITIAL = 8
 #: The closed-form start's angular gaps are split to at most ``2 pi / FILL`` [rad].
 FILL = 8
+#: The kernel's Newton attempts stop as stalled from this iteration on (0: never; see
+#: :data:`poise._newton_kernel.STALL_RATIO`): their queries go to the barrier method sooner.
+NEWTON_STALL_FROM = 10
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
 MAX_CALLS = 6
 
@@ -228,7 +231,7 @@ def _refine(contacts, tol: float, max_solves: int):
     shift_set = False
     fpar = np.array([LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _newton._MARGIN, _newton.ACCEPT_RESIDUAL, _newton.STEP_CAP,
                      _newton.RESIDUAL_TOL, 2e-7, 0.5, BARRIER_SEED_GAP, BARRIER_GAP])
-    ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS], dtype=np.int64)
+    ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS, NEWTON_STALL_FROM], dtype=np.int64)
     fail = np.zeros(cap)
     v0 = np.zeros((k, 3))
     v0_flag = np.zeros(1, dtype=np.int64)
