@@ -33,9 +33,13 @@ from ._support import _Support
 
 #: The fast path is tried for ``tol`` at least this (coarse regions: a few rounds of queries).
 FAST_TOL_MIN = 1e-4
-#: The kernel aims its cheap gap at this share of ``tol`` (as the existing route's coarse rounds:
-#: ``projection._AIM_COARSE``), so that the certified gap, confirmed afterwards, is below ``tol``.
-AIM = 0.5
+#: The kernel aims its cheap gap at this share of ``tol``, so that the certified gap, confirmed
+#: afterwards, is below ``tol``. (The existing route's coarse rounds aim at 0.5,
+#: ``projection._AIM_COARSE``; the kernel's bounds are Newton's dual values, within a hair of the
+#: certified ones on nearly every stance: at 0.7 the certified gap was at most 0.70 tol on 99% of
+#: 1000 wide stances at tol 1e-2 and 1e-4, and above ``tol`` -- the existing route then -- on one
+#: of 500 at 1e-4; 8% fewer queries than at 0.5 at tol 1e-2, 15% at 1e-4.)
+AIM = 0.7
 #: At most this many queries in the kernel (beyond it: the existing route).
 MAX_QUERIES = 800
 #: Refinement rounds in the kernel before it gives up.
