@@ -47,7 +47,9 @@ MAX_ROUNDS = 30
 
 #: The barrier method's duality gap (normalized, unit weight) for queries Newton's seeds miss, before
 #: Newton refines its answer to the exact optimum (the contact states read off it need no more)...
-BARRIER_SEED_GAP = 1e-7
+BARRIER_SEED_GAP = 1e-5
+# (1e-7 before: 1e-5 saves about one of the barrier's seven weights, and Newton still lands on the
+# exact optimum from it; kernel time -4% at k = 8, 12, tol 1e-2, seeds 11 and 12.)
 #: ... and where Newton fails: the accuracy of an interior-point answer (``_conic.CLARABEL_TOL``).
 BARRIER_GAP = 1e-10
 #: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`).
