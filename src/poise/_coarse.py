@@ -52,8 +52,10 @@ BARRIER_SEED_GAP = 1e-5
 # exact optimum from it; kernel time -4% at k = 8, 12, tol 1e-2, seeds 11 and 12.)
 #: ... and where Newton fails: the accuracy of an interior-point answer (``_conic.CLARABEL_TOL``).
 BARRIER_GAP = 1e-10
-#: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`).
-START_TOL = 1e-3
+#: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`):
+#: a cheap gap of ``AIM * START_TOL = 5e-4``, as with ``AIM = 0.5`` and 1e-3 before (a coarser start
+#: leaves the fine refinement 5% more queries of its own at k = 8, 12, tol 1e-6).
+START_TOL = 5e-4 / AIM
 #: Without closed-form answers, the kernel's first directions (``projection._INITIAL_DIRECTIONS``).
 INITIAL = 8
 #: The closed-form start's angular gaps are split to at most ``2 pi / FILL`` [rad].
