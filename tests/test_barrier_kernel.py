@@ -14,6 +14,7 @@ from poise.testing import random_wide_stance
 needs_kernel = pytest.mark.skipif(_coarse_kernel.kernel() is None, reason="numba missing or disabled")
 
 _PY = {"_objj": bk._objective, "_solve_nj": bk._solve_n, "_dgj": bk._dual_g, "_bvj": bk._barrier_value,
+       "_fsj": bk._feasible,
        "_sysj": bk._system, "_recj": bk._recover, "_bj": bk._barrier, "_p1j": bk._phase1, "_lsj": bk._line_min,
        "_t0j": bk._start_weight}
 
@@ -163,3 +164,26 @@ def test_compiled_barrier_matches_the_python_one(monkeypatch):
             # weak duality: the bound is at least the primal value of the forces, within the gap
             assert -1e-9 <= y[2] - float((cq * f).sum()) <= k * 1e-7 * bk.GAP_FALLBACK_FACTOR
     assert seen >= 20
+
+
+@needs_kernel
+def test_feasibility_test_is_where_the_barrier_is_finite():
+    """``_feasible`` (no logarithms) is True exactly where ``_barrier_value`` is below inf, on points
+    inside, outside and on the boundary of the dual cones (and at non-finite points), compiled and
+    as Python."""
+    _coarse_kernel.kernel()
+    rng = np.random.default_rng(3)
+    seen = {True: 0, False: 0}
+    for cq, B, mu, target in _problems(2):
+        y = np.empty(4)
+        if not bk._phase1(cq, B, mu, y):
+            continue
+        for _ in range(40):
+            trial = y + rng.normal(size=4) * 10.0 ** rng.uniform(-6, 1)
+            if rng.random() < 0.05:
+                trial[rng.integers(4)] = rng.choice([np.inf, -np.inf, np.nan])
+            want = bk._barrier_value(trial, cq, B, mu, target, 1.0) < np.inf
+            assert bk._feasible(trial, cq, B, mu) == want
+            assert bk._fsj(trial, cq, B, mu) == want
+            seen[bool(want)] += 1
+    assert seen[True] > 20 and seen[False] > 20

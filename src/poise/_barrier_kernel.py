@@ -49,6 +49,7 @@ def kernel():
 _solve_nj = None
 _dgj = None
 _bvj = None
+_fsj = None
 _sysj = None
 _recj = None
 _bj = None
@@ -62,7 +63,7 @@ def jit_all(numba, cache):
     """Compile (lazily: at the caller's first call) every function of this module, and return
     ``(barrier, dual_start, phase1, interior)``, the ones :func:`poise._coarse_kernel.coarse_refine`
     calls."""
-    global _solve_nj, _dgj, _bvj, _sysj, _recj, _bj, _p1j, _objj, _lsj, _t0j
+    global _solve_nj, _dgj, _bvj, _fsj, _sysj, _recj, _bj, _p1j, _objj, _lsj, _t0j
     jit = numba.njit(cache=cache, nogil=True)
     _lsj = jit(_line_min)
     _t0j = jit(_start_weight)
@@ -70,6 +71,7 @@ def jit_all(numba, cache):
     _solve_nj = jit(_solve_n)
     _dgj = jit(_dual_g)
     _bvj = jit(_barrier_value)
+    _fsj = jit(_feasible)
     _sysj = jit(_system)
     _recj = jit(_recover)
     _bj = jit(_barrier)
@@ -136,6 +138,21 @@ def _barrier_value(y, c, B, mu, target, t):
             return math.inf
         val -= math.log(sc)
     return val
+
+
+def _feasible(y, c, B, mu):
+    """Whether ``y`` (m,) is finite and strictly inside every dual cone (``g_n > 0`` and
+    ``g_n^2 - mu^2 |g_t|^2 > 0``, ``g_i = B_i^T y - c_i``): exactly where :func:`_barrier_value`
+    is below ``inf`` (for a finite objective), without its logarithms."""
+    for r in range(y.shape[0]):
+        if not (abs(y[r]) < math.inf):
+            return False
+    for i in range(c.shape[0]):
+        g0, g1, g2 = _dgj(i, y, c, B)
+        sc = g2 * g2 - mu[i] * mu[i] * (g0 * g0 + g1 * g1)
+        if not (g2 > 0.0 and sc > 0.0):
+            return False
+    return True
 
 
 def _system(y, c, B, mu, target, t, grad, hess):
@@ -344,7 +361,7 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
     y_good = y.copy()
     t_good = 0.0
     t = 1.0
-    if not (_bvj(y, c, B, mu, target, t) < math.inf):
+    if not _fsj(y, c, B, mu):
         return False
     if START_WEIGHT and not phase1:
         # the weight at which the start is nearest the central path (least Newton decrement)
@@ -382,7 +399,7 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
             for _ls in range(30):
                 for r in range(m):
                     trial[r] = y[r] + alpha * step[r]
-                if _bvj(trial, c, B, mu, target, 0.0) < math.inf:
+                if _fsj(trial, c, B, mu):
                     moved = True
                     break
                 alpha *= 0.5
@@ -416,7 +433,7 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
             for _ls in range(30):
                 for r in range(m):
                     trial[r] = y[r] + scale * step[r]
-                if _bvj(trial, c, B, mu, target, 0.0) < math.inf:
+                if _fsj(trial, c, B, mu):
                     for r in range(m):
                         y[r] = trial[r]
                     break
@@ -511,7 +528,7 @@ def _dual_start(t, a, b, n, th, ys, B, psi, fz, shift, mu, c_out, y_out):
         if al > 0.0 and be > 0.0:
             for r in range(4):
                 y_out[r] = al * ys[a, r] + be * ys[b, r] + eps * ysum[r]
-            if _bvj(y_out, c_out, B, mu, np.zeros(4), 0.0) < math.inf:
+            if _fsj(y_out, c_out, B, mu):
                 return True
         eps *= 0.5
     return False
