@@ -33,9 +33,13 @@ from ._support import _Support
 
 #: The fast path is tried for ``tol`` at least this (coarse regions: a few rounds of queries).
 FAST_TOL_MIN = 1e-4
-#: The kernel aims its cheap gap at this share of ``tol`` (as the existing route's coarse rounds:
-#: ``projection._AIM_COARSE``), so that the certified gap, confirmed afterwards, is below ``tol``.
-AIM = 0.5
+#: The kernel aims its cheap gap at this share of ``tol``, so that the certified gap, confirmed
+#: afterwards, is below ``tol``. (The existing route's coarse rounds aim at 0.5,
+#: ``projection._AIM_COARSE``; the kernel's bounds are Newton's dual values, within a hair of the
+#: certified ones on nearly every stance: at 0.7 the certified gap was at most 0.70 tol on 99% of
+#: 1000 wide stances at tol 1e-2 and 1e-4, and above ``tol`` -- the existing route then -- on one
+#: of 500 at 1e-4; 8% fewer queries than at 0.5 at tol 1e-2, 15% at 1e-4.)
+AIM = 0.7
 #: At most this many queries in the kernel (beyond it: the existing route).
 MAX_QUERIES = 800
 #: Refinement rounds in the kernel before it gives up.
@@ -43,15 +47,22 @@ MAX_ROUNDS = 30
 
 #: The barrier method's duality gap (normalized, unit weight) for queries Newton's seeds miss, before
 #: Newton refines its answer to the exact optimum (the contact states read off it need no more)...
-BARRIER_SEED_GAP = 1e-7
+BARRIER_SEED_GAP = 1e-5
+# (1e-7 before: 1e-5 saves about one of the barrier's seven weights, and Newton still lands on the
+# exact optimum from it; kernel time -4% at k = 8, 12, tol 1e-2, seeds 11 and 12.)
 #: ... and where Newton fails: the accuracy of an interior-point answer (``_conic.CLARABEL_TOL``).
 BARRIER_GAP = 1e-10
-#: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`).
-START_TOL = 1e-3
+#: A fine refinement's first rounds run in the kernel to this relative gap (see :func:`fast_start`):
+#: a cheap gap of ``AIM * START_TOL = 5e-4``, as with ``AIM = 0.5`` and 1e-3 before (a coarser start
+#: leaves the fine refinement 5% more queries of its own at k = 8, 12, tol 1e-6).
+START_TOL = 5e-4 / AIM
 #: Without closed-form answers, the kernel's first directions (``projection._INITIAL_DIRECTIONS``).
 INITIAL = 8
 #: The closed-form start's angular gaps are split to at most ``2 pi / FILL`` [rad].
 FILL = 8
+#: The kernel's Newton attempts stop as stalled from this iteration on (0: never; see
+#: :data:`poise._newton_kernel.STALL_RATIO`): their queries go to the barrier method sooner.
+NEWTON_STALL_FROM = 10
 #: Kernel calls (each after the interior-point solver answered what Newton could not).
 MAX_CALLS = 6
 
@@ -228,7 +239,7 @@ def _refine(contacts, tol: float, max_solves: int):
     shift_set = False
     fpar = np.array([LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _newton._MARGIN, _newton.ACCEPT_RESIDUAL, _newton.STEP_CAP,
                      _newton.RESIDUAL_TOL, 2e-7, 0.5, BARRIER_SEED_GAP, BARRIER_GAP])
-    ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS], dtype=np.int64)
+    ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS, NEWTON_STALL_FROM], dtype=np.int64)
     fail = np.zeros(cap)
     v0 = np.zeros((k, 3))
     v0_flag = np.zeros(1, dtype=np.int64)
