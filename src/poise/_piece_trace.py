@@ -354,10 +354,22 @@ def _on_line(c, a, theta):
     return abs(d @ (c.xy - a.xy)) <= _FACE_TOL
 
 
-def _trace(tr: _Tracer) -> PieceTrace:
-    th0 = 0.1234 + 2 * np.pi * np.arange(_INITIAL) / _INITIAL
+def _trace(tr: _Tracer, window=None, size=None) -> PieceTrace:
+    """The typed pieces of the whole boundary, or (``window = (t0, t1)``, ``t0 < t1 <= t0 + 2 pi``)
+    of the stretch whose outward normals' angles lie in ``[t0, t1]`` [rad]: the same sampling,
+    bisection and closing of linear pieces, started from samples spread over the window only (at
+    the full trace's density, at least three) and not wrapped around; its first and last pieces
+    end at the window's ends. ``size`` (normalized) sets the sag and length tolerances (the
+    full trace reads it off its first samples; a window's samples do not span the region)."""
+    if window is None:
+        th0 = 0.1234 + 2 * np.pi * np.arange(_INITIAL) / _INITIAL
+    else:
+        t0, t1 = float(window[0]), float(window[1])
+        n0 = max(3, int(np.ceil(_INITIAL * (t1 - t0) / (2 * np.pi))) + 1)
+        th0 = np.linspace(t0, t1, n0)
     samples = tr.clarabel_many(th0)
-    size = float(np.ptp(np.array([s.xy for s in samples]), axis=0).max())
+    if size is None:
+        size = float(np.ptp(np.array([s.xy for s in samples]), axis=0).max())
     if size <= 1e-12:
         return PieceTrace((), (), (), (), tr.n_solves, tr.n_newton)
     tol_abs = tr.tol * size
@@ -365,7 +377,7 @@ def _trace(tr: _Tracer) -> PieceTrace:
     edges = []  # (kind, a, b, face_sample)
     stack = []
     n = len(samples)
-    for i in range(n):
+    for i in range(n if window is None else n - 1):
         a = samples[i]
         b = samples[(i + 1) % n] if i + 1 < n else samples[0].shifted(2 * np.pi)
         stack.append((a, b))
@@ -423,7 +435,7 @@ def _trace(tr: _Tracer) -> PieceTrace:
             forced.add(id(a))
             stack.append((a, b))
     edges.sort(key=lambda e: e[1].theta)
-    return _assemble(tr, edges)
+    return _assemble(tr, edges, wrap=window is None)
 
 
 def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
@@ -535,11 +547,12 @@ def _refine(tr, stack, edges, face_found, tol_abs, long_len, forced):
     return _assemble(tr, edges)
 
 
-def _assemble(tr: _Tracer, edges) -> PieceTrace:
+def _assemble(tr: _Tracer, edges, wrap: bool = True) -> PieceTrace:
     """Group the edges into pieces: a run of curve edges with one active set is a curved piece;
-    a face edge is a linear piece; corners and breaks end pieces."""
+    a face edge is a linear piece; corners and breaks end pieces. ``wrap=False``: the edges cover
+    a window of normals (not the closed boundary), so the last and first are not joined."""
     # start after a break, a corner or a face, so no piece wraps around
-    start = next((i for i, e in enumerate(edges) if e[0] != "curve"), None)
+    start = next((i for i, e in enumerate(edges) if e[0] != "curve"), None) if wrap else None
     if start is not None:
         edges = edges[start + 1 :] + edges[: start + 1]
     groups = []  # (kind, pattern, [samples], face_theta)
@@ -574,6 +587,9 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
             i += 1
             continue
         nxt, prv = groups[(i + 1) % len(groups)], groups[i - 1]
+        if not wrap:  # (a window's first and last groups are not neighbours)
+            nxt = nxt if i + 1 < len(groups) else [None, None, [None]]
+            prv = prv if i > 0 else [None, None, [None]]
         if nxt[0] == "curve" and _curve_ok(nxt[1]) and np.linalg.norm(nxt[2][0].xy - g[2][-1].xy) <= _MATCH_TOL:
             far = [q for q in g[2][:-1] if np.linalg.norm(q.xy - nxt[2][0].xy) > _POINT_TOL_INEXACT]
             nxt[2] = far + nxt[2]
@@ -613,11 +629,11 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
             merged[-1][4] = merged[-1][4] and g[4]
         else:
             merged.append(g)
-    if len(merged) > 1 and same_face(merged[-1], merged[0]):
+    if wrap and len(merged) > 1 and same_face(merged[-1], merged[0]):
         last = merged.pop()
         merged[0][2] = [last[2][0], merged[0][2][-1]]
         merged[0][4] = merged[0][4] and last[4]
-    if len(merged) > 1 and joins(merged[-1], merged[0]):
+    if wrap and len(merged) > 1 and joins(merged[-1], merged[0]):
         last = merged.pop()
         merged[0][2] = last[2] + merged[0][2][1:]
         merged[0][4] = merged[0][4] and last[4]
@@ -653,7 +669,7 @@ def _assemble(tr: _Tracer, edges) -> PieceTrace:
         if not closed[i]:
             continue
         for j, end, mine in (((i - 1) % npc, -1, 0), ((i + 1) % npc, 0, -1)):
-            if j == i or closed[j]:
+            if j == i or closed[j] or (not wrap and abs(j - i) != 1):
                 continue
             pj = pieces[j]
             if np.linalg.norm(pj.points[end] - pieces[i].points[mine]) <= _CLOSED_TOL * norm.length:

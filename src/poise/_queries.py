@@ -135,43 +135,124 @@ def _outward(region, a: np.ndarray, b: np.ndarray, q: np.ndarray, p: np.ndarray,
     return d / dn if dn > 0 else np.array([np.nan, np.nan])
 
 
-def nearest(region, point) -> Nearest:
+#: How :meth:`poise.Region.nearest` finds the typed piece (docs/conventions.md, "Nearest on
+#: numeric regions: the local trace").
+TRACES = ("local", "full", "none")
+#: Grid of outward-normal angles on which the local trace's window is found.
+_WINDOW_GRID = 2048
+
+
+def nearest(region, point, trace: str = "local") -> Nearest:
     try:
         p = np.asarray(point, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"point must be two numbers (x, y) [m], got {point!r}") from None
     if p.shape != (2,) or not np.isfinite(p).all():
         raise InputError(f"point must be two finite numbers (x, y) [m], got {point!r}")
+    if not isinstance(trace, str) or trace not in TRACES:
+        raise InputError(f"trace must be one of {TRACES} ('local': trace only the boundary stretch the "
+                         f"answer can lie on; 'full': all typed pieces, cached; 'none': the support points' "
+                         f"labels), got {trace!r}")
     if region.status == "empty" or len(region.inner) == 0:
         raise InputError("the region is empty: it has no boundary, so no nearest point (Region.margin is -inf)")
     m = float(margin(region, p))
     inside = m > 0
+    if trace == "none":
+        return _nearest_from_vertices(region, p, m, inside)
+    untraced = region.__dict__.get("_pieces", ()) is None  # a numeric region whose pieces are not traced yet
+    if trace == "local" and untraced:
+        windows = _windows(region, p)
+        if windows is not None:
+            from .pieces import trace_window
+
+            local = trace_window(region, windows).pieces
+            if local:
+                got = _on_pieces(region, p, m, inside, len(local), lambda j: local[j].points,
+                                 lambda j: local[j].motion, lambda j: local[j].type, None)
+                return got if got is not None else _nearest_from_vertices(region, p, m, inside)
     pieces = region.pieces
     if len(pieces):
-        best = None
-        keep_box = region.status == "unbounded" and region.box is not None
-        for j in range(len(pieces)):
-            pts = pieces.points_of(j)
-            if keep_box:
-                pts = _drop_box_points(pts, region.box, _eps(region))
-                if len(pts) == 0:
-                    continue
-            q, seg, _t, d = _polygon.nearest_on_polyline(pts, p)
-            if best is None or d < best[3]:
-                best = (q, j, seg, d, pts)
-        # the pieces lie within the polygons' Hausdorff distance of the inner boundary; a nearest
-        # piece point farther than that beyond |margin| means the pieces leave the nearest stretch
-        # of the boundary uncovered (a traced boundary can have a gap): then the polygon answers
-        slack = (region.hausdorff if np.isfinite(region.hausdorff) else 0.0) + 1e-9 * float(region.contacts.scale)
-        if best is not None and np.isfinite(m) and best[3] > abs(m) + slack:
-            best = None
-        if best is not None:
-            q, j, seg, _d, pts = best
-            a, b = (pts[seg], pts[seg + 1]) if len(pts) > 1 else (pts[0], pts[0])
-            motion = pieces.motion_of(j)
-            return Nearest(q, m, _outward(region, a, b, q, p, inside), onset_of(motion), motion,
-                           pieces.types[j], j)
+        got = _on_pieces(region, p, m, inside, len(pieces), pieces.points_of, pieces.motion_of,
+                         lambda j: pieces.types[j], True)
+        if got is not None:
+            return got
     return _nearest_from_vertices(region, p, m, inside)
+
+
+def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index):
+    """The nearest point on ``n`` pieces (their points ``points_of(j)``), or None when the pieces
+    leave the nearest stretch of the boundary uncovered. ``index``: report the piece's index."""
+    best = None
+    keep_box = region.status == "unbounded" and region.box is not None
+    for j in range(n):
+        pts = points_of(j)
+        if keep_box:
+            pts = _drop_box_points(pts, region.box, _eps(region))
+            if len(pts) == 0:
+                continue
+        q, seg, _t, d = _polygon.nearest_on_polyline(pts, p)
+        if best is None or d < best[3]:
+            best = (q, j, seg, d, pts)
+    # the pieces lie within the polygons' Hausdorff distance of the inner boundary; a nearest
+    # piece point farther than that beyond |margin| means the pieces leave the nearest stretch
+    # of the boundary uncovered (a traced boundary can have a gap): then the polygon answers
+    slack = (region.hausdorff if np.isfinite(region.hausdorff) else 0.0) + 1e-9 * float(region.contacts.scale)
+    if best is None or (np.isfinite(m) and best[3] > abs(m) + slack):
+        return None
+    q, j, seg, _d, pts = best
+    a, b = (pts[seg], pts[seg + 1]) if len(pts) > 1 else (pts[0], pts[0])
+    motion = motion_of(j)
+    return Nearest(q, m, _outward(region, a, b, q, p, inside), onset_of(motion), motion, type_of(j),
+                   j if index else None)
+
+
+def _windows(region, p: np.ndarray):
+    """The angle windows ``[(t0, t1), ...]`` [rad] of the outward normals at which the boundary
+    point nearest to ``p`` can lie, or None when they cover every direction (or the region is not
+    a bounded polygon pair).
+
+    With ``g(theta) = h(theta) - d(theta) . p`` (``h`` the support function, ``d`` the unit
+    normal), the nearest boundary point is the support point at the normals that minimize ``g``,
+    inside (``min g`` is the distance) and outside (``-min g`` is it) alike. The inner and outer
+    polygons bound ``h`` (``inner`` lies in the region, the region in ``outer``), so every
+    minimizer has ``g_inner(theta) <= min g_outer``. Both are Lipschitz in ``theta`` with
+    constant ``R = max |outer - p|``: on a grid of step ``delta`` a minimizer is within
+    ``delta / 2`` of a grid angle where ``g_inner <= min g_outer + R delta / 2``; the windows are
+    those angles' cells.
+    """
+    inner, outer = np.asarray(region.inner, dtype=float), np.asarray(region.outer, dtype=float)
+    if region.status != "bounded" or len(inner) < 3 or len(outer) < 3:
+        return None
+    n = _WINDOW_GRID
+    delta = 2 * np.pi / n
+    th = delta * np.arange(n)
+    d = np.column_stack([np.cos(th), np.sin(th)])
+    g_in = (d @ (inner - p).T).max(axis=1)
+    g_out = (d @ (outer - p).T).max(axis=1)
+    rad = float(np.linalg.norm(outer - p, axis=1).max())
+    # (the rounding of both maxima: a few ulps of the coordinates)
+    slack = 0.5 * rad * delta + 1e-12 * (rad + float(np.abs(outer).max()))
+    cand = g_in <= g_out.min() + slack
+    if cand.all():
+        return None
+    # runs of candidate cells on the circle, each widened by half a cell on both sides
+    first = int(np.flatnonzero(~cand)[0])
+    order = np.roll(np.arange(n), -first)  # starts on a non-candidate cell: no run wraps
+    runs, cur = [], None
+    for j in order:
+        if cand[j]:
+            cur = [j, j] if cur is None else [cur[0], j]
+        elif cur is not None:
+            runs.append(cur)
+            cur = None
+    if cur is not None:
+        runs.append(cur)
+    out = []
+    for a, b in runs:
+        t0 = th[a] - 0.5 * delta
+        span = (b - a) % n + 1
+        out.append((float(t0), float(t0 + span * delta)))
+    return out
 
 
 def _drop_box_points(pts, box, eps):

@@ -37,7 +37,7 @@ from .contacts import Contacts
 from .errors import InputError
 from .region import Region
 
-__all__ = ["typed_pieces", "trace_pieces", "PieceTrace", "piece_type", "THETA_TOL"]
+__all__ = ["typed_pieces", "trace_pieces", "trace_window", "PieceTrace", "piece_type", "THETA_TOL"]
 
 
 def trace_pieces(obj, *, tol: float = 1e-7, max_solves: int = 20000) -> PieceTrace:
@@ -114,3 +114,47 @@ def typed_pieces(obj, *, tol: float = 1e-7, max_solves: int = 20000) -> tuple:
     ['two-contact', 'two-contact', 'two-contact', 'two-contact']
     """
     return trace_pieces(obj, tol=tol, max_solves=max_solves).pieces
+
+
+def trace_window(region: Region, windows, *, tol: float = 1e-7, max_solves: int = 20000) -> PieceTrace:
+    """Typed pieces of the stretches of a bounded region's boundary whose outward normals lie in
+    given angle windows: the tracer of :func:`trace_pieces`, started from samples in each window
+    only (what :meth:`poise.Region.nearest` needs near one point, at a fraction of the cost).
+
+    Parameters
+    ----------
+    region : Region
+        A bounded region (its ``contacts`` are traced; its polygons set the size the tolerances
+        are relative to, as the full trace's first samples do).
+    windows : sequence of (float, float)
+        Angle intervals ``(t0, t1)`` of the outward normal [rad], ``t0 < t1 <= t0 + 2 pi``.
+    tol, max_solves
+        As in :func:`trace_pieces`.
+
+    Returns
+    -------
+    PieceTrace
+        The pieces of each window in turn, counter-clockwise within it; a window's first and last
+        pieces end at its ends (they are parts of the full trace's pieces, with their types and
+        motions). Empty when the region is not bounded or the tracer stopped (a failed solve).
+    """
+    if not isinstance(region, Region):
+        raise InputError(f"expected a poise.Region, got {type(region).__name__}")
+    contacts = region.contacts
+    if region.status != "bounded" or contacts.k < 3 or contacts.is_collinear:
+        return PieceTrace((), (), (), (), 0, 0)
+    wins = [(float(a), float(b)) for a, b in windows]
+    if any(not (np.isfinite(a) and np.isfinite(b) and a < b <= a + 2 * np.pi + 1e-12) for a, b in wins):
+        raise InputError(f"windows must be angle intervals (t0, t1) with t0 < t1 <= t0 + 2 pi [rad], got {wins}")
+    tr = _Tracer(contacts, float(tol), int(max_solves))
+    poly = np.asarray(region.outer if len(region.outer) else region.inner, dtype=float)
+    size = float(np.ptp(poly, axis=0).max()) / float(tr.model.norm.length)
+    out = [[], [], [], []]
+    try:
+        for a, b in wins:
+            got = _trace(tr, window=(a, b), size=size)
+            for acc, part in zip(out, (got.pieces, got.linear, got.closed_form, got.exact)):
+                acc.extend(part)
+    except _Stop:
+        return PieceTrace((), (), (), (), tr.n_solves, tr.n_newton)
+    return PieceTrace(*(tuple(x) for x in out), tr.n_solves, tr.n_newton)

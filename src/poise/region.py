@@ -320,7 +320,7 @@ class Region:
 
         return _queries.margin_bounds(self, points)
 
-    def nearest(self, point) -> Nearest:
+    def nearest(self, point, *, trace: str = "local") -> Nearest:
         """The boundary point nearest to a CoM, the type of its piece and the motion that starts
         there: how the posture would fail from ``point``.
 
@@ -330,10 +330,22 @@ class Region:
         on the inner polygon, and the motion is the labels (lift / slide / stick, a sticking
         contact rolls) of the edge's end support point nearer to it.
 
+        A bounded numeric region whose pieces are not traced yet traces, by default, only the
+        stretch of its boundary the answer can lie on (``trace="local"``: the normals the inner
+        and outer polygons leave possible, see docs/conventions.md, "Nearest on numeric regions:
+        the local trace"): the same point, type and motion as the full trace, in milliseconds
+        instead of a second, but ``piece`` is then None (no index into :attr:`pieces`, which stay
+        untraced). Regions whose pieces are at hand use them whatever ``trace`` says.
+
         Parameters
         ----------
         point : array_like, shape (2,)
             A CoM position [m], inside or outside.
+        trace : {"local", "full", "none"}, optional
+            ``"local"`` (default) as above; ``"full"`` traces (and caches) all of :attr:`pieces`
+            first, and reports the index of the nearest one; ``"none"`` never traces: the point is
+            on the inner polygon and the motion the support points' labels (``type`` and ``piece``
+            None unless the region carries pieces).
 
         Returns
         -------
@@ -342,11 +354,14 @@ class Region:
         Raises
         ------
         InputError
-            A point that is not two finite numbers, or an empty region (it has no boundary).
+            A point that is not two finite numbers, an empty region (it has no boundary), or an
+            unknown ``trace``.
         """
         from . import _queries
 
-        return _queries.nearest(self, point)
+        if trace == "none" and len(self.known_pieces()):
+            trace = "full"  # (pieces at hand: they answer)
+        return _queries.nearest(self, point, trace=trace)
 
     def center(self) -> Center:
         """The deepest CoM: the centre of the largest disc in the region (Chebyshev centre).
