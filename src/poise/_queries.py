@@ -161,27 +161,48 @@ def nearest(region, point, trace: str = "local") -> Nearest:
         return _nearest_from_vertices(region, p, m, inside)
     untraced = region.__dict__.get("_pieces", ()) is None  # a numeric region whose pieces are not traced yet
     if trace == "local" and untraced:
-        windows = _windows(region, p)
-        if windows is not None:
-            from .pieces import trace_window
+        got = _windows(region, p)
+        if got is not None:
 
-            local = trace_window(region, windows).pieces
+            windows, gap = got
+            local = _local_pieces(region, p, windows or [(0.0, 2 * np.pi)], inside)
             if local:
                 got = _on_pieces(region, p, m, inside, len(local), lambda j: local[j].points,
-                                 lambda j: local[j].motion, lambda j: local[j].type, None)
+                                 lambda j: local[j].motion, lambda j: local[j].type, None, gap)
                 return got if got is not None else _nearest_from_vertices(region, p, m, inside)
     pieces = region.pieces
     if len(pieces):
         got = _on_pieces(region, p, m, inside, len(pieces), pieces.points_of, pieces.motion_of,
-                         lambda j: pieces.types[j], True)
+                         lambda j: pieces.types[j], True, None)
         if got is not None:
             return got
     return _nearest_from_vertices(region, p, m, inside)
 
 
-def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index):
+def _local_pieces(region, p, windows, inside) -> tuple:
+    """The typed pieces (fragments) that can hold the boundary point nearest to ``p``: traced in
+    ``windows`` with the query's pruning. A nearest point at a corner of the region (a range of
+    normals at one point: a query outside, beyond it) leaves no piece there; then the windows are
+    widened (by their span and 0.05 rad each side, up to three times) and traced without pruning,
+    which finds the pieces that meet at the corner (either one's type is the answer's)."""
+    from .pieces import trace_window
+
+    got = trace_window(region, windows, point=p, _inside=inside).pieces
+    for _ in range(3):
+        if got:
+            break
+        spans = [b - a for a, b in windows]
+        windows = [(a - w - 0.05, b + w + 0.05) for (a, b), w in zip(windows, spans)]
+        if sum(b - a for a, b in windows) >= 2 * np.pi:
+            return ()  # (every direction: the full trace answers)
+        got = trace_window(region, windows).pieces
+    return got
+
+
+def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index, gap):
     """The nearest point on ``n`` pieces (their points ``points_of(j)``), or None when the pieces
-    leave the nearest stretch of the boundary uncovered. ``index``: report the piece's index."""
+    leave the nearest stretch of the boundary uncovered. ``index``: report the piece's index;
+    ``gap``: a bound on the polygons' Hausdorff distance (None: :attr:`Region.hausdorff`)."""
     best = None
     keep_box = region.status == "unbounded" and region.box is not None
     for j in range(n):
@@ -196,7 +217,9 @@ def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index):
     # the pieces lie within the polygons' Hausdorff distance of the inner boundary; a nearest
     # piece point farther than that beyond |margin| means the pieces leave the nearest stretch
     # of the boundary uncovered (a traced boundary can have a gap): then the polygon answers
-    slack = (region.hausdorff if np.isfinite(region.hausdorff) else 0.0) + 1e-9 * float(region.contacts.scale)
+    if gap is None:
+        gap = region.hausdorff
+    slack = (gap if np.isfinite(gap) else 0.0) + 1e-9 * float(region.contacts.scale)
     if best is None or (np.isfinite(m) and best[3] > abs(m) + slack):
         return None
     q, j, seg, _d, pts = best
@@ -206,10 +229,37 @@ def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index):
                    j if index else None)
 
 
+def _support_on_grid(poly: np.ndarray, th: np.ndarray) -> np.ndarray:
+    """``max over the vertices v of d(theta) . v`` for each angle of ``th`` (n,) [rad], of a convex
+    counter-clockwise polygon (n_v, 2), in O(n + n_v log n_v): the maximizer at ``theta`` starts
+    the first edge whose outward normal's angle is at least ``theta``; the two edges either side
+    of it are checked too (rounding-level reflex vertices)."""
+    nxt = _polygon.roll1(poly, -1)
+    e = nxt - poly
+    ok = (e != 0).any(axis=1)
+    if ok.sum() < 3:
+        return (np.column_stack([np.cos(th), np.sin(th)]) @ poly.T).max(axis=1)
+    a, b = poly[ok], nxt[ok]
+    e = e[ok]
+    phi = np.mod(np.arctan2(-e[:, 0], e[:, 1]), 2 * np.pi)
+    order = np.argsort(phi, kind="stable")
+    idx = np.searchsorted(phi[order], np.mod(th, 2 * np.pi))
+    c, s = np.cos(th), np.sin(th)
+    out = np.full(len(th), -np.inf)
+    m = len(order)
+    ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    for shift in (-2, -1, 0, 1, 2):
+        j = order[(idx + shift) % m]
+        np.maximum(out, c * ax[j] + s * ay[j], out=out)
+        np.maximum(out, c * bx[j] + s * by[j], out=out)
+    return out
+
+
 def _windows(region, p: np.ndarray):
     """The angle windows ``[(t0, t1), ...]`` [rad] of the outward normals at which the boundary
-    point nearest to ``p`` can lie, or None when they cover every direction (or the region is not
-    a bounded polygon pair).
+    point nearest to ``p`` can lie and the largest gap between the polygons' support functions
+    (an upper bound on their Hausdorff distance), or ``(None, gap)`` when the windows cover every
+    direction (None when the region is not a bounded polygon pair).
 
     With ``g(theta) = h(theta) - d(theta) . p`` (``h`` the support function, ``d`` the unit
     normal), the nearest boundary point is the support point at the normals that minimize ``g``,
@@ -227,14 +277,18 @@ def _windows(region, p: np.ndarray):
     delta = 2 * np.pi / n
     th = delta * np.arange(n)
     d = np.column_stack([np.cos(th), np.sin(th)])
-    g_in = (d @ (inner - p).T).max(axis=1)
-    g_out = (d @ (outer - p).T).max(axis=1)
+    dp = d @ p
+    g_in = _support_on_grid(inner, th) - dp
+    g_out = _support_on_grid(outer, th) - dp
     rad = float(np.linalg.norm(outer - p, axis=1).max())
     # (the rounding of both maxima: a few ulps of the coordinates)
     slack = 0.5 * rad * delta + 1e-12 * (rad + float(np.abs(outer).max()))
+    # the support functions differ by at most their grid maximum plus the Lipschitz slack
+    # between grid angles (R' = max |outer|, the same argument about the origin)
+    gap = float((g_out - g_in).max()) + float(np.abs(outer).max()) * delta
     cand = g_in <= g_out.min() + slack
     if cand.all():
-        return None
+        return None, gap
     # runs of candidate cells on the circle, each widened by half a cell on both sides
     first = int(np.flatnonzero(~cand)[0])
     order = np.roll(np.arange(n), -first)  # starts on a non-candidate cell: no run wraps
@@ -252,7 +306,7 @@ def _windows(region, p: np.ndarray):
         t0 = th[a] - 0.5 * delta
         span = (b - a) % n + 1
         out.append((float(t0), float(t0 + span * delta)))
-    return out
+    return out, gap
 
 
 def _drop_box_points(pts, box, eps):

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._piece_trace import THETA_TOL, PieceTrace, _Stop, _trace, _Tracer, piece_type
+from ._piece_trace import THETA_TOL, PieceTrace, _Focus, _Stop, _trace, _Tracer, piece_type
 from .contacts import Contacts
 from .errors import InputError
 from .region import Region
@@ -116,7 +116,8 @@ def typed_pieces(obj, *, tol: float = 1e-7, max_solves: int = 20000) -> tuple:
     return trace_pieces(obj, tol=tol, max_solves=max_solves).pieces
 
 
-def trace_window(region: Region, windows, *, tol: float = 1e-7, max_solves: int = 20000) -> PieceTrace:
+def trace_window(region: Region, windows, *, point=None, tol: float = 1e-7, max_solves: int = 20000,
+                 _inside=None) -> PieceTrace:
     """Typed pieces of the stretches of a bounded region's boundary whose outward normals lie in
     given angle windows: the tracer of :func:`trace_pieces`, started from samples in each window
     only (what :meth:`poise.Region.nearest` needs near one point, at a fraction of the cost).
@@ -128,6 +129,10 @@ def trace_window(region: Region, windows, *, tol: float = 1e-7, max_solves: int 
         are relative to, as the full trace's first samples do).
     windows : sequence of (float, float)
         Angle intervals ``(t0, t1)`` of the outward normal [rad], ``t0 < t1 <= t0 + 2 pi``.
+    point : array_like, shape (2,), optional
+        A CoM position [m]: trace only what can hold the boundary point nearest to it (intervals
+        of normals that provably cannot are not refined, see ``_piece_trace._Focus``); the
+        pieces are then fragments around that point.
     tol, max_solves
         As in :func:`trace_pieces`.
 
@@ -149,6 +154,11 @@ def trace_window(region: Region, windows, *, tol: float = 1e-7, max_solves: int 
     tr = _Tracer(contacts, float(tol), int(max_solves))
     poly = np.asarray(region.outer if len(region.outer) else region.inner, dtype=float)
     size = float(np.ptp(poly, axis=0).max()) / float(tr.model.norm.length)
+    if point is not None:
+        xy = np.asarray(point, dtype=float)
+        if _inside is None:  # (Region.nearest knows it already)
+            _inside = bool(float(region.margin(xy)) > 0)
+        tr.focus = _Focus(tr.model.norm.xy_from_world(xy), tol * size + 1e-12, _inside)
     out = [[], [], [], []]
     try:
         for a, b in wins:
