@@ -163,13 +163,14 @@ def nearest(region, point, trace: str = "local") -> Nearest:
     if trace == "local" and untraced:
         got = _windows(region, p)
         if got is not None:
-
             windows, gap = got
             local = _local_pieces(region, p, windows or [(0.0, 2 * np.pi)], inside)
-            if local:
-                got = _on_pieces(region, p, m, inside, len(local), lambda j: local[j].points,
-                                 lambda j: local[j].motion, lambda j: local[j].type, None, gap)
-                return got if got is not None else _nearest_from_vertices(region, p, m, inside)
+            got = _on_pieces(region, p, m, inside, len(local), lambda j: local[j].points,
+                             lambda j: local[j].motion, lambda j: local[j].type, None, gap) if local else None
+            if got is not None:
+                return got
+            # (no piece found, or the pieces leave the nearest stretch uncovered: the full trace
+            # answers, as before)
     pieces = region.pieces
     if len(pieces):
         got = _on_pieces(region, p, m, inside, len(pieces), pieces.points_of, pieces.motion_of,

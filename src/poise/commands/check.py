@@ -78,7 +78,7 @@ def region_queries(reg, com) -> dict:
         return {"margin": None, "nearest": None, "center": None, "region_status": reg.status}
     lower, upper = reg.margin_bounds(com)
     m = float(reg.margin(com))
-    nearest = reg.nearest(com).to_dict()
+    nearest = reg.nearest(com, trace="full").to_dict()  # (the text names the piece by its index)
     return {
         "margin": {"value": _num(m), "lower": _num(lower), "upper": _num(upper), "method": reg.method,
                    "exact_to": _num(reg.tol) if reg.method == "analytic" else None},
