@@ -16,6 +16,18 @@ noisy: medians and the slowest repeat are printed, and ratios to the baseline):
   BoundaryPiece object with its own arrays per vertex and piece, rebuilt here from the region).
 
 Prints a table and writes ``benchmarks/results/queries.json``.
+
+    python benchmarks/bench_queries.py --nearest-wide --against /path/to/other/src --ks 4,6,8,12 --stances 8
+
+times instead the FIRST ``Region.nearest(point)`` call on numeric regions of wide stances
+(:func:`poise.testing.random_wide_stance`, stance ``i`` of ``k`` from ``default_rng([seed, k, i])``):
+a fresh region per query (not timed), queries half-way and 97 % of the way from the deepest CoM to a
+random vertex of the inner polygon and 30 % beyond it. Two worker processes, this checkout and
+``--against`` (before a change: there the first call traces every typed piece), are asked the same
+query one after the other, which goes first alternating, so both see the same load. Prints medians,
+p90, p99 and max of wall and CPU time per k, the ratio of the medians, and (``--counts``) the support
+solves and Newton solves of the local trace and of the full one; writes
+``benchmarks/results/queries_nearest.json``.
 """
 
 from __future__ import annotations
@@ -154,13 +166,145 @@ def bench_size(scenes, n_random):
     return rows
 
 
+def _wide_queries(seed, k, i):
+    """The stance and the three query points of ``--nearest-wide`` (as tests/test_nearest_local.py)."""
+    from poise.testing import random_wide_stance
+
+    c = random_wide_stance(np.random.default_rng([seed, k, i]), k)
+    r = poise.region(c, method="numeric")
+    if r.status != "bounded":
+        return c, r, []
+    rng = np.random.default_rng([seed, k, i, 1])
+    ctr = r.center().xy
+    v = r.inner[rng.integers(len(r.inner))]
+    return c, r, [ctr + f * (v - ctr) for f in (0.5, 0.97, 1.3)]
+
+
+def _nearest_worker(counts: bool) -> int:
+    """Answer ``seed k i j`` lines on stdin: the first ``nearest`` call's wall and CPU time for
+    query ``j`` on a fresh region, and (``counts``) the trace's solves, as one JSON line."""
+    import inspect
+
+    poise.load_kernels()
+    local = "trace" in inspect.signature(poise.Region.nearest).parameters
+    for line in sys.stdin:
+        seed, k, i, j = (int(x) for x in line.split())
+        c, r, pts = _wide_queries(seed, k, i)
+        if j >= len(pts):
+            print(json.dumps({"skip": r.status}), flush=True)
+            continue
+        r = poise.region(c, method="numeric")  # fresh: nothing traced
+        w, cpu = time.perf_counter(), time.process_time()
+        n = r.nearest(pts[j])
+        out = {"wall": time.perf_counter() - w, "cpu": time.process_time() - cpu, "type": n.type,
+               "local": local, "traced": len(r.known_pieces()) > 0}
+        if counts:
+            from poise.pieces import trace_pieces
+
+            if local:
+                from poise import _queries
+                from poise.pieces import trace_window
+
+                wins, _gap = _queries._windows(r, pts[j])
+                tr = trace_window(r, wins or [(0.0, 2 * np.pi)], point=pts[j])
+                out["window_rad"] = float(sum(b - a for a, b in wins)) if wins else 2 * np.pi
+            else:
+                tr = trace_pieces(r)
+            out["solves"], out["newton"] = tr.n_solves, tr.n_newton
+        print(json.dumps(out), flush=True)
+    return 0
+
+
+def _q(a):
+    a = np.asarray(a, dtype=float)
+    return {"median": float(np.median(a)), "p90": float(np.quantile(a, 0.9)), "p99": float(np.quantile(a, 0.99)),
+            "max": float(a.max()), "n": int(len(a))}
+
+
+def bench_nearest_wide(args) -> int:
+    import subprocess
+
+    def worker(src):
+        env = dict(os.environ, PYTHONPATH=src)
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--nearest-worker"] + (["--counts"] if args.counts else [])
+        return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
+
+    this = str(HERE.parent / "src")
+    procs = {"after": worker(this), "before": worker(args.against)}
+    rows = {}
+    n = 0
+    for k in [int(x) for x in args.ks.split(",")]:
+        got = {"after": [], "before": []}
+        for i in range(args.stances):
+            for j in range(3):
+                order = ("after", "before") if n % 2 == 0 else ("before", "after")
+                n += 1
+                for side in order:
+                    p = procs[side]
+                    p.stdin.write(f"{args.seed} {k} {i} {j}\n")
+                    p.stdin.flush()
+                    got[side].append(json.loads(p.stdout.readline()))
+        row = {}
+        for side, res in got.items():
+            res = [x for x in res if "skip" not in x]
+            row[side] = {"wall_ms": _q([1e3 * x["wall"] for x in res]), "cpu_ms": _q([1e3 * x["cpu"] for x in res]),
+                         "local": bool(res and res[0]["local"]), "full_trace_fallbacks": sum(x["traced"] for x in res)}
+            if args.counts and res:
+                row[side]["solves"] = _q([x["solves"] for x in res])
+                row[side]["newton"] = _q([x["newton"] for x in res])
+                if "window_rad" in res[0]:
+                    row[side]["window_rad"] = _q([x["window_rad"] for x in res])
+        a, b = got["after"], got["before"]
+        pairs = [(x, y) for x, y in zip(a, b) if "skip" not in x and "skip" not in y]
+        row["types_equal"] = sum(x["type"] == y["type"] for x, y in pairs)
+        row["queries"] = len(pairs)
+        row["ratio_median_wall"] = row["after"]["wall_ms"]["median"] / row["before"]["wall_ms"]["median"]
+        rows[k] = row
+        print(f"k={k:<3} queries {len(pairs):>3}  first nearest() wall ms: after median {row['after']['wall_ms']['median']:.2f} "
+              f"p90 {row['after']['wall_ms']['p90']:.2f} p99 {row['after']['wall_ms']['p99']:.2f} max {row['after']['wall_ms']['max']:.2f} | "
+              f"before median {row['before']['wall_ms']['median']:.1f} p90 {row['before']['wall_ms']['p90']:.1f} "
+              f"p99 {row['before']['wall_ms']['p99']:.1f} max {row['before']['wall_ms']['max']:.1f} | ratio {row['ratio_median_wall']:.4f} "
+              f"| cpu after {row['after']['cpu_ms']['median']:.2f} before {row['before']['cpu_ms']['median']:.1f} "
+              f"| types equal {row['types_equal']}/{len(pairs)} | full-trace fallbacks {row['after']['full_trace_fallbacks']}", flush=True)
+        if args.counts:
+            for side in ("after", "before"):
+                r_ = row[side]
+                print(f"      {side}: solves median {r_['solves']['median']:.0f} max {r_['solves']['max']:.0f}, "
+                      f"newton median {r_['newton']['median']:.0f} max {r_['newton']['max']:.0f}"
+                      + (f", window median {r_['window_rad']['median']:.3f} rad max {r_['window_rad']['max']:.3f}"
+                         if "window_rad" in r_ else ""))
+    for p in procs.values():
+        p.stdin.close()
+        p.wait()
+    out = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count()}, "against": args.against,
+           "seed": args.seed, "stances_per_k": args.stances, "rows": rows}
+    path = Path(args.out if args.out != str(HERE / "results" / "queries.json") else HERE / "results" / "queries_nearest.json")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {path}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=9)
     ap.add_argument("--points", type=int, default=1_000_000)
     ap.add_argument("--random", type=int, default=30)
     ap.add_argument("--out", default=str(HERE / "results" / "queries.json"))
+    ap.add_argument("--nearest-wide", action="store_true", help="time the first nearest() on wide numeric regions")
+    ap.add_argument("--against", default=None, help="with --nearest-wide: the other source tree (before)")
+    ap.add_argument("--ks", default="4,6,8,12")
+    ap.add_argument("--stances", type=int, default=8)
+    ap.add_argument("--seed", type=int, default=11)
+    ap.add_argument("--counts", action="store_true", help="with --nearest-wide: also count the traces' solves")
+    ap.add_argument("--nearest-worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.nearest_worker:
+        return _nearest_worker(args.counts)
+    if args.nearest_wide:
+        if not args.against:
+            ap.error("--nearest-wide needs --against SRC (the source tree to compare with)")
+        return bench_nearest_wide(args)
     scenes = {name: poise.region(poise.scene(name), tol=1e-6)
               for name in ("paper-experiment", "motivational", "flat-tripod", "quadruped-rough")}
     out = {
