@@ -288,11 +288,14 @@ class _Focus:
     pieces are left out).
     """
 
-    __slots__ = ("p", "inside", "best", "best_dist", "slack", "n_pruned")
+    __slots__ = ("p", "inside", "floor", "best", "best_dist", "slack", "n_pruned")
 
-    def __init__(self, p, slack, inside):
+    def __init__(self, p, slack, inside, floor=True):
         self.p = np.asarray(p, dtype=float)
         self.inside = bool(inside)
+        #: use the support-function floor (False: the distance test only, which keeps the pieces
+        #: that meet at a nearest corner: their ends there are as near as the corner)
+        self.floor = bool(floor)
         self.best = np.inf
         self.best_dist = np.inf
         self.slack = float(slack)
@@ -310,7 +313,7 @@ class _Focus:
     def prune(self, a, b) -> bool:
         self._see(a)
         self._see(b)
-        lo = _interval_floor(a.theta, b.theta, a.xy - self.p, b.xy - self.p)
+        lo = _interval_floor(a.theta, b.theta, a.xy - self.p, b.xy - self.p) if self.floor else -np.inf
         if lo > self.best + self.slack or _triangle_distance(a, b, self.p) > self.best_dist + self.slack:
             self.n_pruned += 1
             return True

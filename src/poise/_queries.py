@@ -183,20 +183,15 @@ def nearest(region, point, trace: str = "local") -> Nearest:
 def _local_pieces(region, p, windows, inside) -> tuple:
     """The typed pieces (fragments) that can hold the boundary point nearest to ``p``: traced in
     ``windows`` with the query's pruning. A nearest point at a corner of the region (a range of
-    normals at one point: a query outside, beyond it) leaves no piece there; then the windows are
-    widened (by their span and 0.05 rad each side, up to three times) and traced without pruning,
-    which finds the pieces that meet at the corner (either one's type is the answer's)."""
+    normals at one point: a query outside, beyond it) leaves no piece there (the corner's normals
+    can span most of the circle: 2.9 rad seen); then every normal is traced with the distance test
+    only, which keeps the stretches of the pieces that meet at the corner next to it (either
+    one's type is the answer's) and prunes the rest."""
     from .pieces import trace_window
 
     got = trace_window(region, windows, point=p, _inside=inside).pieces
-    for _ in range(3):
-        if got:
-            break
-        spans = [b - a for a, b in windows]
-        windows = [(a - w - 0.05, b + w + 0.05) for (a, b), w in zip(windows, spans)]
-        if sum(b - a for a, b in windows) >= 2 * np.pi:
-            return ()  # (every direction: the full trace answers)
-        got = trace_window(region, windows).pieces
+    if not got:
+        got = trace_window(region, [(0.0, 2 * np.pi)], point=p, _inside=inside, _floor=False).pieces
     return got
 
 
@@ -230,16 +225,19 @@ def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index, ga
                    j if index else None)
 
 
-def _support_on_grid(poly: np.ndarray, th: np.ndarray) -> np.ndarray:
+def _support_on_grid(poly: np.ndarray, th: np.ndarray, argmax: bool = False):
     """``max over the vertices v of d(theta) . v`` for each angle of ``th`` (n,) [rad], of a convex
     counter-clockwise polygon (n_v, 2), in O(n + n_v log n_v): the maximizer at ``theta`` starts
     the first edge whose outward normal's angle is at least ``theta``; the two edges either side
-    of it are checked too (rounding-level reflex vertices)."""
+    of it are checked too (rounding-level reflex vertices). ``argmax``: also the maximizing
+    vertices (n, 2)."""
     nxt = _polygon.roll1(poly, -1)
     e = nxt - poly
     ok = (e != 0).any(axis=1)
     if ok.sum() < 3:
-        return (np.column_stack([np.cos(th), np.sin(th)]) @ poly.T).max(axis=1)
+        vals = np.column_stack([np.cos(th), np.sin(th)]) @ poly.T
+        best = vals.max(axis=1)
+        return (best, poly[np.argmax(vals, axis=1)]) if argmax else best
     a, b = poly[ok], nxt[ok]
     e = e[ok]
     phi = np.mod(np.arctan2(-e[:, 0], e[:, 1]), 2 * np.pi)
@@ -247,13 +245,43 @@ def _support_on_grid(poly: np.ndarray, th: np.ndarray) -> np.ndarray:
     idx = np.searchsorted(phi[order], np.mod(th, 2 * np.pi))
     c, s = np.cos(th), np.sin(th)
     out = np.full(len(th), -np.inf)
+    arg = np.zeros((len(th), 2)) if argmax else None
     m = len(order)
     ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
     for shift in (-2, -1, 0, 1, 2):
         j = order[(idx + shift) % m]
-        np.maximum(out, c * ax[j] + s * ay[j], out=out)
-        np.maximum(out, c * bx[j] + s * by[j], out=out)
-    return out
+        for vx, vy in ((ax, ay), (bx, by)):
+            val = c * vx[j] + s * vy[j]
+            if argmax:
+                up = val > out
+                arg[up, 0], arg[up, 1] = vx[j][up], vy[j][up]
+            np.maximum(out, val, out=out)
+    return (out, arg) if argmax else out
+
+
+def _support_gap(th, h_out, h_in, v_in) -> float:
+    """An upper bound on ``max over theta of h_out - h_in`` (the Hausdorff distance of nested
+    convex sets) from their support functions on a uniform grid ``th`` and the inner maximizers
+    ``v_in``: on a cell ``[t_j, t_j+1]`` the outer set lies in the wedge of its supporting lines at
+    both ends (apex ``o_j``) and the inner one holds ``a = v_in(t_j)`` and ``b = v_in(t_j+1)``, so
+    ``h_out - h_in <= min(d . (o_j - a), d . (o_j - b))``, maximized exactly over the cell (at its
+    ends, where the two are equal, or at either one's maximum)."""
+    c, s = np.cos(th), np.sin(th)
+    c1, s1, h1 = np.roll(c, -1), np.roll(s, -1), np.roll(h_out, -1)
+    det = c * s1 - s * c1  # sin(delta)
+    o = np.column_stack([(h_out * s1 - h1 * s) / det, (c * h1 - c1 * h_out) / det])
+    u, w = o - v_in, o - np.roll(v_in, -1, axis=0)
+    e = u - w
+    cross = np.arctan2(e[:, 1], e[:, 0]) + 0.5 * np.pi
+    t0 = th
+    dt = float(th[1] - th[0])
+    cand = np.column_stack([cross, cross + np.pi, np.arctan2(u[:, 1], u[:, 0]), np.arctan2(w[:, 1], w[:, 0])])
+    off = np.mod(cand - t0[:, None], 2 * np.pi)
+    cand = np.where(off <= dt, t0[:, None] + off, t0[:, None])  # outside the cell: its start instead
+    cand = np.column_stack([t0, t0 + dt, cand])
+    dc, ds = np.cos(cand), np.sin(cand)
+    val = np.minimum(dc * u[:, :1] + ds * u[:, 1:], dc * w[:, :1] + ds * w[:, 1:])
+    return float(val.max())
 
 
 def _windows(region, p: np.ndarray):
@@ -279,14 +307,13 @@ def _windows(region, p: np.ndarray):
     th = delta * np.arange(n)
     d = np.column_stack([np.cos(th), np.sin(th)])
     dp = d @ p
-    g_in = _support_on_grid(inner, th) - dp
-    g_out = _support_on_grid(outer, th) - dp
+    h_in, v_in = _support_on_grid(inner, th, argmax=True)
+    h_out = _support_on_grid(outer, th)
+    g_in, g_out = h_in - dp, h_out - dp
     rad = float(np.linalg.norm(outer - p, axis=1).max())
     # (the rounding of both maxima: a few ulps of the coordinates)
     slack = 0.5 * rad * delta + 1e-12 * (rad + float(np.abs(outer).max()))
-    # the support functions differ by at most their grid maximum plus the Lipschitz slack
-    # between grid angles (R' = max |outer|, the same argument about the origin)
-    gap = float((g_out - g_in).max()) + float(np.abs(outer).max()) * delta
+    gap = _support_gap(th, h_out, h_in, v_in) + 1e-12 * float(np.abs(outer).max())
     cand = g_in <= g_out.min() + slack
     if cand.all():
         return None, gap

@@ -117,7 +117,7 @@ def typed_pieces(obj, *, tol: float = 1e-7, max_solves: int = 20000) -> tuple:
 
 
 def trace_window(region: Region, windows, *, point=None, tol: float = 1e-7, max_solves: int = 20000,
-                 _inside=None) -> PieceTrace:
+                 _inside=None, _floor=True) -> PieceTrace:
     """Typed pieces of the stretches of a bounded region's boundary whose outward normals lie in
     given angle windows: the tracer of :func:`trace_pieces`, started from samples in each window
     only (what :meth:`poise.Region.nearest` needs near one point, at a fraction of the cost).
@@ -158,7 +158,7 @@ def trace_window(region: Region, windows, *, point=None, tol: float = 1e-7, max_
         xy = np.asarray(point, dtype=float)
         if _inside is None:  # (Region.nearest knows it already)
             _inside = bool(float(region.margin(xy)) > 0)
-        tr.focus = _Focus(tr.model.norm.xy_from_world(xy), tol * size + 1e-12, _inside)
+        tr.focus = _Focus(tr.model.norm.xy_from_world(xy), tol * size + 1e-12, _inside, floor=_floor)
     out = [[], [], [], []]
     try:
         for a, b in wins:
