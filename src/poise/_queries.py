@@ -284,6 +284,21 @@ def _support_gap(th, h_out, h_in, v_in) -> float:
     return float(val.max())
 
 
+def _cell_floor(th, u, w) -> np.ndarray:
+    """Per grid cell ``[t_j, t_j + delta]``: ``min over theta of max(d . u_j, d . w_j)`` exactly (at
+    the ends, where the two are equal, or at either one's minimum), shape (n,)."""
+    dt = float(th[1] - th[0])
+    e = u - w
+    cross = np.arctan2(e[:, 1], e[:, 0]) + 0.5 * np.pi
+    cand = np.column_stack([cross, cross + np.pi, np.arctan2(u[:, 1], u[:, 0]) + np.pi,
+                            np.arctan2(w[:, 1], w[:, 0]) + np.pi])
+    off = np.mod(cand - th[:, None], 2 * np.pi)
+    cand = np.where(off <= dt, th[:, None] + off, th[:, None])  # outside the cell: its start instead
+    cand = np.column_stack([th, th + dt, cand])
+    dc, ds = np.cos(cand), np.sin(cand)
+    return np.maximum(dc * u[:, :1] + ds * u[:, 1:], dc * w[:, :1] + ds * w[:, 1:]).min(axis=1)
+
+
 def _windows(region, p: np.ndarray):
     """The angle windows ``[(t0, t1), ...]`` [rad] of the outward normals at which the boundary
     point nearest to ``p`` can lie and the largest gap between the polygons' support functions
@@ -294,10 +309,12 @@ def _windows(region, p: np.ndarray):
     normal), the nearest boundary point is the support point at the normals that minimize ``g``,
     inside (``min g`` is the distance) and outside (``-min g`` is it) alike. The inner and outer
     polygons bound ``h`` (``inner`` lies in the region, the region in ``outer``), so every
-    minimizer has ``g_inner(theta) <= min g_outer``. Both are Lipschitz in ``theta`` with
-    constant ``R = max |outer - p|``: on a grid of step ``delta`` a minimizer is within
-    ``delta / 2`` of a grid angle where ``g_inner <= min g_outer + R delta / 2``; the windows are
-    those angles' cells.
+    minimizer has ``g_inner(theta) <= min g_outer``. On a grid of normals, ``min g`` is at most
+    the least ``g_outer`` at a grid angle, and on each cell between two grid angles ``g`` is at
+    least the larger of ``d . (a - p)`` and ``d . (b - p)`` (``a``, ``b`` the inner polygon's
+    support vertices at the cell's ends, points of the region), minimized exactly over the cell
+    (:func:`_cell_floor`); the windows are the runs of cells where that floor does not exceed the
+    bound.
     """
     inner, outer = np.asarray(region.inner, dtype=float), np.asarray(region.outer, dtype=float)
     if region.status != "bounded" or len(inner) < 3 or len(outer) < 3:
@@ -309,12 +326,13 @@ def _windows(region, p: np.ndarray):
     dp = d @ p
     h_in, v_in = _support_on_grid(inner, th, argmax=True)
     h_out = _support_on_grid(outer, th)
-    g_in, g_out = h_in - dp, h_out - dp
-    rad = float(np.linalg.norm(outer - p, axis=1).max())
-    # (the rounding of both maxima: a few ulps of the coordinates)
-    slack = 0.5 * rad * delta + 1e-12 * (rad + float(np.abs(outer).max()))
-    gap = _support_gap(th, h_out, h_in, v_in) + 1e-12 * float(np.abs(outer).max())
-    cand = g_in <= g_out.min() + slack
+    # (the rounding of the maxima and products: a few ulps of the coordinates)
+    slack = 1e-12 * (float(np.linalg.norm(outer - p, axis=1).max()) + float(np.abs(outer).max()))
+    gap = _support_gap(th, h_out, h_in, v_in) + slack
+    # cell j = [t_j, t_j+1]: the inner polygon holds v_in(t_j) and v_in(t_j+1), so g is at least
+    # the larger of their two sinusoids there; min g is at most g_outer at any grid angle
+    u, w = v_in - p, np.roll(v_in, -1, axis=0) - p
+    cand = _cell_floor(th, u, w) <= (h_out - dp).min() + slack
     if cand.all():
         return None, gap
     # runs of candidate cells on the circle, each widened by half a cell on both sides
@@ -331,7 +349,7 @@ def _windows(region, p: np.ndarray):
         runs.append(cur)
     out = []
     for a, b in runs:
-        t0 = th[a] - 0.5 * delta
+        t0 = th[a]
         span = (b - a) % n + 1
         out.append((float(t0), float(t0 + span * delta)))
     return out, gap
