@@ -27,11 +27,13 @@ def _queries_of(r, rng):
 @pytest.fixture(scope="module")
 def wide_cases():
     """Bounded numeric regions of wide stances (tilted normals up to 45 degrees, feet up to 3 m
-    from the origin, mu 0.08 to 0.9), with the local answers taken before any full trace."""
+    from the origin, mu 0.08 to 0.9), at tol 1e-6 and two at a planner's coarse 1e-2 (wider
+    polygons: wider windows), with the local answers taken before any full trace."""
     cases = []
-    for k, i in [(4, 0), (4, 1), (6, 0), (6, 1), (8, 0), (12, 0)]:
+    for k, i, tol in [(4, 0, 1e-6), (4, 1, 1e-6), (6, 0, 1e-6), (6, 1, 1e-6), (8, 0, 1e-6), (12, 0, 1e-6),
+                      (6, 2, 1e-2), (12, 1, 1e-2)]:
         c = random_wide_stance(np.random.default_rng([31, k, i]), k)
-        r = poise.region(c, method="numeric")
+        r = poise.region(c, method="numeric", tol=tol)
         assert r.status == "bounded"
         pts = _queries_of(r, np.random.default_rng([31, k, i, 1]))
         local = [r.nearest(p) for p in pts]
@@ -75,7 +77,7 @@ def test_local_nearest_agrees_with_the_full_trace(wide_cases):
                 assert a.onset == b.onset
                 # the chords' normals: the full trace's angle steps at most
                 assert float(a.normal @ b.normal) >= np.cos(0.02)
-    assert n_points == 72
+    assert n_points == 96
     assert n_typed_apart <= 0.1 * n_points
 
 

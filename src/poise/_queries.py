@@ -207,9 +207,9 @@ def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index, ga
             pts = _drop_box_points(pts, region.box, _eps(region))
             if len(pts) == 0:
                 continue
-        q, seg, _t, d = _polygon.nearest_on_polyline(pts, p)
+        q, seg, t, d = _polygon.nearest_on_polyline(pts, p)
         if best is None or d < best[3]:
-            best = (q, j, seg, d, pts)
+            best = (q, j, seg, d, pts, t)
     # the pieces lie within the polygons' Hausdorff distance of the inner boundary; a nearest
     # piece point farther than that beyond |margin| means the pieces leave the nearest stretch
     # of the boundary uncovered (a traced boundary can have a gap): then the polygon answers
@@ -218,11 +218,17 @@ def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index, ga
     slack = (gap if np.isfinite(gap) else 0.0) + 1e-9 * float(region.contacts.scale)
     if best is None or (np.isfinite(m) and best[3] > abs(m) + slack):
         return None
-    q, j, seg, _d, pts = best
+    q, j, seg, _d, pts, t = best
     a, b = (pts[seg], pts[seg + 1]) if len(pts) > 1 else (pts[0], pts[0])
     motion = motion_of(j)
-    return Nearest(q, m, _outward(region, a, b, q, p, inside), onset_of(motion), motion, type_of(j),
-                   j if index else None)
+    normal = _outward(region, a, b, q, p, inside)
+    at_end = len(pts) < 2 or (seg == 0 and t <= 0.0) or (seg == len(pts) - 2 and t >= 1.0)
+    dist = float(np.hypot(*(p - q)))
+    if at_end and not inside and dist > 0:
+        # at a piece's end (a corner or a junction): the direction to the query, which is in the
+        # boundary's normal cone there (the region is convex), as on the inner polygon's corners
+        normal = (p - q) / dist
+    return Nearest(q, m, normal, onset_of(motion), motion, type_of(j), j if index else None)
 
 
 def _support_on_grid(poly: np.ndarray, th: np.ndarray, argmax: bool = False):
