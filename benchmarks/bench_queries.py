@@ -28,6 +28,11 @@ query one after the other, which goes first alternating, so both see the same lo
 p90, p99 and max of wall and CPU time per k, the ratio of the medians, and (``--counts``) the support
 solves and Newton solves of the local trace and of the full one; writes
 ``benchmarks/results/queries_nearest.json``.
+
+    python benchmarks/bench_queries.py --nearest-agreement --ks 4,6,8,12 --stances 10
+
+compares the local answers with the full trace's (the oracle of tests/test_nearest_local.py) on
+nine queries per stance and prints the counts and the differences (relative to the region's size).
 """
 
 from __future__ import annotations
@@ -285,6 +290,48 @@ def bench_nearest_wide(args) -> int:
     return 0
 
 
+def bench_nearest_agreement(args) -> int:
+    """``--nearest-agreement``: the local answers against the full trace's on the same queries
+    (each region answers locally first, then traces every piece): distances, points, normals,
+    types and motions; a type may differ only where a junction lies between the two answers."""
+    poise.load_kernels()
+    rows = {"queries": 0, "types_equal": 0, "at_junction": 0, "other_type_differences": 0}
+    dd, dq, dn, cpu = [], [], [], []
+    for k in [int(x) for x in args.ks.split(",")]:
+        for i in range(args.stances):
+            c, r, pts = _wide_queries(args.seed, k, i)
+            if not pts:
+                continue
+            size = float(np.ptp(r.outer, axis=0).max())
+            rng = np.random.default_rng([args.seed, k, i, 2])
+            ctr = r.center().xy
+            verts = r.inner[rng.choice(len(r.inner), 3, replace=False)]
+            pts = pts + [ctr + f * (v - ctr) for v in verts for f in (0.5, 0.97, 1.3)]
+            local = []
+            for p in pts:
+                t = time.process_time()
+                local.append(r.nearest(p))
+                cpu.append(time.process_time() - t)
+            for p, a in zip(pts, local):
+                b = r.nearest(p, trace="full")
+                rows["queries"] += 1
+                dd.append(abs(np.linalg.norm(p - a.point) - np.linalg.norm(p - b.point)) / size)
+                dq.append(float(np.linalg.norm(a.point - b.point)) / size)
+                if a.type == b.type and a.motion == b.motion:
+                    rows["types_equal"] += 1
+                    dn.append(float(np.arccos(np.clip(a.normal @ b.normal, -1, 1))))
+                else:
+                    ends = r.pieces[b.piece].points[[0, -1]]
+                    near = np.linalg.norm(ends - b.point, axis=1).min() <= np.linalg.norm(a.point - b.point) + 1e-9 * size
+                    rows["at_junction" if near else "other_type_differences"] += 1
+    rows["distance_difference_rel"] = _q(dd)
+    rows["point_difference_rel"] = _q(dq)
+    rows["normal_angle_rad_same_type"] = _q(dn)
+    rows["local_cpu_ms"] = _q(1e3 * np.array(cpu))
+    print(json.dumps(rows, indent=1))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=9)
@@ -298,9 +345,13 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--counts", action="store_true", help="with --nearest-wide: also count the traces' solves")
     ap.add_argument("--nearest-worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--nearest-agreement", action="store_true",
+                    help="the local nearest() against the full trace's on wide stances (--ks, --stances, --seed)")
     args = ap.parse_args(argv)
     if args.nearest_worker:
         return _nearest_worker(args.counts)
+    if args.nearest_agreement:
+        return bench_nearest_agreement(args)
     if args.nearest_wide:
         if not args.against:
             ap.error("--nearest-wide needs --against SRC (the source tree to compare with)")
