@@ -101,7 +101,11 @@ def test_windows_hold_the_full_answers_normal(wide_cases):
     for _c, r, pts, _local, full, _ in wide_cases:
         for p, b in zip(pts, full):
             wins, gap = _queries._windows(r, p)
-            assert 0 <= gap and r.hausdorff <= gap + 1e-12 * _size(r)
+            # the gap over the windows bounds how far the true distance is from |margin|
+            # (the full answer's is within the sag, 1e-7 of the size, of the true one)
+            da = float(np.linalg.norm(p - b.point))
+            assert gap >= 0
+            assert abs(da - abs(b.margin)) <= gap + 1e-7 * _size(r)
             u = b.normal if b.margin > 0 else p - b.point
             t = np.arctan2(u[1], u[0])
             inside = [np.mod(t - t0 + 0.02, 2 * np.pi) <= (t1 - t0) + 0.04 for t0, t1 in wins]

@@ -265,22 +265,25 @@ def _support_on_grid(poly: np.ndarray, th: np.ndarray, argmax: bool = False):
     return (out, arg) if argmax else out
 
 
-def _support_gap(th, h_out, h_in, v_in) -> float:
-    """An upper bound on ``max over theta of h_out - h_in`` (the Hausdorff distance of nested
-    convex sets) from their support functions on a uniform grid ``th`` and the inner maximizers
-    ``v_in``: on a cell ``[t_j, t_j+1]`` the outer set lies in the wedge of its supporting lines at
-    both ends (apex ``o_j``) and the inner one holds ``a = v_in(t_j)`` and ``b = v_in(t_j+1)``, so
-    ``h_out - h_in <= min(d . (o_j - a), d . (o_j - b))``, maximized exactly over the cell (at its
-    ends, where the two are equal, or at either one's maximum)."""
-    c, s = np.cos(th), np.sin(th)
-    c1, s1, h1 = np.roll(c, -1), np.roll(s, -1), np.roll(h_out, -1)
+def _support_gap(th, h_out, h_in, v_in, cells) -> float:
+    """An upper bound on ``max over theta of h_out - h_in`` over the grid cells ``cells`` (indices)
+    from the support functions of nested convex sets on a uniform grid ``th`` and the inner
+    maximizers ``v_in``: on a cell ``[t_j, t_j+1]`` the outer set lies in the wedge of its
+    supporting lines at both ends (apex ``o_j``) and the inner one holds ``a = v_in(t_j)`` and
+    ``b = v_in(t_j+1)``, so ``h_out - h_in <= min(d . (o_j - a), d . (o_j - b))``, maximized
+    exactly over the cell (at its ends, where the two are equal, or at either one's maximum).
+    Over every cell it bounds the sets' Hausdorff distance."""
+    n = len(th)
+    dt = float(th[1] - th[0])
+    j, j1 = cells, (cells + 1) % n
+    t0 = th[j]
+    c, s, c1, s1 = np.cos(t0), np.sin(t0), np.cos(t0 + dt), np.sin(t0 + dt)
+    h0, h1 = h_out[j], h_out[j1]
     det = c * s1 - s * c1  # sin(delta)
-    o = np.column_stack([(h_out * s1 - h1 * s) / det, (c * h1 - c1 * h_out) / det])
-    u, w = o - v_in, o - np.roll(v_in, -1, axis=0)
+    o = np.column_stack([(h0 * s1 - h1 * s) / det, (c * h1 - c1 * h0) / det])
+    u, w = o - v_in[j], o - v_in[j1]
     e = u - w
     cross = np.arctan2(e[:, 1], e[:, 0]) + 0.5 * np.pi
-    t0 = th
-    dt = float(th[1] - th[0])
     cand = np.column_stack([cross, cross + np.pi, np.arctan2(u[:, 1], u[:, 0]), np.arctan2(w[:, 1], w[:, 0])])
     off = np.mod(cand - t0[:, None], 2 * np.pi)
     cand = np.where(off <= dt, t0[:, None] + off, t0[:, None])  # outside the cell: its start instead
@@ -308,8 +311,8 @@ def _cell_floor(th, u, w) -> np.ndarray:
 def _windows(region, p: np.ndarray):
     """The angle windows ``[(t0, t1), ...]`` [rad] of the outward normals at which the boundary
     point nearest to ``p`` can lie and the largest gap between the polygons' support functions
-    (an upper bound on their Hausdorff distance), or ``(None, gap)`` when the windows cover every
-    direction (None when the region is not a bounded polygon pair).
+    over them (it bounds how far the true distance is from ``|margin|``), or ``(None, gap)`` when
+    the windows cover every direction (None when the region is not a bounded polygon pair).
 
     With ``g(theta) = h(theta) - d(theta) . p`` (``h`` the support function, ``d`` the unit
     normal), the nearest boundary point is the support point at the normals that minimize ``g``,
@@ -334,11 +337,13 @@ def _windows(region, p: np.ndarray):
     h_out = _support_on_grid(outer, th)
     # (the rounding of the maxima and products: a few ulps of the coordinates)
     slack = 1e-12 * (float(np.linalg.norm(outer - p, axis=1).max()) + float(np.abs(outer).max()))
-    gap = _support_gap(th, h_out, h_in, v_in) + slack
     # cell j = [t_j, t_j+1]: the inner polygon holds v_in(t_j) and v_in(t_j+1), so g is at least
     # the larger of their two sinusoids there; min g is at most g_outer at any grid angle
     u, w = v_in - p, np.roll(v_in, -1, axis=0) - p
     cand = _cell_floor(th, u, w) <= (h_out - dp).min() + slack
+    # |margin| and the true distance differ by at most the gap at the inner polygon's own nearest
+    # normal, a candidate (its g_inner is at most min g): the gap over the candidate cells
+    gap = _support_gap(th, h_out, h_in, v_in, np.flatnonzero(cand)) + slack
     if cand.all():
         return None, gap
     # runs of candidate cells on the circle, each widened by half a cell on both sides
