@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import poise
-from poise import _queries
+from poise import _polygon, _queries
 from poise.testing import random_wide_stance
 
 
@@ -75,8 +75,18 @@ def test_local_nearest_agrees_with_the_full_trace(wide_cases):
                 n_typed_apart += 1
             else:
                 assert a.onset == b.onset
-                # the chords' normals: the full trace's angle steps at most
-                assert float(a.normal @ b.normal) >= np.cos(0.02)
+                # the normals: outside, both the direction to the query from points that agree to
+                # 1e-4 of the size; inside, two chords' normals, each within its angle step of the
+                # true one (the local chord's step is the full trace's, by the same sag rule)
+                pc = r.pieces[b.piece]
+                _q, seg, _t, _d = _polygon.nearest_on_polyline(pc.points, b.point)
+                th = np.unwrap(np.arctan2(pc.normals[:, 1], pc.normals[:, 0]))
+                step = float(np.abs(np.diff(th[max(seg - 1, 0) : seg + 3])).max(initial=0.0))
+                angle = float(np.arccos(np.clip(a.normal @ b.normal, -1.0, 1.0)))
+                if a.margin < 0:
+                    assert angle <= 2e-4 * size / np.linalg.norm(p - b.point) + 1e-9
+                else:
+                    assert angle <= 2 * step + 1e-6
     assert n_points == 96
     assert n_typed_apart <= 0.1 * n_points
 

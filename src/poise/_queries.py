@@ -207,9 +207,9 @@ def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index, ga
             pts = _drop_box_points(pts, region.box, _eps(region))
             if len(pts) == 0:
                 continue
-        q, seg, t, d = _polygon.nearest_on_polyline(pts, p)
+        q, seg, _t, d = _polygon.nearest_on_polyline(pts, p)
         if best is None or d < best[3]:
-            best = (q, j, seg, d, pts, t)
+            best = (q, j, seg, d, pts)
     # the pieces lie within the polygons' Hausdorff distance of the inner boundary; a nearest
     # piece point farther than that beyond |margin| means the pieces leave the nearest stretch
     # of the boundary uncovered (a traced boundary can have a gap): then the polygon answers
@@ -218,15 +218,16 @@ def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index, ga
     slack = (gap if np.isfinite(gap) else 0.0) + 1e-9 * float(region.contacts.scale)
     if best is None or (np.isfinite(m) and best[3] > abs(m) + slack):
         return None
-    q, j, seg, _d, pts, t = best
+    q, j, seg, _d, pts = best
     a, b = (pts[seg], pts[seg + 1]) if len(pts) > 1 else (pts[0], pts[0])
     motion = motion_of(j)
     normal = _outward(region, a, b, q, p, inside)
-    at_end = len(pts) < 2 or (seg == 0 and t <= 0.0) or (seg == len(pts) - 2 and t >= 1.0)
     dist = float(np.hypot(*(p - q)))
-    if at_end and not inside and dist > 0:
-        # at a piece's end (a corner or a junction): the direction to the query, which is in the
-        # boundary's normal cone there (the region is convex), as on the inner polygon's corners
+    if not inside and dist > _eps(region):
+        # outside, the direction to the query is in the boundary's normal cone at the nearest
+        # point (the region is convex): the chord's normal where the point is inside a chord, and
+        # at a sample point (a piece's end, a corner, a junction, or a vertex of the polyline)
+        # the one between the two chords' normals that is exact, as on the inner polygon's corners
         normal = (p - q) / dist
     return Nearest(q, m, normal, onset_of(motion), motion, type_of(j), j if index else None)
 
