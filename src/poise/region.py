@@ -69,17 +69,21 @@ class Nearest:
     margin : float
         Signed distance from the query to it [m], positive inside (``Region.margin`` of the query).
     normal : ndarray, shape (2,)
-        Outward unit normal of the boundary there (the edge's); the direction of failure.
+        Outward unit normal of the boundary there (the edge's; for a query outside a region with
+        typed pieces, the direction from the point to the query, in the normal cone there); the
+        direction of failure.
     onset : str
         ``"lift"`` (tip-over: a contact lifts, the others roll), ``"roll"`` (some contacts roll
         while others slide) or ``"slide"`` (every loaded contact slides).
     motion : dict
         ``{"lift": [...], "roll": [...], "slide": [...]}``: each contact's motion at the onset.
     type : str or None
-        The type of the boundary piece (``"two-contact"``, ``"SSI"``, ``"SSS"``), None for a
-        numeric region without typed pieces (its motion then comes from the support points).
+        The type of the boundary piece (``"two-contact"``, ``"SSI"``, ``"SSS"``, ``"R<r>S<s>"``),
+        None for a numeric region without typed pieces (its motion then comes from the support
+        points).
     piece : int or None
-        Index into :attr:`Region.pieces`, or None.
+        Index into :attr:`Region.pieces`, or None (no pieces, or a numeric region answered by the
+        local trace: ``Region.nearest(point, trace="full")`` gives the index).
     """
 
     point: np.ndarray
