@@ -460,14 +460,14 @@ def _trace(tr: _Tracer, window=None, size=None) -> PieceTrace:
     """The typed pieces of the whole boundary, or (``window = (t0, t1)``, ``t0 < t1 <= t0 + 2 pi``)
     of the stretch whose outward normals' angles lie in ``[t0, t1]`` [rad]: the same sampling,
     bisection and closing of linear pieces, started from samples spread over the window only (at
-    the full trace's density, at least three) and not wrapped around; its first and last pieces
+    the full trace's density, at least its two ends) and not wrapped around; its first and last pieces
     end at the window's ends. ``size`` (normalized) sets the sag and length tolerances (the
     full trace reads it off its first samples; a window's samples do not span the region)."""
     if window is None:
         th0 = 0.1234 + 2 * np.pi * np.arange(_INITIAL) / _INITIAL
     else:
         t0, t1 = float(window[0]), float(window[1])
-        n0 = max(3, int(np.ceil(_INITIAL * (t1 - t0) / (2 * np.pi))) + 1)
+        n0 = max(2, int(np.ceil(_INITIAL * (t1 - t0) / (2 * np.pi))) + 1)
         th0 = np.linspace(t0, t1, n0)
     samples = tr.clarabel_many(th0)
     if size is None:

@@ -523,7 +523,9 @@ def _signed_distance_fast(P, a, b, Q, chunk):
         out = np.empty(len(Q))
         P_, a_, b_, Q_ = (np.ascontiguousarray(x) for x in (P, a, b, Q))
         pruned = pruned_kernel()
-        if pruned is not None and len(P) >= 4 * BLOCK:
+        # (building the blocks costs about what the plain kernel does on a thousand points: a
+        # single query, as Region.nearest asks, is 300 times faster without them; the same values)
+        if pruned is not None and len(P) >= 4 * BLOCK and len(Q) >= 1024:
             pruned(P_, a_, b_, *blocks(P_, a_, b_), Q_, out)
         else:
             fn(P_, a_, b_, Q_, out)

@@ -232,12 +232,23 @@ def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index, ga
     return Nearest(q, m, normal, onset_of(motion), motion, type_of(j), j if index else None)
 
 
-def _support_on_grid(poly: np.ndarray, th: np.ndarray, argmax: bool = False):
+_GRID: list = []
+
+
+def _grid():
+    """The window grid's angles and their cosines and sines (computed once)."""
+    if not _GRID:
+        th = 2 * np.pi / _WINDOW_GRID * np.arange(_WINDOW_GRID)
+        _GRID.extend((th, np.cos(th), np.sin(th)))
+    return _GRID[0], _GRID[1], _GRID[2]
+
+
+def _support_on_grid(poly: np.ndarray, th: np.ndarray, argmax: bool = False, cs=None):
     """``max over the vertices v of d(theta) . v`` for each angle of ``th`` (n,) [rad], of a convex
     counter-clockwise polygon (n_v, 2), in O(n + n_v log n_v): the maximizer at ``theta`` starts
     the first edge whose outward normal's angle is at least ``theta``; the two edges either side
     of it are checked too (rounding-level reflex vertices). ``argmax``: also the maximizing
-    vertices (n, 2)."""
+    vertices (n, 2); ``cs``: ``(cos(th), sin(th))`` if at hand."""
     nxt = _polygon.roll1(poly, -1)
     e = nxt - poly
     ok = (e != 0).any(axis=1)
@@ -250,7 +261,7 @@ def _support_on_grid(poly: np.ndarray, th: np.ndarray, argmax: bool = False):
     phi = np.mod(np.arctan2(-e[:, 0], e[:, 1]), 2 * np.pi)
     order = np.argsort(phi, kind="stable")
     idx = np.searchsorted(phi[order], np.mod(th, 2 * np.pi))
-    c, s = np.cos(th), np.sin(th)
+    c, s = (np.cos(th), np.sin(th)) if cs is None else cs
     out = np.full(len(th), -np.inf)
     arg = np.zeros((len(th), 2)) if argmax else None
     m = len(order)
@@ -331,11 +342,10 @@ def _windows(region, p: np.ndarray):
         return None
     n = _WINDOW_GRID
     delta = 2 * np.pi / n
-    th = delta * np.arange(n)
-    d = np.column_stack([np.cos(th), np.sin(th)])
-    dp = d @ p
-    h_in, v_in = _support_on_grid(inner, th, argmax=True)
-    h_out = _support_on_grid(outer, th)
+    th, cos, sin = _grid()
+    dp = cos * p[0] + sin * p[1]
+    h_in, v_in = _support_on_grid(inner, th, argmax=True, cs=(cos, sin))
+    h_out = _support_on_grid(outer, th, cs=(cos, sin))
     # (the rounding of the maxima and products: a few ulps of the coordinates)
     slack = 1e-12 * (float(np.linalg.norm(outer - p, axis=1).max()) + float(np.abs(outer).max()))
     # cell j = [t_j, t_j+1]: the inner polygon holds v_in(t_j) and v_in(t_j+1), so g is at least
@@ -347,23 +357,12 @@ def _windows(region, p: np.ndarray):
     gap = _support_gap(th, h_out, h_in, v_in, np.flatnonzero(cand)) + slack
     if cand.all():
         return None, gap
-    # runs of candidate cells on the circle, each widened by half a cell on both sides
+    # runs of candidate cells on the circle (rolled to start on a non-candidate: none wraps)
     first = int(np.flatnonzero(~cand)[0])
-    order = np.roll(np.arange(n), -first)  # starts on a non-candidate cell: no run wraps
-    runs, cur = [], None
-    for j in order:
-        if cand[j]:
-            cur = [j, j] if cur is None else [cur[0], j]
-        elif cur is not None:
-            runs.append(cur)
-            cur = None
-    if cur is not None:
-        runs.append(cur)
-    out = []
-    for a, b in runs:
-        t0 = th[a]
-        span = (b - a) % n + 1
-        out.append((float(t0), float(t0 + span * delta)))
+    c2 = np.roll(cand, -first)
+    starts = np.flatnonzero(c2 & ~np.roll(c2, 1))
+    ends = np.flatnonzero(c2 & ~np.roll(c2, -1))
+    out = [(float(th[(a + first) % n]), float(th[(a + first) % n] + (b - a + 1) * delta)) for a, b in zip(starts, ends)]
     return out, gap
 
 
