@@ -171,12 +171,12 @@ def bench_size(scenes, n_random):
     return rows
 
 
-def _wide_queries(seed, k, i):
+def _wide_queries(seed, k, i, tol=1e-6):
     """The stance and the three query points of ``--nearest-wide`` (as tests/test_nearest_local.py)."""
     from poise.testing import random_wide_stance
 
     c = random_wide_stance(np.random.default_rng([seed, k, i]), k)
-    r = poise.region(c, method="numeric")
+    r = poise.region(c, method="numeric", tol=tol)
     if r.status != "bounded":
         return c, r, []
     rng = np.random.default_rng([seed, k, i, 1])
@@ -185,7 +185,7 @@ def _wide_queries(seed, k, i):
     return c, r, [ctr + f * (v - ctr) for f in (0.5, 0.97, 1.3)]
 
 
-def _nearest_worker(counts: bool) -> int:
+def _nearest_worker(counts: bool, tol: float) -> int:
     """Answer ``seed k i j`` lines on stdin: the first ``nearest`` call's wall and CPU time for
     query ``j`` on a fresh region, and (``counts``) the trace's solves, as one JSON line."""
     import inspect
@@ -194,11 +194,11 @@ def _nearest_worker(counts: bool) -> int:
     local = "trace" in inspect.signature(poise.Region.nearest).parameters
     for line in sys.stdin:
         seed, k, i, j = (int(x) for x in line.split())
-        c, r, pts = _wide_queries(seed, k, i)
+        c, r, pts = _wide_queries(seed, k, i, tol)
         if j >= len(pts):
             print(json.dumps({"skip": r.status}), flush=True)
             continue
-        r = poise.region(c, method="numeric")  # fresh: nothing traced
+        r = poise.region(c, method="numeric", tol=tol)  # fresh: nothing traced
         w, cpu = time.perf_counter(), time.process_time()
         n = r.nearest(pts[j])
         out = {"wall": time.perf_counter() - w, "cpu": time.process_time() - cpu, "type": n.type,
@@ -231,7 +231,8 @@ def bench_nearest_wide(args) -> int:
 
     def worker(src):
         env = dict(os.environ, PYTHONPATH=src)
-        cmd = [sys.executable, str(Path(__file__).resolve()), "--nearest-worker"] + (["--counts"] if args.counts else [])
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--nearest-worker", "--tol", repr(args.tol)]
+        cmd += ["--counts"] if args.counts else []
         return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
 
     this = str(HERE.parent / "src")
@@ -282,8 +283,9 @@ def bench_nearest_wide(args) -> int:
         p.stdin.close()
         p.wait()
     out = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count()}, "against": args.against,
-           "seed": args.seed, "stances_per_k": args.stances, "rows": rows}
-    path = Path(args.out if args.out != str(HERE / "results" / "queries.json") else HERE / "results" / "queries_nearest.json")
+           "seed": args.seed, "stances_per_k": args.stances, "region_tol": args.tol, "rows": rows}
+    default = HERE / "results" / ("queries_nearest.json" if args.tol == 1e-6 else f"queries_nearest_tol{args.tol:g}.json")
+    path = Path(args.out if args.out != str(HERE / "results" / "queries.json") else default)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {path}")
@@ -344,12 +346,13 @@ def main(argv=None) -> int:
     ap.add_argument("--stances", type=int, default=8)
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--counts", action="store_true", help="with --nearest-wide: also count the traces' solves")
+    ap.add_argument("--tol", type=float, default=1e-6, help="with --nearest-wide: the regions' tol")
     ap.add_argument("--nearest-worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--nearest-agreement", action="store_true",
                     help="the local nearest() against the full trace's on wide stances (--ks, --stances, --seed)")
     args = ap.parse_args(argv)
     if args.nearest_worker:
-        return _nearest_worker(args.counts)
+        return _nearest_worker(args.counts, args.tol)
     if args.nearest_agreement:
         return bench_nearest_agreement(args)
     if args.nearest_wide:
