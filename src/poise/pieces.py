@@ -32,7 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._piece_trace import THETA_TOL, PieceTrace, _Focus, _Stop, _trace, _Tracer, piece_type
+from ._piece_focus import _Focus
+from ._piece_trace import THETA_TOL, PieceTrace, _Stop, _trace, _Tracer, piece_type
 from .contacts import Contacts
 from .errors import InputError
 from .region import Region
@@ -131,7 +132,7 @@ def trace_window(region: Region, windows, *, point=None, tol: float = 1e-7, max_
         Angle intervals ``(t0, t1)`` of the outward normal [rad], ``t0 < t1 <= t0 + 2 pi``.
     point : array_like, shape (2,), optional
         A CoM position [m]: trace only what can hold the boundary point nearest to it (intervals
-        of normals that provably cannot are not refined, see ``_piece_trace._Focus``); the
+        of normals that provably cannot are not refined, see ``_piece_focus._Focus``); the
         pieces are then fragments around that point.
     tol, max_solves
         As in :func:`trace_pieces`.
