@@ -135,43 +135,235 @@ def _outward(region, a: np.ndarray, b: np.ndarray, q: np.ndarray, p: np.ndarray,
     return d / dn if dn > 0 else np.array([np.nan, np.nan])
 
 
-def nearest(region, point) -> Nearest:
+#: How :meth:`poise.Region.nearest` finds the typed piece (docs/conventions.md, "Nearest on
+#: numeric regions: the local trace").
+TRACES = ("local", "full", "none")
+#: Grid of outward-normal angles on which the local trace's window is found.
+_WINDOW_GRID = 2048
+
+
+def nearest(region, point, trace: str = "local") -> Nearest:
     try:
         p = np.asarray(point, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"point must be two numbers (x, y) [m], got {point!r}") from None
     if p.shape != (2,) or not np.isfinite(p).all():
         raise InputError(f"point must be two finite numbers (x, y) [m], got {point!r}")
+    if not isinstance(trace, str) or trace not in TRACES:
+        raise InputError(f"trace must be one of {TRACES} ('local': trace only the boundary stretch the "
+                         f"answer can lie on; 'full': all typed pieces, cached; 'none': the support points' "
+                         f"labels), got {trace!r}")
     if region.status == "empty" or len(region.inner) == 0:
         raise InputError("the region is empty: it has no boundary, so no nearest point (Region.margin is -inf)")
     m = float(margin(region, p))
     inside = m > 0
+    if trace == "none":
+        return _nearest_from_vertices(region, p, m, inside)
+    untraced = region.__dict__.get("_pieces", ()) is None  # a numeric region whose pieces are not traced yet
+    if trace == "local" and untraced:
+        got = _windows(region, p)
+        if got is not None:
+            windows, gap = got
+            local = _local_pieces(region, p, windows or [(0.0, 2 * np.pi)], inside)
+            got = _on_pieces(region, p, m, inside, len(local), lambda j: local[j].points,
+                             lambda j: local[j].motion, lambda j: local[j].type, None, gap) if local else None
+            if got is not None:
+                return got
+            # (no piece found, or the pieces leave the nearest stretch uncovered: the full trace
+            # answers, as before)
     pieces = region.pieces
     if len(pieces):
-        best = None
-        keep_box = region.status == "unbounded" and region.box is not None
-        for j in range(len(pieces)):
-            pts = pieces.points_of(j)
-            if keep_box:
-                pts = _drop_box_points(pts, region.box, _eps(region))
-                if len(pts) == 0:
-                    continue
-            q, seg, _t, d = _polygon.nearest_on_polyline(pts, p)
-            if best is None or d < best[3]:
-                best = (q, j, seg, d, pts)
-        # the pieces lie within the polygons' Hausdorff distance of the inner boundary; a nearest
-        # piece point farther than that beyond |margin| means the pieces leave the nearest stretch
-        # of the boundary uncovered (a traced boundary can have a gap): then the polygon answers
-        slack = (region.hausdorff if np.isfinite(region.hausdorff) else 0.0) + 1e-9 * float(region.contacts.scale)
-        if best is not None and np.isfinite(m) and best[3] > abs(m) + slack:
-            best = None
-        if best is not None:
-            q, j, seg, _d, pts = best
-            a, b = (pts[seg], pts[seg + 1]) if len(pts) > 1 else (pts[0], pts[0])
-            motion = pieces.motion_of(j)
-            return Nearest(q, m, _outward(region, a, b, q, p, inside), onset_of(motion), motion,
-                           pieces.types[j], j)
+        got = _on_pieces(region, p, m, inside, len(pieces), pieces.points_of, pieces.motion_of,
+                         lambda j: pieces.types[j], True, None)
+        if got is not None:
+            return got
     return _nearest_from_vertices(region, p, m, inside)
+
+
+def _local_pieces(region, p, windows, inside) -> tuple:
+    """The typed pieces (fragments) that can hold the boundary point nearest to ``p``: traced in
+    ``windows`` with the query's pruning. A nearest point at a corner of the region (a range of
+    normals at one point: a query outside, beyond it) leaves no piece there (the corner's normals
+    can span most of the circle: 2.9 rad seen); then every normal is traced with the distance test
+    only, which keeps the stretches of the pieces that meet at the corner next to it (either
+    one's type is the answer's) and prunes the rest."""
+    from .pieces import trace_window
+
+    got = trace_window(region, windows, point=p, _inside=inside).pieces
+    if not got:
+        got = trace_window(region, [(0.0, 2 * np.pi)], point=p, _inside=inside, _floor=False).pieces
+    return got
+
+
+def _on_pieces(region, p, m, inside, n, points_of, motion_of, type_of, index, gap):
+    """The nearest point on ``n`` pieces (their points ``points_of(j)``), or None when the pieces
+    leave the nearest stretch of the boundary uncovered. ``index``: report the piece's index;
+    ``gap``: a bound on the polygons' Hausdorff distance (None: :attr:`Region.hausdorff`)."""
+    best = None
+    keep_box = region.status == "unbounded" and region.box is not None
+    for j in range(n):
+        pts = points_of(j)
+        if keep_box:
+            pts = _drop_box_points(pts, region.box, _eps(region))
+            if len(pts) == 0:
+                continue
+        q, seg, _t, d = _polygon.nearest_on_polyline(pts, p)
+        if best is None or d < best[3]:
+            best = (q, j, seg, d, pts)
+    # the pieces lie within the polygons' Hausdorff distance of the inner boundary; a nearest
+    # piece point farther than that beyond |margin| means the pieces leave the nearest stretch
+    # of the boundary uncovered (a traced boundary can have a gap): then the polygon answers
+    if gap is None:
+        gap = region.hausdorff
+    slack = (gap if np.isfinite(gap) else 0.0) + 1e-9 * float(region.contacts.scale)
+    if best is None or (np.isfinite(m) and best[3] > abs(m) + slack):
+        return None
+    q, j, seg, _d, pts = best
+    a, b = (pts[seg], pts[seg + 1]) if len(pts) > 1 else (pts[0], pts[0])
+    motion = motion_of(j)
+    normal = _outward(region, a, b, q, p, inside)
+    dist = float(np.hypot(*(p - q)))
+    if not inside and dist > _eps(region):
+        # outside, the direction to the query is in the boundary's normal cone at the nearest
+        # point (the region is convex): the chord's normal where the point is inside a chord, and
+        # at a sample point (a piece's end, a corner, a junction, or a vertex of the polyline)
+        # the one between the two chords' normals that is exact, as on the inner polygon's corners
+        normal = (p - q) / dist
+    return Nearest(q, m, normal, onset_of(motion), motion, type_of(j), j if index else None)
+
+
+_GRID: list = []
+
+
+def _grid():
+    """The window grid's angles and their cosines and sines (computed once)."""
+    if not _GRID:
+        th = 2 * np.pi / _WINDOW_GRID * np.arange(_WINDOW_GRID)
+        _GRID.extend((th, np.cos(th), np.sin(th)))
+    return _GRID[0], _GRID[1], _GRID[2]
+
+
+def _support_on_grid(poly: np.ndarray, th: np.ndarray, argmax: bool = False, cs=None):
+    """``max over the vertices v of d(theta) . v`` for each angle of ``th`` (n,) [rad], of a convex
+    counter-clockwise polygon (n_v, 2), in O(n + n_v log n_v): the maximizer at ``theta`` starts
+    the first edge whose outward normal's angle is at least ``theta``; the two edges either side
+    of it are checked too (rounding-level reflex vertices). ``argmax``: also the maximizing
+    vertices (n, 2); ``cs``: ``(cos(th), sin(th))`` if at hand."""
+    nxt = _polygon.roll1(poly, -1)
+    e = nxt - poly
+    ok = (e != 0).any(axis=1)
+    if ok.sum() < 3:
+        vals = np.column_stack([np.cos(th), np.sin(th)]) @ poly.T
+        best = vals.max(axis=1)
+        return (best, poly[np.argmax(vals, axis=1)]) if argmax else best
+    a, b = poly[ok], nxt[ok]
+    e = e[ok]
+    phi = np.mod(np.arctan2(-e[:, 0], e[:, 1]), 2 * np.pi)
+    order = np.argsort(phi, kind="stable")
+    idx = np.searchsorted(phi[order], np.mod(th, 2 * np.pi))
+    c, s = (np.cos(th), np.sin(th)) if cs is None else cs
+    out = np.full(len(th), -np.inf)
+    arg = np.zeros((len(th), 2)) if argmax else None
+    m = len(order)
+    ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    for shift in (-2, -1, 0, 1, 2):
+        j = order[(idx + shift) % m]
+        for vx, vy in ((ax, ay), (bx, by)):
+            val = c * vx[j] + s * vy[j]
+            if argmax:
+                up = val > out
+                arg[up, 0], arg[up, 1] = vx[j][up], vy[j][up]
+            np.maximum(out, val, out=out)
+    return (out, arg) if argmax else out
+
+
+def _support_gap(th, h_out, h_in, v_in, cells) -> float:
+    """An upper bound on ``max over theta of h_out - h_in`` over the grid cells ``cells`` (indices)
+    from the support functions of nested convex sets on a uniform grid ``th`` and the inner
+    maximizers ``v_in``: on a cell ``[t_j, t_j+1]`` the outer set lies in the wedge of its
+    supporting lines at both ends (apex ``o_j``) and the inner one holds ``a = v_in(t_j)`` and
+    ``b = v_in(t_j+1)``, so ``h_out - h_in <= min(d . (o_j - a), d . (o_j - b))``, maximized
+    exactly over the cell (at its ends, where the two are equal, or at either one's maximum).
+    Over every cell it bounds the sets' Hausdorff distance."""
+    n = len(th)
+    dt = float(th[1] - th[0])
+    j, j1 = cells, (cells + 1) % n
+    t0 = th[j]
+    c, s, c1, s1 = np.cos(t0), np.sin(t0), np.cos(t0 + dt), np.sin(t0 + dt)
+    h0, h1 = h_out[j], h_out[j1]
+    det = c * s1 - s * c1  # sin(delta)
+    o = np.column_stack([(h0 * s1 - h1 * s) / det, (c * h1 - c1 * h0) / det])
+    u, w = o - v_in[j], o - v_in[j1]
+    e = u - w
+    cross = np.arctan2(e[:, 1], e[:, 0]) + 0.5 * np.pi
+    cand = np.column_stack([cross, cross + np.pi, np.arctan2(u[:, 1], u[:, 0]), np.arctan2(w[:, 1], w[:, 0])])
+    off = np.mod(cand - t0[:, None], 2 * np.pi)
+    cand = np.where(off <= dt, t0[:, None] + off, t0[:, None])  # outside the cell: its start instead
+    cand = np.column_stack([t0, t0 + dt, cand])
+    dc, ds = np.cos(cand), np.sin(cand)
+    val = np.minimum(dc * u[:, :1] + ds * u[:, 1:], dc * w[:, :1] + ds * w[:, 1:])
+    return float(val.max())
+
+
+def _cell_floor(th, u, w) -> np.ndarray:
+    """Per grid cell ``[t_j, t_j + delta]``: ``min over theta of max(d . u_j, d . w_j)`` exactly (at
+    the ends, where the two are equal, or at either one's minimum), shape (n,)."""
+    dt = float(th[1] - th[0])
+    e = u - w
+    cross = np.arctan2(e[:, 1], e[:, 0]) + 0.5 * np.pi
+    cand = np.column_stack([cross, cross + np.pi, np.arctan2(u[:, 1], u[:, 0]) + np.pi,
+                            np.arctan2(w[:, 1], w[:, 0]) + np.pi])
+    off = np.mod(cand - th[:, None], 2 * np.pi)
+    cand = np.where(off <= dt, th[:, None] + off, th[:, None])  # outside the cell: its start instead
+    cand = np.column_stack([th, th + dt, cand])
+    dc, ds = np.cos(cand), np.sin(cand)
+    return np.maximum(dc * u[:, :1] + ds * u[:, 1:], dc * w[:, :1] + ds * w[:, 1:]).min(axis=1)
+
+
+def _windows(region, p: np.ndarray):
+    """The angle windows ``[(t0, t1), ...]`` [rad] of the outward normals at which the boundary
+    point nearest to ``p`` can lie and the largest gap between the polygons' support functions
+    over them (it bounds how far the true distance is from ``|margin|``), or ``(None, gap)`` when
+    the windows cover every direction (None when the region is not a bounded polygon pair).
+
+    With ``g(theta) = h(theta) - d(theta) . p`` (``h`` the support function, ``d`` the unit
+    normal), the nearest boundary point is the support point at the normals that minimize ``g``,
+    inside (``min g`` is the distance) and outside (``-min g`` is it) alike. The inner and outer
+    polygons bound ``h`` (``inner`` lies in the region, the region in ``outer``), so every
+    minimizer has ``g_inner(theta) <= min g_outer``. On a grid of normals, ``min g`` is at most
+    the least ``g_outer`` at a grid angle, and on each cell between two grid angles ``g`` is at
+    least the larger of ``d . (a - p)`` and ``d . (b - p)`` (``a``, ``b`` the inner polygon's
+    support vertices at the cell's ends, points of the region), minimized exactly over the cell
+    (:func:`_cell_floor`); the windows are the runs of cells where that floor does not exceed the
+    bound.
+    """
+    inner, outer = np.asarray(region.inner, dtype=float), np.asarray(region.outer, dtype=float)
+    if region.status != "bounded" or len(inner) < 3 or len(outer) < 3:
+        return None
+    n = _WINDOW_GRID
+    delta = 2 * np.pi / n
+    th, cos, sin = _grid()
+    dp = cos * p[0] + sin * p[1]
+    h_in, v_in = _support_on_grid(inner, th, argmax=True, cs=(cos, sin))
+    h_out = _support_on_grid(outer, th, cs=(cos, sin))
+    # (the rounding of the maxima and products: a few ulps of the coordinates)
+    slack = 1e-12 * (float(np.linalg.norm(outer - p, axis=1).max()) + float(np.abs(outer).max()))
+    # cell j = [t_j, t_j+1]: the inner polygon holds v_in(t_j) and v_in(t_j+1), so g is at least
+    # the larger of their two sinusoids there; min g is at most g_outer at any grid angle
+    u, w = v_in - p, np.roll(v_in, -1, axis=0) - p
+    cand = _cell_floor(th, u, w) <= (h_out - dp).min() + slack
+    # |margin| and the true distance differ by at most the gap at the inner polygon's own nearest
+    # normal, a candidate (its g_inner is at most min g): the gap over the candidate cells
+    gap = _support_gap(th, h_out, h_in, v_in, np.flatnonzero(cand)) + slack
+    if cand.all():
+        return None, gap
+    # runs of candidate cells on the circle (rolled to start on a non-candidate: none wraps)
+    first = int(np.flatnonzero(~cand)[0])
+    c2 = np.roll(cand, -first)
+    starts = np.flatnonzero(c2 & ~np.roll(c2, 1))
+    ends = np.flatnonzero(c2 & ~np.roll(c2, -1))
+    out = [(float(th[(a + first) % n]), float(th[(a + first) % n] + (b - a + 1) * delta)) for a, b in zip(starts, ends)]
+    return out, gap
 
 
 def _drop_box_points(pts, box, eps):

@@ -69,17 +69,21 @@ class Nearest:
     margin : float
         Signed distance from the query to it [m], positive inside (``Region.margin`` of the query).
     normal : ndarray, shape (2,)
-        Outward unit normal of the boundary there (the edge's); the direction of failure.
+        Outward unit normal of the boundary there (the edge's; for a query outside a region with
+        typed pieces, the direction from the point to the query, in the normal cone there); the
+        direction of failure.
     onset : str
         ``"lift"`` (tip-over: a contact lifts, the others roll), ``"roll"`` (some contacts roll
         while others slide) or ``"slide"`` (every loaded contact slides).
     motion : dict
         ``{"lift": [...], "roll": [...], "slide": [...]}``: each contact's motion at the onset.
     type : str or None
-        The type of the boundary piece (``"two-contact"``, ``"SSI"``, ``"SSS"``), None for a
-        numeric region without typed pieces (its motion then comes from the support points).
+        The type of the boundary piece (``"two-contact"``, ``"SSI"``, ``"SSS"``, ``"R<r>S<s>"``),
+        None for a numeric region without typed pieces (its motion then comes from the support
+        points).
     piece : int or None
-        Index into :attr:`Region.pieces`, or None.
+        Index into :attr:`Region.pieces`, or None (no pieces, or a numeric region answered by the
+        local trace: ``Region.nearest(point, trace="full")`` gives the index).
     """
 
     point: np.ndarray
@@ -320,7 +324,7 @@ class Region:
 
         return _queries.margin_bounds(self, points)
 
-    def nearest(self, point) -> Nearest:
+    def nearest(self, point, *, trace: str = "local") -> Nearest:
         """The boundary point nearest to a CoM, the type of its piece and the motion that starts
         there: how the posture would fail from ``point``.
 
@@ -330,10 +334,22 @@ class Region:
         on the inner polygon, and the motion is the labels (lift / slide / stick, a sticking
         contact rolls) of the edge's end support point nearer to it.
 
+        A bounded numeric region whose pieces are not traced yet traces, by default, only the
+        stretch of its boundary the answer can lie on (``trace="local"``: the normals the inner
+        and outer polygons leave possible, see docs/conventions.md, "Nearest on numeric regions:
+        the local trace"): the same point, type and motion as the full trace, in milliseconds
+        instead of a second, but ``piece`` is then None (no index into :attr:`pieces`, which stay
+        untraced). Regions whose pieces are at hand use them whatever ``trace`` says.
+
         Parameters
         ----------
         point : array_like, shape (2,)
             A CoM position [m], inside or outside.
+        trace : {"local", "full", "none"}, optional
+            ``"local"`` (default) as above; ``"full"`` traces (and caches) all of :attr:`pieces`
+            first, and reports the index of the nearest one; ``"none"`` never traces: the point is
+            on the inner polygon and the motion the support points' labels (``type`` and ``piece``
+            None unless the region carries pieces).
 
         Returns
         -------
@@ -342,11 +358,14 @@ class Region:
         Raises
         ------
         InputError
-            A point that is not two finite numbers, or an empty region (it has no boundary).
+            A point that is not two finite numbers, an empty region (it has no boundary), or an
+            unknown ``trace``.
         """
         from . import _queries
 
-        return _queries.nearest(self, point)
+        if trace == "none" and len(self.known_pieces()):
+            trace = "full"  # (pieces at hand: they answer)
+        return _queries.nearest(self, point, trace=trace)
 
     def center(self) -> Center:
         """The deepest CoM: the centre of the largest disc in the region (Chebyshev centre).
