@@ -227,6 +227,9 @@ def _fill_gaps(start, directions: int = _FILL_DIRECTIONS) -> np.ndarray:
 
 #: Start from the closed-form answers (False: the fixed directions, as before; for comparisons).
 _USE_CLOSED_FORM_START = True
+#: Answer a box-clipped unbounded region's queries by the unclipped program (Newton) where its
+#: maximizer lies in the box (:mod:`poise._boxed`; False: every query with the box rows, as before).
+_USE_BOXED_NEWTON = True
 #: Try the compiled fast path (:mod:`poise._coarse`) first (False: the existing route only; for
 #: comparisons and tests).
 _USE_FAST_PATH = True
@@ -640,9 +643,16 @@ def _default_box(contacts: Contacts) -> np.ndarray:
 
 def _unbounded_region(contacts, cone, sides, box, tol, max_solves, labels, free_oracle, method):
     box = _default_box(contacts) if box is None else box
-    oracle = _oracle(contacts, cone, sides, box)
-    support, converged, status = _iterate(oracle, tol, max_solves)
     rays = _recession_rays(contacts)
+    if _USE_BOXED_NEWTON and cone == "exact" and getattr(free_oracle, "newton", None) is not None:
+        # the queries whose unclipped maximizer lies in the box go to Newton (poise._boxed)
+        from ._boxed import _BoxedOracle
+
+        oracle = _BoxedOracle(contacts, box, rays)
+        oracle.refine = tol < _REFINE_BELOW
+    else:
+        oracle = _oracle(contacts, cone, sides, box)
+    support, converged, status = _iterate(oracle, tol, max_solves)
     n = oracle.n_solves + free_oracle.n_solves
     if status == "empty":  # the region misses the box
         return Region("unbounded", np.zeros((0, 2)), np.zeros((0, 2)), contacts, unbounded_directions=rays, box=box,
