@@ -2,6 +2,8 @@
 its apex) leaves the stance without friction reserve; the oracle's witnesses must stay exact there,
 and the polygons consistent (tests/test_audit_region2.py has the stance's region)."""
 
+import warnings
+
 import numpy as np
 import pytest
 from test_audit_region2 import STACKED_MU, STACKED_NORMALS, STACKED_POINTS
@@ -94,3 +96,57 @@ def test_hull_support_is_the_largest_vertex_projection(seed):
     dirs = np.column_stack([np.cos(theta), np.sin(theta)])
     brute = (dirs @ hull.T).max(axis=1)
     np.testing.assert_allclose(hull_support(hull, dirs), brute, rtol=0, atol=1e-12 * np.abs(hull).max())
+
+
+_NUMPY_ROUTE = """
+import json, sys, warnings
+sys.path.insert(0, {tests!r})
+from test_audit_region2 import STACKED_MU, STACKED_NORMALS, STACKED_POINTS
+import poise
+c = poise.Contacts(STACKED_POINTS, STACKED_NORMALS, STACKED_MU)
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    r = poise.region(c, method="numeric")
+print(json.dumps(dict(status=r.status, converged=bool(r.converged), n=int(r.n_solves), inner=r.inner.tolist(),
+                      outer=r.outer.tolist(), warned=[str(w.message) for w in caught if issubclass(w.category, poise.PoiseWarning)])))
+"""
+
+
+def test_numpy_route_stops_where_queries_no_longer_cut_the_gap():
+    # On this stance the lines' certificates stay loose by far more than the region is wide (no
+    # friction reserve), so the gap falls a few per cent per round while the rounds grow: the numpy
+    # route ran to max_solves (about 8000 solves) where the compiled one stops after about 20. It
+    # must stop early too, with the same kind of answer: certified, converged=False, a warning.
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = dict(os.environ, POISE_NUMBA="0")
+    code = _NUMPY_ROUTE.format(tests=str(Path(__file__).resolve().parent))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600, check=True)
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    c = _stacked()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", poise.PoiseWarning)
+        compiled = poise.region(c, method="numeric")
+    assert got["status"] == compiled.status == "bounded"
+    assert got["converged"] is False and any("did not reach" in w for w in got["warned"])
+    assert got["n"] <= 400  # (8021 before; the compiled route: 20)
+    inner, outer = np.array(got["inner"]), np.array(got["outer"])
+    centre = inner.mean(axis=0)
+    assert np.asarray(poise.equilibrium(c, inner + 1e-6 * (centre - inner)).feasible).all()
+    assert not np.asarray(poise.equilibrium(c, outer + 1e-3 * (outer - centre)).feasible).any()
+
+
+def test_slow_gap_stop_fires_only_on_a_gap_that_falls_slower_than_refinement():
+    from poise.projection import _slow_gap
+
+    n = [20, 40, 80, 160, 320, 640, 1280]
+    curved = [(np.pi / k) ** 2 for k in n]  # a circle's polygons: gap ~ n^-2
+    straight = [1.0, 0.5, 0.1, 1e-3, 1e-6, 1e-9, 1e-12]
+    held = [1.6e6, 3.3e6, 2.6e6, 1.9e6, 1.4e6, 1.2e6, 1.06e6]  # the stacked pair's numpy route
+    for r in range(2, len(n) + 1):
+        assert not _slow_gap(curved[:r], n[:r]) and not _slow_gap(straight[:r], n[:r])
+    assert [_slow_gap(held[:r], n[:r]) for r in range(2, len(n) + 1)] == [False, True, True, True, True, True]

@@ -77,6 +77,14 @@ _POLISH_SHARE = 1e-2
 _CONFIRM_BELOW = 1.25
 #: Stop when this many rounds in a row have not cut the gap 2 % below its best so far.
 _STALL_ROUNDS = 10
+#: ... or when, at the oracle's finest precision, the last ``_STALL_SOLVES``-fold increase of the
+#: solves (from at least ``_STALL_MIN_SOLVES``) has not halved the gap's best: refinement divides
+#: the gap by about the square of that factor on a curved piece (16) and closes a straight piece or
+#: a corner at once, so a gap that falls this slowly is held by its lines' own slack (certificates
+#: loose by far more than the region is wide: a stance without friction reserve, tests/
+#: test_idle_contacts.py), which further queries at the same precision do not remove.
+_STALL_SOLVES = 4
+_STALL_MIN_SOLVES = 16
 
 
 def default_max_solves(tol: float) -> int:
@@ -230,9 +238,22 @@ _USE_CLOSED_FORM_START = True
 #: Answer a box-clipped unbounded region's queries by the unclipped program (Newton) where its
 #: maximizer lies in the box (:mod:`poise._boxed`; False: every query with the box rows, as before).
 _USE_BOXED_NEWTON = True
+#: Stop a refinement whose gap falls far slower than its solves grow (:data:`_STALL_SOLVES`; False:
+#: only the rounds' stall test, as before; for comparisons and tests).
+_USE_SLOW_GAP_STOP = True
 #: Try the compiled fast path (:mod:`poise._coarse`) first (False: the existing route only; for
 #: comparisons and tests).
 _USE_FAST_PATH = True
+
+
+def _slow_gap(history, solves) -> bool:
+    """Whether the gap's best so far (``history``, one entry per round, after ``solves`` solves) is
+    more than half its best ``_STALL_SOLVES`` times fewer solves ago (from at least
+    ``_STALL_MIN_SOLVES``): see :data:`_STALL_SOLVES`."""
+    if not _USE_SLOW_GAP_STOP or len(history) < 2:
+        return False
+    then = [j for j in range(len(history) - 1) if _STALL_MIN_SOLVES <= solves[j] <= solves[-1] / _STALL_SOLVES]
+    return bool(then) and min(history) > 0.5 * min(history[: then[-1] + 1])
 
 
 def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None):
@@ -299,6 +320,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
     converged = False
     checked_thin = False
     history: list[float] = []
+    solves: list[int] = []  # oracle.n_solves at each entry of history
     target = tol  # raised to the precision floor if that is above tol (warned first)
     support.floor = None
     while True:
@@ -362,10 +384,13 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
         if oracle.n_solves >= max_solves:
             break
         history.append(gap)
+        solves.append(oracle.n_solves)
         if len(history) > _STALL_ROUNDS and gap > 0.98 * min(history[: -_STALL_ROUNDS]):
             # the gap no longer shrinks: the certificates' rounding floor has been reached (a
             # region far smaller than its stance); report what is certified
             break
+        if _slow_gap(history, solves) and (not hasattr(oracle, "tight") or oracle.tight):
+            break  # (see _STALL_SOLVES)
         g, dth, e = _edge_gaps(support)
         th = support.theta
         n_ans = len(th)
