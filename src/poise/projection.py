@@ -85,6 +85,12 @@ _STALL_ROUNDS = 10
 #: test_idle_contacts.py), which further queries at the same precision do not remove.
 _STALL_SOLVES = 4
 _STALL_MIN_SOLVES = 16
+#: ... or, on contacts collinear up to the rounding of their coordinates (a collinear stance far
+#: from the origin, warned by :func:`poise._region_build._warn_rounding_collinear`), after this many
+#: rounds: the region is a sliver as wide as that rounding, which holds the gap from the first
+#: rounds on (one or two queries each, near the sliver's two ends), and ten rounds of nothing cost
+#: more than the whole region did.
+_STALL_ROUNDS_SLIVER = 3
 
 
 def default_max_solves(tol: float) -> int:
@@ -241,6 +247,9 @@ _USE_BOXED_NEWTON = True
 #: Stop a refinement whose gap falls far slower than its solves grow (:data:`_STALL_SOLVES`; False:
 #: only the rounds' stall test, as before; for comparisons and tests).
 _USE_SLOW_GAP_STOP = True
+#: Stop a rounding sliver's refinement after :data:`_STALL_ROUNDS_SLIVER` rounds without gain (False:
+#: after :data:`_STALL_ROUNDS`, as before; for comparisons and tests).
+_USE_SLIVER_STALL = True
 #: Try the compiled fast path (:mod:`poise._coarse`) first (False: the existing route only; for
 #: comparisons and tests).
 _USE_FAST_PATH = True
@@ -254,6 +263,22 @@ def _slow_gap(history, solves) -> bool:
         return False
     then = [j for j in range(len(history) - 1) if _STALL_MIN_SOLVES <= solves[j] <= solves[-1] / _STALL_SOLVES]
     return bool(then) and min(history) > 0.5 * min(history[: then[-1] + 1])
+
+
+def _rounding_sliver(contacts: Contacts) -> bool:
+    """Whether the contacts lie on a line up to the rounding of their coordinates, but not exactly
+    (the test of :func:`poise._region_build._warn_rounding_collinear`, without its warning)."""
+    from ._region_build import _ROUNDING_ULPS, _clearly_off_a_line
+
+    p = contacts.points
+    if contacts.k < 2 or contacts.is_collinear:
+        return False
+    rel = p - p.mean(axis=0)
+    ulp = float(np.spacing(np.abs(p).max()))
+    if _clearly_off_a_line(rel, _ROUNDING_ULPS * ulp):
+        return False
+    _, _, vt = np.linalg.svd(rel, full_matrices=False)
+    return float(np.linalg.norm(rel - np.outer(rel @ vt[0], vt[0]), axis=1).max()) <= _ROUNDING_ULPS * ulp
 
 
 def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None):
@@ -391,6 +416,9 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
             break
         if _slow_gap(history, solves) and (not hasattr(oracle, "tight") or oracle.tight):
             break  # (see _STALL_SOLVES)
+        if (len(history) > _STALL_ROUNDS_SLIVER and gap > 0.98 * min(history[: -_STALL_ROUNDS_SLIVER])
+                and _USE_SLIVER_STALL and _rounding_sliver(oracle.contacts)):
+            break  # (see _STALL_ROUNDS_SLIVER)
         g, dth, e = _edge_gaps(support)
         th = support.theta
         n_ans = len(th)
