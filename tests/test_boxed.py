@@ -79,3 +79,19 @@ def test_boxed_answers_are_the_clipped_programs():
     assert np.abs(va - vb).max() <= 1e-6
     # some of them were answered without the box rows, some with
     assert 0 < both.n_free < 64
+
+
+@pytest.mark.parametrize("i", [15, 238])
+def test_box_sides_close_like_the_box_rows_route(i, monkeypatch):
+    # walls squeezed from all sides: the recession cone is the plane, the clipped region the box,
+    # every answer on its sides or corners. Those answers share their contacts' states, but the
+    # sides are straight: they must close by Bretl's normals (about 20 solves), not be split as
+    # smooth pieces (240 solves before that was told apart)
+    c = _fuzz_stance(i)
+    new, oracle = _project(c, monkeypatch, True, tol=1e-6)
+    old, _ = _project(c, monkeypatch, False, tol=1e-6)
+    assert oracle is not None and len(new.unbounded_directions) == 8  # (the plane)
+    assert new.status == old.status == "unbounded" and new.converged
+    assert new.n_solves <= old.n_solves + 4
+    assert fuzz.check_region(c, new) == []
+    assert_regions_close(new, old, 0.0)

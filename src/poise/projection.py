@@ -265,6 +265,17 @@ def _slow_gap(history, solves) -> bool:
     return bool(then) and min(history) > 0.5 * min(history[: then[-1] + 1])
 
 
+#: Distance (normalized; the default box is 10 wide) within which a support point is on the box's
+#: boundary: the clipped program's points meet the box rows to a few 1e-8.
+_ON_BOX = 1e-6
+
+
+def _on_box(xy, box) -> np.ndarray:
+    """Whether each point (n, 2) lies on the boundary of ``box`` ``[[xmin, ymin], [xmax, ymax]]``
+    (both normalized), to :data:`_ON_BOX`."""
+    return ((np.abs(xy - box[0]) <= _ON_BOX) | (np.abs(xy - box[1]) <= _ON_BOX)).any(axis=1)
+
+
 def _rounding_sliver(contacts: Contacts) -> bool:
     """Whether the contacts lie on a line up to the rounding of their coordinates, but not exactly
     (the test of :func:`poise._region_build._warn_rounding_collinear`, without its warning)."""
@@ -431,6 +442,11 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
             pat = support.pattern
             nxt = _polygon.roll1(np.arange(n_ans), -1)
             same = (pat == pat[nxt]).all(axis=1) & (pat >= 0).all(axis=1)
+            if getattr(oracle, "box", None) is not None:
+                # (poise._boxed) answers on the box's boundary lie on its straight sides and
+                # corners, whatever their contacts' states: Bretl's normal closes those at once
+                on = _on_box(support.xy, oracle.box)
+                same &= ~on & ~on[nxt]
         else:
             same = np.zeros(n_ans, dtype=bool)
         tiny = dth < _MIN_QUERY_ANGLE
