@@ -87,10 +87,15 @@ def test_box_sides_close_like_the_box_rows_route(i, monkeypatch):
     # every answer on its sides or corners. Those answers share their contacts' states, but the
     # sides are straight: they must close by Bretl's normals (about 20 solves), not be split as
     # smooth pieces (240 solves before that was told apart)
+    # (such a stance keeps the box rows' route, projection._finite_somewhere; here it is made to
+    # take the boxed one, whose answers then all come from the clipped program)
     c = _fuzz_stance(i)
+    plain, none = _project(c, monkeypatch, True, tol=1e-6)
+    assert none is None and len(plain.unbounded_directions) == 8  # (the plane)
+    monkeypatch.setattr(projection, "_finite_somewhere", lambda rays: True)
     new, oracle = _project(c, monkeypatch, True, tol=1e-6)
     old, _ = _project(c, monkeypatch, False, tol=1e-6)
-    assert oracle is not None and len(new.unbounded_directions) == 8  # (the plane)
+    assert oracle is not None and oracle.n_free == 0
     assert new.status == old.status == "unbounded" and new.converged
     assert new.n_solves <= old.n_solves + 4
     assert fuzz.check_region(c, new) == []

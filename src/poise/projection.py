@@ -710,10 +710,17 @@ def _default_box(contacts: Contacts) -> np.ndarray:
     return np.array([c - half, c + half])
 
 
+def _finite_somewhere(rays) -> bool:
+    """Whether a recession cone (its extreme rays, (q, 2)) leaves directions of finite unclipped
+    support: a ray or a wedge, not a line, a half-plane or the plane (whose clipped regions have
+    every answer on the box, where :mod:`poise._boxed` would only add work)."""
+    return len(rays) == 1 or (len(rays) == 2 and float(rays[0] @ rays[1]) > -1.0 + 1e-6)
+
+
 def _unbounded_region(contacts, cone, sides, box, tol, max_solves, labels, free_oracle, method):
     box = _default_box(contacts) if box is None else box
     rays = _recession_rays(contacts)
-    if _USE_BOXED_NEWTON and cone == "exact" and getattr(free_oracle, "newton", None) is not None:
+    if _USE_BOXED_NEWTON and _finite_somewhere(rays) and cone == "exact" and getattr(free_oracle, "newton", None) is not None:
         # the queries whose unclipped maximizer lies in the box go to Newton (poise._boxed)
         from ._boxed import _BoxedOracle
 
