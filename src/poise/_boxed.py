@@ -37,10 +37,15 @@ class _BoxedOracle:
     rays : ndarray, shape (q, 2)
         Extreme rays of the recession cone (:func:`poise._recession._recession_rays`): directions
         ``d`` with ``d . r >= 0`` for some ray are unbounded for the unclipped program.
+    free : _ExactOracle, optional
+        The unclipped oracle to reuse (a Newton solver, no box); default: a new one.
     """
 
-    def __init__(self, contacts: Contacts, box: np.ndarray, rays: np.ndarray):
-        self.free = _ExactOracle(contacts)
+    def __init__(self, contacts: Contacts, box: np.ndarray, rays: np.ndarray, free: _ExactOracle | None = None):
+        # (``free``: the unclipped oracle that found the region unbounded, with its solver, interior
+        # point and Newton solver built; its solves so far are not counted here)
+        self.free = _ExactOracle(contacts) if free is None else free
+        self._free0 = self.free.n_solves
         self.clipped = _ExactOracle(contacts, box)
         self.model = self.free.model
         self.norm = self.free.norm
@@ -70,7 +75,7 @@ class _BoxedOracle:
 
     @property
     def n_solves(self) -> int:
-        return self.free.n_solves + self.clipped.n_solves
+        return self.free.n_solves - self._free0 + self.clipped.n_solves
 
     @property
     def certified(self) -> bool:

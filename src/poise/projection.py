@@ -28,7 +28,7 @@ from ._conic import (
     label_forces,
     solver_failure,
 )
-from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _oracle
+from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle, _oracle
 from ._recession import _recession_rays
 from ._region_build import _assemble, _empty, _figures, _on_vertical_line, _warn_rounding_collinear
 from ._support import _ask, _edge_gaps, _even_steps, _level, _nearest, _seeds, _Support, _Unbounded
@@ -720,16 +720,18 @@ def _finite_somewhere(rays) -> bool:
 def _unbounded_region(contacts, cone, sides, box, tol, max_solves, labels, free_oracle, method):
     box = _default_box(contacts) if box is None else box
     rays = _recession_rays(contacts)
+    n_free = free_oracle.n_solves  # (before the boxed oracle may reuse free_oracle)
     if _USE_BOXED_NEWTON and _finite_somewhere(rays) and cone == "exact" and getattr(free_oracle, "newton", None) is not None:
         # the queries whose unclipped maximizer lies in the box go to Newton (poise._boxed)
         from ._boxed import _BoxedOracle
 
-        oracle = _BoxedOracle(contacts, box, rays)
+        reuse = isinstance(free_oracle, _ExactOracle) and free_oracle.box is None
+        oracle = _BoxedOracle(contacts, box, rays, free_oracle if reuse else None)
         oracle.refine = tol < _REFINE_BELOW
     else:
         oracle = _oracle(contacts, cone, sides, box)
     support, converged, status = _iterate(oracle, tol, max_solves)
-    n = oracle.n_solves + free_oracle.n_solves
+    n = oracle.n_solves + n_free
     if status == "empty":  # the region misses the box
         return Region("unbounded", np.zeros((0, 2)), np.zeros((0, 2)), contacts, unbounded_directions=rays, box=box,
                       method=method, n_solves=n, tol=tol)
