@@ -28,7 +28,7 @@ from ._conic import (
     label_forces,
     solver_failure,
 )
-from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _oracle
+from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle, _oracle
 from ._recession import _recession_rays
 from ._region_build import (
     _ROUNDING_ULPS,
@@ -85,6 +85,20 @@ _POLISH_SHARE = 1e-2
 _CONFIRM_BELOW = 1.25
 #: Stop when this many rounds in a row have not cut the gap 2 % below its best so far.
 _STALL_ROUNDS = 10
+#: ... or when, at the oracle's finest precision, the last ``_STALL_SOLVES``-fold increase of the
+#: solves (from at least ``_STALL_MIN_SOLVES``) has not halved the gap's best: refinement divides
+#: the gap by about the square of that factor on a curved piece (16) and closes a straight piece or
+#: a corner at once, so a gap that falls this slowly is held by its lines' own slack (certificates
+#: loose by far more than the region is wide: a stance without friction reserve, tests/
+#: test_idle_contacts.py), which further queries at the same precision do not remove.
+_STALL_SOLVES = 4
+_STALL_MIN_SOLVES = 16
+#: ... or, on contacts collinear up to the rounding of their coordinates (a collinear stance far
+#: from the origin, warned by :func:`poise._region_build._warn_rounding_collinear`), after this many
+#: rounds: the region is a sliver as wide as that rounding, which holds the gap from the first
+#: rounds on (one or two queries each, near the sliver's two ends), and ten rounds of nothing cost
+#: more than the whole region did.
+_STALL_ROUNDS_SLIVER = 3
 
 
 def default_max_solves(tol: float) -> int:
@@ -235,9 +249,55 @@ def _fill_gaps(start, directions: int = _FILL_DIRECTIONS) -> np.ndarray:
 
 #: Start from the closed-form answers (False: the fixed directions, as before; for comparisons).
 _USE_CLOSED_FORM_START = True
+#: Answer a box-clipped unbounded region's queries by the unclipped program (Newton) where its
+#: maximizer lies in the box (:mod:`poise._boxed`; False: every query with the box rows, as before).
+_USE_BOXED_NEWTON = True
+#: Stop a refinement whose gap falls far slower than its solves grow (:data:`_STALL_SOLVES`; False:
+#: only the rounds' stall test, as before; for comparisons and tests).
+_USE_SLOW_GAP_STOP = True
+#: Stop a rounding sliver's refinement after :data:`_STALL_ROUNDS_SLIVER` rounds without gain (False:
+#: after :data:`_STALL_ROUNDS`, as before; for comparisons and tests).
+_USE_SLIVER_STALL = True
 #: Try the compiled fast path (:mod:`poise._coarse`) first (False: the existing route only; for
 #: comparisons and tests).
 _USE_FAST_PATH = True
+
+
+def _slow_gap(history, solves) -> bool:
+    """Whether the gap's best so far (``history``, one entry per round, after ``solves`` solves) is
+    more than half its best ``_STALL_SOLVES`` times fewer solves ago (from at least
+    ``_STALL_MIN_SOLVES``): see :data:`_STALL_SOLVES`."""
+    if not _USE_SLOW_GAP_STOP or len(history) < 2:
+        return False
+    then = [j for j in range(len(history) - 1) if _STALL_MIN_SOLVES <= solves[j] <= solves[-1] / _STALL_SOLVES]
+    return bool(then) and min(history) > 0.5 * min(history[: then[-1] + 1])
+
+
+#: Distance (normalized; the default box is 10 wide) within which a support point is on the box's
+#: boundary: the clipped program's points meet the box rows to a few 1e-8.
+_ON_BOX = 1e-6
+
+
+def _on_box(xy, box) -> np.ndarray:
+    """Whether each point (n, 2) lies on the boundary of ``box`` ``[[xmin, ymin], [xmax, ymax]]``
+    (both normalized), to :data:`_ON_BOX`."""
+    return ((np.abs(xy - box[0]) <= _ON_BOX) | (np.abs(xy - box[1]) <= _ON_BOX)).any(axis=1)
+
+
+def _rounding_sliver(contacts: Contacts) -> bool:
+    """Whether the contacts lie on a line up to the rounding of their coordinates, but not exactly
+    (the test of :func:`poise._region_build._warn_rounding_collinear`, without its warning)."""
+    from ._region_build import _ROUNDING_ULPS, _clearly_off_a_line
+
+    p = contacts.points
+    if contacts.k < 2 or contacts.is_collinear:
+        return False
+    rel = p - p.mean(axis=0)
+    ulp = float(np.spacing(np.abs(p).max()))
+    if _clearly_off_a_line(rel, _ROUNDING_ULPS * ulp):
+        return False
+    _, _, vt = np.linalg.svd(rel, full_matrices=False)
+    return float(np.linalg.norm(rel - np.outer(rel @ vt[0], vt[0]), axis=1).max()) <= _ROUNDING_ULPS * ulp
 
 
 def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None):
@@ -304,6 +364,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
     converged = False
     checked_thin = False
     history: list[float] = []
+    solves: list[int] = []  # oracle.n_solves at each entry of history
     target = tol  # raised to the precision floor if that is above tol (warned first)
     support.floor = None
     while True:
@@ -367,10 +428,16 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
         if oracle.n_solves >= max_solves:
             break
         history.append(gap)
+        solves.append(oracle.n_solves)
         if len(history) > _STALL_ROUNDS and gap > 0.98 * min(history[: -_STALL_ROUNDS]):
             # the gap no longer shrinks: the certificates' rounding floor has been reached (a
             # region far smaller than its stance); report what is certified
             break
+        if _slow_gap(history, solves) and (not hasattr(oracle, "tight") or oracle.tight):
+            break  # (see _STALL_SOLVES)
+        if (len(history) > _STALL_ROUNDS_SLIVER and gap > 0.98 * min(history[: -_STALL_ROUNDS_SLIVER])
+                and _USE_SLIVER_STALL and _rounding_sliver(oracle.contacts)):
+            break  # (see _STALL_ROUNDS_SLIVER)
         g, dth, e = _edge_gaps(support)
         th = support.theta
         n_ans = len(th)
@@ -383,6 +450,11 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
             pat = support.pattern
             nxt = _polygon.roll1(np.arange(n_ans), -1)
             same = (pat == pat[nxt]).all(axis=1) & (pat >= 0).all(axis=1)
+            if getattr(oracle, "box", None) is not None:
+                # (poise._boxed) answers on the box's boundary lie on its straight sides and
+                # corners, whatever their contacts' states: Bretl's normal closes those at once
+                on = _on_box(support.xy, oracle.box)
+                same &= ~on & ~on[nxt]
         else:
             same = np.zeros(n_ans, dtype=bool)
         tiny = dth < _MIN_QUERY_ANGLE
@@ -661,12 +733,28 @@ def _default_box(contacts: Contacts) -> np.ndarray:
     return np.array([c - half, c + half])
 
 
+def _finite_somewhere(rays) -> bool:
+    """Whether a recession cone (its extreme rays, (q, 2)) leaves directions of finite unclipped
+    support: a ray or a wedge, not a line, a half-plane or the plane (whose clipped regions have
+    every answer on the box, where :mod:`poise._boxed` would only add work)."""
+    return len(rays) == 1 or (len(rays) == 2 and float(rays[0] @ rays[1]) > -1.0 + 1e-6)
+
+
 def _unbounded_region(contacts, cone, sides, box, tol, max_solves, labels, free_oracle, method):
     box = _default_box(contacts) if box is None else box
-    oracle = _oracle(contacts, cone, sides, box)
-    support, converged, status = _iterate(oracle, tol, max_solves)
     rays = _recession_rays(contacts)
-    n = oracle.n_solves + free_oracle.n_solves
+    n_free = free_oracle.n_solves  # (before the boxed oracle may reuse free_oracle)
+    if _USE_BOXED_NEWTON and _finite_somewhere(rays) and cone == "exact" and getattr(free_oracle, "newton", None) is not None:
+        # the queries whose unclipped maximizer lies in the box go to Newton (poise._boxed)
+        from ._boxed import _BoxedOracle
+
+        reuse = isinstance(free_oracle, _ExactOracle) and free_oracle.box is None
+        oracle = _BoxedOracle(contacts, box, rays, free_oracle if reuse else None)
+        oracle.refine = tol < _REFINE_BELOW
+    else:
+        oracle = _oracle(contacts, cone, sides, box)
+    support, converged, status = _iterate(oracle, tol, max_solves)
+    n = oracle.n_solves + n_free
     if status == "empty":  # the region misses the box
         return Region("unbounded", np.zeros((0, 2)), np.zeros((0, 2)), contacts, unbounded_directions=rays, box=box,
                       method=method, n_solves=n, tol=tol)
