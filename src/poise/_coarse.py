@@ -26,9 +26,9 @@ import time
 import numpy as np
 
 from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel
-from ._conic import contact_states
 from ._jit import lazy
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
+from ._post_kernel import contact_states_fast
 from ._support import _Support
 
 #: The fast path is tried for ``tol`` at least this (coarse regions: a few rounds of queries).
@@ -150,8 +150,7 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     if labels[0] == LABEL_TOL_LIFT and labels[1] == LABEL_TOL_SLIDE:
         state = support.pattern[idx].astype(np.int8)
     else:
-        state = contact_states(local.reshape(len(idx), contacts.k, 3), contacts.mu, tol_lift=labels[0],
-                               tol_slide=labels[1]).astype(np.int8)
+        state = contact_states_fast(local, contacts.mu, labels[0], labels[1]).astype(np.int8)
     dirs = support.dirs[idx]
     upper = dirs @ norm.center[:2] + norm.length * support.upper[idx]
     pts = norm.xy_to_world(xy[idx])
@@ -304,7 +303,12 @@ def _refine(contacts, tol: float, max_solves: int):
         # (compiled where it applies: poise._post_kernel; the world forces are not stored, the
         # support computes them from the local ones)
         v, p_xy, p_up = _post_kernel.post_answers(oracle, d, q_all, x, z)
-        support.add(th[mine], _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0)
+        # (the directions the answers were certified for, where they are the support's own: the
+        # angles already in [0, 2 pi))
+        th_m = th[mine]
+        same = bool(((th_m >= 0.0) & (th_m < 2 * np.pi)).all())
+        support.add(th_m, _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0,
+                    dirs=d if same else None)
     return oracle, support
 
 
@@ -352,7 +356,7 @@ class _Arrays:
             # (the states the support read off the same forces at the same thresholds)
             self.pat[a:b] = support.pattern
         else:
-            self.pat[a:b] = contact_states(loc, mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
+            self.pat[a:b] = contact_states_fast(loc, mu, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
         self.src[a:b] = src
         self.n = b
 

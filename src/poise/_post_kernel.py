@@ -51,6 +51,8 @@ _mixj = None
 _onbj = None
 _resj = None
 _invj = None
+#: the compiled :func:`_states_rows` (set with the kernel; see :func:`contact_states_fast`)
+_statesj = None
 
 
 def kernel():
@@ -60,7 +62,9 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _slackj, _dropj, _mixj, _onbj, _resj, _invj
+        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj
+        states = numba.njit(cache=cache, nogil=True)(_states_rows)
+        states(np.array([[0.0, 0.0, 1.0, 0.1, 0.0, 0.5]]), np.full(2, 0.5), 1e-4, 1e-3)
         _invj = numba.njit(cache=cache, nogil=True)(_inverse)
         _resj = numba.njit(cache=cache, nogil=True)(_residual)
         _onbj = numba.njit(cache=cache, nogil=True)(_on_balance)
@@ -69,6 +73,7 @@ def _compile():
         _mixj = numba.njit(cache=cache, nogil=True)(_mix)
         fn = numba.njit(cache=cache, nogil=True)(post)
         _warm(fn)
+        _statesj = states
         return fn
 
     return compile_kernel(build)
@@ -92,6 +97,50 @@ def _warm(fn):
     q = -(d @ psi)
     fn(x, q, np.zeros((3, 4)), d, np.zeros(2), bal, pinv, np.array([0.0, 0.0, 1.0, 0.0]), np.full(k, 0.5),
        np.full(k, 2.0), psi, np.zeros(3 * k), 0, V0_UNSET, np.zeros(3 * k), False, np.zeros(3 * k), 1e-3, 1e-8)
+
+
+def _states_rows(local, mu, tol_lift, tol_slide):
+    """:func:`poise._conic.contact_states` of ``n`` answers' local forces ``local`` (n, 3k), by
+    loops: the same operations in the same order (the Euclidean norm summed as numpy sums it,
+    ``hypot``, the reserve ``1 - |f_t| / max(mu f_n, 1e-300)``), so the same states, shape (n, k)."""
+    n = local.shape[0]
+    k = mu.shape[0]
+    out = np.empty((n, k), dtype=np.int64)
+    for r in range(n):
+        for i in range(k):
+            a = local[r, 3 * i]
+            b = local[r, 3 * i + 1]
+            c = local[r, 3 * i + 2]
+            st = 2  # STICK
+            if not (abs(a) < math.inf and abs(b) < math.inf and abs(c) < math.inf):
+                st = -1
+            else:
+                mag = math.sqrt(a * a + b * b + c * c)
+                reserve = 1.0 - math.hypot(a, b) / max(mu[i] * c, 1e-300)
+                if mag <= tol_lift:
+                    st = 0  # LIFT
+                elif reserve <= tol_slide:
+                    st = 1  # SLIDE
+            out[r, i] = st
+    return out
+
+
+def contact_states_fast(local, mu, tol_lift: float, tol_slide: float) -> np.ndarray:
+    """:func:`poise._conic.contact_states` of local forces (n, 3k) or (n, k, 3), shape (n, k): by
+    the compiled :func:`_states_rows` once this module's kernel is loaded (a few microseconds
+    instead of some twenty numpy calls), else by numpy; the same states either way."""
+    from ._jit import lazy
+
+    local = np.asarray(local, dtype=float)
+    mu = np.ascontiguousarray(mu, dtype=float)
+    n, k = local.shape[0], mu.shape[0]
+    if _statesj is not None or lazy(_STATE, kernel) is not None:
+        fn = _statesj
+        if fn is not None:
+            return fn(np.ascontiguousarray(local.reshape(n, 3 * k)), mu, float(tol_lift), float(tol_slide))
+    from ._conic import contact_states
+
+    return contact_states(local.reshape(n, k, 3), mu, tol_lift=tol_lift, tol_slide=tol_slide)
 
 
 def _residual(w, bal, target, res):

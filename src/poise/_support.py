@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import _polygon
-from ._conic import contact_states, solver_failure
+from ._conic import solver_failure
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, Seeds, _Batch
+from ._post_kernel import contact_states_fast
 
 #: Edges between directions closer than this [rad] are not queried at all.
 _MIN_NORMAL_ANGLE = 1e-9
@@ -61,7 +62,11 @@ class _Support:
         for name in self.fields:
             setattr(self, name, getattr(self, name)[keep])
 
-    def add(self, theta, batch: _Batch, level: int = 0):
+    def add(self, theta, batch: _Batch, level: int = 0, dirs=None):
+        """Merge the answers ``batch`` for the angles ``theta`` (n,) [rad] into the sorted ones.
+
+        ``dirs`` (n, 2), optional: ``(cos theta, sin theta)`` of the angles taken mod ``2 pi``,
+        where the caller has them (the fast path's certification pass)."""
         self.polygons = None
         n = len(batch.status)
         theta = np.mod(np.asarray(theta, dtype=float), 2 * np.pi)
@@ -69,10 +74,13 @@ class _Support:
         local = batch.local if batch.local is not None else np.full((n, self.local.shape[1]), np.nan)
         if self.mu is not None:
             # the contact states at the refinement's label thresholds, read once per answer
-            pat = contact_states(local.reshape(n, -1, 3), self.mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
+            # (compiled once the certification kernel is loaded: the same states)
+            pat = contact_states_fast(local, self.mu, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
         else:
             pat = np.full((n, self.pattern.shape[1]), -1, dtype=int)
-        new = {"theta": theta, "dirs": np.column_stack([np.cos(theta), np.sin(theta)]), "xy": batch.xy,
+        if dirs is None:
+            dirs = np.column_stack([np.cos(theta), np.sin(theta)])
+        new = {"theta": theta, "dirs": dirs, "xy": batch.xy,
                "upper": batch.upper, "forces": batch.forces, "y": y, "local": local,
                "level": np.full(n, level, dtype=int), "pattern": pat}
         # Merge the new answers into the sorted ones (the order a stable sort of the old answers

@@ -1,0 +1,106 @@
+"""The lean pieces of the fast path's set-up and glue (round 10) against the general code they
+stand in for: the compiled contact states (poise._post_kernel.contact_states_fast) give exactly
+numpy's states (poise._conic.contact_states), at and around the thresholds too; a support merge
+given its directions is the one that computes them."""
+
+import numpy as np
+import pytest
+
+from poise import _conic, _post_kernel
+from poise._oracle import _Batch
+from poise._support import _Support
+
+needs_kernel = pytest.mark.skipif(_post_kernel.kernel() is None, reason="numba missing or disabled")
+
+
+def _hard_forces(rng, n, k, mu, tol_lift, tol_slide):
+    """Local forces (n, 3k) of every kind: random at several scales, on and a hair either side of
+    both label thresholds, zero, negative normals, and non-finite entries."""
+    loc = rng.standard_normal((n, k, 3)) * rng.choice([1e-9, 1e-5, 1e-4, 1.0, 1e3], size=(n, k, 1))
+    # exactly at the slide threshold: |f_t| = (1 - tol_slide) mu f_n, then a few ulps either side
+    ang = rng.uniform(0, 2 * np.pi, (n // 4, k))
+    fn = rng.uniform(1e-3, 2.0, (n // 4, k))
+    tan = (1.0 - tol_slide) * mu[None, :] * fn
+    for j, step in enumerate((-2, -1, 0, 1, 2)):
+        rows = slice(j * (n // 20), (j + 1) * (n // 20))
+        t = tan[rows]
+        for _ in range(abs(step)):
+            t = np.nextafter(t, np.inf if step > 0 else -np.inf)
+        loc[rows, :, 0] = t * np.cos(ang[rows])
+        loc[rows, :, 1] = t * np.sin(ang[rows])
+        loc[rows, :, 2] = fn[rows]
+    # at the lift threshold: |f| = tol_lift, and next to it
+    r0 = n // 4
+    u = rng.standard_normal((n // 8, k, 3))
+    u /= np.linalg.norm(u, axis=2, keepdims=True)
+    scale = np.array([np.nextafter(tol_lift, 0), tol_lift, np.nextafter(tol_lift, 1)])
+    loc[r0 : r0 + n // 8] = u * rng.choice(scale, size=(n // 8, k, 1))
+    loc[r0 + n // 8 : r0 + n // 8 + 5] = 0.0
+    loc[-3, k - 1, 2] = np.nan
+    loc[-2, 0, 0] = np.inf
+    loc[-1, k // 2, 1] = -np.inf
+    return loc.reshape(n, 3 * k)
+
+
+@needs_kernel
+@pytest.mark.parametrize("k", [1, 3, 4, 12])
+@pytest.mark.parametrize("labels", [(1e-4, 1e-3), (1e-6, 1e-5), (1e-2, 1e-1)])
+def test_compiled_states_are_numpys(k, labels):
+    rng = np.random.default_rng([5, k])
+    mu = rng.uniform(0.05, 1.2, k)
+    loc = _hard_forces(rng, 4000, k, mu, *labels)
+    ref = _conic.contact_states(loc.reshape(-1, k, 3), mu, tol_lift=labels[0], tol_slide=labels[1])
+    got = _post_kernel.contact_states_fast(loc, mu, *labels)
+    assert got.dtype == ref.dtype and got.shape == ref.shape == (4000, k)
+    assert np.array_equal(got, ref)
+    # every state occurs (the test exercises each branch)
+    assert {-1, 0, 1, 2} <= set(np.unique(got).tolist())
+    # a (n, k, 3) input, a non-contiguous one and an empty one
+    assert np.array_equal(_post_kernel.contact_states_fast(loc.reshape(-1, k, 3), mu, *labels), ref)
+    assert np.array_equal(_post_kernel.contact_states_fast(loc[::2], mu, *labels), ref[::2])
+    assert _post_kernel.contact_states_fast(loc[:0], mu, *labels).shape == (0, k)
+
+
+def test_states_without_kernel_are_numpys(monkeypatch):
+    # (the numpy route: no compiled states)
+    monkeypatch.setattr(_post_kernel, "_statesj", None)
+    monkeypatch.setattr(_post_kernel, "_STATE", {"tried": True, "kernel": None})
+    rng = np.random.default_rng(9)
+    mu = rng.uniform(0.1, 1.0, 4)
+    loc = _hard_forces(rng, 400, 4, mu, 1e-4, 1e-3)
+    ref = _conic.contact_states(loc.reshape(-1, 4, 3), mu, tol_lift=1e-4, tol_slide=1e-3)
+    assert np.array_equal(_post_kernel.contact_states_fast(loc, mu, 1e-4, 1e-3), ref)
+
+
+def _random_support(rng, n_old, n_new, k):
+    def batch(n):
+        loc = rng.standard_normal((n, 3 * k))
+        loc[:, 2::3] = np.abs(loc[:, 2::3]) + 1.0
+        return _Batch(["optimal"] * n, rng.standard_normal((n, 2)), rng.standard_normal(n) + 3.0, None,
+                      rng.standard_normal((n, 4)), loc)
+
+    mu = np.full(k, 0.6)
+    return mu, rng.uniform(0, 2 * np.pi, n_old), batch(n_old), rng.uniform(0, 2 * np.pi, n_new), batch(n_new)
+
+
+@pytest.mark.parametrize("n_old", [0, 1, 9])
+def test_support_add_given_dirs_is_add(n_old):
+    rng = np.random.default_rng([3, n_old])
+    k = 4
+    mu, th0, b0, th1, b1 = _random_support(rng, n_old, 25, k)
+    sups = []
+    for given in (False, True):
+        s = _Support(k, 4, mu, np.eye(3 * k))
+        if n_old:
+            s.add(th0, b0, 2)
+        dirs = np.column_stack([np.cos(th1), np.sin(th1)]) if given else None
+        s.add(th1, b1, 0, dirs=dirs)
+        sups.append(s)
+    a, b = sups
+    for name in a.fields:
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and np.array_equal(x, y), name
+    # and the states are the contact states of the merged forces
+    assert np.array_equal(a.pattern, _conic.contact_states(a.local.reshape(-1, k, 3), mu, tol_lift=1e-4,
+                                                           tol_slide=1e-3))
+    assert np.all(np.diff(a.theta) >= 0) and len(a.theta) == n_old + 25
