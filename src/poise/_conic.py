@@ -46,6 +46,20 @@ def _skew(p: np.ndarray) -> np.ndarray:
     return m
 
 
+_SUM_ROWS: dict = {}
+
+
+def _sum_rows(k: int) -> np.ndarray:
+    """``np.tile(np.eye(3), (1, k))`` (3, 3k), the rows summing ``k`` world forces; made once per
+    ``k`` and read-only."""
+    got = _SUM_ROWS.get(k)
+    if got is None:
+        got = np.tile(np.eye(3), (1, k))
+        got.setflags(write=False)
+        _SUM_ROWS[k] = got
+    return got
+
+
 @dataclass(frozen=True, eq=False)
 class Normalization:
     """World <-> normalized coordinates: ``p' = (p - center) / length``."""
@@ -98,10 +112,12 @@ class ForceModel:
         k = contacts.k
         self.k = k
         length = contacts.scale
-        center = contacts.points.mean(axis=0)
+        # (the mean as np.mean computes it, the sum over the rows divided by k, without its wrappers)
+        center = np.add.reduce(contacts.points, axis=0) / k
         self.norm = Normalization(center, length)
         p = (contacts.points - center) / length
-        frames = np.stack([contacts.tangent_s, contacts.tangent_t, contacts.normals], axis=2)  # columns s t n
+        frames = np.empty((k, 3, 3))  # columns s t n (np.stack of the three, axis 2)
+        frames[:, :, 0], frames[:, :, 1], frames[:, :, 2] = contacts.tangent_s, contacts.tangent_t, contacts.normals
         self.frames = frames
         tors = contacts.torsional if contacts.torsional is not None else np.zeros(k)
         self.soft = np.flatnonzero(tors > 0)
@@ -147,7 +163,7 @@ class ForceModel:
             col += blk.shape[1]
         skew = _skew(p)
         # rows acting on world forces (3k,)
-        force_rows = np.tile(np.eye(3), (1, k))  # sum f
+        force_rows = _sum_rows(k)  # sum f: np.tile(np.eye(3), (1, k))
         torque_rows = np.concatenate(list(skew), axis=1)  # tau = sum p_i x f_i  (3, 3k)
         self.force_rows = force_rows @ self.to_force  # (3, nvar)
         self.torque_rows = torque_rows @ self.to_force  # (3, nvar)
@@ -167,10 +183,14 @@ class ForceModel:
         self.limit_rhs = np.asarray(fmax[self.limited], dtype=float) if len(self.limited) else np.zeros(0)
         self.plain = not len(self.soft) and not len(self.limited)
         # Psi: (x, y) = (-tau_y, tau_x) for unit weight (eq. 5)
-        self.psi = np.vstack([-self.torque_rows[1], self.torque_rows[0]])  # (2, nvar)
+        self.psi = np.empty((2, self.nvar))  # (2, nvar)
+        np.negative(self.torque_rows[1], out=self.psi[0])
+        self.psi[1] = self.torque_rows[0]
         # eq. 4a + 4b, reduced to independent rows: for contacts on one vertical line the torque
         # about the vertical vanishes identically and its row is dropped
-        full = np.vstack([self.force_rows, self.torque_rows[2:3]])  # (4, nvar)
+        full = np.empty((4, self.nvar))  # (4, nvar): the force rows over the vertical torque's
+        full[:3] = self.force_rows
+        full[3] = self.torque_rows[2]
         target = np.array([0.0, 0.0, 1.0, 0.0])
         u, sv, vt = np.linalg.svd(full, full_matrices=False)
         rank = int((sv > 1e-12 * sv[0]).sum())

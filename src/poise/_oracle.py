@@ -696,26 +696,32 @@ def _force_bound(contacts: Contacts) -> np.ndarray:
     If ``v . f >= kappa_i |f|`` on every cone (``v`` strictly inside all dual cones: for a tame
     tripod, the base-plane normal), then ``sum_i v . f_i = v . e`` bounds every force.
     """
-    cands = [np.array([0.0, 0.0, 1.0]), contacts.normals.sum(axis=0)]
+    # (the ufuncs and their reductions called directly: what .sum, .all, .min and np.clip
+    # compute, without their Python wrappers; the same numbers)
     bp = contacts.base_plane
+    vs = np.empty((3 if bp is not None else 2, 3))
+    vs[0] = (0.0, 0.0, 1.0)
+    np.add.reduce(contacts.normals, axis=0, out=vs[1])
     if bp is not None:
-        cands.append(bp[0])
-    best = np.full(contacts.k, np.inf)
+        vs[2] = bp[0]
+    best = None
     best_min = 0.0
     # (every candidate at once: columns of (k, c) arrays)
-    vs = np.array(cands)
-    nv = np.sqrt((vs * vs).sum(axis=1))
+    nv = np.sqrt(np.add.reduce(vs * vs, axis=1))
     live = nv > 0
-    vs = vs[live] / nv[live, None]
-    ang = np.arccos(np.clip(contacts.normals @ vs.T, -1, 1)) + np.arctan(contacts.mu)[:, None]
+    if not live.all():
+        vs, nv = vs[live], nv[live]
+    vs = vs / nv[:, None]
+    ang = np.arccos(np.minimum(np.maximum(contacts.normals @ vs.T, -1.0), 1.0)) + np.arctan(contacts.mu)[:, None]
     kappa = np.cos(ang)
-    ok = (ang < np.pi / 2).all(axis=0)
-    kmin = kappa.min(axis=0)
-    for c in range(len(vs)):
-        if ok[c] and kmin[c] > best_min and vs[c, 2] > 0:
+    ok = np.logical_and.reduce(ang < np.pi / 2, axis=0).tolist()
+    kmin = np.minimum.reduce(kappa, axis=0).tolist()
+    vz = vs[:, 2].tolist()
+    for c in range(len(vz)):
+        if ok[c] and kmin[c] > best_min and vz[c] > 0:
             best_min = kmin[c]
-            best = vs[c, 2] / kappa[:, c]
-    return best
+            best = c
+    return np.full(contacts.k, np.inf) if best is None else vs[best, 2] / kappa[:, best]
 
 
 def _oracle(contacts, cone, sides, box=None, solver="auto"):
