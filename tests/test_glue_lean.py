@@ -104,3 +104,24 @@ def test_support_add_given_dirs_is_add(n_old):
     assert np.array_equal(a.pattern, _conic.contact_states(a.local.reshape(-1, k, 3), mu, tol_lift=1e-4,
                                                            tol_slide=1e-3))
     assert np.all(np.diff(a.theta) >= 0) and len(a.theta) == n_old + 25
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 3, 7, 30])
+def test_polish_budget_is_area_over_perimeter(n):
+    # the fast path's polish budget (_coarse._set_polish_shift, its own area and perimeter sums)
+    # against _polygon.area and projection._perimeter
+    from poise import _coarse, _polygon, projection
+
+    class _O:
+        polish_shift = None
+
+    rng = np.random.default_rng([8, n])
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+    xy = np.column_stack([np.cos(ang), np.sin(ang)]) * rng.uniform(0.5, 2.0) + rng.standard_normal(2) * 1e3
+    for tol in (1e-2, 1e-4):
+        o = _O()
+        _coarse._set_polish_shift(o, None, tol, xy)
+        a = _polygon.area(xy) if n >= 3 else 0.0
+        p = projection._perimeter(xy) if n >= 2 else 0.0
+        want = projection._POLISH_SHARE * (tol * a / p if a > 0 and p > 0 else 1e-2 * tol)
+        assert o.polish_shift == want

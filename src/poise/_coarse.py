@@ -228,7 +228,7 @@ def _refine(contacts, tol: float, max_solves: int):
     fpar = np.array([LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _newton._MARGIN, _newton.ACCEPT_RESIDUAL, _newton.STEP_CAP,
                      _newton.RESIDUAL_TOL, 2e-7, 0.5, BARRIER_SEED_GAP, BARRIER_GAP])
     ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS], dtype=np.int64)
-    fail = np.zeros(cap)
+    fail = np.empty(cap)  # (written by the kernel before it names them: n_fail)
     v0 = np.zeros((k, 3))
     v0_flag = np.zeros(1, dtype=np.int64)
     n = arr.n
@@ -283,7 +283,11 @@ def _refine(contacts, tol: float, max_solves: int):
         _count(f"status-{int(status)}")
         return None
     th, ys, loc, src = arr.th, arr.ys, arr.loc, arr.src
-    _set_polish_shift(oracle, support, tol, arr.xy[:n][np.argsort(th[:n], kind="stable")])
+    # (the kernel returns its answers sorted by angle: then the stable sort is the identity)
+    xy_n = arr.xy[:n]
+    if n > 1 and not (th[1:n] >= th[: n - 1]).all():
+        xy_n = xy_n[np.argsort(th[:n], kind="stable")]
+    _set_polish_shift(oracle, support, tol, xy_n)
     # certify the kernel's answers exactly as the oracle certifies its own (polish, dual bound)
     mine = np.flatnonzero(src[:n] == 1)
     d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
@@ -317,26 +321,34 @@ def _set_polish_shift(oracle, support, tol, xy=None) -> None:
     the line budget ``tol * area / perimeter``, from the answers ``xy`` in angular order, or the
     support's), so that polishing an interior-point answer mixes with the answers' mean instead of
     paying for the friction-reserve program."""
-    from .projection import _POLISH_SHARE, _perimeter
+    from .projection import _POLISH_SHARE
 
     xy = support.xy if xy is None else xy
-    a_in = _polygon.area(xy) if len(xy) >= 3 else 0.0
-    perim = _perimeter(xy) if len(xy) >= 2 else 0.0
+    n = len(xy)
+    a_in = perim = 0.0
+    if n >= 3:
+        # (_polygon.area and projection._perimeter, the same operations without their wrappers)
+        x, y = xy[:, 0] - xy[0, 0], xy[:, 1] - xy[0, 1]
+        a_in = 0.5 * float(np.dot(x, _polygon.roll1(y, -1)) - np.dot(y, _polygon.roll1(x, -1)))
+    if n >= 2:
+        step = xy - _polygon.roll1(xy, 1)
+        perim = float(np.add.reduce(np.sqrt(np.add.reduce(step * step, axis=1))))
     oracle.polish_shift = _POLISH_SHARE * (tol * a_in / perim if a_in > 0 and perim > 0 else 1e-2 * tol)
 
 
 class _Arrays:
-    """The kernel's answer arrays (capacity ``cap``; the first ``n`` rows in use)."""
+    """The kernel's answer arrays (capacity ``cap``; the first ``n`` rows in use, the others
+    uninitialized: the kernel writes a row before it counts it)."""
 
     def __init__(self, cap: int, k: int):
         self.n = 0
-        self.th = np.zeros(cap)
-        self.xy = np.zeros((cap, 2))
-        self.up = np.zeros(cap)
-        self.ys = np.zeros((cap, 4))
-        self.loc = np.zeros((cap, k, 3))
-        self.pat = np.zeros((cap, k), dtype=np.int64)
-        self.src = np.zeros(cap, dtype=np.int64)
+        self.th = np.empty(cap)
+        self.xy = np.empty((cap, 2))
+        self.up = np.empty(cap)
+        self.ys = np.empty((cap, 4))
+        self.loc = np.empty((cap, k, 3))
+        self.pat = np.empty((cap, k), dtype=np.int64)
+        self.src = np.empty(cap, dtype=np.int64)
 
     def put(self, support: _Support, mu, src: int) -> None:
         """Append every answer of ``support`` (the kernel sorts them by angle)."""
