@@ -76,7 +76,7 @@ def _random_support(rng, n_old, n_new, k):
     def batch(n):
         loc = rng.standard_normal((n, 3 * k))
         loc[:, 2::3] = np.abs(loc[:, 2::3]) + 1.0
-        return _Batch(["optimal"] * n, rng.standard_normal((n, 2)), rng.standard_normal(n) + 3.0, None,
+        return _Batch(["optimal"] * n, rng.standard_normal((n, 2)), rng.standard_normal(n) * 0.5, None,
                       rng.standard_normal((n, 4)), loc)
 
     mu = np.full(k, 0.6)
@@ -125,3 +125,73 @@ def test_polish_budget_is_area_over_perimeter(n):
         p = projection._perimeter(xy) if n >= 2 else 0.0
         want = projection._POLISH_SHARE * (tol * a / p if a > 0 and p > 0 else 1e-2 * tol)
         assert o.polish_shift == want
+
+
+@needs_kernel
+@pytest.mark.parametrize("n_old", [0, 1, 2, 5, 40])
+def test_compiled_raise_is_numpys(monkeypatch, n_old):
+    # the support's lines raised over their neighbours (_Support._raise) by the compiled pass and
+    # by numpy: the same bits, for first answers, a few new ones among many, and NaN points
+    rng = np.random.default_rng([17, n_old])
+    k = 3
+    raised = 0
+    for trial in range(20):
+        mu, th0, b0, th1, b1 = _random_support(rng, n_old, int(rng.integers(1, 12)), k)
+        if trial % 5 == 4:
+            b1.xy[0] = np.nan
+        got = []
+        for compiled in (True, False):
+            if not compiled:
+                monkeypatch.setattr(_post_kernel, "_raisej", None)
+            s = _Support(k, 4, mu, np.eye(3 * k))
+            if n_old:
+                s.add(th0, b0, 0)
+            s.add(th1, b1, 0)
+            got.append(s.upper)
+            monkeypatch.undo()
+        assert got[0].tobytes() == got[1].tobytes()
+        # (how many lines were raised: above every bound the batches brought)
+        own = np.concatenate([b0.upper[:n_old], b1.upper])
+        raised += int((~np.isin(got[0], own)).sum())
+    assert raised > 0
+    # the lines are at least each neighbour's d . p (independently: the definition)
+    s = _Support(k, 4, mu, np.eye(3 * k))
+    s.add(th1, b1, 0)
+    n = len(s.theta)
+    reach = min(3, n - 1)
+    for i in range(n):
+        for j in range(-reach, reach + 1):
+            p = s.xy[(i + j) % n]
+            if j and np.isfinite(p).all() and np.isfinite(s.upper[i]):
+                assert s.upper[i] >= s.dirs[i] @ p - 1e-12
+
+
+def test_fill_gaps_lean_is_projections():
+    # the fast path's start directions (_coarse._fill_gaps_lean) against projection._fill_gaps, on
+    # the closed-form starts of many stances and on hand-made ones (corner answers, open normals)
+    from poise import _coarse, _start, projection
+    from poise._oracle import _ExactOracle
+    from poise.testing import random_wide_stance
+
+    starts = []
+    for k in (3, 4, 5, 8, 12):
+        for i in range(8):
+            st = _start.closed_form_start(_ExactOracle(random_wide_stance(np.random.default_rng([29, k, i]), k=k)))
+            if st is not None:
+                starts.append(st)
+    base = starts[0]
+    rng = np.random.default_rng(4)
+    for m in (1, 2, 3, 6):
+        th = np.sort(rng.uniform(-1.0, 7.0, m))
+        xy = rng.standard_normal((m, 2))
+        xy[-1] = xy[0]  # two answers at one point (a corner)
+        starts.append(_start.ClosedFormStart(th, xy, np.zeros(m), np.zeros((m, 3)), np.zeros((m, 1, 3)),
+                                             np.zeros((m, 4)), rng.uniform(0, 6.3, m % 3), base.edges, base.certified))
+    n_split = 0
+    for st in starts:
+        for dirs in (3, 8, 16):
+            want = projection._fill_gaps(st, dirs)
+            got = _coarse._fill_gaps_lean(st, dirs)
+            assert got.dtype == want.dtype and got.tobytes() == want.tobytes()
+            n_split += len(got)
+    assert n_split > 0

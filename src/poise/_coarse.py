@@ -185,7 +185,7 @@ def _refine(contacts, tol: float, max_solves: int):
     exact-cone oracle: ``(oracle, support)`` (``support`` None where the interior-point solver found
     every first query infeasible: the region is empty), or ``None`` where it is out of reach."""
     from ._start import closed_form_start
-    from .projection import _EXACT_LEVEL, _OFFSET, _fill_gaps
+    from .projection import _EXACT_LEVEL, _OFFSET
 
     if not contacts.point_contact_model:
         return None
@@ -216,7 +216,7 @@ def _refine(contacts, tol: float, max_solves: int):
         known = _Batch(["optimal"] * len(start.theta), start.xy, start.upper, start.forces, start.y, start.local)
         support.add(start.theta, known, _EXACT_LEVEL)
         support.y[:, 2] -= support.dirs @ center
-        new_th = np.concatenate([start.open_theta, _fill_gaps(start, FILL)])
+        new_th = np.concatenate([start.open_theta, _fill_gaps_lean(start, FILL)])
     else:
         # no closed-form answers: the fixed start's directions, by the kernel's barrier method
         # (objectives unshifted, as the existing route's first answers)
@@ -314,6 +314,35 @@ def _refine(contacts, tol: float, max_solves: int):
         support.add(th_m, _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0,
                     dirs=d if same else None)
     return oracle, support
+
+
+def _fill_gaps_lean(start, directions: int) -> np.ndarray:
+    """:func:`poise.projection._fill_gaps` of a closed-form start with answers: the same directions
+    [rad] (the same operations, element by element), the edges split at once instead of one
+    ``np.arange`` per edge."""
+    from .projection import _fill_gaps
+
+    n_open = len(start.open_theta)
+    if not len(start.theta) or len(start.theta) + n_open < 2:
+        return _fill_gaps(start, directions)
+    theta = np.concatenate([start.theta, start.open_theta])
+    t = np.mod(theta, 2 * np.pi)
+    order = np.argsort(t, kind="stable")
+    t = t[order]
+    xy = np.concatenate([start.xy, np.full((n_open, 2), np.nan)])[order]
+    nxt = _polygon.roll1(np.arange(len(t)), -1)
+    gaps = np.mod(t[nxt] - t, 2 * np.pi)
+    step = xy[nxt] - xy
+    closed = np.sqrt(np.add.reduce(step * step, axis=1)) <= 1e-12  # False where either is NaN
+    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / directions) - 1e-9)).astype(int)
+    split = np.flatnonzero(n > 1)
+    if not len(split):
+        return np.zeros(0)
+    cnt = n[split] - 1
+    # per split edge a, the steps j = 1 .. n[a] - 1: t[a] + gaps[a] * j / n[a]
+    rep = np.repeat(split, cnt)
+    j = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1
+    return t[rep] + gaps[rep] * j / n[rep]
 
 
 def _set_polish_shift(oracle, support, tol, xy=None) -> None:

@@ -53,6 +53,8 @@ _resj = None
 _invj = None
 #: the compiled :func:`_states_rows` (set with the kernel; see :func:`contact_states_fast`)
 _statesj = None
+#: the compiled :func:`_raise_rows` (set with the kernel; see :func:`raise_fast`)
+_raisej = None
 
 
 def kernel():
@@ -62,7 +64,10 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj
+        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj, _raisej
+        raise_rows = numba.njit(cache=cache, nogil=True)(_raise_rows)
+        raise_rows(np.zeros((3, 2)), np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]), np.zeros(3), 2,
+                   np.ones(3, dtype=np.bool_))
         states = numba.njit(cache=cache, nogil=True)(_states_rows)
         states(np.array([[0.0, 0.0, 1.0, 0.1, 0.0, 0.5]]), np.full(2, 0.5), 1e-4, 1e-3)
         _invj = numba.njit(cache=cache, nogil=True)(_inverse)
@@ -74,6 +79,7 @@ def _compile():
         fn = numba.njit(cache=cache, nogil=True)(post)
         _warm(fn)
         _statesj = states
+        _raisej = raise_rows
         return fn
 
     return compile_kernel(build)
@@ -123,6 +129,36 @@ def _states_rows(local, mu, tol_lift, tol_slide):
                     st = 1  # SLIDE
             out[r, i] = st
     return out
+
+
+def _raise_rows(xy, dirs, upper, reach, near):
+    """:meth:`poise._support._Support._raise` by loops, in place: each line ``upper[i]`` with
+    ``near[i]`` set raised to the largest ``dirs[i] . xy[j]`` over the ``reach`` answers either
+    side of it (cyclically), each product summed as numpy sums it (``d_x x + d_y y``) and every
+    maximum taken as ``np.maximum(a, b)`` takes it (``a`` where ``a >= b`` or ``a`` is NaN)."""
+    n = xy.shape[0]
+    for i in range(n):
+        if not near[i]:
+            continue
+        best = -math.inf
+        for s_ in range(1, reach + 1):
+            for j in ((i - s_) % n, (i + s_) % n):
+                cand = dirs[i, 0] * xy[j, 0] + dirs[i, 1] * xy[j, 1]
+                if not (best >= cand or best != best):
+                    best = cand
+        u = upper[i]
+        if not (u >= best or u != u):
+            upper[i] = best
+
+
+def raise_fast(xy, dirs, upper, reach: int, near) -> bool:
+    """:func:`_raise_rows` on ``upper`` (n,) in place where the compiled kernel is loaded (and the
+    arrays are float64 and C-ordered, ``near`` a bool (n,) mask); False (nothing done) otherwise."""
+    fn = _raisej
+    if fn is None or upper.dtype != np.float64 or not upper.flags.c_contiguous or not upper.flags.writeable:
+        return False
+    fn(np.ascontiguousarray(xy, dtype=float), np.ascontiguousarray(dirs, dtype=float), upper, int(reach), near)
+    return True
 
 
 def contact_states_fast(local, mu, tol_lift: float, tol_slide: float) -> np.ndarray:
@@ -353,11 +389,21 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
     for r in range(n):
         x_sum += x[r]
     x_count += n
-    # _polish: onto the balance rows, three times
+    # _polish: onto the balance rows, three times (_on_balance's steps, its scratch hoisted)
     v = x.copy()
+    res = np.empty(m)
     for _ in range(3):
         for r in range(n):
-            _onbj(v[r], bal, pinv, target)
+            for i in range(m):
+                s = 0.0
+                for col in range(nv):
+                    s += bal[i, col] * v[r, col]
+                res[i] = target[i] - s
+            for col in range(nv):
+                s = 0.0
+                for i in range(m):
+                    s += pinv[col, i] * res[i]
+                v[r, col] += s
     phi = _slackj(v, mu)
     if (phi < 0).any():
         mixed_ok = False
@@ -420,11 +466,11 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
             xy[r, a] = s
     # _upper_bound: -q.v = b.z - z.s <= b.z + sum_i dist(z_i, K_i) |s_i| for every feasible v
     upper = np.empty(n)
+    rv = np.empty(nv)
     for r in range(n):
         bound = 0.0
         for i in range(m):
             bound += zeq[r, i] * target[i]
-        rv = np.empty(nv)
         for col in range(nv):
             s = 0.0
             for i in range(m):

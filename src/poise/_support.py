@@ -13,7 +13,7 @@ import numpy as np
 from . import _polygon
 from ._conic import solver_failure
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, Seeds, _Batch
-from ._post_kernel import contact_states_fast
+from ._post_kernel import contact_states_fast, raise_fast
 
 #: Edges between directions closer than this [rad] are not queried at all.
 _MIN_NORMAL_ANGLE = 1e-9
@@ -123,17 +123,21 @@ class _Support:
         if reach <= 0:
             return
         xy, dirs = self.xy, self.dirs
+        if len(at_new) * (2 * reach + 1) < n_all:
+            near = np.zeros(n_all, dtype=bool)
+            near[(at_new[:, None] + np.arange(-reach, reach + 1)[None, :]) % n_all] = True
+        else:
+            near = np.ones(n_all, dtype=bool)
+        # (compiled once the certification kernel is loaded: the same products and maxima)
+        if raise_fast(xy, dirs, self.upper, reach, near):
+            return
         # the points padded cyclically by reach on both sides: neighbour s places away is a slice
         xp = np.concatenate([xy[n_all - reach :], xy, xy[:reach]])
         best = np.full(n_all, -np.inf)
         for s_ in range(1, reach + 1):
             for nb in (xp[reach - s_ : reach - s_ + n_all], xp[reach + s_ : reach + s_ + n_all]):
                 best = np.maximum(best, dirs[:, 0] * nb[:, 0] + dirs[:, 1] * nb[:, 1])
-        if len(at_new) * (2 * reach + 1) < n_all:
-            near = np.zeros(n_all, dtype=bool)
-            near[(at_new[:, None] + np.arange(-reach, reach + 1)[None, :]) % n_all] = True
-            best = np.where(near, best, -np.inf)
-        self.upper = np.maximum(self.upper, best)
+        self.upper = np.maximum(self.upper, np.where(near, best, -np.inf))
 
 
 def _ask(oracle, support: _Support, thetas, seeds=None) -> str:
