@@ -161,10 +161,14 @@ class ForceModel:
             self.to_force[3 * i : 3 * i + 3, col : col + blk.shape[1]] = blk
             starts.append((col, col + blk.shape[1]))
             col += blk.shape[1]
-        skew = _skew(p)
         # rows acting on world forces (3k,)
         force_rows = _sum_rows(k)  # sum f: np.tile(np.eye(3), (1, k))
-        torque_rows = np.concatenate(list(skew), axis=1)  # tau = sum p_i x f_i  (3, 3k)
+        # tau = sum p_i x f_i  (3, 3k): the skew matrices [p_i x] side by side (_skew's entries,
+        # np.concatenate(list(_skew(p)), axis=1))
+        torque_rows = np.zeros((3, 3 * k))
+        torque_rows[0, 1::3], torque_rows[0, 2::3] = -p[:, 2], p[:, 1]
+        torque_rows[1, 0::3], torque_rows[1, 2::3] = p[:, 2], -p[:, 0]
+        torque_rows[2, 0::3], torque_rows[2, 1::3] = -p[:, 1], p[:, 0]
         self.force_rows = force_rows @ self.to_force  # (3, nvar)
         self.torque_rows = torque_rows @ self.to_force  # (3, nvar)
         # soft fingers: + sum_i tau_i n_i in the torque of eq. 4b and 5, tau_i = e_i w_i (normalized)
