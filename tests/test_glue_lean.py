@@ -195,3 +195,59 @@ def test_fill_gaps_lean_is_projections():
             assert got.dtype == want.dtype and got.tobytes() == want.tobytes()
             n_split += len(got)
     assert n_split > 0
+
+
+@pytest.mark.parametrize("n_old", [1, 9])
+def test_support_add_given_positions_is_add(n_old):
+    rng = np.random.default_rng([13, n_old])
+    k = 4
+    mu, th0, b0, th1, b1 = _random_support(rng, n_old, 25, k)
+    order = np.argsort(th1)
+    th1s = th1[order]
+    b1s = _Batch(b1.status, b1.xy[order], b1.upper[order], None, b1.y[order], b1.local[order])
+    merged = np.argsort(np.concatenate([np.sort(th0), th1s]), kind="stable")
+    at_new = np.flatnonzero(merged >= n_old)
+    at_old = np.flatnonzero(merged < n_old)
+    sups = []
+    for at in (None, (at_new, at_old)):
+        s = _Support(k, 4, mu, np.eye(3 * k))
+        s.add(th0, b0, 2)
+        s.add(th1s, b1s, 0, at=at)
+        sups.append(s)
+    for name in sups[0].fields:
+        x, y = getattr(sups[0], name), getattr(sups[1], name)
+        assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), name
+
+
+@pytest.mark.skipif(_post_kernel.kernel() is None, reason="numba missing or disabled")
+def test_fast_path_support_is_general_add(monkeypatch):
+    # the fast path's final merge (directions and positions handed over) against the general one
+    # on the same answers, on real kernel answers
+    import warnings
+
+    import poise
+    from poise import _coarse
+    from poise.testing import random_wide_stance
+
+    seen = []
+    orig = _Support.add
+
+    def spy(self, theta, batch, level=0, dirs=None, at=None):
+        if at is None and dirs is None:
+            return orig(self, theta, batch, level)
+        ref = _Support(self.k, self.y.shape[1], self.mu, self.to_force)
+        for name in self.fields:
+            setattr(ref, name, getattr(self, name).copy())
+        orig(ref, theta, batch, level)
+        orig(self, theta, batch, level, dirs=dirs, at=at)
+        seen.append(at is not None)
+        for name in self.fields:
+            assert getattr(self, name).tobytes() == getattr(ref, name).tobytes(), name
+
+    monkeypatch.setattr(_Support, "add", spy)
+    for k in (3, 4, 8):
+        for i in range(4):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                poise.region(random_wide_stance(np.random.default_rng([31, k, i]), k=k), method="numeric", tol=1e-2)
+    assert sum(seen) >= 6 and _coarse.COUNTS.get("fast", 0) > 0

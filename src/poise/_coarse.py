@@ -311,8 +311,18 @@ def _refine(contacts, tol: float, max_solves: int):
         # angles already in [0, 2 pi))
         th_m = th[mine]
         same = bool(((th_m >= 0.0) & (th_m < 2 * np.pi)).all())
+        # (and the merged order, where the kernel's is the stable merge's: the angles sorted, each
+        # new one shared with no other answer, the old ones the support's)
+        at = None
+        th_n = th[:n]
+        if same and n >= 2 and (th_n[1:] >= th_n[:-1]).all():
+            tie = th_n[1:] == th_n[:-1]
+            if not (tie[mine[mine < n - 1]].any() or tie[mine[mine > 0] - 1].any()):
+                old = np.flatnonzero(src[:n] != 1)
+                if len(old) == len(support.theta) and np.array_equal(th_n[old], support.theta):
+                    at = (mine, old)
         support.add(th_m, _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0,
-                    dirs=d if same else None)
+                    dirs=d if same else None, at=at)
     return oracle, support
 
 

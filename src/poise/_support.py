@@ -62,11 +62,14 @@ class _Support:
         for name in self.fields:
             setattr(self, name, getattr(self, name)[keep])
 
-    def add(self, theta, batch: _Batch, level: int = 0, dirs=None):
+    def add(self, theta, batch: _Batch, level: int = 0, dirs=None, at=None):
         """Merge the answers ``batch`` for the angles ``theta`` (n,) [rad] into the sorted ones.
 
         ``dirs`` (n, 2), optional: ``(cos theta, sin theta)`` of the angles taken mod ``2 pi``,
-        where the caller has them (the fast path's certification pass)."""
+        where the caller has them (the fast path's certification pass). ``at``, optional:
+        ``(at_new, at_old)``, the rows (ascending) the new and the old answers take in the merged
+        order, where the caller knows it (the new answers then given sorted by angle, and no angle
+        shared with an old answer: the order of the stable merge)."""
         self.polygons = None
         n = len(batch.status)
         theta = np.mod(np.asarray(theta, dtype=float), 2 * np.pi)
@@ -87,6 +90,17 @@ class _Support:
         # followed by the new would give): new answer j (sorted) goes after every old answer with
         # theta <= its own, and the old answers move up by the new ones placed before them.
         n_old = len(self.theta)
+        if at is not None:
+            at_new, at_old = at
+            n_all = n_old + n
+            for name in self.fields:
+                old, add = getattr(self, name), new[name]
+                out = np.empty((n_all,) + old.shape[1:], dtype=np.result_type(old, add))
+                out[at_old] = old
+                out[at_new] = add
+                setattr(self, name, out)
+            self._raise(at_new)
+            return
         order = np.argsort(theta, kind="stable")
         if n_old == 0:
             # (the first answers: the merge below is their stable sort)
