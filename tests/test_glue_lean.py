@@ -251,3 +251,29 @@ def test_fast_path_support_is_general_add(monkeypatch):
                 warnings.simplefilter("ignore")
                 poise.region(random_wide_stance(np.random.default_rng([31, k, i]), k=k), method="numeric", tol=1e-2)
     assert sum(seen) >= 6 and _coarse.COUNTS.get("fast", 0) > 0
+
+
+def test_lean_polygon_sums_are_polygons():
+    # the fast path's area, perimeter and repeated-vertex drop against poise._polygon's and
+    # projection's: the same numbers
+    from poise import _coarse, _polygon, projection
+
+    rng = np.random.default_rng(21)
+    n_drop = 0
+    for n in (0, 1, 2, 3, 5, 12, 40):
+        for scale in (1e-6, 1.0, 1e5):
+            ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+            p = np.column_stack([np.cos(ang), np.sin(ang)]) * scale + rng.standard_normal(2) * scale
+            if n >= 4:
+                p[2] = p[1] + 1e-13 * scale  # a repeated vertex
+                p[n - 1] = p[n - 2]
+            if n >= 3:
+                assert _coarse._area(p) == _polygon.area(p)
+            if n >= 2:
+                assert _coarse._perimeter(p) == projection._perimeter(p)
+            for eps in (0.0, 1e-12, 1e-9):
+                want = _polygon.drop_repeats(p, eps)
+                got = _coarse._drop_repeats(p, eps)
+                assert got.tobytes() == want.tobytes() and got.shape == want.shape
+                n_drop += len(p) - len(want)
+    assert n_drop > 0

@@ -90,7 +90,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     Region or None
     """
     from ._region_build import _empty
-    from .projection import _precision_floor
+    from .projection import _FLOOR_SLACK
 
     if tol < FAST_TOL_MIN:
         return None
@@ -102,15 +102,16 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
         return _empty(contacts, "numeric", oracle.n_solves, tol)
     # the exact polygons (compiled in the common case: poise._polygon_kernel)
     inner, outer = _polygon_kernel.outer_and_inner(support.xy, support.dirs, support.upper)
-    a_in = abs(_polygon.area(inner))
+    a_in = abs(_area(inner))
     if not a_in > 0:
         _count("no-area")
         return None
-    floor = _precision_floor(a_in, support.xy)
+    # (projection._precision_floor: 4 _FLOOR_SLACK perimeter / area)
+    floor = 4.0 * _FLOOR_SLACK * _perimeter(support.xy) / max(a_in, 1e-300)
     if floor > 0.1 * tol:
         _count("floor")
         return None
-    gap = (abs(_polygon.area(outer)) - a_in) / a_in
+    gap = (abs(_area(outer)) - a_in) / a_in
     if not gap <= tol:
         _count("gap")
         return None
@@ -155,8 +156,8 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     upper = dirs @ norm.center[:2] + norm.length * support.upper[idx]
     pts = norm.xy_to_world(xy[idx])
     # vertices a hair apart (normalized 1e-12) are one vertex (outer: only where they coincide)
-    inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
-    outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
+    inner = norm.xy_to_world(_drop_repeats(inner_n, 1e-12))
+    outer = norm.xy_to_world(_drop_repeats(outer_n, 0.0))
     arrays = (pts, dirs, upper, forces, state, inner, outer)
     for a in arrays:
         a.setflags(write=False)
@@ -355,6 +356,34 @@ def _fill_gaps_lean(start, directions: int) -> np.ndarray:
     return t[rep] + gaps[rep] * j / n[rep]
 
 
+def _area(poly: np.ndarray) -> float:
+    """:func:`poise._polygon.area` (signed, relative to the first vertex): the same operations,
+    without the wrappers."""
+    if len(poly) < 3:
+        return 0.0
+    x, y = poly[:, 0] - poly[0, 0], poly[:, 1] - poly[0, 1]
+    return 0.5 * float(np.dot(x, _polygon.roll1(y, -1)) - np.dot(y, _polygon.roll1(x, -1)))
+
+
+def _perimeter(xy: np.ndarray) -> float:
+    """``projection._perimeter``: the closed polyline's length, the Euclidean norms summed as
+    ``np.linalg.norm(..., axis=1).sum()`` sums them."""
+    step = xy - _polygon.roll1(xy, 1)
+    return float(np.add.reduce(np.sqrt(np.add.reduce(step * step, axis=1))))
+
+
+def _drop_repeats(poly: np.ndarray, eps: float) -> np.ndarray:
+    """:func:`poise._polygon.drop_repeats` (vertices closer than ``eps`` to their predecessor
+    dropped, unless fewer than three would be left): the same test, without the wrappers."""
+    if len(poly) < 2:
+        return poly
+    step = poly - _polygon.roll1(poly, 1)
+    keep = np.sqrt(np.add.reduce(step * step, axis=1)) > eps
+    if np.count_nonzero(keep) < min(3, len(poly)):
+        return poly
+    return poly[keep]
+
+
 def _set_polish_shift(oracle, support, tol, xy=None) -> None:
     """The oracle's polish budget as the existing route sets it (``projection._POLISH_SHARE`` of
     the line budget ``tol * area / perimeter``, from the answers ``xy`` in angular order, or the
@@ -364,14 +393,8 @@ def _set_polish_shift(oracle, support, tol, xy=None) -> None:
 
     xy = support.xy if xy is None else xy
     n = len(xy)
-    a_in = perim = 0.0
-    if n >= 3:
-        # (_polygon.area and projection._perimeter, the same operations without their wrappers)
-        x, y = xy[:, 0] - xy[0, 0], xy[:, 1] - xy[0, 1]
-        a_in = 0.5 * float(np.dot(x, _polygon.roll1(y, -1)) - np.dot(y, _polygon.roll1(x, -1)))
-    if n >= 2:
-        step = xy - _polygon.roll1(xy, 1)
-        perim = float(np.add.reduce(np.sqrt(np.add.reduce(step * step, axis=1))))
+    a_in = _area(xy) if n >= 3 else 0.0
+    perim = _perimeter(xy) if n >= 2 else 0.0
     oracle.polish_shift = _POLISH_SHARE * (tol * a_in / perim if a_in > 0 and perim > 0 else 1e-2 * tol)
 
 
