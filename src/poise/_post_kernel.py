@@ -226,8 +226,11 @@ def _drop_tiny(v, phi, every, bal, target, mu, tiny):
     have = False
     ginv = np.empty((m, m))
     gram = np.empty((m, m))
+    drop = np.zeros(k, dtype=np.bool_)
+    res = np.empty(m)
+    g = np.empty(m)
     for r in range(n):
-        drop = np.zeros(k, dtype=np.bool_)
+        drop[:] = False
         hit = False
         for c in range(k):
             a, b, cc = v[r, 3 * c], v[r, 3 * c + 1], v[r, 3 * c + 2]
@@ -263,8 +266,6 @@ def _drop_tiny(v, phi, every, bal, target, mu, tiny):
                 w[3 * c] = 0.0
                 w[3 * c + 1] = 0.0
                 w[3 * c + 2] = 0.0
-        res = np.empty(m)
-        g = np.empty(m)
         for _ in range(3):
             _resj(w, bal, target, res)
             for i in range(m):
