@@ -26,9 +26,9 @@ import time
 import numpy as np
 
 from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel
-from ._conic import contact_states
 from ._jit import lazy
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
+from ._post_kernel import contact_states_fast
 from ._support import _Support
 
 #: The fast path is tried for ``tol`` at least this (coarse regions: a few rounds of queries).
@@ -101,7 +101,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     Region or None
     """
     from ._region_build import _empty
-    from .projection import _precision_floor
+    from .projection import _FLOOR_SLACK
 
     if tol < FAST_TOL_MIN:
         return None
@@ -113,15 +113,16 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
         return _empty(contacts, "numeric", oracle.n_solves, tol)
     # the exact polygons (compiled in the common case: poise._polygon_kernel)
     inner, outer = _polygon_kernel.outer_and_inner(support.xy, support.dirs, support.upper)
-    a_in = abs(_polygon.area(inner))
+    a_in = abs(_area(inner))
     if not a_in > 0:
         _count("no-area")
         return None
-    floor = _precision_floor(a_in, support.xy)
+    # (projection._precision_floor: 4 _FLOOR_SLACK perimeter / area)
+    floor = 4.0 * _FLOOR_SLACK * _perimeter(support.xy) / max(a_in, 1e-300)
     if floor > 0.1 * tol:
         _count("floor")
         return None
-    gap = (abs(_polygon.area(outer)) - a_in) / a_in
+    gap = (abs(_area(outer)) - a_in) / a_in
     if not gap <= tol:
         _count("gap")
         return None
@@ -161,14 +162,13 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     if labels[0] == LABEL_TOL_LIFT and labels[1] == LABEL_TOL_SLIDE:
         state = support.pattern[idx].astype(np.int8)
     else:
-        state = contact_states(local.reshape(len(idx), contacts.k, 3), contacts.mu, tol_lift=labels[0],
-                               tol_slide=labels[1]).astype(np.int8)
+        state = contact_states_fast(local, contacts.mu, labels[0], labels[1]).astype(np.int8)
     dirs = support.dirs[idx]
     upper = dirs @ norm.center[:2] + norm.length * support.upper[idx]
     pts = norm.xy_to_world(xy[idx])
     # vertices a hair apart (normalized 1e-12) are one vertex (outer: only where they coincide)
-    inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
-    outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
+    inner = norm.xy_to_world(_drop_repeats(inner_n, 1e-12))
+    outer = norm.xy_to_world(_drop_repeats(outer_n, 0.0))
     arrays = (pts, dirs, upper, forces, state, inner, outer)
     for a in arrays:
         a.setflags(write=False)
@@ -197,7 +197,7 @@ def _refine(contacts, tol: float, max_solves: int):
     exact-cone oracle: ``(oracle, support)`` (``support`` None where the interior-point solver found
     every first query infeasible: the region is empty), or ``None`` where it is out of reach."""
     from ._start import closed_form_start
-    from .projection import _EXACT_LEVEL, _OFFSET, _fill_gaps
+    from .projection import _EXACT_LEVEL, _OFFSET
 
     if not contacts.point_contact_model:
         return None
@@ -228,7 +228,7 @@ def _refine(contacts, tol: float, max_solves: int):
         known = _Batch(["optimal"] * len(start.theta), start.xy, start.upper, start.forces, start.y, start.local)
         support.add(start.theta, known, _EXACT_LEVEL)
         support.y[:, 2] -= support.dirs @ center
-        new_th = np.concatenate([start.open_theta, _fill_gaps(start, FILL)])
+        new_th = np.concatenate([start.open_theta, _fill_gaps_lean(start, FILL)])
     else:
         # no closed-form answers: the fixed start's directions, by the kernel's barrier method
         # (objectives unshifted, as the existing route's first answers)
@@ -240,7 +240,7 @@ def _refine(contacts, tol: float, max_solves: int):
     fpar = np.array([LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _newton._MARGIN, _newton.ACCEPT_RESIDUAL, _newton.STEP_CAP,
                      _newton.RESIDUAL_TOL, 2e-7, 0.5, BARRIER_SEED_GAP, BARRIER_GAP])
     ipar = np.array([_newton.KERNEL_MAX_ITER, 3, MAX_ROUNDS, NEWTON_STALL_FROM], dtype=np.int64)
-    fail = np.zeros(cap)
+    fail = np.empty(cap)  # (written by the kernel before it names them: n_fail)
     v0 = np.zeros((k, 3))
     v0_flag = np.zeros(1, dtype=np.int64)
     n = arr.n
@@ -295,7 +295,11 @@ def _refine(contacts, tol: float, max_solves: int):
         _count(f"status-{int(status)}")
         return None
     th, ys, loc, src = arr.th, arr.ys, arr.loc, arr.src
-    _set_polish_shift(oracle, support, tol, arr.xy[:n][np.argsort(th[:n], kind="stable")])
+    # (the kernel returns its answers sorted by angle: then the stable sort is the identity)
+    xy_n = arr.xy[:n]
+    if n > 1 and not (th[1:n] >= th[: n - 1]).all():
+        xy_n = xy_n[np.argsort(th[:n], kind="stable")]
+    _set_polish_shift(oracle, support, tol, xy_n)
     # certify the kernel's answers exactly as the oracle certifies its own (polish, dual bound)
     mine = np.flatnonzero(src[:n] == 1)
     d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
@@ -315,8 +319,80 @@ def _refine(contacts, tol: float, max_solves: int):
         # (compiled where it applies: poise._post_kernel; the world forces are not stored, the
         # support computes them from the local ones)
         v, p_xy, p_up = _post_kernel.post_answers(oracle, d, q_all, x, z)
-        support.add(th[mine], _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0)
+        # (the directions the answers were certified for, where they are the support's own: the
+        # angles already in [0, 2 pi))
+        th_m = th[mine]
+        same = bool(((th_m >= 0.0) & (th_m < 2 * np.pi)).all())
+        # (and the merged order, where the kernel's is the stable merge's: the angles sorted, each
+        # new one shared with no other answer, the old ones the support's)
+        at = None
+        th_n = th[:n]
+        if same and n >= 2 and (th_n[1:] >= th_n[:-1]).all():
+            tie = th_n[1:] == th_n[:-1]
+            if not (tie[mine[mine < n - 1]].any() or tie[mine[mine > 0] - 1].any()):
+                old = np.flatnonzero(src[:n] != 1)
+                if len(old) == len(support.theta) and np.array_equal(th_n[old], support.theta):
+                    at = (mine, old)
+        support.add(th_m, _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0,
+                    dirs=d if same else None, at=at)
     return oracle, support
+
+
+def _fill_gaps_lean(start, directions: int) -> np.ndarray:
+    """:func:`poise.projection._fill_gaps` of a closed-form start with answers: the same directions
+    [rad] (the same operations, element by element), the edges split at once instead of one
+    ``np.arange`` per edge."""
+    from .projection import _fill_gaps
+
+    n_open = len(start.open_theta)
+    if not len(start.theta) or len(start.theta) + n_open < 2:
+        return _fill_gaps(start, directions)
+    theta = np.concatenate([start.theta, start.open_theta])
+    t = np.mod(theta, 2 * np.pi)
+    order = np.argsort(t, kind="stable")
+    t = t[order]
+    xy = np.concatenate([start.xy, np.full((n_open, 2), np.nan)])[order]
+    nxt = _polygon.roll1(np.arange(len(t)), -1)
+    gaps = np.mod(t[nxt] - t, 2 * np.pi)
+    step = xy[nxt] - xy
+    closed = np.sqrt(np.add.reduce(step * step, axis=1)) <= 1e-12  # False where either is NaN
+    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / directions) - 1e-9)).astype(int)
+    split = np.flatnonzero(n > 1)
+    if not len(split):
+        return np.zeros(0)
+    cnt = n[split] - 1
+    # per split edge a, the steps j = 1 .. n[a] - 1: t[a] + gaps[a] * j / n[a]
+    rep = np.repeat(split, cnt)
+    j = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1
+    return t[rep] + gaps[rep] * j / n[rep]
+
+
+def _area(poly: np.ndarray) -> float:
+    """:func:`poise._polygon.area` (signed, relative to the first vertex): the same operations,
+    without the wrappers."""
+    if len(poly) < 3:
+        return 0.0
+    x, y = poly[:, 0] - poly[0, 0], poly[:, 1] - poly[0, 1]
+    return 0.5 * float(np.dot(x, _polygon.roll1(y, -1)) - np.dot(y, _polygon.roll1(x, -1)))
+
+
+def _perimeter(xy: np.ndarray) -> float:
+    """``projection._perimeter``: the closed polyline's length, the Euclidean norms summed as
+    ``np.linalg.norm(..., axis=1).sum()`` sums them."""
+    step = xy - _polygon.roll1(xy, 1)
+    return float(np.add.reduce(np.sqrt(np.add.reduce(step * step, axis=1))))
+
+
+def _drop_repeats(poly: np.ndarray, eps: float) -> np.ndarray:
+    """:func:`poise._polygon.drop_repeats` (vertices closer than ``eps`` to their predecessor
+    dropped, unless fewer than three would be left): the same test, without the wrappers."""
+    if len(poly) < 2:
+        return poly
+    step = poly - _polygon.roll1(poly, 1)
+    keep = np.sqrt(np.add.reduce(step * step, axis=1)) > eps
+    if np.count_nonzero(keep) < min(3, len(poly)):
+        return poly
+    return poly[keep]
 
 
 def _set_polish_shift(oracle, support, tol, xy=None) -> None:
@@ -324,26 +400,28 @@ def _set_polish_shift(oracle, support, tol, xy=None) -> None:
     the line budget ``tol * area / perimeter``, from the answers ``xy`` in angular order, or the
     support's), so that polishing an interior-point answer mixes with the answers' mean instead of
     paying for the friction-reserve program."""
-    from .projection import _POLISH_SHARE, _perimeter
+    from .projection import _POLISH_SHARE
 
     xy = support.xy if xy is None else xy
-    a_in = _polygon.area(xy) if len(xy) >= 3 else 0.0
-    perim = _perimeter(xy) if len(xy) >= 2 else 0.0
+    n = len(xy)
+    a_in = _area(xy) if n >= 3 else 0.0
+    perim = _perimeter(xy) if n >= 2 else 0.0
     oracle.polish_shift = _POLISH_SHARE * (tol * a_in / perim if a_in > 0 and perim > 0 else 1e-2 * tol)
 
 
 class _Arrays:
-    """The kernel's answer arrays (capacity ``cap``; the first ``n`` rows in use)."""
+    """The kernel's answer arrays (capacity ``cap``; the first ``n`` rows in use, the others
+    uninitialized: the kernel writes a row before it counts it)."""
 
     def __init__(self, cap: int, k: int):
         self.n = 0
-        self.th = np.zeros(cap)
-        self.xy = np.zeros((cap, 2))
-        self.up = np.zeros(cap)
-        self.ys = np.zeros((cap, 4))
-        self.loc = np.zeros((cap, k, 3))
-        self.pat = np.zeros((cap, k), dtype=np.int64)
-        self.src = np.zeros(cap, dtype=np.int64)
+        self.th = np.empty(cap)
+        self.xy = np.empty((cap, 2))
+        self.up = np.empty(cap)
+        self.ys = np.empty((cap, 4))
+        self.loc = np.empty((cap, k, 3))
+        self.pat = np.empty((cap, k), dtype=np.int64)
+        self.src = np.empty(cap, dtype=np.int64)
 
     def put(self, support: _Support, mu, src: int) -> None:
         """Append every answer of ``support`` (the kernel sorts them by angle)."""
@@ -363,7 +441,7 @@ class _Arrays:
             # (the states the support read off the same forces at the same thresholds)
             self.pat[a:b] = support.pattern
         else:
-            self.pat[a:b] = contact_states(loc, mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
+            self.pat[a:b] = contact_states_fast(loc, mu, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
         self.src[a:b] = src
         self.n = b
 

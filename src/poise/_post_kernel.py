@@ -51,6 +51,10 @@ _mixj = None
 _onbj = None
 _resj = None
 _invj = None
+#: the compiled :func:`_states_rows` (set with the kernel; see :func:`contact_states_fast`)
+_statesj = None
+#: the compiled :func:`_raise_rows` (set with the kernel; see :func:`raise_fast`)
+_raisej = None
 
 
 def kernel():
@@ -60,7 +64,12 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _slackj, _dropj, _mixj, _onbj, _resj, _invj
+        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj, _raisej
+        raise_rows = numba.njit(cache=cache, nogil=True)(_raise_rows)
+        raise_rows(np.zeros((3, 2)), np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]), np.zeros(3), 2,
+                   np.ones(3, dtype=np.bool_))
+        states = numba.njit(cache=cache, nogil=True)(_states_rows)
+        states(np.array([[0.0, 0.0, 1.0, 0.1, 0.0, 0.5]]), np.full(2, 0.5), 1e-4, 1e-3)
         _invj = numba.njit(cache=cache, nogil=True)(_inverse)
         _resj = numba.njit(cache=cache, nogil=True)(_residual)
         _onbj = numba.njit(cache=cache, nogil=True)(_on_balance)
@@ -69,6 +78,8 @@ def _compile():
         _mixj = numba.njit(cache=cache, nogil=True)(_mix)
         fn = numba.njit(cache=cache, nogil=True)(post)
         _warm(fn)
+        _statesj = states
+        _raisej = raise_rows
         return fn
 
     return compile_kernel(build)
@@ -92,6 +103,80 @@ def _warm(fn):
     q = -(d @ psi)
     fn(x, q, np.zeros((3, 4)), d, np.zeros(2), bal, pinv, np.array([0.0, 0.0, 1.0, 0.0]), np.full(k, 0.5),
        np.full(k, 2.0), psi, np.zeros(3 * k), 0, V0_UNSET, np.zeros(3 * k), False, np.zeros(3 * k), 1e-3, 1e-8)
+
+
+def _states_rows(local, mu, tol_lift, tol_slide):
+    """:func:`poise._conic.contact_states` of ``n`` answers' local forces ``local`` (n, 3k), by
+    loops: the same operations in the same order (the Euclidean norm summed as numpy sums it,
+    ``hypot``, the reserve ``1 - |f_t| / max(mu f_n, 1e-300)``), so the same states, shape (n, k)."""
+    n = local.shape[0]
+    k = mu.shape[0]
+    out = np.empty((n, k), dtype=np.int64)
+    for r in range(n):
+        for i in range(k):
+            a = local[r, 3 * i]
+            b = local[r, 3 * i + 1]
+            c = local[r, 3 * i + 2]
+            st = 2  # STICK
+            if not (abs(a) < math.inf and abs(b) < math.inf and abs(c) < math.inf):
+                st = -1
+            else:
+                mag = math.sqrt(a * a + b * b + c * c)
+                reserve = 1.0 - math.hypot(a, b) / max(mu[i] * c, 1e-300)
+                if mag <= tol_lift:
+                    st = 0  # LIFT
+                elif reserve <= tol_slide:
+                    st = 1  # SLIDE
+            out[r, i] = st
+    return out
+
+
+def _raise_rows(xy, dirs, upper, reach, near):
+    """:meth:`poise._support._Support._raise` by loops, in place: each line ``upper[i]`` with
+    ``near[i]`` set raised to the largest ``dirs[i] . xy[j]`` over the ``reach`` answers either
+    side of it (cyclically), each product summed as numpy sums it (``d_x x + d_y y``) and every
+    maximum taken as ``np.maximum(a, b)`` takes it (``a`` where ``a >= b`` or ``a`` is NaN)."""
+    n = xy.shape[0]
+    for i in range(n):
+        if not near[i]:
+            continue
+        best = -math.inf
+        for s_ in range(1, reach + 1):
+            for j in ((i - s_) % n, (i + s_) % n):
+                cand = dirs[i, 0] * xy[j, 0] + dirs[i, 1] * xy[j, 1]
+                if not (best >= cand or best != best):
+                    best = cand
+        u = upper[i]
+        if not (u >= best or u != u):
+            upper[i] = best
+
+
+def raise_fast(xy, dirs, upper, reach: int, near) -> bool:
+    """:func:`_raise_rows` on ``upper`` (n,) in place where the compiled kernel is loaded (and the
+    arrays are float64 and C-ordered, ``near`` a bool (n,) mask); False (nothing done) otherwise."""
+    fn = _raisej
+    if fn is None or upper.dtype != np.float64 or not upper.flags.c_contiguous or not upper.flags.writeable:
+        return False
+    fn(np.ascontiguousarray(xy, dtype=float), np.ascontiguousarray(dirs, dtype=float), upper, int(reach), near)
+    return True
+
+
+def contact_states_fast(local, mu, tol_lift: float, tol_slide: float) -> np.ndarray:
+    """:func:`poise._conic.contact_states` of local forces (n, 3k) or (n, k, 3), shape (n, k): by
+    the compiled :func:`_states_rows` once this module's kernel is loaded (a few microseconds
+    instead of some twenty numpy calls), else by numpy; the same states either way."""
+    from ._jit import lazy
+
+    local = np.asarray(local, dtype=float)
+    mu = np.ascontiguousarray(mu, dtype=float)
+    n, k = local.shape[0], mu.shape[0]
+    if _statesj is not None or lazy(_STATE, kernel) is not None:
+        fn = _statesj
+        if fn is not None:
+            return fn(np.ascontiguousarray(local.reshape(n, 3 * k)), mu, float(tol_lift), float(tol_slide))
+    from ._conic import contact_states
+
+    return contact_states(local.reshape(n, k, 3), mu, tol_lift=tol_lift, tol_slide=tol_slide)
 
 
 def _residual(w, bal, target, res):
@@ -141,8 +226,11 @@ def _drop_tiny(v, phi, every, bal, target, mu, tiny):
     have = False
     ginv = np.empty((m, m))
     gram = np.empty((m, m))
+    drop = np.zeros(k, dtype=np.bool_)
+    res = np.empty(m)
+    g = np.empty(m)
     for r in range(n):
-        drop = np.zeros(k, dtype=np.bool_)
+        drop[:] = False
         hit = False
         for c in range(k):
             a, b, cc = v[r, 3 * c], v[r, 3 * c + 1], v[r, 3 * c + 2]
@@ -178,8 +266,6 @@ def _drop_tiny(v, phi, every, bal, target, mu, tiny):
                 w[3 * c] = 0.0
                 w[3 * c + 1] = 0.0
                 w[3 * c + 2] = 0.0
-        res = np.empty(m)
-        g = np.empty(m)
         for _ in range(3):
             _resj(w, bal, target, res)
             for i in range(m):
@@ -304,11 +390,21 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
     for r in range(n):
         x_sum += x[r]
     x_count += n
-    # _polish: onto the balance rows, three times
+    # _polish: onto the balance rows, three times (_on_balance's steps, its scratch hoisted)
     v = x.copy()
+    res = np.empty(m)
     for _ in range(3):
         for r in range(n):
-            _onbj(v[r], bal, pinv, target)
+            for i in range(m):
+                s = 0.0
+                for col in range(nv):
+                    s += bal[i, col] * v[r, col]
+                res[i] = target[i] - s
+            for col in range(nv):
+                s = 0.0
+                for i in range(m):
+                    s += pinv[col, i] * res[i]
+                v[r, col] += s
     phi = _slackj(v, mu)
     if (phi < 0).any():
         mixed_ok = False
@@ -371,11 +467,11 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
             xy[r, a] = s
     # _upper_bound: -q.v = b.z - z.s <= b.z + sum_i dist(z_i, K_i) |s_i| for every feasible v
     upper = np.empty(n)
+    rv = np.empty(nv)
     for r in range(n):
         bound = 0.0
         for i in range(m):
             bound += zeq[r, i] * target[i]
-        rv = np.empty(nv)
         for col in range(nv):
             s = 0.0
             for i in range(m):

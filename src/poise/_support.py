@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import _polygon
-from ._conic import contact_states, solver_failure
+from ._conic import solver_failure
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, Seeds, _Batch
+from ._post_kernel import contact_states_fast, raise_fast
 
 #: Edges between directions closer than this [rad] are not queried at all.
 _MIN_NORMAL_ANGLE = 1e-9
@@ -61,7 +62,14 @@ class _Support:
         for name in self.fields:
             setattr(self, name, getattr(self, name)[keep])
 
-    def add(self, theta, batch: _Batch, level: int = 0):
+    def add(self, theta, batch: _Batch, level: int = 0, dirs=None, at=None):
+        """Merge the answers ``batch`` for the angles ``theta`` (n,) [rad] into the sorted ones.
+
+        ``dirs`` (n, 2), optional: ``(cos theta, sin theta)`` of the angles taken mod ``2 pi``,
+        where the caller has them (the fast path's certification pass). ``at``, optional:
+        ``(at_new, at_old)``, the rows (ascending) the new and the old answers take in the merged
+        order, where the caller knows it (the new answers then given sorted by angle, and no angle
+        shared with an old answer: the order of the stable merge)."""
         self.polygons = None
         n = len(batch.status)
         theta = np.mod(np.asarray(theta, dtype=float), 2 * np.pi)
@@ -69,16 +77,30 @@ class _Support:
         local = batch.local if batch.local is not None else np.full((n, self.local.shape[1]), np.nan)
         if self.mu is not None:
             # the contact states at the refinement's label thresholds, read once per answer
-            pat = contact_states(local.reshape(n, -1, 3), self.mu, tol_lift=LABEL_TOL_LIFT, tol_slide=LABEL_TOL_SLIDE)
+            # (compiled once the certification kernel is loaded: the same states)
+            pat = contact_states_fast(local, self.mu, LABEL_TOL_LIFT, LABEL_TOL_SLIDE)
         else:
             pat = np.full((n, self.pattern.shape[1]), -1, dtype=int)
-        new = {"theta": theta, "dirs": np.column_stack([np.cos(theta), np.sin(theta)]), "xy": batch.xy,
+        if dirs is None:
+            dirs = np.column_stack([np.cos(theta), np.sin(theta)])
+        new = {"theta": theta, "dirs": dirs, "xy": batch.xy,
                "upper": batch.upper, "forces": batch.forces, "y": y, "local": local,
                "level": np.full(n, level, dtype=int), "pattern": pat}
         # Merge the new answers into the sorted ones (the order a stable sort of the old answers
         # followed by the new would give): new answer j (sorted) goes after every old answer with
         # theta <= its own, and the old answers move up by the new ones placed before them.
         n_old = len(self.theta)
+        if at is not None:
+            at_new, at_old = at
+            n_all = n_old + n
+            for name in self.fields:
+                old, add = getattr(self, name), new[name]
+                out = np.empty((n_all,) + old.shape[1:], dtype=np.result_type(old, add))
+                out[at_old] = old
+                out[at_new] = add
+                setattr(self, name, out)
+            self._raise(at_new)
+            return
         order = np.argsort(theta, kind="stable")
         if n_old == 0:
             # (the first answers: the merge below is their stable sort)
@@ -115,17 +137,21 @@ class _Support:
         if reach <= 0:
             return
         xy, dirs = self.xy, self.dirs
+        if len(at_new) * (2 * reach + 1) < n_all:
+            near = np.zeros(n_all, dtype=bool)
+            near[(at_new[:, None] + np.arange(-reach, reach + 1)[None, :]) % n_all] = True
+        else:
+            near = np.ones(n_all, dtype=bool)
+        # (compiled once the certification kernel is loaded: the same products and maxima)
+        if raise_fast(xy, dirs, self.upper, reach, near):
+            return
         # the points padded cyclically by reach on both sides: neighbour s places away is a slice
         xp = np.concatenate([xy[n_all - reach :], xy, xy[:reach]])
         best = np.full(n_all, -np.inf)
         for s_ in range(1, reach + 1):
             for nb in (xp[reach - s_ : reach - s_ + n_all], xp[reach + s_ : reach + s_ + n_all]):
                 best = np.maximum(best, dirs[:, 0] * nb[:, 0] + dirs[:, 1] * nb[:, 1])
-        if len(at_new) * (2 * reach + 1) < n_all:
-            near = np.zeros(n_all, dtype=bool)
-            near[(at_new[:, None] + np.arange(-reach, reach + 1)[None, :]) % n_all] = True
-            best = np.where(near, best, -np.inf)
-        self.upper = np.maximum(self.upper, best)
+        self.upper = np.maximum(self.upper, np.where(near, best, -np.inf))
 
 
 def _ask(oracle, support: _Support, thetas, seeds=None) -> str:
