@@ -68,8 +68,10 @@ MAX_CALLS = 6
 
 #: Counts of the fast path's outcomes in this process (for benchmarks and tests): ``"fast"``,
 #: ``"start"`` (a fine refinement's first rounds), ``"empty"``, per reason for falling back, the
-#: directions sent to Clarabel (``"clarabel-dirs-*"``), and the CPU seconds spent in the kernel
-#: (``"kernel-s"``).
+#: directions sent to Clarabel (``"clarabel-dirs-*"``), and the wall seconds spent in the kernel
+#: (``"kernel-s"``; ``time.perf_counter``: reading the process's CPU clock right after a kernel call
+#: took 9 us in the median and up to milliseconds on this project's virtual machines, 0.1-0.2 ms per
+#: region at tol 1e-2).
 COUNTS: dict = {}
 
 
@@ -246,13 +248,13 @@ def _refine(contacts, tol: float, max_solves: int):
     n = arr.n
     n_q_all = 0
     for _call in range(MAX_CALLS):
-        t_k = time.process_time()
+        t_k = time.perf_counter()
         n, status, n_q, _gap, n_fail = kern(arr.th, arr.xy, arr.up, arr.ys, arr.loc, arr.pat, arr.src, n, new_th,
                                             newton.bal_blocks, newton.psi_blocks, newton.fz_blocks, oracle.shift,
                                             newton.mu, newton.target, float(tol), AIM, max_q - n_q_all, fpar, ipar, fail,
                                             v0, v0_flag)
         n_q_all += int(n_q)
-        COUNTS["kernel-s"] = COUNTS.get("kernel-s", 0.0) + time.process_time() - t_k
+        COUNTS["kernel-s"] = COUNTS.get("kernel-s", 0.0) + time.perf_counter() - t_k
         if status != _coarse_kernel.NEED_SOLVES:
             break
         COUNTS[f"clarabel-dirs-{min(_call, 1)}"] = COUNTS.get(f"clarabel-dirs-{min(_call, 1)}", 0) + int(n_fail)
