@@ -61,7 +61,7 @@ _t0j = None
 
 def jit_all(numba, cache):
     """Compile (lazily: at the caller's first call) every function of this module, and return
-    ``(barrier, dual_start, phase1, interior)``, the ones :func:`poise._coarse_kernel.coarse_refine`
+    ``(barrier, dual_start, phase1, interior, scaled_start)``, the ones :func:`poise._coarse_kernel.coarse_refine`
     calls."""
     global _solve_nj, _dgj, _bvj, _fsj, _sysj, _recj, _bj, _p1j, _objj, _lsj, _t0j
     jit = numba.njit(cache=cache, nogil=True)
@@ -76,7 +76,7 @@ def jit_all(numba, cache):
     _recj = jit(_recover)
     _bj = jit(_barrier)
     _p1j = jit(_phase1)
-    return _bj, jit(_dual_start), _p1j, jit(_interior)
+    return _bj, jit(_dual_start), _p1j, jit(_interior), jit(_scaled_start)
 
 
 def _solve_n(h, rhs, out, n):
@@ -155,11 +155,12 @@ def _feasible(y, c, B, mu):
     return True
 
 
-def _system(y, c, B, mu, target, t, grad, hess):
+def _system(y, c, B, mu, target, t, grad, hess, u):
     """The barrier's gradient (m,) and Hessian (m, m) at ``y`` (see :func:`_barrier`): per contact
-    ``-grad(s)/s`` and ``-hess(s)/s + grad(s) grad(s)^T / s^2``, mapped by ``B_i``."""
+    ``-grad(s)/s`` and ``-hess(s)/s + grad(s) grad(s)^T / s^2``, mapped by ``B_i``; ``u`` (m,) is
+    scratch. (The Hessian's upper triangle is summed and mirrored: each entry is the same
+    expression in ``r`` and ``q``, so the mirror is bit for bit what the full sum gives.)"""
     m = y.shape[0]
-    u = np.empty(m)
     for r in range(m):
         grad[r] = t * target[r]
         for q in range(m):
@@ -175,9 +176,12 @@ def _system(y, c, B, mu, target, t, grad, hess):
             u[r] = (B[i, r, 0] * d0 + B[i, r, 1] * d1 + B[i, r, 2] * d2) / sc
             grad[r] -= u[r]
         for r in range(m):
-            for q in range(m):
+            for q in range(r, m):
                 hess[r, q] += (2.0 * m2 * (B[i, r, 0] * B[i, q, 0] + B[i, r, 1] * B[i, q, 1])
                                - 2.0 * B[i, r, 2] * B[i, q, 2]) / sc + u[r] * u[q]
+    for r in range(m):
+        for q in range(r):
+            hess[r, q] = hess[q, r]
 
 
 def _line_min(y, step, c, B, mu, target, t, dec):
@@ -278,7 +282,7 @@ def _start_weight(y, c, B, mu, target):
     h2 = np.empty((m, m))
     sol = np.empty(m)
     rhs = np.empty(m)
-    _sysj(y, c, B, mu, target, 0.0, grad, hess)
+    _sysj(y, c, B, mu, target, 0.0, grad, hess, sol)
     for r in range(m):
         rhs[r] = target[r]
         for j in range(m):
@@ -304,7 +308,7 @@ def _recover(y, c, B, mu, target, t, f_out):
     hess = np.empty((m, m))
     step = np.empty(m)
     rhs = np.empty(m)
-    _sysj(y, c, B, mu, target, t, grad, hess)
+    _sysj(y, c, B, mu, target, t, grad, hess, step)
     for r in range(m):
         rhs[r] = -grad[r]
     if not _solve_nj(hess, rhs, step, m):
@@ -358,6 +362,7 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
     hess = np.empty((m, m))
     step = np.empty(m)
     trial = np.empty(m)
+    u = np.empty(m)
     y_good = y.copy()
     t_good = 0.0
     t = 1.0
@@ -369,7 +374,7 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
     for _outer in range(40):
         failed = False
         for _it in range(60):
-            _sysj(y, c, B, mu, target, t, grad, hess)
+            _sysj(y, c, B, mu, target, t, grad, hess, u)
             for r in range(m):
                 trial[r] = -grad[r]
             if not _solve_nj(hess, trial, step, m):
@@ -425,7 +430,7 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
             return _recj(y, c, B, mu, target, t, f_out)
         # predictor: the central path is about y* + a / t, so step along its tangent in 1 / t,
         # dy = (1 / t' - 1 / t) t^2 H^-1 target (cut back to stay strictly feasible)
-        _sysj(y, c, B, mu, target, t, grad, hess)
+        _sysj(y, c, B, mu, target, t, grad, hess, u)
         for r in range(m):
             trial[r] = target[r]
         if _solve_nj(hess, trial, step, m):
@@ -548,3 +553,42 @@ def _interior(t, B, psi, fz, shift, mu, target, c_out, y_tmp, v0_out, v0_flag):
         if not (mu[i] * v0_out[i, 2] - math.hypot(v0_out[i, 0], v0_out[i, 1]) > 0.0):
             return
     v0_flag[0] = 1
+
+
+#: :func:`_scaled_start` takes this many times the least scale that makes the shared point
+#: strictly feasible for the direction.
+SCALE_MARGIN = 2.0
+
+
+def _scaled_start(c, B, mu, y0, y0_state, y_base, has_base, y_out):
+    """A strictly dual-feasible ``y`` (4,) for the objective rows ``c`` (k, 3) into ``y_out``, from
+    ONE point per stance, ``y0`` (4,), strictly inside every dual cone for the zero objective
+    (``B_i^T y0`` in the interior of ``C_i^*``), found by :func:`_phase1` at the first call
+    (``y0_state[0]``: 0 not tried yet, 1 found, -1 none) and shared by every direction:
+    ``y_base + lambda y0`` where ``has_base`` (``y_base`` (4,): the last barrier answer, whose
+    direction's central path is near; least ``lambda`` from 1/1024 by doubling), else (or if no
+    ``lambda`` is found) ``lambda y0`` (least ``lambda`` from 1); :data:`SCALE_MARGIN` times the
+    least ``lambda`` is taken.
+
+    ``B_i^T (y_base + lambda y0) - c_i`` is in the open cone for every ``lambda`` large enough
+    (the cone's interior is open and ``B_i^T y0`` in it). False if there is no such ``y0`` or no
+    scale is found (the caller then runs its own phase I for the direction)."""
+    k = c.shape[0]
+    if y0_state[0] == 0:
+        zero = np.zeros((k, 3))
+        y0_state[0] = 1 if _p1j(zero, B, mu, y0) else -1
+    if y0_state[0] < 0:
+        return False
+    for base in range(1 if has_base else 0, -1, -1):
+        lam = 1.0 / 1024.0 if base else 1.0
+        for _d in range(90):
+            for r in range(4):
+                y_out[r] = lam * y0[r] + (y_base[r] if base else 0.0)
+            if _fsj(y_out, c, B, mu):
+                for r in range(4):
+                    y_out[r] = SCALE_MARGIN * lam * y0[r] + (y_base[r] if base else 0.0)
+                if _fsj(y_out, c, B, mu):
+                    return True
+                break
+            lam *= 2.0
+    return False

@@ -35,6 +35,10 @@ OK, NEED_SOLVES, TOO_MANY, NO_AREA, TOO_MANY_ROUNDS = 0, 1, 2, 3, 4
 WALK_STEPS = 4
 #: Alternatives per query (near end, far end, and both patterns from the blended answers).
 N_ALT = 4
+#: Directions that no combination of known answers starts begin the barrier from the last barrier
+#: answer plus one shared point per stance, scaled (:func:`poise._barrier_kernel._scaled_start`),
+#: not from a phase I each.
+SHARED_START = True
 
 # the compiled helpers the kernel calls (set by _compile before the kernel is compiled)
 _nm = None
@@ -46,6 +50,7 @@ _p1j = None
 _intj = None
 _dsj = None
 _onej = None
+_ssj = None
 
 
 def kernel():
@@ -55,12 +60,12 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _nm, _st, _sortj, _xyj, _bj, _dsj, _p1j, _intj, _onej
+        global _nm, _st, _sortj, _xyj, _bj, _dsj, _p1j, _intj, _onej, _ssj
         # (the Newton kernel's own compiled dispatcher: one compile of it, shared)
         _nm = _newton_kernel.kernel()
         if _nm is None:
             raise RuntimeError("the Newton kernel did not compile")
-        _bj, _dsj, _p1j, _intj = _barrier_kernel.jit_all(numba, cache)
+        _bj, _dsj, _p1j, _intj, _ssj = _barrier_kernel.jit_all(numba, cache)
         _st = numba.njit(cache=cache, nogil=True)(_states)
         _sortj = numba.njit(cache=cache, nogil=True)(_sort_answers)
         _xyj = numba.njit(cache=cache, nogil=True)(_xy_of)
@@ -222,6 +227,13 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
     yb = np.empty(4)
     y_v0 = np.empty(4)
     fb = np.empty((k, 3))
+    # one strictly dual-feasible point of the zero objective per stance, scaled to each direction
+    # that no combination of known answers starts (see :func:`poise._barrier_kernel._scaled_start`)
+    y_sh = np.zeros(4)
+    y_sh_state = np.zeros(1, dtype=np.int64)
+    # (and the last barrier answer's multipliers, the base of the next such start)
+    y_last = np.zeros(4)
+    has_last = False
     # (answers added by the caller since the last call: sorted here)
     _sortj(n, th, xy, up, ys, loc, pat, src)
     for rnd in range(max_rounds + 1):
@@ -319,7 +331,8 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                 b = eb[q]
                 w = ww[q]
                 # the barrier method, from a strictly dual-feasible combination of known answers
-                if _dsj(q_th[q], a, b, n, th, ys, B, psi, fz, shift, mu, cq, yb) or _p1j(cq, B, mu, yb):
+                if (_dsj(q_th[q], a, b, n, th, ys, B, psi, fz, shift, mu, cq, yb)
+                        or (SHARED_START and _ssj(cq, B, mu, y_sh, y_sh_state, y_last, has_last, yb)) or _p1j(cq, B, mu, yb)):
                     if v0_flag[0] == 0:
                         for r in range(4):
                             y_v0[r] = yb[r]
@@ -332,6 +345,9 @@ def coarse_refine(th, xy, up, ys, loc, pat, src, n0, new_th, B, psi, fz, shift, 
                                 v0_flag[0] = 1
                     if _bj(yb, cq, B, mu, target, seed_gap, fb, False):
                         n_q += 1
+                        for r in range(4):
+                            y_last[r] = yb[r]
+                        has_last = True
                         # Newton from the barrier's answer, for the exact optimum (else the barrier's own)
                         _st(fb, mu, lift_tol, slide_tol, pat_tmp)
                         _st(fb, mu, 1e-6, 1e-5, pat_tmp2)
