@@ -40,7 +40,7 @@ import numpy as np
 from .. import _jit
 from .._jit import numba_disabled
 from . import _kernels_levels, _kernels_linear
-from ._kernels_levels import _sss_dense_nodes, _sss_sag  # noqa: F401 (compiled here, importable here)
+from ._kernels_levels import _outer_lines, _sss_dense_nodes, _sss_sag  # noqa: F401 (compiled here, importable here)
 from ._kernels_linear import _solve4 as _solve4_py  # (plain Python; compiled by _compile)
 
 __all__ = ["kernel", "active", "continuation", "account"]
@@ -140,7 +140,7 @@ def _compile():
                 levels = _compile_levels(numba.njit(cache=cache, nogil=True, error_model="numpy"))
                 linear = _compile_linear(numba.njit(cache=cache, nogil=True, error_model="numpy"))
                 sag, dense = _kernels_levels._sss_sag, _kernels_levels._sss_dense_nodes
-                outer = numba.njit(cache=cache, nogil=True, error_model="numpy")(_outer_lines)
+                outer = _kernels_levels._outer_lines  # (a helper of the levels: compiled above)
                 polish = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_polish)
                 e = np.eye(3)
                 args = (np.zeros((3, 3)), e, e[[1, 2, 0]], e[[2, 0, 1]], np.ones(3))
@@ -216,19 +216,19 @@ def _compile_levels(jit):
     """The functions of :mod:`._kernels_levels` compiled by ``jit``: its helpers first, rebound in
     that module (so that the functions calling them are typed against the compiled ones), then
     ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess,
-    split_merge, merge_arc_sag, refine_nodes)``."""
+    split_merge, merge_arc_sag, refine_nodes, raw_layout)``."""
     lv = _kernels_levels
     for name, fn in lv.PY_HELPERS.items():
         setattr(lv, name, jit(fn))
     return (jit(lv._coarse_guess), jit(lv._to_dense), jit(lv._assemble_arc), lv._merge_arc,
             lv._to_dense_graded, lv._coarse_counts,  # (helpers: compiled above)
-            jit(lv._split_guess), jit(lv._split_merge), jit(lv._merge_arc_sag), jit(lv._refine_nodes))
+            jit(lv._split_guess), jit(lv._split_merge), jit(lv._merge_arc_sag), jit(lv._refine_nodes), jit(lv._raw_layout))
 
 
 def _warm_levels(levels):
     """Compile :func:`_compile_levels`' functions for the argument types the arc tracer passes."""
     (coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess, split_merge,
-     merge_arc_sag, refine_nodes) = levels
+     merge_arc_sag, refine_nodes, raw_layout) = levels
     T, Y, D = np.array([0.0, 0.5]), np.ones((2, 4)), np.ones((2, 4))
     XY, F = np.array([[0.0, 0.0], [0.1, 0.0]]), np.ones((2, 3, 3))
     tc, yc = np.empty(2), np.empty((2, 4))
@@ -250,6 +250,8 @@ def _warm_levels(levels):
     merge_arc_sag(X, T, Y, XY, F, D, np.ones(1), np.zeros(2, dtype=np.int64), np.array([0.1, 0.2]), yc,
                   np.ones((2, 4)), np.ones((3, 2)), u[0], u[1], u[2])
     refine_nodes(T, Y, D, np.ones(1), np.zeros(1, dtype=np.int64), 1e-3)
+    raw_layout(XY.copy(), T, np.array([0, 1]), 1.0, 0.0, 0.0, np.empty((1, 2)), np.empty((2, 2)), np.empty(2),
+               np.empty((2, 2)))
 
 
 _ENCODE = None
@@ -370,55 +372,6 @@ def sag_kernel():
 def dense_kernel():
     """The compiled :func:`_sss_dense_nodes`, or ``None`` (whenever :func:`active` is ``None``)."""
     return _DENSE if _STATE["kernel"] is not None else None
-
-
-def _outer_lines(P, th, out):
-    """The polygon of supporting lines of ``poise.boundary.assemble._outer_polygon_np`` (the same
-    arithmetic) for normals ``th`` (n,) that never decrease: consecutive normals within ``1e-12``
-    give one line, and the line at each kept point ``p_a`` meets the next one's at
-    ``p_a + alpha (-sin, cos)(theta_a)``. Writes the kept vertices to ``out`` (n, 2) and returns
-    their number."""
-    n = th.shape[0]
-    keep = np.empty(n, dtype=np.int64)
-    m = 0
-    for a in range(n):
-        if a == 0 or th[a] - th[a - 1] > 1e-12:
-            keep[m] = a
-            m += 1
-    if n > 1 and m > 1 and (th[0] + 2 * math.pi - th[n - 1]) <= 1e-12 and keep[m - 1] == n - 1:
-        m -= 1
-    # (each normal's cosine and sine are taken once: the next line's are this one's)
-    c0 = math.cos(th[keep[0]]) if m > 0 else 0.0
-    s0 = math.sin(th[keep[0]]) if m > 0 else 0.0
-    cb = c0
-    sb = s0
-    for q in range(m):
-        a = keep[q]
-        b = keep[q + 1] if q + 1 < m else keep[0]
-        ta = th[a]
-        dt = th[b] - ta if q + 1 < m else (th[b] + 2 * math.pi - ta)
-        ca = cb
-        sa = sb
-        if q + 1 < m:
-            cb = math.cos(th[b])
-            sb = math.sin(th[b])
-        else:
-            cb = c0
-            sb = s0
-        sd = math.sin(dt)
-        vx = P[a, 0]
-        vy = P[a, 1]
-        if abs(sd) >= 1e-14:
-            alpha = (cb * (P[b, 0] - P[a, 0]) + sb * (P[b, 1] - P[a, 1])) / sd
-            wx = alpha * -sa + P[a, 0]
-            wy = alpha * ca + P[a, 1]
-            # (lines that are parallel to round-off meet nowhere: keep the point)
-            if math.isfinite(wx) and math.isfinite(wy):
-                vx = wx
-                vy = wy
-        out[q, 0] = vx
-        out[q, 1] = vy
-    return m
 
 
 def _sss_polish(X, N, S, T, mu, lam, u, iters, lam_out, u_out):

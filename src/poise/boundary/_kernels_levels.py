@@ -531,9 +531,89 @@ def _refine_nodes(T, Y, D, SAG, ia, tol_abs):
     return tn, guess, rep, nsub
 
 
+def _outer_lines(P, th, out):
+    """The polygon of supporting lines of ``poise.boundary.assemble._outer_polygon_np`` (the same
+    arithmetic) for normals ``th`` (n,) that never decrease: consecutive normals within ``1e-12``
+    give one line, and the line at each kept point ``p_a`` meets the next one's at
+    ``p_a + alpha (-sin, cos)(theta_a)``. Writes the kept vertices to ``out`` (n, 2) and returns
+    their number."""
+    n = th.shape[0]
+    keep = np.empty(n, dtype=np.int64)
+    m = 0
+    for a in range(n):
+        if a == 0 or th[a] - th[a - 1] > 1e-12:
+            keep[m] = a
+            m += 1
+    if n > 1 and m > 1 and (th[0] + 2 * math.pi - th[n - 1]) <= 1e-12 and keep[m - 1] == n - 1:
+        m -= 1
+    # (each normal's cosine and sine are taken once: the next line's are this one's)
+    c0 = math.cos(th[keep[0]]) if m > 0 else 0.0
+    s0 = math.sin(th[keep[0]]) if m > 0 else 0.0
+    cb = c0
+    sb = s0
+    for q in range(m):
+        a = keep[q]
+        b = keep[q + 1] if q + 1 < m else keep[0]
+        ta = th[a]
+        dt = th[b] - ta if q + 1 < m else (th[b] + 2 * math.pi - ta)
+        ca = cb
+        sa = sb
+        if q + 1 < m:
+            cb = math.cos(th[b])
+            sb = math.sin(th[b])
+        else:
+            cb = c0
+            sb = s0
+        sd = math.sin(dt)
+        vx = P[a, 0]
+        vy = P[a, 1]
+        if abs(sd) >= 1e-14:
+            alpha = (cb * (P[b, 0] - P[a, 0]) + sb * (P[b, 1] - P[a, 1])) / sd
+            wx = alpha * -sa + P[a, 0]
+            wy = alpha * ca + P[a, 1]
+            # (lines that are parallel to round-off meet nowhere: keep the point)
+            if math.isfinite(wx) and math.isfinite(wy):
+                vx = wx
+                vy = wy
+        out[q, 0] = vx
+        out[q, 1] = vy
+    return m
+
+
+def _raw_layout(P, theta, ea, L, ox, oy, inner, xy_v, th_v, outer):
+    """The array steps of ``poise.boundary._regions._region_raw`` in one pass (the same arithmetic):
+    the concatenated piece points ``P`` (n, 2) scaled in place to world coordinates
+    ``P * L + (ox, oy)`` [m]; into ``inner`` (n - p, 2) every point but each piece's last, into
+    ``xy_v`` (2p, 2) and ``th_v`` (2p,) the points and normal angles ``theta`` (n,) [rad] at the
+    piece ends ``ea`` (2p,: each piece's first and last index); where ``theta`` never decreases
+    by more than ``1e-12`` (the precondition of :func:`_outer_lines`), its polygon into ``outer``
+    (n, 2). Returns the number of that polygon's vertices, or -1 where ``theta`` decreases."""
+    n = P.shape[0]
+    for i in range(n):
+        P[i, 0] = P[i, 0] * L + ox
+        P[i, 1] = P[i, 1] * L + oy
+    monotone = True
+    for i in range(n - 1):
+        if theta[i + 1] - theta[i] < -1e-12:
+            monotone = False
+    o = 0
+    for j in range(ea.shape[0] // 2):
+        for i in range(ea[2 * j], ea[2 * j + 1]):
+            inner[o, 0] = P[i, 0]
+            inner[o, 1] = P[i, 1]
+            o += 1
+    for e in range(ea.shape[0]):
+        xy_v[e, 0] = P[ea[e], 0]
+        xy_v[e, 1] = P[ea[e], 1]
+        th_v[e] = theta[ea[e]]
+    if not monotone:
+        return -1
+    return _outer_lines(P, theta, outer)
+
+
 #: The helpers the functions above call, as plain Python (``_kernels._compile`` rebinds their names
 #: in this module to their compiled versions before it compiles the callers).
 PY_HELPERS = {"_sss_sag": _sss_sag, "_graded_frac": _graded_frac, "_sss_dense_graded": _sss_dense_graded,
               "_sss_dense_nodes": _sss_dense_nodes, "_node_density": _node_density, "_com": _com,
               "_coarse_counts": _coarse_counts, "_to_dense_graded": _to_dense_graded, "_merge_arc": _merge_arc,
-              "_sag_one": _sag_one}
+              "_sag_one": _sag_one, "_outer_lines": _outer_lines}

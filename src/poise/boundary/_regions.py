@@ -140,20 +140,31 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
         starts_l[j + 1] = starts_l[j] + m - 1
         ends_at[2 * j], ends_at[2 * j + 1] = at, at + m - 1
         at += m
-    ea = np.array(ends_at)
+    ea = np.array(ends_at, dtype=np.int64)
     all_pts = np.concatenate([r[4] for r in recs])
-    all_pts *= L
-    ox, oy = x0[:2].tolist()  # (x0[:2] + L * p, as _build's, column by column: numpy broadcasting
-    all_pts[:, 0] += ox  # a row of two over (n, 2) runs an inner loop of length 2, 3-4 times slower)
-    all_pts[:, 1] += oy
+    ox, oy = x0[:2].tolist()
     theta = np.concatenate([r[6] for r in recs])
-    # whether the normal angles increase (as _outer_polygon checks): each record's own steps and
-    # the steps between records are the steps of the concatenation, one numpy pass
-    monotone = at < 2 or not (theta[1:] - theta[:-1] < -1e-12).any()
-    # every point but each piece's last (the next piece's first): the pieces are contiguous
-    # blocks, so slices of them (a boolean mask or an index array on (n, 2) rows costs more)
-    inner = np.concatenate([all_pts[ends_at[2 * j] : ends_at[2 * j + 1]] for j in range(p)])
-    xy_v, th_v = all_pts[ea], theta[ea]
+    lv = _kernels.levels_kernel()
+    if lv is not None:
+        # the steps below in one compiled pass, the same arithmetic (issue 11: a dozen numpy
+        # calls of 1-5 us each at about a thousand points)
+        inner, xy_v, th_v = np.empty((at - p, 2)), np.empty((2 * p, 2)), np.empty(2 * p)
+        out = np.empty((at, 2))  # (and the outer polygon, _outer_lines, where the normals increase)
+        m_out = lv[10](all_pts, theta, ea, float(L), ox, oy, inner, xy_v, th_v, out)
+        monotone = m_out >= 0
+    else:
+        all_pts *= L
+        # (x0[:2] + L * p, as _build's, column by column: numpy broadcasting a row of two over
+        # (n, 2) runs an inner loop of length 2, 3-4 times slower)
+        all_pts[:, 0] += ox
+        all_pts[:, 1] += oy
+        # whether the normal angles increase (as _outer_polygon checks): each record's own steps and
+        # the steps between records are the steps of the concatenation, one numpy pass
+        monotone = at < 2 or not (theta[1:] - theta[:-1] < -1e-12).any()
+        # every point but each piece's last (the next piece's first): the pieces are contiguous
+        # blocks, so slices of them (a boolean mask or an index array on (n, 2) rows costs more)
+        inner = np.concatenate([all_pts[ends_at[2 * j] : ends_at[2 * j + 1]] for j in range(p)])
+        xy_v, th_v = all_pts[ea], theta[ea]
     f_v = np.concatenate([r[5][:: npts[j] - 1] for j, r in enumerate(recs)])  # (each piece's first and last point's)
     key = tuple(6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs)
     tabs = _TABLES.get(key)
@@ -200,7 +211,11 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
         codes.append(c_)
         data.append(_frozen(enc))
     fast = _kernels.outer_kernel()
-    if monotone and fast is not None:
+    if lv is not None and monotone:
+        outer = out[:m_out]
+        if m_out != at:
+            outer = outer.copy()
+    elif monotone and fast is not None:
         out = np.empty((at, 2))
         outer = out[: fast(all_pts, theta, out)]
         if len(outer) != at:
