@@ -5,18 +5,14 @@ against the same functions run by Python (the oracle the compiled code must stay
 
 import numpy as np
 import pytest
+from _barrier_cases import PY_FUNCS, c_rows, wide_newtons
 
 from poise import _barrier_kernel as bk
 from poise import _coarse_kernel
-from poise._oracle import _oracle
-from poise.testing import random_wide_stance
 
 needs_kernel = pytest.mark.skipif(_coarse_kernel.kernel() is None, reason="numba missing or disabled")
 
-_PY = {"_objj": bk._objective, "_solve_nj": bk._solve_n, "_dgj": bk._dual_g, "_bvj": bk._barrier_value,
-       "_fsj": bk._feasible,
-       "_sysj": bk._system, "_recj": bk._recover, "_bj": bk._barrier, "_p1j": bk._phase1, "_lsj": bk._line_min,
-       "_t0j": bk._start_weight}
+_PY = PY_FUNCS
 
 
 @pytest.fixture
@@ -29,18 +25,8 @@ def python_barrier(monkeypatch):
 
 def _problems(n_dirs=4):
     """(c rows (k, 3), B (k, 4, 3), mu (k,), target (4,)) of support queries on wide stances."""
-    out = []
-    for k in (4, 8, 12):
-        for i in range(3):
-            c = random_wide_stance(np.random.default_rng([7, k, i]), k)
-            nw = _oracle(c, "exact", 16).newton
-            if nw is None:
-                continue
-            for t in np.linspace(0.2, 6.0, n_dirs):
-                d = np.array([np.cos(t), np.sin(t)])
-                cq = np.ascontiguousarray(np.tensordot(d, nw.psi_blocks, axes=([0], [1])))
-                out.append((cq, nw.bal_blocks, nw.mu, nw.target))
-    return out
+    return [(c_rows(nw, t), nw.bal_blocks, nw.mu, nw.target) for nw in wide_newtons(7)
+            for t in np.linspace(0.2, 6.0, n_dirs)]
 
 
 def _slacks(y, cq, B, mu):

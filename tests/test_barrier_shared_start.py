@@ -5,33 +5,20 @@ the direction's own phase I."""
 
 import numpy as np
 import pytest
+from _barrier_cases import PY_FUNCS, c_rows, wide_newtons
 
 from poise import _barrier_kernel as bk
 from poise import _coarse_kernel
-from poise._oracle import _oracle
-from poise.testing import random_wide_stance
 
 needs_kernel = pytest.mark.skipif(_coarse_kernel.kernel() is None, reason="numba missing or disabled")
 
-_PY = {"_objj": bk._objective, "_solve_nj": bk._solve_n, "_dgj": bk._dual_g, "_bvj": bk._barrier_value,
-       "_fsj": bk._feasible, "_sysj": bk._system, "_recj": bk._recover, "_bj": bk._barrier, "_p1j": bk._phase1,
-       "_lsj": bk._line_min, "_t0j": bk._start_weight}
+_PY = PY_FUNCS
 
 
 def _stances():
     """Per wide stance: (B (k, 4, 3), mu (k,), target (4,), [c rows (k, 3) of 8 directions])."""
-    out = []
-    for k in (4, 8, 12):
-        for i in range(3):
-            c = random_wide_stance(np.random.default_rng([5, k, i]), k)
-            nw = _oracle(c, "exact", 16).newton
-            if nw is None:
-                continue
-            cqs = [np.ascontiguousarray(np.tensordot(np.array([np.cos(t), np.sin(t)]), nw.psi_blocks,
-                                                     axes=([0], [1])))
-                   for t in np.arange(8) * np.pi / 4 + 0.1]
-            out.append((nw.bal_blocks, nw.mu, nw.target, cqs))
-    return out
+    return [(nw.bal_blocks, nw.mu, nw.target, [c_rows(nw, t) for t in np.arange(8) * np.pi / 4 + 0.1])
+            for nw in wide_newtons(5)]
 
 
 def _inside(y, cq, B, mu):
