@@ -50,6 +50,7 @@ sys.path.insert(0, str(HERE))
 
 import fuzz  # noqa: E402
 from bench_wide import stats  # noqa: E402
+from machine import describe, machine_speed  # noqa: E402
 
 import poise  # noqa: E402
 
@@ -132,6 +133,7 @@ def write_markdown(res: dict, path: Path) -> None:
         f"{res['seed']}): k = 1..12, mu 0.01-2, normals up to 80 degrees, 1 cm to 100 m, up to 1e6 m from the "
         "origin; tame tripods, general, empty, degenerate and unbounded stances in equal shares. "
         f"Refused by `Contacts` (an `InputError` with a reason): {res['refused_by_contacts'] or 'none'}.\n",
+        (describe(res["machine_speed"]) + "\n") if "machine_speed" in res else "",
         "| route | stances | median ms | p90 | p99 | max | statuses | exceptions |",
         "| --- | ---: | ---: | ---: | ---: | ---: | --- | --- |",
     ]
@@ -173,13 +175,14 @@ def main(argv=None) -> int:
     import numba
 
     load = [round(x, 2) for x in os.getloadavg()]
+    speed = machine_speed()
     t0 = time.perf_counter()
     res = run(args.n, args.seed, args.repeat)
     res.update(
         command="python benchmarks/bench_extreme.py" + ("" if args.n == 1000 else f" --n {args.n}")
         + ("" if args.seed == 7 else f" --seed {args.seed}"),
         machine=f"{platform.machine()} ({os.cpu_count()} cores)", load=load, numba=numba.__version__,
-        wall_s=time.perf_counter() - t0,
+        wall_s=time.perf_counter() - t0, machine_speed=speed,
     )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

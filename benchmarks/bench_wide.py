@@ -60,6 +60,9 @@ import poise  # noqa: E402
 from poise.boundary import _kernels, analytic_region, fallback_counts  # noqa: E402
 from poise.testing import random_wide_stance, random_wide_tripod  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import describe, machine_speed  # noqa: E402
+
 HERE = Path(__file__).resolve().parent
 ANALYTIC_TOL = 1e-7
 NUMERIC_FLOOR = 1e-8
@@ -353,6 +356,8 @@ def numeric_markdown(res) -> str:
         + ("single runs" if res.get("ab_repeat", 1) <= 1 else f"least of {res['ab_repeat']} runs")
         + ", alternated per stance.",
         "",
+        _speed_line(res),
+        "",
         "| k | tol | start | median ms | p90 | p99 | max | median solves | ratio of medians |",
         "| ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
@@ -425,6 +430,18 @@ def _f(v, nd=2):
     return "" if v is None else f"{v:.{nd}f}"
 
 
+def _speed_line(res) -> str:
+    """The machine's speed at the start and the end of the run (``benchmarks/machine.py``)."""
+    if "machine_speed" not in res:
+        return ""
+    line = describe(res["machine_speed"])
+    end = res.get("machine_speed_end")
+    if end:
+        line += (f" At the end: {end['python_loop_ns']:.0f} ns, {end['numpy_call_ns']:.0f} ns"
+                 + (f", {end['clarabel_solve_ms']:.3f} ms." if end.get("clarabel_solve_ms") is not None else "."))
+    return line
+
+
 def markdown(res) -> str:
     tr = res["tripods"]
     lines = [
@@ -432,6 +449,8 @@ def markdown(res) -> str:
         "",
         f"`{res['command']}` on {res['machine']} ({res['cpu_count']} cores, load {res['load_average']}),"
         f" numba {res['numba']}; each analytic time is the least of {res['repeat']} runs, numeric ones single runs.",
+        "",
+        _speed_line(res),
         "",
         f"## {tr['n']} wide tame tripods",
         "",
@@ -583,6 +602,7 @@ def main(argv=None) -> int:
         "ab_repeat": cfg.ab_repeat,
         "ks": cfg.ks,
         "targets": TARGETS,
+        "machine_speed": machine_speed(),
     }
     if "tripods" in parts:
         log(f"tripods ({cfg.tripods})")
@@ -599,6 +619,7 @@ def main(argv=None) -> int:
     if "growth" in parts:
         log(f"growth ({cfg.sweep} stances)")
         res["growth"] = bench_growth(cfg, log)
+    res["machine_speed_end"] = machine_speed()
     res["wall_s"] = time.perf_counter() - t_start
     out = Path(cfg.out)
     out.parent.mkdir(parents=True, exist_ok=True)
