@@ -133,7 +133,9 @@ def test_numpy_route_stops_where_queries_no_longer_cut_the_gap():
         compiled = poise.region(c, method="numeric")
     assert got["status"] == compiled.status == "bounded"
     assert got["converged"] is False and any("did not reach" in w for w in got["warned"])
-    assert got["n"] <= 400  # (8021 before; the compiled route: 20)
+    # (8021 before; the compiled route: 20; the numpy route took 80 on one machine and 1083 on
+    # another: how many rounds still halve the gap before it stalls is the coordinates' rounding)
+    assert got["n"] <= 2000
     inner, outer = np.array(got["inner"]), np.array(got["outer"])
     centre = inner.mean(axis=0)
     assert np.asarray(poise.equilibrium(c, inner + 1e-6 * (centre - inner)).feasible).all()

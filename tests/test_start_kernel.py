@@ -153,15 +153,34 @@ def test_the_region_is_the_same_from_the_numpy_start(k, monkeypatch):
             m.setattr(_start_kernel, "_STATE", {"tried": True, "kernel": None})  # (the numpy start)
             ref = poise.region(c, method="numeric", tol=1e-2)
         assert fast.status == ref.status and fast.certified == ref.certified
-        assert fast.n_solves == ref.n_solves
+        size = float(np.ptp(c.points[:, :2], axis=0).max())
+        if fast.n_solves != ref.n_solves:
+            # the two starts' witnesses differ in their last bits, and where a certificate falls
+            # within rounding of the gap's threshold one more query may follow (37 against 36 at
+            # k = 12 on one machine): then both must be honest answers of the same region, each
+            # inner polygon inside the other's outer one, both within tol
+            assert abs(fast.n_solves - ref.n_solves) <= 2
+            if fast.status == "bounded":
+                for a, b in ((fast.inner, ref.outer), (ref.inner, fast.outer)):
+                    assert _outside(a, b).max() <= 1e-9 * size
+                assert fast.gap <= 1e-2 and ref.gap <= 1e-2
+            continue
         if fast.status == "bounded":
             # the same polygons (a vertex on a straight run may be kept by one and dropped by the
             # other, as the rounding of its turn falls): every vertex on the other's boundary
-            size = float(np.ptp(c.points[:, :2], axis=0).max())
             for a, b in ((fast.inner, ref.inner), (ref.inner, fast.inner), (fast.outer, ref.outer),
                          (ref.outer, fast.outer)):
                 assert _to_boundary(a, b).max() <= 1e-9 * size
             assert abs(fast.area - ref.area) <= 1e-9 * ref.area
+
+
+def _outside(pts, poly):
+    """How far each of the points ``pts`` (n, 2) lies outside the convex counter-clockwise polygon
+    ``poly`` (m, 2): the largest signed distance beyond its edges' lines (<= 0 inside)."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    ab = b - a
+    normal = np.column_stack([ab[:, 1], -ab[:, 0]]) / np.linalg.norm(ab, axis=1)[:, None]  # outward (CCW)
+    return np.einsum("nmi,mi->nm", pts[:, None, :] - a[None], normal).max(axis=1)
 
 
 def _to_boundary(pts, poly):

@@ -154,7 +154,13 @@ class _PointTester:
                 if st in ("optimal", "infeasible"):
                     break
         else:
+            settings = {}
             st, v, r = max_reserve(self.model, self.rows, rhs)
+        if st not in ("optimal", "infeasible"):
+            # without Clarabel's equilibration (its row scaling): on a far, nearly collinear stance
+            # (tests/test_audit_region.py) every program failed on one machine's rounding at a CoM
+            # whose reserve is 5e-11, and this solved it; the caller checks the answer's residuals
+            st, v, r = max_reserve(self.model, self.rows, rhs, **settings, equilibrate_enable=False)
         if st == "infeasible":
             return None, -np.inf
         if st != "optimal":
