@@ -166,10 +166,31 @@ def test_compiled_raise_is_numpys(monkeypatch, n_old):
                 assert s.upper[i] >= s.dirs[i] @ p - 1e-12
 
 
-def test_fill_gaps_lean_is_projections():
-    # the fast path's start directions (_coarse._fill_gaps_lean) against projection._fill_gaps, on
-    # the closed-form starts of many stances and on hand-made ones (corner answers, open normals)
-    from poise import _coarse, _start, projection
+def _fill_gaps_reference(start, directions):
+    """projection._fill_gaps as it was written before it was made lean (one ``np.arange`` per
+    split gap, ``np.linalg.norm``, ``np.append``): the reference of its bits."""
+    theta = np.concatenate([start.theta, start.open_theta])
+    if not len(theta):
+        return 0.1234 + 2 * np.pi * np.arange(8) / 8
+    xy = np.concatenate([start.xy, np.full((len(start.open_theta), 2), np.nan)])
+    t = np.mod(theta, 2 * np.pi)
+    order = np.argsort(t, kind="stable")
+    t, xy = t[order], xy[order]
+    nxt = np.append(np.arange(1, len(t)), 0)
+    gaps = np.mod(t[nxt] - t, 2 * np.pi)
+    if len(t) == 1:
+        gaps[:] = 2 * np.pi
+    closed = np.linalg.norm(xy[nxt] - xy, axis=1) <= 1e-12
+    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / directions) - 1e-9)).astype(int)
+    out = [t[a] + gaps[a] * np.arange(1, n[a]) / n[a] for a in np.flatnonzero(n > 1)]
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def test_fill_gaps_is_its_reference():
+    # the start directions of both routes (projection._fill_gaps, lean) against the plain
+    # formulation it replaced, bit for bit, on the closed-form starts of many stances and on
+    # hand-made ones (corner answers, open normals only, a single answer, none)
+    from poise import _start, projection
     from poise._oracle import _ExactOracle
     from poise.testing import random_wide_stance
 
@@ -181,17 +202,20 @@ def test_fill_gaps_lean_is_projections():
                 starts.append(st)
     base = starts[0]
     rng = np.random.default_rng(4)
-    for m in (1, 2, 3, 6):
-        th = np.sort(rng.uniform(-1.0, 7.0, m))
-        xy = rng.standard_normal((m, 2))
-        xy[-1] = xy[0]  # two answers at one point (a corner)
-        starts.append(_start.ClosedFormStart(th, xy, np.zeros(m), np.zeros((m, 3)), np.zeros((m, 1, 3)),
-                                             np.zeros((m, 4)), rng.uniform(0, 6.3, m % 3), base.edges, base.certified))
+    for m in (0, 1, 2, 3, 6):
+        for n_open in (0, 1, 2):
+            th = np.sort(rng.uniform(-1.0, 7.0, m))
+            xy = rng.standard_normal((m, 2))
+            if m:
+                xy[-1] = xy[0]  # two answers at one point (a corner)
+            starts.append(_start.ClosedFormStart(th, xy, np.zeros(m), np.zeros((m, 3)), np.zeros((m, 1, 3)),
+                                                 np.zeros((m, 4)), rng.uniform(0, 6.3, n_open), base.edges,
+                                                 base.certified))
     n_split = 0
     for st in starts:
         for dirs in (3, 8, 16):
-            want = projection._fill_gaps(st, dirs)
-            got = _coarse._fill_gaps_lean(st, dirs)
+            want = _fill_gaps_reference(st, dirs)
+            got = projection._fill_gaps(st, dirs)
             assert got.dtype == want.dtype and got.tobytes() == want.tobytes()
             n_split += len(got)
     assert n_split > 0
@@ -253,10 +277,19 @@ def test_fast_path_support_is_general_add(monkeypatch):
     assert sum(seen) >= 6 and _coarse.COUNTS.get("fast", 0) > 0
 
 
-def test_lean_polygon_sums_are_polygons():
-    # the fast path's area, perimeter and repeated-vertex drop against poise._polygon's and
-    # projection's: the same numbers
-    from poise import _coarse, _polygon, projection
+def test_lean_polygon_sums_are_their_references():
+    # poise._polygon's area and repeated-vertex drop and projection's perimeter (lean: the ufuncs
+    # called directly) against the plain numpy formulations they replaced (np.roll,
+    # np.linalg.norm, np.sum): the same numbers, bit for bit
+    from poise import _polygon, projection
+
+    def area_ref(p):
+        x, y = p[:, 0] - p[0, 0], p[:, 1] - p[0, 1]
+        return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+    def drop_ref(p, eps):
+        keep = np.linalg.norm(p - np.roll(p, 1, axis=0), axis=1) > eps
+        return p if keep.sum() < min(3, len(p)) else p[keep]
 
     rng = np.random.default_rng(21)
     n_drop = 0
@@ -268,12 +301,12 @@ def test_lean_polygon_sums_are_polygons():
                 p[2] = p[1] + 1e-13 * scale  # a repeated vertex
                 p[n - 1] = p[n - 2]
             if n >= 3:
-                assert _coarse._area(p) == _polygon.area(p)
+                assert _polygon.area(p) == area_ref(p)
             if n >= 2:
-                assert _coarse._perimeter(p) == projection._perimeter(p)
-            for eps in (0.0, 1e-12, 1e-9):
-                want = _polygon.drop_repeats(p, eps)
-                got = _coarse._drop_repeats(p, eps)
-                assert got.tobytes() == want.tobytes() and got.shape == want.shape
-                n_drop += len(p) - len(want)
+                assert projection._perimeter(p) == float(np.linalg.norm(p - np.roll(p, 1, axis=0), axis=1).sum())
+                for eps in (0.0, 1e-12, 1e-9):
+                    want = drop_ref(p, eps)
+                    got = _polygon.drop_repeats(p, eps)
+                    assert got.tobytes() == want.tobytes() and got.shape == want.shape
+                    n_drop += len(p) - len(want)
     assert n_drop > 0

@@ -174,29 +174,28 @@ def _to_boundary(pts, poly):
 
 
 @pytest.mark.parametrize("directions", [8, 16])
-def test_the_fill_directions_are_fill_gaps_of_the_start(directions):
+def test_the_fill_directions_close_the_starts_gaps(directions):
+    # projection._fill_gaps (the one implementation, used by both routes) on the kernel's and the
+    # numpy route's starts: the same directions, and every gap left between neighbours is at most
+    # 2 pi / directions, unless both answer one point
     from poise.projection import _fill_gaps
 
     n_dirs = 0
     for _, c in CASES:
         o = _ExactOracle(c)
-        s = _start.closed_form_start(o, fill=directions)
+        s = _start.closed_form_start(o)
         if s is None:
             continue
-        ref = _fill_gaps(s, directions)
-        assert s.fill_theta.shape == ref.shape
-        assert np.allclose(s.fill_theta, ref, rtol=0, atol=1e-12)
-        # and the numpy route's own
-        a = _start.closed_form_start_numpy(o, fill=directions)
-        assert a.fill_theta.shape == ref.shape
+        fill = _fill_gaps(s, directions)
+        ref = _fill_gaps(_start.closed_form_start_numpy(o), directions)
+        assert fill.shape == ref.shape
+        assert np.allclose(fill, ref, rtol=0, atol=1e-12)
         n_dirs += len(ref)
-        # every gap left between neighbours is at most 2 pi / directions, unless both answer one point
-        th = np.mod(np.concatenate([s.theta, s.open_theta, s.fill_theta]), 2 * np.pi)
-        pts = np.vstack([s.xy, np.full((len(s.open_theta) + len(s.fill_theta), 2), np.nan)])
+        th = np.mod(np.concatenate([s.theta, s.open_theta, fill]), 2 * np.pi)
+        pts = np.vstack([s.xy, np.full((len(s.open_theta) + len(fill), 2), np.nan)])
         order = np.argsort(th, kind="stable")
         th, pts = th[order], pts[order]
         gaps = np.diff(np.append(th, th[0] + 2 * np.pi))
         same = np.linalg.norm(np.roll(pts, -1, axis=0) - pts, axis=1) <= 1e-12
         assert (gaps[~same] <= 2 * np.pi / directions + 1e-9).all()
     assert n_dirs >= 100
-    assert _start.closed_form_start(_ExactOracle(CASES[0][1])).fill_theta is None

@@ -103,7 +103,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     Region or None
     """
     from ._region_build import _empty
-    from .projection import _FLOOR_SLACK
+    from .projection import _precision_floor
 
     if tol < FAST_TOL_MIN:
         return None
@@ -115,16 +115,15 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
         return _empty(contacts, "numeric", oracle.n_solves, tol)
     # the exact polygons (compiled in the common case: poise._polygon_kernel)
     inner, outer = _polygon_kernel.outer_and_inner(support.xy, support.dirs, support.upper)
-    a_in = abs(_area(inner))
+    a_in = abs(_polygon.area(inner))
     if not a_in > 0:
         _count("no-area")
         return None
-    # (projection._precision_floor: 4 _FLOOR_SLACK perimeter / area)
-    floor = 4.0 * _FLOOR_SLACK * _perimeter(support.xy) / max(a_in, 1e-300)
+    floor = _precision_floor(a_in, support.xy)
     if floor > 0.1 * tol:
         _count("floor")
         return None
-    gap = (abs(_area(outer)) - a_in) / a_in
+    gap = (abs(_polygon.area(outer)) - a_in) / a_in
     if not gap <= tol:
         _count("gap")
         return None
@@ -169,8 +168,8 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     upper = dirs @ norm.center[:2] + norm.length * support.upper[idx]
     pts = norm.xy_to_world(xy[idx])
     # vertices a hair apart (normalized 1e-12) are one vertex (outer: only where they coincide)
-    inner = norm.xy_to_world(_drop_repeats(inner_n, 1e-12))
-    outer = norm.xy_to_world(_drop_repeats(outer_n, 0.0))
+    inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
+    outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
     arrays = (pts, dirs, upper, forces, state, inner, outer)
     for a in arrays:
         a.setflags(write=False)
@@ -199,7 +198,7 @@ def _refine(contacts, tol: float, max_solves: int):
     exact-cone oracle: ``(oracle, support)`` (``support`` None where the interior-point solver found
     every first query infeasible: the region is empty), or ``None`` where it is out of reach."""
     from ._start import closed_form_start
-    from .projection import _EXACT_LEVEL, _OFFSET
+    from .projection import _EXACT_LEVEL, _OFFSET, _fill_gaps
 
     if not contacts.point_contact_model:
         return None
@@ -230,7 +229,7 @@ def _refine(contacts, tol: float, max_solves: int):
         known = _Batch(["optimal"] * len(start.theta), start.xy, start.upper, start.forces, start.y, start.local)
         support.add(start.theta, known, _EXACT_LEVEL)
         support.y[:, 2] -= support.dirs @ center
-        new_th = np.concatenate([start.open_theta, _fill_gaps_lean(start, FILL)])
+        new_th = np.concatenate([start.open_theta, _fill_gaps(start, FILL)])
     else:
         # no closed-form answers: the fixed start's directions, by the kernel's barrier method
         # (objectives unshifted, as the existing route's first answers)
@@ -340,73 +339,16 @@ def _refine(contacts, tol: float, max_solves: int):
     return oracle, support
 
 
-def _fill_gaps_lean(start, directions: int) -> np.ndarray:
-    """:func:`poise.projection._fill_gaps` of a closed-form start with answers: the same directions
-    [rad] (the same operations, element by element), the edges split at once instead of one
-    ``np.arange`` per edge."""
-    from .projection import _fill_gaps
-
-    n_open = len(start.open_theta)
-    if not len(start.theta) or len(start.theta) + n_open < 2:
-        return _fill_gaps(start, directions)
-    theta = np.concatenate([start.theta, start.open_theta])
-    t = np.mod(theta, 2 * np.pi)
-    order = np.argsort(t, kind="stable")
-    t = t[order]
-    xy = np.concatenate([start.xy, np.full((n_open, 2), np.nan)])[order]
-    nxt = _polygon.roll1(np.arange(len(t)), -1)
-    gaps = np.mod(t[nxt] - t, 2 * np.pi)
-    step = xy[nxt] - xy
-    closed = np.sqrt(np.add.reduce(step * step, axis=1)) <= 1e-12  # False where either is NaN
-    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / directions) - 1e-9)).astype(int)
-    split = np.flatnonzero(n > 1)
-    if not len(split):
-        return np.zeros(0)
-    cnt = n[split] - 1
-    # per split edge a, the steps j = 1 .. n[a] - 1: t[a] + gaps[a] * j / n[a]
-    rep = np.repeat(split, cnt)
-    j = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1
-    return t[rep] + gaps[rep] * j / n[rep]
-
-
-def _area(poly: np.ndarray) -> float:
-    """:func:`poise._polygon.area` (signed, relative to the first vertex): the same operations,
-    without the wrappers."""
-    if len(poly) < 3:
-        return 0.0
-    x, y = poly[:, 0] - poly[0, 0], poly[:, 1] - poly[0, 1]
-    return 0.5 * float(np.dot(x, _polygon.roll1(y, -1)) - np.dot(y, _polygon.roll1(x, -1)))
-
-
-def _perimeter(xy: np.ndarray) -> float:
-    """``projection._perimeter``: the closed polyline's length, the Euclidean norms summed as
-    ``np.linalg.norm(..., axis=1).sum()`` sums them."""
-    step = xy - _polygon.roll1(xy, 1)
-    return float(np.add.reduce(np.sqrt(np.add.reduce(step * step, axis=1))))
-
-
-def _drop_repeats(poly: np.ndarray, eps: float) -> np.ndarray:
-    """:func:`poise._polygon.drop_repeats` (vertices closer than ``eps`` to their predecessor
-    dropped, unless fewer than three would be left): the same test, without the wrappers."""
-    if len(poly) < 2:
-        return poly
-    step = poly - _polygon.roll1(poly, 1)
-    keep = np.sqrt(np.add.reduce(step * step, axis=1)) > eps
-    if np.count_nonzero(keep) < min(3, len(poly)):
-        return poly
-    return poly[keep]
-
-
 def _set_polish_shift(oracle, support, tol, xy=None) -> None:
     """The oracle's polish budget as the existing route sets it (``projection._POLISH_SHARE`` of
     the line budget ``tol * area / perimeter``, from the answers ``xy`` in angular order, or the
     support's), so that polishing an interior-point answer mixes with the answers' mean instead of
     paying for the friction-reserve program."""
-    from .projection import _POLISH_SHARE
+    from .projection import _POLISH_SHARE, _perimeter
 
     xy = support.xy if xy is None else xy
     n = len(xy)
-    a_in = _area(xy) if n >= 3 else 0.0
+    a_in = _polygon.area(xy) if n >= 3 else 0.0
     perim = _perimeter(xy) if n >= 2 else 0.0
     oracle.polish_shift = _POLISH_SHARE * (tol * a_in / perim if a_in > 0 and perim > 0 else 1e-2 * tol)
 

@@ -115,8 +115,10 @@ def drop_repeats(poly: np.ndarray, eps: float) -> np.ndarray:
     lines meet give repeated vertices; a zero-length edge has no direction)."""
     if len(poly) < 2:
         return poly
-    keep = np.linalg.norm(poly - roll1(poly, 1), axis=1) > eps
-    if keep.sum() < min(3, len(poly)):
+    # (the Euclidean norms as ``np.linalg.norm(..., axis=1)`` computes them, without its wrappers)
+    step = poly - roll1(poly, 1)
+    keep = np.sqrt(np.add.reduce(step * step, axis=1)) > eps
+    if np.count_nonzero(keep) < min(3, len(poly)):
         return poly
     return poly[keep]
 

@@ -26,7 +26,6 @@ segment is empty, the edge's normal is left to the oracle.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,10 +80,6 @@ class ClosedFormStart:
     certified : ndarray of bool, shape (p,)
         Per edge, whether its closed-form answers are used: the certificate holds, the segment is
         nonempty and at least one of its witnesses passed the checks.
-    fill_theta : ndarray, shape (q,), or None
-        With :func:`closed_form_start`'s ``fill``: the directions [rad] of
-        :func:`poise.projection._fill_gaps` ``(start, fill)`` (computed with the start, in the
-        kernel where it is loaded); None without it.
     """
 
     theta: np.ndarray
@@ -96,7 +91,6 @@ class ClosedFormStart:
     open_theta: np.ndarray
     edges: np.ndarray
     certified: np.ndarray
-    fill_theta: np.ndarray | None = None
 
 
 def edge_certificates(p: np.ndarray, normals: np.ndarray, mu: np.ndarray, tan_s: np.ndarray, tan_t: np.ndarray,
@@ -151,7 +145,7 @@ def edge_certificate(p, normals, mu, tan_s, tan_t, i: int, j: int):
     return bool(ok[0]), float(theta[0]), float(bound[0]), y[0], float(margin[0])
 
 
-def closed_form_start(oracle, fill: int | None = None) -> ClosedFormStart | None:
+def closed_form_start(oracle) -> ClosedFormStart | None:
     """The closed-form start for an exact-cone oracle (:class:`poise._oracle._ExactOracle`), or
     None where it does not apply: force limits or soft fingers (their programs have more terms
     than the paper's), a clipping box, dependent balance rows, or contacts whose horizontal
@@ -163,35 +157,25 @@ def closed_form_start(oracle, fill: int | None = None) -> ClosedFormStart | None
 
     Computed by the compiled :func:`poise._start_kernel.start_kernel` where the lazy policy of
     :mod:`poise._jit` has loaded it, else by :func:`closed_form_start_numpy` (its oracle): the
-    same steps and checks. With ``fill`` (a number of directions), the start also carries
-    :attr:`ClosedFormStart.fill_theta`, the directions of :func:`poise.projection._fill_gaps`
-    ``(start, fill)``.
+    same steps and checks.
     """
     model = oracle.model
     if not model.plain or not model.full_rank or getattr(oracle, "box", None) is not None:
         return None
     kern = lazy(_start_kernel._STATE, _start_kernel.kernel)
     if kern is None:
-        return closed_form_start_numpy(oracle, fill)
+        return closed_form_start_numpy(oracle)
     n_e, edges, certified, theta_a, xy, up, local, forces, y_a, open_theta = kern(*_start_kernel.kernel_args(
         oracle.contacts, model, DUAL_MARGIN, MU_SHRINK, BOUND_SLACK, BALANCE_TOL))
     if n_e == 0:
         return None
-    fill_theta = None
-    if fill is not None:
-        fill_theta = _start_kernel._STATE["fill"](theta_a, xy, open_theta, int(fill))
-    return ClosedFormStart(theta_a, xy, up, local, forces, y_a, open_theta, edges, certified, fill_theta)
+    return ClosedFormStart(theta_a, xy, up, local, forces, y_a, open_theta, edges, certified)
 
 
-def closed_form_start_numpy(oracle, fill: int | None = None) -> ClosedFormStart | None:
+def closed_form_start_numpy(oracle) -> ClosedFormStart | None:
     """:func:`closed_form_start` in numpy and Python floats (the compiled kernel's oracle, and the
     route where no kernel is loaded)."""
-    start = _closed_form_start_numpy(oracle)
-    if start is None or fill is None:
-        return start
-    from .projection import _fill_gaps
-
-    return dataclasses.replace(start, fill_theta=_fill_gaps(start, int(fill)))
+    return _closed_form_start_numpy(oracle)
 
 
 def _closed_form_start_numpy(oracle) -> ClosedFormStart | None:

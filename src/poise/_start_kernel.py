@@ -22,7 +22,7 @@ import numpy as np
 
 from ._jit import compile_kernel, load_once
 
-_STATE = {"tried": False, "kernel": None, "fill": None}
+_STATE = {"tried": False, "kernel": None}
 
 #: :func:`poise._polygon.hull_indices`' straight-turn tolerance (relative to the squared span).
 HULL_EPS = 1e-12
@@ -42,10 +42,7 @@ def _compile():
         for name in ("_in_sector", "_hull", "_planar_ends"):
             g[name + "_c"] = jit(g[name])
         fn = jit(start_kernel)
-        got = fn(*_warmup_args())
-        fill = jit(fill_kernel)
-        fill(got[3], got[4], got[9], 8)
-        _STATE["fill"] = fill
+        fn(*_warmup_args())
         return fn
 
     return compile_kernel(build)
@@ -390,46 +387,6 @@ def start_kernel(p, nrm, ts, tt, mu, mu_s, frames, balance, target, psi, to_forc
             open_theta[q] = theta[e]
             q += 1
     return n_e, edges, certified, theta_a, xy, up, local, forces, y_a, open_theta
-
-
-def fill_kernel(theta_a, xy, open_theta, directions):
-    """:func:`poise.projection._fill_gaps` of a start with at least one answer or open edge: the
-    directions [rad] that split evenly every angular gap wider than ``2 pi / directions``, except
-    between two answers at the same point (the same steps: ``np.mod``, a stable sort, the same
-    ``ceil``)."""
-    na = theta_a.shape[0]
-    n = na + open_theta.shape[0]
-    two_pi = 2 * np.pi
-    t = np.empty(n)
-    px = np.full(n, np.nan)
-    py = np.full(n, np.nan)
-    for a in range(na):
-        t[a] = np.mod(theta_a[a], two_pi)
-        px[a], py[a] = xy[a, 0], xy[a, 1]
-    for a in range(open_theta.shape[0]):
-        t[na + a] = np.mod(open_theta[a], two_pi)
-    order = np.argsort(t, kind="mergesort")
-    t, px, py = t[order], px[order], py[order]
-    step = two_pi / directions
-    counts = np.ones(n, dtype=np.int64)
-    gaps = np.empty(n)
-    for a in range(n):
-        b = a + 1 if a + 1 < n else 0
-        gaps[a] = np.mod(t[b] - t[a], two_pi) if n > 1 else two_pi
-        closed = math.hypot(px[b] - px[a], py[b] - py[a]) <= 1e-12  # (False where either is NaN)
-        if not closed:
-            counts[a] = int(math.ceil(gaps[a] / step - 1e-9))
-    total = 0
-    for a in range(n):
-        if counts[a] > 1:
-            total += counts[a] - 1
-    out = np.empty(total)
-    q = 0
-    for a in range(n):
-        for r in range(1, counts[a]):
-            out[q] = t[a] + gaps[a] * r / counts[a]
-            q += 1
-    return out
 
 
 _in_sector_c = _in_sector

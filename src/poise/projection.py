@@ -132,7 +132,10 @@ _FLOOR_SLACK = 1e-15
 
 
 def _perimeter(xy) -> float:
-    return float(np.linalg.norm(xy - _polygon.roll1(xy, 1), axis=1).sum())
+    """The closed polyline's length (normalized): the Euclidean norms of its steps summed, as
+    ``np.linalg.norm(..., axis=1).sum()`` sums them, without its wrappers."""
+    step = xy - _polygon.roll1(xy, 1)
+    return float(np.add.reduce(np.sqrt(np.add.reduce(step * step, axis=1))))
 
 
 def _precision_floor(a_in: float, xy) -> float:
@@ -233,18 +236,25 @@ def _fill_gaps(start, directions: int = _FILL_DIRECTIONS) -> np.ndarray:
     theta = np.concatenate([start.theta, start.open_theta])
     if not len(theta):
         return _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
-    xy = np.concatenate([start.xy, np.full((len(start.open_theta), 2), np.nan)])
     t = np.mod(theta, 2 * np.pi)
     order = np.argsort(t, kind="stable")
-    t, xy = t[order], xy[order]
-    nxt = np.append(np.arange(1, len(t)), 0)
+    t = t[order]
+    xy = np.concatenate([start.xy, np.full((len(start.open_theta), 2), np.nan)])[order]
+    nxt = _polygon.roll1(np.arange(len(t)), -1)
     gaps = np.mod(t[nxt] - t, 2 * np.pi)
     if len(t) == 1:
         gaps[:] = 2 * np.pi
-    closed = np.linalg.norm(xy[nxt] - xy, axis=1) <= 1e-12  # False where either is NaN
+    step = xy[nxt] - xy
+    closed = np.sqrt(np.add.reduce(step * step, axis=1)) <= 1e-12  # False where either is NaN
     n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / directions) - 1e-9)).astype(int)
-    out = [t[a] + gaps[a] * np.arange(1, n[a]) / n[a] for a in np.flatnonzero(n > 1)]
-    return np.concatenate(out) if out else np.zeros(0)
+    split = np.flatnonzero(n > 1)
+    if not len(split):
+        return np.zeros(0)
+    # every split gap at once: per gap a, the steps j = 1 .. n[a] - 1 at t[a] + gaps[a] * j / n[a]
+    cnt = n[split] - 1
+    rep = np.repeat(split, cnt)
+    j = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1
+    return t[rep] + gaps[rep] * j / n[rep]
 
 
 #: Start from the closed-form answers (False: the fixed directions, as before; for comparisons).
