@@ -74,6 +74,30 @@ class Normalization:
         return (np.asarray(xy, dtype=float) - self.center[:2]) / self.length
 
 
+def _clearly_full_rank(full: np.ndarray) -> bool:
+    """Whether the balance rows ``full`` (4, n) certainly have rank 4 in the SVD test of
+    :class:`ForceModel` (smallest singular value above ``1e-12`` times the largest), decided without
+    the SVD from the Gram matrix ``G = full full^T``; False: not known (ask the SVD).
+
+    With ``l1 >= .. >= l4`` the eigenvalues of ``G``, ``det G <= l1^3 l4`` and ``l1 <= tr G``, so
+    ``(s4 / s1)^2 = l4 / l1 >= det G / tr(G)^4``. Where ``det G > 1e-6 tr(G)^4`` (orders above the
+    rounding of ``G`` and of its determinant, a few ``n eps tr(G)^4``) the ratio is above
+    ``1e-3``, far above the SVD test's ``1e-12``.
+    """
+    g = (full @ full.T).tolist()
+    (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3), (d0, d1, d2, d3) = g
+    tr = a0 + b1 + c2 + d3
+    if not tr > 0:
+        return False
+    # (the Laplace expansion along the first two rows: their 2 x 2 minors times the last two rows')
+    s01, s02, s03 = a0 * b1 - a1 * b0, a0 * b2 - a2 * b0, a0 * b3 - a3 * b0
+    s12, s13, s23 = a1 * b2 - a2 * b1, a1 * b3 - a3 * b1, a2 * b3 - a3 * b2
+    c23, c13, c12 = c2 * d3 - c3 * d2, c1 * d3 - c3 * d1, c1 * d2 - c2 * d1
+    c03, c02, c01 = c0 * d3 - c3 * d0, c0 * d2 - c2 * d0, c0 * d1 - c1 * d0
+    det = s01 * c23 - s02 * c13 + s03 * c12 + s12 * c03 - s13 * c02 + s23 * c01
+    return det > 1e-6 * (tr * tr) * (tr * tr)
+
+
 class ForceModel:
     """Linear maps from the decision variables to world forces, balance rows and the CoM.
 
@@ -196,6 +220,16 @@ class ForceModel:
         full[:3] = self.force_rows
         full[3] = self.torque_rows[2]
         target = np.array([0.0, 0.0, 1.0, 0.0])
+        self._full = full
+        self._pinv = None
+        if _clearly_full_rank(full):
+            # (the common case, decided without the SVD: its rank would be 4 as well; the
+            # pseudo-inverse, from the same SVD, when first asked: a stance the closed-form start
+            # certifies needs none)
+            self.full_rank = True
+            self.balance, self.target = full, target
+            self.n_balance = 4
+            return
         u, sv, vt = np.linalg.svd(full, full_matrices=False)
         rank = int((sv > 1e-12 * sv[0]).sum())
         self.full_rank = rank == 4
@@ -203,12 +237,21 @@ class ForceModel:
             self.balance, self.target = full, target
             # the pseudo-inverse of the balance rows from the same SVD (what np.linalg.pinv computes,
             # with its cut-off 1e-15 relative; here every singular value is above 1e-12 relative)
-            self.balance_pinv = (vt.T / sv) @ u.T
+            self._pinv = (vt.T / sv) @ u.T
         else:
             self.balance, self.target = u[:, :rank].T @ full, u[:, :rank].T @ target
             # rows u_r^T full = diag(sv_r) vt_r: their pseudo-inverse is vt_r^T diag(1 / sv_r)
-            self.balance_pinv = vt[:rank].T / sv[:rank]
+            self._pinv = vt[:rank].T / sv[:rank]
         self.n_balance = rank
+
+    @property
+    def balance_pinv(self) -> np.ndarray:
+        """The pseudo-inverse (nvar, n_balance) of :attr:`balance` (least-norm corrections onto
+        eq. 4a, 4b), from the SVD of the balance rows, computed when first asked."""
+        if self._pinv is None:
+            u, sv, vt = np.linalg.svd(self._full, full_matrices=False)
+            self._pinv = (vt.T / sv) @ u.T
+        return self._pinv
 
     def forces(self, v: np.ndarray) -> np.ndarray:
         """World forces (k, 3) from decision variables."""

@@ -132,9 +132,6 @@ class _ExactOracle:
         self.n_solves = 0
         # Least-norm correction onto the balance equations (eq. 4a, 4b).
         self._bal = model.balance
-        # (SVD: rows that are nearly dependent, on a nearly collinear stance, stay well handled;
-        # the force model's own SVD, computed once)
-        self._bal_pinv = model.balance_pinv
         self._target = model.target
         self._v0 = False  # interior force set, computed when first needed
         self._idle = None  # contacts that carry no force in any equilibrium, if _v0 needed them
@@ -165,6 +162,12 @@ class _ExactOracle:
         #: regions, tol 1e-8); see :meth:`_tight_solver`
         self.tight = False
         self._tight = None
+
+    @property
+    def _bal_pinv(self) -> np.ndarray:
+        """The balance rows' pseudo-inverse (SVD: rows that are nearly dependent, on a nearly
+        collinear stance, stay well handled; the force model's own, computed when first asked)."""
+        return self.model.balance_pinv
 
     def _build_rows(self):
         """``(a, b, cones)`` of the conic program (built once, when first asked)."""

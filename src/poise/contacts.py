@@ -195,7 +195,10 @@ class Contacts:
                 f"mu[{i}] = {float(mu[i])} is outside [{MIN_MU:g}, {MAX_MU:g}], where poise's solvers are accurate: "
                 "give a friction coefficient in that range (e.g. 1e-3 for nearly frictionless, 1e3 for never sliding)"
             )
-        scale = max(1.0, float(np.ptp(points, axis=0).max()))
+        extent = np.ptp(points, axis=0)
+        scale = max(1.0, float(extent.max()))
+        # (the horizontal extent of :attr:`scale`, from the same numbers: asked by every region)
+        object.__setattr__(self, "_extent_xy", float(extent[:2].max()))
         if k > 1:
             pair = _coincident_pair(points, COINCIDENT_TOL * scale)
             if pair is not None:
@@ -372,7 +375,11 @@ class Contacts:
     @property
     def scale(self) -> float:
         """Size of the stance [m]: the largest horizontal extent, or 1 for a single contact."""
-        ext = float(np.ptp(self.points[:, :2], axis=0).max()) if self.k > 1 else 0.0
+        if self.k <= 1:
+            return 1.0
+        ext = getattr(self, "_extent_xy", None)
+        if ext is None:  # (an instance unpickled from before the attribute)
+            ext = float(np.ptp(self.points[:, :2], axis=0).max())
         return ext if ext > 0 else 1.0
 
     @property
