@@ -111,3 +111,43 @@ def test_regions_of_a_model_without_its_svd_are_right(k):
 
         a, b = halfplanes(r.outer)
         assert (r.inner @ a.T <= b + 1e-9 * c.scale).all()
+
+
+@pytest.mark.skipif(__import__("poise._post_kernel", fromlist=["kernel"]).kernel() is None,
+                    reason="numba missing or disabled")
+def test_region_layout_is_the_numpy_steps():
+    # the compiled layout of the fast path's assembly against the numpy steps it replaces, bit for
+    # bit: support points a hair apart, repeated polygon vertices, tiny polygons, far stances
+    from poise import _polygon, _post_kernel
+    from poise._conic import Normalization
+
+    rng = np.random.default_rng(44)
+    n_drop = 0
+    for n in (1, 2, 3, 4, 7, 30):
+        for scale in (1e-7, 1.0, 1e4):
+            for _ in range(6):
+                norm = Normalization(rng.standard_normal(3) * 10.0 ** rng.uniform(-3, 3), float(10.0 ** rng.uniform(-3, 2)))
+                xy = rng.standard_normal((n, 2)) * scale
+                inner, outer = xy[::-1].copy(), rng.standard_normal((n + 1, 2)) * scale
+                if n >= 3:
+                    xy[1] = xy[0] + 1e-10 * rng.standard_normal(2)
+                    inner[2] = inner[1] + 1e-13
+                    outer[-1] = outer[-2]
+                if rng.uniform() < 0.2:
+                    xy[:] = xy[0]
+                idx, pts, w_in, w_out, finite = _post_kernel.region_layout(xy, inner, outer, norm)
+                step = xy - np.roll(xy, 1, axis=0)
+                keep = np.sqrt(step[:, 0] ** 2 + step[:, 1] ** 2) > 1e-9
+                if not keep.any():
+                    keep[0] = True
+                want_in = norm.xy_to_world(_polygon.drop_repeats(inner, 1e-12))
+                want_out = norm.xy_to_world(_polygon.drop_repeats(outer, 0.0))
+                assert idx.tolist() == np.flatnonzero(keep).tolist()
+                assert pts.tobytes() == norm.xy_to_world(xy[idx]).tobytes()
+                assert w_in.shape == want_in.shape and w_in.tobytes() == want_in.tobytes()
+                assert w_out.shape == want_out.shape and w_out.tobytes() == want_out.tobytes()
+                assert finite
+                n_drop += len(inner) + len(outer) - len(w_in) - len(w_out)
+    assert n_drop > 0
+    bad = np.array([[0.0, 0.0], [np.nan, 1.0], [1.0, 1.0]])
+    assert not _post_kernel.region_layout(bad, bad, bad, Normalization(np.zeros(3), 1.0))[4]

@@ -107,7 +107,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
 
     if tol < FAST_TOL_MIN:
         return None
-    got = _refine(contacts, tol, max_solves)
+    got = _refine(contacts, tol, max_solves, resume=False)
     if got is None:
         return None
     oracle, support = got
@@ -150,12 +150,22 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     from .region import Region, SupportPoints
 
     xy = support.xy
-    # (as _region_build._support_points: one support point per distinct position)
-    step = xy - _polygon.roll1(xy, 1)
-    keep = np.sqrt(step[:, 0] ** 2 + step[:, 1] ** 2) > 1e-9
-    if not keep.any():
-        keep[0] = True
-    idx = np.flatnonzero(keep)
+    got = _post_kernel.region_layout(xy, inner_n, outer_n, norm)
+    if got is not None:
+        # (the steps below in one compiled pass: the same numbers)
+        idx, pts, inner, outer, finite = got
+    else:
+        # (as _region_build._support_points: one support point per distinct position)
+        step = xy - _polygon.roll1(xy, 1)
+        keep = np.sqrt(step[:, 0] ** 2 + step[:, 1] ** 2) > 1e-9
+        if not keep.any():
+            keep[0] = True
+        idx = np.flatnonzero(keep)
+        pts = norm.xy_to_world(xy[idx])
+        # vertices a hair apart (normalized 1e-12) are one vertex (outer: only where they coincide)
+        inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
+        outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
+        finite = bool(np.isfinite(inner).all() and np.isfinite(outer).all())
     local = support.local[idx]
     forces = support.forces_at(idx)
     if not np.isfinite(local).all():
@@ -166,14 +176,10 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
         state = contact_states_fast(local, contacts.mu, labels[0], labels[1]).astype(np.int8)
     dirs = support.dirs[idx]
     upper = dirs @ norm.center[:2] + norm.length * support.upper[idx]
-    pts = norm.xy_to_world(xy[idx])
-    # vertices a hair apart (normalized 1e-12) are one vertex (outer: only where they coincide)
-    inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
-    outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
     arrays = (pts, dirs, upper, forces, state, inner, outer)
     for a in arrays:
         a.setflags(write=False)
-    if not (np.isfinite(inner).all() and np.isfinite(outer).all() and np.isfinite(forces).all()):
+    if not (finite and np.isfinite(forces).all()):
         return None
     verts = SupportPoints._trusted(pts, dirs, upper, forces, state)
     return Region._trusted("bounded", inner, outer, contacts, vertices=verts, pieces=None, method="numeric",
@@ -193,10 +199,12 @@ def fast_start(contacts, tol: float, max_solves: int):
     return got
 
 
-def _refine(contacts, tol: float, max_solves: int):
+def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
     """The kernel's refinement to a cheap gap of ``AIM * tol``, its answers certified by a fresh
     exact-cone oracle: ``(oracle, support)`` (``support`` None where the interior-point solver found
-    every first query infeasible: the region is empty), or ``None`` where it is out of reach."""
+    every first query infeasible: the region is empty), or ``None`` where it is out of reach.
+    (``resume``: the oracle goes on refining, and gets its polish budget whatever the kernel
+    answered; else only where its answers are certified here.)"""
     from ._start import closed_form_start
     from .projection import _EXACT_LEVEL, _OFFSET, _fill_gaps
 
@@ -296,18 +304,14 @@ def _refine(contacts, tol: float, max_solves: int):
         _count(f"status-{int(status)}")
         return None
     th, ys, loc, src = arr.th, arr.ys, arr.loc, arr.src
-    # (the kernel returns its answers sorted by angle: then the stable sort is the identity)
-    xy_n = arr.xy[:n]
-    if n > 1 and not (th[1:n] >= th[: n - 1]).all():
-        xy_n = xy_n[np.argsort(th[:n], kind="stable")]
-    _set_polish_shift(oracle, support, tol, xy_n)
     # certify the kernel's answers exactly as the oracle certifies its own (polish, dual bound)
     mine = np.flatnonzero(src[:n] == 1)
-    d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
-    q_all = -(d @ model.psi) + (d @ oracle.shift)[:, None] * model.force_rows[2][None, :]
-    x = loc[mine].reshape(len(mine), 3 * k)
-    z = np.full((len(mine), oracle._n_rows), np.nan)
-    z[:, :4] = ys[mine]
+    if resume or len(mine):
+        # (the kernel returns its answers sorted by angle: then the stable sort is the identity)
+        xy_n = arr.xy[:n]
+        if n > 1 and not (th[1:n] >= th[: n - 1]).all():
+            xy_n = xy_n[np.argsort(th[:n], kind="stable")]
+        _set_polish_shift(oracle, support, tol, xy_n)
     oracle.n_solves += n_q_all
     oracle.n_newton += n_q_all
     if v0_flag[0]:
@@ -317,6 +321,11 @@ def _refine(contacts, tol: float, max_solves: int):
         if model.slack(cand).min() > 0:
             oracle.interior_hint = cand
     if len(mine):
+        d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
+        q_all = -(d @ model.psi) + (d @ oracle.shift)[:, None] * model.force_rows[2][None, :]
+        x = loc[mine].reshape(len(mine), 3 * k)
+        z = np.full((len(mine), oracle._n_rows), np.nan)
+        z[:, :4] = ys[mine]
         # (compiled where it applies: poise._post_kernel; the world forces are not stored, the
         # support computes them from the local ones)
         v, p_xy, p_up = _post_kernel.post_answers(oracle, d, q_all, x, z)

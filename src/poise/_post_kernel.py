@@ -55,6 +55,8 @@ _invj = None
 _statesj = None
 #: the compiled :func:`_raise_rows` (set with the kernel; see :func:`raise_fast`)
 _raisej = None
+#: the compiled :func:`_layout_rows` (set with the kernel; see :func:`region_layout`)
+_layoutj = None
 
 
 def kernel():
@@ -64,7 +66,11 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj, _raisej
+        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj, _raisej, _layoutj, _drop_worldj
+        _drop_worldj = numba.njit(cache=cache, nogil=True)(_drop_world)
+        layout = numba.njit(cache=cache, nogil=True)(_layout_rows)
+        sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+        layout(sq, sq.copy(), sq.copy(), 0.5, -0.5, 2.0)
         raise_rows = numba.njit(cache=cache, nogil=True)(_raise_rows)
         raise_rows(np.zeros((3, 2)), np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]), np.zeros(3), 2,
                    np.ones(3, dtype=np.bool_))
@@ -80,6 +86,7 @@ def _compile():
         _warm(fn)
         _statesj = states
         _raisej = raise_rows
+        _layoutj = layout
         return fn
 
     return compile_kernel(build)
@@ -149,6 +156,93 @@ def _raise_rows(xy, dirs, upper, reach, near):
         u = upper[i]
         if not (u >= best or u != u):
             upper[i] = best
+
+
+def _drop_world(poly, eps, cx, cy, length):
+    """``Normalization.xy_to_world(_polygon.drop_repeats(poly, eps))`` by loops: the vertices
+    farther than ``eps`` from their predecessor (cyclically; every vertex where fewer than
+    ``min(3, n)`` would be left), the norm summed as numpy sums it, mapped to ``c + L p``."""
+    n = poly.shape[0]
+    keep = np.ones(n, dtype=np.bool_)
+    if n >= 2:
+        cnt = 0
+        for i in range(n):
+            j = i - 1 if i > 0 else n - 1
+            dx = poly[i, 0] - poly[j, 0]
+            dy = poly[i, 1] - poly[j, 1]
+            keep[i] = math.sqrt(dx * dx + dy * dy) > eps
+            if keep[i]:
+                cnt += 1
+        if cnt < min(3, n):
+            keep[:] = True
+    m = 0
+    for i in range(n):
+        if keep[i]:
+            m += 1
+    out = np.empty((m, 2))
+    q = 0
+    for i in range(n):
+        if keep[i]:
+            out[q, 0] = cx + length * poly[i, 0]
+            out[q, 1] = cy + length * poly[i, 1]
+            q += 1
+    return out
+
+
+_drop_worldj = _drop_world  # (compiled by _compile before the kernel)
+
+
+def _layout_rows(xy, inner, outer, cx, cy, length):
+    """The array steps of :func:`poise._coarse._assemble_trusted` by loops: the support points
+    apart from their predecessor by more than 1e-9 (the first one where none is; their indices
+    and world positions), the inner polygon's vertices a hair apart (1e-12) and the outer's
+    coinciding ones dropped, both mapped to world coordinates, and whether both are finite."""
+    n = xy.shape[0]
+    keep = np.empty(n, dtype=np.bool_)
+    cnt = 0
+    for i in range(n):
+        j = i - 1 if i > 0 else n - 1
+        dx = xy[i, 0] - xy[j, 0]
+        dy = xy[i, 1] - xy[j, 1]
+        keep[i] = math.sqrt(dx * dx + dy * dy) > 1e-9
+        if keep[i]:
+            cnt += 1
+    if cnt == 0 and n > 0:
+        keep[0] = True
+        cnt = 1
+    idx = np.empty(cnt, dtype=np.int64)
+    pts = np.empty((cnt, 2))
+    q = 0
+    for i in range(n):
+        if keep[i]:
+            idx[q] = i
+            pts[q, 0] = cx + length * xy[i, 0]
+            pts[q, 1] = cy + length * xy[i, 1]
+            q += 1
+    inner_w = _drop_worldj(inner, 1e-12, cx, cy, length)
+    outer_w = _drop_worldj(outer, 0.0, cx, cy, length)
+    finite = True
+    for poly in (inner_w, outer_w):
+        for i in range(poly.shape[0]):
+            if not (abs(poly[i, 0]) < math.inf and abs(poly[i, 1]) < math.inf):
+                finite = False
+    return idx, pts, inner_w, outer_w, finite
+
+
+def region_layout(xy, inner, outer, norm):
+    """:func:`_layout_rows` of the support points ``xy`` and the polygons ``inner``, ``outer``
+    (normalized, (n, 2)) with the normalization ``norm``, where the compiled kernel is loaded;
+    else ``None``."""
+    from ._jit import lazy
+
+    if _layoutj is None and lazy(_STATE, kernel) is None:
+        return None
+    fn = _layoutj
+    if fn is None:
+        return None
+    c = norm.center
+    return fn(np.ascontiguousarray(xy, dtype=float), np.ascontiguousarray(inner, dtype=float),
+              np.ascontiguousarray(outer, dtype=float), float(c[0]), float(c[1]), float(norm.length))
 
 
 def raise_fast(xy, dirs, upper, reach: int, near) -> bool:
