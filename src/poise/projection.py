@@ -19,6 +19,7 @@ brackets the exact region from inside (inscribed pyramids) and outside (circumsc
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -233,28 +234,29 @@ def _fill_gaps(start, directions: int = _FILL_DIRECTIONS) -> np.ndarray:
     corner of the support polygon that belongs to the region: nothing is left to find there). The
     start then has the fixed start's density where it matters, and refinement no more rounds to go.
     (``directions``: that density, ``2 pi / directions`` [rad]; the fast path's may be coarser.)"""
-    theta = np.concatenate([start.theta, start.open_theta])
-    if not len(theta):
+    # (in Python floats, a few dozen directions: the operations of the numpy formulation, element
+    # by element -- ``%`` is ``np.mod``, ``sorted`` a stable sort, the norm summed as numpy sums it)
+    two_pi = 2 * np.pi
+    t = [a % two_pi for a in start.theta.tolist()] + [a % two_pi for a in start.open_theta.tolist()]
+    n_all = len(t)
+    if not n_all:
         return _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
-    t = np.mod(theta, 2 * np.pi)
-    order = np.argsort(t, kind="stable")
-    t = t[order]
-    xy = np.concatenate([start.xy, np.full((len(start.open_theta), 2), np.nan)])[order]
-    nxt = _polygon.roll1(np.arange(len(t)), -1)
-    gaps = np.mod(t[nxt] - t, 2 * np.pi)
-    if len(t) == 1:
-        gaps[:] = 2 * np.pi
-    step = xy[nxt] - xy
-    closed = np.sqrt(np.add.reduce(step * step, axis=1)) <= 1e-12  # False where either is NaN
-    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / directions) - 1e-9)).astype(int)
-    split = np.flatnonzero(n > 1)
-    if not len(split):
-        return np.zeros(0)
-    # every split gap at once: per gap a, the steps j = 1 .. n[a] - 1 at t[a] + gaps[a] * j / n[a]
-    cnt = n[split] - 1
-    rep = np.repeat(split, cnt)
-    j = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1
-    return t[rep] + gaps[rep] * j / n[rep]
+    nan = float("nan")
+    xy = start.xy.tolist() + [[nan, nan]] * len(start.open_theta)
+    order = sorted(range(n_all), key=t.__getitem__)
+    t = [t[i] for i in order]
+    xy = [xy[i] for i in order]
+    step = two_pi / directions
+    out = []
+    for a in range(n_all):
+        b = a + 1 if a + 1 < n_all else 0
+        gap = (t[b] - t[a]) % two_pi if n_all > 1 else two_pi
+        dx, dy = xy[b][0] - xy[a][0], xy[b][1] - xy[a][1]
+        if math.sqrt(dx * dx + dy * dy) <= 1e-12:  # (False where either is NaN)
+            continue
+        n = math.ceil(gap / step - 1e-9)
+        out.extend(t[a] + gap * j / n for j in range(1, n))
+    return np.array(out) if out else np.zeros(0)
 
 
 #: Start from the closed-form answers (False: the fixed directions, as before; for comparisons).
