@@ -151,3 +151,18 @@ def test_region_layout_is_the_numpy_steps():
     assert n_drop > 0
     bad = np.array([[0.0, 0.0], [np.nan, 1.0], [1.0, 1.0]])
     assert not _post_kernel.region_layout(bad, bad, bad, Normalization(np.zeros(3), 1.0))[4]
+
+
+def test_point_contact_model_is_the_general_construction():
+    # point contacts (no torsional lengths given) take the short construction; the same contacts
+    # with zero torsional lengths take the general one: every matrix and list the same, bit for bit
+    for raw in _stances():
+        # (both from the same input: a normal normalized twice may change in its last bit)
+        c = poise.Contacts(raw.points, raw.normals, raw.mu)
+        general = poise.Contacts(raw.points, raw.normals, raw.mu, torsional=np.zeros(raw.k))
+        a, b = ForceModel(c), ForceModel(general)
+        for name in ("soft", "soft_length", "to_force", "force_rows", "torque_rows", "psi", "balance", "limit_rows",
+                     "limit_rhs", "limited"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), name
+        assert a.cone_dims == b.cone_dims and a.nvar == b.nvar and a.plain and b.plain

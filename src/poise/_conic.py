@@ -60,6 +60,21 @@ def _sum_rows(k: int) -> np.ndarray:
     return got
 
 
+_BLOCK_DIAGONAL: dict = {}
+
+
+def _block_diagonal(k: int) -> np.ndarray:
+    """The flat indices of the ``k`` 3 x 3 diagonal blocks of a (3k, 3k) matrix, block by block and
+    row by row (the order of a (k, 3, 3) array's entries); made once per ``k`` and read-only."""
+    got = _BLOCK_DIAGONAL.get(k)
+    if got is None:
+        i, a, b = np.meshgrid(np.arange(k), np.arange(3), np.arange(3), indexing="ij")
+        got = ((3 * i + a) * (3 * k) + 3 * i + b).ravel()
+        got.setflags(write=False)
+        _BLOCK_DIAGONAL[k] = got
+    return got
+
+
 @dataclass(frozen=True, eq=False)
 class Normalization:
     """World <-> normalized coordinates: ``p' = (p - center) / length``."""
@@ -143,10 +158,15 @@ class ForceModel:
         frames = np.empty((k, 3, 3))  # columns s t n (np.stack of the three, axis 2)
         frames[:, :, 0], frames[:, :, 1], frames[:, :, 2] = contacts.tangent_s, contacts.tangent_t, contacts.normals
         self.frames = frames
-        tors = contacts.torsional if contacts.torsional is not None else np.zeros(k)
-        self.soft = np.flatnonzero(tors > 0)
-        self.soft_length = tors[self.soft] / length
-        self.cone_dims = [4 if t > 0 else 3 for t in tors]
+        if contacts.torsional is None:  # (point contacts: what the lines below give for zeros)
+            self.soft = np.zeros(0, dtype=np.intp)
+            self.soft_length = np.zeros(0)
+            self.cone_dims = [3] * k
+        else:
+            tors = contacts.torsional
+            self.soft = np.flatnonzero(tors > 0)
+            self.soft_length = tors[self.soft] / length
+            self.cone_dims = [4 if t > 0 else 3 for t in tors]
         if cone != "exact" and len(self.soft):
             from .errors import InputError
 
@@ -156,7 +176,7 @@ class ForceModel:
             )
         if cone == "exact":
             # world force of contact i = frames[i] @ (a, b, c)
-            blocks = [frames[i] for i in range(k)]
+            blocks = [frames[i] for i in range(k)] if len(self.soft) else None  # (else: _block_diagonal)
             self.nvar = 3 * k + len(self.soft)
         elif cone in ("pyramid-inner", "pyramid-outer"):
             if int(sides) < 3:
@@ -181,10 +201,14 @@ class ForceModel:
         self.to_force = np.zeros((3 * k, self.nvar))
         col = 0
         starts = []
-        for i, blk in enumerate(blocks):
-            self.to_force[3 * i : 3 * i + 3, col : col + blk.shape[1]] = blk
-            starts.append((col, col + blk.shape[1]))
-            col += blk.shape[1]
+        if cone == "exact" and self.nvar == 3 * k:
+            # (the frames' 3 x 3 blocks on the diagonal in one call: the loop's entries)
+            np.put(self.to_force, _block_diagonal(k), frames)
+        else:
+            for i, blk in enumerate(blocks):
+                self.to_force[3 * i : 3 * i + 3, col : col + blk.shape[1]] = blk
+                starts.append((col, col + blk.shape[1]))
+                col += blk.shape[1]
         # rows acting on world forces (3k,)
         force_rows = _sum_rows(k)  # sum f: np.tile(np.eye(3), (1, k))
         # tau = sum p_i x f_i  (3, 3k): the skew matrices [p_i x] side by side (_skew's entries,
