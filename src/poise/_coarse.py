@@ -25,11 +25,12 @@ import time
 
 import numpy as np
 
-from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel
+from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel, _region_build, _start, projection
 from ._jit import lazy
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
 from ._post_kernel import contact_states_fast
 from ._support import _Support
+from .region import Region, SupportPoints
 
 #: The fast path is tried for ``tol`` at least this (coarse regions: a few rounds of queries).
 FAST_TOL_MIN = 1e-4
@@ -102,9 +103,6 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     -------
     Region or None
     """
-    from ._region_build import _empty
-    from .projection import _precision_floor
-
     if tol < FAST_TOL_MIN:
         return None
     got = _refine(contacts, tol, max_solves, resume=False)
@@ -112,14 +110,14 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
         return None
     oracle, support = got
     if support is None:
-        return _empty(contacts, "numeric", oracle.n_solves, tol)
+        return _region_build._empty(contacts, "numeric", oracle.n_solves, tol)
     # the exact polygons (compiled in the common case: poise._polygon_kernel)
     inner, outer = _polygon_kernel.outer_and_inner(support.xy, support.dirs, support.upper)
     a_in = abs(_polygon.area(inner))
     if not a_in > 0:
         _count("no-area")
         return None
-    floor = _precision_floor(a_in, support.xy)
+    floor = projection._precision_floor(a_in, support.xy)
     if floor > 0.1 * tol:
         _count("floor")
         return None
@@ -147,8 +145,6 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     and of its own memory, so the constructor's checks and copies are skipped. Where the labels are
     the refinement's own (:data:`~poise._oracle.LABEL_TOL_LIFT`, ``..._SLIDE``), the states are the
     ones :class:`~poise._support._Support` read off the same local forces."""
-    from .region import Region, SupportPoints
-
     xy = support.xy
     got = _post_kernel.region_layout(xy, inner_n, outer_n, norm)
     if got is not None:
@@ -205,9 +201,6 @@ def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
     every first query infeasible: the region is empty), or ``None`` where it is out of reach.
     (``resume``: the oracle goes on refining, and gets its polish budget whatever the kernel
     answered; else only where its answers are certified here.)"""
-    from ._start import closed_form_start
-    from .projection import _EXACT_LEVEL, _OFFSET, _fill_gaps
-
     if not contacts.point_contact_model:
         return None
     kern = _kernel()
@@ -224,7 +217,7 @@ def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
     if newton is None:
         _count("no-newton")
         return None
-    start = closed_form_start(oracle)
+    start = _start.closed_form_start(oracle)
     model = oracle.model
     k = contacts.k
     max_q = int(min(MAX_QUERIES, max_solves))
@@ -235,13 +228,13 @@ def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
         center = start.xy.mean(axis=0)
         oracle.recenter(center)
         known = _Batch(["optimal"] * len(start.theta), start.xy, start.upper, start.forces, start.y, start.local)
-        support.add(start.theta, known, _EXACT_LEVEL)
+        support.add(start.theta, known, projection._EXACT_LEVEL)
         support.y[:, 2] -= support.dirs @ center
-        new_th = np.concatenate([start.open_theta, _fill_gaps(start, FILL)])
+        new_th = np.concatenate([start.open_theta, projection._fill_gaps(start, FILL)])
     else:
         # no closed-form answers: the fixed start's directions, by the kernel's barrier method
         # (objectives unshifted, as the existing route's first answers)
-        new_th = _OFFSET + 2 * np.pi * np.arange(INITIAL) / INITIAL
+        new_th = projection._OFFSET + 2 * np.pi * np.arange(INITIAL) / INITIAL
     arr.put(support, newton.mu, src=0)
     new_th = np.mod(new_th, 2 * np.pi)
     # (the polish budget of the interior-point answers, set from the start's answers when first needed)
@@ -353,13 +346,11 @@ def _set_polish_shift(oracle, support, tol, xy=None) -> None:
     the line budget ``tol * area / perimeter``, from the answers ``xy`` in angular order, or the
     support's), so that polishing an interior-point answer mixes with the answers' mean instead of
     paying for the friction-reserve program."""
-    from .projection import _POLISH_SHARE, _perimeter
-
     xy = support.xy if xy is None else xy
     n = len(xy)
     a_in = _polygon.area(xy) if n >= 3 else 0.0
-    perim = _perimeter(xy) if n >= 2 else 0.0
-    oracle.polish_shift = _POLISH_SHARE * (tol * a_in / perim if a_in > 0 and perim > 0 else 1e-2 * tol)
+    perim = projection._perimeter(xy) if n >= 2 else 0.0
+    oracle.polish_shift = projection._POLISH_SHARE * (tol * a_in / perim if a_in > 0 and perim > 0 else 1e-2 * tol)
 
 
 class _Arrays:

@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _polygon
 from ._hull_kernel import graham_scan
-from ._jit import compile_kernel, load_once
+from ._jit import compile_kernel, lazy, load_once
 
 _STATE = {"tried": False, "kernel": None}
 
@@ -226,9 +227,6 @@ def outer_and_inner(xy: np.ndarray, dirs: np.ndarray, upper: np.ndarray):
     directions ``dirs`` (n, 2) and certified bounds ``upper`` (n,): by the kernel in the common
     case, else (or without the kernel) by :func:`poise._polygon.convex_hull_sorted` and
     :func:`poise._polygon.intersect_halfplanes` (whose errors propagate)."""
-    from . import _polygon
-    from ._jit import lazy
-
     kern = lazy(_STATE, kernel)
     if kern is not None and len(xy) >= 3:
         xy = np.ascontiguousarray(xy, dtype=float)

@@ -33,8 +33,8 @@ import math
 
 import numpy as np
 
-from ._jit import compile_kernel, load_once
-from ._oracle import _ExactOracle
+from ._jit import compile_kernel, lazy, load_once
+from ._oracle import _TINY_FORCE, _ExactOracle
 
 _STATE = {"tried": False, "kernel": None}
 
@@ -233,8 +233,6 @@ def region_layout(xy, inner, outer, norm):
     """:func:`_layout_rows` of the support points ``xy`` and the polygons ``inner``, ``outer``
     (normalized, (n, 2)) with the normalization ``norm``, where the compiled kernel is loaded;
     else ``None``."""
-    from ._jit import lazy
-
     if _layoutj is None and lazy(_STATE, kernel) is None:
         return None
     fn = _layoutj
@@ -259,8 +257,6 @@ def contact_states_fast(local, mu, tol_lift: float, tol_slide: float) -> np.ndar
     """:func:`poise._conic.contact_states` of local forces (n, 3k) or (n, k, 3), shape (n, k): by
     the compiled :func:`_states_rows` once this module's kernel is loaded (a few microseconds
     instead of some twenty numpy calls), else by numpy; the same states either way."""
-    from ._jit import lazy
-
     local = np.asarray(local, dtype=float)
     mu = np.ascontiguousarray(mu, dtype=float)
     n, k = local.shape[0], mu.shape[0]
@@ -598,9 +594,6 @@ def compiled_post(oracle, d, q, x, z):
     oracle's state updated as ``_post`` updates it; ``None`` where it does not apply (no kernel, a
     model other than the plain one, an oracle with other methods than its class's own, or a pass
     the numpy methods must finish), having changed nothing."""
-    from ._jit import lazy
-    from ._oracle import _TINY_FORCE
-
     model = oracle.model
     kern = lazy(_STATE, kernel)
     if not (kern is not None and len(x) and _own_methods(oracle) and model.plain and model.full_rank
