@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel
+from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel, _region_build, _start, projection
 from ._jit import lazy
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
 from ._post_kernel import contact_states_fast
@@ -102,29 +102,25 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     -------
     Region or None
     """
-    from ._region_build import _empty
-    from .projection import _FLOOR_SLACK
-
     if tol < FAST_TOL_MIN:
         return None
-    got = _refine(contacts, tol, max_solves)
+    got = _refine(contacts, tol, max_solves, resume=False)
     if got is None:
         return None
     oracle, support = got
     if support is None:
-        return _empty(contacts, "numeric", oracle.n_solves, tol)
+        return _region_build._empty(contacts, "numeric", oracle.n_solves, tol)
     # the exact polygons (compiled in the common case: poise._polygon_kernel)
     inner, outer = _polygon_kernel.outer_and_inner(support.xy, support.dirs, support.upper)
-    a_in = abs(_area(inner))
+    a_in = abs(_polygon.area(inner))
     if not a_in > 0:
         _count("no-area")
         return None
-    # (projection._precision_floor: 4 _FLOOR_SLACK perimeter / area)
-    floor = 4.0 * _FLOOR_SLACK * _perimeter(support.xy) / max(a_in, 1e-300)
+    floor = projection._precision_floor(a_in, support.xy)
     if floor > 0.1 * tol:
         _count("floor")
         return None
-    gap = (abs(_area(outer)) - a_in) / a_in
+    gap = (abs(_polygon.area(outer)) - a_in) / a_in
     if not gap <= tol:
         _count("gap")
         return None
@@ -148,15 +144,25 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     and of its own memory, so the constructor's checks and copies are skipped. Where the labels are
     the refinement's own (:data:`~poise._oracle.LABEL_TOL_LIFT`, ``..._SLIDE``), the states are the
     ones :class:`~poise._support._Support` read off the same local forces."""
-    from .region import Region, SupportPoints
+    from .region import Region, SupportPoints  # (poise.region is the function: not a module attribute)
 
     xy = support.xy
-    # (as _region_build._support_points: one support point per distinct position)
-    step = xy - _polygon.roll1(xy, 1)
-    keep = np.sqrt(step[:, 0] ** 2 + step[:, 1] ** 2) > 1e-9
-    if not keep.any():
-        keep[0] = True
-    idx = np.flatnonzero(keep)
+    got = _post_kernel.region_layout(xy, inner_n, outer_n, norm)
+    if got is not None:
+        # (the steps below in one compiled pass: the same numbers)
+        idx, pts, inner, outer, finite = got
+    else:
+        # (as _region_build._support_points: one support point per distinct position)
+        step = xy - _polygon.roll1(xy, 1)
+        keep = np.sqrt(step[:, 0] ** 2 + step[:, 1] ** 2) > 1e-9
+        if not keep.any():
+            keep[0] = True
+        idx = np.flatnonzero(keep)
+        pts = norm.xy_to_world(xy[idx])
+        # vertices a hair apart (normalized 1e-12) are one vertex (outer: only where they coincide)
+        inner = norm.xy_to_world(_polygon.drop_repeats(inner_n, 1e-12))
+        outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
+        finite = bool(np.isfinite(inner).all() and np.isfinite(outer).all())
     local = support.local[idx]
     forces = support.forces_at(idx)
     if not np.isfinite(local).all():
@@ -167,14 +173,10 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
         state = contact_states_fast(local, contacts.mu, labels[0], labels[1]).astype(np.int8)
     dirs = support.dirs[idx]
     upper = dirs @ norm.center[:2] + norm.length * support.upper[idx]
-    pts = norm.xy_to_world(xy[idx])
-    # vertices a hair apart (normalized 1e-12) are one vertex (outer: only where they coincide)
-    inner = norm.xy_to_world(_drop_repeats(inner_n, 1e-12))
-    outer = norm.xy_to_world(_drop_repeats(outer_n, 0.0))
     arrays = (pts, dirs, upper, forces, state, inner, outer)
     for a in arrays:
         a.setflags(write=False)
-    if not (np.isfinite(inner).all() and np.isfinite(outer).all() and np.isfinite(forces).all()):
+    if not (finite and np.isfinite(forces).all()):
         return None
     verts = SupportPoints._trusted(pts, dirs, upper, forces, state)
     return Region._trusted("bounded", inner, outer, contacts, vertices=verts, pieces=None, method="numeric",
@@ -194,13 +196,12 @@ def fast_start(contacts, tol: float, max_solves: int):
     return got
 
 
-def _refine(contacts, tol: float, max_solves: int):
+def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
     """The kernel's refinement to a cheap gap of ``AIM * tol``, its answers certified by a fresh
     exact-cone oracle: ``(oracle, support)`` (``support`` None where the interior-point solver found
-    every first query infeasible: the region is empty), or ``None`` where it is out of reach."""
-    from ._start import closed_form_start
-    from .projection import _EXACT_LEVEL, _OFFSET
-
+    every first query infeasible: the region is empty), or ``None`` where it is out of reach.
+    (``resume``: the oracle goes on refining, and gets its polish budget whatever the kernel
+    answered; else only where its answers are certified here.)"""
     if not contacts.point_contact_model:
         return None
     kern = _kernel()
@@ -217,7 +218,7 @@ def _refine(contacts, tol: float, max_solves: int):
     if newton is None:
         _count("no-newton")
         return None
-    start = closed_form_start(oracle)
+    start = _start.closed_form_start(oracle)
     model = oracle.model
     k = contacts.k
     max_q = int(min(MAX_QUERIES, max_solves))
@@ -228,13 +229,13 @@ def _refine(contacts, tol: float, max_solves: int):
         center = start.xy.mean(axis=0)
         oracle.recenter(center)
         known = _Batch(["optimal"] * len(start.theta), start.xy, start.upper, start.forces, start.y, start.local)
-        support.add(start.theta, known, _EXACT_LEVEL)
+        support.add(start.theta, known, projection._EXACT_LEVEL)
         support.y[:, 2] -= support.dirs @ center
-        new_th = np.concatenate([start.open_theta, _fill_gaps_lean(start, FILL)])
+        new_th = np.concatenate([start.open_theta, projection._fill_gaps(start, FILL)])
     else:
         # no closed-form answers: the fixed start's directions, by the kernel's barrier method
         # (objectives unshifted, as the existing route's first answers)
-        new_th = _OFFSET + 2 * np.pi * np.arange(INITIAL) / INITIAL
+        new_th = projection._OFFSET + 2 * np.pi * np.arange(INITIAL) / INITIAL
     arr.put(support, newton.mu, src=0)
     new_th = np.mod(new_th, 2 * np.pi)
     # (the polish budget of the interior-point answers, set from the start's answers when first needed)
@@ -297,18 +298,14 @@ def _refine(contacts, tol: float, max_solves: int):
         _count(f"status-{int(status)}")
         return None
     th, ys, loc, src = arr.th, arr.ys, arr.loc, arr.src
-    # (the kernel returns its answers sorted by angle: then the stable sort is the identity)
-    xy_n = arr.xy[:n]
-    if n > 1 and not (th[1:n] >= th[: n - 1]).all():
-        xy_n = xy_n[np.argsort(th[:n], kind="stable")]
-    _set_polish_shift(oracle, support, tol, xy_n)
     # certify the kernel's answers exactly as the oracle certifies its own (polish, dual bound)
     mine = np.flatnonzero(src[:n] == 1)
-    d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
-    q_all = -(d @ model.psi) + (d @ oracle.shift)[:, None] * model.force_rows[2][None, :]
-    x = loc[mine].reshape(len(mine), 3 * k)
-    z = np.full((len(mine), oracle._n_rows), np.nan)
-    z[:, :4] = ys[mine]
+    if resume or len(mine):
+        # (the kernel returns its answers sorted by angle: then the stable sort is the identity)
+        xy_n = arr.xy[:n]
+        if n > 1 and not (th[1:n] >= th[: n - 1]).all():
+            xy_n = xy_n[np.argsort(th[:n], kind="stable")]
+        _set_polish_shift(oracle, support, tol, xy_n)
     oracle.n_solves += n_q_all
     oracle.n_newton += n_q_all
     if v0_flag[0]:
@@ -318,6 +315,11 @@ def _refine(contacts, tol: float, max_solves: int):
         if model.slack(cand).min() > 0:
             oracle.interior_hint = cand
     if len(mine):
+        d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
+        q_all = -(d @ model.psi) + (d @ oracle.shift)[:, None] * model.force_rows[2][None, :]
+        x = loc[mine].reshape(len(mine), 3 * k)
+        z = np.full((len(mine), oracle._n_rows), np.nan)
+        z[:, :4] = ys[mine]
         # (compiled where it applies: poise._post_kernel; the world forces are not stored, the
         # support computes them from the local ones)
         v, p_xy, p_up = _post_kernel.post_answers(oracle, d, q_all, x, z)
@@ -340,75 +342,16 @@ def _refine(contacts, tol: float, max_solves: int):
     return oracle, support
 
 
-def _fill_gaps_lean(start, directions: int) -> np.ndarray:
-    """:func:`poise.projection._fill_gaps` of a closed-form start with answers: the same directions
-    [rad] (the same operations, element by element), the edges split at once instead of one
-    ``np.arange`` per edge."""
-    from .projection import _fill_gaps
-
-    n_open = len(start.open_theta)
-    if not len(start.theta) or len(start.theta) + n_open < 2:
-        return _fill_gaps(start, directions)
-    theta = np.concatenate([start.theta, start.open_theta])
-    t = np.mod(theta, 2 * np.pi)
-    order = np.argsort(t, kind="stable")
-    t = t[order]
-    xy = np.concatenate([start.xy, np.full((n_open, 2), np.nan)])[order]
-    nxt = _polygon.roll1(np.arange(len(t)), -1)
-    gaps = np.mod(t[nxt] - t, 2 * np.pi)
-    step = xy[nxt] - xy
-    closed = np.sqrt(np.add.reduce(step * step, axis=1)) <= 1e-12  # False where either is NaN
-    n = np.where(closed, 1, np.ceil(gaps / (2 * np.pi / directions) - 1e-9)).astype(int)
-    split = np.flatnonzero(n > 1)
-    if not len(split):
-        return np.zeros(0)
-    cnt = n[split] - 1
-    # per split edge a, the steps j = 1 .. n[a] - 1: t[a] + gaps[a] * j / n[a]
-    rep = np.repeat(split, cnt)
-    j = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1
-    return t[rep] + gaps[rep] * j / n[rep]
-
-
-def _area(poly: np.ndarray) -> float:
-    """:func:`poise._polygon.area` (signed, relative to the first vertex): the same operations,
-    without the wrappers."""
-    if len(poly) < 3:
-        return 0.0
-    x, y = poly[:, 0] - poly[0, 0], poly[:, 1] - poly[0, 1]
-    return 0.5 * float(np.dot(x, _polygon.roll1(y, -1)) - np.dot(y, _polygon.roll1(x, -1)))
-
-
-def _perimeter(xy: np.ndarray) -> float:
-    """``projection._perimeter``: the closed polyline's length, the Euclidean norms summed as
-    ``np.linalg.norm(..., axis=1).sum()`` sums them."""
-    step = xy - _polygon.roll1(xy, 1)
-    return float(np.add.reduce(np.sqrt(np.add.reduce(step * step, axis=1))))
-
-
-def _drop_repeats(poly: np.ndarray, eps: float) -> np.ndarray:
-    """:func:`poise._polygon.drop_repeats` (vertices closer than ``eps`` to their predecessor
-    dropped, unless fewer than three would be left): the same test, without the wrappers."""
-    if len(poly) < 2:
-        return poly
-    step = poly - _polygon.roll1(poly, 1)
-    keep = np.sqrt(np.add.reduce(step * step, axis=1)) > eps
-    if np.count_nonzero(keep) < min(3, len(poly)):
-        return poly
-    return poly[keep]
-
-
 def _set_polish_shift(oracle, support, tol, xy=None) -> None:
     """The oracle's polish budget as the existing route sets it (``projection._POLISH_SHARE`` of
     the line budget ``tol * area / perimeter``, from the answers ``xy`` in angular order, or the
     support's), so that polishing an interior-point answer mixes with the answers' mean instead of
     paying for the friction-reserve program."""
-    from .projection import _POLISH_SHARE
-
     xy = support.xy if xy is None else xy
     n = len(xy)
-    a_in = _area(xy) if n >= 3 else 0.0
-    perim = _perimeter(xy) if n >= 2 else 0.0
-    oracle.polish_shift = _POLISH_SHARE * (tol * a_in / perim if a_in > 0 and perim > 0 else 1e-2 * tol)
+    a_in = _polygon.area(xy) if n >= 3 else 0.0
+    perim = projection._perimeter(xy) if n >= 2 else 0.0
+    oracle.polish_shift = projection._POLISH_SHARE * (tol * a_in / perim if a_in > 0 and perim > 0 else 1e-2 * tol)
 
 
 class _Arrays:

@@ -60,6 +60,21 @@ def _sum_rows(k: int) -> np.ndarray:
     return got
 
 
+_BLOCK_DIAGONAL: dict = {}
+
+
+def _block_diagonal(k: int) -> np.ndarray:
+    """The flat indices of the ``k`` 3 x 3 diagonal blocks of a (3k, 3k) matrix, block by block and
+    row by row (the order of a (k, 3, 3) array's entries); made once per ``k`` and read-only."""
+    got = _BLOCK_DIAGONAL.get(k)
+    if got is None:
+        i, a, b = np.meshgrid(np.arange(k), np.arange(3), np.arange(3), indexing="ij")
+        got = ((3 * i + a) * (3 * k) + 3 * i + b).ravel()
+        got.setflags(write=False)
+        _BLOCK_DIAGONAL[k] = got
+    return got
+
+
 @dataclass(frozen=True, eq=False)
 class Normalization:
     """World <-> normalized coordinates: ``p' = (p - center) / length``."""
@@ -72,6 +87,30 @@ class Normalization:
 
     def xy_from_world(self, xy: np.ndarray) -> np.ndarray:
         return (np.asarray(xy, dtype=float) - self.center[:2]) / self.length
+
+
+def _clearly_full_rank(full: np.ndarray) -> bool:
+    """Whether the balance rows ``full`` (4, n) certainly have rank 4 in the SVD test of
+    :class:`ForceModel` (smallest singular value above ``1e-12`` times the largest), decided without
+    the SVD from the Gram matrix ``G = full full^T``; False: not known (ask the SVD).
+
+    With ``l1 >= .. >= l4`` the eigenvalues of ``G``, ``det G <= l1^3 l4`` and ``l1 <= tr G``, so
+    ``(s4 / s1)^2 = l4 / l1 >= det G / tr(G)^4``. Where ``det G > 1e-6 tr(G)^4`` (orders above the
+    rounding of ``G`` and of its determinant, a few ``n eps tr(G)^4``) the ratio is above
+    ``1e-3``, far above the SVD test's ``1e-12``.
+    """
+    g = (full @ full.T).tolist()
+    (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3), (d0, d1, d2, d3) = g
+    tr = a0 + b1 + c2 + d3
+    if not tr > 0:
+        return False
+    # (the Laplace expansion along the first two rows: their 2 x 2 minors times the last two rows')
+    s01, s02, s03 = a0 * b1 - a1 * b0, a0 * b2 - a2 * b0, a0 * b3 - a3 * b0
+    s12, s13, s23 = a1 * b2 - a2 * b1, a1 * b3 - a3 * b1, a2 * b3 - a3 * b2
+    c23, c13, c12 = c2 * d3 - c3 * d2, c1 * d3 - c3 * d1, c1 * d2 - c2 * d1
+    c03, c02, c01 = c0 * d3 - c3 * d0, c0 * d2 - c2 * d0, c0 * d1 - c1 * d0
+    det = s01 * c23 - s02 * c13 + s03 * c12 + s12 * c03 - s13 * c02 + s23 * c01
+    return det > 1e-6 * (tr * tr) * (tr * tr)
 
 
 class ForceModel:
@@ -119,10 +158,15 @@ class ForceModel:
         frames = np.empty((k, 3, 3))  # columns s t n (np.stack of the three, axis 2)
         frames[:, :, 0], frames[:, :, 1], frames[:, :, 2] = contacts.tangent_s, contacts.tangent_t, contacts.normals
         self.frames = frames
-        tors = contacts.torsional if contacts.torsional is not None else np.zeros(k)
-        self.soft = np.flatnonzero(tors > 0)
-        self.soft_length = tors[self.soft] / length
-        self.cone_dims = [4 if t > 0 else 3 for t in tors]
+        if contacts.torsional is None:  # (point contacts: what the lines below give for zeros)
+            self.soft = np.zeros(0, dtype=np.intp)
+            self.soft_length = np.zeros(0)
+            self.cone_dims = [3] * k
+        else:
+            tors = contacts.torsional
+            self.soft = np.flatnonzero(tors > 0)
+            self.soft_length = tors[self.soft] / length
+            self.cone_dims = [4 if t > 0 else 3 for t in tors]
         if cone != "exact" and len(self.soft):
             from .errors import InputError
 
@@ -132,7 +176,7 @@ class ForceModel:
             )
         if cone == "exact":
             # world force of contact i = frames[i] @ (a, b, c)
-            blocks = [frames[i] for i in range(k)]
+            blocks = [frames[i] for i in range(k)] if len(self.soft) else None  # (else: _block_diagonal)
             self.nvar = 3 * k + len(self.soft)
         elif cone in ("pyramid-inner", "pyramid-outer"):
             if int(sides) < 3:
@@ -157,10 +201,14 @@ class ForceModel:
         self.to_force = np.zeros((3 * k, self.nvar))
         col = 0
         starts = []
-        for i, blk in enumerate(blocks):
-            self.to_force[3 * i : 3 * i + 3, col : col + blk.shape[1]] = blk
-            starts.append((col, col + blk.shape[1]))
-            col += blk.shape[1]
+        if cone == "exact" and self.nvar == 3 * k:
+            # (the frames' 3 x 3 blocks on the diagonal in one call: the loop's entries)
+            np.put(self.to_force, _block_diagonal(k), frames)
+        else:
+            for i, blk in enumerate(blocks):
+                self.to_force[3 * i : 3 * i + 3, col : col + blk.shape[1]] = blk
+                starts.append((col, col + blk.shape[1]))
+                col += blk.shape[1]
         # rows acting on world forces (3k,)
         force_rows = _sum_rows(k)  # sum f: np.tile(np.eye(3), (1, k))
         # tau = sum p_i x f_i  (3, 3k): the skew matrices [p_i x] side by side (_skew's entries,
@@ -196,6 +244,16 @@ class ForceModel:
         full[:3] = self.force_rows
         full[3] = self.torque_rows[2]
         target = np.array([0.0, 0.0, 1.0, 0.0])
+        self._full = full
+        self._pinv = None
+        if _clearly_full_rank(full):
+            # (the common case, decided without the SVD: its rank would be 4 as well; the
+            # pseudo-inverse, from the same SVD, when first asked: a stance the closed-form start
+            # certifies needs none)
+            self.full_rank = True
+            self.balance, self.target = full, target
+            self.n_balance = 4
+            return
         u, sv, vt = np.linalg.svd(full, full_matrices=False)
         rank = int((sv > 1e-12 * sv[0]).sum())
         self.full_rank = rank == 4
@@ -203,12 +261,21 @@ class ForceModel:
             self.balance, self.target = full, target
             # the pseudo-inverse of the balance rows from the same SVD (what np.linalg.pinv computes,
             # with its cut-off 1e-15 relative; here every singular value is above 1e-12 relative)
-            self.balance_pinv = (vt.T / sv) @ u.T
+            self._pinv = (vt.T / sv) @ u.T
         else:
             self.balance, self.target = u[:, :rank].T @ full, u[:, :rank].T @ target
             # rows u_r^T full = diag(sv_r) vt_r: their pseudo-inverse is vt_r^T diag(1 / sv_r)
-            self.balance_pinv = vt[:rank].T / sv[:rank]
+            self._pinv = vt[:rank].T / sv[:rank]
         self.n_balance = rank
+
+    @property
+    def balance_pinv(self) -> np.ndarray:
+        """The pseudo-inverse (nvar, n_balance) of :attr:`balance` (least-norm corrections onto
+        eq. 4a, 4b), from the SVD of the balance rows, computed when first asked."""
+        if self._pinv is None:
+            u, sv, vt = np.linalg.svd(self._full, full_matrices=False)
+            self._pinv = (vt.T / sv) @ u.T
+        return self._pinv
 
     def forces(self, v: np.ndarray) -> np.ndarray:
         """World forces (k, 3) from decision variables."""
