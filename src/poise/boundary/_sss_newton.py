@@ -50,6 +50,13 @@ _MM_WORK = 1 << 18
 #: Batches of more points than this take their matrix products through :func:`_mm`.
 _MM_SPLIT = 936
 
+#: Batches of at least this many points take :func:`_core`'s product of the generators' matrix
+#: (40 or 30 rows, 7 columns) by ``c_einsum`` instead of BLAS: OpenBLAS is slow on this shape (a
+#: short inner dimension and few rows against many columns): on the 2-core test machine it took
+#: 56 / 270 / 570 us at 300 / 1000 / 2000 points, einsum 37 / 100 / 290 us (and single-threaded,
+#: so no splitting by :func:`_mm`); below about 150 points BLAS is faster.
+_EINSUM_MIN = 160
+
 
 def _mm(A, B):
     """``A @ B`` (A (m, k), B (k, n)) in column blocks of at most :data:`_MM_WORK` multiply-adds
@@ -136,7 +143,10 @@ def _core(geom: Geometry, theta, y, *, jac: bool = True, dtheta: bool = False, p
     PQ = np.empty((7, n))  # (p_k, q_k) = (c.s, c.t) / |c_t|, and a row of ones for W0
     np.multiply(C[3:9].reshape(2, 3, n), inv, out=PQ[:6].reshape(2, 3, n))
     PQ[6] = 1.0
-    VE = mm(WEa[:rows], PQ).reshape(rows // 5, 5, n)  # (component, contact, point)
+    if n >= _EINSUM_MIN:  # (see :data:`_EINSUM_MIN`)
+        VE = _einsum("ij,jn->in", WEa[:rows], PQ).reshape(rows // 5, 5, n)  # (component, contact, point)
+    else:
+        VE = np.matmul(WEa[:rows], PQ).reshape(rows // 5, 5, n)
     F = np.empty((4, n))
     np.subtract(C[0:3], geom.muc * ctn, out=F[:3])  # h_k = c_k . n_k - mu_k |c_k,t|
     # eq. 9 determinant: cofactors K_k = q_{k+1} x q_{k+2} (component, contact), det = q_0 . K_0
