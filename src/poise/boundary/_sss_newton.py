@@ -451,6 +451,8 @@ def _batch(geom: Geometry, theta, guess, *, iters: int, ftol: float, slopes: boo
     return y, ok, lam, u, dy, _primal_residual(geom, lam, u)
 
 
+_ROUGH_STEPS = True
+
 #: Batches larger than this are split by :func:`_batch_np` once most of their points have
 #: converged: the rest iterate on their own.
 _COMPACT_MIN = 256
@@ -618,6 +620,28 @@ def repair(geom: Geometry, theta, guess, y, ok, lam, u, dy, pres, *, ftol: float
     # The forces of eq. 14 hold eq. 1 to the dual residual times the conditioning of eq. 9's
     # rows: where that leaves more than round-off, polish them (they stay on their cones).
     rough = ok & ~(pres <= _PRIMAL_TOL)
+    if rough.any() and _kernels.active() is None and _ROUGH_STEPS:
+        # numpy route: first Newton steps to 1 % of ftol (the compiled kernel's dense level stops
+        # there, see :func:`._kernels._sss_newton`'s ``link``): the forces of eq. 14 then hold eq.
+        # 4a-4b to round-off on most such points, for a few numpy calls instead of the polish
+        ri = np.flatnonzero(rough)
+        _count("rough_steps")
+        with np.errstate(all="ignore"):
+            yr = y[ri].copy()
+            yr, rr, cr, lr, ur, dr = _batch_np(geom, np.asarray(theta, dtype=float)[ri], yr, iters=2,
+                                               ftol=0.01 * ftol, slopes=slopes)
+            pr = _primal_residual(geom, lr, ur)
+        good = (rr <= ftol) & (lr > 0).all(axis=0) & (cr > 1e-10) & (pr <= _PRIMAL_TOL)
+        if slopes:
+            good &= np.isfinite(dr).all(axis=1)
+        gi = ri[good]
+        if len(gi):
+            y[gi], lam[:, gi], pres[gi] = yr[good], lr[:, good], pr[good]
+            for a_, b_ in zip(u, ur):
+                a_[:, gi] = b_[:, good]
+            if slopes:
+                dy[gi] = dr[good]
+            rough[gi] = False
     if rough.any():
         _count("polish_forces")
         pl, pu = _polish_primal(geom, lam[:, rough], tuple(a_[:, rough] for a_ in u))
