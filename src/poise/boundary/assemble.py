@@ -453,18 +453,26 @@ def _build_raw(contacts: Contacts, tol: float):
     size = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
     gaps = [math.hypot(E[(a + 1) % n][0][0] - E[a][1][0], E[(a + 1) % n][0][1] - E[a][1][1]) for a in range(n)]
     states = _end_states(geom, lin, [a for a in range(n) if gaps[a] > _JOIN_TOL])
+    # arcs of the first pass below, by piece: where its tolerance is within the one asked for
+    # (a coarse ``tol``), they are the answer (every interval's sag bound is at most the first
+    # pass's tolerance, so at most ``tol_abs``) and are not traced a second time
+    first: dict = {}
     if size < 0.25:
         # the linear pieces may cover a small part of the region (the stance has unit size here):
         # measure the region on a coarse pass first, so that the tolerance is relative to it
         pts = [np.array([xs, ys]).T]
+        tol_pass = 1e-3 * size
         for a in range(n):
-            if gaps[a] <= max(_JOIN_TOL, 1e-3 * size):
+            if gaps[a] <= max(_JOIN_TOL, tol_pass):
                 continue
             st = states[a]
             if isinstance(st, SolverError):
                 raise st
-            pts.append(_arc(geom, lin, a, st, 1e-3 * size)[2])
+            first[a] = _arc(geom, lin, a, st, tol_pass)
+            pts.append(first[a][2])
         size = max(size, float(np.ptp(np.vstack(pts), axis=0).max()))
+        if tol * size < tol_pass:
+            first.clear()  # (finer than the first pass: traced again below)
     tol_abs = tol * size
     out = []
     for a in range(n):
@@ -492,7 +500,7 @@ def _build_raw(contacts: Contacts, tol: float):
             if y0 is None or _sss._sag_all(chord, normals)[0] <= tol_abs:
                 out.append(("SSS", -1, -1, -1, chord, np.array([A.forces[1], B.forces[0]]), normals, None))
                 continue
-        T, Y, XY, FF = _arc(geom, lin, a, st, tol_abs)
+        T, Y, XY, FF = first[a] if a in first else _arc(geom, lin, a, st, tol_abs)
         out.append(("SSS", -1, -1, -1, XY, FF, T, Y))
     return x0, L, out
 
