@@ -35,8 +35,10 @@ def fallback_counts(reset: bool = False) -> dict[str, int]:
     batched ones), ``damped_newton`` / ``damped_newton_points`` (calls of the damped numpy Newton
     on points the plain steps did not converge, and their number), ``march`` (sequential
     continuation through an interval), ``march_conic_seed`` (a conic program re-seeding a stalled
-    continuation), ``polish_forces`` (forces polished onto eq. 4a-4b), ``loop_conic_seed`` (the single
-    SSS loop of a boundary without linear pieces, seeded by a conic program: expected there),
+    continuation), ``rough_steps`` (numpy route: points whose forces held eq. 4a-4b only to more
+    than round-off, given up to two more Newton steps first), ``polish_forces`` (forces polished
+    onto eq. 4a-4b, where those steps did not suffice), ``loop_conic_seed`` (the single SSS loop of
+    a boundary without linear pieces, seeded by a conic program: expected there),
     ``coarse_continuation`` (an arc's coarse nodes did not all converge from the cubic of its end
     states), with ``coarse_refill`` (rounds that guessed the missing nodes again from their converged
     neighbours) and ``coarse_walk`` (arcs where some were still walked node by node),
