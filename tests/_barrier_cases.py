@@ -12,7 +12,8 @@ from poise.testing import random_wide_stance
 #: to run the module as Python: the oracle the compiled code must stay in step with).
 PY_FUNCS = {"_objj": bk._objective, "_solve_nj": bk._solve_n, "_dgj": bk._dual_g, "_bvj": bk._barrier_value,
             "_fsj": bk._feasible, "_sysj": bk._system, "_recj": bk._recover, "_bj": bk._barrier,
-            "_p1j": bk._phase1, "_lsj": bk._line_min, "_t0j": bk._start_weight}
+            "_p1j": bk._phase1, "_lsj": bk._line_min, "_t0j": bk._start_weight,
+            "_solve_2j": bk._solve_2, "_frcj": bk._forces}
 
 
 def wide_newtons(seed: int):

@@ -57,18 +57,22 @@ _p1j = None
 _objj = None
 _lsj = None
 _t0j = None
+_solve_2j = None
+_frcj = None
 
 
 def jit_all(numba, cache):
     """Compile (lazily: at the caller's first call) every function of this module, and return
     ``(barrier, dual_start, phase1, interior, scaled_start)``, the ones :func:`poise._coarse_kernel.coarse_refine`
     calls."""
-    global _solve_nj, _dgj, _bvj, _fsj, _sysj, _recj, _bj, _p1j, _objj, _lsj, _t0j
+    global _solve_nj, _dgj, _bvj, _fsj, _sysj, _recj, _bj, _p1j, _objj, _lsj, _t0j, _solve_2j, _frcj
     jit = numba.njit(cache=cache, nogil=True)
     _lsj = jit(_line_min)
     _t0j = jit(_start_weight)
     _objj = jit(_objective)
     _solve_nj = jit(_solve_n)
+    _solve_2j = jit(_solve_2)
+    _frcj = jit(_forces)
     _dgj = jit(_dual_g)
     _bvj = jit(_barrier_value)
     _fsj = jit(_feasible)
@@ -109,6 +113,47 @@ def _solve_n(h, rhs, out, n):
         for j in range(r + 1, n):
             acc -= h[r, j] * out[j]
         out[r] = acc / h[r, r]
+    return True
+
+
+def _solve_2(h, rhs, rhs2, out, out2, n):
+    """:func:`_solve_n` for two right-hand sides at once: ``out = h^-1 rhs``, ``out2 = h^-1 rhs2``
+    (the same elimination, so ``out`` is bit for bit :func:`_solve_n`'s). Returns False if ``h`` is
+    singular."""
+    for col in range(n):
+        piv = col
+        best = abs(h[col, col])
+        for r in range(col + 1, n):
+            if abs(h[r, col]) > best:
+                best = abs(h[r, col])
+                piv = r
+        if not (best > 0.0):
+            return False
+        if piv != col:
+            for j in range(n):
+                tmp = h[col, j]
+                h[col, j] = h[piv, j]
+                h[piv, j] = tmp
+            tmp = rhs[col]
+            rhs[col] = rhs[piv]
+            rhs[piv] = tmp
+            tmp = rhs2[col]
+            rhs2[col] = rhs2[piv]
+            rhs2[piv] = tmp
+        for r in range(col + 1, n):
+            fct = h[r, col] / h[col, col]
+            for j in range(col, n):
+                h[r, j] -= fct * h[col, j]
+            rhs[r] -= fct * rhs[col]
+            rhs2[r] -= fct * rhs2[col]
+    for r in range(n - 1, -1, -1):
+        acc = rhs[r]
+        acc2 = rhs2[r]
+        for j in range(r + 1, n):
+            acc -= h[r, j] * out[j]
+            acc2 -= h[r, j] * out2[j]
+        out[r] = acc / h[r, r]
+        out2[r] = acc2 / h[r, r]
     return True
 
 
@@ -158,8 +203,10 @@ def _feasible(y, c, B, mu):
 def _system(y, c, B, mu, target, t, grad, hess, u):
     """The barrier's gradient (m,) and Hessian (m, m) at ``y`` (see :func:`_barrier`): per contact
     ``-grad(s)/s`` and ``-hess(s)/s + grad(s) grad(s)^T / s^2``, mapped by ``B_i``; ``u`` (m,) is
-    scratch. (The Hessian's upper triangle is summed and mirrored: each entry is the same
-    expression in ``r`` and ``q``, so the mirror is bit for bit what the full sum gives.)"""
+    scratch. Per contact, with ``s = g_n^2 - mu^2 |g_t|^2`` and ``w = grad(s) / s``, the Hessian's
+    term is ``B_i (2 diag(mu^2, mu^2, -1) / s + w w^T) B_i^T``: one division per contact, the
+    rows of ``B_i`` scaled once. (The upper triangle is summed and mirrored: the Hessian is
+    exactly symmetric.)"""
     m = y.shape[0]
     for r in range(m):
         grad[r] = t * target[r]
@@ -169,16 +216,22 @@ def _system(y, c, B, mu, target, t, grad, hess, u):
         m2 = mu[i] * mu[i]
         g0, g1, g2 = _dgj(i, y, c, B)
         sc = g2 * g2 - m2 * (g0 * g0 + g1 * g1)
-        d0 = -2.0 * m2 * g0
-        d1 = -2.0 * m2 * g1
-        d2 = 2.0 * g2
+        inv = 1.0 / sc
+        d0 = -2.0 * m2 * g0 * inv
+        d1 = -2.0 * m2 * g1 * inv
+        d2 = 2.0 * g2 * inv
+        a_t = 2.0 * m2 * inv
+        a_n = -2.0 * inv
         for r in range(m):
-            u[r] = (B[i, r, 0] * d0 + B[i, r, 1] * d1 + B[i, r, 2] * d2) / sc
+            u[r] = B[i, r, 0] * d0 + B[i, r, 1] * d1 + B[i, r, 2] * d2
             grad[r] -= u[r]
         for r in range(m):
+            p0 = a_t * B[i, r, 0]
+            p1 = a_t * B[i, r, 1]
+            p2 = a_n * B[i, r, 2]
+            ur = u[r]
             for q in range(r, m):
-                hess[r, q] += (2.0 * m2 * (B[i, r, 0] * B[i, q, 0] + B[i, r, 1] * B[i, q, 1])
-                               - 2.0 * B[i, r, 2] * B[i, q, 2]) / sc + u[r] * u[q]
+                hess[r, q] += p0 * B[i, q, 0] + p1 * B[i, q, 1] + p2 * B[i, q, 2] + ur * u[q]
     for r in range(m):
         for q in range(r):
             hess[r, q] = hess[q, r]
@@ -248,8 +301,9 @@ def _line_min(y, step, c, B, mu, target, t, dec):
                 d1 = math.inf
                 break
             ds = 2.0 * (q[i, 1] + a * q[i, 2])
-            d1 -= ds / sv
-            d2 += (ds * ds / sv - 2.0 * q[i, 2]) / sv
+            inv = 1.0 / sv
+            d1 -= ds * inv
+            d2 += (ds * ds * inv - 2.0 * q[i, 2]) * inv
         if not (d1 < math.inf):
             hi = a
             a = 0.5 * (lo + hi)
@@ -313,6 +367,14 @@ def _recover(y, c, B, mu, target, t, f_out):
         rhs[r] = -grad[r]
     if not _solve_nj(hess, rhs, step, m):
         return False
+    return _frcj(y, c, B, mu, t, step, f_out)
+
+
+def _forces(y, c, B, mu, t, step, f_out):
+    """The primal forces (local, (k, 3)) of the barrier's Newton step ``step`` (m,) at ``y`` and
+    ``t`` into ``f_out`` (see :func:`_barrier`); False if any is not finite."""
+    k = c.shape[0]
+    m = y.shape[0]
     for i in range(k):
         m2 = mu[i] * mu[i]
         g0 = -c[i, 0]
@@ -363,6 +425,9 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
     step = np.empty(m)
     trial = np.empty(m)
     u = np.empty(m)
+    # H^-1 target at the last Newton system (the predictor's direction), solved with the step
+    tstep = np.empty(m)
+    rhs2 = np.empty(m)
     y_good = y.copy()
     t_good = 0.0
     t = 1.0
@@ -373,11 +438,14 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
         t = max(1.0, min(_t0j(y, c, B, mu, target), 2.0 * k / gap_tol))
     for _outer in range(40):
         failed = False
+        # (whether step and tstep are those of the Newton system at the current y and t)
+        fresh = False
         for _it in range(60):
             _sysj(y, c, B, mu, target, t, grad, hess, u)
             for r in range(m):
                 trial[r] = -grad[r]
-            if not _solve_nj(hess, trial, step, m):
+                rhs2[r] = target[r]
+            if not _solve_2j(hess, trial, rhs2, step, tstep, m):
                 failed = True
                 break
             dec = 0.0
@@ -388,6 +456,7 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
                 break
             # (loose centring on the way, tight at the last weight: only its point is used)
             if dec < (CENTRED if 2.0 * k / t <= gap_tol else CENTRED_ON_THE_WAY):
+                fresh = True
                 break
             # damped Newton (the barrier is self-concordant: a step of 1 / (1 + lambda) stays
             # strictly feasible), full steps once lambda < 1/4; no comparisons of barrier values,
@@ -427,13 +496,21 @@ def _barrier(y, c, B, mu, target, gap_tol, f_out, phase1):
         if 2.0 * k / t <= gap_tol:
             if phase1:
                 return False  # the best shift is not positive: no strictly feasible dual
+            if fresh:  # (the last Newton step, at this y and t)
+                return _frcj(y, c, B, mu, t, step, f_out)
             return _recj(y, c, B, mu, target, t, f_out)
         # predictor: the central path is about y* + a / t, so step along its tangent in 1 / t,
         # dy = (1 / t' - 1 / t) t^2 H^-1 target (cut back to stay strictly feasible)
-        _sysj(y, c, B, mu, target, t, grad, hess, u)
-        for r in range(m):
-            trial[r] = target[r]
-        if _solve_nj(hess, trial, step, m):
+        ok_t = fresh
+        if not fresh:
+            _sysj(y, c, B, mu, target, t, grad, hess, u)
+            for r in range(m):
+                trial[r] = -grad[r]
+                rhs2[r] = target[r]
+            ok_t = _solve_2j(hess, trial, rhs2, step, tstep, m)
+        if ok_t:
+            for r in range(m):
+                step[r] = tstep[r]
             scale = -(1.0 - 1.0 / T_FACTOR) * t
             for _ls in range(30):
                 for r in range(m):
