@@ -173,9 +173,12 @@ def bench_tripods(cfg, log) -> dict:
     counts_numpy = fallback_counts(reset=True)
     log("  tripods: numpy-only done")
     for row, c in zip(rows, cs):
-        r = analytic_region(c, tol=ANALYTIC_TOL)
+        # (timed again right before the numeric region, so that the side-by-side ratio sees one
+        # moment's load: the first pass above ran minutes earlier on a shared machine)
+        r, row["analytic_adjacent_ms"] = best_of(lambda c=c: analytic_region(c, tol=ANALYTIC_TOL), cfg.repeat)
         tol_eq = equal_accuracy_tol(r)
         rn, row["numeric_eq_ms"] = best_of(lambda c=c, t=tol_eq: numeric(c, t), 1)
+        row["ratio_adjacent"] = row["numeric_eq_ms"] / row["analytic_adjacent_ms"]
         row["numeric_eq_tol"] = tol_eq
         row["numeric_eq_gap"] = float(rn.gap) if np.isfinite(rn.gap) else None
         row["numeric_eq_solves"] = int(rn.n_solves)
@@ -190,6 +193,7 @@ def bench_tripods(cfg, log) -> dict:
         if (row["i"] + 1) % 200 == 0:
             log(f"  tripods: numeric {row['i'] + 1}/{len(cs)}")
     ratio = np.array([r_["ratio"] for r_ in rows])
+    ratio_adj = np.array([r_["ratio_adjacent"] for r_ in rows])
     stances_with = {}
     for fb in per_stance_fallbacks:
         for k in fb:
@@ -203,6 +207,8 @@ def bench_tripods(cfg, log) -> dict:
         "numeric_equal_accuracy_ms": stats([r_["numeric_eq_ms"] for r_ in rows]),
         "numeric_1e-6_ms": stats([r_["numeric_1e-6_ms"] for r_ in rows]),
         "ratio_numeric_eq_over_analytic": {"median": float(np.median(ratio)), "min": float(ratio.min())},
+        "ratio_side_by_side": {"median": float(np.median(ratio_adj)), "min": float(ratio_adj.min()),
+                               "worst": sorted(((float(v), int(i)) for i, v in enumerate(ratio_adj)))[:5]},
         "boundary_points": stats([r_["points"] for r_ in rows]),
         "fallback_runs_numba": counts_numba,
         "fallback_runs_numpy": counts_numpy,
@@ -430,6 +436,16 @@ def _f(v, nd=2):
     return "" if v is None else f"{v:.{nd}f}"
 
 
+def _side_by_side(tr) -> str:
+    """The per-stance ratio with the analytic region timed again right before the numeric one."""
+    sb = tr.get("ratio_side_by_side")
+    if not sb:
+        return ""
+    worst = ", ".join(f"#{i} {v:.2f}" for v, i in sb["worst"])
+    return (f"; timed side by side (the analytic region's least of the same runs right before the numeric"
+            f" region, one moment's load): median {sb['median']:.1f}, minimum {sb['min']:.2f} (worst: {worst})")
+
+
 def _speed_line(res) -> str:
     """The machine's speed at the start and the end of the run (``benchmarks/machine.py``)."""
     if "machine_speed" not in res:
@@ -474,7 +490,7 @@ def markdown(res) -> str:
     lines += [
         "",
         f"Per stance, numeric (equal accuracy) / analytic: median {rt['median']:.1f}, minimum {rt['min']:.2f}"
-        f" (targets 15 and 5). Boundary points: median {tr['boundary_points']['median']:.0f},"
+        f" (targets 15 and 5)" + _side_by_side(tr) + f". Boundary points: median {tr['boundary_points']['median']:.0f},"
         f" max {tr['boundary_points']['max']:.0f}; time ~ points^{_f(tr['exponent_time_vs_points'])}.",
         "",
         "Fallback runs (numba route; stances where it ran): "
