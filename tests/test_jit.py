@@ -29,10 +29,20 @@ def test_short_work_stays_on_numpy_and_never_imports_numba(tmp_path):
         "poise.equilibrium(c, [0.0, 0.0]); poise.equilibrium(c, np.zeros((50, 2)))\n"
         "r = poise.region(poise.scene('quadruped-rough'), tol=1e-2)\n"
         "r.margin(np.zeros((5, 2)))\n"
-        "print(_dual_kernel._STATE['tried'], _newton_kernel._STATE['tried'], 'numba' in sys.modules)\n"
+        "import time; from poise import _jit\n"
+        "print(_dual_kernel._STATE['tried'], _newton_kernel._STATE['tried'], 'numba' in sys.modules,\n"
+        "      time.process_time() - _jit._LAZY['t0'])\n"
     )
-    assert run_py(code, tmp_path).split() == ["False", "False", "False"]
-    assert not (tmp_path / "cache").exists() or not list((tmp_path / "cache").glob("*.lock"))
+    *flags, spent = run_py(code, tmp_path).split()
+    assert flags == ["False", "False", "False"]  # whatever the machine: the call never waits for numba
+    locks = list((tmp_path / "cache").glob("*.lock")) if (tmp_path / "cache").exists() else []
+    if float(spent) < _jit.LOAD_AFTER_S:
+        # (the work took less CPU than the threshold from its first request on: no background
+        # compile ever started; on a slow or loaded machine the same work may pass the threshold,
+        # and then one background compile may start, as designed)
+        assert not locks
+    else:
+        assert len(locks) <= 1
 
 
 @needs_numba
