@@ -35,3 +35,11 @@ def test_a_region_the_closed_form_start_closes_needs_no_conic_solver():
     loaded = _loaded_after("r = poise.region(poise.scene('flat-tripod'), method='numeric', tol=1e-3); "
                            "assert r.n_solves == 0 and r.status == 'bounded'")
     assert "clarabel" not in loaded
+
+
+def test_the_command_line_job_loads_no_scipy():
+    # `poise region paper-experiment` (the quickstart) builds the scene and its analytic region: with
+    # no conic program, nothing needs scipy (its import alone would cost 0.2-0.4 s of every call)
+    loaded = _loaded_after("r = poise.region(poise.scene('paper-experiment')); "
+                           "assert r.method == 'analytic' and r.n_solves == 0")
+    assert "scipy" not in loaded and "clarabel" not in loaded

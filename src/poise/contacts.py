@@ -436,8 +436,34 @@ def _per_contact(name: str, value, k: int, *, lower: float, strict: bool, allow_
     return arr
 
 
+#: Contacts up to which :func:`_coincident_pair` compares every pair directly (a k x k matrix of
+#: at most 64 kB) instead of building a k-d tree: importing ``scipy.spatial`` costs 0.2-0.4 s, which
+#: every command line call and every first stance of a process would pay.
+_PAIRS_DIRECT_MAX = 64
+
+
 def _coincident_pair(points: np.ndarray, tol: float):
-    """The first pair of points closer than ``tol``, or None (a k-d tree: no k x k matrix)."""
+    """The first pair ``(i, j)``, ``i < j``, in lexicographic order, of points at most ``tol``
+    apart, or None.
+
+    Parameters
+    ----------
+    points : ndarray, shape (k, 3)
+        Contact positions [m].
+    tol : float
+        Distance [m] at or below which two contacts coincide.
+
+    Every pair directly up to :data:`_PAIRS_DIRECT_MAX` points, else a k-d tree (no k x k matrix;
+    ``scipy.spatial.cKDTree.query_pairs``, the oracle of the direct test in the tests).
+    """
+    k = points.shape[0]
+    if k <= _PAIRS_DIRECT_MAX:
+        d = points[:, None, :] - points[None, :, :]
+        close = np.triu(np.sqrt(np.einsum("ijk,ijk->ij", d, d)) <= tol, 1)
+        if not close.any():
+            return None
+        i, j = np.unravel_index(int(np.argmax(close)), close.shape)  # the first in row-major order
+        return int(i), int(j)
     from scipy.spatial import cKDTree
 
     pairs = cKDTree(points).query_pairs(tol, output_type="ndarray")
