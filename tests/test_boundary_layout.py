@@ -1,5 +1,6 @@
-"""The compiled layout pass of the analytic region (issue 11: :func:`._kernels_levels._raw_layout`,
-one call instead of a dozen numpy steps in :func:`._regions._region_raw`) gives, bit for bit, the
+"""The compiled layout pass of the analytic region (issue 11: :func:`._kernels_levels._raw_layout`
+and :func:`._kernels_levels._raw_region` round it, one call instead of a few dozen numpy steps in
+:func:`._regions._region_raw`) gives, bit for bit, the
 arrays of the numpy steps it replaces, and the region built with it is the numpy route's."""
 
 from __future__ import annotations
@@ -70,7 +71,8 @@ def test_layout_is_the_numpy_steps_bit_for_bit(layout, seed):
 
 def _arrays(r):
     return [np.asarray(r.inner), np.asarray(r.outer), r.vertices.xy, r.vertices.direction, r.vertices.upper,
-            r.pieces.starts, r.pieces.ends]
+            r.vertices.forces, r.vertices.state, r.pieces.starts, r.pieces.ends, r.pieces.sliding,
+            r.pieces.motion, r.pieces.contacts]
 
 
 def test_region_with_the_layout_pass_is_the_numpy_steps_one(layout, monkeypatch):
@@ -85,5 +87,44 @@ def test_region_with_the_layout_pass_is_the_numpy_steps_one(layout, monkeypatch)
     slow = [_regions._region_raw(c, *r, 1e-7) for c, r in raws]
     for a, b in zip(fast, slow):
         assert a.status == b.status
+        assert a.pieces.types == b.pieces.types and a.pieces.force_codes == b.pieces.force_codes
         for x, y in zip(_arrays(a), _arrays(b)):
             np.testing.assert_array_equal(x, y)
+        for j in range(len(a.pieces)):
+            np.testing.assert_array_equal(a.pieces.forces_of(j), b.pieces.forces_of(j))
+
+
+def test_compiled_region_pass_sliding_directions_are_the_forces_tangential_parts(layout):
+    """The sliding directions of the compiled pass (:func:`._kernels_levels._raw_region`) checked
+    against their definition, independently of the numpy route: each sliding contact's direction
+    is the unit vector against the tangential part ``f - (f . n) n`` of its force (the mean of an
+    SSI segment's two ends, an SSS arc's middle point), NaN for the contacts that do not slide."""
+    rng = np.random.default_rng(1120)
+    stances = [random_wide_tripod(rng) for _ in range(30)]
+    seen = set()
+    for c in stances:
+        raw = A._build_raw(c, 1e-3)
+        if raw is None or len(raw[2]) < 2:
+            continue
+        r = _regions._region_raw(c, *raw, 1e-3)
+        N = c.normals
+        for j, rec in enumerate(raw[2]):
+            kind, F = rec[0], rec[5]
+            seen.add(kind)
+            got = r.pieces.sliding[j]
+            slide = {"two-contact": (), "SSI": (rec[1], rec[2]), "SSS": (0, 1, 2)}[kind]
+            f = 0.5 * (F[0] + F[-1]) if kind == "SSI" else F[len(F) // 2]
+            for q in range(3):
+                if q not in slide:
+                    assert np.isnan(got[q]).all()
+                    continue
+                ft = f[q] - (f[q] @ N[q]) * N[q]
+                np.testing.assert_allclose(got[q], -ft / np.linalg.norm(ft), rtol=0, atol=1e-12)
+                assert abs(got[q] @ N[q]) < 1e-12
+            # the support points' normals and values are the pieces' ends' angles and d . x
+            th = rec[6][[0, -1]]
+            d = r.vertices.direction[2 * j : 2 * j + 2]
+            np.testing.assert_allclose(d, np.c_[np.cos(th), np.sin(th)], rtol=0, atol=1e-15)
+            np.testing.assert_allclose(r.vertices.upper[2 * j : 2 * j + 2], (d * r.vertices.xy[2 * j : 2 * j + 2]).sum(1),
+                                       rtol=0, atol=1e-12 * c.scale)
+    assert {"two-contact", "SSI", "SSS"} <= seen

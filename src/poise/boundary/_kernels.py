@@ -216,19 +216,20 @@ def _compile_levels(jit):
     """The functions of :mod:`._kernels_levels` compiled by ``jit``: its helpers first, rebound in
     that module (so that the functions calling them are typed against the compiled ones), then
     ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess,
-    split_merge, merge_arc_sag, refine_nodes, raw_layout)``."""
+    split_merge, merge_arc_sag, refine_nodes, raw_layout, raw_region)``."""
     lv = _kernels_levels
     for name, fn in lv.PY_HELPERS.items():
         setattr(lv, name, jit(fn))
     return (jit(lv._coarse_guess), jit(lv._to_dense), jit(lv._assemble_arc), lv._merge_arc,
             lv._to_dense_graded, lv._coarse_counts,  # (helpers: compiled above)
-            jit(lv._split_guess), jit(lv._split_merge), jit(lv._merge_arc_sag), jit(lv._refine_nodes), jit(lv._raw_layout))
+            jit(lv._split_guess), jit(lv._split_merge), jit(lv._merge_arc_sag), jit(lv._refine_nodes), lv._raw_layout,
+            jit(lv._raw_region))
 
 
 def _warm_levels(levels):
     """Compile :func:`_compile_levels`' functions for the argument types the arc tracer passes."""
     (coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess, split_merge,
-     merge_arc_sag, refine_nodes, raw_layout) = levels
+     merge_arc_sag, refine_nodes, raw_layout, raw_region) = levels
     T, Y, D = np.array([0.0, 0.5]), np.ones((2, 4)), np.ones((2, 4))
     XY, F = np.array([[0.0, 0.0], [0.1, 0.0]]), np.ones((2, 3, 3))
     tc, yc = np.empty(2), np.empty((2, 4))
@@ -252,6 +253,11 @@ def _warm_levels(levels):
     refine_nodes(T, Y, D, np.ones(1), np.zeros(1, dtype=np.int64), 1e-3)
     raw_layout(XY.copy(), T, np.array([0, 1]), 1.0, 0.0, 0.0, np.empty((1, 2)), np.empty((2, 2)), np.empty(2),
                np.empty((2, 2)))
+    N = np.eye(3)
+    N.setflags(write=False)  # (a Contacts' normals, as _region_raw passes them: read-only)
+    raw_region(XY.copy(), T, np.ones((3, 3, 3)), np.array([2, 6], dtype=np.int64), N, 1.0, 0.0, 0.0, np.empty((1, 2)), np.empty((2, 2)),
+               np.empty(2), np.empty((2, 2)), np.empty(2), np.empty((2, 3, 3)), np.empty((1, 3, 3)),
+               np.empty(2, dtype=np.int64), np.empty((1, 2)), np.empty((2, 2)))
 
 
 _ENCODE = None
@@ -348,7 +354,7 @@ def empty_kernel():
 
 def levels_kernel():
     """The compiled ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts,
-    split_guess, split_merge, merge_arc_sag, refine_nodes)`` of
+    split_guess, split_merge, merge_arc_sag, refine_nodes, raw_layout, raw_region)`` of
     :mod:`._kernels_levels`, or
     ``None`` (whenever :func:`active` is ``None``)."""
     return _LEVELS if _STATE["kernel"] is not None else None

@@ -611,9 +611,101 @@ def _raw_layout(P, theta, ea, L, ox, oy, inner, xy_v, th_v, outer):
     return _outer_lines(P, theta, outer)
 
 
+
+def _raw_region(P, theta, FE, meta, N, L, ox, oy, inner, xy_v, th_v, direction, upper, f_v, sliding, starts,
+                ends, outer):
+    """Every array step of ``poise.boundary._regions._region_raw`` in one pass (the same arithmetic):
+    :func:`_raw_layout` on the concatenated piece points ``P`` (n, 2) and normal angles ``theta``
+    (n,) [rad], with the pieces' ends found from ``meta`` (2p,: each piece's point count, then its
+    code ``3 type + k``: 0-2 a two-contact segment on which ``k`` lifts, 3-5 an SSI segment on which
+    ``k`` rolls, 6 an SSS arc); then the support points' unit normals ``direction`` (2p, 2) and
+    support values ``upper`` (2p,) [m] (``d . x``), their forces ``f_v`` (2p, 3, 3) [N per unit
+    weight] (``FE[:2p]``: each piece's first and last point's forces, as stacked by the caller, then
+    the middle point's of each SSS arc in order), each piece's sliding directions ``sliding``
+    (p, 3, 3: NaN rows for contacts that do not slide; :func:`poise.boundary._regions._sliding_rows`
+    on normals ``N`` (3, 3)), its first index into ``inner`` ``starts`` (p + 1,) and its last point
+    ``ends`` (p, 2) [m].
+
+    Returns ``(m, area)``: the number of the outer polygon's vertices in ``outer`` (-1 where
+    ``theta`` decreases, as :func:`_raw_layout`), and ``poise.boundary._regions._ends_area`` of
+    ``xy_v`` (a lower bound of the inner polygon's area, 0 where it proves nothing)."""
+    p = meta.shape[0] // 2
+    ea = np.empty(2 * p, dtype=np.int64)
+    at = 0
+    starts[0] = 0
+    for j in range(p):
+        m = meta[j]
+        starts[j + 1] = starts[j] + m - 1
+        ea[2 * j] = at
+        ea[2 * j + 1] = at + m - 1
+        at += m
+    m_out = _raw_layout(P, theta, ea, L, ox, oy, inner, xy_v, th_v, outer)
+    for e in range(2 * p):
+        c = math.cos(th_v[e])
+        s = math.sin(th_v[e])
+        direction[e, 0] = c
+        direction[e, 1] = s
+        upper[e] = c * xy_v[e, 0] + s * xy_v[e, 1]
+        for a in range(3):
+            for b in range(3):
+                f_v[e, a, b] = FE[e, a, b]
+    for j in range(p):
+        ends[j, 0] = P[ea[2 * j + 1], 0]
+        ends[j, 1] = P[ea[2 * j + 1], 1]
+    mid = 2 * p
+    for j in range(p):
+        code = meta[p + j]
+        for a in range(3):
+            for b in range(3):
+                sliding[j, a, b] = math.nan
+        if code < 3:
+            continue
+        for c in range(3):
+            if code < 6:
+                if c == code - 3:
+                    continue
+                # (the mean of the SSI segment's two ends, 0.5 * (F[0] + F[1]))
+                fx = 0.5 * (FE[2 * j, c, 0] + FE[2 * j + 1, c, 0])
+                fy = 0.5 * (FE[2 * j, c, 1] + FE[2 * j + 1, c, 1])
+                fz = 0.5 * (FE[2 * j, c, 2] + FE[2 * j + 1, c, 2])
+            else:
+                fx = FE[mid, c, 0]
+                fy = FE[mid, c, 1]
+                fz = FE[mid, c, 2]
+            nx = N[c, 0]
+            ny = N[c, 1]
+            nz = N[c, 2]
+            fn = fx * nx + fy * ny + fz * nz
+            tx = fx - fn * nx
+            ty = fy - fn * ny
+            tz = fz - fn * nz
+            nt = math.sqrt(tx * tx + ty * ty + tz * tz)
+            if nt > 0:
+                sliding[j, c, 0] = -tx / nt
+                sliding[j, c, 1] = -ty / nt
+                sliding[j, c, 2] = -tz / nt
+        if code == 6:
+            mid += 1
+    # _ends_area: the shoelace sum over the ends relative to the first, against their extent
+    x0 = xy_v[0, 0]
+    y0 = xy_v[0, 1]
+    area = 0.0
+    for q in range(1, 2 * p - 1):
+        area += (xy_v[q, 0] - x0) * (xy_v[q + 1, 1] - y0) - (xy_v[q, 1] - y0) * (xy_v[q + 1, 0] - x0)
+    lox = hix = loy = hiy = 0.0
+    for q in range(2 * p):
+        dx = xy_v[q, 0] - x0
+        dy = xy_v[q, 1] - y0
+        lox = min(lox, dx)
+        hix = max(hix, dx)
+        loy = min(loy, dy)
+        hiy = max(hiy, dy)
+    ext = max(hix - lox, hiy - loy)
+    return m_out, (area if area > 2e-9 * ext * ext else 0.0)
+
 #: The helpers the functions above call, as plain Python (``_kernels._compile`` rebinds their names
 #: in this module to their compiled versions before it compiles the callers).
 PY_HELPERS = {"_sss_sag": _sss_sag, "_graded_frac": _graded_frac, "_sss_dense_graded": _sss_dense_graded,
               "_sss_dense_nodes": _sss_dense_nodes, "_node_density": _node_density, "_com": _com,
               "_coarse_counts": _coarse_counts, "_to_dense_graded": _to_dense_graded, "_merge_arc": _merge_arc,
-              "_sag_one": _sag_one, "_outer_lines": _outer_lines}
+              "_sag_one": _sag_one, "_outer_lines": _outer_lines, "_raw_layout": _raw_layout}

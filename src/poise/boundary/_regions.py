@@ -129,30 +129,43 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
     :class:`BoundaryPiece` per piece and without the constructors' checks and copies
     (:meth:`Region._trusted`): the same arrays, built once (tests/test_boundary_fast.py compares the
     two). At a few points per piece numpy's cost is per call, so the per-piece bookkeeping is on
-    plain Python values and each array is made in one call."""
+    plain Python values and each array is made in one call; with the compiled kernels every array
+    step is one compiled pass (:func:`._kernels_levels._raw_region`)."""
     p = len(recs)
     npts = [len(r[4]) for r in recs]
-    starts_l = [0] * (p + 1)
-    ends_at = [0] * (2 * p)
-    at = 0
-    for j in range(p):
-        m = npts[j]
-        starts_l[j + 1] = starts_l[j] + m - 1
-        ends_at[2 * j], ends_at[2 * j + 1] = at, at + m - 1
-        at += m
-    ea = np.array(ends_at, dtype=np.int64)
     all_pts = np.concatenate([r[4] for r in recs])
     ox, oy = x0[:2].tolist()
     theta = np.concatenate([r[6] for r in recs])
+    at = len(all_pts)
+    key = tuple(6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs)
+    tabs = _TABLES.get(key)
+    if tabs is None:
+        tabs = _tables(key)
+    state, motion, members = tabs
     lv = _kernels.levels_kernel()
     if lv is not None:
-        # the steps below in one compiled pass, the same arithmetic (issue 11: a dozen numpy
-        # calls of 1-5 us each at about a thousand points)
+        # the steps below in one compiled pass, the same arithmetic (issue 11: a few dozen numpy
+        # calls and a Python loop over the pieces, of 1-5 us each): the forces it needs are each
+        # piece's first and last point's, then each SSS arc's middle point's (its sliding directions)
+        FE = np.concatenate([r[5][:: m - 1] for r, m in zip(recs, npts)]
+                            + [r[5][m // 2 : m // 2 + 1] for r, m in zip(recs, npts) if r[0] == "SSS"])
         inner, xy_v, th_v = np.empty((at - p, 2)), np.empty((2 * p, 2)), np.empty(2 * p)
+        direction, upper, f_v = np.empty((2 * p, 2)), np.empty(2 * p), np.empty((2 * p, 3, 3))
+        sliding, starts, ends = np.empty((p, 3, 3)), np.empty(p + 1, dtype=np.int64), np.empty((p, 2))
         out = np.empty((at, 2))  # (and the outer polygon, _outer_lines, where the normals increase)
-        m_out = lv[10](all_pts, theta, ea, float(L), ox, oy, inner, xy_v, th_v, out)
+        m_out, area = lv[11](all_pts, theta, FE, np.array(npts + list(key), dtype=np.int64), contacts.normals,
+                             float(L), ox, oy, inner, xy_v, th_v, direction, upper, f_v, sliding, starts, ends, out)
         monotone = m_out >= 0
     else:
+        starts_l = [0] * (p + 1)
+        ends_at = [0] * (2 * p)
+        a0 = 0
+        for j in range(p):
+            m = npts[j]
+            starts_l[j + 1] = starts_l[j] + m - 1
+            ends_at[2 * j], ends_at[2 * j + 1] = a0, a0 + m - 1
+            a0 += m
+        ea = np.array(ends_at, dtype=np.int64)
         all_pts *= L
         # (x0[:2] + L * p, as _build's, column by column: numpy broadcasting a row of two over
         # (n, 2) runs an inner loop of length 2, 3-4 times slower)
@@ -165,41 +178,33 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
         # blocks, so slices of them (a boolean mask or an index array on (n, 2) rows costs more)
         inner = np.concatenate([all_pts[ends_at[2 * j] : ends_at[2 * j + 1]] for j in range(p)])
         xy_v, th_v = all_pts[ea], theta[ea]
-    f_v = np.concatenate([r[5][:: npts[j] - 1] for j, r in enumerate(recs)])  # (each piece's first and last point's)
-    key = tuple(6 if r[0] == "SSS" else 3 * _TYPE_CODE[r[0]] + r[3] for r in recs)
-    tabs = _TABLES.get(key)
-    if tabs is None:
-        tabs = _tables(key)
-    state, motion, members = tabs
-    flat = []
-    Nl = contacts.normals.tolist()
-    for r in recs:
-        _sliding_rows(r, Nl, flat)
-    sliding = np.array(flat).reshape(p, 3, 3)
-    direction = np.empty((2 * p, 2))
-    np.cos(th_v, out=direction[:, 0])
-    np.sin(th_v, out=direction[:, 1])
-    upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
-    starts = np.array(starts_l, dtype=np.int64)
-    ends = all_pts[ea[1::2]]
+        f_v = np.concatenate([r[5][:: npts[j] - 1] for j, r in enumerate(recs)])  # (each piece's first and last point's)
+        flat = []
+        Nl = contacts.normals.tolist()
+        for r in recs:
+            _sliding_rows(r, Nl, flat)
+        sliding = np.array(flat).reshape(p, 3, 3)
+        direction = np.empty((2 * p, 2))
+        np.cos(th_v, out=direction[:, 0])
+        np.sin(th_v, out=direction[:, 1])
+        upper = direction[:, 0] * xy_v[:, 0] + direction[:, 1] * xy_v[:, 1]
+        starts = np.array(starts_l, dtype=np.int64)
+        ends = all_pts[ea[1::2]]
+        area = _ends_area(xy_v)
     for a in (xy_v, direction, upper, f_v, sliding, starts, ends, inner):
         a.setflags(write=False)  # (arrays of their own: the results keep them, uncopied)
     vertices = SupportPoints._trusted(xy_v, direction, upper, f_v, state)
-    status = "bounded" if _ends_area(xy_v) > 0 or _polygon_area(inner) > 0 else "degenerate"
+    status = "bounded" if area > 0 or _polygon_area(inner) > 0 else "degenerate"
     codes, data, arcs = [], [], []
-    kept = []  # (with arcs: the slices of all_pts that are not an arc's interior points)
     for j, r in enumerate(recs):
         F, Y = r[5], r[7]
-        a0, m = ends_at[2 * j], npts[j]
+        m = npts[j]
         if Y is not None and m > 2 * _compact.STRIDE:  # a long traced SSS arc: compact
             nodes = _compact.encode(m)
             arcs.append((j, nodes, Y[nodes], F[:: m - 1]))
-            kept.append(all_pts[a0 : a0 + 1])
-            kept.append(all_pts[a0 + m - 1 : a0 + m])
             codes.append("arc")
             data.append(None)
             continue
-        kept.append(all_pts[a0 : a0 + m])
         if m <= _SHORT:  # (what _encode_forces keeps: the forces as they are)
             if not F.flags.owndata:
                 F = F.copy()  # (a view of the closed forms' output: keep only the piece's rows)
@@ -224,6 +229,14 @@ def _region_raw(contacts: Contacts, x0, L, recs, tol: float) -> Region:
         outer = _outer_polygon(all_pts, theta)
     outer.setflags(write=False)
     if arcs:
+        # the points that are not an arc's interior points: every other piece's, an arc's two ends
+        kept, a0 = [], 0
+        for j, m in enumerate(npts):
+            if codes[j] == "arc":
+                kept += [all_pts[a0 : a0 + 1], all_pts[a0 + m - 1 : a0 + m]]
+            else:
+                kept.append(all_pts[a0 : a0 + m])
+            a0 += m
         kept = np.concatenate(kept)
         for a in (theta, kept):
             a.setflags(write=False)  # (after the kernel: it was compiled for writable arrays)
