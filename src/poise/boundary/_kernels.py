@@ -39,7 +39,7 @@ import numpy as np
 
 from .. import _jit
 from .._jit import numba_disabled
-from . import _kernels_levels, _kernels_linear
+from . import _kernels_empty, _kernels_levels, _kernels_linear
 from ._kernels_levels import _outer_lines, _sss_dense_nodes, _sss_sag  # noqa: F401 (compiled here, importable here)
 from ._kernels_linear import _solve4 as _solve4_py  # (plain Python; compiled by _compile)
 
@@ -100,7 +100,8 @@ def _cache_dir() -> Path:
 def _marker_path():
     """``<cache dir>/kernel-<key>.ready`` keyed by this file's source and the numba, numpy and
     Python versions (:func:`poise._jit.marker_path`); ``None`` where it cannot be written."""
-    return _jit.marker_path("kernel", [__file__, _kernels_levels.__file__, _kernels_linear.__file__])
+    return _jit.marker_path("kernel", [__file__, _kernels_levels.__file__, _kernels_linear.__file__,
+                                          _kernels_empty.__file__])
 
 
 def _write_marker() -> None:
@@ -175,7 +176,7 @@ def _compile():
     _POLISH = None
     _LEVELS = None
     _LINEAR = None
-    for mod in (_kernels_levels, _kernels_linear):  # (the plain functions again)
+    for mod in (_kernels_levels, _kernels_linear, _kernels_empty):  # (the plain functions again)
         for name, fn in mod.PY_HELPERS.items():
             setattr(mod, name, fn)
     return None
@@ -185,8 +186,9 @@ def _compile_linear(jit):
     """``(linear_closed, corner, ssi_end_derivative, empty_proof)`` of :mod:`._kernels_linear` compiled by ``jit``
     (its helpers rebound first, as in :func:`_compile_levels`)."""
     lv = _kernels_linear
-    for name, fn in lv.PY_HELPERS.items():
-        setattr(lv, name, jit(fn))
+    for mod in (lv, _kernels_empty):
+        for name, fn in mod.PY_HELPERS.items():
+            setattr(mod, name, jit(fn))
     return jit(lv._linear_closed), jit(lv._corner), jit(lv._ssi_end_derivative), jit(lv._empty_proof)
 
 
