@@ -183,26 +183,29 @@ def _compile():
 
 
 def _compile_linear(jit):
-    """``(linear_closed, corner, ssi_end_derivative, empty_proof)`` of :mod:`._kernels_linear` compiled by ``jit``
-    (its helpers rebound first, as in :func:`_compile_levels`)."""
+    """``(linear_closed, corner, ssi_end_derivative, empty_proof, linear_front)`` of :mod:`._kernels_linear`
+    compiled by ``jit`` (its helpers rebound first, as in :func:`_compile_levels`)."""
     lv = _kernels_linear
     for mod in (lv, _kernels_empty):
         for name, fn in mod.PY_HELPERS.items():
             setattr(mod, name, jit(fn))
-    return jit(lv._linear_closed), jit(lv._corner), jit(lv._ssi_end_derivative), jit(lv._empty_proof)
+    # (_linear_front calls _linear_closed and _corner: helpers, compiled above)
+    return lv._linear_closed, lv._corner, jit(lv._ssi_end_derivative), jit(lv._empty_proof), jit(lv._linear_front)
 
 
-def linear_outputs():
+def linear_outputs(corners: bool = False):
     """Fresh output arrays of :func:`._kernels_linear._linear_closed`:
-    ``(kind, ijk, theta, pts, frc, dual, phi)``."""
+    ``(kind, ijk, theta, pts, frc, dual, phi)``; with ``corners`` that of
+    :func:`._kernels_linear._linear_front` too: ``(..., corner)``."""
     n = _kernels_linear.MAX_PIECES
-    return (np.empty(n, dtype=np.int64), np.empty((n, 3), dtype=np.int64), np.empty(n), np.empty((n, 2, 2)),
-            np.empty((n, 2, 3, 3)), np.empty((n, 4)), np.empty((n, 3)))
+    out = (np.empty(n, dtype=np.int64), np.empty((n, 3), dtype=np.int64), np.empty(n), np.empty((n, 2, 2)),
+           np.empty((n, 2, 3, 3)), np.empty((n, 4)), np.empty((n, 3)))
+    return out + (np.empty((n, 2, 12)),) if corners else out
 
 
 def _warm_linear(linear):
     """Compile :func:`_compile_linear`'s kernels for the argument types ``assemble`` passes."""
-    closed, corner, ssi_end, empty = linear
+    closed, corner, ssi_end, empty, front = linear
     X = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     N = np.array([[0.0, 0.0, 1.0]] * 3)
     S = np.array([[1.0, 0.0, 0.0]] * 3)
@@ -212,6 +215,7 @@ def _warm_linear(linear):
     corner(X, N, S, T, mu, N[0].copy(), np.ones((2, 3, 3))[0], 0, 1, 2, np.zeros(3), np.zeros(4), np.zeros(3))
     ssi_end(X, N, S, T, mu, 0.1, 0, 1, 2, np.zeros(3), np.zeros(4))
     empty(X, N, S, T, mu, np.zeros(4))
+    front(X, N, S, T, mu, N[0].copy(), np.array([0, 1, 2], dtype=np.int64), *linear_outputs(corners=True))
 
 
 def _compile_levels(jit):
@@ -335,6 +339,11 @@ def linear_kernel():
     """The compiled :func:`._kernels_linear._linear_closed`, or ``None`` (whenever :func:`active` is
     ``None``)."""
     return _LINEAR[0] if _LINEAR is not None and _STATE["kernel"] is not None else None
+
+
+def front_kernel():
+    """The compiled :func:`._kernels_linear._linear_front`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _LINEAR[4] if _LINEAR is not None and _STATE["kernel"] is not None else None
 
 
 def corner_kernel():

@@ -630,6 +630,24 @@ def _ssi_end_derivative(X, N, S, T, MU, theta, i, j, k, phi, out):
     return True
 
 
+def _linear_front(X, N, S, T, mu, nu, order, kind, ijk, theta, pts, frc, dual, phi, corner):
+    """:func:`_linear_closed` (the same arguments and rows, returns their number), then
+    :func:`_corner` at both ends ``e`` of every two-contact row ``r`` (the SSS end states that may
+    start there, ``assemble._corner_state``), in the same call, into ``corner[r, e]`` (12,): its
+    status (1 a junction, 0 none, 2 the closed-form dual declined), the normal angle [rad], then
+    ``phi`` (3,), ``y`` (4,) and ``kappa`` (3,). ``nu`` (3,) is the base plane's unit normal."""
+    n = _linear_closed(X, N, S, T, mu, order, kind, ijk, theta, pts, frc, dual, phi)
+    for r in range(n):
+        if kind[r] != TWO_CONTACT:
+            continue
+        for e in range(2):
+            out = corner[r, e]
+            st, th = _corner(X, N, S, T, mu, nu, frc[r, e], ijk[r, 0], ijk[r, 1], ijk[r, 2], out[2:5], out[5:9],
+                             out[9:12])
+            out[0] = st
+            out[1] = th
+    return n
+
 PY_HELPERS = {
     "_in_sector": _in_sector,
     "_planar_ends": _planar_ends,
@@ -644,6 +662,8 @@ PY_HELPERS = {
     "_on_cone_boundary": _on_cone_boundary,
     "_sigma": _sigma,
     "_dual_closed": _dual_closed,
+    "_linear_closed": _linear_closed,
+    "_corner": _corner,
 }
 
 # (split out, re-exported: the empty region's certificate and the 4 x 4 solve)

@@ -45,11 +45,15 @@ _JOIN_TOL = 1e-9
 class _Linear:
     """A linear piece in scaled coordinates, with what the SSS neighbours need."""
 
-    __slots__ = ("kind", "i", "j", "k", "theta", "points", "forces", "dual", "phi")
+    __slots__ = ("kind", "i", "j", "k", "theta", "points", "forces", "dual", "phi", "corners")
 
-    def __init__(self, kind, i, j, k, theta, points, forces, dual=None, phi=None):
+    def __init__(self, kind, i, j, k, theta, points, forces, dual=None, phi=None, corners=None):
         self.kind, self.i, self.j, self.k = kind, i, j, k
         self.theta, self.points, self.forces, self.dual, self.phi = theta, points, forces, dual, phi
+        #: a two-contact segment's :func:`_corner_state` at both ends, where the compiled linear
+        #: pass computed them: ``(((status, angle), (status, angle)), its rows (2, 12) of that
+        #: pass's ``corner`` output)``
+        self.corners = corners
 
 
 def _check_input(contacts) -> None:
@@ -138,6 +142,13 @@ def _f_sign(v):
 def _corner_state(geom, seg: _Linear, end: int):
     """:func:`_corner_state_py`, in one compiled pass when the kernel is loaded (the plain-float
     route where the compiled closed-form dual declines: it then takes the SVD)."""
+    cc = seg.corners
+    if cc is not None:  # (computed with the linear pieces: _kernels_linear._linear_front)
+        status, theta = cc[0][end]
+        if status == 1:
+            row = cc[1][end]
+            return row[2:5], row[5:9], theta
+        return None if status == 0 else _corner_state_py(geom, seg, end)
     fast = _kernels.corner_kernel()
     if fast is None:
         return _corner_state_py(geom, seg, end)
@@ -210,23 +221,27 @@ _ORDERS = {(0, 1, 2): np.array([0, 1, 2], dtype=np.int64), (0, 2, 1): np.array([
 def _linear_pieces(geom, order):
     """The linear pieces ``(pieces sorted by normal angle, zero-length two-contact segments)``:
     :func:`_linear_pieces_py`, in one compiled pass when the kernel is loaded."""
-    fast = _kernels.linear_kernel()
+    fast = _kernels.front_kernel()
     if fast is None:
         return _linear_pieces_py(geom, order)
-    out = _kernels.linear_outputs()
-    kind, ijk, theta, pts, frc, dual, phi = out
+    out = _kernels.linear_outputs(corners=True)
+    kind, ijk, theta, pts, frc, dual, phi, corner = out
     ords = _ORDERS.get(tuple(order))
     if ords is None:
         ords = np.array(order, dtype=np.int64)
-    n = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, ords, *out)
+    # the closed forms and, at both ends of each two-contact segment, the SSS end state
+    # (_corner_state) in one compiled call
+    n = fast(geom.X, geom.N, geom.S, geom.T, geom.mu, geom.nu, ords, *out)
     pieces, dots = [], []
     kinds, IJK, TH = kind[:n].tolist(), ijk[:n].tolist(), theta[:n].tolist()
+    CS = corner[:n, :, :2].tolist()  # (status, angle) at both ends
     for r in range(n):
         i, j, k = IJK[r]
         if kinds[r] == _kernels_linear.DOT:
             dots.append((pts[r, 0], frc[r, 0], i, j, k))
         elif kinds[r] == _kernels_linear.TWO_CONTACT:
-            pieces.append(_Linear("two-contact", i, j, k, TH[r], pts[r], frc[r], dual[r]))
+            pieces.append(_Linear("two-contact", i, j, k, TH[r], pts[r], frc[r], dual[r],
+                                  corners=(CS[r], corner[r])))
         else:
             pieces.append(_Linear("SSI", i, j, k, TH[r], pts[r], frc[r], dual[r], phi[r]))
     pieces.sort(key=lambda p: p.theta)
