@@ -62,3 +62,32 @@ def test_front_corner_states_are_the_corner_kernels_and_solve_the_sss_equations(
                 # independently: the dual state solves the SSS equations at that normal
                 assert np.abs(S._eval(geom, np.array([a[2]]), np.asarray(a[1])[None, :])[0]).max() <= 1e-8
     assert n_corner > 30 and n_none > 10
+
+
+@needs_numba
+def test_compiled_tame_margins_are_the_plain_float_ones_and_the_librarys():
+    """``_kernels_linear._tame_margins3`` (compiled) gives ``assemble._tame_margins3``'s margins
+    bit for bit, and both are ``Contacts.tame_margins`` (Definition 2, the library's general
+    definition) to round-off; collinear contacts give none."""
+    from poise.contacts import Contacts
+
+    fast = _kernels.margins_kernel()
+    assert fast is not None
+    rng = np.random.default_rng(1122)
+    cs = [random_tame_tripod(rng) for _ in range(40)] + [random_wide_tripod(rng) for _ in range(40)]
+    for _ in range(20):  # steep normals: some margins negative
+        n = rng.normal(size=(3, 3))
+        n[:, 2] = np.abs(n[:, 2])
+        cs.append(Contacts(rng.normal(size=(3, 3)), n, mu=rng.uniform(0.1, 1.0, 3)))
+    signs = set()
+    for c in cs:
+        out = np.empty(3)
+        assert fast(c.points, c.normals, c.mu, out)
+        ref = A._tame_margins3(c.points, c.normals, c.mu)
+        assert out.tolist() == ref
+        np.testing.assert_allclose(out, c.tame_margins, rtol=0, atol=1e-12)
+        signs |= {bool(m > 0) for m in ref}
+    assert signs == {True, False}
+    line = Contacts([[0, 0, 0], [1, 1, 0], [2, 2, 0]], [[0, 0, 1]] * 3, mu=0.5)
+    assert not fast(line.points, line.normals, line.mu, np.empty(3))
+    assert A._tame_margins3(line.points, line.normals, line.mu) is None

@@ -183,14 +183,15 @@ def _compile():
 
 
 def _compile_linear(jit):
-    """``(linear_closed, corner, ssi_end_derivative, empty_proof, linear_front)`` of :mod:`._kernels_linear`
+    """``(linear_closed, corner, ssi_end_derivative, empty_proof, linear_front, tame_margins3)`` of :mod:`._kernels_linear`
     compiled by ``jit`` (its helpers rebound first, as in :func:`_compile_levels`)."""
     lv = _kernels_linear
     for mod in (lv, _kernels_empty):
         for name, fn in mod.PY_HELPERS.items():
             setattr(mod, name, jit(fn))
     # (_linear_front calls _linear_closed and _corner: helpers, compiled above)
-    return lv._linear_closed, lv._corner, jit(lv._ssi_end_derivative), jit(lv._empty_proof), jit(lv._linear_front)
+    return (lv._linear_closed, lv._corner, jit(lv._ssi_end_derivative), jit(lv._empty_proof), jit(lv._linear_front),
+            jit(lv._tame_margins3))
 
 
 def linear_outputs(corners: bool = False):
@@ -205,7 +206,7 @@ def linear_outputs(corners: bool = False):
 
 def _warm_linear(linear):
     """Compile :func:`_compile_linear`'s kernels for the argument types ``assemble`` passes."""
-    closed, corner, ssi_end, empty, front = linear
+    closed, corner, ssi_end, empty, front, margins = linear
     X = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     N = np.array([[0.0, 0.0, 1.0]] * 3)
     S = np.array([[1.0, 0.0, 0.0]] * 3)
@@ -216,6 +217,9 @@ def _warm_linear(linear):
     ssi_end(X, N, S, T, mu, 0.1, 0, 1, 2, np.zeros(3), np.zeros(4))
     empty(X, N, S, T, mu, np.zeros(4))
     front(X, N, S, T, mu, N[0].copy(), np.array([0, 1, 2], dtype=np.int64), *linear_outputs(corners=True))
+    for a in (X, N, mu):
+        a.setflags(write=False)  # (a Contacts' arrays, as assemble._check_input passes them: read-only)
+    margins(X, N, mu, np.empty(3))
 
 
 def _compile_levels(jit):
@@ -344,6 +348,11 @@ def linear_kernel():
 def front_kernel():
     """The compiled :func:`._kernels_linear._linear_front`, or ``None`` (whenever :func:`active` is ``None``)."""
     return _LINEAR[4] if _LINEAR is not None and _STATE["kernel"] is not None else None
+
+
+def margins_kernel():
+    """The compiled :func:`._kernels_linear._tame_margins3`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _LINEAR[5] if _LINEAR is not None and _STATE["kernel"] is not None else None
 
 
 def corner_kernel():

@@ -648,6 +648,27 @@ def _linear_front(X, N, S, T, mu, nu, order, kind, ijk, theta, pts, frc, dual, p
             out[1] = th
     return n
 
+def _tame_margins3(P, N, MU, out):
+    """``assemble._tame_margins3`` (the same arithmetic): Definition 2's margins
+    ``90 deg - angle(n_i, nu) - atan(mu_i)`` [rad] of the contacts ``P`` (3, 3) with normals ``N``
+    (3, 3) and friction ``MU`` (3,) into ``out`` (3,); returns False (``out`` unset) for collinear
+    contacts, where the base plane's normal ``nu`` is undefined."""
+    e10, e11, e12 = P[1, 0] - P[0, 0], P[1, 1] - P[0, 1], P[1, 2] - P[0, 2]
+    e20, e21, e22 = P[2, 0] - P[0, 0], P[2, 1] - P[0, 1], P[2, 2] - P[0, 2]
+    n0 = e11 * e22 - e12 * e21
+    n1 = e12 * e20 - e10 * e22
+    n2 = e10 * e21 - e11 * e20
+    nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    d = math.sqrt(max(e10 * e10 + e11 * e11 + e12 * e12, e20 * e20 + e21 * e21 + e22 * e22))
+    if nn <= 1e-9 * d * d:
+        return False
+    sc = 1.0 / nn if n2 >= 0 else -1.0 / nn
+    n0, n1, n2 = n0 * sc, n1 * sc, n2 * sc
+    for q in range(3):
+        c = N[q, 0] * n0 + N[q, 1] * n1 + N[q, 2] * n2
+        out[q] = math.pi / 2 - math.acos(min(max(c, -1.0), 1.0)) - math.atan(MU[q])
+    return True
+
 PY_HELPERS = {
     "_in_sector": _in_sector,
     "_planar_ends": _planar_ends,

@@ -69,7 +69,12 @@ def _check_input(contacts) -> None:
             f"the analytic boundary (Theorem 1) is for three contacts, got k = {contacts.k}; "
             'use poise.region(contacts, method="numeric")'
         )
-    margins = _tame_margins3(contacts.points, contacts.normals, contacts.mu)
+    fast = _kernels.margins_kernel()
+    if fast is None:
+        margins = _tame_margins3(contacts.points, contacts.normals, contacts.mu)
+    else:
+        out = np.empty(3)
+        margins = out.tolist() if fast(contacts.points, contacts.normals, contacts.mu, out) else None
     if margins is None:
         raise NotTameError(
             "the three contacts are collinear: the base plane, and tameness, are undefined; "
