@@ -39,7 +39,7 @@ import numpy as np
 
 from .. import _jit
 from .._jit import numba_disabled
-from . import _kernels_levels, _kernels_linear
+from . import _kernels_empty, _kernels_levels, _kernels_linear
 from ._kernels_levels import _outer_lines, _sss_dense_nodes, _sss_sag  # noqa: F401 (compiled here, importable here)
 from ._kernels_linear import _solve4 as _solve4_py  # (plain Python; compiled by _compile)
 
@@ -100,7 +100,8 @@ def _cache_dir() -> Path:
 def _marker_path():
     """``<cache dir>/kernel-<key>.ready`` keyed by this file's source and the numba, numpy and
     Python versions (:func:`poise._jit.marker_path`); ``None`` where it cannot be written."""
-    return _jit.marker_path("kernel", [__file__, _kernels_levels.__file__, _kernels_linear.__file__])
+    return _jit.marker_path("kernel", [__file__, _kernels_levels.__file__, _kernels_linear.__file__,
+                                          _kernels_empty.__file__])
 
 
 def _write_marker() -> None:
@@ -175,32 +176,37 @@ def _compile():
     _POLISH = None
     _LEVELS = None
     _LINEAR = None
-    for mod in (_kernels_levels, _kernels_linear):  # (the plain functions again)
+    for mod in (_kernels_levels, _kernels_linear, _kernels_empty):  # (the plain functions again)
         for name, fn in mod.PY_HELPERS.items():
             setattr(mod, name, fn)
     return None
 
 
 def _compile_linear(jit):
-    """``(linear_closed, corner, ssi_end_derivative, empty_proof)`` of :mod:`._kernels_linear` compiled by ``jit``
-    (its helpers rebound first, as in :func:`_compile_levels`)."""
+    """``(linear_closed, corner, ssi_end_derivative, empty_proof, linear_front, tame_margins3)`` of :mod:`._kernels_linear`
+    compiled by ``jit`` (its helpers rebound first, as in :func:`_compile_levels`)."""
     lv = _kernels_linear
-    for name, fn in lv.PY_HELPERS.items():
-        setattr(lv, name, jit(fn))
-    return jit(lv._linear_closed), jit(lv._corner), jit(lv._ssi_end_derivative), jit(lv._empty_proof)
+    for mod in (lv, _kernels_empty):
+        for name, fn in mod.PY_HELPERS.items():
+            setattr(mod, name, jit(fn))
+    # (_linear_front calls _linear_closed and _corner: helpers, compiled above)
+    return (lv._linear_closed, lv._corner, jit(lv._ssi_end_derivative), jit(lv._empty_proof), jit(lv._linear_front),
+            jit(lv._tame_margins3))
 
 
-def linear_outputs():
+def linear_outputs(corners: bool = False):
     """Fresh output arrays of :func:`._kernels_linear._linear_closed`:
-    ``(kind, ijk, theta, pts, frc, dual, phi)``."""
+    ``(kind, ijk, theta, pts, frc, dual, phi)``; with ``corners`` that of
+    :func:`._kernels_linear._linear_front` too: ``(..., corner)``."""
     n = _kernels_linear.MAX_PIECES
-    return (np.empty(n, dtype=np.int64), np.empty((n, 3), dtype=np.int64), np.empty(n), np.empty((n, 2, 2)),
-            np.empty((n, 2, 3, 3)), np.empty((n, 4)), np.empty((n, 3)))
+    out = (np.empty(n, dtype=np.int64), np.empty((n, 3), dtype=np.int64), np.empty(n), np.empty((n, 2, 2)),
+           np.empty((n, 2, 3, 3)), np.empty((n, 4)), np.empty((n, 3)))
+    return out + (np.empty((n, 2, 12)),) if corners else out
 
 
 def _warm_linear(linear):
     """Compile :func:`_compile_linear`'s kernels for the argument types ``assemble`` passes."""
-    closed, corner, ssi_end, empty = linear
+    closed, corner, ssi_end, empty, front, margins = linear
     X = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     N = np.array([[0.0, 0.0, 1.0]] * 3)
     S = np.array([[1.0, 0.0, 0.0]] * 3)
@@ -210,25 +216,30 @@ def _warm_linear(linear):
     corner(X, N, S, T, mu, N[0].copy(), np.ones((2, 3, 3))[0], 0, 1, 2, np.zeros(3), np.zeros(4), np.zeros(3))
     ssi_end(X, N, S, T, mu, 0.1, 0, 1, 2, np.zeros(3), np.zeros(4))
     empty(X, N, S, T, mu, np.zeros(4))
+    front(X, N, S, T, mu, N[0].copy(), np.array([0, 1, 2], dtype=np.int64), *linear_outputs(corners=True))
+    for a in (X, N, mu):
+        a.setflags(write=False)  # (a Contacts' arrays, as assemble._check_input passes them: read-only)
+    margins(X, N, mu, np.empty(3))
 
 
 def _compile_levels(jit):
     """The functions of :mod:`._kernels_levels` compiled by ``jit``: its helpers first, rebound in
     that module (so that the functions calling them are typed against the compiled ones), then
     ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess,
-    split_merge, merge_arc_sag, refine_nodes, raw_layout)``."""
+    split_merge, merge_arc_sag, refine_nodes, raw_layout, raw_region)``."""
     lv = _kernels_levels
     for name, fn in lv.PY_HELPERS.items():
         setattr(lv, name, jit(fn))
     return (jit(lv._coarse_guess), jit(lv._to_dense), jit(lv._assemble_arc), lv._merge_arc,
             lv._to_dense_graded, lv._coarse_counts,  # (helpers: compiled above)
-            jit(lv._split_guess), jit(lv._split_merge), jit(lv._merge_arc_sag), jit(lv._refine_nodes), jit(lv._raw_layout))
+            jit(lv._split_guess), jit(lv._split_merge), jit(lv._merge_arc_sag), jit(lv._refine_nodes), lv._raw_layout,
+            jit(lv._raw_region))
 
 
 def _warm_levels(levels):
     """Compile :func:`_compile_levels`' functions for the argument types the arc tracer passes."""
     (coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts, split_guess, split_merge,
-     merge_arc_sag, refine_nodes, raw_layout) = levels
+     merge_arc_sag, refine_nodes, raw_layout, raw_region) = levels
     T, Y, D = np.array([0.0, 0.5]), np.ones((2, 4)), np.ones((2, 4))
     XY, F = np.array([[0.0, 0.0], [0.1, 0.0]]), np.ones((2, 3, 3))
     tc, yc = np.empty(2), np.empty((2, 4))
@@ -252,6 +263,11 @@ def _warm_levels(levels):
     refine_nodes(T, Y, D, np.ones(1), np.zeros(1, dtype=np.int64), 1e-3)
     raw_layout(XY.copy(), T, np.array([0, 1]), 1.0, 0.0, 0.0, np.empty((1, 2)), np.empty((2, 2)), np.empty(2),
                np.empty((2, 2)))
+    N = np.eye(3)
+    N.setflags(write=False)  # (a Contacts' normals, as _region_raw passes them: read-only)
+    raw_region(XY.copy(), T, np.ones((3, 3, 3)), np.array([2, 6], dtype=np.int64), N, 1.0, 0.0, 0.0, np.empty((1, 2)), np.empty((2, 2)),
+               np.empty(2), np.empty((2, 2)), np.empty(2), np.empty((2, 3, 3)), np.empty((1, 3, 3)),
+               np.empty(2, dtype=np.int64), np.empty((1, 2)), np.empty((2, 2)))
 
 
 _ENCODE = None
@@ -329,6 +345,16 @@ def linear_kernel():
     return _LINEAR[0] if _LINEAR is not None and _STATE["kernel"] is not None else None
 
 
+def front_kernel():
+    """The compiled :func:`._kernels_linear._linear_front`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _LINEAR[4] if _LINEAR is not None and _STATE["kernel"] is not None else None
+
+
+def margins_kernel():
+    """The compiled :func:`._kernels_linear._tame_margins3`, or ``None`` (whenever :func:`active` is ``None``)."""
+    return _LINEAR[5] if _LINEAR is not None and _STATE["kernel"] is not None else None
+
+
 def corner_kernel():
     """The compiled :func:`._kernels_linear._corner`, or ``None`` (whenever :func:`active` is ``None``)."""
     return _LINEAR[1] if _LINEAR is not None and _STATE["kernel"] is not None else None
@@ -348,7 +374,7 @@ def empty_kernel():
 
 def levels_kernel():
     """The compiled ``(coarse_guess, to_dense, assemble_arc, merge_arc, to_dense_graded, coarse_counts,
-    split_guess, split_merge, merge_arc_sag, refine_nodes)`` of
+    split_guess, split_merge, merge_arc_sag, refine_nodes, raw_layout, raw_region)`` of
     :mod:`._kernels_levels`, or
     ``None`` (whenever :func:`active` is ``None``)."""
     return _LEVELS if _STATE["kernel"] is not None else None
