@@ -203,8 +203,7 @@ def solve(a: np.ndarray, b: np.ndarray, m: np.ndarray, *, y0: np.ndarray | None 
     status = np.full(n, UNKNOWN, dtype=int)
     v_out = np.full((n, k, 3), np.nan)
     if y0 is None:
-        aat = np.matmul(a, np.swapaxes(a, 1, 2))
-        y = np.linalg.solve(aat, b[..., None])[..., 0]
+        y = least_norm_dual(a, b)
     else:
         y = np.array(y0, dtype=float)
     y_out = y.copy()
@@ -366,6 +365,39 @@ def certify(a: np.ndarray, b: np.ndarray, m: np.ndarray, y0: np.ndarray, *, max_
     return ok, y_out
 
 
+def least_norm_dual(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The first dual iterate of every problem: ``(A A^T)^-1 b`` (the dual of the least-norm forces
+    that balance ``b``), or ``b`` itself where ``A A^T`` is singular, as in the compiled kernel
+    (:mod:`poise._dual_kernel`).
+
+    Parameters
+    ----------
+    a : ndarray, shape (n, 6, 3k)
+        Balance rows of each problem (eq. 1).
+    b : ndarray, shape (n, 6)
+        Right-hand sides (unit weight).
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+
+    Contacts collinear up to the rounding of their coordinates far from the origin can make
+    ``A A^T`` exactly singular in floating point; one such problem must not fail the batch (numpy's
+    batched solve raises for all), so the batch is then solved problem by problem.
+    """
+    aat = np.matmul(a, np.swapaxes(a, 1, 2))
+    try:
+        return np.linalg.solve(aat, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        y = np.array(b, dtype=float)
+        for j in range(len(y)):
+            try:
+                y[j] = np.linalg.solve(aat[j], b[j])
+            except np.linalg.LinAlgError:
+                pass  # (singular: start from b, as the kernel does)
+        return y
+
+
 #: A dual iterate this many times larger than the first (after the first Newton steps) is taken as
 #: running off along a Farkas ray: the infeasibility certificate is sought at once (else Newton
 #: goes on first: on wide stances feasible CoMs near the boundary often need 6-25 steps).
@@ -379,7 +411,7 @@ def decide(a: np.ndarray, b: np.ndarray, m: np.ndarray):
 
     Parameters and returns as :func:`solve` (``y`` is a Farkas certificate where INFEASIBLE).
     """
-    y0 = np.linalg.solve(np.matmul(a, np.swapaxes(a, 1, 2)), b[..., None])[..., 0]
+    y0 = least_norm_dual(a, b)
     status, v, y = solve(a, b, m, y0=y0, max_iter=5, max_halvings=4, y_big=1e8)
     # undecided with a dual that has not run off (infeasible problems send it out along a Farkas
     # ray within a few steps): most likely converging, so more Newton steps come first
