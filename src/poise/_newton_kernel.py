@@ -28,6 +28,14 @@ _STATE = {"tried": False, "kernel": None}
 #: kernel's Newton iterations at k = 12), while converging attempts shrink theirs every few steps.
 STALL_WINDOW = 5
 STALL_RATIO = 0.9
+#: (Documentation of a rule, no switch.) With ``stall_from > 0`` an active set with more conditions
+#: on the four balance multipliers ``y`` than ``y`` has entries (``S + 3 T > 4``: each sliding contact
+#: adds one, each sticking contact three) is not tried: its Newton system ``[[A, U], [V, 0]]``
+#: (``V`` of ``S + 3 T`` rows in ``y`` alone) has rank at most 8, below its size, and the conditions
+#: ``V``'s rows linearize have no common solution unless the stance is degenerate. On 20 wide stances
+#: each of k = 4 and 12 at tol 1e-2, such attempts (10% of them at k = 12) never gave a verified
+#: answer and took 14% of the kernel's Newton iterations, at up to 40 unknowns each; the query goes to
+#: the next alternative, then to the barrier method, as any failed attempt.
 
 
 def kernel():
@@ -117,6 +125,11 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
                         sticks[t_n] = i
                         t_n += 1
                 dim = 4 + s_n + 3 * t_n
+                if stall_from > 0 and s_n + 3 * t_n > 4:
+                    # (the coarse path: more conditions on y than its four entries -- each slide
+                    # one, each stick three -- leave the Jacobian singular and the system
+                    # generically without a solution; see OVERDETERMINED)
+                    break
                 for r in range(4):
                     y[r] = y0[q, alt, r]
                 for s in range(s_n):
