@@ -485,11 +485,29 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
     res = np.empty(m)
     for _ in range(3):
         for r in range(n):
-            for i in range(m):
-                s = 0.0
+            if m == 4:
+                # (the four rows' sums side by side: each in the order of the loop below, so the
+                # same numbers, without waiting on one sum's additions at a time)
+                s0 = 0.0
+                s1 = 0.0
+                s2 = 0.0
+                s3 = 0.0
                 for col in range(nv):
-                    s += bal[i, col] * v[r, col]
-                res[i] = target[i] - s
+                    vc = v[r, col]
+                    s0 += bal[0, col] * vc
+                    s1 += bal[1, col] * vc
+                    s2 += bal[2, col] * vc
+                    s3 += bal[3, col] * vc
+                res[0] = target[0] - s0
+                res[1] = target[1] - s1
+                res[2] = target[2] - s2
+                res[3] = target[3] - s3
+            else:
+                for i in range(m):
+                    s = 0.0
+                    for col in range(nv):
+                        s += bal[i, col] * v[r, col]
+                    res[i] = target[i] - s
             for col in range(nv):
                 s = 0.0
                 for i in range(m):
@@ -550,11 +568,15 @@ def post(x, q, zeq, d, shift, bal, pinv, target, mu, fbound, psi, x_sum, x_count
         # (V0_NONE: the region has no interior point; the rows stay as they are, as in numpy)
     xy = np.empty((n, 2))
     for r in range(n):
-        for a in range(2):
-            s = 0.0
-            for col in range(nv):
-                s += v[r, col] * psi[a, col]
-            xy[r, a] = s
+        # (both sums side by side, each in its loop's order)
+        sx = 0.0
+        sy = 0.0
+        for col in range(nv):
+            vc = v[r, col]
+            sx += vc * psi[0, col]
+            sy += vc * psi[1, col]
+        xy[r, 0] = sx
+        xy[r, 1] = sy
     # _upper_bound: -q.v = b.z - z.s <= b.z + sum_i dist(z_i, K_i) |s_i| for every feasible v
     upper = np.empty(n)
     rv = np.empty(nv)
