@@ -28,14 +28,24 @@ _STATE = {"tried": False, "kernel": None}
 #: kernel's Newton iterations at k = 12), while converging attempts shrink theirs every few steps.
 STALL_WINDOW = 5
 STALL_RATIO = 0.9
-#: (Documentation of a rule, no switch.) With ``stall_from > 0`` an active set with more conditions
+#: With ``stall_from > 0`` (the coarse path) an alternative whose active set is
+#: that of an earlier alternative of the same query whose first attempt converged (and was then not
+#: verified) is skipped: Newton from another seed solves the same equations, and on 20 wide stances
+#: each of k = 4 and 12 at tol 1e-2 (the coarse kernel's blended seeds, tried after the end answers'
+#: own) such a retry gave a verified answer in 0.15 of 4.4 cases per stance at k = 12, for 64 Newton
+#: iterations per stance; the query goes to the barrier method instead, as any failed query. (False:
+#: every alternative is tried, as before; for comparisons. Read when the kernel compiles.)
+CONVERGED_ONCE = True
+#: With ``stall_from > 0`` (the coarse path) an active set with more conditions
 #: on the four balance multipliers ``y`` than ``y`` has entries (``S + 3 T > 4``: each sliding contact
 #: adds one, each sticking contact three) is not tried: its Newton system ``[[A, U], [V, 0]]``
 #: (``V`` of ``S + 3 T`` rows in ``y`` alone) has rank at most 8, below its size, and the conditions
 #: ``V``'s rows linearize have no common solution unless the stance is degenerate. On 20 wide stances
 #: each of k = 4 and 12 at tol 1e-2, such attempts (10% of them at k = 12) never gave a verified
 #: answer and took 14% of the kernel's Newton iterations, at up to 40 unknowns each; the query goes to
-#: the next alternative, then to the barrier method, as any failed attempt.
+#: the next alternative, then to the barrier method, as any failed attempt. (False: tried, as before;
+#: for comparisons. Read when the kernel compiles.)
+OVERDETERMINED = True
 
 
 def kernel():
@@ -96,6 +106,8 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
     slides = np.empty(k, dtype=np.int64)
     sticks = np.empty(k, dtype=np.int64)
     errs = np.empty(max_iter + 1)
+    # (per alternative of the current query: whether its first attempt converged)
+    conv_first = np.zeros(max(n_alt, 1), dtype=np.bool_)
     for q in range(n):
         ok_out[q] = False
         dx = dirs[q, 0]
@@ -104,6 +116,8 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
         for i in range(k):
             for j in range(3):
                 c[i, j] = dx * psi[i, 0, j] + dy * psi[i, 1, j] - ds * fz[i, j]
+        for alt in range(n_alt):
+            conv_first[alt] = False
         for alt in range(n_alt):
             if ok_out[q]:
                 break
@@ -114,6 +128,20 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
                     valid = False
             if not valid:
                 continue
+            if stall_from > 0 and CONVERGED_ONCE:
+                # (the coarse path: an active set whose first attempt from an earlier seed of this
+                # query converged, and was not verified, is not tried again; see CONVERGED_ONCE)
+                again = False
+                for prev in range(alt):
+                    if conv_first[prev]:
+                        same = True
+                        for i in range(k):
+                            if patterns[q, prev, i] != pattern[i]:
+                                same = False
+                        if same:
+                            again = True
+                if again:
+                    continue
             for attempt in range(repairs + 1):
                 s_n = 0
                 t_n = 0
@@ -125,7 +153,7 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
                         sticks[t_n] = i
                         t_n += 1
                 dim = 4 + s_n + 3 * t_n
-                if stall_from > 0 and s_n + 3 * t_n > 4:
+                if stall_from > 0 and OVERDETERMINED and s_n + 3 * t_n > 4:
                     # (the coarse path: more conditions on y than its four entries -- each slide
                     # one, each stick three -- leave the Jacobian singular and the system
                     # generically without a solution; see OVERDETERMINED)
@@ -251,6 +279,8 @@ def _newton_many(dirs, patterns, y0, f0, B, psi, fz, shift, mu, target, max_iter
                     for t in range(t_n):
                         for j in range(3):
                             fs[t, j] += scale * res[base + 3 * t + j]
+                if attempt == 0:
+                    conv_first[alt] = err <= tol
                 # the iterate: local forces and duals, then the verification
                 ok = err <= accept
                 for r in range(4):
