@@ -4,7 +4,9 @@
 One call runs the whole Bretl-Lall refinement of a stance from its closed-form start
 (:mod:`poise._start`): the open directions of the start and every refinement round are answered
 by the batched Newton support solver (:func:`poise._newton_kernel._newton_many`, the same compiled
-iteration and verification), the gap of each edge between consecutive answers is the triangle
+iteration and verification, with its stall test and its coarse-path rules: no overdetermined active
+set, no retry of a set already converged on, :data:`~poise._newton_kernel.OVERDETERMINED`,
+:data:`~poise._newton_kernel.CONVERGED_ONCE`), the gap of each edge between consecutive answers is the triangle
 between the inner edge and the two supporting lines (:func:`poise._support._edge_gaps`), and new
 directions go where the gap is largest (Bretl's normal on junction edges, evenly spaced directions
 on smooth pieces, as :func:`poise.projection._iterate`). A query no seed solves is walked to from
