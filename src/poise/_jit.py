@@ -73,6 +73,7 @@ def compile_kernel(build):
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
+    purge_stale_cache("kernels", _sources())
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
@@ -96,9 +97,8 @@ def cache_dir() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "poise"
 
 
-def marker_path(prefix: str, sources) -> Path | None:
-    """``<cache dir>/<prefix>-<key>.ready``, keyed by the bytes of the files ``sources`` and the
-    numba, numpy and Python versions; ``None`` where the directory cannot be made or written."""
+def sources_key(sources) -> str:
+    """A key of the bytes of the files ``sources`` and the numba, numpy and Python versions."""
     import numpy as np
 
     try:
@@ -111,6 +111,69 @@ def marker_path(prefix: str, sources) -> Path | None:
     for src in sources:
         key.update(Path(src).read_bytes())
     key.update(f"{nb} {np.__version__} {sys.version}".encode())
+    return key.hexdigest()[:16]
+
+
+#: The groups of kernel sources :func:`purge_stale_cache` has checked in this process.
+_PURGE_CHECKED: set = set()
+
+
+def purge_stale_cache(group: str, sources) -> int:
+    """Delete numba's cached kernels of the files ``sources`` where any of them changed since they
+    were cached; once per process and group. Returns how many cache files were deleted.
+
+    numba keys a cached function by the stamp of its own file only: a kernel that calls a compiled
+    function of another file (the coarse kernel calls the Newton kernel's, the analytic kernel its
+    levels' and linear pieces') keeps the callee it was compiled with after that file changes (a
+    ``git pull`` or an edit in a source checkout; ``pip install`` rewrites every file). So the
+    key of all of a group's sources (:func:`sources_key`) is kept next to numba's cache files, in
+    ``__pycache__/poise-<group>.key``; where it differs, the group's ``.nbi`` / ``.nbc`` files are
+    deleted before anything is compiled, and every kernel of the group is compiled from the
+    current sources. (Where ``__pycache__`` cannot be written numba caches in its user-wide
+    directory, which this does not reach.)
+
+    Parameters
+    ----------
+    group : str
+        Name of the group of kernel modules (``"kernels"``: :data:`KERNEL_MODULES`; ``"boundary"``:
+        the analytic boundary's).
+    sources : sequence of str or Path
+        The group's source files.
+    """
+    if group in _PURGE_CHECKED:
+        return 0
+    _PURGE_CHECKED.add(group)
+    paths = [Path(src) for src in sources]
+    try:
+        key = sources_key(paths)
+    except OSError:
+        return 0
+    stamp = paths[0].parent / "__pycache__" / f"poise-{group}.key"
+    try:
+        if stamp.read_text().strip() == key:
+            return 0
+    except OSError:
+        pass
+    gone = 0
+    for p in paths:
+        for f in (p.parent / "__pycache__").glob(p.stem + ".*.nb[ic]"):
+            try:
+                f.unlink()
+                gone += 1
+            except OSError:
+                pass
+    try:
+        stamp.parent.mkdir(exist_ok=True)
+        stamp.write_text(key + "\n")
+    except OSError:
+        pass
+    return gone
+
+
+def marker_path(prefix: str, sources) -> Path | None:
+    """``<cache dir>/<prefix>-<key>.ready``, keyed by the bytes of the files ``sources`` and the
+    numba, numpy and Python versions; ``None`` where the directory cannot be made or written."""
+    key = sources_key(sources)
     d = cache_dir()
     try:
         d.mkdir(parents=True, exist_ok=True)
@@ -118,7 +181,7 @@ def marker_path(prefix: str, sources) -> Path | None:
         return None
     if not os.access(d, os.W_OK):
         return None
-    return d / f"{prefix}-{key.hexdigest()[:16]}.ready"
+    return d / f"{prefix}-{key}.ready"
 
 
 def spawn_background(marker: Path, module: str) -> bool:
@@ -164,8 +227,13 @@ def background_main(marker, compile_all) -> int:
     return 0 if ok else 1
 
 
+#: Modules whose names the kernels of :data:`KERNEL_MODULES` take at compile time (constants,
+#: helpers): a change there is a change of the compiled code too (:func:`purge_stale_cache`).
+KERNEL_INPUTS = ("poise._polygon", "poise._oracle")
+
+
 def _sources():
-    return [importlib.util.find_spec(m).origin for m in KERNEL_MODULES]
+    return [importlib.util.find_spec(m).origin for m in KERNEL_MODULES + KERNEL_INPUTS]
 
 
 def _marker():

@@ -97,11 +97,15 @@ def _cache_dir() -> Path:
     return _jit.cache_dir()
 
 
+def _sources():
+    """The source files of the compiled analytic kernel (this file and the modules it compiles)."""
+    return [__file__, _kernels_levels.__file__, _kernels_linear.__file__, _kernels_empty.__file__]
+
+
 def _marker_path():
     """``<cache dir>/kernel-<key>.ready`` keyed by this file's source and the numba, numpy and
     Python versions (:func:`poise._jit.marker_path`); ``None`` where it cannot be written."""
-    return _jit.marker_path("kernel", [__file__, _kernels_levels.__file__, _kernels_linear.__file__,
-                                          _kernels_empty.__file__])
+    return _jit.marker_path("kernel", _sources())
 
 
 def _write_marker() -> None:
@@ -128,6 +132,7 @@ def _compile():
         import numba
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
+    _jit.purge_stale_cache("boundary", _sources())  # (numba misses changes in the other files)
     global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER, _POLISH, _LEVELS, _LINEAR
     for cache in (True, False):
         try:
