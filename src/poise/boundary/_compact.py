@@ -40,12 +40,15 @@ def scaled_geometry(contacts):
     # on plain floats (numpy's per-call cost would dominate), bit for bit the numpy expressions
     # ``P.mean(axis=0)`` (the rows summed in order, then divided by 3), ``Contacts.scale`` and
     # ``(P - x0) / L`` (tests/test_boundary_fast.py)
-    a, b, c = P.tolist()
-    m = [(a[q] + b[q] + c[q]) / 3 for q in range(3)]
-    ext = max(max(a[0], b[0], c[0]) - min(a[0], b[0], c[0]), max(a[1], b[1], c[1]) - min(a[1], b[1], c[1]))
+    # (unrolled: the comprehensions cost more than the arithmetic)
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = P.tolist()
+    m0, m1, m2 = (a0 + b0 + c0) / 3, (a1 + b1 + c1) / 3, (a2 + b2 + c2) / 3
+    ext = max(max(a0, b0, c0) - min(a0, b0, c0), max(a1, b1, c1) - min(a1, b1, c1))
     L = ext if ext > 0 else 1.0
-    X = [[(r[q] - m[q]) / L for q in range(3)] for r in (a, b, c)]
-    return _sss.Geometry(X, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu), np.array(m), L
+    X = [[(a0 - m0) / L, (a1 - m1) / L, (a2 - m2) / L], [(b0 - m0) / L, (b1 - m1) / L, (b2 - m2) / L],
+         [(c0 - m0) / L, (c1 - m1) / L, (c2 - m2) / L]]
+    geom = _sss.Geometry(X, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu)
+    return geom, np.array((m0, m1, m2)), L
 
 
 def interpolate(tn: np.ndarray, yn: np.ndarray, t: np.ndarray) -> np.ndarray:

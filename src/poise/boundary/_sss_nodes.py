@@ -50,7 +50,8 @@ def _uneven(nsub):
     of neighbouring intervals jump, the linear density puts too few points at the peak and blocks
     of a few hundred intervals end 1-10 % over the tolerance (a further refinement level nearly
     doubles the points there; issue 11's slowest stances)."""
-    if len(nsub) < 2:
+    if len(nsub) < 2 or nsub.max() < _UNEVEN_MIN:
+        # (no pair can qualify: the common case, without the pairwise arrays)
         return None
     a, b = nsub[:-1], nsub[1:]
     hi = np.maximum(a, b)

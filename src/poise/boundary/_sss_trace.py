@@ -178,11 +178,9 @@ def trace_arc(geom: Geometry, theta0, y0, x0, f0, theta1, y1, x1, f1, tol_abs, *
     Y = np.array([y0, y1], dtype=float)
     XY = np.array([x0, x1], dtype=float)
     FF = np.array([f0, f1], dtype=float)
-    D = np.full((2, 4), np.nan)  # derivatives (nan where unknown: the end states)
-    if d0 is not None:
-        D[0] = d0
-    if d1 is not None:
-        D[1] = d1
+    D = np.empty((2, 4))  # derivatives (nan where unknown: the end states)
+    D[0] = np.nan if d0 is None else d0
+    D[1] = np.nan if d1 is None else d1
     SAG = _sag_all(XY, T)
     if SAG[0] > tol_abs and np.isfinite(D).all():
         fast = _two_levels(geom, T, Y, XY, FF, D, SAG[0], tol_abs, max_points)
@@ -455,7 +453,7 @@ def _two_levels_compiled(geom: Geometry, lv, m, T, Y, XY, FF, D, tol_abs, max_po
     nodes are solved: arcs turning by more than :data:`_WALK_SPAN` walk them by continuation, and
     where the dense counts jump (:func:`_uneven`) the new coarse nodes of :func:`_split_uneven` are
     guessed and merged in compiled passes."""
-    coarse_guess, assemble_arc, to_dense, counts, split_guess, split_merge = (lv[i] for i in (0, 2, 4, 5, 6, 7))
+    coarse_guess, assemble_arc, to_dense, counts, split_guess, split_merge = lv[0], lv[2], lv[4], lv[5], lv[6], lv[7]
     X = geom.X
     T = np.ascontiguousarray(T, dtype=float)
     Y = np.ascontiguousarray(Y, dtype=float)

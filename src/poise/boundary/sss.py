@@ -91,7 +91,7 @@ class Geometry:
         self.T = np.array(T, dtype=float, order="C")
         self.mu = np.array(mu, dtype=float, order="C")
         #: ``(X, N, S, T, mu)`` as nested lists, for the plain-float code of the linear pieces
-        self.lists = tuple(a.tolist() for a in (self.X, self.N, self.S, self.T, self.mu))
+        self.lists = (self.X.tolist(), self.N.tolist(), self.S.tolist(), self.T.tolist(), self.mu.tolist())
         (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = self.lists[0]
         e1 = (x1 - x0, y1 - y0, z1 - z0)
         e2 = (x2 - x0, y2 - y0, z2 - z0)
@@ -102,9 +102,10 @@ class Geometry:
         self.nu = np.array([nu[0] * sc, nu[1] * sc, nu[2] * sc])
         self.muc = self.mu[:, None]
         # eq. 5: CoM (x, y) = (-tau_y, tau_x) of forces laid out (component, contact)
+        # (built flat: a nested list costs twice as much to convert)
         self.MTAU = np.array(
-            [[-z0, -z1, -z2, 0.0, 0.0, 0.0, x0, x1, x2], [0.0, 0.0, 0.0, -z0, -z1, -z2, y0, y1, y2]]
-        )
+            (-z0, -z1, -z2, 0.0, 0.0, 0.0, x0, x1, x2, 0.0, 0.0, 0.0, -z0, -z1, -z2, y0, y1, y2)
+        ).reshape(2, 9)
         self._mats = None
 
     def _build_mats(self):
