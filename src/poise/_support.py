@@ -92,13 +92,7 @@ class _Support:
         n_old = len(self.theta)
         if at is not None:
             at_new, at_old = at
-            n_all = n_old + n
-            for name in self.fields:
-                old, add = getattr(self, name), new[name]
-                out = np.empty((n_all,) + old.shape[1:], dtype=np.result_type(old, add))
-                out[at_old] = old
-                out[at_new] = add
-                setattr(self, name, out)
+            self._merge(new, at_new, at_old, np.arange(n_old, n_old + n))
             self._raise(at_new)
             return
         order = np.argsort(theta, kind="stable")
@@ -112,14 +106,22 @@ class _Support:
         pos = np.searchsorted(self.theta, theta[order], side="right")
         at_new = pos + np.arange(n)
         at_old = np.arange(n_old) + np.searchsorted(pos, np.arange(n_old), side="right")
-        n_all = n_old + n
-        for name in self.fields:
-            old, add = getattr(self, name), new[name]
-            out = np.empty((n_all,) + old.shape[1:], dtype=np.result_type(old, add))
-            out[at_old] = old
-            out[at_new] = add[order]
-            setattr(self, name, out)
+        self._merge(new, at_new, at_old, n_old + order)
         self._raise(at_new)
+
+    def _merge(self, new: dict, at_new, at_old, take_new) -> None:
+        """Every field merged with ``new``'s: old answer ``j`` to row ``at_old[j]``, new answer
+        ``take_new[j]`` to row ``at_new[j]`` (``at_new`` and ``at_old`` together a permutation of the
+        rows). One gather per field from the old rows followed by the new (the dtype
+        ``np.result_type`` of both, as :func:`np.concatenate` promotes): the same copies as
+        scattering the old and the new rows into an empty array, with two numpy calls a field
+        instead of four."""
+        n_old = len(at_old)
+        gather = np.empty(n_old + len(at_new), dtype=np.intp)
+        gather[at_old] = np.arange(n_old)
+        gather[at_new] = take_new
+        for name in self.fields:
+            setattr(self, name, np.concatenate((getattr(self, name), new[name])).take(gather, axis=0))
 
     def forces_at(self, idx) -> np.ndarray:
         """World witness forces (len(idx), k, 3) of the answers ``idx``."""
