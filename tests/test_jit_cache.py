@@ -64,6 +64,7 @@ def test_the_hot_paths_kernels_check_their_group_before_they_compile(monkeypatch
     # every kernel of KERNEL_MODULES compiles through compile_kernel, which asks for the check
     # with all of the group's sources (and the modules they take constants from)
     pytest.importorskip("numba")
+    monkeypatch.setenv("POISE_NUMBA", "1")  # (the suite may run with POISE_NUMBA=0: this is about compiling)
     seen = []
     monkeypatch.setattr(_jit, "purge_stale_cache", lambda group, sources: seen.append((group, list(sources))) or 0)
     assert _jit.compile_kernel(lambda numba, cache: "built") == "built"
