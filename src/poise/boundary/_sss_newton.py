@@ -379,6 +379,25 @@ def _polish_primal(geom, lam, u, iters: int = 4):
     return lam_out, (u_out[0], u_out[1], u_out[2])
 
 
+def _solve_each(A, b):
+    """``A^-1 b`` for a batch ``A`` (m, 4, 4), ``b`` (m, 4), ``nan`` where ``A`` is singular.
+
+    numpy's batched solve raises for the whole batch if one matrix is singular; then the batch is
+    solved matrix by matrix and a singular one gives ``nan``, as the compiled
+    :func:`._kernels._sss_polish` leaves a point whose ``J J^T`` is singular (its caller drops it).
+    """
+    try:
+        return np.linalg.solve(A, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        x = np.full(b.shape, np.nan)
+        for j in range(len(b)):
+            try:
+                x[j] = np.linalg.solve(A[j], b[j])
+            except np.linalg.LinAlgError:
+                pass  # (singular: nan, as the compiled kernel)
+        return x
+
+
 def _polish_primal_np(geom, lam, u, iters: int = 4):
     """Gauss-Newton on the forces ``lambda_i u_i(phi_i)`` so that eq. 4a-4b hold to round-off.
 
@@ -408,7 +427,7 @@ def _polish_primal_np(geom, lam, u, iters: int = 4):
             axis=0,
         )  # (6, m, 4): d r / d (lam_1..3, phi_1..3)
         J = np.transpose(J, (1, 2, 0))  # (m, 4, 6)
-        step = np.einsum("mij,mi->mj", J, np.linalg.solve(J @ np.transpose(J, (0, 2, 1)), r[..., None])[..., 0])
+        step = np.einsum("mij,mi->mj", J, _solve_each(J @ np.transpose(J, (0, 2, 1)), r))
         lam -= step[:, :3].T
         phi -= step[:, 3:].T
     c, s_ = np.cos(phi)[..., None], np.sin(phi)[..., None]
