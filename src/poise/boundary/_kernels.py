@@ -133,12 +133,13 @@ def _compile():
     except Exception:  # not installed, or not for this numpy: the numpy route is used
         return None
     _jit.purge_stale_cache("boundary", _sources())  # (numba misses changes in the other files)
-    global _solve4, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER, _POLISH, _LEVELS, _LINEAR
+    global _solve4, _newton_into, _newton_jit, _CONTINUE, _ENCODE, _SAG, _DENSE, _OUTER, _POLISH, _LEVELS, _LINEAR
     for cache in (True, False):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (numba's own warnings, e.g. an unwritable cache)
                 _solve4 = numba.njit(cache=cache, nogil=True, error_model="numpy")(_solve4_py)
+                _newton_into = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_newton_into)
                 fn = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_newton)
                 _newton_jit = fn
                 cont = numba.njit(cache=cache, nogil=True, error_model="numpy")(_sss_continue)
@@ -172,6 +173,7 @@ def _compile():
         except Exception:
             continue
     _solve4 = _solve4_py
+    _newton_into = _sss_newton_into
     _newton_jit = _sss_newton
     _CONTINUE = None
     _ENCODE = None
@@ -503,6 +505,11 @@ def _sss_continue(X, N, S, T, mu, t0, y0, d0, theta, iters, ftol, max_halvings):
     th1 = np.empty(1)
     g1 = np.empty((1, 4))
     nolink = np.zeros(0, dtype=np.int64)
+    # one point per Newton call: its outputs and work arrays allocated once, here
+    yy, ok, lam, u, dy, pr = np.empty((1, 4)), np.zeros(1, dtype=np.bool_), np.empty((3, 1)), np.empty((3, 3, 1)), \
+        np.empty((1, 4)), np.empty(1)
+    mats = (np.empty((4, 4)), np.empty((3, 3)), np.empty((3, 3)), np.empty((4, 5)))
+    vecs = np.empty((12, 4))
     for j in range(m):
         tj = theta[j]
         h = tj - t
@@ -515,7 +522,8 @@ def _sss_continue(X, N, S, T, mu, t0, y0, d0, theta, iters, ftol, max_halvings):
             th1[0] = tt
             for r in range(4):
                 g1[0, r] = y[r] + (tt - t) * d[r]
-            yy, ok, lam, u, dy, pr = _newton_jit(X, N, S, T, mu, th1, g1, iters, ftol, True, nolink)
+            dy[0, 0] = dy[0, 1] = dy[0, 2] = dy[0, 3] = np.nan
+            _newton_into(X, N, S, T, mu, th1, g1, iters, ftol, True, nolink, yy, ok, lam, u, dy, pr, mats, vecs)
             good = ok[0]
             for r in range(4):
                 good = good and math.isfinite(dy[0, r])
@@ -598,27 +606,36 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes, link):
     u_out = np.empty((3, 3, n))
     dy_out = np.full((n, 4), np.nan)
     pres = np.empty(n)
-    J = np.empty((4, 4))
-    F = np.empty(4)
-    Ft = np.empty(4)
-    U = np.empty((3, 3))  # U[k] = u_k
-    G = np.empty(3)  # torque rows g_k = x_k u_k,y - y_k u_k,x
-    P = np.empty(3)
-    Q = np.empty(3)
-    IC = np.empty(3)  # 1 / |c_k,t|
-    W = np.empty((3, 3))  # W[k] = d F_3 / d c_k
-    A = np.empty((4, 5))  # augmented system for the solves
+    _newton_into(X, N, S, T, mu, theta, y0, iters, ftol, slopes, link, y_out, ok_out, lam_out, u_out, dy_out, pres,
+                 (np.empty((4, 4)), np.empty((3, 3)), np.empty((3, 3)), np.empty((4, 5))), np.empty((12, 4)))
+    return y_out, ok_out, lam_out, u_out, dy_out, pres
+
+
+def _sss_newton_into(X, N, S, T, mu, theta, y0, iters, ftol, slopes, link, y_out, ok_out, lam_out, u_out, dy_out, pres,
+                     mats, vecs):
+    """:func:`_sss_newton` into given outputs (``dy_out`` is written only where a slope is found:
+    the caller fills it with nan first), with given work arrays: ``mats`` the (4, 4), (3, 3), (3, 3),
+    (4, 5) matrices, ``vecs`` (12, 4) the vectors (so that :func:`_sss_continue`, one point per
+    call, allocates them once, not at every call)."""
+    n = theta.shape[0]
+    J, U, W, A = mats  # U[k] = u_k; W[k] = d F_3 / d c_k; A: augmented system for the solves
+    F = vecs[0]
+    Ft = vecs[1]
+    G = vecs[2]  # torque rows g_k = x_k u_k,y - y_k u_k,x (the vectors: the first 3 or 4 entries of a row)
+    P = vecs[3]
+    Q = vecs[4]
+    IC = vecs[5]  # 1 / |c_k,t|
     # per contact: torque rows of n, s, t (d c / d b = (-y, x, 0) gives the b-terms of c . v)
-    GN = np.empty(3)
-    GS = np.empty(3)
-    GT = np.empty(3)
+    GN = vecs[6]
+    GS = vecs[7]
+    GT = vecs[8]
     for k in range(3):
         GN[k] = X[k, 0] * N[k, 1] - X[k, 1] * N[k, 0]
         GS[k] = X[k, 0] * S[k, 1] - X[k, 1] * S[k, 0]
         GT[k] = X[k, 0] * T[k, 1] - X[k, 1] * T[k, 0]
-    WN = np.empty(3)
-    WS = np.empty(3)
-    WT = np.empty(3)
+    WN = vecs[9]
+    WS = vecs[10]
+    WT = vecs[11]
     # with linked guesses a point stops only at 1 % of ftol (accepted at ftol as ever): one step
     # from a corrected guess often lands just under ftol, where the second step of an unlinked
     # point would have gone on to round-off; the answers stay as accurate as before
@@ -764,10 +781,10 @@ def _sss_newton(X, N, S, T, mu, theta, y0, iters, ftol, slopes, link):
             if _solve4(A):
                 for r in range(4):
                     dy_out[i, r] = -A[r, 4]
-    return y_out, ok_out, lam_out, u_out, dy_out, pres
 
 
 _solve4 = _solve4_py
+_newton_into = _sss_newton_into
 _newton_jit = _sss_newton
 _CONTINUE = None
 
