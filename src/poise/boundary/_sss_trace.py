@@ -10,6 +10,7 @@ the single loop in :mod:`._sss_loop`, where the points go (counts, densities, gu
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -317,16 +318,29 @@ def _rescue(geom: Geometry, Tn, Yn, Dn, rep, tn, out, *, key: str = "dense_conti
     count (:func:`poise.boundary.fallback_counts`): the refinement levels use this too
     (``refine_continuation``, :func:`_refine_solve`).
     """
+    # (``out``'s arrays are updated in place: they are :func:`_batch`'s, which no caller reads again.
+    # Few numpy calls in the common case, the bad points all in one interval and all reached: at a
+    # loose ``tol`` this is a sixth of a long arc's time, most of it numpy's cost per call)
     y, ok, lam, u, dy, pres = out
     bad = np.flatnonzero(~ok)
     _count(key)
-    lam = lam.copy()
-    u = tuple(a_.copy() for a_ in u)
-    for q in np.unique(rep[bad]).tolist():
-        sel = bad[rep[bad] == q]
-        if not np.isfinite(Dn[q]).all():
+    rb = rep[bad]
+    q0 = int(rb[0])
+    if q0 == int(rb[-1]) and (rb == q0).all():
+        groups = ((q0, bad),)
+    else:
+        groups = tuple((q, bad[rb == q]) for q in np.unique(rb).tolist())
+    for q, sel in groups:
+        if not all(map(math.isfinite, Dn[q].tolist())):
             continue
         yq, okq, lq, uq, dq, pq = _continue(geom, Tn[q], Yn[q], Dn[q], tn[sel], iters=8, ftol=_FTOL)
+        if okq.all():
+            y[sel], ok[sel], lam[:, sel], pres[sel] = yq, True, lq, pq
+            if dy is not None:
+                dy[sel] = dq
+            for a_, b_ in zip(u, uq):
+                a_[:, sel] = b_
+            continue
         g = sel[okq]
         y[g], ok[g], lam[:, g], pres[g] = yq[okq], True, lq[:, okq], pq[okq]
         if dy is not None:
