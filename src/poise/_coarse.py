@@ -301,9 +301,13 @@ def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
     # certify the kernel's answers exactly as the oracle certifies its own (polish, dual bound)
     mine = np.flatnonzero(src[:n] == 1)
     if resume or len(mine):
+        # how the kernel's answers merge into the support's (one compiled pass: _merge_order)
+        merge = _coarse_kernel._mergej or _coarse_kernel._merge_order
+        old = np.empty(n, dtype=np.int64)
+        order, srt = merge(th, src, n, support.theta, old)
         # (the kernel returns its answers sorted by angle: then the stable sort is the identity)
         xy_n = arr.xy[:n]
-        if n > 1 and not (th[1:n] >= th[: n - 1]).all():
+        if n > 1 and not srt:
             xy_n = xy_n[np.argsort(th[:n], kind="stable")]
         _set_polish_shift(oracle, support, tol, xy_n)
     oracle.n_solves += n_q_all
@@ -326,17 +330,10 @@ def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
         # (the directions the answers were certified for, where they are the support's own: the
         # angles already in [0, 2 pi))
         th_m = th[mine]
-        same = bool(((th_m >= 0.0) & (th_m < 2 * np.pi)).all())
+        same = order != _coarse_kernel.MERGE_OUTSIDE
         # (and the merged order, where the kernel's is the stable merge's: the angles sorted, each
         # new one shared with no other answer, the old ones the support's)
-        at = None
-        th_n = th[:n]
-        if same and n >= 2 and (th_n[1:] >= th_n[:-1]).all():
-            tie = th_n[1:] == th_n[:-1]
-            if not (tie[mine[mine < n - 1]].any() or tie[mine[mine > 0] - 1].any()):
-                old = np.flatnonzero(src[:n] != 1)
-                if len(old) == len(support.theta) and np.array_equal(th_n[old], support.theta):
-                    at = (mine, old)
+        at = (mine, old[: n - len(mine)]) if order == _coarse_kernel.MERGE_STABLE else None
         support.add(th_m, _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0,
                     dirs=d if same else None, at=at)
     return oracle, support

@@ -53,6 +53,8 @@ _intj = None
 _dsj = None
 _onej = None
 _ssj = None
+#: the compiled :func:`_merge_order` (set with the kernel; see :func:`merge_order`)
+_mergej = None
 
 
 def kernel():
@@ -62,7 +64,7 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _nm, _st, _sortj, _xyj, _bj, _dsj, _p1j, _intj, _onej, _ssj
+        global _nm, _st, _sortj, _xyj, _bj, _dsj, _p1j, _intj, _onej, _ssj, _mergej
         # (the Newton kernel's own compiled dispatcher: one compile of it, shared)
         _nm = _newton_kernel.kernel()
         if _nm is None:
@@ -72,8 +74,12 @@ def _compile():
         _sortj = numba.njit(cache=cache, nogil=True)(_sort_answers)
         _xyj = numba.njit(cache=cache, nogil=True)(_xy_of)
         _onej = numba.njit(cache=cache, nogil=True)(_one_query)
+        merge = numba.njit(cache=cache, nogil=True)(_merge_order)
+        merge(np.array([0.5, 1.0, 2.0]), np.array([0, 1, 0], dtype=np.int64), 3, np.array([0.5, 2.0]),
+              np.zeros(3, dtype=np.int64))
         fn = numba.njit(cache=cache, nogil=True)(coarse_refine)
         _warm(fn)
+        _mergej = merge
         return fn
 
     return compile_kernel(build)
@@ -91,6 +97,47 @@ def _warm(fn):
        np.zeros((k, 3)), np.zeros(2), np.full(k, 0.5), np.array([0.0, 0.0, 1.0, 0.0]), 1e-2, 0.5, 2,
        np.array([1e-4, 1e-3, 1e-9, 1e-12, 0.1, 1e-13, 2e-7, 0.5, 1e-7, 1e-10]), np.array([40, 3, 30, 10], dtype=np.int64), np.zeros(cap), np.zeros((k, 3)),
        np.zeros(1, dtype=np.int64))
+
+
+#: Codes of :func:`_merge_order`: the new answers' angles outside ``[0, 2 pi)`` (or NaN); inside,
+#: the order not the stable merge's; inside and the stable merge's order.
+MERGE_OUTSIDE, MERGE_OTHER, MERGE_STABLE = 0, 1, 2
+
+
+def _merge_order(th, src, n, old_theta, old_out):
+    """How the kernel's ``n`` answers (angles ``th``, ``src == 1``: its own new answers, else the
+    support's old ones) merge into the support whose angles are ``old_theta``: ``(code, sorted)``.
+
+    ``sorted``: the angles ``th[:n]`` ascending (no NaN). ``code``: :data:`MERGE_OUTSIDE` where a
+    new answer's angle is not in ``[0, 2 pi)``; :data:`MERGE_STABLE` where, besides, the angles are
+    sorted, no new angle equals a neighbour's, and the old rows (written to ``old_out``, ascending)
+    carry exactly ``old_theta``: the rows a stable merge of the new answers into the old gives;
+    else :data:`MERGE_OTHER`. The comparisons of :func:`poise._coarse._refine`'s numpy test, in
+    one pass."""
+    two_pi = 2 * np.pi
+    srt = True
+    for i in range(1, n):
+        if not th[i] >= th[i - 1]:
+            srt = False
+            break
+    for i in range(n):
+        if src[i] == 1 and not (th[i] >= 0.0 and th[i] < two_pi):
+            return MERGE_OUTSIDE, srt
+    if n < 2 or not srt:
+        return MERGE_OTHER, srt
+    m = 0
+    for i in range(n):
+        if src[i] == 1:
+            if (i < n - 1 and th[i + 1] == th[i]) or (i > 0 and th[i] == th[i - 1]):
+                return MERGE_OTHER, srt
+        else:
+            if m >= old_theta.shape[0] or not th[i] == old_theta[m]:
+                return MERGE_OTHER, srt
+            old_out[m] = i
+            m += 1
+    if m != old_theta.shape[0]:
+        return MERGE_OTHER, srt
+    return MERGE_STABLE, srt
 
 
 def _sort_answers(n, th, xy, up, ys, loc, pat, src):
