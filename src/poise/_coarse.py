@@ -29,7 +29,9 @@ from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel, 
 from ._jit import lazy
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
 from ._post_kernel import contact_states_fast
+from ._stacked import SupportPoints
 from ._support import _Support
+from .region import Region
 
 #: The fast path is tried for ``tol`` at least this (coarse regions: a few rounds of queries).
 FAST_TOL_MIN = 1e-4
@@ -144,8 +146,7 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     and of its own memory, so the constructor's checks and copies are skipped. Where the labels are
     the refinement's own (:data:`~poise._oracle.LABEL_TOL_LIFT`, ``..._SLIDE``), the states are the
     ones :class:`~poise._support._Support` read off the same local forces."""
-    from .region import Region, SupportPoints  # (poise.region is the function: not a module attribute)
-
+    # (Region, SupportPoints imported with the module: an import statement here cost 7-9 us a region)
     xy = support.xy
     got = _post_kernel.region_layout(xy, inner_n, outer_n, norm)
     if got is not None:

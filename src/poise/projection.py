@@ -654,16 +654,12 @@ def project(
             return _degenerate_region(contacts, cone, sides, method, tol, labels, box)
         _warn_rounding_collinear(contacts, tol, collinear)
     if cone == "exact" and solver == "auto" and _USE_FAST_PATH:
-        from ._coarse import fast_region
-
-        fast = fast_region(contacts, tol, labels, max_solves, on_progress)
+        fast = _fast().fast_region(contacts, tol, labels, max_solves, on_progress)
         if fast is not None:
             return fast
     resumed = None
     if cone == "exact" and solver == "auto" and _USE_FAST_PATH:
-        from ._coarse import fast_start
-
-        resumed = fast_start(contacts, tol, max_solves)
+        resumed = _fast().fast_start(contacts, tol, max_solves)
         if resumed is not None and resumed[1] is None:
             return _empty(contacts, method, resumed[0].n_solves, tol)
     oracle, support0 = resumed if resumed is not None else (_oracle(contacts, cone, sides, solver=solver), None)
@@ -683,6 +679,19 @@ def project(
         return _empty(contacts, method, oracle.n_solves, tol)
     return _assemble(contacts, support, oracle.norm, status, converged, method, oracle.n_solves, tol, labels,
                      certified=getattr(oracle, "certified", True), max_solves=max_solves)
+
+
+_FAST_MODULE: list = []
+
+
+def _fast():
+    """:mod:`poise._coarse` (which imports this module: imported when first asked, then kept; an
+    import statement in :func:`project` cost 7-9 us a region)."""
+    if not _FAST_MODULE:
+        from . import _coarse
+
+        _FAST_MODULE.append(_coarse)
+    return _FAST_MODULE[0]
 
 
 def _plainly_spread(contacts: Contacts) -> bool:
