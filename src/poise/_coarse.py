@@ -323,11 +323,10 @@ def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
         d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
         q_all = -(d @ model.psi) + (d @ oracle.shift)[:, None] * model.force_rows[2][None, :]
         x = loc[mine].reshape(len(mine), 3 * k)
-        z = np.full((len(mine), oracle._n_rows), np.nan)
-        z[:, :4] = ys[mine]
         # (compiled where it applies: poise._post_kernel; the world forces are not stored, the
-        # support computes them from the local ones)
-        v, p_xy, p_up = _post_kernel.post_answers(oracle, d, q_all, x, z)
+        # support computes them from the local ones; the dual vectors are the kernel's multipliers
+        # of the four balance rows, the cone rows' NaN: built only for the numpy methods)
+        v, p_xy, p_up = _post_kernel.post_answers_y(oracle, d, q_all, x, ys[mine])
         # (the directions the answers were certified for, where they are the support's own: the
         # angles already in [0, 2 pi))
         th_m = th[mine]

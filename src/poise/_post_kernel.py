@@ -55,6 +55,8 @@ _invj = None
 _statesj = None
 #: the compiled :func:`_raise_rows` (set with the kernel; see :func:`raise_fast`)
 _raisej = None
+#: the compiled :func:`_raise_near_rows` (set with the kernel; see :func:`raise_near_fast`)
+_raise_nearj = None
 #: the compiled :func:`_layout_rows` (set with the kernel; see :func:`region_layout`)
 _layoutj = None
 
@@ -66,7 +68,7 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj, _raisej, _layoutj, _drop_worldj
+        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj, _raisej, _layoutj, _drop_worldj, _raise_nearj
         _drop_worldj = numba.njit(cache=cache, nogil=True)(_drop_world)
         layout = numba.njit(cache=cache, nogil=True)(_layout_rows)
         sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -74,6 +76,9 @@ def _compile():
         raise_rows = numba.njit(cache=cache, nogil=True)(_raise_rows)
         raise_rows(np.zeros((3, 2)), np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]), np.zeros(3), 2,
                    np.ones(3, dtype=np.bool_))
+        raise_near = numba.njit(cache=cache, nogil=True)(_raise_near_rows)
+        raise_near(np.zeros((3, 2)), np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]), np.zeros(3), 1,
+                   np.array([1], dtype=np.int64))
         states = numba.njit(cache=cache, nogil=True)(_states_rows)
         states(np.array([[0.0, 0.0, 1.0, 0.1, 0.0, 0.5]]), np.full(2, 0.5), 1e-4, 1e-3)
         _invj = numba.njit(cache=cache, nogil=True)(_inverse)
@@ -86,6 +91,7 @@ def _compile():
         _warm(fn)
         _statesj = states
         _raisej = raise_rows
+        _raise_nearj = raise_near
         _layoutj = layout
         return fn
 
@@ -144,6 +150,33 @@ def _raise_rows(xy, dirs, upper, reach, near):
     side of it (cyclically), each product summed as numpy sums it (``d_x x + d_y y``) and every
     maximum taken as ``np.maximum(a, b)`` takes it (``a`` where ``a >= b`` or ``a`` is NaN)."""
     n = xy.shape[0]
+    for i in range(n):
+        if not near[i]:
+            continue
+        best = -math.inf
+        for s_ in range(1, reach + 1):
+            for j in ((i - s_) % n, (i + s_) % n):
+                cand = dirs[i, 0] * xy[j, 0] + dirs[i, 1] * xy[j, 1]
+                if not (best >= cand or best != best):
+                    best = cand
+        u = upper[i]
+        if not (u >= best or u != u):
+            upper[i] = best
+
+
+def _raise_near_rows(xy, dirs, upper, reach, at_new):
+    """:func:`_raise_rows` with the lines within ``reach`` places (cyclically) of the rows
+    ``at_new`` (int64), or every line where those would be ``n`` or more places counted with
+    repeats: the mask :meth:`poise._support._Support._raise` builds, built here."""
+    n = xy.shape[0]
+    near = np.zeros(n, dtype=np.bool_)
+    if at_new.shape[0] * (2 * reach + 1) < n:
+        for a in range(at_new.shape[0]):
+            for o in range(-reach, reach + 1):
+                near[(at_new[a] + o) % n] = True
+    else:
+        near[:] = True
+    # (then _raise_rows' loops, the same products and maxima)
     for i in range(n):
         if not near[i]:
             continue
@@ -250,6 +283,18 @@ def raise_fast(xy, dirs, upper, reach: int, near) -> bool:
     if fn is None or upper.dtype != np.float64 or not upper.flags.c_contiguous or not upper.flags.writeable:
         return False
     fn(np.ascontiguousarray(xy, dtype=float), np.ascontiguousarray(dirs, dtype=float), upper, int(reach), near)
+    return True
+
+
+def raise_near_fast(xy, dirs, upper, reach: int, at_new) -> bool:
+    """:func:`_raise_near_rows` on ``upper`` (n,) in place where the compiled kernel is loaded (the
+    conditions of :func:`raise_fast`, ``at_new`` an int64 array); False (nothing done) otherwise."""
+    fn = _raise_nearj
+    if (fn is None or upper.dtype != np.float64 or not upper.flags.c_contiguous or not upper.flags.writeable
+            or at_new.dtype != np.int64):
+        return False
+    fn(np.ascontiguousarray(xy, dtype=float), np.ascontiguousarray(dirs, dtype=float), upper, int(reach),
+       np.ascontiguousarray(at_new))
     return True
 
 
@@ -616,6 +661,12 @@ def compiled_post(oracle, d, q, x, z):
     oracle's state updated as ``_post`` updates it; ``None`` where it does not apply (no kernel, a
     model other than the plain one, an oracle with other methods than its class's own, or a pass
     the numpy methods must finish), having changed nothing."""
+    return _compiled_post(oracle, d, q, x, z[:, : oracle.m])
+
+
+def _compiled_post(oracle, d, q, x, y):
+    """:func:`compiled_post` given only the balance rows' multipliers ``y`` (n, m) of the answers'
+    dual vectors (the rest of them is not read)."""
     model = oracle.model
     kern = lazy(_STATE, kernel)
     if not (kern is not None and len(x) and _own_methods(oracle) and model.plain and model.full_rank
@@ -624,7 +675,7 @@ def compiled_post(oracle, d, q, x, z):
     v0 = oracle._v0
     hint = oracle.interior_hint
     arrays = (np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(q, dtype=float),
-              np.ascontiguousarray(z[:, : oracle.m], dtype=float), np.ascontiguousarray(d, dtype=float),
+              np.ascontiguousarray(y, dtype=float), np.ascontiguousarray(d, dtype=float),
               np.asarray(oracle.shift, dtype=float), model.balance, oracle._bal_pinv, model.target,
               np.asarray(oracle.contacts.mu, dtype=float), oracle.force_bound, model.psi, oracle._x_sum,
               int(oracle._x_count))
@@ -658,5 +709,18 @@ def post_answers(oracle, d, q, x, z):
     got = compiled_post(oracle, d, q, x, z)
     if got is not None:
         return got
+    v, xy, upper, _ = oracle._post_numpy(d, q, x, z)
+    return v, xy, upper
+
+
+def post_answers_y(oracle, d, q, x, y):
+    """:func:`post_answers` of answers whose dual vectors are known only on the balance rows,
+    ``y`` (n, m), the cone rows' NaN (the fast path's: the compiled pass reads ``y`` alone; the
+    full vectors are built only for the numpy methods)."""
+    got = _compiled_post(oracle, d, q, x, y)
+    if got is not None:
+        return got
+    z = np.full((len(x), oracle._n_rows), np.nan)
+    z[:, : y.shape[1]] = y
     v, xy, upper, _ = oracle._post_numpy(d, q, x, z)
     return v, xy, upper

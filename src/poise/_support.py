@@ -13,7 +13,7 @@ import numpy as np
 from . import _polygon
 from ._conic import solver_failure
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, Seeds, _Batch
-from ._post_kernel import contact_states_fast, raise_fast
+from ._post_kernel import contact_states_fast, raise_fast, raise_near_fast
 
 #: Edges between directions closer than this [rad] are not queried at all.
 _MIN_NORMAL_ANGLE = 1e-9
@@ -139,6 +139,9 @@ class _Support:
         if reach <= 0:
             return
         xy, dirs = self.xy, self.dirs
+        # (compiled once the certification kernel is loaded: the mask below and the raise in one call)
+        if raise_near_fast(xy, dirs, self.upper, reach, np.asarray(at_new)):
+            return
         if len(at_new) * (2 * reach + 1) < n_all:
             near = np.zeros(n_all, dtype=bool)
             near[(at_new[:, None] + np.arange(-reach, reach + 1)[None, :]) % n_all] = True
