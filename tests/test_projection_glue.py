@@ -155,22 +155,26 @@ needs_post_kernel = pytest.mark.skipif(_post_kernel.kernel() is None, reason="nu
 def _captured_posts(monkeypatch, ks=(3, 4, 6, 8, 12), n=4):
     """(oracle copy before the pass, d, q, x, z) of the fast path's certification passes."""
     got = []
-    orig = _post_kernel.post_answers
+    orig = _post_kernel.post_answers_y
 
-    def spy(oracle, d, q, x, z):
+    def spy(oracle, d, q, x, y):
+        # (the fast path passes the balance multipliers alone: the dual vectors it passed before,
+        # NaN on the cone rows, rebuilt for the comparisons below)
         o2 = copy.copy(oracle)
         o2._x_sum = oracle._x_sum.copy()
-        got.append((o2, d.copy(), q.copy(), x.copy(), z.copy()))
-        return orig(oracle, d, q, x, z)
+        z = np.full((len(x), oracle._n_rows), np.nan)
+        z[:, : y.shape[1]] = y
+        got.append((o2, d.copy(), q.copy(), x.copy(), z))
+        return orig(oracle, d, q, x, y)
 
-    monkeypatch.setattr(_post_kernel, "post_answers", spy)
+    monkeypatch.setattr(_post_kernel, "post_answers_y", spy)
     for k in ks:
         for i in range(n):
             c = random_wide_stance(np.random.default_rng([37, k, i]), k=k)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 poise.region(c, method="numeric", tol=1e-2)
-    monkeypatch.setattr(_post_kernel, "post_answers", orig)
+    monkeypatch.setattr(_post_kernel, "post_answers_y", orig)
     return got
 
 
