@@ -29,7 +29,9 @@ from . import _coarse_kernel, _newton, _polygon, _polygon_kernel, _post_kernel, 
 from ._jit import lazy
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle
 from ._post_kernel import contact_states_fast
+from ._stacked import SupportPoints
 from ._support import _Support
+from .region import Region
 
 #: The fast path is tried for ``tol`` at least this (coarse regions: a few rounds of queries).
 FAST_TOL_MIN = 1e-4
@@ -144,8 +146,7 @@ def _assemble_trusted(contacts, support, norm, inner_n, outer_n, n_solves: int, 
     and of its own memory, so the constructor's checks and copies are skipped. Where the labels are
     the refinement's own (:data:`~poise._oracle.LABEL_TOL_LIFT`, ``..._SLIDE``), the states are the
     ones :class:`~poise._support._Support` read off the same local forces."""
-    from .region import Region, SupportPoints  # (poise.region is the function: not a module attribute)
-
+    # (Region, SupportPoints imported with the module: an import statement here cost 7-9 us a region)
     xy = support.xy
     got = _post_kernel.region_layout(xy, inner_n, outer_n, norm)
     if got is not None:
@@ -301,9 +302,13 @@ def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
     # certify the kernel's answers exactly as the oracle certifies its own (polish, dual bound)
     mine = np.flatnonzero(src[:n] == 1)
     if resume or len(mine):
+        # how the kernel's answers merge into the support's (one compiled pass: _merge_order)
+        merge = _coarse_kernel._mergej or _coarse_kernel._merge_order
+        old = np.empty(n, dtype=np.int64)
+        order, srt = merge(th, src, n, support.theta, old)
         # (the kernel returns its answers sorted by angle: then the stable sort is the identity)
         xy_n = arr.xy[:n]
-        if n > 1 and not (th[1:n] >= th[: n - 1]).all():
+        if n > 1 and not srt:
             xy_n = xy_n[np.argsort(th[:n], kind="stable")]
         _set_polish_shift(oracle, support, tol, xy_n)
     oracle.n_solves += n_q_all
@@ -318,25 +323,17 @@ def _refine(contacts, tol: float, max_solves: int, resume: bool = True):
         d = np.column_stack([np.cos(th[mine]), np.sin(th[mine])])
         q_all = -(d @ model.psi) + (d @ oracle.shift)[:, None] * model.force_rows[2][None, :]
         x = loc[mine].reshape(len(mine), 3 * k)
-        z = np.full((len(mine), oracle._n_rows), np.nan)
-        z[:, :4] = ys[mine]
         # (compiled where it applies: poise._post_kernel; the world forces are not stored, the
-        # support computes them from the local ones)
-        v, p_xy, p_up = _post_kernel.post_answers(oracle, d, q_all, x, z)
+        # support computes them from the local ones; the dual vectors are the kernel's multipliers
+        # of the four balance rows, the cone rows' NaN: built only for the numpy methods)
+        v, p_xy, p_up = _post_kernel.post_answers_y(oracle, d, q_all, x, ys[mine])
         # (the directions the answers were certified for, where they are the support's own: the
         # angles already in [0, 2 pi))
         th_m = th[mine]
-        same = bool(((th_m >= 0.0) & (th_m < 2 * np.pi)).all())
+        same = order != _coarse_kernel.MERGE_OUTSIDE
         # (and the merged order, where the kernel's is the stable merge's: the angles sorted, each
         # new one shared with no other answer, the old ones the support's)
-        at = None
-        th_n = th[:n]
-        if same and n >= 2 and (th_n[1:] >= th_n[:-1]).all():
-            tie = th_n[1:] == th_n[:-1]
-            if not (tie[mine[mine < n - 1]].any() or tie[mine[mine > 0] - 1].any()):
-                old = np.flatnonzero(src[:n] != 1)
-                if len(old) == len(support.theta) and np.array_equal(th_n[old], support.theta):
-                    at = (mine, old)
+        at = (mine, old[: n - len(mine)]) if order == _coarse_kernel.MERGE_STABLE else None
         support.add(th_m, _Batch(["optimal"] * len(mine), p_xy, p_up, None, ys[mine].copy(), v[:, : 3 * k]), 0,
                     dirs=d if same else None, at=at)
     return oracle, support
