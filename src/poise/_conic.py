@@ -113,27 +113,6 @@ def _clearly_full_rank(full: np.ndarray) -> bool:
     return det > 1e-6 * (tr * tr) * (tr * tr)
 
 
-def _svd(a: np.ndarray):
-    """``np.linalg.svd(a, full_matrices=False)`` of a finite float (m, n) array: its LAPACK gufunc
-    called directly (the same routine and numbers, without the wrapper's checks and its
-    ``np.errstate``: about 10 of the 36 us of a call on a 4 x 3k matrix); where it did not
-    converge (NaN, and numpy's "invalid value" warning: the gufunc sets the flag only then), the
-    wrapper itself, which raises :class:`numpy.linalg.LinAlgError` as before."""
-    if a.dtype == np.float64 and a.ndim == 2 and _SVD_S is not None:
-        u, sv, vt = _SVD_S(a, signature="d->ddd")
-        if np.isfinite(sv).all():
-            return u, sv, vt
-    return np.linalg.svd(a, full_matrices=False)
-
-
-try:  # (numpy's private gufunc module: numpy.linalg._umath_linalg in numpy 1.x and 2.x)
-    from numpy.linalg import _umath_linalg
-
-    _SVD_S = _umath_linalg.svd_s if _umath_linalg.svd_s.signature == "(m,n)->(m,p),(p),(p,n)" else None
-except (ImportError, AttributeError):  # pragma: no cover
-    _SVD_S = None
-
-
 class ForceModel:
     """Linear maps from the decision variables to world forces, balance rows and the CoM.
 
@@ -275,7 +254,7 @@ class ForceModel:
             self.balance, self.target = full, target
             self.n_balance = 4
             return
-        u, sv, vt = _svd(full)
+        u, sv, vt = np.linalg.svd(full, full_matrices=False)
         rank = int((sv > 1e-12 * sv[0]).sum())
         self.full_rank = rank == 4
         if self.full_rank:
@@ -294,7 +273,7 @@ class ForceModel:
         """The pseudo-inverse (nvar, n_balance) of :attr:`balance` (least-norm corrections onto
         eq. 4a, 4b), from the SVD of the balance rows, computed when first asked."""
         if self._pinv is None:
-            u, sv, vt = _svd(self._full)
+            u, sv, vt = np.linalg.svd(self._full, full_matrices=False)
             self._pinv = (vt.T / sv) @ u.T
         return self._pinv
 
