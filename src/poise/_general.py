@@ -98,11 +98,25 @@ class _PointTester:
         self.model = ForceModel(contacts, "exact")
         self.solver, self.basis, self.rows, self._h = clarabel_program(self.model)
         self.rank = self.rows.shape[0]
+        # without force limits every constraint is a cone: a right-hand side may be scaled (_scaled)
+        self._cone = not np.any(self._h)
         self.torques = None  # the last witness's torsional torques (k,), unit weight [m]
 
     def _full(self, com_n: np.ndarray) -> np.ndarray:
         # normalized: force = e; torque = p' x e = (y', -x', 0)
         return np.array([0.0, 0.0, 1.0, com_n[1], -com_n[0], 0.0])
+
+    def _scaled(self, full: np.ndarray):
+        """``(full / t, t)``: a far CoM's right-hand side divided by its largest entry ``t`` when that
+        exceeds ``equilibrium.FAR_RHS`` and every constraint is a cone (no force limits), else
+        ``(full, 1)``. Forces solving the scaled rows, times ``t``, solve the original ones; at a CoM
+        1e154 stance sizes away the unscaled programs failed (a ``SolverError``)."""
+        from .equilibrium import FAR_RHS
+
+        m = float(np.abs(full).max())
+        if self._cone and m > FAR_RHS:
+            return full / m, m
+        return full, 1.0
 
     def _rhs(self, full: np.ndarray) -> np.ndarray:
         return np.concatenate([self.basis.T @ full, self._h])
@@ -120,6 +134,7 @@ class _PointTester:
         full = self._full(model.norm.xy_from_world(com_xy))
         if self._off_range(full, com_xy):
             return False, None, True  # off the range of the balance rows: no forces at all balance it
+        full, t = self._scaled(full)
         b = self._rhs(full)
         self.solver.update(b=b)
         sol = self.solver.solve()
@@ -130,7 +145,7 @@ class _PointTester:
             return False, None, True
         if st != "optimal":
             raise solver_failure(f"equilibrium test at CoM {np.asarray(com_xy).tolist()}", sol.status)
-        v = np.asarray(sol.x)
+        v = np.asarray(sol.x) * t
         self.torques = model.torques(v)
         return True, model.forces(v), True
 
@@ -143,6 +158,7 @@ class _PointTester:
         full = self._full(self.model.norm.xy_from_world(com_xy))
         if self._off_range(full, com_xy):
             return None, -np.inf
+        full, t = self._scaled(full)
         rhs = self._rhs(full)[: self.rank]
         if tight:
             # (1e-14 with the KKT ratio too; where Clarabel cannot get there, 1e-12 as before)
@@ -165,8 +181,9 @@ class _PointTester:
             return None, -np.inf
         if st != "optimal":
             raise solver_failure("equilibrium test", st)
+        v = np.asarray(v) * t
         self.torques = self.model.torques(v)
-        return self.model.forces(v), r
+        return self.model.forces(v), r * t
 
 
 #: Clarabel's tolerances for the last word on a CoM at the boundary (see ``_PointTester.reserve_answer``;
@@ -228,6 +245,24 @@ def _residuals_stack(points, normals, tan_s, tan_t, mu, forces, com_xy, weight) 
     return {"force": np.abs(fsum).max(axis=-1), "torque": np.abs(tau).max(axis=-1), "cone": cone.max(axis=-1)}
 
 
+def _torque_reach(contacts: Contacts) -> float:
+    """The largest horizontal torque about the contacts' centroid, per unit weight [m], that forces
+    within every contact's force limit can apply (``inf`` unless every contact is limited).
+
+    A force with normal part ``f_n <= t_i`` in its cone has ``|f| <= t_i sqrt(1 + mu_i^2)``, and a
+    soft finger's torque ``|tau_i| <= e_i mu_i t_i``; a CoM farther than the sum of
+    ``t_i (|x_i - x_0| sqrt(1 + mu_i^2) + e_i mu_i)`` from the centroid ``x_0`` (horizontally) needs
+    more torque than that, so no forces balance it. (The conic solvers failed on such CoMs 1e154
+    stance sizes away, where the forces cannot be scaled: the limits are not cones.)
+    """
+    t = contacts.max_normal_force
+    if t is None or not np.isfinite(t).all():
+        return np.inf
+    r = np.linalg.norm(contacts.points - contacts.points.mean(axis=0), axis=1)
+    e = np.zeros(contacts.k) if contacts.torsional is None else contacts.torsional
+    return float(np.sum(t * (r * np.sqrt(1.0 + contacts.mu**2) + e * contacts.mu)))
+
+
 def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, route, index, torques=None) -> None:
     """The general route (Clarabel) for the CoMs ``coms[index]``, writing unit-weight answers in place
     (and soft fingers' torques into ``torques`` (n, k), if given)."""
@@ -238,9 +273,13 @@ def _general_tests(contacts: Contacts, coms: np.ndarray, feas, forces, res, rout
     polish = torques is None and not contacts.has_force_limits and not contacts.has_torsion
     tol_force = FEASIBILITY_TOL
     tol_torque = FEASIBILITY_TOL * contacts.scale + np.finfo(float).eps * float(np.abs(contacts.points.mean(axis=0)).max())
+    reach = _torque_reach(contacts)
+    centroid = contacts.points.mean(axis=0)[:2]
     for j in index:
         c = coms[j]
         route[j] = "clarabel"
+        if np.hypot(*(c - centroid)) > 2.0 * reach + 1e-6 * contacts.scale:
+            continue  # more torque than the force limits allow: infeasible (_torque_reach)
         ok, f, decided = tester.test(c)
         candidates = []
         if ok:

@@ -185,6 +185,8 @@ def _single_dedicated(contacts: Contacts, data: _Plain, com: np.ndarray, weight:
     fn = kernel()  # (the caller checked that it exists)
     q0 = (com[0] - data.center[0]) / data.length
     q1 = (com[1] - data.center[1]) / data.length
+    if max(abs(q0), abs(q1)) > FAR_RHS:
+        return None  # (the batched route scales its right-hand side: far_factors)
     b = np.array([[0.0, 0.0, 1.0, q1, -q0, 0.0]])
     which, status, v, y = data.work
     fn(data.a, which, b, data.mu1, status, v, y)
@@ -236,6 +238,30 @@ def _collinear_stack(points: np.ndarray) -> np.ndarray:
     return e2 <= 1e-18 * tr * tr
 
 
+#: Balance right-hand sides whose largest entry (a CoM's distance from the contacts' centroid over the
+#: stance size) exceeds this are divided by it before they are solved (see :func:`far_factors`).
+FAR_RHS = 1e6
+
+
+def far_factors(b: np.ndarray) -> np.ndarray:
+    """Per right-hand side (n, 6), the factor it is divided by before it is solved: 1, or its largest
+    entry when that exceeds :data:`FAR_RHS`.
+
+    The cones are closed under positive scaling, so ``A f = b`` has a solution in them exactly when
+    ``A f = b / t`` has (with ``f`` scaled by ``t``), and a Farkas vector of one is one of the other.
+    A CoM 1e154 stance sizes from the contacts squared its right-hand side past the largest double
+    inside the dual solver (a ``SolverError``, or ``required_friction`` 0 for a CoM no friction holds).
+    """
+    m = np.abs(b).max(axis=1) if len(b) else np.zeros(0)
+    return np.where(m > FAR_RHS, m, 1.0)
+
+
+def _far(data: _Plain, coms: np.ndarray) -> bool:
+    """Whether a CoM (n, 2) is more than :data:`FAR_RHS` stance sizes from the contacts' centroid
+    (the general route's conic solver fails there: the dedicated route, scaled, decides it)."""
+    return bool((np.abs(coms - data.center[:2]) > FAR_RHS * data.length).any())
+
+
 def _rhs(com_n: np.ndarray) -> np.ndarray:
     """Right-hand sides (n, 6) of the six balance rows for normalized CoMs (n, 2)."""
     b = np.zeros((len(com_n), 6))
@@ -272,13 +298,15 @@ def _dedicated_tests(contacts: Contacts, data: _Plain, coms: np.ndarray, feas, f
     """The dedicated route for every CoM; returns the indices it could not certify."""
     n, k = len(coms), contacts.k
     b = _rhs((coms - data.center[:2]) / data.length)
+    fac = far_factors(b)
+    b /= fac[:, None]
     if n >= _SCREEN_MIN_BATCH:
         # one stance: the Farkas certificates found so far screen the points not yet decided
         status, v, _ = _dual.screened_tests(data.a[0], b, contacts.mu)
     else:
         status, v, _ = _dual.point_tests(data.a, np.zeros(n, dtype=np.int64), b, np.broadcast_to(contacts.mu, (n, k)))
     yes = status == _dual.FEASIBLE
-    f = np.einsum("kab,nkb->nka", data.frames, v[yes])
+    f = np.einsum("kab,nkb->nka", data.frames, v[yes] * fac[yes, None, None])
     r = _residuals_stack(contacts.points, contacts.normals, contacts.tangent_s, contacts.tangent_t, contacts.mu,
                          f, coms[yes], 1.0)
     big = np.maximum(1.0, np.abs(f).max(axis=(1, 2))) if len(f) else np.zeros(0)
@@ -370,7 +398,7 @@ def equilibrium(contacts: Contacts, com_xy, *, weight: float = 1.0, acceleration
     torques = np.full((n, k), np.nan) if contacts.has_torsion else None
     # without numba the numpy route pays about 1.5 ms of array overhead per call: worth it from a
     # few points on, where it beats Clarabel's 0.4 ms per point
-    if data.ok and (compiled or n >= _NUMPY_MIN_BATCH):
+    if data.ok and (compiled or n >= _NUMPY_MIN_BATCH or _far(data, coms)):
         rest = _dedicated_tests(contacts, data, coms, feas, forces, res, route)
     else:
         rest = np.arange(n)

@@ -95,7 +95,7 @@ def required_friction(contacts: Contacts, com, *, rtol: float = 1e-10, bounds: b
     >>> float(poise.required_friction(flat, [0.2, 0.2])), float(poise.required_friction(flat, [0.8, 0.8]))
     (0.0, inf)
     """
-    from .equilibrium import _check_coms, _plain, _rhs
+    from .equilibrium import _check_coms, _plain, _rhs, far_factors
 
     if not isinstance(contacts, Contacts):
         raise InputError(f"contacts must be a poise.Contacts, got {type(contacts).__name__}")
@@ -111,6 +111,7 @@ def required_friction(contacts: Contacts, com, *, rtol: float = 1e-10, bounds: b
     data = _plain(contacts)
     if data.ok:
         b = _rhs((coms - data.center[:2]) / data.length)
+        b /= far_factors(b)[:, None]  # (every bound below is invariant under scaling b)
         lo, hi = _bracket(contacts, data.a[0], b, coms, rtol)
     else:
         lo, hi = _bracket_general(contacts, coms, rtol)
