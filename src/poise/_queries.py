@@ -59,9 +59,30 @@ def _short_edges(poly: np.ndarray) -> bool:
     return bool(((length > 0) & (length < SHORT_EDGE * float(np.abs(poly).max()))).any())
 
 
+#: Points with a coordinate beyond this [m] are measured in scaled coordinates (:func:`_signed`): the
+#: squares of the plain route overflow from about 1.3e154 on (``margin`` was ``-inf`` there).
+HUGE_POINT = 1e150
+
+
 def _signed(region, poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
     if region.status == "empty" or len(poly) == 0:
         return np.full(len(pts), -np.inf)
+    huge = np.abs(pts).max(axis=1) > HUGE_POINT if len(pts) else np.zeros(0, dtype=bool)
+    if huge.any() and region.status != "unbounded":
+        # a bounded (or degenerate) polygon is far inside the double range: such a point is outside
+        # it, at the distance to its nearest edge, measured about the polygon with both scaled by
+        # the point's size (distances scale with it)
+        out = np.empty(len(pts))
+        rest = ~huge
+        if rest.any():
+            out[rest] = _signed(region, poly, pts[rest])
+        ref = poly.mean(axis=0)
+        for j in np.flatnonzero(huge):
+            t = float(np.abs(pts[j] - ref).max())
+            sp = (poly - ref) / t
+            d = _polygon._segments_distance(sp, _polygon.roll1(sp, -1), ((pts[j] - ref) / t)[None])
+            out[j] = -float(d[0]) * t
+        return out
     if len(poly) < 3:
         return -_polygon.segment_distance(poly, pts)
     if region.status == "degenerate":  # zero area: no inside
