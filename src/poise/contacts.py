@@ -512,11 +512,19 @@ def _clearly_not_collinear(points: np.ndarray) -> bool:
     return m2 > 1e-6 * tr * tr
 
 
+def _require_contacts(contacts, name: str) -> None:
+    """Raise :class:`InputError` unless ``contacts`` is a :class:`Contacts` (``name``: the caller)."""
+    if not isinstance(contacts, Contacts):
+        raise InputError(f"{name}() needs a poise.Contacts (build one with poise.Contacts(points, normals, mu) "
+                         f"or poise.scene(name)), got {type(contacts).__name__}")
+
+
 def support_polygon(contacts: Contacts) -> np.ndarray:
     """Convex hull of the horizontal projections ``x~_i``, counter-clockwise, shape (p, 2) [m].
 
     Degenerate stances give a segment (two points) or a point (one point).
     """
+    _require_contacts(contacts, "support_polygon")
     return convex_hull(contacts.points[:, :2])
 
 
@@ -529,6 +537,7 @@ def base_plane(contacts: Contacts):
         ``nu`` the unit normal with ``nu . e >= 0``, ``point`` a point of the plane (contact 0);
         ``None`` when ``k != 3`` or the contacts are collinear.
     """
+    _require_contacts(contacts, "base_plane")
     if contacts.k != 3 or contacts.is_collinear:
         return None
     return _plane_normal(contacts.points), contacts.points[0].copy()
@@ -564,6 +573,7 @@ def tame_margins(contacts: Contacts):
     ndarray of shape (k,) or None
         ``None`` when tameness is undefined (``k <= 2``, or collinear contacts).
     """
+    _require_contacts(contacts, "tame_margins")
     if contacts.k < 3 or contacts.is_collinear:
         return None
     if contacts.k == 3:
@@ -596,6 +606,7 @@ def _hull_indices(xy: np.ndarray) -> list[int]:
 
 def is_tame(contacts: Contacts):
     """Whether the arrangement is tame: ``True``, ``False``, or ``None`` when undefined."""
+    _require_contacts(contacts, "is_tame")
     m = tame_margins(contacts)
     if m is None:
         return None
@@ -609,6 +620,7 @@ def quasi_flat(contacts: Contacts) -> np.ndarray:
     -------
     ndarray of bool, shape (k,)
     """
+    _require_contacts(contacts, "quasi_flat")
     n = contacts.normals
     # e in C_i  <=>  |e_t| <= mu e.n  <=>  sqrt(1 - n_z^2) <= mu n_z
     return (n[:, 2] > 0) & (np.sqrt(np.clip(1 - n[:, 2] ** 2, 0, None)) <= contacts.mu * n[:, 2] * (1 + 1e-12))
@@ -619,6 +631,7 @@ def region_inside_support_polygon(contacts: Contacts) -> bool:
 
     ``False`` means the guarantee does not apply (the region may still lie inside).
     """
+    _require_contacts(contacts, "region_inside_support_polygon")
     return bool(is_tame(contacts))
 
 
@@ -628,4 +641,5 @@ def support_polygon_inside_region(contacts: Contacts) -> bool:
     Each quasi-flat contact balances the weight alone with a vertical force, so its whole
     vertical line is feasible and, by convexity, so is the support prism.
     """
+    _require_contacts(contacts, "support_polygon_inside_region")
     return bool(quasi_flat(contacts).all())
