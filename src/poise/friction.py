@@ -384,12 +384,47 @@ def _half_space_lp(a: np.ndarray, b: np.ndarray, k: int):
     return True, res.x.reshape(k, 3)
 
 
+def _frictionless_balance(contacts: Contacts, com: np.ndarray) -> bool:
+    """Whether normal forces ``f_i = l_i n_i``, ``0 <= l_i <= max_normal_force_i``, balance the unit
+    weight at ``com`` (eq. 1 without friction; a soft finger's torque needs friction too), by HiGHS
+    with the witness checked to :data:`poise._general.FEASIBILITY_TOL` (in units about the centroid
+    over the stance size). Such forces are feasible at every friction factor, so ``s* = 0``.
+
+    The bisection of the general route cannot get there: a trial factor below ``MIN_MU / mu`` is
+    undecided, so ``required_friction`` of a flat stance with force limits was ``3.7e-9``, not 0.
+    """
+    from scipy.optimize import linprog
+
+    from ._general import FEASIBILITY_TOL
+
+    pts = contacts.points
+    center = pts.mean(axis=0)
+    length = max(float(np.ptp(pts, axis=0).max()), float(contacts.scale), 1e-300)
+    p = (pts - center) / length
+    q = np.array([(com[0] - center[0]) / length, (com[1] - center[1]) / length, 0.0])
+    n = contacts.normals
+    a = np.vstack([n.T, np.cross(p - q, n).T])  # (6, k)
+    b = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    limits = contacts.max_normal_force
+    upper = [None] * contacts.k if limits is None else [None if not np.isfinite(t) else float(t) for t in limits]
+    res = linprog(np.zeros(contacts.k), A_eq=a, b_eq=b, bounds=list(zip([0.0] * contacts.k, upper)), method="highs")
+    if res.status != 0 or res.x is None:
+        return False
+    lam = np.maximum(np.asarray(res.x), 0.0)
+    if limits is not None:
+        lam = np.minimum(lam, limits)
+    return bool(np.abs(a @ lam - b).max() <= FEASIBILITY_TOL * max(1.0, float(lam.max())))
+
+
 def _bracket_general(contacts: Contacts, coms: np.ndarray, rtol: float):
     """Bisection with Clarabel point tests, for stances the dedicated route does not model."""
     n = len(coms)
     lo = np.zeros(n)
     hi = np.full(n, np.inf)
     for i, c in enumerate(coms):
+        if _frictionless_balance(contacts, c):
+            hi[i] = 0.0  # normal forces alone balance: s* = 0 exactly
+            continue
         s = 1.0
         while not np.isfinite(hi[i]) and s < S_MAX:
             ok = _general_feasible(contacts, c, s)
