@@ -9,11 +9,12 @@ against each other.
 
 import numpy as np
 import pytest
+from _oracles import general_route_feasible
 
 import poise
 from poise import _dual
 from poise._conic import ForceModel
-from poise.equilibrium import _SCREEN_MIN_BATCH, FEASIBILITY_TOL, _general_tests, _plain, _rhs
+from poise.equilibrium import _SCREEN_MIN_BATCH, FEASIBILITY_TOL, _plain, _rhs
 from poise.testing import random_wide_stance
 
 
@@ -33,14 +34,6 @@ def _far(c, n, rng):
     ang = rng.uniform(0, 2 * np.pi, n)
     dist = c.scale * np.exp(rng.uniform(np.log(2.0), np.log(100.0), n))
     return c.points[:, :2].mean(axis=0) + dist[:, None] * np.column_stack([np.cos(ang), np.sin(ang)])
-
-
-def _clarabel(c, pts):
-    n = len(pts)
-    feas = np.zeros(n, dtype=bool)
-    res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
-    _general_tests(c, pts, feas, np.full((n, c.k, 3), np.nan), res, np.full(n, "", dtype=object), np.arange(n))
-    return feas
 
 
 def _boundary_points(c, rng, step=1e-8):
@@ -106,7 +99,7 @@ def test_screened_batch_equals_one_by_one_and_clarabel(seed):
             else:
                 assert np.isnan(res.forces[j]).all() and np.isnan(res.residual["force"][j])
         # Clarabel on the uniform and far CoMs (near-boundary ones are left to the certified truth)
-        assert (res.feasible[: len(body)] == _clarabel(c, body)).all()
+        assert (res.feasible[: len(body)] == general_route_feasible(c, body)).all()
         assert (res.route[: len(body)] == "dual").mean() > 0.9
 
 
@@ -242,8 +235,6 @@ def test_general_route_accepts_every_certified_inside_point_near_the_boundary():
     # 1e-12 with Clarabel's default KKT ratio, one of seed 22's was rejected: its reserve answer
     # claimed 1.6e-9 with forces 4.8e-8 outside a cone: with POISE_NUMBA=0, whose regions give
     # these points.)
-    from poise.equilibrium import _general_tests
-
     for seed in (21, 22):
         rng = np.random.default_rng(seed)
         for c in _stances(seed):
@@ -252,8 +243,5 @@ def test_general_route_accepts_every_certified_inside_point_near_the_boundary():
             lower, _ = poise.region(c).margin_bounds(inside)
             inside = inside[lower > 0]
             n = len(inside)
-            feas = np.zeros(n, dtype=bool)
-            res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
-            _general_tests(c, inside, feas, np.full((n, c.k, 3), np.nan), res, np.full(n, "", dtype=object),
-                           list(range(n)))
+            feas = general_route_feasible(c, inside)
             assert feas.all(), f"{(~feas).sum()} of {n} certified inside points rejected"

@@ -15,10 +15,11 @@ import sys
 
 import numpy as np
 import pytest
+from _oracles import general_route_feasible
 
 import poise
 from poise import _dual
-from poise.equilibrium import _general_tests, _plain, _rhs
+from poise.equilibrium import _plain, _rhs
 
 POINTS = [[-411951.52612032584, -814092.0660342749, -5.605050573964072],
           [-411951.5262491227, -814092.0662587301, -5.605784084932951],
@@ -52,14 +53,6 @@ def _coms(c, n=30, seed=3):
     coms = np.vstack([xy, along, along + dist[:, None] * side])
     off = np.arange(len(coms)) >= len(xy) + n
     return coms, off
-
-
-def _clarabel(c, coms):
-    n = len(coms)
-    feas = np.zeros(n, dtype=bool)
-    res = {key: np.full(n, np.nan) for key in ("force", "torque", "cone")}
-    _general_tests(c, coms, feas, np.full((n, c.k, 3), np.nan), res, np.full(n, "", dtype=object), np.arange(n))
-    return feas
 
 
 def test_the_gram_matrix_is_singular_there():
@@ -106,7 +99,7 @@ def test_numpy_point_tests_on_the_sliver_decide_and_agree_off_it():
     assert set(np.unique(status)) <= {_dual.FEASIBLE, _dual.INFEASIBLE, _dual.UNKNOWN}
     # off the sliver: every CoM infeasible (Clarabel), and a decided answer says so, with a Farkas
     # certificate of its own (checked by _farkas on the same rows)
-    assert not _clarabel(c, coms[off]).any()
+    assert not general_route_feasible(c, coms[off]).any()
     assert (status[off] != _dual.FEASIBLE).all()
     no = status == _dual.INFEASIBLE
     assert no[off].mean() > 0.5
@@ -135,4 +128,4 @@ def test_equilibrium_without_numba_answers_on_the_sliver():
     c = _sliver()
     coms, off = _coms(c)
     assert len(got) == len(coms)
-    assert not got[off].any() and not _clarabel(c, coms[off]).any()
+    assert not got[off].any() and not general_route_feasible(c, coms[off]).any()
