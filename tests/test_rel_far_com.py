@@ -52,7 +52,9 @@ def test_chimney_far_up_is_feasible_with_balancing_forces():
         com = np.array([0.0, y])
         one = poise.equilibrium(c, com)
         many = poise.equilibrium(c, np.array([com, com]))
-        assert one.feasible and many.feasible.all(), y
+        stances = poise.equilibrium_many([c, c], np.array([com, [0.0, 0.1]]))
+        assert one.feasible and many.feasible.all() and stances.feasible.all(), y
+        assert stances.route[0] == "dual"  # (decided by the scaled dual, not left to Clarabel)
         f = one.forces
         # the witness balances the weight (eq. 1) to rounding relative to its size, inside the cones
         big = np.abs(f).max()

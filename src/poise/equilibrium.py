@@ -526,9 +526,11 @@ def equilibrium_many(stances, coms, *, weight: float = 1.0) -> ManyResult:
         ts, tt = (x.reshape(nrm.shape) for x in tangent_frames(nrm.reshape(-1, 3)))
         a, center, length = _dual.plain_rows(pts, nrm, ts, tt)
         b = _rhs((com[idx] - center[:, :2]) / length[:, None])
+        fac = far_factors(b)
+        b /= fac[:, None]
         status, v, _ = _dual.point_tests(a, np.arange(len(idx), dtype=np.int64), b, mu)
         frames = np.stack([ts, tt, nrm], axis=3)
-        f = np.einsum("gkab,gkb->gka", frames, v)
+        f = np.einsum("gkab,gkb->gka", frames, v * fac[:, None, None])
         r = _residuals_stack(pts, nrm, ts, tt, mu, f, com[idx], 1.0)
         big = np.maximum(1.0, np.nan_to_num(np.abs(f).max(axis=(1, 2)), nan=1.0))
         good = (status == _dual.FEASIBLE) & (r["force"] <= _DUAL_TOL * big) & (r["cone"] <= _DUAL_TOL * big)
