@@ -99,3 +99,14 @@ def test_force_limit_reach_is_a_true_bound():
     xy, rad = r.center()
     assert rad > 0
     assert poise.equilibrium(limited, xy).feasible
+
+
+def test_soft_fingers_far_up_the_chimney():
+    """The general route (soft fingers) far up the chimney: the collinearity pre-check squared the
+    right-hand side (inf beyond 1e154 m) and called every such CoM off the balance rows' range,
+    so infeasible; torsion only adds torques, so what plain contacts hold, soft fingers hold."""
+    c = poise.scene("chimney")
+    soft = poise.Contacts(c.points, c.normals, c.mu, torsional=0.01)
+    for y in FAR:
+        assert poise.equilibrium(c, [0.0, y]).feasible
+        assert poise.equilibrium(soft, [0.0, y]).feasible, y

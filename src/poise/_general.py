@@ -124,7 +124,9 @@ class _PointTester:
     def _off_range(self, full: np.ndarray, com_xy) -> bool:
         """Whether the balance rows' right-hand side leaves their range (collinear contacts and a
         CoM off their line) by more than 1e-10 plus the rounding of the coordinates (:func:`_rounding`)."""
-        return bool(np.linalg.norm(full - self.basis @ (self.basis.T @ full)) > 1e-10 + _rounding(self.model.norm, com_xy))
+        m = max(float(np.abs(full).max()), 1.0)  # (measured on full / m: a far CoM's squares overflow)
+        u = full / m
+        return bool(np.linalg.norm(u - self.basis @ (self.basis.T @ u)) > (1e-10 + _rounding(self.model.norm, com_xy)) / m)
 
     def test(self, com_xy: np.ndarray):
         """``(feasible, forces or None, decided)`` from the least-norm program; ``decided`` is False
