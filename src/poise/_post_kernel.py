@@ -68,7 +68,7 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj, _raisej, _layoutj, _drop_worldj, _raise_nearj
+        global _slackj, _dropj, _mixj, _onbj, _resj, _invj, _statesj, _raisej, _layoutj, _drop_worldj, _raise_nearj, _raise_rowsj
         _drop_worldj = numba.njit(cache=cache, nogil=True)(_drop_world)
         layout = numba.njit(cache=cache, nogil=True)(_layout_rows)
         sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -76,6 +76,7 @@ def _compile():
         raise_rows = numba.njit(cache=cache, nogil=True)(_raise_rows)
         raise_rows(np.zeros((3, 2)), np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]), np.zeros(3), 2,
                    np.ones(3, dtype=np.bool_))
+        _raise_rowsj = raise_rows
         raise_near = numba.njit(cache=cache, nogil=True)(_raise_near_rows)
         raise_near(np.zeros((3, 2)), np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]), np.zeros(3), 1,
                    np.array([1], dtype=np.int64))
@@ -164,10 +165,14 @@ def _raise_rows(xy, dirs, upper, reach, near):
             upper[i] = best
 
 
+_raise_rowsj = _raise_rows  # (compiled by _compile before _raise_near_rows)
+
+
 def _raise_near_rows(xy, dirs, upper, reach, at_new):
     """:func:`_raise_rows` with the lines within ``reach`` places (cyclically) of the rows
     ``at_new`` (int64), or every line where those would be ``n`` or more places counted with
-    repeats: the mask :meth:`poise._support._Support._raise` builds, built here."""
+    repeats: the mask :meth:`poise._support._Support._raise` builds, built here, then
+    :func:`_raise_rows` on it."""
     n = xy.shape[0]
     near = np.zeros(n, dtype=np.bool_)
     if at_new.shape[0] * (2 * reach + 1) < n:
@@ -176,19 +181,7 @@ def _raise_near_rows(xy, dirs, upper, reach, at_new):
                 near[(at_new[a] + o) % n] = True
     else:
         near[:] = True
-    # (then _raise_rows' loops, the same products and maxima)
-    for i in range(n):
-        if not near[i]:
-            continue
-        best = -math.inf
-        for s_ in range(1, reach + 1):
-            for j in ((i - s_) % n, (i + s_) % n):
-                cand = dirs[i, 0] * xy[j, 0] + dirs[i, 1] * xy[j, 1]
-                if not (best >= cand or best != best):
-                    best = cand
-        u = upper[i]
-        if not (u >= best or u != u):
-            upper[i] = best
+    _raise_rowsj(xy, dirs, upper, reach, near)
 
 
 def _drop_world(poly, eps, cx, cy, length):
