@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._start_kernel import model_rows_fast
 from .contacts import Contacts
 from .errors import SolverError
 
@@ -151,6 +152,21 @@ class ForceModel:
         k = contacts.k
         self.k = k
         length = contacts.scale
+        got = None
+        if cone == "exact" and contacts.torsional is None:
+            # (point contacts, exact cones: the arrays below that need no product, in one compiled
+            # call once the start's kernel is loaded; the same numbers)
+            got = model_rows_fast(contacts.points, contacts.tangent_s, contacts.tangent_t, contacts.normals, length)
+        if got is not None:
+            center, _p, self.frames, self.to_force, torque_pre, self.force_rows = got
+            self.norm = Normalization(center, length)
+            self.soft = np.zeros(0, dtype=np.intp)
+            self.soft_length = np.zeros(0)
+            self.cone_dims = [3] * k
+            self.nvar = 3 * k
+            self.torque_rows = torque_pre @ self.to_force  # (3, nvar)
+            self._limits_and_balance(contacts, cone, [])
+            return
         # (the mean as np.mean computes it, the sum over the rows divided by k, without its wrappers)
         center = np.add.reduce(contacts.points, axis=0) / k
         self.norm = Normalization(center, length)
@@ -222,6 +238,11 @@ class ForceModel:
         # soft fingers: + sum_i tau_i n_i in the torque of eq. 4b and 5, tau_i = e_i w_i (normalized)
         for j, i in enumerate(self.soft):
             self.torque_rows[:, 3 * k + j] = self.soft_length[j] * contacts.normals[i]
+        self._limits_and_balance(contacts, cone, starts)
+
+    def _limits_and_balance(self, contacts: Contacts, cone: str, starts: list) -> None:
+        """The force limits' rows, ``Psi`` and the balance rows, from the force and torque rows
+        (``starts``: each contact's first and last pyramid columns)."""
         # force limits: n_i . f_i <= fmax_i (exact: the local normal component; pyramid: every edge
         # has n . edge = 1, so the sum of the contact's edge weights)
         fmax = contacts.max_normal_force

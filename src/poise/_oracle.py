@@ -19,6 +19,7 @@ from ._conic import (
     status_name,
 )
 from ._newton import ACCEPT_DEFAULT, ACCEPT_RESIDUAL, NewtonSolver
+from ._start_kernel import force_bound_fast
 from .contacts import Contacts
 
 #: A contact whose witness force is below this fraction of the weight is labelled ``lift``.
@@ -701,7 +702,11 @@ def _force_bound(contacts: Contacts) -> np.ndarray:
     """
     # (the ufuncs and their reductions called directly: what .sum, .all, .min and np.clip
     # compute, without their Python wrappers; the same numbers)
-    bp = contacts.base_plane
+    bp = contacts.base_plane if contacts.k == 3 else None  # (None for k != 3 without asking)
+    got = force_bound_fast(contacts.normals, contacts.mu, None if bp is None else bp[0])
+    if got is not None:
+        # (compiled once the start's kernel is loaded: the same steps, the same numbers)
+        return got
     vs = np.empty((3 if bp is not None else 2, 3))
     vs[0] = (0.0, 0.0, 1.0)
     np.add.reduce(contacts.normals, axis=0, out=vs[1])

@@ -24,6 +24,14 @@ from ._jit import compile_kernel, load_once
 
 _STATE = {"tried": False, "kernel": None}
 
+#: the compiled :func:`_spread_rows`, :func:`_bound_dirs` and :func:`_bound_pick` (set with the
+#: kernel; see :func:`plainly_spread_fast`, :func:`force_bound_fast`)
+_spreadj = None
+_bound_dirsj = None
+_bound_pickj = None
+#: the compiled :func:`_model_rows` (set with the kernel; see :func:`model_rows_fast`)
+_model_rowsj = None
+
 #: :func:`poise._polygon.hull_indices`' straight-turn tolerance (relative to the squared span).
 HULL_EPS = 1e-12
 #: :data:`poise.boundary.planar._ANGLE_TOL`.
@@ -37,12 +45,23 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
+        global _spreadj, _bound_dirsj, _bound_pickj, _model_rowsj
         jit = numba.njit(cache=cache, nogil=True)
         g = globals()
         for name in ("_in_sector", "_hull", "_planar_ends"):
             g[name + "_c"] = jit(g[name])
         fn = jit(start_kernel)
-        fn(*_warmup_args())
+        args = _warmup_args()
+        fn(*args)
+        spread, dirs, pick = jit(_spread_rows), jit(_bound_dirs), jit(_bound_pick)
+        pts = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.1]])
+        pts.setflags(write=False)  # (the contacts' arrays are read-only: numba caches that signature)
+        spread(pts, 64.0)
+        vs = dirs(args[1], np.zeros(3), False)
+        pick(np.ascontiguousarray(args[1] @ vs.T), args[4], vs)
+        rows = jit(_model_rows)
+        rows(pts, args[3], args[2], args[1], 1.0)
+        _spreadj, _bound_dirsj, _bound_pickj, _model_rowsj = spread, dirs, pick, rows
         return fn
 
     return compile_kernel(build)
@@ -68,6 +87,207 @@ def _warmup_args():
         a.setflags(write=False)
     return (p, nrm, ts, tt, mu, mu * (1.0 - 1e-12), frames, balance, np.array([0.0, 0.0, 1.0, 0.0]), psi, to_force,
             np.array([1e-12, 1e-15, 1e-12, HULL_EPS, ANGLE_TOL]))
+
+
+def plainly_spread_fast(points, ulps: float):
+    """:func:`_spread_rows` of the contacts' ``points`` (k, 3), k >= 4, where the compiled kernel is
+    loaded; else ``None``."""
+    if _spreadj is None:
+        return None
+    return _spreadj(points, float(ulps))
+
+
+def _spread_rows(p, ulps):
+    """Both Gram tests of :func:`poise.projection._plainly_spread` for k >= 4 points ``p`` (k, 3):
+    :func:`poise.contacts._clearly_not_collinear` (the edges from the first point) and
+    :func:`poise._region_build._clearly_off_a_line` (the points about their mean, at
+    ``ulps`` spacings of their largest coordinate), by loops.
+
+    Both are decisions with margins of many orders above the rounding of the Gram matrices (their
+    entries here summed in another order than BLAS sums them): a stance both routes do not decide
+    alike is one whose test quantity lies within rounding of a threshold ten orders above rounding,
+    where either answer is true (the checks it skips would find the points spread)."""
+    k = p.shape[0]
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    e = 0.0
+    f = 0.0
+    g = 0.0
+    for i in range(1, k):
+        dx = p[i, 0] - p[0, 0]
+        dy = p[i, 1] - p[0, 1]
+        dz = p[i, 2] - p[0, 2]
+        a += dx * dx
+        b += dx * dy
+        c += dx * dz
+        e += dy * dy
+        f += dy * dz
+        g += dz * dz
+    tr = a + e + g
+    if not tr > 0:
+        return False
+    m2 = (a * e - b * b) + (a * g - c * c) + (e * g - f * f)
+    if not m2 > 1e-6 * tr * tr:
+        return False
+    # the points about their mean (the sum over the rows divided by k)
+    cx = 0.0
+    cy = 0.0
+    cz = 0.0
+    big = 0.0
+    for i in range(k):
+        cx += p[i, 0]
+        cy += p[i, 1]
+        cz += p[i, 2]
+        for j in range(3):
+            big = max(big, abs(p[i, j]))
+    cx /= k
+    cy /= k
+    cz /= k
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    e = 0.0
+    f = 0.0
+    g = 0.0
+    for i in range(k):
+        dx = p[i, 0] - cx
+        dy = p[i, 1] - cy
+        dz = p[i, 2] - cz
+        a += dx * dx
+        b += dx * dy
+        c += dx * dz
+        e += dy * dy
+        f += dy * dz
+        g += dz * dz
+    tr = a + e + g
+    if not tr > 0:
+        return False
+    m2 = (a * e - b * b) + (a * g - c * c) + (e * g - f * f)
+    if not m2 > 1e-10 * tr * tr:
+        return False
+    dist = ulps * (np.nextafter(big, math.inf) - big)  # (np.spacing of a nonnegative number)
+    return math.sqrt(m2 / (tr * k)) > 10.0 * dist
+
+
+def model_rows_fast(points, tangent_s, tangent_t, normals, length: float):
+    """:func:`_model_rows` where the compiled kernel is loaded, else ``None``."""
+    if _model_rowsj is None:
+        return None
+    return _model_rowsj(points, tangent_s, tangent_t, normals, float(length))
+
+
+def _model_rows(points, ts, tt, nrm, length):
+    """The arrays of an exact-cone :class:`poise._conic.ForceModel` of point contacts that need no
+    product, as its numpy steps compute them: ``(center, p, frames, to_force, torque_pre,
+    force_rows)``: the contacts' mean (the rows summed in order, over ``k``) (3,), the points
+    about it over ``length`` (k, 3), the frames (k, 3, 3) (columns s, t, n), the block-diagonal
+    force map (3k, 3k), the rows ``[p_i x]`` side by side (3, 3k) that the torque rows are made of
+    (by the caller's product with the force map), and the force rows (3, 3k): ``sum_rows @
+    to_force``, whose every entry is one frame entry times one (plus zeros: a zero entry is
+    ``+0.0`` as in that product, hence the ``+ 0.0``)."""
+    k = points.shape[0]
+    center = np.empty(3)
+    for j in range(3):
+        acc = points[0, j]
+        for i in range(1, k):
+            acc += points[i, j]
+        center[j] = acc / k
+    p = np.empty((k, 3))
+    frames = np.empty((k, 3, 3))
+    to_force = np.zeros((3 * k, 3 * k))
+    torque_pre = np.zeros((3, 3 * k))
+    force_rows = np.empty((3, 3 * k))
+    for i in range(k):
+        for j in range(3):
+            p[i, j] = (points[i, j] - center[j]) / length
+            frames[i, j, 0] = ts[i, j]
+            frames[i, j, 1] = tt[i, j]
+            frames[i, j, 2] = nrm[i, j]
+        for a in range(3):
+            for b in range(3):
+                to_force[3 * i + a, 3 * i + b] = frames[i, a, b]
+                force_rows[a, 3 * i + b] = frames[i, a, b] + 0.0
+        torque_pre[0, 3 * i + 1] = -p[i, 2]
+        torque_pre[0, 3 * i + 2] = p[i, 1]
+        torque_pre[1, 3 * i] = p[i, 2]
+        torque_pre[1, 3 * i + 2] = -p[i, 0]
+        torque_pre[2, 3 * i] = -p[i, 1]
+        torque_pre[2, 3 * i + 1] = p[i, 0]
+    return center, p, frames, to_force, torque_pre, force_rows
+
+
+def force_bound_fast(normals, mu, bp_normal):
+    """:func:`poise._oracle._force_bound` (``bp_normal``: the base plane's normal (3,), or None)
+    where the compiled kernel is loaded, else ``None``: the candidate directions and the choice
+    among them by :func:`_bound_dirs` and :func:`_bound_pick`, the cosines between the normals and
+    the candidates by numpy's product between them (the same numbers as numpy's function)."""
+    if _bound_dirsj is None:
+        return None
+    has = bp_normal is not None
+    vs = _bound_dirsj(normals, bp_normal if has else _ZERO3, has)
+    return _bound_pickj(normals @ vs.T, mu, vs)
+
+
+_ZERO3 = np.zeros(3)
+
+
+def _bound_dirs(normals, bp_normal, has_bp):
+    """The candidate directions of :func:`poise._oracle._force_bound`, normalized, shape (c, 3):
+    the vertical, the normals' sum, the base plane's normal (with ``has_bp``); a zero one dropped.
+    (numpy's sums: the normals' row by row, a row's three squares from left to right.)"""
+    k = normals.shape[0]
+    vs = np.zeros((3 if has_bp else 2, 3))
+    vs[0, 2] = 1.0
+    for j in range(3):
+        acc = normals[0, j]
+        for i in range(1, k):
+            acc += normals[i, j]
+        vs[1, j] = acc
+    if has_bp:
+        for j in range(3):
+            vs[2, j] = bp_normal[j]
+    nv = np.empty(vs.shape[0])
+    n_live = 0
+    for r in range(vs.shape[0]):
+        nv[r] = math.sqrt(vs[r, 0] * vs[r, 0] + vs[r, 1] * vs[r, 1] + vs[r, 2] * vs[r, 2])
+        if nv[r] > 0:
+            n_live += 1
+    out = np.empty((n_live, 3))
+    q = 0
+    for r in range(vs.shape[0]):
+        if nv[r] > 0:
+            for j in range(3):
+                out[q, j] = vs[r, j] / nv[r]
+            q += 1
+    return out
+
+
+def _bound_pick(dots, mu, vs):
+    """The choice of :func:`poise._oracle._force_bound` among the candidates ``vs`` (c, 3) given
+    ``dots = normals @ vs.T`` (k, c): the one with the largest ``min_i kappa_i`` (positive, every
+    cone strictly on its side, pointing up), and the bounds ``vs[best, 2] / kappa[:, best]``; all
+    ``inf`` where none qualifies."""
+    k, nc = dots.shape
+    best = -1
+    best_min = 0.0
+    kap = np.empty((k, nc))
+    for cc in range(nc):
+        ok = True
+        kmin = math.inf
+        for i in range(k):
+            ang = math.acos(min(max(dots[i, cc], -1.0), 1.0)) + math.atan(mu[i])
+            kap[i, cc] = math.cos(ang)
+            if not ang < math.pi / 2:
+                ok = False
+            kmin = min(kmin, kap[i, cc])
+        if ok and kmin > best_min and vs[cc, 2] > 0:
+            best_min = kmin
+            best = cc
+    out = np.empty(k)
+    for i in range(k):
+        out[i] = math.inf if best < 0 else vs[best, 2] / kap[i, best]
+    return out
 
 
 def kernel_args(contacts, model, dual_margin, mu_shrink, bound_slack, balance_tol):

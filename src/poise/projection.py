@@ -31,6 +31,7 @@ from ._conic import (
 )
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle, _oracle
 from ._recession import _recession_rays
+from ._start_kernel import plainly_spread_fast
 from ._region_build import (
     _ROUNDING_ULPS,
     _assemble,
@@ -703,6 +704,11 @@ def _plainly_spread(contacts: Contacts) -> bool:
     centroid); False: not known, and :func:`project` runs both checks."""
     p = contacts.points
     k = p.shape[0]
+    if k >= 4:
+        got = plainly_spread_fast(p, _ROUNDING_ULPS)
+        if got is not None:
+            # (compiled once the start's kernel is loaded: the same tests, one call)
+            return got
     if k < 3 or not _clearly_not_collinear(p):
         return False
     return _clearly_off_a_line(p - p.sum(axis=0) / k, _ROUNDING_ULPS * float(np.spacing(np.abs(p).max())))
