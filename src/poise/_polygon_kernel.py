@@ -17,6 +17,8 @@ outward (``_polygon._push_outward``) as numpy does.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import _polygon
@@ -38,11 +40,14 @@ def kernel():
 _scanj = None
 _starj = None
 _intj = None
+_exactj = None
+#: the compiled :func:`_outer_inner` (set with the kernel; see :func:`outer_and_inner`)
+_outer_innerj = None
 
 
 def _compile():
     def build(numba, cache):
-        global _scanj, _starj, _intj
+        global _scanj, _starj, _intj, _exactj, _outer_innerj
         _scanj = numba.njit(cache=cache, nogil=True)(graham_scan)
         _starj = numba.njit(cache=cache, nogil=True)(_star_order)
         _intj = numba.njit(cache=cache, nogil=True)(_intersections)
@@ -50,6 +55,10 @@ def _compile():
         th = 2 * np.pi * np.arange(6) / 6 + 0.1
         d = np.column_stack([np.cos(th), np.sin(th)])
         fn(np.ascontiguousarray(0.5 * d), np.zeros(2), np.arctan2(d[:, 1], d[:, 0]), d, np.ones(6), 1e-10, 1e-9)
+        _exactj = fn
+        both = numba.njit(cache=cache, nogil=True)(_outer_inner)
+        both(np.ascontiguousarray(0.5 * d), d, np.ones(6), 1e-10, 1e-9, 1e-6)
+        _outer_innerj = both
         return fn
 
     return compile_kernel(build)
@@ -222,13 +231,84 @@ def exact_polygons(xy, center, ang, d, offsets, min_edge, min_line_angle):
 
 
 
+def _outer_inner(xy, dirs, upper, min_edge, min_line_angle, raise_check):
+    """:func:`exact_polygons` with the steps of :func:`outer_and_inner` around it: the points'
+    mean (their rows summed in order, over ``n``: numpy's ``mean(axis=0)``) and their angles
+    about it (``atan2``, numpy's), and where both polygons are computed, the inner one gathered,
+    the outer one moved back from the interior point, and whether no line is within a safe
+    margin of :data:`poise._polygon.RAISE_CHECK` (``raise_check``) of the inner polygon's mean
+    (then :func:`poise._polygon.raised_bounds` returns ``upper`` itself; its own test, whose
+    products BLAS sums, is left to the caller wherever the loops' value is within ``1e-9``).
+
+    Returns
+    -------
+    (status, hull_idx, inner, outer, wide)
+        ``inner``, ``outer`` (normalized) and ``wide`` only where ``status`` is :data:`OK`.
+    """
+    n = xy.shape[0]
+    center = np.empty(2)
+    ang = np.empty(n)
+    if n >= 1:
+        cx = xy[0, 0]
+        cy = xy[0, 1]
+        for j in range(1, n):
+            cx += xy[j, 0]
+            cy += xy[j, 1]
+        center[0] = cx / n
+        center[1] = cy / n
+        for j in range(n):
+            ang[j] = math.atan2(xy[j, 1] - center[1], xy[j, 0] - center[0])
+    st, hull_idx, _, verts, interior = _exactj(xy, center, ang, dirs, upper, min_edge, min_line_angle)
+    h = hull_idx.shape[0]
+    if st != OK:
+        return st, hull_idx, np.zeros((0, 2)), np.zeros((0, 2)), False
+    inner = np.empty((h, 2))
+    mx = 0.0
+    my = 0.0
+    for s in range(h):
+        inner[s, 0] = xy[hull_idx[s], 0]
+        inner[s, 1] = xy[hull_idx[s], 1]
+        mx += inner[s, 0]
+        my += inner[s, 1]
+    mx /= h
+    my /= h
+    outer = np.empty((verts.shape[0], 2))
+    for s in range(verts.shape[0]):
+        outer[s, 0] = verts[s, 0] + interior[0]
+        outer[s, 1] = verts[s, 1] + interior[1]
+    wide = h > 0
+    for j in range(upper.shape[0]):
+        if not upper[j] - (dirs[j, 0] * mx + dirs[j, 1] * my) > raise_check + 1e-9:
+            wide = False
+            break
+    return st, hull_idx, inner, outer, wide
+
+
 def outer_and_inner(xy: np.ndarray, dirs: np.ndarray, upper: np.ndarray):
     """``(inner, outer)`` polygons (normalized, ccw) of support points ``xy`` (n, 2) with unit
     directions ``dirs`` (n, 2) and certified bounds ``upper`` (n,): by the kernel in the common
     case, else (or without the kernel) by :func:`poise._polygon.convex_hull_sorted` and
     :func:`poise._polygon.intersect_halfplanes` (whose errors propagate)."""
     kern = lazy(_STATE, kernel)
-    if kern is not None and len(xy) >= 3:
+    if kern is not None and len(xy) >= 3 and _outer_innerj is not None:
+        # (the steps below in one compiled call: the same numbers)
+        xy = np.ascontiguousarray(xy, dtype=float)
+        dirs = np.ascontiguousarray(dirs, dtype=float)
+        upper = np.ascontiguousarray(upper, dtype=float)
+        st, hull_idx, inner, outer, wide = _outer_innerj(xy, dirs, upper, _polygon.MIN_EDGE, _polygon.MIN_LINE_ANGLE,
+                                                         _polygon.RAISE_CHECK)
+        if st == OK:
+            if wide:
+                return inner, outer
+            up = _polygon.raised_bounds(inner, dirs, upper)
+            if up is upper:
+                return inner, outer
+            return inner, _polygon.intersect_halfplanes(dirs, up, inner.mean(axis=0))
+        if st != INNER_DEGENERATE:
+            inner = xy[hull_idx]
+            return inner, _polygon.intersect_halfplanes(dirs, _polygon.raised_bounds(inner, dirs, upper),
+                                                        inner.mean(axis=0))
+    elif kern is not None and len(xy) >= 3:
         xy = np.ascontiguousarray(xy, dtype=float)
         center = xy.mean(axis=0)
         rel = xy - center
