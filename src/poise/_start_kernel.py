@@ -31,6 +31,8 @@ _bound_dirsj = None
 _bound_pickj = None
 #: the compiled :func:`_model_rows` (set with the kernel; see :func:`model_rows_fast`)
 _model_rowsj = None
+#: the compiled :func:`_gap_directions` (set with the kernel; see :func:`fill_gaps_fast`)
+_gapsj = None
 
 #: :func:`poise._polygon.hull_indices`' straight-turn tolerance (relative to the squared span).
 HULL_EPS = 1e-12
@@ -45,7 +47,7 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
-        global _spreadj, _bound_dirsj, _bound_pickj, _model_rowsj
+        global _spreadj, _bound_dirsj, _bound_pickj, _model_rowsj, _gapsj
         jit = numba.njit(cache=cache, nogil=True)
         g = globals()
         for name in ("_in_sector", "_hull", "_planar_ends"):
@@ -61,7 +63,9 @@ def _compile():
         pick(np.ascontiguousarray(args[1] @ vs.T), args[4], vs)
         rows = jit(_model_rows)
         rows(pts, args[3], args[2], args[1], 1.0)
-        _spreadj, _bound_dirsj, _bound_pickj, _model_rowsj = spread, dirs, pick, rows
+        gaps = jit(_gap_directions)
+        gaps(np.array([0.5, 2.0]), np.array([4.0]), np.array([[1.0, 0.0], [0.0, 1.0]]), 8)
+        _spreadj, _bound_dirsj, _bound_pickj, _model_rowsj, _gapsj = spread, dirs, pick, rows, gaps
         return fn
 
     return compile_kernel(build)
@@ -215,6 +219,65 @@ def _model_rows(points, ts, tt, nrm, length):
         torque_pre[2, 3 * i] = -p[i, 1]
         torque_pre[2, 3 * i + 1] = p[i, 0]
     return center, p, frames, to_force, torque_pre, force_rows
+
+
+def fill_gaps_fast(start, directions: int):
+    """:func:`_gap_directions` of a closed-form start (:class:`poise._start.ClosedFormStart`) where
+    the compiled kernel is loaded (and the start's arrays are C-ordered float64), else ``None``."""
+    fn = _gapsj
+    if fn is None:
+        return None
+    theta, open_theta, xy = start.theta, start.open_theta, start.xy
+    for a in (theta, open_theta, xy):
+        if a.dtype != np.float64 or not a.flags.c_contiguous or not a.flags.writeable:
+            return None
+    return fn(theta, open_theta, xy, int(directions))
+
+
+def _gap_directions(theta, open_theta, xy, directions):
+    """:func:`poise.projection._fill_gaps` for a start with answers at ``theta`` (n,) [rad] (their
+    points ``xy`` (n, 2)) and open directions ``open_theta`` (m,), ``n + m >= 1``: the same
+    operations in the same order (``%`` as Python's and numpy's, the stable sort, ``ceil``)."""
+    two_pi = 2 * math.pi
+    n1 = theta.shape[0]
+    n_all = n1 + open_theta.shape[0]
+    t0 = np.empty(n_all)
+    x0 = np.full(n_all, np.nan)
+    y0 = np.full(n_all, np.nan)
+    for i in range(n1):
+        t0[i] = theta[i] % two_pi
+        x0[i] = xy[i, 0]
+        y0[i] = xy[i, 1]
+    for i in range(open_theta.shape[0]):
+        t0[n1 + i] = open_theta[i] % two_pi
+    order = np.argsort(t0, kind="mergesort")
+    t = t0[order]
+    px = x0[order]
+    py = y0[order]
+    step = two_pi / directions
+    counts = np.zeros(n_all, dtype=np.int64)
+    gaps = np.empty(n_all)
+    total = 0
+    for a in range(n_all):
+        b = a + 1 if a + 1 < n_all else 0
+        gap = (t[b] - t[a]) % two_pi if n_all > 1 else two_pi
+        gaps[a] = gap
+        dx = px[b] - px[a]
+        dy = py[b] - py[a]
+        if math.sqrt(dx * dx + dy * dy) <= 1e-12:  # (False where either is NaN)
+            continue
+        n = math.ceil(gap / step - 1e-9)
+        if n > 1:
+            counts[a] = n
+            total += n - 1
+    out = np.empty(total)
+    q = 0
+    for a in range(n_all):
+        n = counts[a]
+        for j in range(1, n):
+            out[q] = t[a] + gaps[a] * j / n
+            q += 1
+    return out
 
 
 def force_bound_fast(normals, mu, bp_normal):

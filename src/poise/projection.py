@@ -31,7 +31,7 @@ from ._conic import (
 )
 from ._oracle import LABEL_TOL_LIFT, LABEL_TOL_SLIDE, _Batch, _ExactOracle, _oracle
 from ._recession import _recession_rays
-from ._start_kernel import plainly_spread_fast
+from ._start_kernel import fill_gaps_fast, plainly_spread_fast
 from ._region_build import (
     _ROUNDING_ULPS,
     _assemble,
@@ -242,6 +242,10 @@ def _fill_gaps(start, directions: int = _FILL_DIRECTIONS) -> np.ndarray:
     n_all = len(t)
     if not n_all:
         return _OFFSET + 2 * np.pi * np.arange(_INITIAL_DIRECTIONS) / _INITIAL_DIRECTIONS
+    got = fill_gaps_fast(start, directions)
+    if got is not None:
+        # (compiled once the start's kernel is loaded: the same operations)
+        return got
     nan = float("nan")
     xy = start.xy.tolist() + [[nan, nan]] * len(start.open_theta)
     order = sorted(range(n_all), key=t.__getitem__)
