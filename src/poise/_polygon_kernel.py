@@ -3,8 +3,10 @@
 certified half-planes, in one call (:func:`exact_polygons`).
 
 It runs the common case of :func:`poise._polygon.convex_hull_sorted` and
-:func:`poise._polygon.intersect_halfplanes` with the same operations (the same angles, computed by
-numpy before the call, the same stable angular sort, the same Graham scan with exact cross-product
+:func:`poise._polygon.intersect_halfplanes` with the same operations (the same angles: numpy's
+before the call, or the C library's ``atan2`` in :func:`_outer_inner`, which are numpy's wherever
+numpy's ``arctan2`` is the C library's -- on this project's machines; elsewhere a tie in angle
+within an ulp may be ordered otherwise, the hull then the same up to rounding -- the same stable angular sort, the same Graham scan with exact cross-product
 signs, the same line intersections and outward pushes, no fast-math) and gives up, returning a
 flag, wherever those functions take a rarer branch: a hull of nearly zero area (Qhull's threshold),
 an interior point not strictly inside every half-plane, an angular gap of pi or more between the

@@ -12,6 +12,15 @@ Its answers pass the same checks (witnesses in their cones, balancing to
 :data:`poise._start.BALANCE_TOL`; dual certificates at :data:`poise._start.DUAL_MARGIN`), so they are
 certified whatever the last bits of the trigonometric functions. ``POISE_NUMBA=0`` (see
 :mod:`poise._jit`) keeps the numpy start.
+
+With the kernel come the other per-stance steps of a coarse region that were a few dozen numpy
+calls each (about 0.1 ms of a 1.2 ms region at tol 1e-2): the force model's arrays that need no
+product (:func:`_model_rows`; its products stay numpy's), the a-priori force bound
+(:func:`_bound_dirs`, :func:`_bound_pick`; the cosines by numpy's product), the spread test of
+:func:`poise.projection._plainly_spread` (:func:`_spread_rows`) and the start's gap directions
+(:func:`_gap_directions`). They repeat numpy's operations in numpy's order (its sums row by row,
+left to right), so they give numpy's numbers wherever numpy's ``arccos``, ``arctan`` and ``cos``
+are the C library's (as on this project's machines; tests/test_n14_setup_kernels.py).
 """
 
 from __future__ import annotations
