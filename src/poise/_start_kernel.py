@@ -12,6 +12,15 @@ Its answers pass the same checks (witnesses in their cones, balancing to
 :data:`poise._start.BALANCE_TOL`; dual certificates at :data:`poise._start.DUAL_MARGIN`), so they are
 certified whatever the last bits of the trigonometric functions. ``POISE_NUMBA=0`` (see
 :mod:`poise._jit`) keeps the numpy start.
+
+With the kernel come the other per-stance steps of a coarse region that were a few dozen numpy
+calls each (about 0.1 ms of a 1.2 ms region at tol 1e-2): the force model's arrays that need no
+product (:func:`_model_rows`; its products stay numpy's), the a-priori force bound
+(:func:`_bound_dirs`, :func:`_bound_pick`; the cosines by numpy's product), the spread test of
+:func:`poise.projection._plainly_spread` (:func:`_spread_rows`) and the start's gap directions
+(:func:`_gap_directions`). They repeat numpy's operations in numpy's order (its sums row by row,
+left to right), so they give numpy's numbers wherever numpy's ``arccos``, ``arctan`` and ``cos``
+are the C library's (as on this project's machines; tests/test_n14_setup_kernels.py).
 """
 
 from __future__ import annotations
@@ -23,6 +32,16 @@ import numpy as np
 from ._jit import compile_kernel, load_once
 
 _STATE = {"tried": False, "kernel": None}
+
+#: the compiled :func:`_spread_rows`, :func:`_bound_dirs` and :func:`_bound_pick` (set with the
+#: kernel; see :func:`plainly_spread_fast`, :func:`force_bound_fast`)
+_spreadj = None
+_bound_dirsj = None
+_bound_pickj = None
+#: the compiled :func:`_model_rows` (set with the kernel; see :func:`model_rows_fast`)
+_model_rowsj = None
+#: the compiled :func:`_gap_directions` (set with the kernel; see :func:`fill_gaps_fast`)
+_gapsj = None
 
 #: :func:`poise._polygon.hull_indices`' straight-turn tolerance (relative to the squared span).
 HULL_EPS = 1e-12
@@ -37,12 +56,25 @@ def kernel():
 
 def _compile():
     def build(numba, cache):
+        global _spreadj, _bound_dirsj, _bound_pickj, _model_rowsj, _gapsj
         jit = numba.njit(cache=cache, nogil=True)
         g = globals()
         for name in ("_in_sector", "_hull", "_planar_ends"):
             g[name + "_c"] = jit(g[name])
         fn = jit(start_kernel)
-        fn(*_warmup_args())
+        args = _warmup_args()
+        fn(*args)
+        spread, dirs, pick = jit(_spread_rows), jit(_bound_dirs), jit(_bound_pick)
+        pts = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.1]])
+        pts.setflags(write=False)  # (the contacts' arrays are read-only: numba caches that signature)
+        spread(pts, 64.0)
+        vs = dirs(args[1], np.zeros(3), False)
+        pick(np.ascontiguousarray(args[1] @ vs.T), args[4], vs)
+        rows = jit(_model_rows)
+        rows(pts, args[3], args[2], args[1], 1.0)
+        gaps = jit(_gap_directions)
+        gaps(np.array([0.5, 2.0]), np.array([4.0]), np.array([[1.0, 0.0], [0.0, 1.0]]), 8)
+        _spreadj, _bound_dirsj, _bound_pickj, _model_rowsj, _gapsj = spread, dirs, pick, rows, gaps
         return fn
 
     return compile_kernel(build)
@@ -68,6 +100,266 @@ def _warmup_args():
         a.setflags(write=False)
     return (p, nrm, ts, tt, mu, mu * (1.0 - 1e-12), frames, balance, np.array([0.0, 0.0, 1.0, 0.0]), psi, to_force,
             np.array([1e-12, 1e-15, 1e-12, HULL_EPS, ANGLE_TOL]))
+
+
+def plainly_spread_fast(points, ulps: float):
+    """:func:`_spread_rows` of the contacts' ``points`` (k, 3), k >= 4, where the compiled kernel is
+    loaded; else ``None``."""
+    if _spreadj is None:
+        return None
+    return _spreadj(points, float(ulps))
+
+
+def _spread_rows(p, ulps):
+    """Both Gram tests of :func:`poise.projection._plainly_spread` for k >= 4 points ``p`` (k, 3):
+    :func:`poise.contacts._clearly_not_collinear` (the edges from the first point) and
+    :func:`poise._region_build._clearly_off_a_line` (the points about their mean, at
+    ``ulps`` spacings of their largest coordinate), by loops.
+
+    Both are decisions with margins of many orders above the rounding of the Gram matrices (their
+    entries here summed in another order than BLAS sums them): a stance both routes do not decide
+    alike is one whose test quantity lies within rounding of a threshold ten orders above rounding,
+    where either answer is true (the checks it skips would find the points spread)."""
+    k = p.shape[0]
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    e = 0.0
+    f = 0.0
+    g = 0.0
+    for i in range(1, k):
+        dx = p[i, 0] - p[0, 0]
+        dy = p[i, 1] - p[0, 1]
+        dz = p[i, 2] - p[0, 2]
+        a += dx * dx
+        b += dx * dy
+        c += dx * dz
+        e += dy * dy
+        f += dy * dz
+        g += dz * dz
+    tr = a + e + g
+    if not tr > 0:
+        return False
+    m2 = (a * e - b * b) + (a * g - c * c) + (e * g - f * f)
+    if not m2 > 1e-6 * tr * tr:
+        return False
+    # the points about their mean (the sum over the rows divided by k)
+    cx = 0.0
+    cy = 0.0
+    cz = 0.0
+    big = 0.0
+    for i in range(k):
+        cx += p[i, 0]
+        cy += p[i, 1]
+        cz += p[i, 2]
+        for j in range(3):
+            big = max(big, abs(p[i, j]))
+    cx /= k
+    cy /= k
+    cz /= k
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    e = 0.0
+    f = 0.0
+    g = 0.0
+    for i in range(k):
+        dx = p[i, 0] - cx
+        dy = p[i, 1] - cy
+        dz = p[i, 2] - cz
+        a += dx * dx
+        b += dx * dy
+        c += dx * dz
+        e += dy * dy
+        f += dy * dz
+        g += dz * dz
+    tr = a + e + g
+    if not tr > 0:
+        return False
+    m2 = (a * e - b * b) + (a * g - c * c) + (e * g - f * f)
+    if not m2 > 1e-10 * tr * tr:
+        return False
+    dist = ulps * (np.nextafter(big, math.inf) - big)  # (np.spacing of a nonnegative number)
+    return math.sqrt(m2 / (tr * k)) > 10.0 * dist
+
+
+def model_rows_fast(points, tangent_s, tangent_t, normals, length: float):
+    """:func:`_model_rows` where the compiled kernel is loaded, else ``None``."""
+    if _model_rowsj is None:
+        return None
+    return _model_rowsj(points, tangent_s, tangent_t, normals, float(length))
+
+
+def _model_rows(points, ts, tt, nrm, length):
+    """The arrays of an exact-cone :class:`poise._conic.ForceModel` of point contacts that need no
+    product, as its numpy steps compute them: ``(center, p, frames, to_force, torque_pre,
+    force_rows)``: the contacts' mean (the rows summed in order, over ``k``) (3,), the points
+    about it over ``length`` (k, 3), the frames (k, 3, 3) (columns s, t, n), the block-diagonal
+    force map (3k, 3k), the rows ``[p_i x]`` side by side (3, 3k) that the torque rows are made of
+    (by the caller's product with the force map), and the force rows (3, 3k): ``sum_rows @
+    to_force``, whose every entry is one frame entry times one (plus zeros: a zero entry is
+    ``+0.0`` as in that product, hence the ``+ 0.0``)."""
+    k = points.shape[0]
+    center = np.empty(3)
+    for j in range(3):
+        acc = points[0, j]
+        for i in range(1, k):
+            acc += points[i, j]
+        center[j] = acc / k
+    p = np.empty((k, 3))
+    frames = np.empty((k, 3, 3))
+    to_force = np.zeros((3 * k, 3 * k))
+    torque_pre = np.zeros((3, 3 * k))
+    force_rows = np.empty((3, 3 * k))
+    for i in range(k):
+        for j in range(3):
+            p[i, j] = (points[i, j] - center[j]) / length
+            frames[i, j, 0] = ts[i, j]
+            frames[i, j, 1] = tt[i, j]
+            frames[i, j, 2] = nrm[i, j]
+        for a in range(3):
+            for b in range(3):
+                to_force[3 * i + a, 3 * i + b] = frames[i, a, b]
+                force_rows[a, 3 * i + b] = frames[i, a, b] + 0.0
+        torque_pre[0, 3 * i + 1] = -p[i, 2]
+        torque_pre[0, 3 * i + 2] = p[i, 1]
+        torque_pre[1, 3 * i] = p[i, 2]
+        torque_pre[1, 3 * i + 2] = -p[i, 0]
+        torque_pre[2, 3 * i] = -p[i, 1]
+        torque_pre[2, 3 * i + 1] = p[i, 0]
+    return center, p, frames, to_force, torque_pre, force_rows
+
+
+def fill_gaps_fast(start, directions: int):
+    """:func:`_gap_directions` of a closed-form start (:class:`poise._start.ClosedFormStart`) where
+    the compiled kernel is loaded (and the start's arrays are C-ordered float64), else ``None``."""
+    fn = _gapsj
+    if fn is None:
+        return None
+    theta, open_theta, xy = start.theta, start.open_theta, start.xy
+    for a in (theta, open_theta, xy):
+        if a.dtype != np.float64 or not a.flags.c_contiguous or not a.flags.writeable:
+            return None
+    return fn(theta, open_theta, xy, int(directions))
+
+
+def _gap_directions(theta, open_theta, xy, directions):
+    """:func:`poise.projection._fill_gaps` for a start with answers at ``theta`` (n,) [rad] (their
+    points ``xy`` (n, 2)) and open directions ``open_theta`` (m,), ``n + m >= 1``: the same
+    operations in the same order (``%`` as Python's and numpy's, the stable sort, ``ceil``)."""
+    two_pi = 2 * math.pi
+    n1 = theta.shape[0]
+    n_all = n1 + open_theta.shape[0]
+    t0 = np.empty(n_all)
+    x0 = np.full(n_all, np.nan)
+    y0 = np.full(n_all, np.nan)
+    for i in range(n1):
+        t0[i] = theta[i] % two_pi
+        x0[i] = xy[i, 0]
+        y0[i] = xy[i, 1]
+    for i in range(open_theta.shape[0]):
+        t0[n1 + i] = open_theta[i] % two_pi
+    order = np.argsort(t0, kind="mergesort")
+    t = t0[order]
+    px = x0[order]
+    py = y0[order]
+    step = two_pi / directions
+    counts = np.zeros(n_all, dtype=np.int64)
+    gaps = np.empty(n_all)
+    total = 0
+    for a in range(n_all):
+        b = a + 1 if a + 1 < n_all else 0
+        gap = (t[b] - t[a]) % two_pi if n_all > 1 else two_pi
+        gaps[a] = gap
+        dx = px[b] - px[a]
+        dy = py[b] - py[a]
+        if math.sqrt(dx * dx + dy * dy) <= 1e-12:  # (False where either is NaN)
+            continue
+        n = math.ceil(gap / step - 1e-9)
+        if n > 1:
+            counts[a] = n
+            total += n - 1
+    out = np.empty(total)
+    q = 0
+    for a in range(n_all):
+        n = counts[a]
+        for j in range(1, n):
+            out[q] = t[a] + gaps[a] * j / n
+            q += 1
+    return out
+
+
+def force_bound_fast(normals, mu, bp_normal):
+    """:func:`poise._oracle._force_bound` (``bp_normal``: the base plane's normal (3,), or None)
+    where the compiled kernel is loaded, else ``None``: the candidate directions and the choice
+    among them by :func:`_bound_dirs` and :func:`_bound_pick`, the cosines between the normals and
+    the candidates by numpy's product between them (the same numbers as numpy's function)."""
+    if _bound_dirsj is None:
+        return None
+    has = bp_normal is not None
+    vs = _bound_dirsj(normals, bp_normal if has else _ZERO3, has)
+    return _bound_pickj(normals @ vs.T, mu, vs)
+
+
+_ZERO3 = np.zeros(3)
+
+
+def _bound_dirs(normals, bp_normal, has_bp):
+    """The candidate directions of :func:`poise._oracle._force_bound`, normalized, shape (c, 3):
+    the vertical, the normals' sum, the base plane's normal (with ``has_bp``); a zero one dropped.
+    (numpy's sums: the normals' row by row, a row's three squares from left to right.)"""
+    k = normals.shape[0]
+    vs = np.zeros((3 if has_bp else 2, 3))
+    vs[0, 2] = 1.0
+    for j in range(3):
+        acc = normals[0, j]
+        for i in range(1, k):
+            acc += normals[i, j]
+        vs[1, j] = acc
+    if has_bp:
+        for j in range(3):
+            vs[2, j] = bp_normal[j]
+    nv = np.empty(vs.shape[0])
+    n_live = 0
+    for r in range(vs.shape[0]):
+        nv[r] = math.sqrt(vs[r, 0] * vs[r, 0] + vs[r, 1] * vs[r, 1] + vs[r, 2] * vs[r, 2])
+        if nv[r] > 0:
+            n_live += 1
+    out = np.empty((n_live, 3))
+    q = 0
+    for r in range(vs.shape[0]):
+        if nv[r] > 0:
+            for j in range(3):
+                out[q, j] = vs[r, j] / nv[r]
+            q += 1
+    return out
+
+
+def _bound_pick(dots, mu, vs):
+    """The choice of :func:`poise._oracle._force_bound` among the candidates ``vs`` (c, 3) given
+    ``dots = normals @ vs.T`` (k, c): the one with the largest ``min_i kappa_i`` (positive, every
+    cone strictly on its side, pointing up), and the bounds ``vs[best, 2] / kappa[:, best]``; all
+    ``inf`` where none qualifies."""
+    k, nc = dots.shape
+    best = -1
+    best_min = 0.0
+    kap = np.empty((k, nc))
+    for cc in range(nc):
+        ok = True
+        kmin = math.inf
+        for i in range(k):
+            ang = math.acos(min(max(dots[i, cc], -1.0), 1.0)) + math.atan(mu[i])
+            kap[i, cc] = math.cos(ang)
+            if not ang < math.pi / 2:
+                ok = False
+            kmin = min(kmin, kap[i, cc])
+        if ok and kmin > best_min and vs[cc, 2] > 0:
+            best_min = kmin
+            best = cc
+    out = np.empty(k)
+    for i in range(k):
+        out[i] = math.inf if best < 0 else vs[best, 2] / kap[i, best]
+    return out
 
 
 def kernel_args(contacts, model, dual_margin, mu_shrink, bound_slack, balance_tol):
