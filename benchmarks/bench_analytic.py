@@ -4,6 +4,7 @@
     python benchmarks/bench_analytic.py --repeat 50
     python benchmarks/bench_analytic.py --against /path/to/other/src --tripods 300   # A/B, see below
     python benchmarks/bench_analytic.py --stages --tripods 300 [--routes numpy]      # per-stage times
+    python benchmarks/bench_analytic.py --tail --tripods 1000 [--routes numpy]       # the slowest 2 %
     python benchmarks/bench_analytic.py --against /path/to/other/src --peer-hpp 4 --tol 1e-1  # both vs hpp
 
 Times, in one process and on the same scene:
@@ -322,6 +323,76 @@ def stages(args) -> int:
     return 0
 
 
+def tail(args) -> int:
+    """``--tail``: what makes the slowest stances slow. Times each wide tripod (CPU time, least of
+    three runs, first of ``--routes``), then for the slowest 2 % prints the support points, the
+    dense Newton batches (points, time), the refinement levels and the time in the other stages
+    of the SSS tracing (timers wrapped round ``_sss_trace``'s functions; nested times overlap)."""
+    import collections
+
+    from poise.boundary import _sss_trace, fallback_counts
+    from poise.testing import random_wide_tripod
+
+    if args.routes.split(",")[0] == "numba":
+        poise.load_kernels()
+    else:
+        _kernels._STATE.update(tried=True, kernel=None)
+    acc = collections.defaultdict(float)
+    dense = []
+
+    def wrap(name):
+        fn = getattr(_sss_trace, name)
+
+        def timed(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                dt = time.perf_counter() - t0
+                acc[name] += dt
+                if name == "_batch" and k.get("link") is not None:
+                    dense.append((len(a[1]), dt))
+
+        setattr(_sss_trace, name, timed)
+
+    for name in ("_batch", "_two_levels", "_refine_levels", "_continue", "_sag_all", "_derivative", "_rescue"):
+        wrap(name)
+    cs = [random_wide_tripod(np.random.default_rng([args.seed, 3, i])) for i in range(args.tripods)]
+    for c in cs[:20]:
+        analytic_region(c, tol=args.tol)
+    rows = []
+    for c in cs:
+        best = None
+        for _ in range(3):
+            acc.clear()
+            dense.clear()
+            fallback_counts(reset=True)
+            t0 = time.process_time()
+            r = analytic_region(c, tol=args.tol)
+            t = time.process_time() - t0
+            if best is None or t < best[0]:
+                npts = 0 if r.inner is None else len(r.inner)
+                best = (t, dict(acc), list(dense), fallback_counts(), npts)
+        rows.append(best)
+    ms = np.array([r[0] for r in rows]) * 1e3
+    pts = np.array([r[4] for r in rows])
+    st = _stats(ms)
+    print(f"{args.routes.split(',')[0]}, {args.tripods} wide tripods, tol {args.tol:g}, CPU time: median "
+          f"{st['median_ms']:.3f}  p90 {st['p90_ms']:.3f}  p99 {st['p99_ms']:.3f}  max {st['max_ms']:.3f} ms; "
+          f"points median {int(np.median(pts))}, CPU per point (all stances) {ms.sum() / max(pts.sum(), 1) * 1e3:.3f} us")
+    slow = np.argsort(-ms)[: max(1, args.tripods // 50)]
+    print(f"the slowest {len(slow)} (points: median {int(np.median(pts[slow]))}; CPU time per point "
+          f"{ms[slow].sum() / max(pts[slow].sum(), 1) * 1e3:.3f} us):")
+    for i in slow.tolist():
+        t, a, dn, fb, npts = rows[i]
+        dn_pts = sum(n for n, _ in dn)
+        dn_us = sum(d for _, d in dn) / max(dn_pts, 1) * 1e6
+        stages_ = "  ".join(f"{k.lstrip('_')} {v * 1e3:.2f}" for k, v in sorted(a.items(), key=lambda kv: -kv[1]))
+        print(f"  {i:4d} {t * 1e3:6.2f} ms  points {npts:5d}  dense {dn_pts:5d} ({dn_us:.2f} us each)  "
+              f"refine_level {fb.get('refine_level', 0)}  coarse_split {fb.get('coarse_split', 0)}  | {stages_}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=200, help="timed runs of the analytic boundary (default 200)")
@@ -338,6 +409,8 @@ def main(argv=None) -> int:
                     help="--against: also write each tree's least time per stance (ms, stance order) to the JSON")
     ap.add_argument("--seed", type=int, default=11, help="--against: seed of the tripods (default 11, as bench_wide)")
     ap.add_argument("--stages", action="store_true", help="per-stage times on --tripods wide tripods (first of --routes)")
+    ap.add_argument("--tail", action="store_true",
+                    help="the slowest 2 %% of --tripods wide tripods: points, dense batches, refinement, stage times")
     ap.add_argument("--peer-hpp", type=int, metavar="M", help="--against: both trees against hpp-centroidal-dynamics "
                     "with M generators on the 50 tame tripods of run_all (first of --routes)")
     args = ap.parse_args(argv)
@@ -345,6 +418,8 @@ def main(argv=None) -> int:
         return peer_hpp(args)
     if args.stages:
         return stages(args)
+    if args.tail:
+        return tail(args)
     if args.against:
         return against(args)
 
