@@ -327,7 +327,7 @@ def tail(args) -> int:
     """``--tail``: what makes the slowest stances slow. Times each wide tripod (CPU time, least of
     three runs, first of ``--routes``), then for the slowest 2 % prints the support points, the
     dense Newton batches (points, time), the refinement levels and the time in the other stages
-    of the SSS tracing (timers wrapped round ``_sss_trace``'s functions; nested times overlap)."""
+    of the SSS tracing (CPU-time timers wrapped round ``_sss_trace``'s functions; nested times overlap)."""
     import collections
 
     from poise.boundary import _sss_trace, fallback_counts
@@ -344,11 +344,11 @@ def tail(args) -> int:
         fn = getattr(_sss_trace, name)
 
         def timed(*a, **k):
-            t0 = time.perf_counter()
+            t0 = time.process_time()  # (CPU time, as the totals: the machine may be shared)
             try:
                 return fn(*a, **k)
             finally:
-                dt = time.perf_counter() - t0
+                dt = time.process_time() - t0
                 acc[name] += dt
                 if name == "_batch" and k.get("link") is not None:
                     dense.append((len(a[1]), dt))
