@@ -147,7 +147,12 @@ class _PointTester:
             return False, None, True
         if st != "optimal":
             raise solver_failure(f"equilibrium test at CoM {np.asarray(com_xy).tolist()}", sol.status)
-        v = np.asarray(sol.x) * t
+        with np.errstate(over="ignore"):
+            v = np.asarray(sol.x) * t
+        if not np.isfinite(v).all():
+            # forces beyond double range (a CoM ~1e300 m out on a squeezing stance): no witness
+            # can be given; the friction-reserve program decides
+            return False, None, False
         self.torques = model.torques(v)
         return True, model.forces(v), True
 
@@ -183,9 +188,16 @@ class _PointTester:
             return None, -np.inf
         if st != "optimal":
             raise solver_failure("equilibrium test", st)
-        v = np.asarray(v) * t
+        with np.errstate(over="ignore"):
+            v, r = np.asarray(v) * t, r * t
+        if not np.isfinite(v).all():
+            # the reserve's forces on the scaled load, scaled back, leave double range (the reserve
+            # program does not minimize them: on poise.scenes' chimney at a CoM 1e300 m out they
+            # are 2e8 times the least-norm ones): no representable witness, as before, and no
+            # overflow warning from a right answer
+            return None, r
         self.torques = self.model.torques(v)
-        return self.model.forces(v), r * t
+        return self.model.forces(v), r
 
 
 #: Clarabel's tolerances for the last word on a CoM at the boundary (see ``_PointTester.reserve_answer``;

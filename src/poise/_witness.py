@@ -73,7 +73,7 @@ def polish_witness(contacts: Contacts, forces: np.ndarray, com_xy) -> np.ndarray
     accept = 1e-11 * big  # (as the dedicated route's witnesses; the caller checks the residuals too)
     fn = np.einsum("kj,kj->k", f0, n)
     fs, ft = np.einsum("kj,kj->k", f0, s), np.einsum("kj,kj->k", f0, t)
-    norm = np.linalg.norm(f0, axis=1)
+    norm = np.linalg.norm(f0 / big, axis=1) * big  # (squares of forces beyond 1e154 overflow)
     margin = mu * fn - np.hypot(fs, ft)
     tried = set()
     for thr in _PATTERN_THRESHOLDS:

@@ -357,6 +357,11 @@ def intersect_regions(regions, contacts: Contacts) -> Region:
                          if all(_ray_in_cone(d, r.unbounded_directions) for r in regions[1:])]).reshape(-1, 2)
         return Region("unbounded", inner, outer, contacts, unbounded_directions=rays, box=regions[0].box, **common)
     status = "bounded" if _polygon.area(outer) > 0 and _polygon.area(inner) > 0 else ("degenerate" if len(inner) else "bounded")
+    if status == "bounded" and common["converged"]:
+        # each vertex's region reached its tol, but their intersection is smaller than each, so its
+        # relative gap can be larger (5.6e-8 at tol 1e-8 was seen): `converged` says gap <= tol
+        a_in, a_out = _polygon.area(inner), _polygon.area(outer)
+        common["converged"] = bool(a_in > 0 and (a_out - a_in) / a_in <= common["tol"])
     return Region(status, inner, outer, contacts, **common)
 
 
