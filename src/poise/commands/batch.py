@@ -214,7 +214,9 @@ class _Source:
                     continue
                 where = f"{self.path}:{lineno}"
                 try:
-                    yield index, "json", raw.decode("utf-8-sig" if lineno == 1 else "utf-8"), where
+                    # (without its line terminator: a truncated line's JSON error then points into
+                    # the line, "line 1, column 19", not at "line 2, column 1" after it)
+                    yield index, "json", raw.decode("utf-8-sig" if lineno == 1 else "utf-8").rstrip("\r\n"), where
                 except UnicodeDecodeError as exc:
                     yield index, "bad", f"a line that is not UTF-8 (byte {exc.start})", where
                 index += 1
