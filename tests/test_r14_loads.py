@@ -38,3 +38,27 @@ def test_disturbance_region_converged_means_gap_within_tol():
     # each vertex's region on its own converged
     for d in PUSHES:
         assert poise.region(c, tol=tol, disturbances=[d], com_height=0.6022281261327634).converged
+
+
+def test_outer_intersection_keeps_what_both_outer_polygons_hold_far_from_the_origin():
+    # an outer polygon 8.9 km out whose left side carries an edge 3e-12 m long (as dense outer
+    # polygons do): the line through its rounded end points is turned by up to 2 eps |a| / 3e-12
+    # rad and cut a corner off the intersection (3e-8 m off a 1.5 mm region of two pushes, seen on
+    # the numpy route); points 1e-12 m inside both polygons must stay in their outer intersection
+    from poise._polygon import distance_to_polygon
+    from poise.loads import intersect_convex
+
+    cx, cy, size, tilt = 8909.123456, -3.5, 1e-3, 1e-7
+    left = [(cx + tilt * y, cy + y) for y in (size, 0.5 * size + 3e-12, 0.5 * size, 0.0)]
+    q = np.array(left + [(cx + size, cy), (cx + size, cy + size)])
+    p = np.array([(cx - size, cy + 0.25 * size), (cx + 2 * size, cy + 0.25 * size),
+                  (cx + 2 * size, cy + 0.75 * size), (cx - size, cy + 0.75 * size)])
+    e = 1e-9 * size
+    inside_both = np.array([(cx + tilt * 0.25 * size + e, cy + 0.25 * size + e), (cx + size - e, cy + 0.25 * size + e),
+                            (cx + size - e, cy + 0.75 * size - e), (cx + tilt * 0.75 * size + e, cy + 0.75 * size - e)])
+    assert distance_to_polygon(q, inside_both).max() == 0 and distance_to_polygon(p, inside_both).max() == 0
+    out = intersect_convex(p, q, outer=True)
+    assert distance_to_polygon(out, inside_both).max() == 0
+    # and it is still the intersection, to the rounding: no larger than p and q by more than a few
+    # tens of units in the last place of the coordinates (1.8e-12 m here)
+    assert distance_to_polygon(q, out).max() <= 1e-10 and distance_to_polygon(p, out).max() <= 1e-10

@@ -272,12 +272,21 @@ def clip_to_box(poly, box) -> np.ndarray:
     return poly
 
 
-def intersect_convex(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """The intersection of two convex counter-clockwise polygons (a polygon, possibly empty)."""
+def intersect_convex(p: np.ndarray, q: np.ndarray, *, outer: bool = False) -> np.ndarray:
+    """The intersection of two convex counter-clockwise polygons (a polygon, possibly empty).
+
+    ``outer``: the result must contain the intersection (outer polygons). Each edge of ``q`` clips
+    along the line through its rounded end points; an edge as short as their rounding (a dense outer
+    polygon far from the origin: 1e-12 m at 8.9 km) gives that line a direction wrong by up to
+    ``2 eps |a| / |b - a|`` rad, which cut 3e-8 m off a feasible region 1.5 mm across. With
+    ``outer`` each line is moved out by that angle times the reach of ``p`` from the edge (so a
+    rounding-short edge does not clip at all, and its neighbours bound the result).
+    """
     p = np.asarray(p, dtype=float).reshape(-1, 2)
     q = np.asarray(q, dtype=float).reshape(-1, 2)
     if len(q) < 3:
         return np.zeros((0, 2)) if len(q) == 0 or len(p) == 0 else _degenerate_in(q, p)
+    eps = np.finfo(float).eps
     for i in range(len(q)):
         a, b = q[i], q[(i + 1) % len(q)]
         e = b - a
@@ -285,7 +294,12 @@ def intersect_convex(p: np.ndarray, q: np.ndarray) -> np.ndarray:
         nd = np.linalg.norm(d)
         if nd == 0:
             continue
-        p = _clip_halfplane(p, d / nd, float(d @ a) / nd)
+        h = float(d @ a) / nd
+        if outer:
+            size = max(float(np.abs(a).max()), float(np.abs(b).max()))
+            reach = float(np.sqrt(((p - a) ** 2).sum(axis=1).max())) if len(p) else 0.0
+            h += 4 * eps * size * (reach / nd + 1.0)
+        p = _clip_halfplane(p, d / nd, h)
         if not len(p):
             break
     return p
@@ -349,7 +363,7 @@ def intersect_regions(regions, contacts: Contacts) -> Region:
     inner, outer = regions[0].inner, regions[0].outer
     for r in regions[1:]:
         inner = intersect_convex(inner, r.inner) if len(inner) else inner
-        outer = intersect_convex(outer, r.outer) if len(outer) else outer
+        outer = intersect_convex(outer, r.outer, outer=True) if len(outer) else outer
     if not len(outer):
         return Region("empty", np.zeros((0, 2)), np.zeros((0, 2)), contacts, **common)
     if all(r.status == "unbounded" for r in regions):
@@ -399,7 +413,7 @@ def region_under_loads(contacts: Contacts, plain_region, *, acceleration=None, c
         common = None
         for r in regions:
             if r.status != "unbounded":
-                common = r.outer if common is None else intersect_convex(common, r.outer)
+                common = r.outer if common is None else intersect_convex(common, r.outer, outer=True)
         if common is not None and len(common):
             pad = 1e-6 * contacts.scale
             wbox = np.array([common.min(axis=0) - pad, common.max(axis=0) + pad])
