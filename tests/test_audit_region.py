@@ -3,7 +3,6 @@
 import warnings
 
 import numpy as np
-import pytest
 
 import poise
 
@@ -14,19 +13,7 @@ LINE_NORMALS = [[0.17879909633242308, -0.7934830914824813, 0.5817348766251795], 
 LINE_MU = [0.21096714597322236, 0.4111273197137536, 0.931345503876735, 0.26077092241628214, 0.3308440038890349, 0.21247602827474438, 0.4575359636189803, 0.04673991418496068, 0.3100895060031548, 0.6527574755876847, 0.03279500210407767]
 
 
-@pytest.mark.xfail(strict=True, reason="projection (not the audit's files): an uncertified region's outer polygon "
-                   "excludes CoMs that poise.equilibrium accepts, up to 1e-3 of the stance size beyond it "
-                   "(documented accuracy of uncertified lines: about 1e-10)")
-def test_uncertified_outer_polygon_contains_what_the_point_test_accepts():
-    c = poise.Contacts(LINE_POINTS, LINE_NORMALS, LINE_MU)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", poise.PoiseWarning)
-        r = poise.region(c)
-    assert r.status == "bounded"
-    centre = r.inner.mean(axis=0)
-    push = (r.outer - centre) / np.linalg.norm(r.outer - centre, axis=1, keepdims=True)
-    beyond = r.outer + push * 1e-4 * c.scale  # every such point is outside the outer polygon
-    assert not np.asarray(poise.equilibrium(c, beyond).feasible).any()
+# (What this stance's uncertified sliver allows beyond its outer polygon: tests/test_r14_sliver.py.)
 
 
 # Five nearly collinear contacts, 0.31 m, 1.9 km from the origin (a seeded draw of the audit's
