@@ -260,6 +260,46 @@ def bench_friction(scenes, rng, n_points):
     return out
 
 
+def report(results):
+    """The results as Markdown tables (what ``main`` prints and writes to ``results/points.md``)."""
+    out = []
+    out.append("| query | scene | poise | Clarabel route | ratio |\n|---|---|---:|---:|---:|")
+    for name, r in results["single"].items():
+        d, c = r["dual_cpu"], r["clarabel_cpu"]
+        out.append(f"| one call, CPU time, median (p99) | {name} | {d['median'] * 1e6:.0f} us ({d['p99'] * 1e6:.0f}) | "
+              f"{c['median'] * 1e6:.0f} us ({c['p99'] * 1e6:.0f}) | {c['median'] / d['median']:.1f}x |")
+    for name, r in results["single"].items():
+        d, c = r["dual"], r["clarabel"]
+        out.append(f"| one call, wall time, median (p99) | {name} | {d['median'] * 1e6:.0f} us ({d['p99'] * 1e6:.0f}) | "
+              f"{c['median'] * 1e6:.0f} us ({c['p99'] * 1e6:.0f}) | {c['median'] / d['median']:.1f}x |")
+    for name, r in results["batched"].items():
+        out.append(f"| batched points/s (per CPU s) | {name} | {r['points_per_s']:.0f} ({r['points_per_cpu_s']:.0f}), "
+              f"unscreened {r['unscreened_points_per_s']:.0f}, fallback {r['fallback_fraction']:.2%} | "
+              f"{r['clarabel_points_per_s']:.0f} | {r['points_per_s'] / r['clarabel_points_per_s']:.0f}x |")
+    for name, r in results["wide_batched"].items():
+        out.append(f"| batched points/s, median (p1) over stances | wide {name} | {r['points_per_s_median']:.0f} "
+              f"({r['points_per_s_p1']:.0f}), fallback {r['fallback_fraction_mean']:.2%} | "
+              f"{r['clarabel_points_per_s_median']:.0f} | {r['points_per_s_median'] / r['clarabel_points_per_s_median']:.0f}x |")
+    out.append("\n| wide stances, batched | points/s screened, median (p1) | unscreened, median (p1) | "
+          "speed-up per stance, median (p1) | infeasible |\n|---|---:|---:|---:|---:|")
+    for name, r in results["wide_batched"].items():
+        out.append(f"| {name} | {r['points_per_s_median']:.0f} ({r['points_per_s_p1']:.0f}) | "
+              f"{r['unscreened_points_per_s_median']:.0f} ({r['unscreened_points_per_s_p1']:.0f}) | "
+              f"{r['screen_speedup_median']:.2f}x ({r['screen_speedup_p1']:.2f}x) | {r['infeasible_fraction_mean']:.0%} |")
+    for name, r in results["many"].items():
+        out.append(f"| equilibrium_many stances/s (per CPU s) | wide {name} | {r['stances_per_s']:.0f} "
+              f"({r['stances_per_cpu_s']:.0f}), fallback {r['fallback_fraction']:.2%} | "
+              f"{r['clarabel_stances_per_s']:.0f} | {r['stances_per_s'] / r['clarabel_stances_per_s']:.0f}x |")
+    for name, r in results["required_friction"].items():
+        for key, v in r.items():
+            if key.startswith("rtol"):
+                out.append(f"| required_friction points/s, {key} | {name} | {v['points_per_s']:.0f} "
+                      f"(bracket max {v['bracket_rel_width_max']:.1e}) | {r['clarabel_bisection_points_per_s']:.1f} | "
+                      f"{v['points_per_s'] / r['clarabel_bisection_points_per_s']:.0f}x |")
+    out.append(f"\ntotal {results['total_s']:.0f} s")
+    return "\n".join(out)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true")
@@ -279,40 +319,12 @@ def main(argv=None):
     results["total_s"] = time.perf_counter() - t0
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / ("points-quick.json" if q else "points.json")).write_text(json.dumps(results, indent=1))
-    print("| query | scene | poise | Clarabel route | ratio |\n|---|---|---:|---:|---:|")
-    for name, r in results["single"].items():
-        d, c = r["dual_cpu"], r["clarabel_cpu"]
-        print(f"| one call, CPU time, median (p99) | {name} | {d['median'] * 1e6:.0f} us ({d['p99'] * 1e6:.0f}) | "
-              f"{c['median'] * 1e6:.0f} us ({c['p99'] * 1e6:.0f}) | {c['median'] / d['median']:.1f}x |")
-    for name, r in results["single"].items():
-        d, c = r["dual"], r["clarabel"]
-        print(f"| one call, wall time, median (p99) | {name} | {d['median'] * 1e6:.0f} us ({d['p99'] * 1e6:.0f}) | "
-              f"{c['median'] * 1e6:.0f} us ({c['p99'] * 1e6:.0f}) | {c['median'] / d['median']:.1f}x |")
-    for name, r in results["batched"].items():
-        print(f"| batched points/s (per CPU s) | {name} | {r['points_per_s']:.0f} ({r['points_per_cpu_s']:.0f}), "
-              f"unscreened {r['unscreened_points_per_s']:.0f}, fallback {r['fallback_fraction']:.2%} | "
-              f"{r['clarabel_points_per_s']:.0f} | {r['points_per_s'] / r['clarabel_points_per_s']:.0f}x |")
-    for name, r in results["wide_batched"].items():
-        print(f"| batched points/s, median (p1) over stances | wide {name} | {r['points_per_s_median']:.0f} "
-              f"({r['points_per_s_p1']:.0f}), fallback {r['fallback_fraction_mean']:.2%} | "
-              f"{r['clarabel_points_per_s_median']:.0f} | {r['points_per_s_median'] / r['clarabel_points_per_s_median']:.0f}x |")
-    print("\n| wide stances, batched | points/s screened, median (p1) | unscreened, median (p1) | "
-          "speed-up per stance, median (p1) | infeasible |\n|---|---:|---:|---:|---:|")
-    for name, r in results["wide_batched"].items():
-        print(f"| {name} | {r['points_per_s_median']:.0f} ({r['points_per_s_p1']:.0f}) | "
-              f"{r['unscreened_points_per_s_median']:.0f} ({r['unscreened_points_per_s_p1']:.0f}) | "
-              f"{r['screen_speedup_median']:.2f}x ({r['screen_speedup_p1']:.2f}x) | {r['infeasible_fraction_mean']:.0%} |")
-    for name, r in results["many"].items():
-        print(f"| equilibrium_many stances/s (per CPU s) | wide {name} | {r['stances_per_s']:.0f} "
-              f"({r['stances_per_cpu_s']:.0f}), fallback {r['fallback_fraction']:.2%} | "
-              f"{r['clarabel_stances_per_s']:.0f} | {r['stances_per_s'] / r['clarabel_stances_per_s']:.0f}x |")
-    for name, r in results["required_friction"].items():
-        for key, v in r.items():
-            if key.startswith("rtol"):
-                print(f"| required_friction points/s, {key} | {name} | {v['points_per_s']:.0f} "
-                      f"(bracket max {v['bracket_rel_width_max']:.1e}) | {r['clarabel_bisection_points_per_s']:.1f} | "
-                      f"{v['points_per_s'] / r['clarabel_bisection_points_per_s']:.0f}x |")
-    print(f"\ntotal {results['total_s']:.0f} s")
+    text = report(results)
+    print(text)
+    if not q:
+        (RESULTS / "points.md").write_text(
+            f"# Point queries: `python benchmarks/bench_points.py` ({time.strftime('%d %b %Y %H:%M UTC', time.gmtime())}, "
+            f"{results['total_s']:.0f} s)\n\n" + text + "\n")
 
 
 if __name__ == "__main__":
