@@ -73,6 +73,9 @@ def required_friction(contacts: Contacts, com, *, rtol: float = 1e-10, bounds: b
         Horizontal CoM position(s) [m].
     rtol : float, optional
         Relative width of the certified bracket at which to stop (default 1e-10; at least 1e-13).
+        The bracket can end wider where the point tests near ``s*`` stop deciding (about 3e-7
+        relative on the motivational scene's plateau ``s* = 12.385``, shared by many CoMs; see the
+        module notes): ``bounds=True`` shows the width reached.
     bounds : bool, optional
         Return the certified bracket ``(lower, upper)`` instead of ``upper``.
 
