@@ -34,6 +34,10 @@ def _run(c, monkeypatch, sliver, **kw):
 def test_rounding_sliver_stops_after_a_few_rounds_without_gain(i, monkeypatch):
     c = _fuzz_stance(i)
     assert projection._rounding_sliver(c)
+    # (with the world coordinates' floor, a sliver this far out stops sooner still, told before the
+    # work: measured at the end; the stall itself is measured without that floor)
+    floored, _ = _run(c, monkeypatch, True, tol=1e-2)
+    monkeypatch.setattr(projection, "_world_spacing", lambda norm, xy: 0.0)
     new, warned_new = _run(c, monkeypatch, True, tol=1e-2)
     old, warned_old = _run(c, monkeypatch, False, tol=1e-2)
     assert new.status == old.status == "bounded" and not new.converged and not old.converged
@@ -46,6 +50,8 @@ def test_rounding_sliver_stops_after_a_few_rounds_without_gain(i, monkeypatch):
     ulp = float(np.spacing(np.abs(c.points).max()))
     assert _polygon.distance_to_polygon(old.outer, new.inner).max() <= 4 * ulp
     assert _polygon.distance_to_polygon(new.outer, old.inner).max() <= 4 * ulp
+    assert floored.n_solves <= new.n_solves and not floored.converged
+    assert fuzz.check_region(c, floored) == []
 
 
 def test_rounding_sliver_test_is_the_warnings():

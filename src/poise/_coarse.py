@@ -21,6 +21,7 @@ gives the same kind of answer, with the same certificates, sooner; never a diffe
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -118,7 +119,7 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
     if not a_in > 0:
         _count("no-area")
         return None
-    floor = projection._precision_floor(a_in, support.xy)
+    floor = projection._precision_floor(a_in, support.xy, oracle.norm)
     if floor > 0.1 * tol:
         _count("floor")
         return None
@@ -132,6 +133,14 @@ def fast_region(contacts, tol: float, labels, max_solves: int, on_progress=None)
                                oracle.certified)
     if region is None:
         _count("not-finite")
+        return None
+    norm = oracle.norm
+    cx, cy = norm.center[:2].tolist()
+    if (0.5 * math.ulp(max(abs(cx), abs(cy)) + 4.0 * norm.length) / norm.length > 4.0 * projection._FLOOR_SLACK
+            and not _region_build._world_gap(region.inner, region.outer) <= tol):
+        # far from the origin, the world polygons' rounding can lift the gap above tol (see
+        # projection._precision_floor): the slow path measures and says it
+        _count("world-gap")
         return None
     if on_progress is not None:
         on_progress(oracle.n_solves, gap)

@@ -144,6 +144,11 @@ def _assemble(contacts, support, norm, status, converged, method, n_solves, tol,
     # by up to the eps, and the outer polygon must keep containing the region)
     outer = norm.xy_to_world(_polygon.drop_repeats(outer_n, 0.0))
     verts = _support_points(contacts, support, norm, labels[0], labels[1])
+    world_short = converged and status != "degenerate" and not _world_gap(inner, outer) <= tol * (1 + 1e-9)
+    if world_short:
+        # the certified gap reached tol, but the world polygons, rounded to the coordinates'
+        # spacing (far from the origin), show a larger one: what the user is given is what counts
+        converged = False
     region = Region(
         status if unbounded is None else "unbounded",
         inner,
@@ -163,7 +168,8 @@ def _assemble(contacts, support, norm, status, converged, method, n_solves, tol,
     )
     if not converged:
         floor = getattr(support, "floor", None)
-        why = (f"the gap is at this region's double-precision floor (about {floor:.2g})" if floor is not None and floor > tol
+        why = (_why_world_short(norm, inner) if world_short
+               else f"the gap is at this region's double-precision floor (about {floor:.2g})" if floor is not None and floor > tol
                else f"the solve limit (max_solves={max_solves}) was reached" if max_solves is not None and n_solves >= max_solves
                else "the gap stopped shrinking")
         warnings.warn(
@@ -173,3 +179,30 @@ def _assemble(contacts, support, norm, status, converged, method, n_solves, tol,
             stacklevel=3,
         )
     return region
+
+
+def _world_gap(inner: np.ndarray, outer: np.ndarray) -> float:
+    """:attr:`Region.gap` of the world polygons ``inner`` and ``outer`` (``inf`` without area)."""
+    a_in = abs(_polygon.area(inner))
+    return (abs(_polygon.area(outer)) - a_in) / a_in if a_in > 0 else math.inf
+
+
+def _world_spacing(norm, world_xy: np.ndarray) -> float:
+    """The spacing of double-precision numbers at the world points ``world_xy`` [m]."""
+    return float(np.spacing(max(float(np.abs(world_xy).max(initial=0.0)), float(np.abs(norm.center[:2]).max()))))
+
+
+def _why_world_short(norm, inner: np.ndarray) -> str:
+    """Why the polygons as given show a larger gap than the certified one: the rounding of their
+    vertices to world coordinates (far from the origin), or that of the area sums over very many
+    vertices (about ``n eps`` relative: :func:`poise._polygon.area`), whichever is the larger."""
+    a_in = abs(_polygon.area(inner))
+    perimeter = float(np.linalg.norm(inner - np.roll(inner, 1, axis=0), axis=1).sum())
+    spacing = _world_spacing(norm, inner)
+    coords = 0.5 * spacing * perimeter / a_in
+    sums = 2.0 * len(inner) * np.finfo(float).eps
+    if coords >= sums:
+        return (f"its world coordinates, {float(np.hypot(*norm.center[:2])):.3g} m from the origin, are {spacing:.2g} m "
+                f"apart, which moves its polygons' relative gap by up to about {coords:.2g}")
+    return (f"the area sums over its {len(inner)} inner vertices round by about {sums:.2g} relative, "
+            "more than the room the certified gap left below tol")

@@ -140,11 +140,30 @@ def _perimeter(xy) -> float:
     return float(np.add.reduce(np.sqrt(np.add.reduce(step * step, axis=1))))
 
 
-def _precision_floor(a_in: float, xy) -> float:
+def _precision_floor(a_in: float, xy, norm=None) -> float:
     """The smallest relative gap double-precision certificates can show for a region of area
     ``a_in`` (normalized) with the boundary through ``xy``: every line is loose by about
-    :data:`_FLOOR_SLACK`, so the gap is at least the perimeter times that, over the area."""
-    return 4.0 * _FLOOR_SLACK * _perimeter(xy) / max(a_in, 1e-300)
+    :data:`_FLOOR_SLACK`, so the gap is at least the perimeter times that, over the area.
+
+    With ``norm`` (the oracle's :class:`~poise._conic.Normalization`), also the gap the region's
+    world polygons can show: their vertices are rounded to the spacing of double-precision numbers
+    at their coordinates (:func:`_world_spacing`), by up to half of it per coordinate: half a
+    spacing times the perimeter over the area (the worst case is about three times that, for the
+    two polygons together, but the edges' errors mostly cancel). Far from the origin this is the
+    larger term: a 7 cm stance 880 km out (spacing 1.2e-10 m) has a thin region of 5e-6 m^2 and
+    43 mm of perimeter, floor 5e-7, where its world polygons' gap was measured at 1e-7 to 3e-7
+    above the certified one; the certificates' own floor is 1e-9 there."""
+    floor = 4.0 * _FLOOR_SLACK
+    if norm is not None:
+        floor = max(floor, 0.5 * _world_spacing(norm, xy) / norm.length)
+    return floor * _perimeter(xy) / max(a_in, 1e-300)
+
+
+def _world_spacing(norm, xy) -> float:
+    """The spacing of double-precision numbers at the world coordinates of the points ``xy``
+    (normalized) [m]: the resolution of the region's world polygons."""
+    reach = float(np.abs(norm.center[:2]).max()) + norm.length * float(np.abs(xy).max(initial=0.0))
+    return float(np.spacing(reach))
 
 
 #: Average line slack (normalized) below which interior-point answers are Newton-refined, and
@@ -407,7 +426,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
                 if width <= _TINY_WIDTH:
                     return support, True, "degenerate"
                 continue
-        need = _set_precision(oracle, tol, a_in, support)
+        need = _set_precision(oracle, target, a_in, support)  # (no finer than the floor, once known)
         if hasattr(oracle, "polish_shift"):
             oracle.polish_shift = _POLISH_SHARE * need
         if _requery(oracle, support, need):
@@ -416,13 +435,22 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
         gap = (a_out - a_in) / a_in
         if support.floor is None and gap < 1.0:
             # the region's size is now known to a factor of two: say now if tol is out of reach
-            support.floor = _precision_floor(a_in, support.xy)
+            norm = getattr(oracle, "norm", None)
+            support.floor = _precision_floor(a_in, support.xy, norm)
             if support.floor > tol:
                 target = support.floor
+                if support.floor > _precision_floor(a_in, support.xy):
+                    spacing = _world_spacing(norm, support.xy)
+                    why = (f"the region lies {float(np.hypot(*norm.center[:2])):.3g} m from the origin, where "
+                           f"double-precision coordinates are {spacing:.2g} m apart, so its world polygons show "
+                           f"a relative gap only to about {support.floor:.2g} (coordinates nearer the origin "
+                           "give a finer answer)")
+                else:
+                    why = (f"the region is so thin (area {a_in:.3g} x its stance size squared, about "
+                           f"{2 * a_in / max(_perimeter(support.xy), 1e-300):.2g} wide) that rounding in the "
+                           f"certificates leaves a relative gap of about {support.floor:.2g}")
                 warnings.warn(
-                    f"tol={tol:g} is below this region's double-precision floor: the region is so thin "
-                    f"(area {a_in:.3g} x its stance size squared, about {2 * a_in / max(_perimeter(support.xy), 1e-300):.2g} "
-                    f"wide) that rounding in the certificates leaves a relative gap of about {support.floor:.2g}; "
+                    f"tol={tol:g} is below this region's double-precision floor: {why}; "
                     f"refining to tol={support.floor:.2g} instead [{_figures(oracle.contacts, tol)}]",
                     PoiseWarning,
                     stacklevel=4,
@@ -461,7 +489,7 @@ def _iterate(oracle, tol: float, max_solves: int, on_progress=None, support=None
         # Aim each round at most _STAGE times below the current gap: a capped run then ends at a
         # well-balanced intermediate tolerance instead of half of the boundary over-refined.
         # (coarse targets aim below tol: a round fewer costs more than the extra queries)
-        budget = max((_AIM_COARSE if tol >= _COARSE else 1.0) * tol, gap / _STAGE) * a_in
+        budget = max((_AIM_COARSE if target >= _COARSE else 1.0) * target, gap / _STAGE) * a_in
         live = g > 0
         if newton is not None:
             pat = support.pattern

@@ -191,7 +191,10 @@ class Region:
     tol : float
         Requested relative area gap.
     converged : bool
-        Whether ``gap <= tol`` was reached.
+        Whether ``gap <= tol`` was reached, measured on ``inner`` and ``outer`` as given (numeric);
+        for the analytic boundary, whether its Hausdorff bound holds at ``tol`` in world
+        coordinates (False, with a warning, only where their rounding far from the origin cannot
+        resolve it).
     certified : bool
         Whether every outer line carries a rigorous dual bound. False only for stances whose
         forces have no a-priori bound (they can squeeze without limit, as in chimney climbing):

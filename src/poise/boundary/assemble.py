@@ -537,7 +537,9 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
         relative to the region's size (default ``1e-7``). Every point is an exact support point
         (its forces satisfy eq. 1 and the cone constraints to round-off), so ``inner`` is
         feasible and ``outer`` (the supporting lines at the points) contains the region; the
-        Hausdorff distance between them is at most ``tol`` times the size.
+        Hausdorff distance between them is at most ``tol`` times the size. Far from the origin,
+        where world coordinates cannot resolve that (their rounding would add more than a
+        twentieth of it), a :class:`~poise.errors.PoiseWarning` says so and ``converged`` is False.
 
     Returns
     -------
@@ -577,4 +579,39 @@ def analytic_region(contacts: Contacts, *, tol: float = 1e-7) -> Region:
             pieces = (_piece_of(recs[0], pts, contacts.normals),)
             pt = pts[:1].copy()
             return Region("degenerate", pt, pt.copy(), contacts, method="analytic", pieces=pieces, tol=tol)
-    return _region_raw(contacts, x0, L, recs, tol)
+    return _resolved(_region_raw(contacts, x0, L, recs, tol), tol)
+
+
+def _resolved(region: Region, tol: float) -> Region:
+    """``region``, said not to reach ``tol`` where world coordinates cannot resolve it.
+
+    Every point is an exact support point rounded to world coordinates, by up to half the spacing
+    ``h`` of double-precision numbers there per coordinate, and so is every outer vertex: the
+    Hausdorff distance of the two polygons is bounded by ``tol`` times the size plus up to
+    ``2 sqrt(2) h``. Far from the origin (a 5 cm region 1e6 m out: ``h`` = 5.8e-11 m, 1.2e-9 of its
+    size) that is more than a twentieth of ``tol`` times the size; then a :class:`PoiseWarning` says
+    so and ``converged`` is False. (A check on the pieces' end points first, a few microseconds:
+    the polygon is measured only where they cannot settle it.)"""
+    xy = region.vertices.xy.tolist()
+    xs, ys = [p[0] for p in xy], [p[1] for p in xy]
+    reach = max(max(map(abs, xs)), max(map(abs, ys)))
+    excess = 2.0 * math.sqrt(2.0) * 0.5 * math.ulp(2.0 * reach)
+    if excess <= 0.05 * tol * max(max(xs) - min(xs), max(ys) - min(ys)):
+        return region  # (the end points alone span enough)
+    size = float(np.ptp(np.asarray(region.inner), axis=0).max())
+    if excess <= 0.05 * tol * size:
+        return region
+    import warnings
+
+    from ..errors import PoiseWarning
+
+    warnings.warn(
+        f"tol={tol:g} is below what world coordinates resolve here: the region ({size:.3g} m) lies "
+        f"{math.hypot(*region.vertices.xy[0]):.3g} m from the origin, where double-precision numbers are "
+        f"{math.ulp(2.0 * reach):.2g} m apart: rounding its points there adds up to {excess / size:.2g} of its "
+        f"size to the Hausdorff distance of its polygons; coordinates nearer the origin give a finer answer",
+        PoiseWarning,
+        stacklevel=5,  # (the caller of poise.region)
+    )
+    object.__setattr__(region, "converged", False)  # (a region just built, not yet anyone else's)
+    return region
