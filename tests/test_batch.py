@@ -502,6 +502,50 @@ def test_resume_refuses_a_different_batch(tmp_path):
     assert len(_jsonl_rows(out)) == 3
 
 
+def test_a_second_run_on_the_same_out_is_refused_and_the_first_finishes(tmp_path):
+    # Before, the second run "resumed" the first's folder: it deleted the part the first was writing
+    # (a stale temporary file, to its eyes), and whichever finished first removed the folder under the
+    # other, which then failed with a bare "No such file or directory".
+    n, chunk = 2000, 4  # (the first run lasts seconds: the second starts while it works)
+    _write_jsonl(tmp_path / "s.jsonl", n, seed=12)
+    out = tmp_path / "r.jsonl"
+    parts = Path(str(out) + ".parts")
+    args = ["batch", str(tmp_path / "s.jsonl"), "--out", str(out), "--chunk-size", str(chunk)]
+    e = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    first = subprocess.Popen([sys.executable, "-m", "poise.cli", *args], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=e)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and first.poll() is None and len(list(parts.glob("part-*"))) < 2:
+        time.sleep(0.01)
+    assert first.poll() is None, "the first batch ended before the second could start"
+    second = _cli(*args)
+    assert second.returncode == 2, second.stderr
+    assert "another poise batch" in second.stderr and f"process {first.pid}" in second.stderr, second.stderr
+    assert "Traceback" not in second.stderr
+    _, err = first.communicate(timeout=240)
+    assert first.returncode == 0, err
+    rows = _jsonl_rows(out)
+    assert [r["index"] for r in rows] == list(range(n))  # none lost, none twice
+    assert not parts.exists()
+
+
+def test_parts_lock_is_exclusive_and_dropped_on_release(tmp_path):
+    from poise.commands.batch import _PartsLock
+    from poise.errors import InputError
+
+    parts = tmp_path / "o.jsonl.parts"
+    parts.mkdir()
+    held = _PartsLock(parts)
+    with pytest.raises(InputError, match=f"another poise batch \\(process {os.getpid()}\\)"):
+        _PartsLock(parts)
+    held.release()
+    again = _PartsLock(parts)  # free once released
+    (parts / "part-0000000.jsonl").write_text("{}\n")
+    again.remove_folder()
+    assert not parts.exists()
+    again.release()
+
+
 def test_progress_on_a_terminal_not_in_a_pipe(tmp_path):
     pytest.importorskip("tqdm")
     import pty

@@ -9,6 +9,11 @@ and computes only the chunks that have no part file. When every chunk is there, 
 assembled part by part into a temporary file inside ``OUT.parts/``, renamed onto ``OUT`` in one
 step, and the folder is removed. So ``OUT`` is either absent or complete, a row is never written
 twice, and a chunk lost mid-way is computed again (its rows were never written).
+
+A run holds an exclusive lock on ``OUT.parts/.lock`` from opening the folder to removing it (an
+advisory ``flock``/``msvcrt`` lock, which the operating system drops when the process ends, however
+it ends): a second ``poise batch`` writing the same ``OUT`` at the same time is refused with an
+``InputError`` at once, instead of the two deleting each other's files.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ HELP = "compute the regions of many stances (a JSON-lines file or a folder of sc
 _FORMATS = {".parquet": "parquet", ".pq": "parquet", ".jsonl": "jsonl", ".ndjson": "jsonl"}
 _SCENE_SUFFIXES = {".json": "json", ".yaml": "yaml", ".yml": "yaml"}
 _MANIFEST = "manifest.json"
+_LOCK = ".lock"
 _TAG = "poise-batch-parts"
 
 
@@ -78,7 +84,7 @@ def run(args) -> int:
     n = source.count()
     workers = args.workers
     nworkers = workers or 1
-    client = None
+    client = lock = None
     try:
         if args.scheduler is not None:
             client = _connect(args.scheduler)
@@ -95,7 +101,7 @@ def run(args) -> int:
             "chunk_size": chunk,
             "table": fmt,
         }
-        manifest, done = _open_parts(parts, manifest, force=args.force, explicit_chunk=args.chunk_size)
+        manifest, done, lock = _open_parts(parts, manifest, force=args.force, explicit_chunk=args.chunk_size)
         chunk = manifest["chunk_size"]
         n_chunks = math.ceil(n / chunk)
         resumed = sum(min(chunk, n - k * chunk) for k in done)
@@ -123,14 +129,19 @@ def run(args) -> int:
         finally:
             close()
         elapsed = time.perf_counter() - t0
+        if client is not None:
+            client.close()
+            client = None
+        missing = sorted(set(range(n_chunks)) - done)
+        if missing:  # (cannot happen unless a part was deleted during the run)
+            raise InputError(f"{len(missing)} chunk(s) have no part file in {parts}; re-run the same command")
+        counts = _assemble(parts, out, n_chunks, fmt)
+        lock.remove_folder()
     finally:
         if client is not None:
             client.close()
-    missing = sorted(set(range(n_chunks)) - done)
-    if missing:  # (cannot happen unless a part was deleted during the run)
-        raise InputError(f"{len(missing)} chunk(s) have no part file in {parts}; re-run the same command")
-    counts = _assemble(parts, out, n_chunks, fmt)
-    shutil.rmtree(parts)
+        if lock is not None:
+            lock.release()
     summary = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
     rate = (n - resumed) / elapsed if elapsed > 0 else float("nan")
     print(f"wrote {out}: {n} stances ({summary}); {n - resumed} computed in {elapsed:.1f} s ({rate:.0f} per second)")
@@ -223,40 +234,134 @@ class _Source:
 
 
 def _open_parts(parts: Path, manifest: dict, *, force: bool, explicit_chunk):
-    """Create ``parts`` with its manifest, or reopen it to resume; returns (manifest, finished chunk keys)."""
+    """Create ``parts`` with its manifest, or reopen it to resume, and lock it for this run.
+
+    Returns ``(manifest, finished chunk keys, lock)``; the caller releases the lock (:class:`_PartsLock`).
+    """
     from ..errors import InputError
 
-    if parts.exists():
+    if (parts.exists() or parts.is_symlink()) and _read_manifest(parts) is None and not _only_a_lock(parts):
+        raise InputError(
+            f"{str(parts)!r} exists and is not a poise batch parts folder; move it away or choose another --out"
+        )
+    parts.mkdir(exist_ok=True)
+    lock = _PartsLock(parts)
+    try:
+        # (read again under the lock: another run may have written or finished the folder meanwhile)
         old = _read_manifest(parts)
-        if old is None:
-            raise InputError(
-                f"{str(parts)!r} exists and is not a poise batch parts folder; move it away or choose another --out"
-            )
         keys = ("stances", "fingerprint", "count", "method", "tol", "table")
-        same = all(old.get(k) == manifest[k] for k in keys) and old.get("version") == manifest["version"]
-        if same and explicit_chunk is not None and old.get("chunk_size") != explicit_chunk:
-            same = False
-        if same:
-            for stale in parts.glob(".*.tmp"):  # a part being written when the run was killed
-                stale.unlink(missing_ok=True)
-            ext = _ext(manifest["table"])
-            done = set()
-            for p in parts.glob(f"part-*{ext}"):
-                try:
-                    done.add(int(p.name[len("part-"): -len(ext)]))
-                except ValueError:
-                    continue
-            return old, done
-        if not force:
-            diff = [k for k in keys if old.get(k) != manifest[k]] or ["chunk_size"]
+        if old is not None:
+            same = all(old.get(k) == manifest[k] for k in keys) and old.get("version") == manifest["version"]
+            if same and explicit_chunk is not None and old.get("chunk_size") != explicit_chunk:
+                same = False
+            if same:
+                for stale in parts.glob(".*.tmp"):  # a part being written when the run was killed
+                    stale.unlink(missing_ok=True)
+                ext = _ext(manifest["table"])
+                done = set()
+                for p in parts.glob(f"part-*{ext}"):
+                    try:
+                        done.add(int(p.name[len("part-"): -len(ext)]))
+                    except ValueError:
+                        continue
+                return old, done, lock
+            if not force:
+                diff = [k for k in keys if old.get(k) != manifest[k]] or ["chunk_size"]
+                raise InputError(
+                    f"{str(parts)!r} holds the saved parts of a different batch (it differs in {', '.join(diff)}); "
+                    "re-run that batch's command to finish it, or pass --force to discard it"
+                )
+        lock.clear_folder()  # (a different batch's parts, with --force; or a lock left by a killed run)
+        _atomic_write(parts / _MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode())
+        return manifest, set(), lock
+    except BaseException:
+        lock.release()
+        raise
+
+
+def _only_a_lock(parts: Path) -> bool:
+    """``parts`` is a folder holding nothing but a lock file: one a killed run had just created."""
+    try:
+        return parts.is_dir() and not parts.is_symlink() and [p.name for p in parts.iterdir()] == [_LOCK]
+    except OSError:
+        return False
+
+
+class _PartsLock:
+    """An exclusive lock on ``parts/.lock`` for one run (see the module notes).
+
+    Raises :class:`~poise.errors.InputError` when another process holds it. The operating system
+    drops the lock when the process ends, so a killed run leaves nothing to clean up.
+    """
+
+    def __init__(self, parts: Path):
+        from ..errors import InputError
+
+        self.parts = parts
+        for attempt in range(3):
+            try:
+                self.fd = os.open(parts / _LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+                break
+            except FileNotFoundError:  # (the folder was removed by a run finishing just now)
+                if attempt == 2:
+                    raise
+                parts.mkdir(exist_ok=True)
+        try:
+            _lock_fd(self.fd)
+        except OSError:
+            try:
+                other = os.read(self.fd, 64).decode(errors="replace").strip()
+            except OSError:
+                other = ""
+            os.close(self.fd)
+            self.fd = None
+            who = f" (process {other})" if other.isdigit() else ""
             raise InputError(
-                f"{str(parts)!r} holds the saved parts of a different batch (it differs in {', '.join(diff)}); "
-                "re-run that batch's command to finish it, or pass --force to discard it"
-            )
-        shutil.rmtree(parts)
-    parts.mkdir()
-    _atomic_write(parts / _MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode())
-    return manifest, set()
+                f"another poise batch{who} is writing {str(parts)!r} now; wait for it to finish (then re-run this "
+                "command to resume or to find OUT complete), or choose another --out"
+            ) from None
+        os.ftruncate(self.fd, 0)
+        os.write(self.fd, f"{os.getpid()}\n".encode())
+
+    def clear_folder(self) -> None:
+        """Remove everything in the folder but the lock file, the manifest last (so that a run
+        starting meanwhile sees a poise folder throughout)."""
+        for p in sorted(self.parts.iterdir(), key=lambda p: p.name == _MANIFEST):
+            if p.name == _LOCK:
+                continue
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            else:
+                p.unlink(missing_ok=True)
+
+    def remove_folder(self) -> None:
+        """Remove the whole folder, the lock file last (on Windows an open file cannot be removed:
+        there the lock is released first)."""
+        self.clear_folder()
+        if os.name == "nt":
+            self.release()
+        (self.parts / _LOCK).unlink(missing_ok=True)
+        try:
+            self.parts.rmdir()
+        except OSError:  # (a run that started just now has put its own lock in it: the folder is its)
+            pass
+
+    def release(self) -> None:
+        if self.fd is not None:
+            fd, self.fd = self.fd, None
+            os.close(fd)  # (closing the descriptor drops the lock)
+
+
+def _lock_fd(fd: int) -> None:
+    """Lock ``fd`` exclusively without waiting; ``OSError`` when another process holds it."""
+    try:
+        import fcntl
+    except ImportError:  # Windows
+        import msvcrt
+
+        msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+    else:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
 
 
 def _read_manifest(parts: Path):
