@@ -59,7 +59,7 @@ def _compile():
         global _spreadj, _bound_dirsj, _bound_pickj, _model_rowsj, _gapsj
         jit = numba.njit(cache=cache, nogil=True)
         g = globals()
-        for name in ("_in_sector", "_hull", "_planar_ends"):
+        for name in ("_in_sector", "_hull", "_planar_ends", "_gram_minors"):
             g[name + "_c"] = jit(g[name])
         fn = jit(start_kernel)
         args = _warmup_args()
@@ -110,6 +110,29 @@ def plainly_spread_fast(points, ulps: float):
     return _spreadj(points, float(ulps))
 
 
+def _gram_minors(p, first, ox, oy, oz):
+    """``(trace(G), M2)`` of the Gram matrix ``G = sum_i (p_i - o)(p_i - o)^T`` over the rows
+    ``first..k-1`` of ``p`` (k, 3), ``M2`` the sum of its principal 2 x 2 minors (the tests of
+    :func:`_spread_rows`; the entries summed row by row)."""
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    e = 0.0
+    f = 0.0
+    g = 0.0
+    for i in range(first, p.shape[0]):
+        dx = p[i, 0] - ox
+        dy = p[i, 1] - oy
+        dz = p[i, 2] - oz
+        a += dx * dx
+        b += dx * dy
+        c += dx * dz
+        e += dy * dy
+        f += dy * dz
+        g += dz * dz
+    return a + e + g, (a * e - b * b) + (a * g - c * c) + (e * g - f * f)
+
+
 def _spread_rows(p, ulps):
     """Both Gram tests of :func:`poise.projection._plainly_spread` for k >= 4 points ``p`` (k, 3):
     :func:`poise.contacts._clearly_not_collinear` (the edges from the first point) and
@@ -121,26 +144,9 @@ def _spread_rows(p, ulps):
     alike is one whose test quantity lies within rounding of a threshold ten orders above rounding,
     where either answer is true (the checks it skips would find the points spread)."""
     k = p.shape[0]
-    a = 0.0
-    b = 0.0
-    c = 0.0
-    e = 0.0
-    f = 0.0
-    g = 0.0
-    for i in range(1, k):
-        dx = p[i, 0] - p[0, 0]
-        dy = p[i, 1] - p[0, 1]
-        dz = p[i, 2] - p[0, 2]
-        a += dx * dx
-        b += dx * dy
-        c += dx * dz
-        e += dy * dy
-        f += dy * dz
-        g += dz * dz
-    tr = a + e + g
+    tr, m2 = _gram_minors_c(p, 1, p[0, 0], p[0, 1], p[0, 2])
     if not tr > 0:
         return False
-    m2 = (a * e - b * b) + (a * g - c * c) + (e * g - f * f)
     if not m2 > 1e-6 * tr * tr:
         return False
     # the points about their mean (the sum over the rows divided by k)
@@ -157,26 +163,9 @@ def _spread_rows(p, ulps):
     cx /= k
     cy /= k
     cz /= k
-    a = 0.0
-    b = 0.0
-    c = 0.0
-    e = 0.0
-    f = 0.0
-    g = 0.0
-    for i in range(k):
-        dx = p[i, 0] - cx
-        dy = p[i, 1] - cy
-        dz = p[i, 2] - cz
-        a += dx * dx
-        b += dx * dy
-        c += dx * dz
-        e += dy * dy
-        f += dy * dz
-        g += dz * dz
-    tr = a + e + g
+    tr, m2 = _gram_minors_c(p, 0, cx, cy, cz)
     if not tr > 0:
         return False
-    m2 = (a * e - b * b) + (a * g - c * c) + (e * g - f * f)
     if not m2 > 1e-10 * tr * tr:
         return False
     dist = ulps * (np.nextafter(big, math.inf) - big)  # (np.spacing of a nonnegative number)
@@ -684,3 +673,4 @@ def start_kernel(p, nrm, ts, tt, mu, mu_s, frames, balance, target, psi, to_forc
 _in_sector_c = _in_sector
 _hull_c = _hull
 _planar_ends_c = _planar_ends
+_gram_minors_c = _gram_minors
