@@ -168,7 +168,7 @@ def _assemble(contacts, support, norm, status, converged, method, n_solves, tol,
     )
     if not converged:
         floor = getattr(support, "floor", None)
-        why = (_why_world_short(norm, inner) if world_short
+        why = (_why_world_short(norm, inner, inner_n) if world_short
                else f"the gap is at this region's double-precision floor (about {floor:.2g})" if floor is not None and floor > tol
                else f"the solve limit (max_solves={max_solves}) was reached" if max_solves is not None and n_solves >= max_solves
                else "the gap stopped shrinking")
@@ -187,18 +187,21 @@ def _world_gap(inner: np.ndarray, outer: np.ndarray) -> float:
     return (abs(_polygon.area(outer)) - a_in) / a_in if a_in > 0 else math.inf
 
 
-def _world_spacing(norm, world_xy: np.ndarray) -> float:
-    """The spacing of double-precision numbers at the world points ``world_xy`` [m]."""
-    return float(np.spacing(max(float(np.abs(world_xy).max(initial=0.0)), float(np.abs(norm.center[:2]).max()))))
+def _world_spacing(norm, xy) -> float:
+    """The spacing of double-precision numbers at the world coordinates of the points ``xy``
+    (normalized) [m]: the resolution of the region's world polygons."""
+    reach = float(np.abs(norm.center[:2]).max()) + norm.length * float(np.abs(xy).max(initial=0.0))
+    return float(np.spacing(reach))
 
 
-def _why_world_short(norm, inner: np.ndarray) -> str:
+def _why_world_short(norm, inner: np.ndarray, inner_n: np.ndarray) -> str:
     """Why the polygons as given show a larger gap than the certified one: the rounding of their
     vertices to world coordinates (far from the origin), or that of the area sums over very many
-    vertices (about ``n eps`` relative: :func:`poise._polygon.area`), whichever is the larger."""
+    vertices (about ``n eps`` relative: :func:`poise._polygon.area`), whichever is the larger.
+    ``inner``: the world polygon; ``inner_n``: the same, normalized."""
     a_in = abs(_polygon.area(inner))
     perimeter = float(np.linalg.norm(inner - np.roll(inner, 1, axis=0), axis=1).sum())
-    spacing = _world_spacing(norm, inner)
+    spacing = _world_spacing(norm, inner_n)
     coords = 0.5 * spacing * perimeter / a_in
     sums = 2.0 * len(inner) * np.finfo(float).eps
     if coords >= sums:

@@ -40,6 +40,7 @@ from ._region_build import (
     _figures,
     _on_vertical_line,
     _warn_rounding_collinear,
+    _world_spacing,
 )
 from ._support import _ask, _edge_gaps, _even_steps, _level, _nearest, _seeds, _Support, _Unbounded
 from .contacts import Contacts, _clearly_not_collinear
@@ -157,13 +158,6 @@ def _precision_floor(a_in: float, xy, norm=None) -> float:
     if norm is not None:
         floor = max(floor, 0.5 * _world_spacing(norm, xy) / norm.length)
     return floor * _perimeter(xy) / max(a_in, 1e-300)
-
-
-def _world_spacing(norm, xy) -> float:
-    """The spacing of double-precision numbers at the world coordinates of the points ``xy``
-    (normalized) [m]: the resolution of the region's world polygons."""
-    reach = float(np.abs(norm.center[:2]).max()) + norm.length * float(np.abs(xy).max(initial=0.0))
-    return float(np.spacing(reach))
 
 
 #: Average line slack (normalized) below which interior-point answers are Newton-refined, and
